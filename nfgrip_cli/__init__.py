@@ -1,0 +1,3 @@
+"""nfgrip: neurofuzzy grip control from declarative rule-base files."""
+
+__version__ = "0.1.0"

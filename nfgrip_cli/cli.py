@@ -1,0 +1,277 @@
+"""The ``nfgrip`` command line: thin wrappers that load specs, call the core and render results.
+
+Errors the user can act on (:class:`NfgripError`) are printed to stderr and exit with code 2;
+anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from . import __version__
+from .build import network_from_spec
+from .errors import InputError, NfgripError, SpecError
+from .resources import resolve
+from .specs import KINDS, Loaded, load_spec
+from .specs.rulebase import RulebaseSpec
+
+app = typer.Typer(
+    name="nfgrip",
+    help="Neurofuzzy grip control: validate, evaluate, simulate, train and export rule bases.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+table_app = typer.Typer(help="Rule tables in the chapter's layout.", no_args_is_help=True)
+export_app = typer.Typer(help="Export rule bases to other fuzzy tools.", no_args_is_help=True)
+app.add_typer(table_app, name="table")
+app.add_typer(export_app, name="export")
+
+out = Console(highlight=False, soft_wrap=True)
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def guarded(fn: F) -> F:
+    """The one error funnel: NfgripError -> message on stderr, exit code 2, nothing written."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except NfgripError as e:
+            typer.echo(f"error: {e}" if not isinstance(e, SpecError) else str(e), err=True)
+            raise typer.Exit(2) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def emit_json(obj: Any) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n")
+
+
+def load_rulebase(name: str) -> Loaded:
+    return load_spec(resolve(name, "rulebases"), expect="rulebase")
+
+
+def version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"nfgrip {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=version_callback, is_eager=True, help="Print the version.")
+    ] = False,
+) -> None:
+    pass
+
+
+# ----------------------------------------------------------------------------- validate
+@app.command()
+@guarded
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="YAML files of any kind nfgrip knows.")],
+    strict: Annotated[bool, typer.Option(help="Treat coverage warnings as errors.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON.")] = False,
+) -> None:
+    """Check files and print a summary of each: inputs, sets, antecedents, possible and listed rules."""
+    from .report.summary import describe
+
+    results: list[dict[str, Any]] = []
+    failed = 0
+    for f in files:
+        try:
+            loaded = load_spec(f, strict=strict)
+        except SpecError as e:
+            failed += 1
+            results.append({"file": str(f), "ok": False, "errors": [p.render(str(f)) for p in e.problems]})
+            typer.echo(str(e), err=True)
+            continue
+        results.append(describe(loaded))
+    if as_json:
+        emit_json(results)
+    else:
+        for r in results:
+            if r["ok"]:
+                _print_summary(r)
+        out.print(f"{len(files) - failed} of {len(files)} file(s) valid")
+    if failed:
+        raise typer.Exit(2)
+
+
+def _print_summary(r: dict[str, Any]) -> None:
+    out.print(f"[bold]{r['file']}[/bold]: {r['kind']} ok")
+    skip = {"file", "kind", "ok", "warnings"}
+    for k, v in r.items():
+        if k in skip:
+            continue
+        if isinstance(v, dict):
+            inner = "; ".join(
+                f"{kk}: {_short(vv)}" for kk, vv in v.items()
+            )
+            out.print(f"  {k}: {inner}")
+        else:
+            out.print(f"  {k}: {_short(v)}")
+    for w in r["warnings"]:
+        out.print(f"  [yellow]warning[/yellow]: {w}")
+
+
+def _short(v: Any) -> str:
+    if isinstance(v, dict):
+        return ", ".join(f"{k}={_short(x)}" for k, x in v.items())
+    if isinstance(v, list):
+        return "[" + ", ".join(_short(x) for x in v) + "]"
+    return str(v)
+
+
+# ----------------------------------------------------------------------------- eval
+def _parse_assignments(values: list[str], names: tuple[str, ...]) -> dict[str, float]:
+    got: dict[str, float] = {}
+    for item in values:
+        if "=" not in item:
+            raise InputError(f"--input {item!r}: write NAME=VALUE, e.g. --input {names[0]}=12.5")
+        k, _, v = item.partition("=")
+        k = k.strip()
+        if k not in names:
+            raise InputError(f"--input {item!r}: unknown input {k!r} (inputs: {', '.join(names)})")
+        if k in got:
+            raise InputError(f"--input {k} given twice")
+        try:
+            got[k] = float(v)
+        except ValueError:
+            raise InputError(f"--input {item!r}: {v!r} is not a number") from None
+        if got[k] != got[k]:
+            raise InputError(f"--input {item!r}: NaN is not a value")
+    missing = [n for n in names if n not in got]
+    if missing:
+        raise InputError(f"missing --input for {', '.join(missing)}")
+    return got
+
+
+@app.command("eval")
+@guarded
+def eval_cmd(
+    rulebase: Annotated[str, typer.Argument(help="Rule-base file, or the name of a shipped one.")],
+    inputs: Annotated[
+        list[str] | None, typer.Option("--input", "-i", help="NAME=VALUE in the input's unit; once per input.")
+    ] = None,
+    csv_in: Annotated[Path | None, typer.Option("--csv", help="Batch: CSV with one column per input.")] = None,
+    out_path: Annotated[Path | None, typer.Option("--out", help="Where to write the batch result CSV.")] = None,
+    top: Annotated[int, typer.Option(help="Show at most this many fired rules.")] = 10,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+) -> None:
+    """Evaluate a rule base at one point (with the rules that fired) or on a CSV batch."""
+    from .report import console
+    from .tabular import fmt_float, read_csv, to_csv
+
+    loaded = load_rulebase(rulebase)
+    net = network_from_spec(loaded.spec)
+    if csv_in is not None:
+        if inputs:
+            raise InputError("give either --input or --csv, not both")
+        units = {p.name: p.unit for p in net.inputs}
+        table = read_csv(csv_in, required=net.input_names, units=units)
+        if net.output_name in table.names:
+            raise InputError(f"{csv_in}: already has a column {net.output_name!r}")
+        X = np.stack([table.floats(n) for n in net.input_names], axis=1)
+        y = net.forward(X)
+        header = table.header + [f"{net.output_name} [{net.output_unit}]" if net.output_unit else net.output_name]
+        text = to_csv(header, [row + [fmt_float(v)] for row, v in zip(table.rows, y, strict=True)])
+        if out_path is None:
+            sys.stdout.write(text)
+        else:
+            from .report.io import atomic_write_text
+
+            atomic_write_text(out_path, text, protect=(csv_in, loaded.path))
+            typer.echo(f"wrote {len(y)} row(s) to {out_path}", err=True)
+        return
+    if out_path is not None:
+        raise InputError("--out is for --csv batches")
+    values = _parse_assignments(inputs or [], net.input_names)
+    result = console.explain_point(net, values)
+    if as_json:
+        emit_json(result)
+    else:
+        console.print_explanation(out, result, top)
+
+
+# ----------------------------------------------------------------------------- table export
+@table_app.command("export")
+@guarded
+def table_export(
+    files: Annotated[list[str], typer.Argument(help="Rule bases; several of one structure give one tuple per cell.")],
+    rows: Annotated[str | None, typer.Option(help="Input on the rows (default: the first).")] = None,
+    columns: Annotated[str | None, typer.Option(help="Input on the columns (default: the second).")] = None,
+    digits: Annotated[int, typer.Option(min=0, max=6, help="Decimals of the confidences.")] = 2,
+    out_path: Annotated[Path | None, typer.Option("--out", help="Write the Markdown here.")] = None,
+) -> None:
+    """Print rule tables as Markdown in the chapter's layout (Tables 5.1-5.6)."""
+    from .report.markdown import rule_table
+
+    loaded = [load_rulebase(f) for f in files]
+    specs: list[RulebaseSpec] = [lo.spec for lo in loaded]
+    text = rule_table(specs, [str(lo.path) for lo in loaded], rows=rows, columns=columns, digits=digits)
+    if out_path is None:
+        sys.stdout.write(text)
+    else:
+        from .report.io import atomic_write_text
+
+        atomic_write_text(out_path, text, protect=tuple(lo.path for lo in loaded))
+        typer.echo(f"wrote {out_path}", err=True)
+
+
+# ----------------------------------------------------------------------------- export fll
+@export_app.command("fll")
+@guarded
+def export_fll(
+    rulebase: Annotated[str, typer.Argument(help="Rule-base file, or the name of a shipped one.")],
+    out_path: Annotated[Path | None, typer.Option("--out", help="Write the FLL here.")] = None,
+) -> None:
+    """The rule base in the FuzzyLite Language (runs unchanged in fuzzylite C++, Java, Python)."""
+    from .report.fll import to_fll
+
+    loaded = load_rulebase(rulebase)
+    text = to_fll(network_from_spec(loaded.spec), name=loaded.spec.name, description=loaded.spec.source)
+    if out_path is None:
+        sys.stdout.write(text)
+    else:
+        from .report.io import atomic_write_text
+
+        atomic_write_text(out_path, text, protect=(loaded.path,))
+        typer.echo(f"wrote {out_path}", err=True)
+
+
+# ----------------------------------------------------------------------------- schema
+@app.command()
+@guarded
+def schema(kind: Annotated[str | None, typer.Argument(help="File kind; omit to list the kinds.")] = None) -> None:
+    """Print the JSON Schema of a file kind, for editors."""
+    if kind is None:
+        t = Table("kind", "what it declares")
+        for k in sorted(KINDS):
+            t.add_row(k, KINDS[k].summary)
+        out.print(t)
+        return
+    if kind not in KINDS:
+        raise InputError(f"unknown kind {kind!r} (one of: {', '.join(sorted(KINDS))})")
+    emit_json(KINDS[kind].model.model_json_schema(by_alias=True))
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,178 @@
+"""Sensors of the gripper: range, resolution and injected faults, batched over ``B``.
+
+===== ============ ========= ============= ====================================================
+name  unit         range     resolution    true value read
+===== ============ ========= ============= ====================================================
+slip  mm/s         0 .. 80   0.5           ``|u|`` of the object rel. fingers (0 without contact)
+force mN           0 .. 2500 2             finger normal force
+accel m/s^2        -20 .. 20 0.01          end-effector vertical acceleration (positive up)
+===== ============ ========= ============= ====================================================
+
+A reading is made in this order: the true value, then every active fault in list order (each acts on the
+value left by the previous one), then clip to the range, then quantise to the resolution (round to the
+nearest multiple, halves away from -inf: ``floor(x / res + 0.5) * res``). Readings are returned in a
+dict keyed ``"slip"``, ``"force"``, ``"acceleration"``: the keys a controller reads.
+
+Faults (:class:`Fault`), active when ``start_s <= t < end_s``:
+
+======= ===================================================================================
+kind    reading (before clip/quantise)
+======= ===================================================================================
+gain    ``value * x``
+offset  ``x + value``
+stuck   ``value``; if ``value`` is NaN, the previous reading (so it holds the last reading made
+        before the fault started)
+dead    ``0``
+noise   ``x + N(0, value)``, independently per element, drawn from the ``Generator`` passed in
+======= ===================================================================================
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InputError
+from .gripper import FloatArray
+
+SENSOR_NAMES: tuple[str, ...] = ("slip", "force", "acceleration")
+FAULT_KINDS: tuple[str, ...] = ("gain", "offset", "stuck", "dead", "noise")
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Range (lo, hi) and resolution of each sensor; resolution 0 means no quantisation."""
+
+    slip_range_mm_s: tuple[float, float] = (0.0, 80.0)
+    slip_resolution_mm_s: float = 0.5
+    force_range_mn: tuple[float, float] = (0.0, 2500.0)
+    force_resolution_mn: float = 2.0
+    accel_range_m_s2: tuple[float, float] = (-20.0, 20.0)
+    accel_resolution_m_s2: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in SENSOR_NAMES:
+            lo, hi, res = self.spec(name)
+            if not lo < hi:
+                raise InputError(f"sensors: {name} range must have lo < hi, got ({lo}, {hi})")
+            if not res >= 0:
+                raise InputError(f"sensors: {name} resolution must be >= 0, got {res}")
+
+    def spec(self, sensor: str) -> tuple[float, float, float]:
+        """``(lo, hi, resolution)`` of one sensor (``"slip"``, ``"force"`` or ``"acceleration"``)."""
+        if sensor == "slip":
+            return (*self.slip_range_mm_s, self.slip_resolution_mm_s)
+        if sensor == "force":
+            return (*self.force_range_mn, self.force_resolution_mn)
+        if sensor == "acceleration":
+            return (*self.accel_range_m_s2, self.accel_resolution_m_s2)
+        raise InputError(f"unknown sensor {sensor!r}; expected one of {', '.join(SENSOR_NAMES)}")
+
+
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A sensor fault, active for ``start_s <= t < end_s`` (s); ``value`` meaning depends on ``kind``.
+
+    gain: multiplier (dimensionless); offset, stuck: in the sensor's unit; noise: standard deviation in
+    the sensor's unit; dead: ignored.
+    """
+
+    sensor: str
+    kind: str
+    value: float = math.nan
+    start_s: float = 0.0
+    end_s: float = math.inf
+
+    def __post_init__(self) -> None:
+        if self.sensor not in SENSOR_NAMES:
+            raise InputError(f"fault: unknown sensor {self.sensor!r}; expected one of {', '.join(SENSOR_NAMES)}")
+        if self.kind not in FAULT_KINDS:
+            raise InputError(f"fault: unknown kind {self.kind!r}; expected one of {', '.join(FAULT_KINDS)}")
+        if not self.end_s >= self.start_s:
+            raise InputError(f"fault: end_s ({self.end_s}) must be >= start_s ({self.start_s})")
+        if self.kind in ("gain", "offset", "noise") and not math.isfinite(self.value):
+            raise InputError(f"fault: a {self.kind} fault needs a finite value, got {self.value}")
+        if self.kind == "noise" and self.value < 0:
+            raise InputError(f"fault: noise standard deviation must be >= 0, got {self.value}")
+
+    def active(self, t: float) -> bool:
+        return self.start_s <= t < self.end_s
+
+
+def quantise(x: ArrayLike, resolution: float) -> FloatArray:
+    """Round to the nearest multiple of ``resolution`` (halves round up); ``resolution <= 0``: unchanged.
+
+    For resolutions like 0.01 the result is computed as ``k / 100`` so it is the float nearest the
+    decimal (``0.07``, not ``7 * 0.01 = 0.07000000000000001``).
+    """
+    a = np.asarray(x, dtype=float)
+    if resolution <= 0:
+        return a
+    k = np.floor(a / resolution + 0.5)
+    inv = 1.0 / resolution
+    if resolution < 1 and abs(inv - round(inv)) < 1e-9:
+        return np.asarray(k / round(inv))
+    return np.asarray(k * resolution)
+
+
+def read(
+    sensor: str,
+    params: SensorParams,
+    faults: Sequence[Fault],
+    true_value: ArrayLike,
+    t: float,
+    rng: np.random.Generator,
+    last_reading: ArrayLike | None = None,
+) -> FloatArray:
+    """One sensor's reading (batched): faults, then clip to range, then quantise."""
+    lo, hi, res = params.spec(sensor)
+    x = np.array(true_value, dtype=float, copy=True)
+    for f in faults:
+        if f.sensor != sensor or not f.active(t):
+            continue
+        if f.kind == "gain":
+            x = f.value * x
+        elif f.kind == "offset":
+            x = x + f.value
+        elif f.kind == "stuck":
+            if math.isnan(f.value):
+                prev = np.zeros_like(x) if last_reading is None else np.asarray(last_reading, dtype=float)
+                x = np.broadcast_to(prev, x.shape).astype(float)
+            else:
+                x = np.full_like(x, f.value)
+        elif f.kind == "dead":
+            x = np.zeros_like(x)
+        else:  # noise
+            x = x + rng.normal(0.0, f.value, size=x.shape)
+    return quantise(np.minimum(np.maximum(x, lo), hi), res)
+
+
+def measure(
+    params: SensorParams,
+    faults: Sequence[Fault],
+    true_slip_mm_s: ArrayLike,
+    true_force_mn: ArrayLike,
+    accel: ArrayLike,
+    t: float,
+    rng: np.random.Generator,
+    last_readings: Mapping[str, ArrayLike] | None = None,
+) -> dict[str, FloatArray]:
+    """Readings of all three sensors at time ``t`` (s): ``{"slip": mm/s, "force": mN, "acceleration": m/s^2}``.
+
+    ``last_readings`` (the previous call's result) feeds ``stuck`` faults with a NaN value; missing
+    entries count as 0. Noise is drawn from ``rng`` only for active noise faults, in list order.
+    """
+    last = last_readings or {}
+    true = {"slip": true_slip_mm_s, "force": true_force_mn, "acceleration": accel}
+    shape = np.broadcast_shapes(*(np.shape(v) for v in true.values()))
+    out: dict[str, FloatArray] = {}
+    for name in SENSOR_NAMES:
+        value = np.broadcast_to(np.asarray(true[name], dtype=float), shape)
+        out[name] = read(name, params, faults, value, t, rng, last.get(name))
+    return out

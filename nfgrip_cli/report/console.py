@@ -1,0 +1,56 @@
+"""Console rendering of results (rich)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from ..fuzzy import FuzzyNetwork
+
+
+def explain_point(net: FuzzyNetwork, values: dict[str, float]) -> dict[str, Any]:
+    """The output at one point and the rules that fired, strongest first (plain data)."""
+    X = net.as_matrix({k: np.array([v]) for k, v in values.items()})
+    y, F, den = net.forward_with_firing(X)
+    f = F[0]
+    wa = net.weights * net.areas[None, :]
+    labels = net.cell_labels()
+    fired = []
+    total = float(den[0])
+    for c in np.argsort(-f, kind="stable"):
+        if f[c] <= 0.0:
+            break
+        cons = {net.output_names[k]: float(net.weights[c, k]) for k in np.nonzero(net.mask[c])[0]}
+        fired.append(
+            {
+                "if": dict(zip(net.input_names, labels[c], strict=True)),
+                "firing": float(f[c]),
+                "then": cons,
+                "share": float(f[c] * wa[c].sum() / total) if total > 0 else 0.0,
+                "covered": bool(net.mask[c].any()),
+            }
+        )
+    return {
+        "inputs": values,
+        "output": {"name": net.output_name, "unit": net.output_unit, "value": float(y[0])},
+        "no_rule_fired": bool(total <= 0.0),
+        "fired": fired,
+    }
+
+
+def print_explanation(console: Console, result: dict[str, Any], top: int) -> None:
+    o = result["output"]
+    console.print(f"[bold]{o['name']} = {o['value']:.6g} {o['unit']}[/bold]")
+    if result["no_rule_fired"]:
+        console.print("[yellow]no rule fired: the output is the fallback value[/yellow]")
+    t = Table("rule (if)", "firing", "share", "then (confidences)")
+    for r in result["fired"][:top]:
+        ante = ", ".join(f"{k} is {v}" for k, v in r["if"].items())
+        then = " ".join(f"{k} ({v:g})" for k, v in r["then"].items()) or "[yellow]no rule for this cell[/yellow]"
+        t.add_row(ante, f"{r['firing']:.4f}", f"{r['share']:.3f}", then)
+    console.print(t)
+    if len(result["fired"]) > top:
+        console.print(f"... and {len(result['fired']) - top} more (use --top)")

@@ -1,0 +1,42 @@
+"""Per-kind summaries for ``nfgrip validate`` (plain data; the CLI renders it)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from ..specs import Loaded
+from ..specs.rulebase import RulebaseSpec
+
+Describer = Callable[[Any], dict[str, Any]]
+DESCRIBERS: dict[str, Describer] = {}
+
+
+def describer(kind: str) -> Callable[[Describer], Describer]:
+    def deco(fn: Describer) -> Describer:
+        DESCRIBERS[kind] = fn
+        return fn
+
+    return deco
+
+
+@describer("rulebase")
+def _rulebase(spec: RulebaseSpec) -> dict[str, Any]:
+    return {
+        "name": spec.name,
+        "inputs": {i.name: {"unit": i.unit, "range": list(i.range), "sets": i.set_names()} for i in spec.inputs},
+        "output": {"name": spec.output.name, "unit": spec.output.unit, "sets": list(spec.output.sets)},
+        "antecedents": spec.n_antecedents(),
+        "possible_rules": spec.n_possible_rules(),
+        "listed_rules": len(spec.rules),
+        "listed_consequents": spec.n_listed_weights(),
+    }
+
+
+def describe(loaded: Loaded) -> dict[str, Any]:
+    fn = DESCRIBERS.get(loaded.kind)
+    base: dict[str, Any] = {"file": str(loaded.path), "kind": loaded.kind, "ok": True}
+    if fn is not None:
+        base.update(fn(loaded.spec))
+    base["warnings"] = loaded.render_warnings()
+    return base

@@ -1,0 +1,173 @@
+"""``kind: rulebase`` — fuzzy sets, the output, and rules with confidences.
+
+Structure is checked by pydantic; the cross-field checks (set names, duplicates, sums, coverage)
+live in :func:`check_rulebase` so that every problem is reported at once.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any, Literal
+
+from pydantic import Field
+
+from ..errors import Problem
+from .common import Strict
+
+SUM_TOLERANCE = 1e-6
+
+
+class TriangleSet(Strict):
+    """An explicit triangle, in the input's physical unit."""
+
+    name: str = Field(min_length=1, description="set name, e.g. VS")
+    points: tuple[float, float, float] = Field(
+        description="[left foot, peak, right foot] in the input's unit, left <= peak <= right"
+    )
+
+
+class InputVar(Strict):
+    name: str = Field(min_length=1, description="input name, e.g. slip")
+    unit: str = Field(default="", description="physical unit, e.g. mm/s")
+    range: tuple[float, float] = Field(description="[lo, hi] physical range; values are clipped to it")
+    sets: list[str | TriangleSet] = Field(
+        min_length=1,
+        description="names (evenly spaced triangles, a partition of unity) or explicit triangles",
+    )
+    shoulders: bool = Field(
+        default=True, description="first set is 1 below its peak, last set is 1 above its peak"
+    )
+
+    def set_names(self) -> list[str]:
+        return [s if isinstance(s, str) else s.name for s in self.sets]
+
+
+class OutputSet(Strict):
+    centre: float = Field(description="centre in the output's unit")
+    width: float | None = Field(default=None, gt=0, description="half-base width; the set's area")
+
+
+class OutputVar(Strict):
+    name: str = Field(min_length=1)
+    unit: str = ""
+    sets: dict[str, float | OutputSet] = Field(min_length=1, description="set name -> centre (or {centre, width})")
+    range: tuple[float, float] | None = Field(default=None, description="optional [lo, hi]; the output is clipped")
+
+
+class Rule(Strict):
+    if_: dict[str, str] = Field(alias="if", description="input name -> set name (one per input)")
+    then: dict[str, float] = Field(min_length=1, description="consequent set -> confidence in [0, 1]")
+
+
+class RulebaseSpec(Strict):
+    kind: Literal["rulebase"]
+    name: str = Field(min_length=1)
+    source: str = ""
+    description: str = ""
+    inputs: list[InputVar] = Field(min_length=1)
+    output: OutputVar
+    rules: list[Rule] = Field(default_factory=list)
+    provenance: dict[str, Any] | None = Field(default=None, description="written by `nfgrip train`")
+
+    def n_antecedents(self) -> int:
+        return math.prod(len(i.sets) for i in self.inputs)
+
+    def n_possible_rules(self) -> int:
+        return self.n_antecedents() * len(self.output.sets)
+
+    def n_listed_weights(self) -> int:
+        return sum(len(r.then) for r in self.rules)
+
+
+def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    """Cross-field checks; returns (errors, warnings)."""
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    names = [i.name for i in spec.inputs]
+    seen_inputs: set[str] = set()
+    for k, inp in enumerate(spec.inputs):
+        loc = f"inputs[{k}]"
+        if inp.name in seen_inputs:
+            errors.append(Problem(f"{loc}.name", f"duplicate input name {inp.name!r}"))
+        seen_inputs.add(inp.name)
+        lo, hi = inp.range
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
+            errors.append(Problem(f"{loc}.range", f"range [{lo}, {hi}] must be finite with lo < hi"))
+        set_names = inp.set_names()
+        for dup in sorted({n for n in set_names if set_names.count(n) > 1}):
+            errors.append(Problem(f"{loc}.sets", f"duplicate set name {dup!r}"))
+        kinds = {isinstance(s, str) for s in inp.sets}
+        if len(kinds) > 1:
+            errors.append(Problem(f"{loc}.sets", "mix of plain names and explicit triangles; use one form"))
+        for j, s in enumerate(inp.sets):
+            if isinstance(s, TriangleSet):
+                a, b, c = s.points
+                if not all(math.isfinite(v) for v in s.points) or not (a <= b <= c) or a == c:
+                    errors.append(
+                        Problem(f"{loc}.sets[{j}].points", f"triangle {list(s.points)} needs left <= peak <= right")
+                    )
+                elif lo < hi and (b < lo or b > hi):
+                    errors.append(
+                        Problem(f"{loc}.sets[{j}].points", f"peak {b} lies outside the range [{lo}, {hi}]")
+                    )
+    out = spec.output
+    widths = [v.width if isinstance(v, OutputSet) else None for v in out.sets.values()]
+    if any(w is None for w in widths) and any(w is not None for w in widths):
+        errors.append(Problem("output.sets", "give a width for every output set or for none"))
+    for sname, v in out.sets.items():
+        centre = v.centre if isinstance(v, OutputSet) else v
+        if not math.isfinite(centre):
+            errors.append(Problem(f"output.sets.{sname}", "centre must be finite"))
+    if out.range is not None and not out.range[0] < out.range[1]:
+        errors.append(Problem("output.range", f"range {list(out.range)} must have lo < hi"))
+
+    set_index = {i.name: set(i.set_names()) for i in spec.inputs}
+    seen: dict[tuple[str, ...], int] = {}
+    for r, rule in enumerate(spec.rules):
+        loc = f"rules[{r}]"
+        ok = True
+        for key, val in rule.if_.items():
+            if key not in set_index:
+                errors.append(Problem(f"{loc}.if.{key}", f"unknown input {key!r} (inputs: {', '.join(names)})"))
+                ok = False
+            elif val not in set_index[key]:
+                errors.append(
+                    Problem(
+                        f"{loc}.if.{key}",
+                        f"unknown set {val!r} for input {key!r} (sets: {', '.join(spec.inputs[names.index(key)].set_names())})",
+                    )
+                )
+                ok = False
+        missing = [n for n in names if n not in rule.if_]
+        if missing:
+            errors.append(Problem(f"{loc}.if", f"no set given for input(s) {', '.join(missing)}"))
+            ok = False
+        if ok:
+            cell = tuple(rule.if_[n] for n in names)
+            if cell in seen:
+                errors.append(
+                    Problem(f"{loc}.if", f"duplicate antecedent {dict(zip(names, cell, strict=True))} (also rules[{seen[cell]}])")
+                )
+            else:
+                seen[cell] = r
+        total = 0.0
+        for cname, conf in rule.then.items():
+            if cname not in out.sets:
+                errors.append(
+                    Problem(f"{loc}.then.{cname}", f"unknown output set {cname!r} (sets: {', '.join(out.sets)})")
+                )
+            if not (0.0 <= conf <= 1.0):
+                errors.append(Problem(f"{loc}.then.{cname}", f"confidence {conf} is outside [0, 1]"))
+            total += conf
+        if rule.then and abs(total - 1.0) > SUM_TOLERANCE and all(0 <= c <= 1 for c in rule.then.values()):
+            warnings.append(Problem(f"{loc}.then", f"confidences sum to {total:g}, not 1"))
+    if not errors:
+        all_cells = itertools.product(*(i.set_names() for i in spec.inputs))
+        uncovered = [c for c in all_cells if c not in seen]
+        if uncovered:
+            shown = "; ".join(", ".join(f"{n}={v}" for n, v in zip(names, c, strict=True)) for c in uncovered[:12])
+            more = f" and {len(uncovered) - 12} more" if len(uncovered) > 12 else ""
+            msg = f"{len(uncovered)} antecedent cell(s) have no rule: {shown}{more}"
+            (errors if strict else warnings).append(Problem("rules", msg))
+    return errors, warnings

@@ -1,0 +1,120 @@
+"""CSV tables in and out: every problem names the file, the line and the column.
+
+A header cell is a column name, optionally followed by its unit in brackets: ``slip``,
+``slip [mm/s]`` or ``slip (mm/s)``.  When a unit is given it must match the expected one.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import DataError
+
+_HEADER = re.compile(r"^\s*([^\[\](]+?)\s*(?:[\[(]\s*([^\])]*?)\s*[\])])?\s*$")
+
+
+@dataclass
+class CsvTable:
+    path: Path
+    header: list[str]  # raw header cells
+    names: list[str]  # column names without units
+    units: list[str | None]
+    rows: list[list[str]]  # raw cells, for pass-through
+    line_numbers: list[int]  # 1-based file line of each row
+
+    def column(self, name: str) -> int:
+        return self.names.index(name)
+
+    def floats(self, name: str, lo: float | None = None, hi: float | None = None) -> np.ndarray:
+        j = self.column(name)
+        out = np.empty(len(self.rows))
+        for i, row in enumerate(self.rows):
+            cell = row[j].strip()
+            try:
+                v = float(cell)
+            except ValueError:
+                raise DataError(
+                    f"{self.path}:{self.line_numbers[i]}: column {self.header[j]!r}: {cell!r} is not a number"
+                ) from None
+            if math.isnan(v) or math.isinf(v):
+                raise DataError(f"{self.path}:{self.line_numbers[i]}: column {self.header[j]!r}: {cell!r} is not finite")
+            if (lo is not None and v < lo) or (hi is not None and v > hi):
+                raise DataError(
+                    f"{self.path}:{self.line_numbers[i]}: column {self.header[j]!r}: {v:g} is outside "
+                    f"the range [{lo:g}, {hi:g}]"
+                )
+            out[i] = v
+        return out
+
+
+def read_csv(path: str | Path, required: Sequence[str] = (), units: Mapping[str, str] | None = None) -> CsvTable:
+    p = Path(path)
+    if not p.exists():
+        raise DataError(f"{p}: no such file")
+    if p.is_dir():
+        raise DataError(f"{p}: is a directory, not a CSV file")
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise DataError(f"{p}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    if not text.strip():
+        raise DataError(f"{p}: file is empty (expected a header line with columns {', '.join(required)})")
+    reader = csv.reader(io.StringIO(text))
+    try:
+        records = [(reader.line_num, row) for row in reader]
+    except csv.Error as e:
+        raise DataError(f"{p}:{reader.line_num}: malformed CSV: {e}") from None
+    # reader.line_num is the line where the record *ended*; fine for one-line records
+    records = [(n, r) for n, r in records if any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+    if not records:
+        raise DataError(f"{p}: no header line")
+    hline, header = records[0]
+    names: list[str] = []
+    hunits: list[str | None] = []
+    for j, cell in enumerate(header):
+        m = _HEADER.match(cell)
+        if not m:
+            raise DataError(f"{p}:{hline}: column {j + 1}: cannot read header cell {cell!r}")
+        names.append(m.group(1))
+        hunits.append(m.group(2))
+    for dup in sorted({n for n in names if names.count(n) > 1}):
+        raise DataError(f"{p}:{hline}: column {dup!r} appears more than once")
+    missing = [n for n in required if n not in names]
+    if missing:
+        raise DataError(f"{p}:{hline}: missing column(s) {', '.join(missing)} (found: {', '.join(names)})")
+    for n, u in (units or {}).items():
+        if n in names:
+            got = hunits[names.index(n)]
+            if got is not None and u and got != u:
+                raise DataError(f"{p}:{hline}: column {n!r} is in {got!r}, expected {u!r}")
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    for n, r in records[1:]:
+        if len(r) != len(header):
+            raise DataError(f"{p}:{n}: {len(r)} cells, but the header has {len(header)} columns")
+        rows.append(r)
+        lines.append(n)
+    if not rows:
+        raise DataError(f"{p}: header only, no data rows")
+    return CsvTable(p, header, names, hunits, rows, lines)
+
+
+def to_csv(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def fmt_float(x: float) -> str:
+    """Shortest round-trip representation: byte-identical output for identical numbers."""
+    return repr(float(x))
