@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
-from .specs.rulebase import OutputSet, RulebaseSpec, TriangleSet
+from .plant.disturbances import Pulse, accel_blocks
+from .plant.gripper import GripperParams, ObjectParams
+from .plant.sensors import Fault, SensorParams
+from .sim.rollout import SimSetup
+from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
+from .specs.scenario import ScenarioSpec
 
 
-def partition_from_spec(inp) -> Partition:  # type: ignore[no-untyped-def]
+def partition_from_spec(inp: InputVar) -> Partition:
     lo, hi = inp.range
     names = tuple(inp.set_names())
     if all(isinstance(s, str) for s in inp.sets):
@@ -38,3 +45,57 @@ def network_from_spec(spec: RulebaseSpec) -> FuzzyNetwork:
             mask[cell, col[cname]] = True
     rng = None if spec.output.range is None else (float(spec.output.range[0]), float(spec.output.range[1]))
     return FuzzyNetwork(parts, spec.output.name, out_names, centres, areas, weights, mask, rng, spec.output.unit)
+
+
+def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
+    """A scenario file -> the simulator's numeric setup (units carried over one to one)."""
+    g, o, s, d = spec.gripper, spec.object, spec.sensors, spec.disturbances
+    gripper = GripperParams(
+        kv_mm_s_per_volt=g.kv_mm_s_per_volt,
+        tau_s=g.tau_s,
+        voltage_limit_v=g.voltage_limit_v,
+        gap_mm=g.opening_mm - o.width_mm,
+        max_squeeze_mm=g.max_squeeze_mm,
+        stiffness_n_per_mm=g.stiffness_n_per_mm,
+        finger_length_mm=g.finger_length_mm,
+        slip_threshold_mm_s=g.slip_threshold_mm_s,
+        crush_warning_fraction=g.crush_warning_fraction,
+    )
+    obj = ObjectParams(mass_kg=o.mass_kg, mu_static=o.mu_static, mu_kinetic=o.mu_kinetic, crush_force_n=o.crush_force_n)
+    sensors = SensorParams(
+        slip_range_mm_s=s.slip.range,
+        slip_resolution_mm_s=s.slip.resolution,
+        force_range_mn=s.force.range,
+        force_resolution_mn=s.force.resolution,
+        accel_range_m_s2=s.acceleration.range,
+        accel_resolution_m_s2=s.acceleration.resolution,
+    )
+    faults = tuple(
+        Fault(
+            f.sensor,
+            f.kind,
+            math.nan if f.value is None else f.value,
+            f.start_s,
+            math.inf if f.end_s is None else f.end_s,
+        )
+        for f in spec.faults
+    )
+    pulses = tuple(Pulse(p.start_s, p.width_s, p.force_n) for p in d.pulses)
+    acc = d.acceleration
+    points = (
+        list(acc.points)
+        if acc.points
+        else accel_blocks([(b.start_s, b.end_s, b.value_m_s2) for b in acc.blocks], acc.ramp_s)
+    )
+    return SimSetup(
+        duration_s=spec.duration_s,
+        control_period_s=spec.control_period_s,
+        dt_s=spec.physics_step_s,
+        gripper=gripper,
+        obj=obj,
+        sensors=sensors,
+        faults=faults,
+        pulses=pulses,
+        accel_points=tuple(points),
+        liftoff_s=spec.liftoff_s,
+    )

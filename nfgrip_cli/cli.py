@@ -253,6 +253,69 @@ def export_fll(
         typer.echo(f"wrote {out_path}", err=True)
 
 
+# ----------------------------------------------------------------------------- simulate
+DEFAULT_RULEBASE = "table-5.1-supervised"
+DEFAULT_SCENARIO = "standard"
+
+
+def _check_out_dir(path: Path | None, option: str) -> None:
+    if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
+        raise InputError(f"{option} {path}: folder {path.parent} does not exist")
+
+
+@app.command()
+@guarded
+def simulate(
+    rulebase: Annotated[
+        list[str] | None,
+        typer.Option("--rulebase", "-r", help=f"Controller rule base (repeat to compare). Default: {DEFAULT_RULEBASE}."),
+    ] = None,
+    scenario: Annotated[
+        list[str] | None, typer.Option("--scenario", "-s", help=f"Scenario file or shipped name (repeat). Default: {DEFAULT_SCENARIO}.")
+    ] = None,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of every random draw (sensor noise).")] = 0,
+    seeds: Annotated[int, typer.Option(min=1, help="Run this many seeded rollouts as one batch; report mean and spread.")] = 1,
+    trace: Annotated[Path | None, typer.Option(help="Write the time series as CSV (units in the header).")] = None,
+    plot: Annotated[Path | None, typer.Option(help="Draw the four panels (slip, voltage, force, acceleration) as PNG.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
+) -> None:
+    """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
+    from .build import setup_from_scenario
+    from .report.io import atomic_write_bytes, atomic_write_text
+    from .report.simulation import SimResult, print_results, result_dict, trace_csv
+    from .seeding import streams
+    from .sim.controllers import network_controller
+    from .sim.metrics import compute_metrics
+    from .sim.rollout import rollout
+
+    _check_out_dir(trace, "--trace")
+    _check_out_dir(plot, "--plot")
+    rbs = [load_rulebase(r) for r in (rulebase or [DEFAULT_RULEBASE])]
+    scs = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in (scenario or [DEFAULT_SCENARIO])]
+    controllers = [(lo.spec.name, network_controller(network_from_spec(lo.spec), str(lo.path))) for lo in rbs]
+    inputs = tuple(lo.path for lo in rbs + scs)
+    results: list[SimResult] = []
+    for sc in scs:
+        setup = setup_from_scenario(sc.spec)
+        for name, ctrl in controllers:
+            rng = streams(seed, sc.spec.seed)["sensor_noise"]
+            tr = rollout(setup, ctrl, batch=seeds, rng=rng)
+            results.append(SimResult(name, sc.spec.name, seed, tr, compute_metrics(tr, setup)))
+    png = None
+    if plot is not None:
+        from .report.plots import plot_results
+
+        png = plot_results(plot, results)
+    if trace is not None:
+        atomic_write_text(trace, trace_csv(results), protect=inputs)
+    if png is not None and plot is not None:
+        atomic_write_bytes(plot, png, protect=inputs)
+    if as_json:
+        emit_json([result_dict(r) for r in results])
+    else:
+        print_results(out, results)
+
+
 # ----------------------------------------------------------------------------- schema
 @app.command()
 @guarded

@@ -10,6 +10,10 @@ from ..errors import InputError
 
 
 def atomic_write_text(path: str | Path, text: str, protect: tuple[Path, ...] = (), force: bool = False) -> Path:
+    return atomic_write_bytes(path, text.encode("utf-8"), protect, force)
+
+
+def atomic_write_bytes(path: str | Path, data: bytes, protect: tuple[Path, ...] = (), force: bool = False) -> Path:
     """Write ``text`` to ``path`` through a temporary file in the same folder and an atomic rename.
 
     ``protect`` lists input files that must never be overwritten unless ``force`` is given.
@@ -24,8 +28,8 @@ def atomic_write_text(path: str | Path, text: str, protect: tuple[Path, ...] = (
         raise InputError(f"{p}: folder {parent} does not exist")
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
         os.replace(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -7,6 +7,7 @@ from typing import Any
 
 from ..specs import Loaded
 from ..specs.rulebase import RulebaseSpec
+from ..specs.scenario import ScenarioSpec
 
 Describer = Callable[[Any], dict[str, Any]]
 DESCRIBERS: dict[str, Describer] = {}
@@ -40,3 +41,21 @@ def describe(loaded: Loaded) -> dict[str, Any]:
         base.update(fn(loaded.spec))
     base["warnings"] = loaded.render_warnings()
     return base
+
+
+@describer("scenario")
+def _scenario(spec: ScenarioSpec) -> dict[str, Any]:
+    d = spec.disturbances
+    return {
+        "name": spec.name,
+        "duration_s": spec.duration_s,
+        "object": f"{spec.object.mass_kg} kg, mu_s {spec.object.mu_static}, crush {spec.object.crush_force_n} N",
+        "pulses": [f"{p.force_n:+g} N at {p.start_s:g} s for {p.width_s * 1000:g} ms" for p in d.pulses],
+        "acceleration": (
+            f"{len(d.acceleration.blocks)} block(s)" if d.acceleration.blocks else f"{len(d.acceleration.points)} point(s)"
+        ),
+        "faults": [
+            f"{f.sensor} {f.kind}" + (f" {f.value:g}" if f.value is not None else "") + f" from {f.start_s:g} s"
+            for f in spec.faults
+        ],
+    }

@@ -2,7 +2,9 @@
 
 from .loader import KINDS, Loaded, load_spec, register
 from .rulebase import RulebaseSpec, check_rulebase
+from .scenario import ScenarioSpec, check_scenario
 
 register("rulebase", RulebaseSpec, check_rulebase, "fuzzy sets, output sets and rules with confidences")
+register("scenario", ScenarioSpec, check_scenario, "one closed-loop trial: object, gripper, sensors, disturbances, faults")
 
-__all__ = ["KINDS", "Loaded", "RulebaseSpec", "load_spec", "register"]
+__all__ = ["KINDS", "Loaded", "RulebaseSpec", "ScenarioSpec", "load_spec", "register"]

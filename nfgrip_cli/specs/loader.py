@@ -160,6 +160,10 @@ def parse_yaml(path: Path, text: str) -> tuple[Any, dict[PathKey, int]]:
         mark = e.problem_mark or e.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         what = " ".join(str(x) for x in (e.context, e.problem) if x)
+        cm = e.context_mark
+        if e.context and cm is not None and mark is not None and cm.line != mark.line:
+            # e.g. an unclosed quote or bracket: the parser notices at the end, the mistake is where it began
+            what = f"{e.context} (started at line {cm.line + 1}, column {cm.column + 1}) {e.problem or ''}".strip()
         raise SpecError(name, [Problem("", f"YAML syntax error: {where}{what}")]) from None
     except yaml.YAMLError as e:
         raise SpecError(name, [Problem("", f"YAML syntax error: {e}")]) from None

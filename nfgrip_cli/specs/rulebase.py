@@ -122,7 +122,9 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
     if out.range is not None and not out.range[0] < out.range[1]:
         errors.append(Problem("output.range", f"range {list(out.range)} must have lo < hi"))
 
-    set_index = {i.name: set(i.set_names()) for i in spec.inputs}
+    set_index: dict[str, set[str]] = {}
+    for inp in spec.inputs:  # first of duplicate names wins, as in the messages (names.index)
+        set_index.setdefault(inp.name, set(inp.set_names()))
     seen: dict[tuple[str, ...], int] = {}
     for r, rule in enumerate(spec.rules):
         loc = f"rules[{r}]"

@@ -1,0 +1,162 @@
+"""``kind: scenario`` — one closed-loop trial: object, gripper, sensors, disturbances, faults, duration.
+
+Every field has a default (the chapter's figures where it gives them, documented choices elsewhere),
+so a scenario file states only what differs.  Units are in the field names.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import Field
+
+from ..errors import Problem
+from .common import Strict
+
+
+class ObjectSpec(Strict):
+    mass_kg: float = Field(default=0.1, gt=0, description="object mass, kg (chapter: 0.1 kg simulated)")
+    mu_static: float = Field(default=0.6, gt=0, description="static friction coefficient finger/object")
+    mu_kinetic: float = Field(default=0.55, gt=0, description="kinetic friction coefficient (<= mu_static)")
+    crush_force_n: float = Field(default=4.0, gt=0, description="true finger force that crushes the object, N")
+    width_mm: float = Field(default=70.0, gt=0, description="object width between the fingers, mm")
+
+
+class GripperSpec(Strict):
+    opening_mm: float = Field(default=75.0, gt=0, description="finger opening at the start, mm (gap = opening - width)")
+    kv_mm_s_per_volt: float = Field(default=4.0, gt=0, description="closing speed per volt, mm/s/V")
+    tau_s: float = Field(default=0.030, gt=0, description="motor time constant, s")
+    voltage_limit_v: float = Field(default=5.0, gt=0, description="motor voltage limit, V (chapter: -5..5 V)")
+    max_squeeze_mm: float = Field(default=20.0, gt=0, description="travel past first contact to the end stop, mm")
+    stiffness_n_per_mm: float = Field(default=0.5, gt=0, description="contact stiffness, N/mm")
+    finger_length_mm: float = Field(default=30.0, gt=0, description="slide past this and the object is dropped, mm")
+    slip_threshold_mm_s: float = Field(default=1.0, ge=0, description="grip state 'slipping' above this, mm/s")
+    crush_warning_fraction: float = Field(
+        default=0.9, gt=0, le=1, description="grip state 'crushing' above this fraction of the crush force"
+    )
+
+
+class SensorRange(Strict):
+    range: tuple[float, float]
+    resolution: float = Field(gt=0)
+
+
+class SensorsSpec(Strict):
+    slip: SensorRange = SensorRange(range=(0.0, 80.0), resolution=0.5)
+    force: SensorRange = SensorRange(range=(0.0, 2500.0), resolution=2.0)
+    acceleration: SensorRange = SensorRange(range=(-20.0, 20.0), resolution=0.01)
+
+
+class PulseSpec(Strict):
+    start_s: float = Field(ge=0, description="pulse start, s")
+    width_s: float = Field(default=0.002, gt=0, description="pulse width, s (default 2 ms: slip scales with impulse)")
+    force_n: float = Field(description="external force on the object, N (positive = downward, out of the grip)")
+
+
+class BlockSpec(Strict):
+    start_s: float = Field(ge=0)
+    end_s: float
+    value_m_s2: float = Field(description="end-effector vertical acceleration, m/s^2 (positive = up)")
+
+
+class AccelerationSpec(Strict):
+    points: list[tuple[float, float]] = Field(
+        default_factory=list, description="piecewise-linear [t s, a m/s^2] points; 0 outside"
+    )
+    blocks: list[BlockSpec] = Field(default_factory=list, description="constant blocks with linear ramps")
+    ramp_s: float = Field(default=0.05, ge=0, description="ramp time of each block edge, s")
+
+
+class DisturbancesSpec(Strict):
+    pulses: list[PulseSpec] = Field(default_factory=list)
+    acceleration: AccelerationSpec = AccelerationSpec()
+
+
+class FaultSpec(Strict):
+    sensor: Literal["slip", "force", "acceleration"]
+    kind: Literal["gain", "offset", "stuck", "dead", "noise"]
+    value: float | None = Field(
+        default=None,
+        description="gain: factor; offset: added, sensor unit; stuck: the reading (omit: last reading); "
+        "noise: standard deviation, sensor unit; dead: not used",
+    )
+    start_s: float = Field(default=0.0, ge=0)
+    end_s: float | None = Field(default=None, description="omit for a permanent fault")
+
+
+class ScenarioSpec(Strict):
+    kind: Literal["scenario"]
+    name: str = Field(min_length=1)
+    description: str = ""
+    duration_s: float = Field(default=10.5, gt=0)
+    control_period_s: float = Field(default=0.017, gt=0, description="controller sampling period, s (chapter: 17 ms)")
+    physics_step_s: float = Field(default=0.001, gt=0, description="physics integration step, s")
+    liftoff_s: float = Field(default=1.0, ge=0, description="the object rests on a support until this time, s")
+    seed: int = Field(default=0, ge=0, description="seed of the scenario's noise (combined with --seed)")
+    object: ObjectSpec = ObjectSpec()
+    gripper: GripperSpec = GripperSpec()
+    sensors: SensorsSpec = SensorsSpec()
+    disturbances: DisturbancesSpec = DisturbancesSpec()
+    faults: list[FaultSpec] = Field(default_factory=list)
+
+
+def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    T = spec.duration_s
+    ratio = spec.control_period_s / spec.physics_step_s
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        errors.append(
+            Problem(
+                "control_period_s",
+                f"control period {spec.control_period_s} s is not a whole number of physics steps "
+                f"({spec.physics_step_s} s)",
+            )
+        )
+    if spec.object.mu_kinetic > spec.object.mu_static:
+        errors.append(Problem("object.mu_kinetic", "kinetic friction must not exceed static friction"))
+    if spec.gripper.opening_mm <= spec.object.width_mm:
+        errors.append(
+            Problem("gripper.opening_mm", f"opening {spec.gripper.opening_mm} mm must exceed the object width "
+                    f"{spec.object.width_mm} mm (the fingers start open)")
+        )
+    for name in ("slip", "force", "acceleration"):
+        r = getattr(spec.sensors, name).range
+        if not r[0] < r[1]:
+            errors.append(Problem(f"sensors.{name}.range", f"range {list(r)} must have lo < hi"))
+    if spec.liftoff_s >= T:
+        errors.append(Problem("liftoff_s", f"lift-off at {spec.liftoff_s} s is not before the end ({T} s)"))
+    for i, p in enumerate(spec.disturbances.pulses):
+        if p.start_s >= T:
+            warnings.append(Problem(f"disturbances.pulses[{i}].start_s", f"starts after the end ({T} s)"))
+    acc = spec.disturbances.acceleration
+    if acc.points and acc.blocks:
+        errors.append(Problem("disturbances.acceleration", "give points or blocks, not both"))
+    for i in range(1, len(acc.points)):
+        if acc.points[i][0] <= acc.points[i - 1][0]:
+            errors.append(Problem(f"disturbances.acceleration.points[{i}]", "times must increase"))
+    for i, pt in enumerate(acc.points):
+        if not all(math.isfinite(v) for v in pt):
+            errors.append(Problem(f"disturbances.acceleration.points[{i}]", "must be finite"))
+    for i, b in enumerate(acc.blocks):
+        if b.end_s - b.start_s < 2 * acc.ramp_s or b.end_s <= b.start_s:
+            errors.append(
+                Problem(f"disturbances.acceleration.blocks[{i}].end_s",
+                        f"a block must last longer than its two ramps ({2 * acc.ramp_s} s)")
+            )
+        if i and b.start_s < acc.blocks[i - 1].end_s:
+            errors.append(Problem(f"disturbances.acceleration.blocks[{i}].start_s", "overlaps the previous block"))
+    for i, f in enumerate(spec.faults):
+        loc = f"faults[{i}]"
+        if f.end_s is not None and f.end_s <= f.start_s:
+            errors.append(Problem(f"{loc}.end_s", "must be after start_s"))
+        if f.kind in ("gain", "offset", "noise") and f.value is None:
+            errors.append(Problem(f"{loc}.value", f"a {f.kind} fault needs a value"))
+        if f.kind == "noise" and f.value is not None and f.value < 0:
+            errors.append(Problem(f"{loc}.value", "noise standard deviation must be >= 0"))
+        if f.kind == "dead" and f.value is not None:
+            warnings.append(Problem(f"{loc}.value", "a dead sensor reads 0; the value is ignored"))
+        if f.start_s >= T:
+            warnings.append(Problem(f"{loc}.start_s", f"starts after the end ({T} s)"))
+    return errors, warnings
