@@ -99,3 +99,26 @@ def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
         accel_points=tuple(points),
         liftoff_s=spec.liftoff_s,
     )
+
+
+def rules_from_network(net: FuzzyNetwork, digits: int = 4) -> list[dict[str, dict[str, float | str]]]:
+    """The network's confidences as rule entries (``if``/``then``) for a rule-base file.
+
+    Confidences are rounded to ``digits`` decimals; consequents that round to 0 are left out, except
+    that a rule keeps at least its largest consequent.  Cells no consequent may use are left out.
+    """
+    rules: list[dict[str, dict[str, float | str]]] = []
+    for c, label in enumerate(net.cell_labels()):
+        allowed = np.nonzero(net.mask[c])[0]
+        if allowed.size == 0:
+            continue
+        then: dict[str, float | str] = {}
+        for k in allowed:
+            v = round(float(net.weights[c, k]), digits)
+            if v > 0.0:
+                then[net.output_names[k]] = v
+        if not then:
+            k = int(allowed[np.argmax(net.weights[c, allowed])])
+            then[net.output_names[k]] = round(float(net.weights[c, k]), digits)
+        rules.append({"if": dict(zip(net.input_names, label, strict=True)), "then": then})
+    return rules

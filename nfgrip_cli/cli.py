@@ -222,7 +222,7 @@ def table_export(
 
     loaded = [load_rulebase(f) for f in files]
     specs: list[RulebaseSpec] = [lo.spec for lo in loaded]
-    text = rule_table(specs, [str(lo.path) for lo in loaded], rows=rows, columns=columns, digits=digits)
+    text = rule_table(specs, list(files), rows=rows, columns=columns, digits=digits)
     if out_path is None:
         sys.stdout.write(text)
     else:

@@ -3,8 +3,10 @@
 from .loader import KINDS, Loaded, load_spec, register
 from .rulebase import RulebaseSpec, check_rulebase
 from .scenario import ScenarioSpec, check_scenario
+from .training import TrainingSpec, check_training
 
 register("rulebase", RulebaseSpec, check_rulebase, "fuzzy sets, output sets and rules with confidences")
+register("training", TrainingSpec, check_training, "supervised training: data, start rule base, hyperparameters")
 register("scenario", ScenarioSpec, check_scenario, "one closed-loop trial: object, gripper, sensors, disturbances, faults")
 
-__all__ = ["KINDS", "Loaded", "RulebaseSpec", "ScenarioSpec", "load_spec", "register"]
+__all__ = ["KINDS", "Loaded", "RulebaseSpec", "ScenarioSpec", "TrainingSpec", "load_spec", "register"]

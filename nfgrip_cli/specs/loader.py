@@ -164,7 +164,8 @@ def parse_yaml(path: Path, text: str) -> tuple[Any, dict[PathKey, int]]:
         if e.context and cm is not None and mark is not None and cm.line != mark.line:
             # e.g. an unclosed quote or bracket: the parser notices at the end, the mistake is where it began
             what = f"{e.context} (started at line {cm.line + 1}, column {cm.column + 1}) {e.problem or ''}".strip()
-        raise SpecError(name, [Problem("", f"YAML syntax error: {where}{what}")]) from None
+        line = mark.line + 1 if mark else None
+        raise SpecError(name, [Problem("", f"YAML syntax error: {where}{what}", line)]) from None
     except yaml.YAMLError as e:
         raise SpecError(name, [Problem("", f"YAML syntax error: {e}")]) from None
     if node is None or data is None:

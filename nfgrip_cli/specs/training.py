@@ -1,0 +1,60 @@
+"""``kind: training`` — what to learn from, where to start, and the learner's hyperparameters.
+
+Paths inside the file are relative to the file.  Command-line flags override the file's values.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from ..errors import Problem
+from .common import Strict
+
+
+class SupervisedSpec(Strict):
+    eta: float = Field(default=0.5, gt=0, description="learning rate (chapter: 0.5)")
+    momentum: float = Field(default=0.5, ge=0, lt=1, description="momentum constant m (chapter: 0.5)")
+    target_mse: float = Field(default=0.2, gt=0, description="stop at this mean squared error, V^2 (chapter: 0.2)")
+    max_epochs: int = Field(default=5000, ge=1, description="give up (not converged) after this many epochs")
+    mode: Literal["batch", "online"] = Field(default="batch", description="full-batch or per-sample updates")
+    init: Literal["uniform", "random"] = Field(
+        default="uniform", description="initial confidences when learning from scratch"
+    )
+
+
+class RecordSpec(Strict):
+    scenarios: list[str] = Field(
+        default_factory=lambda: ["can-50g", "can-125g", "can-210g"],
+        description="scenario files or shipped names the operator grips in turn",
+    )
+    trials: int = Field(default=15, ge=1, description="successful trials to keep (chapter: 15)")
+    max_attempts: int = Field(default=200, ge=1, description="give up after this many trials")
+
+
+class TrainingSpec(Strict):
+    kind: Literal["training"]
+    name: str = Field(min_length=1)
+    description: str = ""
+    method: Literal["supervised"] = "supervised"
+    init: str = Field(
+        default="table-5.1-supervised",
+        description="rule base giving the structure (inputs, sets, output) and, unless from_scratch, the start",
+    )
+    from_scratch: bool = Field(
+        default=True, description="every antecedent may use every output set; confidences start uniform"
+    )
+    data: str | None = Field(default=None, description="demonstration CSV; omit to record with the operator model")
+    record: RecordSpec = RecordSpec()
+    supervised: SupervisedSpec = SupervisedSpec()
+    seed: int = Field(default=0, ge=0)
+
+
+def check_training(spec: TrainingSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    errors: list[Problem] = []
+    if spec.record.max_attempts < spec.record.trials:
+        errors.append(Problem("record.max_attempts", "must be at least the number of trials to keep"))
+    if not spec.record.scenarios:
+        errors.append(Problem("record.scenarios", "needs at least one scenario"))
+    return errors, []
