@@ -97,12 +97,22 @@ Inputs of :func:`step`: ``voltage`` (V, clipped to ``[-V_lim, V_lim]`` = [-5, 5]
 
 Defaults: Kv 4 mm/s/V, tau 30 ms, gap 5 mm, max squeeze 20 mm, k_c 0.5 N/mm, finger length 30 mm;
 object 0.1 kg, mu_s 0.6, mu_k 0.5, crush force 4 N. A 0.1 kg object at rest needs
-``F >= m g / (2 mu_s) = 0.8175 N`` (817.5 mN) to be held.
+``F >= m g / (2 mu_s) = 0.8175 N`` (817.5 mN) to be held. Note that the force sensor saturates at
+2500 mN, below the crush warning (3.6 N) and the crush force (4 N): a controller cannot see crushing
+coming through the force reading alone.
+
+API
+---
+``step(params, obj, state, voltage, accel, f_ext_avg, t, dt, liftoff_s=...)`` is the pure one-step
+function. ``advance(prepare(params, obj, dt), state, ...)`` is the same step with the constants
+precomputed (what the simulator loops over; there is one copy of the physics). States returned by
+``step`` may share arrays with their input; never modify a state's arrays in place.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -191,9 +201,13 @@ class ObjectParams:
         _check(np.asarray(self.crush_force_n) > 0, "object: crush_force_n must be > 0")
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class PlantState:
-    """State of ``B`` gripper/object pairs; every field has shape ``(B,)`` (see the module table)."""
+    """State of ``B`` gripper/object pairs; every field has shape ``(B,)`` (see the module table).
+
+    Treat it as immutable: :func:`step` never modifies its input and returns a new state (the class is
+    not frozen only because a frozen ``__init__`` is several times slower, and it is built every 1 ms).
+    """
 
     x_mm: FloatArray
     v_mm_s: FloatArray
@@ -237,13 +251,67 @@ def contact_force_n(params: GripperParams, x_mm: ArrayLike) -> FloatArray:
     return np.asarray(params.stiffness_n_per_mm * np.maximum(np.asarray(x_mm) - params.gap_mm, 0.0))
 
 
+@dataclass(frozen=True, eq=False)
+class StepCoeffs:
+    """Constants of :func:`advance` derived once from the parameters and ``dt`` (see :func:`prepare`).
+
+    Scalars are stored as 0-d arrays: numpy combines those with ``(B,)`` arrays markedly faster than Python
+    floats, which matters at one physics step per millisecond.
+    """
+
+    dt_s: FloatArray
+    voltage_limit_v: FloatArray
+    neg_voltage_limit_v: FloatArray
+    kv: FloatArray
+    decay: FloatArray  # exp(-dt / tau)
+    lag_s: FloatArray  # tau (1 - exp(-dt / tau))
+    x_max_mm: FloatArray
+    gap_mm: FloatArray
+    stiffness: FloatArray
+    finger_length_m: FloatArray
+    mass_kg: Param  # a Python float when scalar (the load is computed in Python floats then)
+    mass_arr: FloatArray
+    two_mu_s: FloatArray
+    two_mu_k: FloatArray
+    crush_force_n: FloatArray
+
+
+def _a(x: ArrayLike) -> FloatArray:
+    return np.asarray(x, dtype=float)
+
+
+def prepare(params: GripperParams, obj: ObjectParams, dt: float) -> StepCoeffs:
+    """Precompute the per-step constants for physics step ``dt`` (s)."""
+    if not dt > 0:
+        raise InputError(f"physics step dt must be > 0, got {dt}")
+    decay = np.exp(-dt / _a(params.tau_s))
+    mass = _a(obj.mass_kg)
+    return StepCoeffs(
+        dt_s=_a(dt),
+        voltage_limit_v=_a(params.voltage_limit_v),
+        neg_voltage_limit_v=_a(-params.voltage_limit_v),
+        kv=_a(params.kv_mm_s_per_volt),
+        decay=_a(decay),
+        lag_s=_a(params.tau_s * (1.0 - decay)),
+        x_max_mm=_a(params.x_max_mm),
+        gap_mm=_a(params.gap_mm),
+        stiffness=_a(params.stiffness_n_per_mm),
+        finger_length_m=_a(params.finger_length_mm) / 1000.0,
+        mass_kg=float(mass) if mass.ndim == 0 else mass,
+        mass_arr=mass,
+        two_mu_s=_a(2.0 * _a(obj.mu_static)),
+        two_mu_k=_a(2.0 * _a(obj.mu_kinetic)),
+        crush_force_n=_a(obj.crush_force_n),
+    )
+
+
 def step(
     params: GripperParams,
     obj: ObjectParams,
     state: PlantState,
     voltage: ArrayLike,
-    accel: ArrayLike,
-    f_ext_avg: ArrayLike,
+    accel: Param,
+    f_ext_avg: Param,
     t: float,
     dt: float,
     *,
@@ -252,66 +320,94 @@ def step(
     """Advance ``B`` plants by one physics step ``[t, t + dt)`` with constant inputs; pure.
 
     ``voltage`` (V), ``accel`` (end-effector vertical acceleration, m/s^2, positive up) and ``f_ext_avg``
-    (average external force on the object over the step, N, positive down) are floats or ``(B,)`` arrays.
+    (average external force on the object over the step, N, positive down) are floats or ``(B,)`` arrays;
+    ``t`` is the start of the step (s). Same as ``advance(prepare(params, obj, dt), ...)``.
     """
+    return advance(prepare(params, obj, dt), state, voltage, accel, f_ext_avg, t, liftoff_s=liftoff_s)
+
+
+_ZERO = np.asarray(0.0)
+_THOUSAND = np.asarray(1000.0)
+_count_nonzero = np.count_nonzero
+
+
+def _n(mask: BoolArray) -> int:
+    return int(_count_nonzero(mask))
+
+
+def advance(
+    c: StepCoeffs,
+    state: PlantState,
+    voltage: ArrayLike,
+    accel: Param,
+    f_ext_avg: Param,
+    t: float,
+    *,
+    liftoff_s: float = 1.0,
+) -> PlantState:
+    """The physics step (the only copy): :func:`step` with the constants precomputed by :func:`prepare`."""
     # --- motor + worm drive: exact integration of the first-order lag
-    lim = params.voltage_limit_v
-    volts = np.minimum(np.maximum(voltage, -lim), lim)
-    v_ss = params.kv_mm_s_per_volt * volts
-    e = np.exp(-dt / np.asarray(params.tau_s))
+    v_ss = c.kv * np.minimum(np.maximum(voltage, c.neg_voltage_limit_v), c.voltage_limit_v)
     dv0 = state.v_mm_s - v_ss
-    v = v_ss + dv0 * e
-    x = state.x_mm + v_ss * dt + dv0 * (params.tau_s * (1.0 - e))
-    x_max = params.x_max_mm
-    beyond = (x > x_max) | (x < 0.0)
-    if beyond.any():
-        x = np.minimum(np.maximum(x, 0.0), x_max)
-        v = np.where(beyond, 0.0, v)
+    v = v_ss + dv0 * c.decay
+    x = state.x_mm + (v_ss * c.dt_s + dv0 * c.lag_s)
+    beyond = (x > c.x_max_mm) | (x < _ZERO)
+    if _n(beyond):
+        x = np.minimum(np.maximum(x, _ZERO), c.x_max_mm)
+        v = np.where(beyond, _ZERO, v)
 
     # --- contact force (zero once the object is gone)
     gone = state.dropped
-    force = params.stiffness_n_per_mm * np.maximum(x - params.gap_mm, 0.0)
-    if gone.any():
-        force = np.where(gone, 0.0, force)
+    any_gone = _n(gone) > 0
+    force = c.stiffness * np.maximum(x - c.gap_mm, _ZERO)
+    if any_gone:
+        force = np.where(gone, _ZERO, force)
 
     # --- stick/slip of the object
-    u0 = state.u_m_s
+    u = u0 = state.u_m_s
     s = state.s_m
     path = state.slip_path_mm
     supported = t < liftoff_s
+    moved = False
     if not supported:
-        m = obj.mass_kg
-        load = m * (GRAVITY_M_S2 + np.asarray(accel)) + f_ext_avg
-        cap_s = 2.0 * obj.mu_static * force
-        abs_load = np.abs(load)
-        holds = abs_load <= cap_s
-        frozen = gone | ((u0 == 0.0) & holds)
-        if not frozen.all():
-            u, ds, dpath = _slip(u0, load, holds, 2.0 * obj.mu_kinetic * force, m, dt)
-            u = np.where(frozen, 0.0, u)
-            s = s + np.where(frozen, 0.0, ds)
-            path = path + np.where(frozen, 0.0, dpath) * 1000.0
-        else:
-            u = u0
-    else:
-        u = u0
+        load = _a(c.mass_kg * (GRAVITY_M_S2 + accel) + f_ext_avg)  # Python floats when all are scalar
+        holds = np.abs(load) <= c.two_mu_s * force
+        frozen = (u0 == _ZERO) & holds
+        if any_gone:
+            frozen = frozen | gone
+        n_frozen = _n(frozen)
+        if n_frozen < frozen.size:
+            moved = True
+            u, ds, dpath = _slip(u0, load, holds, c.two_mu_k * force, c.mass_arr, c.dt_s)
+            if n_frozen:
+                u = np.where(frozen, _ZERO, u)
+                ds = np.where(frozen, _ZERO, ds)
+                dpath = np.where(frozen, _ZERO, dpath)
+            s = s + ds
+            path = path + dpath * _THOUSAND
 
-    # --- outcomes (latched)
-    t_end = t + dt
-    dropped = gone | (np.abs(s) * 1000.0 > params.finger_length_mm)
-    if not supported:
-        dropped = dropped | (force <= 0.0)
-    crushed = state.crushed | (force > obj.crush_force_n)
+    # --- outcomes (latched); nothing can drop while supported (s does not change then)
+    dropped = gone
     dropped_at = state.dropped_at_s
+    if not supported:
+        hit = force <= _ZERO
+        if moved:
+            hit = hit | (np.abs(s) > c.finger_length_m)
+        if _n(hit):
+            dropped = gone | hit
+            new_drop = dropped ^ gone
+            if _n(new_drop):
+                dropped_at = np.where(new_drop, t + float(c.dt_s), dropped_at)
+                force = np.where(dropped, _ZERO, force)
+                u = np.where(dropped, _ZERO, u)
+    crushed = state.crushed
     crushed_at = state.crushed_at_s
-    new_drop = dropped & ~gone
-    if new_drop.any():
-        dropped_at = np.where(new_drop, t_end, dropped_at)
-        force = np.where(dropped, 0.0, force)
-        u = np.where(dropped, 0.0, u)
-    new_crush = crushed & ~state.crushed
-    if new_crush.any():
-        crushed_at = np.where(new_crush, t_end, crushed_at)
+    squeeze = force > c.crush_force_n
+    if _n(squeeze):
+        crushed = crushed | squeeze
+        new_crush = crushed ^ state.crushed
+        if _n(new_crush):
+            crushed_at = np.where(new_crush, t + float(c.dt_s), crushed_at)
 
     return PlantState(
         x_mm=x,
@@ -328,7 +424,7 @@ def step(
 
 
 def _slip(
-    u0: FloatArray, load: FloatArray, holds: BoolArray, kin: FloatArray, m: Param, dt: float
+    u0: FloatArray, load: FloatArray, holds: BoolArray, kin: FloatArray, m: FloatArray, dt: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Kinetic-friction step for elements that are not frozen: returns (u, ds in m, |ds| path in m)."""
     sign_load = np.sign(load)

@@ -73,8 +73,6 @@ class SensorParams:
         raise InputError(f"unknown sensor {sensor!r}; expected one of {', '.join(SENSOR_NAMES)}")
 
 
-
-
 @dataclass(frozen=True)
 class Fault:
     """A sensor fault, active for ``start_s <= t < end_s`` (s); ``value`` meaning depends on ``kind``.
@@ -91,7 +89,8 @@ class Fault:
 
     def __post_init__(self) -> None:
         if self.sensor not in SENSOR_NAMES:
-            raise InputError(f"fault: unknown sensor {self.sensor!r}; expected one of {', '.join(SENSOR_NAMES)}")
+            known = ", ".join(SENSOR_NAMES)
+            raise InputError(f"fault: unknown sensor {self.sensor!r}; expected one of {known}")
         if self.kind not in FAULT_KINDS:
             raise InputError(f"fault: unknown kind {self.kind!r}; expected one of {', '.join(FAULT_KINDS)}")
         if not self.end_s >= self.start_s:
@@ -132,7 +131,7 @@ def read(
 ) -> FloatArray:
     """One sensor's reading (batched): faults, then clip to range, then quantise."""
     lo, hi, res = params.spec(sensor)
-    x = np.array(true_value, dtype=float, copy=True)
+    x = np.asarray(true_value, dtype=float)  # never modified in place
     for f in faults:
         if f.sensor != sensor or not f.active(t):
             continue
@@ -163,16 +162,16 @@ def measure(
     rng: np.random.Generator,
     last_readings: Mapping[str, ArrayLike] | None = None,
 ) -> dict[str, FloatArray]:
-    """Readings of all three sensors at time ``t`` (s): ``{"slip": mm/s, "force": mN, "acceleration": m/s^2}``.
+    """Readings of the three sensors at ``t`` (s): ``{"slip": mm/s, "force": mN, "acceleration": m/s^2}``.
 
     ``last_readings`` (the previous call's result) feeds ``stuck`` faults with a NaN value; missing
     entries count as 0. Noise is drawn from ``rng`` only for active noise faults, in list order.
     """
     last = last_readings or {}
-    true = {"slip": true_slip_mm_s, "force": true_force_mn, "acceleration": accel}
-    shape = np.broadcast_shapes(*(np.shape(v) for v in true.values()))
-    out: dict[str, FloatArray] = {}
-    for name in SENSOR_NAMES:
-        value = np.broadcast_to(np.asarray(true[name], dtype=float), shape)
-        out[name] = read(name, params, faults, value, t, rng, last.get(name))
-    return out
+    true = [np.asarray(v, dtype=float) for v in (true_slip_mm_s, true_force_mn, accel)]
+    if not true[0].shape == true[1].shape == true[2].shape:
+        true = list(np.broadcast_arrays(*true))
+    return {
+        name: read(name, params, faults, value, t, rng, last.get(name))
+        for name, value in zip(SENSOR_NAMES, true, strict=True)
+    }

@@ -1,0 +1,109 @@
+"""Per-element figures of merit of a :class:`~nfgrip_cli.sim.rollout.Trace` (every field ``(B,)``).
+
+* ``outcome``: ``"held"``, ``"dropped"``, ``"crushed"`` or ``"crushed_and_dropped"``.
+* ``slip_total_mm``: total slip distance ``sum |ds|`` over the trial, exact (accumulated at the physics step).
+* ``phase_slip_mm``: slip distance per phase: ``"pulse_1"``, ``"pulse_2"``, ... for each pulse window
+  ``[start, start + pulse_window_s)`` and ``"acceleration"`` for ``[first accel point t, last]``.
+  The accumulated slip is known at the control samples, so a phase boundary is rounded *down* to the
+  sample at or before it (the boundary at or after the end of the trial counts the whole trial). A window
+  therefore starts up to one control period early, which never misses the onset of a pulse.
+* ``peak_force_mn``/``mean_force_mn``: true grip force over the samples at or after lift-off where the
+  fingers are in contact (F > 0); NaN when there are none.
+* ``time_<state>_s``: samples in each grip state times the control period (the trial's periods tile
+  ``[0, T * control_period)``).
+* ``control_effort_vs``: ``sum |V| * control_period`` (exact for the zero-order hold), V s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..plant.gripper import CRUSHING, NOT_TOUCHING, OK, SLIPPING, BoolArray, FloatArray
+from .rollout import SimSetup, Trace
+
+
+@dataclass(frozen=True, eq=False)
+class Metrics:
+    outcome: NDArray[np.str_]
+    held: BoolArray
+    dropped: BoolArray
+    dropped_at_s: FloatArray
+    crushed: BoolArray
+    crushed_at_s: FloatArray
+    slip_total_mm: FloatArray
+    phase_slip_mm: dict[str, FloatArray]
+    phase_windows_s: dict[str, tuple[float, float]]
+    peak_force_mn: FloatArray
+    mean_force_mn: FloatArray
+    time_not_touching_s: FloatArray
+    time_slipping_s: FloatArray
+    time_crushing_s: FloatArray
+    time_ok_s: FloatArray
+    control_effort_vs: FloatArray
+
+
+def _cumulative_at(trace: Trace, tau: float) -> FloatArray:
+    """Accumulated slip (mm) at the last control sample at or before ``tau`` (whole trial if past the end)."""
+    if tau >= trace.end_s:
+        return trace.slip_total_mm
+    i = int(np.searchsorted(trace.t_s, tau, side="right")) - 1
+    if i < 0:
+        return np.zeros(trace.batch)
+    return np.asarray(trace.slip_path_mm[:, i])
+
+
+def phase_slip(trace: Trace, start_s: float, end_s: float) -> FloatArray:
+    """Slip distance (mm) accumulated in ``[start_s, end_s)``, boundaries rounded down to samples."""
+    return np.asarray(_cumulative_at(trace, end_s) - _cumulative_at(trace, start_s))
+
+
+def compute_metrics(trace: Trace, setup: SimSetup, pulse_window_s: float = 0.5) -> Metrics:
+    """Figures of merit of ``trace``, a trial of ``setup`` (see the module docstring)."""
+    period = setup.control_period_s
+    windows: dict[str, tuple[float, float]] = {}
+    for i, p in enumerate(setup.pulses, start=1):
+        windows[f"pulse_{i}"] = (p.start_s, p.start_s + pulse_window_s)
+    if setup.accel_points:
+        windows["acceleration"] = (setup.accel_points[0][0], setup.accel_points[-1][0])
+    phase = {name: phase_slip(trace, a, b) for name, (a, b) in windows.items()}
+
+    force = trace.force_true_mn
+    in_contact = (force > 0.0) & (trace.t_s >= setup.liftoff_s)[None, :]
+    n = in_contact.sum(axis=1)
+    peak = np.where(in_contact, force, -np.inf).max(axis=1)
+    mean = np.where(in_contact, force, 0.0).sum(axis=1) / np.maximum(n, 1)
+    peak = np.where(n > 0, peak, np.nan)
+    mean = np.where(n > 0, mean, np.nan)
+
+    gs = trace.grip_state
+
+    def time_in(code: int) -> FloatArray:
+        return np.asarray((gs == code).sum(axis=1) * period, dtype=float)
+
+    dropped, crushed = trace.dropped, trace.crushed
+    outcome = np.where(
+        dropped & crushed,
+        "crushed_and_dropped",
+        np.where(dropped, "dropped", np.where(crushed, "crushed", "held")),
+    )
+    return Metrics(
+        outcome=outcome,
+        held=~dropped & ~crushed,
+        dropped=dropped,
+        dropped_at_s=trace.dropped_at_s,
+        crushed=crushed,
+        crushed_at_s=trace.crushed_at_s,
+        slip_total_mm=trace.slip_total_mm,
+        phase_slip_mm=phase,
+        phase_windows_s=windows,
+        peak_force_mn=peak,
+        mean_force_mn=mean,
+        time_not_touching_s=time_in(NOT_TOUCHING),
+        time_slipping_s=time_in(SLIPPING),
+        time_crushing_s=time_in(CRUSHING),
+        time_ok_s=time_in(OK),
+        control_effort_vs=np.abs(trace.voltage_v).sum(axis=1) * period,
+    )
