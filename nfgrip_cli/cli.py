@@ -35,7 +35,9 @@ app = typer.Typer(
 table_app = typer.Typer(help="Rule tables in the chapter's layout.", no_args_is_help=True)
 export_app = typer.Typer(help="Export rule bases to other fuzzy tools.", no_args_is_help=True)
 app.add_typer(table_app, name="table")
+data_app = typer.Typer(help="Demonstration data for supervised learning.", no_args_is_help=True)
 app.add_typer(export_app, name="export")
+app.add_typer(data_app, name="data")
 
 out = Console(highlight=False, soft_wrap=True)
 F = TypeVar("F", bound=Callable[..., Any])
@@ -314,6 +316,187 @@ def simulate(
         emit_json([result_dict(r) for r in results])
     else:
         print_results(out, results)
+
+
+# ----------------------------------------------------------------------------- data record / train
+DEFAULT_DEMO_SCENARIOS = ("can-50g", "can-125g", "can-210g")
+
+
+def _demo_setups(scenarios: list[str], masses: list[float]) -> tuple[list[Any], list[Path]]:
+    import dataclasses
+
+    from .build import setup_from_scenario
+
+    loaded = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in scenarios]
+    setups = []
+    for lo in loaded:
+        base = setup_from_scenario(lo.spec)
+        if not masses:
+            setups.append(base)
+        for m in masses:
+            if not m > 0:
+                raise InputError(f"--mass {m}: a mass must be > 0 kg")
+            setups.append(dataclasses.replace(base, obj=dataclasses.replace(base.obj, mass_kg=m)))
+    return setups, [lo.path for lo in loaded]
+
+
+def _record(scenarios: list[str], masses: list[float], trials: int, max_attempts: int, seed: int) -> Any:
+    from .learn.teacher import OperatorParams, record_demonstrations
+    from .seeding import streams
+
+    setups, _ = _demo_setups(scenarios, masses)
+    rng = streams(seed)["operator"]
+    return record_demonstrations(setups, trials, OperatorParams(), rng, max_attempts)
+
+
+@data_app.command("record")
+@guarded
+def data_record(
+    out_path: Annotated[Path, typer.Option("--out", help="Demonstration CSV to write.")],
+    scenario: Annotated[
+        list[str] | None, typer.Option("--scenario", "-s", help="Scenarios the operator grips in turn (repeat).")
+    ] = None,
+    mass: Annotated[list[float] | None, typer.Option(help="Object mass, kg, applied to each scenario (repeat).")] = None,
+    trials: Annotated[int, typer.Option(min=1, help="Successful trials to keep (chapter: 15).")] = 15,
+    max_attempts: Annotated[int, typer.Option(min=1, help="Give up after this many trials.")] = 200,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the operator, disturbances and noise.")] = 0,
+    force: Annotated[bool, typer.Option(help="Overwrite an existing output file.")] = False,
+) -> None:
+    """Record demonstrations: a simulated operator grips with the chapter's keys; keeps held trials only."""
+    from .datasets import demonstrations_csv
+    from .report.io import atomic_write_text
+
+    _check_out_dir(out_path, "--out")
+    if out_path.exists() and not force:
+        raise InputError(f"{out_path}: exists; use --force to overwrite")
+    scen = scenario or list(DEFAULT_DEMO_SCENARIOS)
+    demos = _record(scen, mass or [], trials, max_attempts, seed)
+    comment = f"nfgrip {__version__} data record --seed {seed}; scenarios: {', '.join(scen)}" + (
+        f"; masses (kg): {', '.join(map(str, mass))}" if mass else ""
+    )
+    atomic_write_text(out_path, demonstrations_csv(demos, comment), force=True)
+    d = demos.discarded
+    typer.echo(
+        f"kept {demos.n_kept} of {demos.attempts} trials (discarded: dropped {d['dropped']}, crushed "
+        f"{d['crushed']}, not held OK {d['not_ok']}); wrote {demos.n_rows} rows to {out_path}",
+        err=True,
+    )
+
+
+@app.command()
+@guarded
+def train(
+    out_path: Annotated[Path, typer.Option("--out", help="Learned rule base (kind: rulebase) to write.")],
+    method: Annotated[str, typer.Option(help="Learning method.")] = "supervised",
+    config: Annotated[Path | None, typer.Option(help="A `kind: training` file; flags override it.")] = None,
+    data: Annotated[Path | None, typer.Option(help="Demonstration CSV (default: record with the operator model).")] = None,
+    init: Annotated[str | None, typer.Option(help="Rule base giving the structure (and the start with --no-from-scratch).")] = None,
+    from_scratch: Annotated[bool | None, typer.Option("--from-scratch/--no-from-scratch", help="Every cell may use every output set, confidences uniform.")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="Seed of every random draw.")] = None,
+    eta: Annotated[float | None, typer.Option(help="Learning rate (chapter: 0.5).")] = None,
+    momentum: Annotated[float | None, typer.Option(help="Momentum (chapter: 0.5).")] = None,
+    target_mse: Annotated[float | None, typer.Option(help="Stop at this mean squared error, V^2 (chapter: 0.2).")] = None,
+    max_epochs: Annotated[int | None, typer.Option(min=1, help="Epoch limit (then: not converged).")] = None,
+    mode: Annotated[str | None, typer.Option(help="batch or online.")] = None,
+    history: Annotated[Path | None, typer.Option(help="Write the error curve (epoch, MSE) as CSV.")] = None,
+    force: Annotated[bool, typer.Option(help="Allow overwriting an existing output (never the inputs unless given).")] = False,
+) -> None:
+    """Learn rule confidences from demonstrations (delta rule with momentum) and write a rule base."""
+    import hashlib
+    import time
+
+    from rich.progress import BarColumn, Progress, TextColumn
+
+    from .build import rules_from_network
+    from .datasets import demonstrations_csv, read_dataset
+    from .learn.confidences import from_scratch as scratch
+    from .learn.supervised import SupervisedParams, train_supervised
+    from .report.io import atomic_write_text
+    from .report.rulebase_file import rulebase_text
+    from .seeding import streams
+    from .specs.training import TrainingSpec
+    from .tabular import fmt_float, to_csv
+
+    if method != "supervised":
+        raise InputError(f"--method {method!r}: this version trains 'supervised' (reinforcement and hybrid are planned)")
+    base_dir = Path(".")
+    if config is not None:
+        tspec: TrainingSpec = load_spec(config, expect="training").spec
+        base_dir = config.parent
+    else:
+        tspec = TrainingSpec(kind="training", name="cli")
+    sp = tspec.supervised
+    upd = {k: v for k, v in {"eta": eta, "momentum": momentum, "target_mse": target_mse,
+                             "max_epochs": max_epochs, "mode": mode}.items() if v is not None}
+    try:
+        sp = sp.model_validate({**sp.model_dump(), **upd})
+    except Exception as e:  # pydantic ValidationError: a bad flag value
+        raise InputError(f"bad hyperparameter: {e}") from None
+    seed_v = tspec.seed if seed is None else seed
+    scratch_v = tspec.from_scratch if from_scratch is None else from_scratch
+    init_name = init or (str(base_dir / tspec.init) if (base_dir / tspec.init).exists() else tspec.init)
+    init_lo = load_rulebase(init_name)
+    data_path = data if data is not None else (base_dir / tspec.data if tspec.data else None)
+    protect = tuple(p for p in (init_lo.path, data_path, config) if p is not None)
+    for p, opt in ((out_path, "--out"), (history, "--history")):
+        _check_out_dir(p, opt)
+        if p is not None and p.exists() and not force:
+            raise InputError(f"{opt} {p}: exists; use --force to overwrite")
+        if p is not None and any(p.resolve() == q.resolve() for q in protect if q.exists()):
+            raise InputError(f"{opt} {p}: refusing to overwrite an input file")
+    net0 = network_from_spec(init_lo.spec)
+    rngs = streams(seed_v)
+    if data_path is not None:
+        ds = read_dataset(data_path, net0)
+        X, y, digest, data_desc = ds.X, ds.y, ds.sha256, str(data_path)
+    else:
+        rec = tspec.record
+        typer.echo(f"no --data: recording {rec.trials} demonstrations with the operator model (seed {seed_v})", err=True)
+        demos = _record(rec.scenarios, [], rec.trials, rec.max_attempts, seed_v)
+        X, y = demos.inputs(net0.input_names), demos.voltage_v
+        digest = hashlib.sha256(demonstrations_csv(demos).encode()).hexdigest()
+        data_desc = f"recorded: nfgrip data record --seed {seed_v} ({', '.join(rec.scenarios)}, {rec.trials} trials)"
+    net = scratch(net0, sp.init, rngs["exploration"]) if scratch_v else net0
+    params = SupervisedParams(eta=sp.eta, momentum=sp.momentum, target_mse=sp.target_mse,
+                              max_epochs=sp.max_epochs, mode=sp.mode)
+    t0 = time.perf_counter()
+    with Progress(TextColumn("epoch {task.completed:>5.0f}"), BarColumn(), TextColumn("MSE {task.fields[mse]:.4f} V²"),
+                  transient=True, console=Console(stderr=True)) as prog:
+        task = prog.add_task("train", total=sp.max_epochs, mse=float("nan"))
+
+        def cb(epoch: int, mse: float) -> None:
+            prog.update(task, completed=epoch, mse=mse)
+
+        res = train_supervised(net, X, y, params, rngs["shuffle"], cb)
+    wall = time.perf_counter() - t0
+    provenance = {
+        "method": "supervised",
+        "data": data_desc,
+        "data_sha256": digest,
+        "rows": int(len(y)),
+        "init": init_lo.spec.name,
+        "from_scratch": bool(scratch_v),
+        "seed": int(seed_v),
+        "hyperparameters": {"eta": sp.eta, "momentum": sp.momentum, "target_mse_v2": sp.target_mse,
+                            "max_epochs": sp.max_epochs, "mode": sp.mode, "init": sp.init},
+        "epochs": int(res.epochs),
+        "converged": bool(res.converged),
+        "final_mse_v2": float(res.final_mse),
+        "nfgrip_version": __version__,
+    }
+    name = out_path.stem
+    text = rulebase_text(init_lo.spec, name, f"nfgrip train --method supervised ({data_desc})",
+                         rules_from_network(res.network), provenance)
+    hist_text = to_csv(["epoch", "mse [V^2]"], [[i + 1, fmt_float(v)] for i, v in enumerate(res.history)])
+    atomic_write_text(out_path, text, protect=protect, force=True)
+    if history is not None:
+        atomic_write_text(history, hist_text, protect=protect, force=True)
+    status = "converged" if res.converged else "NOT converged"
+    typer.echo(
+        f"{status}: MSE {res.final_mse:.4f} V² (target {sp.target_mse}) after {res.epochs} epoch(s) "
+        f"in {wall:.2f} s on {len(y)} rows; wrote {out_path}",
+        err=True,
+    )
 
 
 # ----------------------------------------------------------------------------- schema
