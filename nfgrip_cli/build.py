@@ -118,7 +118,7 @@ def rules_from_network(net: FuzzyNetwork, digits: int = 4) -> list[dict[str, dic
             if v > 0.0:
                 then[net.output_names[k]] = v
         if not then:
-            k = int(allowed[np.argmax(net.weights[c, allowed])])
-            then[net.output_names[k]] = round(float(net.weights[c, k]), digits)
+            best = int(allowed[np.argmax(net.weights[c, allowed])])
+            then[net.output_names[best]] = round(float(net.weights[c, best]), digits)
         rules.append({"if": dict(zip(net.input_names, label, strict=True)), "then": then})
     return rules

@@ -120,9 +120,7 @@ def _print_summary(r: dict[str, Any]) -> None:
         if k in skip:
             continue
         if isinstance(v, dict):
-            inner = "; ".join(
-                f"{kk}: {_short(vv)}" for kk, vv in v.items()
-            )
+            inner = "; ".join(f"{kk}: {_short(vv)}" for kk, vv in v.items())
             out.print(f"  {k}: {inner}")
         else:
             out.print(f"  {k}: {_short(v)}")
@@ -270,15 +268,22 @@ def _check_out_dir(path: Path | None, option: str) -> None:
 def simulate(
     rulebase: Annotated[
         list[str] | None,
-        typer.Option("--rulebase", "-r", help=f"Controller rule base (repeat to compare). Default: {DEFAULT_RULEBASE}."),
+        typer.Option(
+            "--rulebase", "-r", help=f"Controller rule base (repeat to compare). Default: {DEFAULT_RULEBASE}."
+        ),
     ] = None,
     scenario: Annotated[
-        list[str] | None, typer.Option("--scenario", "-s", help=f"Scenario file or shipped name (repeat). Default: {DEFAULT_SCENARIO}.")
+        list[str] | None,
+        typer.Option("--scenario", "-s", help=f"Scenario file or shipped name (repeat). Default: {DEFAULT_SCENARIO}."),
     ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of every random draw (sensor noise).")] = 0,
-    seeds: Annotated[int, typer.Option(min=1, help="Run this many seeded rollouts as one batch; report mean and spread.")] = 1,
+    seeds: Annotated[
+        int, typer.Option(min=1, help="Run this many seeded rollouts as one batch; report mean and spread.")
+    ] = 1,
     trace: Annotated[Path | None, typer.Option(help="Write the time series as CSV (units in the header).")] = None,
-    plot: Annotated[Path | None, typer.Option(help="Draw the four panels (slip, voltage, force, acceleration) as PNG.")] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Draw the four panels (slip, voltage, force, acceleration) as PNG.")
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
@@ -356,7 +361,9 @@ def data_record(
     scenario: Annotated[
         list[str] | None, typer.Option("--scenario", "-s", help="Scenarios the operator grips in turn (repeat).")
     ] = None,
-    mass: Annotated[list[float] | None, typer.Option(help="Object mass, kg, applied to each scenario (repeat).")] = None,
+    mass: Annotated[
+        list[float] | None, typer.Option(help="Object mass, kg, applied to each scenario (repeat).")
+    ] = None,
     trials: Annotated[int, typer.Option(min=1, help="Successful trials to keep (chapter: 15).")] = 15,
     max_attempts: Annotated[int, typer.Option(min=1, help="Give up after this many trials.")] = 200,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the operator, disturbances and noise.")] = 0,
@@ -389,17 +396,30 @@ def train(
     out_path: Annotated[Path, typer.Option("--out", help="Learned rule base (kind: rulebase) to write.")],
     method: Annotated[str, typer.Option(help="Learning method.")] = "supervised",
     config: Annotated[Path | None, typer.Option(help="A `kind: training` file; flags override it.")] = None,
-    data: Annotated[Path | None, typer.Option(help="Demonstration CSV (default: record with the operator model).")] = None,
-    init: Annotated[str | None, typer.Option(help="Rule base giving the structure (and the start with --no-from-scratch).")] = None,
-    from_scratch: Annotated[bool | None, typer.Option("--from-scratch/--no-from-scratch", help="Every cell may use every output set, confidences uniform.")] = None,
+    data: Annotated[
+        Path | None, typer.Option(help="Demonstration CSV (default: record with the operator model).")
+    ] = None,
+    init: Annotated[
+        str | None, typer.Option(help="Rule base giving the structure (and the start with --no-from-scratch).")
+    ] = None,
+    from_scratch: Annotated[
+        bool | None,
+        typer.Option(
+            "--from-scratch/--no-from-scratch", help="Every cell may use every output set, confidences uniform."
+        ),
+    ] = None,
     seed: Annotated[int | None, typer.Option(min=0, help="Seed of every random draw.")] = None,
     eta: Annotated[float | None, typer.Option(help="Learning rate (chapter: 0.5).")] = None,
     momentum: Annotated[float | None, typer.Option(help="Momentum (chapter: 0.5).")] = None,
-    target_mse: Annotated[float | None, typer.Option(help="Stop at this mean squared error, V^2 (chapter: 0.2).")] = None,
+    target_mse: Annotated[
+        float | None, typer.Option(help="Stop at this mean squared error, V^2 (chapter: 0.2).")
+    ] = None,
     max_epochs: Annotated[int | None, typer.Option(min=1, help="Epoch limit (then: not converged).")] = None,
     mode: Annotated[str | None, typer.Option(help="batch or online.")] = None,
     history: Annotated[Path | None, typer.Option(help="Write the error curve (epoch, MSE) as CSV.")] = None,
-    force: Annotated[bool, typer.Option(help="Allow overwriting an existing output (never the inputs unless given).")] = False,
+    force: Annotated[
+        bool, typer.Option(help="Allow overwriting an existing output (never the inputs unless given).")
+    ] = False,
 ) -> None:
     """Learn rule confidences from demonstrations (delta rule with momentum) and write a rule base."""
     import hashlib
@@ -418,7 +438,9 @@ def train(
     from .tabular import fmt_float, to_csv
 
     if method != "supervised":
-        raise InputError(f"--method {method!r}: this version trains 'supervised' (reinforcement and hybrid are planned)")
+        raise InputError(
+            f"--method {method!r}: this version trains 'supervised' (reinforcement and hybrid are planned)"
+        )
     base_dir = Path(".")
     if config is not None:
         tspec: TrainingSpec = load_spec(config, expect="training").spec
@@ -426,8 +448,17 @@ def train(
     else:
         tspec = TrainingSpec(kind="training", name="cli")
     sp = tspec.supervised
-    upd = {k: v for k, v in {"eta": eta, "momentum": momentum, "target_mse": target_mse,
-                             "max_epochs": max_epochs, "mode": mode}.items() if v is not None}
+    upd = {
+        k: v
+        for k, v in {
+            "eta": eta,
+            "momentum": momentum,
+            "target_mse": target_mse,
+            "max_epochs": max_epochs,
+            "mode": mode,
+        }.items()
+        if v is not None
+    }
     try:
         sp = sp.model_validate({**sp.model_dump(), **upd})
     except Exception as e:  # pydantic ValidationError: a bad flag value
@@ -451,17 +482,25 @@ def train(
         X, y, digest, data_desc = ds.X, ds.y, ds.sha256, str(data_path)
     else:
         rec = tspec.record
-        typer.echo(f"no --data: recording {rec.trials} demonstrations with the operator model (seed {seed_v})", err=True)
+        typer.echo(
+            f"no --data: recording {rec.trials} demonstrations with the operator model (seed {seed_v})", err=True
+        )
         demos = _record(rec.scenarios, [], rec.trials, rec.max_attempts, seed_v)
         X, y = demos.inputs(net0.input_names), demos.voltage_v
         digest = hashlib.sha256(demonstrations_csv(demos).encode()).hexdigest()
         data_desc = f"recorded: nfgrip data record --seed {seed_v} ({', '.join(rec.scenarios)}, {rec.trials} trials)"
     net = scratch(net0, sp.init, rngs["exploration"]) if scratch_v else net0
-    params = SupervisedParams(eta=sp.eta, momentum=sp.momentum, target_mse=sp.target_mse,
-                              max_epochs=sp.max_epochs, mode=sp.mode)
+    params = SupervisedParams(
+        eta=sp.eta, momentum=sp.momentum, target_mse=sp.target_mse, max_epochs=sp.max_epochs, mode=sp.mode
+    )
     t0 = time.perf_counter()
-    with Progress(TextColumn("epoch {task.completed:>5.0f}"), BarColumn(), TextColumn("MSE {task.fields[mse]:.4f} V²"),
-                  transient=True, console=Console(stderr=True)) as prog:
+    with Progress(
+        TextColumn("epoch {task.completed:>5.0f}"),
+        BarColumn(),
+        TextColumn("MSE {task.fields[mse]:.4f} V²"),
+        transient=True,
+        console=Console(stderr=True),
+    ) as prog:
         task = prog.add_task("train", total=sp.max_epochs, mse=float("nan"))
 
         def cb(epoch: int, mse: float) -> None:
@@ -477,16 +516,27 @@ def train(
         "init": init_lo.spec.name,
         "from_scratch": bool(scratch_v),
         "seed": int(seed_v),
-        "hyperparameters": {"eta": sp.eta, "momentum": sp.momentum, "target_mse_v2": sp.target_mse,
-                            "max_epochs": sp.max_epochs, "mode": sp.mode, "init": sp.init},
+        "hyperparameters": {
+            "eta": sp.eta,
+            "momentum": sp.momentum,
+            "target_mse_v2": sp.target_mse,
+            "max_epochs": sp.max_epochs,
+            "mode": sp.mode,
+            "init": sp.init,
+        },
         "epochs": int(res.epochs),
         "converged": bool(res.converged),
         "final_mse_v2": float(res.final_mse),
         "nfgrip_version": __version__,
     }
     name = out_path.stem
-    text = rulebase_text(init_lo.spec, name, f"nfgrip train --method supervised ({data_desc})",
-                         rules_from_network(res.network), provenance)
+    text = rulebase_text(
+        init_lo.spec,
+        name,
+        f"nfgrip train --method supervised ({data_desc})",
+        rules_from_network(res.network),
+        provenance,
+    )
     hist_text = to_csv(["epoch", "mse [V^2]"], [[i + 1, fmt_float(v)] for i, v in enumerate(res.history)])
     atomic_write_text(out_path, text, protect=protect, force=True)
     if history is not None:

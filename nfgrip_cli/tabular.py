@@ -45,7 +45,9 @@ class CsvTable:
                     f"{self.path}:{self.line_numbers[i]}: column {self.header[j]!r}: {cell!r} is not a number"
                 ) from None
             if math.isnan(v) or math.isinf(v):
-                raise DataError(f"{self.path}:{self.line_numbers[i]}: column {self.header[j]!r}: {cell!r} is not finite")
+                raise DataError(
+                    f"{self.path}:{self.line_numbers[i]}: column {self.header[j]!r}: {cell!r} is not finite"
+                )
             if (lo is not None and v < lo) or (hi is not None and v > hi):
                 raise DataError(
                     f"{self.path}:{self.line_numbers[i]}: column {self.header[j]!r}: {v:g} is outside "
@@ -97,11 +99,11 @@ def read_csv(path: str | Path, required: Sequence[str] = (), units: Mapping[str,
                 raise DataError(f"{p}:{hline}: column {n!r} is in {got!r}, expected {u!r}")
     rows: list[list[str]] = []
     lines: list[int] = []
-    for n, r in records[1:]:
+    for line_no, r in records[1:]:
         if len(r) != len(header):
-            raise DataError(f"{p}:{n}: {len(r)} cells, but the header has {len(header)} columns")
+            raise DataError(f"{p}:{line_no}: {len(r)} cells, but the header has {len(header)} columns")
         rows.append(r)
-        lines.append(n)
+        lines.append(line_no)
     if not rows:
         raise DataError(f"{p}: header only, no data rows")
     return CsvTable(p, header, names, hunits, rows, lines)

@@ -160,36 +160,39 @@ def test_object_sticks_iff_static_friction_carries_the_load(force_n: float) -> N
 
 
 def test_slip_starts_with_kinetic_friction() -> None:
-    m, force, f_ext = 0.1, 1.0, 2.0
-    s = step(GP, ObjectParams(mass_kg=m), held_state(force), 0.0, 0.0, f_ext, AFTER_LIFTOFF, DT)
-    acc = (m * GRAVITY_M_S2 + f_ext - 2 * 0.5 * force) / m
+    m, mu_k, force, f_ext = 0.1, 0.5, 1.0, 2.0
+    obj = ObjectParams(mass_kg=m, mu_kinetic=mu_k)
+    s = step(GP, obj, held_state(force), 0.0, 0.0, f_ext, AFTER_LIFTOFF, DT)
+    acc = (m * GRAVITY_M_S2 + f_ext - 2 * mu_k * force) / m
     assert s.u_m_s[0] == pytest.approx(acc * DT, rel=1e-12)
     assert s.s_m[0] == pytest.approx(0.5 * acc * DT**2, rel=1e-12)
     assert s.slip_path_mm[0] == pytest.approx(1000 * 0.5 * acc * DT**2, rel=1e-12)
-    up = step(GP, ObjectParams(mass_kg=m), held_state(force), 0.0, 0.0, -5.0, AFTER_LIFTOFF, DT)
+    up = step(GP, obj, held_state(force), 0.0, 0.0, -5.0, AFTER_LIFTOFF, DT)
     assert up.u_m_s[0] < 0  # a push upward slips the object upward
 
 
 def test_slipping_object_decelerates_and_sticks_at_the_analytic_distance() -> None:
-    m, force, u0 = 0.1, 1.5, 0.1
-    dec = (2 * 0.5 * force - m * GRAVITY_M_S2) / m  # kinetic friction beats gravity
+    m, mu_k, force, u0 = 0.1, 0.5, 1.5, 0.1
+    obj = ObjectParams(mass_kg=m, mu_kinetic=mu_k)
+    dec = (2 * mu_k * force - m * GRAVITY_M_S2) / m  # kinetic friction beats gravity
     s = held_state(force, u_m_s=u0)
-    s = run(s, 100, obj=ObjectParams(mass_kg=m))
+    s = run(s, 100, obj=obj)
     assert s.u_m_s[0] == 0.0
     assert s.s_m[0] == pytest.approx(u0**2 / (2 * dec), rel=1e-9)
     assert s.slip_path_mm[0] == pytest.approx(1000 * u0**2 / (2 * dec), rel=1e-9)
-    s2 = run(s, 100, obj=ObjectParams(mass_kg=m), t0=AFTER_LIFTOFF + 0.1)
+    s2 = run(s, 100, obj=obj, t0=AFTER_LIFTOFF + 0.1)
     assert s2.s_m[0] == s.s_m[0] and s2.u_m_s[0] == 0.0
 
 
 def test_reversal_counts_path_both_ways() -> None:
-    # moving down at 0.1 m/s while a 20 N upward push acts: stops inside the step, then slips upward
-    m, force = 0.1, 1.0
-    s = step(GP, ObjectParams(mass_kg=m), held_state(force, u_m_s=0.005), 0.0, 0.0, -20.0, AFTER_LIFTOFF, DT)
-    load = m * GRAVITY_M_S2 - 20.0
-    a1 = (load - 1.0) / m
+    # moving down at 5 mm/s while a 20 N upward push acts: stops inside the step, then slips upward
+    m, mu_k, force = 0.1, 0.5, 1.0
+    obj = ObjectParams(mass_kg=m, mu_kinetic=mu_k)
+    s = step(GP, obj, held_state(force, u_m_s=0.005), 0.0, 0.0, -20.0, AFTER_LIFTOFF, DT)
+    load, kinetic = m * GRAVITY_M_S2 - 20.0, 2 * mu_k * force
+    a1 = (load - kinetic) / m
     t_star = -0.005 / a1
-    a2 = (load + 1.0) / m
+    a2 = (load + kinetic) / m
     assert s.u_m_s[0] == pytest.approx(a2 * (DT - t_star), rel=1e-12)
     down, up = 0.5 * 0.005 * t_star, 0.5 * a2 * (DT - t_star) ** 2
     assert s.s_m[0] == pytest.approx(down + up, rel=1e-12)
@@ -257,13 +260,14 @@ def test_drop_when_fingers_open_after_liftoff() -> None:
 
 
 def test_drop_when_object_slides_off_the_fingers_then_it_is_gone() -> None:
-    s = run(held_state(0.3), 400)  # capacity 0.36 N < 0.981 N: slides out
+    obj = ObjectParams(mass_kg=0.1, mu_static=0.6, mu_kinetic=0.5)
+    s = run(held_state(0.3), 400, obj=obj)  # capacity 0.36 N < 0.981 N: slides out
     assert s.dropped[0]
     t_drop = s.dropped_at_s[0]
     acc = GRAVITY_M_S2 - 2 * 0.5 * 0.3 / 0.1
     assert t_drop - AFTER_LIFTOFF == pytest.approx(math.sqrt(2 * 0.030 / acc), abs=2 * DT)
     path = s.slip_path_mm[0]
-    later = run(s, 200, volts=5.0, t0=AFTER_LIFTOFF + 0.4)  # the fingers keep closing on nothing
+    later = run(s, 200, volts=5.0, t0=AFTER_LIFTOFF + 0.4, obj=obj)  # the fingers keep closing on nothing
     assert later.x_mm[0] > s.x_mm[0]
     assert later.force_N[0] == 0.0 and later.u_m_s[0] == 0.0
     assert later.slip_path_mm[0] == path and later.s_m[0] == s.s_m[0]

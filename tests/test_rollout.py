@@ -101,14 +101,15 @@ def test_slip_grows_with_pulse_impulse() -> None:
 def test_pulse_slip_matches_the_impulse_analysis_for_each_mass() -> None:
     # stuck object, grip force F held by the worm drive, kinetic friction ck = 2 mu_k F:
     # during the pulse a1 = (Fp + m g - ck) / m; afterwards it decelerates at (ck - m g) / m and sticks.
-    masses = np.array([0.03, 0.05, 0.08, 0.1, 0.12])
+    masses, mu_k = np.array([0.03, 0.05, 0.08, 0.1, 0.12]), 0.5
     fp, w = 10.0, 0.002
-    setup = SimSetup(duration_s=3.0, pulses=(Pulse(2.0, w, fp),), obj=ObjectParams(mass_kg=masses))
+    obj = ObjectParams(mass_kg=masses, mu_kinetic=mu_k)
+    setup = SimSetup(duration_s=3.0, pulses=(Pulse(2.0, w, fp),), obj=obj)
     tr = rollout(setup, grip_then_hold, batch=masses.size)
     slip = compute_metrics(tr, setup).phase_slip_mm["pulse_1"]
     force = tr.force_true_mn[:, -1] / 1000.0
     np.testing.assert_array_equal(force, force[0])  # the same grip for all
-    ck, mg = force * 2 * 0.5, masses * 9.81
+    ck, mg = force * 2 * mu_k, masses * 9.81
     a1 = (fp + mg - ck) / masses
     expected_mm = 1000 * (0.5 * a1 * w**2 + (a1 * w) ** 2 * masses / (2 * (ck - mg)))
     np.testing.assert_allclose(slip, expected_mm, rtol=1e-9)

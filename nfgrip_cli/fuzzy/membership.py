@@ -8,12 +8,15 @@ neighbouring peaks) form a partition of unity.  NaN is rejected by the network, 
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_left
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+_SetRow = tuple[int, float, float, float, bool, bool]  # (index, a, b, c, first shoulder, last shoulder)
 
 
 @dataclass(frozen=True)
@@ -41,7 +44,13 @@ class Partition:
 
     @staticmethod
     def explicit(
-        name: str, lo: float, hi: float, names: tuple[str, ...], points_phys: FloatArray, shoulders: bool, unit: str = ""
+        name: str,
+        lo: float,
+        hi: float,
+        names: tuple[str, ...],
+        points_phys: FloatArray,
+        shoulders: bool,
+        unit: str = "",
     ) -> Partition:
         pts = (np.asarray(points_phys, dtype=float) - lo) / (hi - lo)
         return Partition(name, float(lo), float(hi), tuple(names), pts, shoulders, unit)
@@ -54,8 +63,27 @@ class Partition:
         return (np.clip(x, self.lo, self.hi) - self.lo) / (self.hi - self.lo)
 
     def grades(self, x: FloatArray) -> FloatArray:
-        """Membership grades, shape x.shape + (N,), of physical values x (clipped to the range)."""
+        """Membership grades, shape x.shape + (N,), of physical values x (clipped to the range).
+
+        mu = clip(min(L, R), 0, 1) with L = (u - a) / (b - a) and R = (c - u) / (c - b): for u <= b,
+        R >= 1 >= L (rounding is monotone), so this is exactly the left side there and the right side
+        beyond the peak.  A shoulder's outer side is +inf (a = -inf or c = +inf, denominator 1).  Sets
+        with a vertical inner side (a == b or b == c, not a shoulder) take the general formula.
+        """
         u = self.normalise(np.asarray(x, dtype=float))[..., None]
+        a, da, c, dc, irregular = self._kernel
+        if irregular:
+            return self._grades_general(u)
+        mu = np.subtract(u, a)
+        mu /= da
+        right = np.subtract(c, u)
+        right /= dc
+        np.minimum(mu, right, out=mu)
+        np.clip(mu, 0.0, 1.0, out=mu)
+        return mu
+
+    def _grades_general(self, u: FloatArray) -> FloatArray:
+        """The definition, case by case (any triangles): u is normalised, shape (..., 1)."""
         a, b, c = self.points[:, 0], self.points[:, 1], self.points[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             left = np.where(b > a, (u - a) / np.where(b > a, b - a, 1.0), (u >= b).astype(float))
@@ -67,22 +95,47 @@ class Partition:
         result: FloatArray = np.clip(mu, 0.0, 1.0)
         return result
 
+    @property
+    def _kernel(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, bool]:
+        """(a, b - a, c, c - b) per set, shoulders' outer sides at infinity; whether a set is irregular."""
+        cached = self.__dict__.get("_kernel_cache")
+        if cached is None:
+            a, b, c = (self.points[:, i].astype(float) for i in range(3))
+            da, dc = b - a, c - b
+            first = np.zeros(self.size, dtype=bool)
+            last = np.zeros(self.size, dtype=bool)
+            if self.shoulders:
+                first[0] = last[-1] = True
+            irregular = bool(((da <= 0) & ~first).any() or ((dc <= 0) & ~last).any())
+            a = np.where(first, -np.inf, a)
+            da = np.where(first, 1.0, da)
+            c = np.where(last, np.inf, c)
+            dc = np.where(last, 1.0, dc)
+            cached = (a, da, c, dc, irregular)
+            object.__setattr__(self, "_kernel_cache", cached)
+        return cached
+
     def grades_scalar(self, x: float) -> list[tuple[int, float]]:
-        """Non-zero grades of one physical value as (set index, grade): the fast path."""
+        """Non-zero grades of one physical value as (set index, grade), in set order: the fast path.
+
+        Only the sets whose support can contain u are looked at (found by bisection among the feet).
+        """
         lo, hi = self.lo, self.hi
         u = (min(max(x, lo), hi) - lo) / (hi - lo)
+        breaks, at_break, in_gap = self._scalar_index
+        k = bisect_left(breaks, u)
+        candidates = at_break[k] if k < len(breaks) and breaks[k] == u else in_gap[k]
         out: list[tuple[int, float]] = []
-        last = len(self.names) - 1
-        for j, (a, b, c) in enumerate(self._pts_list):
+        for j, a, b, c, first, last in candidates:
             if u <= b:
-                if self.shoulders and j == 0:
+                if first:
                     m = 1.0
                 elif b > a:
                     m = (u - a) / (b - a)
                 else:
                     m = 1.0 if u >= b else 0.0
             else:
-                if self.shoulders and j == last:
+                if last:
                     m = 1.0
                 elif c > b:
                     m = (c - u) / (c - b)
@@ -93,9 +146,36 @@ class Partition:
         return out
 
     @property
+    def _scalar_index(self) -> tuple[list[float], list[list[_SetRow]], list[list[_SetRow]]]:
+        """(feet, sets at each foot, sets over each gap): which sets may be nonzero where.
+
+        A set's support is [a, c] ((-inf, c] for a first shoulder, [a, inf) for a last one); ``feet``
+        are the finite ends, sorted.  ``at_break[k]`` lists the sets whose support holds feet[k],
+        ``in_gap[k]`` those that cover the open gap (feet[k-1], feet[k]) (k = 0 and k = len(feet) are
+        the unbounded gaps).  Each list keeps set order.
+        """
+        cached = self.__dict__.get("_scalar_cache")
+        if cached is None:
+            last_j = self.size - 1
+            rows: list[_SetRow] = [
+                (j, a, b, c, self.shoulders and j == 0, self.shoulders and j == last_j)
+                for j, (a, b, c) in enumerate(self._pts_list)
+            ]
+            support = [(-math.inf if r[4] else r[1], math.inf if r[5] else r[3]) for r in rows]
+            feet = sorted({v for s in support for v in s if math.isfinite(v)})
+            spans = list(zip(rows, support, strict=True))
+            at_break = [[r for r, (s0, s1) in spans if s0 <= p <= s1] for p in feet]
+            bounds = [-math.inf, *feet, math.inf]
+            gaps = zip(bounds[:-1], bounds[1:], strict=True)
+            in_gap = [[r for r, (s0, s1) in spans if s0 <= g0 and s1 >= g1] for g0, g1 in gaps]
+            cached = (feet, at_break, in_gap)
+            object.__setattr__(self, "_scalar_cache", cached)
+        return cached
+
+    @property
     def _pts_list(self) -> list[tuple[float, float, float]]:
         cached = self.__dict__.get("_pts_cache")
         if cached is None:
             cached = [tuple(float(v) for v in row) for row in self.points]
             object.__setattr__(self, "_pts_cache", cached)
-        return cached  # type: ignore[no-any-return]
+        return cached

@@ -25,6 +25,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +34,7 @@ from ..errors import InputError
 from .membership import FloatArray, Partition
 
 BoolArray = NDArray[np.bool_]
+_BLOCK_ELEMENTS = 1 << 17  # firing strengths per row block in ``forward`` (1 MiB of float64)
 
 
 @dataclass(frozen=True)
@@ -70,16 +72,23 @@ class FuzzyNetwork:
         return list(itertools.product(*(p.names for p in self.inputs)))
 
     def covered(self) -> BoolArray:
-        result: BoolArray = self.mask.any(axis=1)
-        return result
+        return np.asarray(self.mask.any(axis=1), dtype=bool)
 
     def with_weights(self, weights: FloatArray) -> FuzzyNetwork:
         w = np.asarray(weights, dtype=float)
         if w.shape != self.weights.shape:
             raise ValueError(f"weights shape {w.shape} != {self.weights.shape}")
         return FuzzyNetwork(
-            self.inputs, self.output_name, self.output_names, self.centres, self.areas,
-            np.where(self.mask, w, 0.0), self.mask, self.output_range, self.output_unit, self.fallback,
+            self.inputs,
+            self.output_name,
+            self.output_names,
+            self.centres,
+            self.areas,
+            np.where(self.mask, w, 0.0),
+            self.mask,
+            self.output_range,
+            self.output_unit,
+            self.fallback,
         )
 
     # ---------------------------------------------------------------- batched
@@ -130,11 +139,22 @@ class FuzzyNetwork:
         return y
 
     def forward(self, x: Mapping[str, FloatArray] | FloatArray) -> FloatArray:
-        """Output y, shape (B,)."""
+        """Output y, shape (B,).
+
+        Large batches go through in row blocks of about a megabyte of firing strengths, so the
+        temporaries stay in cache (every row's arithmetic is the same as in one block).
+        """
         X = self.as_matrix(x)
-        F = self.firing(X)
         num_c, den_c = self._num_den()
-        return self._finish(F @ num_c, F @ den_c)
+        rows = max(512, _BLOCK_ELEMENTS // max(1, self.n_cells) // 256 * 256)
+        if X.shape[0] <= rows:
+            F = self.firing(X)
+            return self._finish(F @ num_c, F @ den_c)
+        y = np.empty(X.shape[0])
+        for start in range(0, X.shape[0], rows):
+            F = self.firing(X[start : start + rows])
+            y[start : start + rows] = self._finish(F @ num_c, F @ den_c)
+        return y
 
     def forward_with_firing(self, X: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(y, F, D) for learners: output, firing strengths and the defuzzifier's denominator."""
@@ -162,27 +182,45 @@ class FuzzyNetwork:
 
     # ---------------------------------------------------------------- scalar fast path
     def evaluate(self, *values: float) -> float:
-        """One point, positional in input order, in plain Python (the controller's hot path)."""
-        if len(values) != self.n_inputs:
-            raise InputError(f"expected {self.n_inputs} inputs ({', '.join(self.input_names)}), got {len(values)}")
+        """One point, positional in input order, in plain Python (the controller's hot path).
+
+        Only the sets an input value touches are visited; two inputs (the gripper's slip and force)
+        take an unrolled loop with the same arithmetic, in the same order, as the general one.
+        """
         cached = self._cache.get("scalar")
         if cached is None:
             num_c, den_c = self._num_den()
             strides = [int(np.prod(self.shape[i + 1 :])) for i in range(self.n_inputs)]
             cached = (num_c.tolist(), den_c.tolist(), strides)
             self._cache["scalar"] = cached
-        num_l, den_l, strides = cached  # type: ignore[misc]
-        terms: list[tuple[int, float]] = [(0, 1.0)]
-        for part, stride, v in zip(self.inputs, strides, values, strict=True):
-            if v != v:
-                raise InputError(f"input {part.name} is NaN; give a number")
-            g = part.grades_scalar(v)
-            terms = [(c + j * stride, f * m) for c, f in terms for j, m in g]
+        num_l, den_l, strides = cast(tuple[list[float], list[float], list[int]], cached)
+        parts = self.inputs
+        if len(values) != len(parts):
+            raise InputError(f"expected {self.n_inputs} inputs ({', '.join(self.input_names)}), got {len(values)}")
         num = 0.0
         den = 0.0
-        for c, f in terms:
-            num += f * num_l[c]
-            den += f * den_l[c]
+        if len(parts) == 2:
+            v0, v1 = values
+            if v0 != v0 or v1 != v1:
+                raise InputError(f"input {parts[0 if v0 != v0 else 1].name} is NaN; give a number")
+            g1 = parts[1].grades_scalar(v1)
+            s0 = strides[0]
+            for j0, m0 in parts[0].grades_scalar(v0):
+                base = j0 * s0
+                for j1, m1 in g1:
+                    f = m0 * m1
+                    num += f * num_l[base + j1]
+                    den += f * den_l[base + j1]
+        else:
+            terms: list[tuple[int, float]] = [(0, 1.0)]
+            for part, stride, v in zip(parts, strides, values, strict=True):
+                if v != v:
+                    raise InputError(f"input {part.name} is NaN; give a number")
+                g = part.grades_scalar(v)
+                terms = [(c + j * stride, f * m) for c, f in terms for j, m in g]
+            for c, f in terms:
+                num += f * num_l[c]
+                den += f * den_l[c]
         y = num / den if den > 0.0 else self.fallback
         if self.output_range is not None:
             lo, hi = self.output_range

@@ -96,7 +96,7 @@ Inputs of :func:`step`: ``voltage`` (V, clipped to ``[-V_lim, V_lim]`` = [-5, 5]
 ``f_ext_avg`` (N), ``t`` (s, start of the step), ``dt`` (s).
 
 Defaults: Kv 4 mm/s/V, tau 30 ms, gap 5 mm, max squeeze 20 mm, k_c 0.5 N/mm, finger length 30 mm;
-object 0.1 kg, mu_s 0.6, mu_k 0.5, crush force 4 N. A 0.1 kg object at rest needs
+object 0.1 kg, mu_s 0.6, mu_k 0.55, crush force 4 N. A 0.1 kg object at rest needs
 ``F >= m g / (2 mu_s) = 0.8175 N`` (817.5 mN) to be held. Note that the force sensor saturates at
 2500 mN, below the crush warning (3.6 N) and the crush force (4 N): a controller cannot see crushing
 coming through the force reading alone.
@@ -107,16 +107,27 @@ API
 function. ``advance(prepare(params, obj, dt), state, ...)`` is the same step with the constants
 precomputed (what the simulator loops over; there is one copy of the physics). States returned by
 ``step`` may share arrays with their input; never modify a state's arrays in place.
+
+The equations are written once against the element-wise operations of :mod:`.ops` and run on either
+backend: ``(B,)`` numpy arrays, or Python floats for one plant (``prepare(..., scalar=True)``; the
+state's fields are then Python numbers). Both give the same numbers.
+
+:func:`advance_period` is the exact macro step the simulator takes when nothing but the motor can change
+during a control period (object stuck or supported, no pulse large enough to break it loose, no contact
+change, travel limit or crush): the motor's exact solution over the whole period, which is what the
+period's physics steps compose to. It returns ``None`` (take the physics steps) otherwise.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from .ops import ARRAY, SCALAR, Ops
 
 GRAVITY_M_S2 = 9.81
 
@@ -186,8 +197,8 @@ class ObjectParams:
     """object mass, kg"""
     mu_static: Param = 0.6
     """static friction coefficient finger/object (dimensionless)"""
-    mu_kinetic: Param = 0.5
-    """kinetic friction coefficient finger/object (dimensionless, <= mu_static)"""
+    mu_kinetic: Param = 0.55
+    """kinetic friction coefficient finger/object (dimensionless, <= mu_static; default 0.55)"""
     crush_force_n: Param = 4.0
     """the object is crushed when the finger normal force exceeds this, N"""
 
@@ -255,53 +266,78 @@ def contact_force_n(params: GripperParams, x_mm: ArrayLike) -> FloatArray:
 class StepCoeffs:
     """Constants of :func:`advance` derived once from the parameters and ``dt`` (see :func:`prepare`).
 
-    Scalars are stored as 0-d arrays: numpy combines those with ``(B,)`` arrays markedly faster than Python
-    floats, which matters at one physics step per millisecond.
+    On the array backend the values are numpy arrays (0-d when a parameter is one number for the whole
+    batch); on the scalar backend (one plant) they are Python floats.
     """
 
-    dt_s: FloatArray
-    voltage_limit_v: FloatArray
-    neg_voltage_limit_v: FloatArray
-    kv: FloatArray
-    decay: FloatArray  # exp(-dt / tau)
-    lag_s: FloatArray  # tau (1 - exp(-dt / tau))
-    x_max_mm: FloatArray
-    gap_mm: FloatArray
-    stiffness: FloatArray
-    finger_length_m: FloatArray
+    ops: Ops
+    """the backend the step runs on (:data:`.ops.ARRAY` or :data:`.ops.SCALAR`)"""
+    dt: float
+    """the step, s, as a Python float"""
+    dt_s: Param
+    tau_s: Param
+    voltage_limit_v: Param
+    neg_voltage_limit_v: Param
+    kv: Param
+    decay: Param  # exp(-dt / tau)
+    lag_s: Param  # tau (1 - exp(-dt / tau))
+    x_max_mm: Param
+    gap_mm: Param
+    stiffness: Param
+    finger_length_m: Param
     mass_kg: Param  # a Python float when scalar (the load is computed in Python floats then)
-    mass_arr: FloatArray
-    two_mu_s: FloatArray
-    two_mu_k: FloatArray
-    crush_force_n: FloatArray
+    mass_arr: Param
+    two_mu_s: Param
+    two_mu_k: Param
+    crush_force_n: Param
 
 
 def _a(x: ArrayLike) -> FloatArray:
     return np.asarray(x, dtype=float)
 
 
-def prepare(params: GripperParams, obj: ObjectParams, dt: float) -> StepCoeffs:
-    """Precompute the per-step constants for physics step ``dt`` (s)."""
+def _item(name: str, x: FloatArray) -> float:
+    if x.size != 1:
+        raise InputError(f"{name} has shape {x.shape}; the scalar backend simulates one plant")
+    return float(x.item())
+
+
+def prepare(params: GripperParams, obj: ObjectParams, dt: float, *, scalar: bool = False) -> StepCoeffs:
+    """Precompute the per-step constants for physics step ``dt`` (s).
+
+    ``scalar=True`` selects the Python-float backend (one plant; every parameter must be one number);
+    the constants are computed with numpy either way, so both backends step identically.
+    """
     if not dt > 0:
         raise InputError(f"physics step dt must be > 0, got {dt}")
-    decay = np.exp(-dt / _a(params.tau_s))
+    tau = _a(params.tau_s)
+    decay = np.exp(-dt / tau)
     mass = _a(obj.mass_kg)
+    values: dict[str, FloatArray] = {
+        "dt_s": _a(dt),
+        "tau_s": tau,
+        "voltage_limit_v": _a(params.voltage_limit_v),
+        "neg_voltage_limit_v": _a(-params.voltage_limit_v),
+        "kv": _a(params.kv_mm_s_per_volt),
+        "decay": _a(decay),
+        "lag_s": _a(tau * (1.0 - decay)),
+        "x_max_mm": _a(params.x_max_mm),
+        "gap_mm": _a(params.gap_mm),
+        "stiffness": _a(params.stiffness_n_per_mm),
+        "finger_length_m": _a(params.finger_length_mm) / 1000.0,
+        "mass_arr": mass,
+        "two_mu_s": _a(2.0 * _a(obj.mu_static)),
+        "two_mu_k": _a(2.0 * _a(obj.mu_kinetic)),
+        "crush_force_n": _a(obj.crush_force_n),
+    }
+    if scalar:
+        floats = {k: _item(k, v) for k, v in values.items()}
+        return StepCoeffs(ops=SCALAR, dt=float(dt), mass_kg=floats["mass_arr"], **floats)
     return StepCoeffs(
-        dt_s=_a(dt),
-        voltage_limit_v=_a(params.voltage_limit_v),
-        neg_voltage_limit_v=_a(-params.voltage_limit_v),
-        kv=_a(params.kv_mm_s_per_volt),
-        decay=_a(decay),
-        lag_s=_a(params.tau_s * (1.0 - decay)),
-        x_max_mm=_a(params.x_max_mm),
-        gap_mm=_a(params.gap_mm),
-        stiffness=_a(params.stiffness_n_per_mm),
-        finger_length_m=_a(params.finger_length_mm) / 1000.0,
+        ops=ARRAY,
+        dt=float(dt),
         mass_kg=float(mass) if mass.ndim == 0 else mass,
-        mass_arr=mass,
-        two_mu_s=_a(2.0 * _a(obj.mu_static)),
-        two_mu_k=_a(2.0 * _a(obj.mu_kinetic)),
-        crush_force_n=_a(obj.crush_force_n),
+        **values,
     )
 
 
@@ -326,13 +362,12 @@ def step(
     return advance(prepare(params, obj, dt), state, voltage, accel, f_ext_avg, t, liftoff_s=liftoff_s)
 
 
-_ZERO = np.asarray(0.0)
-_THOUSAND = np.asarray(1000.0)
-_count_nonzero = np.count_nonzero
-
-
-def _n(mask: BoolArray) -> int:
-    return int(_count_nonzero(mask))
+def _motor(c: StepCoeffs, x0: Any, v0: Any, voltage: Any) -> tuple[Any, Any, Any]:
+    """The exact first-order lag over ``c.dt`` with ``V`` held: ``(v_ss, v, x)`` before the travel limits."""
+    o = c.ops
+    v_ss = c.kv * o.minimum(o.maximum(voltage, c.neg_voltage_limit_v), c.voltage_limit_v)
+    dv0 = v0 - v_ss
+    return v_ss, v_ss + dv0 * c.decay, x0 + (v_ss * c.dt_s + dv0 * c.lag_s)
 
 
 def advance(
@@ -345,23 +380,24 @@ def advance(
     *,
     liftoff_s: float = 1.0,
 ) -> PlantState:
-    """The physics step (the only copy): :func:`step` with the constants precomputed by :func:`prepare`."""
+    """The physics step (the only copy): :func:`step` with the constants precomputed by :func:`prepare`.
+
+    On the scalar backend the state's fields, ``voltage``, ``accel`` and ``f_ext_avg`` are Python numbers.
+    """
+    o = c.ops
     # --- motor + worm drive: exact integration of the first-order lag
-    v_ss = c.kv * np.minimum(np.maximum(voltage, c.neg_voltage_limit_v), c.voltage_limit_v)
-    dv0 = state.v_mm_s - v_ss
-    v = v_ss + dv0 * c.decay
-    x = state.x_mm + (v_ss * c.dt_s + dv0 * c.lag_s)
-    beyond = (x > c.x_max_mm) | (x < _ZERO)
-    if _n(beyond):
-        x = np.minimum(np.maximum(x, _ZERO), c.x_max_mm)
-        v = np.where(beyond, _ZERO, v)
+    _, v, x = _motor(c, state.x_mm, state.v_mm_s, voltage)
+    beyond = (x > c.x_max_mm) | (x < 0.0)
+    if o.any(beyond):
+        x = o.minimum(o.maximum(x, 0.0), c.x_max_mm)
+        v = o.where(beyond, 0.0, v)
 
     # --- contact force (zero once the object is gone)
     gone = state.dropped
-    any_gone = _n(gone) > 0
-    force = c.stiffness * np.maximum(x - c.gap_mm, _ZERO)
+    any_gone = o.any(gone)
+    force = c.stiffness * o.maximum(x - c.gap_mm, 0.0)
     if any_gone:
-        force = np.where(gone, _ZERO, force)
+        force = o.where(gone, 0.0, force)
 
     # --- stick/slip of the object
     u = u0 = state.u_m_s
@@ -370,44 +406,43 @@ def advance(
     supported = t < liftoff_s
     moved = False
     if not supported:
-        load = _a(c.mass_kg * (GRAVITY_M_S2 + accel) + f_ext_avg)  # Python floats when all are scalar
-        holds = np.abs(load) <= c.two_mu_s * force
-        frozen = (u0 == _ZERO) & holds
+        load = c.mass_kg * (GRAVITY_M_S2 + accel) + f_ext_avg  # Python floats when all are scalar
+        holds = o.abs(load) <= c.two_mu_s * force
+        frozen = (u0 == 0.0) & holds
         if any_gone:
             frozen = frozen | gone
-        n_frozen = _n(frozen)
-        if n_frozen < frozen.size:
+        if not o.all(frozen):
             moved = True
-            u, ds, dpath = _slip(u0, load, holds, c.two_mu_k * force, c.mass_arr, c.dt_s)
-            if n_frozen:
-                u = np.where(frozen, _ZERO, u)
-                ds = np.where(frozen, _ZERO, ds)
-                dpath = np.where(frozen, _ZERO, dpath)
+            u, ds, dpath = _slip(o, u0, load, holds, c.two_mu_k * force, c.mass_arr, c.dt_s)
+            if o.any(frozen):
+                u = o.where(frozen, 0.0, u)
+                ds = o.where(frozen, 0.0, ds)
+                dpath = o.where(frozen, 0.0, dpath)
             s = s + ds
-            path = path + dpath * _THOUSAND
+            path = path + dpath * 1000.0
 
     # --- outcomes (latched); nothing can drop while supported (s does not change then)
     dropped = gone
     dropped_at = state.dropped_at_s
     if not supported:
-        hit = force <= _ZERO
+        hit = force <= 0.0
         if moved:
-            hit = hit | (np.abs(s) > c.finger_length_m)
-        if _n(hit):
+            hit = hit | (o.abs(s) > c.finger_length_m)
+        if o.any(hit):
             dropped = gone | hit
             new_drop = dropped ^ gone
-            if _n(new_drop):
-                dropped_at = np.where(new_drop, t + float(c.dt_s), dropped_at)
-                force = np.where(dropped, _ZERO, force)
-                u = np.where(dropped, _ZERO, u)
+            if o.any(new_drop):
+                dropped_at = o.where(new_drop, t + c.dt, dropped_at)
+                force = o.where(dropped, 0.0, force)
+                u = o.where(dropped, 0.0, u)
     crushed = state.crushed
     crushed_at = state.crushed_at_s
     squeeze = force > c.crush_force_n
-    if _n(squeeze):
+    if o.any(squeeze):
         crushed = crushed | squeeze
         new_crush = crushed ^ state.crushed
-        if _n(new_crush):
-            crushed_at = np.where(new_crush, t + float(c.dt_s), crushed_at)
+        if o.any(new_crush):
+            crushed_at = o.where(new_crush, t + c.dt, crushed_at)
 
     return PlantState(
         x_mm=x,
@@ -423,44 +458,128 @@ def advance(
     )
 
 
-def _slip(
-    u0: FloatArray, load: FloatArray, holds: BoolArray, kin: FloatArray, m: FloatArray, dt: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _slip(o: Ops, u0: Any, load: Any, holds: Any, kin: Any, m: Any, dt: Any) -> tuple[Any, Any, Any]:
     """Kinetic-friction step for elements that are not frozen: returns (u, ds in m, |ds| path in m)."""
-    sign_load = np.sign(load)
-    sgn = np.where(u0 == 0.0, sign_load, np.sign(u0))
+    sign_load = o.sign(load)
+    sgn = o.where(u0 == 0.0, sign_load, o.sign(u0))
     acc = (load - sgn * kin) / m
     u1 = u0 + acc * dt
     reverse = u1 * sgn < 0.0
-    if not reverse.any():
+    if not o.any(reverse):
         ds = 0.5 * (u0 + u1) * dt
-        return u1, ds, np.abs(ds)
+        return u1, ds, o.abs(ds)
     # u reaches zero at t* inside the step; then it sticks or slips on in the direction of the load
-    t_star = np.where(reverse, -u0 / np.where(reverse, acc, 1.0), dt)
-    ds1 = 0.5 * (u0 + np.where(reverse, 0.0, u1)) * t_star
+    t_star = o.where(reverse, -u0 / o.where(reverse, acc, 1.0), dt)
+    ds1 = 0.5 * (u0 + o.where(reverse, 0.0, u1)) * t_star
     rest = dt - t_star
     acc2 = (load - sign_load * kin) / m
-    u2 = np.where(holds, 0.0, acc2 * rest)
+    u2 = o.where(holds, 0.0, acc2 * rest)
     ds2 = 0.5 * u2 * rest
-    u = np.where(reverse, u2, u1)
-    ds = ds1 + np.where(reverse, ds2, 0.0)
-    dpath = np.abs(ds1) + np.where(reverse, np.abs(ds2), 0.0)
+    u = o.where(reverse, u2, u1)
+    ds = ds1 + o.where(reverse, ds2, 0.0)
+    dpath = o.abs(ds1) + o.where(reverse, o.abs(ds2), 0.0)
     return u, ds, dpath
+
+
+#: safety margin of the macro step's tests (mm, N): closer than this to a threshold, take the substeps
+MACRO_MARGIN = 1e-9
+
+
+def advance_period(
+    c: StepCoeffs,
+    state: PlantState,
+    voltage: ArrayLike,
+    g_abs_max: float,
+    f_abs_max: float,
+    supported: bool,
+) -> PlantState | None:
+    """The exact macro step: a whole control period in one update, or ``None`` when that is not exact.
+
+    ``c`` is :func:`prepare` for the *period* (``n`` physics steps of ``dt``); ``g_abs_max`` is the largest
+    ``|g + a|`` and ``f_abs_max`` the largest ``|F_ext|`` among the period's physics-step inputs, and
+    ``supported`` says that every physics step of the period starts before lift-off.
+
+    When nothing but the motor can change during the period, the ``n`` physics steps reduce to the
+    motor's exact solution over ``n dt`` (the exponential lag composes exactly), so this returns what
+    the ``n`` calls of :func:`advance` return, up to rounding. That holds when, for every element, over
+    the whole period (bounds on the exact motor trajectory, with :data:`MACRO_MARGIN` to spare):
+
+    * no travel limit is reached (``x`` is monotone unless ``v`` changes sign, and then its extreme is
+      ``x0 + tau v0 + v_ss t*`` with ``0 < t* < n dt``), or the fingers are at rest with ``V = 0``;
+    * no crush begins (already crushed, or the largest ``F`` stays below the crush force);
+    * unless supported or already dropped, the object is stuck (``u = 0``) and stays stuck: the load
+      bound ``m max|g + a| + max|F_ext|`` is below the static capacity ``2 mu_s F_min`` (so ``F > 0``
+      throughout: no drop).
+
+    Otherwise nothing is advanced and the caller takes the physics steps.
+    """
+    o = c.ops
+    x0, v0 = state.x_mm, state.v_mm_s
+    v_ss, v, x = _motor(c, x0, v0, voltage)
+    lo = o.minimum(x0, x)
+    hi = o.maximum(x0, x)
+    turn = v0 * v < 0.0
+    if o.any(turn):  # v passes 0 at t* in (0, n dt): x has an extreme there
+        ext = x0 + c.tau_s * v0
+        drift = v_ss * c.dt_s  # v_ss t* lies between 0 and this
+        lo = o.where(turn, o.minimum(lo, ext + o.minimum(drift, 0.0)), lo)
+        hi = o.where(turn, o.maximum(hi, ext + o.maximum(drift, 0.0)), hi)
+    at_rest = (v0 == 0.0) & (v_ss == 0.0)  # then x does not change at all, on either path
+    ok = at_rest | ((lo > MACRO_MARGIN) & (hi < c.x_max_mm - MACRO_MARGIN))
+    if not o.all(ok):
+        return None
+    gone = state.dropped
+    ok = gone | state.crushed | (c.stiffness * (hi - c.gap_mm) < c.crush_force_n - MACRO_MARGIN)
+    if not supported:
+        f_min = c.stiffness * (lo - c.gap_mm)
+        load = c.mass_kg * g_abs_max + f_abs_max
+        ok = ok & (gone | ((state.u_m_s == 0.0) & (load < c.two_mu_s * f_min - MACRO_MARGIN)))
+    if not o.all(ok):
+        return None
+    force = c.stiffness * o.maximum(x - c.gap_mm, 0.0)
+    if o.any(gone):
+        force = o.where(gone, 0.0, force)
+    return PlantState(
+        x_mm=x,
+        v_mm_s=v,
+        u_m_s=state.u_m_s,
+        s_m=state.s_m,
+        slip_path_mm=state.slip_path_mm,
+        force_N=force,
+        dropped=state.dropped,
+        dropped_at_s=state.dropped_at_s,
+        crushed=state.crushed,
+        crushed_at_s=state.crushed_at_s,
+    )
+
+
+def grip_code(
+    o: Ops, force: Any, u: Any, dropped: Any, slip_threshold_mm_s: Any, crush_warning_n: Any
+) -> Any:
+    """The grip-state code (see the module table) on either backend.
+
+    ``crush_warning_n`` is ``crush_warning_fraction * crush_force_n`` (N).
+    """
+    slipping = o.where(o.abs(u) * 1000.0 > slip_threshold_mm_s, SLIPPING, OK)
+    touching = o.where(force > crush_warning_n, CRUSHING, slipping)
+    return o.where((force <= 0.0) | dropped, NOT_TOUCHING, touching)
+
+
+def slip_reading(o: Ops, force: Any, u: Any) -> Any:
+    """An ideal slip sensor's reading on either backend: ``|u|`` in mm/s, 0 without contact."""
+    return o.where(force > 0.0, o.abs(u) * 1000.0, 0.0)
 
 
 def grip_state(params: GripperParams, obj: ObjectParams, state: PlantState) -> NDArray[np.int8]:
     """MDP grip state per element: 0 not_touching, 1 slipping, 2 crushing, 3 OK (see module docstring)."""
-    f = state.force_N
-    code = np.full(f.shape, OK, dtype=np.int8)
-    code[np.abs(state.u_m_s) * 1000.0 > params.slip_threshold_mm_s] = SLIPPING
-    code[f > obj.crush_force_n * params.crush_warning_fraction] = CRUSHING
-    code[(f <= 0.0) | state.dropped] = NOT_TOUCHING
-    return code
+    warn = obj.crush_force_n * params.crush_warning_fraction
+    code = grip_code(ARRAY, state.force_N, state.u_m_s, state.dropped, params.slip_threshold_mm_s, warn)
+    return np.asarray(code, dtype=np.int8)
 
 
 def true_slip_mm_s(state: PlantState) -> FloatArray:
     """What an ideal rolling-contact slip sensor reads: ``|u|`` in mm/s, 0 without contact."""
-    return np.where(state.force_N > 0.0, np.abs(state.u_m_s) * 1000.0, 0.0)
+    return np.asarray(slip_reading(ARRAY, state.force_N, state.u_m_s))
 
 
 def true_force_mn(state: PlantState) -> FloatArray:

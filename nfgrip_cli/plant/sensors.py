@@ -32,12 +32,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from .gripper import FloatArray
+from .ops import ARRAY, Ops
 
 SENSOR_NAMES: tuple[str, ...] = ("slip", "force", "acceleration")
 FAULT_KINDS: tuple[str, ...] = ("gain", "offset", "stuck", "dead", "noise")
@@ -104,20 +106,71 @@ class Fault:
         return self.start_s <= t < self.end_s
 
 
+def _divisor(resolution: float) -> int:
+    """``round(1 / resolution)`` when that is a whole number and ``resolution < 1``, else 0."""
+    if not resolution > 0:
+        return 0
+    inv = 1.0 / resolution
+    return round(inv) if resolution < 1 and abs(inv - round(inv)) < 1e-9 else 0
+
+
+def _quantise(o: Ops, a: Any, resolution: float, divisor: int) -> Any:
+    if resolution <= 0:
+        return a
+    k = o.floor(a / resolution + 0.5)
+    return k / divisor if divisor else k * resolution
+
+
 def quantise(x: ArrayLike, resolution: float) -> FloatArray:
     """Round to the nearest multiple of ``resolution`` (halves round up); ``resolution <= 0``: unchanged.
 
     For resolutions like 0.01 the result is computed as ``k / 100`` so it is the float nearest the
     decimal (``0.07``, not ``7 * 0.01 = 0.07000000000000001``).
     """
-    a = np.asarray(x, dtype=float)
-    if resolution <= 0:
-        return a
-    k = np.floor(a / resolution + 0.5)
-    inv = 1.0 / resolution
-    if resolution < 1 and abs(inv - round(inv)) < 1e-9:
-        return np.asarray(k / round(inv))
-    return np.asarray(k * resolution)
+    return np.asarray(_quantise(ARRAY, np.asarray(x, dtype=float), resolution, _divisor(resolution)))
+
+
+@dataclass(frozen=True, slots=True)
+class Channel:
+    """One sensor with its constants and faults worked out once (what the simulator reads every period)."""
+
+    sensor: str
+    lo: float
+    hi: float
+    resolution: float
+    divisor: int
+    faults: tuple[Fault, ...]
+    """the faults on this sensor, in list order"""
+
+
+def channel(params: SensorParams, faults: Sequence[Fault], sensor: str) -> Channel:
+    lo, hi, res = params.spec(sensor)
+    mine = tuple(f for f in faults if f.sensor == sensor)
+    return Channel(sensor, float(lo), float(hi), float(res), _divisor(res), mine)
+
+
+def read_channel(
+    o: Ops, ch: Channel, x: Any, t: float, rng: np.random.Generator, last_reading: Any = None
+) -> Any:
+    """:func:`read` on either backend (``x`` a float array, or a Python float on the scalar backend)."""
+    for f in ch.faults:
+        if not f.start_s <= t < f.end_s:
+            continue
+        kind = f.kind
+        if kind == "gain":
+            x = f.value * x
+        elif kind == "offset":
+            x = x + f.value
+        elif kind == "stuck":
+            if math.isnan(f.value):
+                x = o.full_like(x, 0.0) if last_reading is None else o.broadcast_like(last_reading, x)
+            else:
+                x = o.full_like(x, f.value)
+        elif kind == "dead":
+            x = o.full_like(x, 0.0)
+        else:  # noise
+            x = x + o.normal(rng, f.value, x)
+    return _quantise(o, o.minimum(o.maximum(x, ch.lo), ch.hi), ch.resolution, ch.divisor)
 
 
 def read(
@@ -130,26 +183,8 @@ def read(
     last_reading: ArrayLike | None = None,
 ) -> FloatArray:
     """One sensor's reading (batched): faults, then clip to range, then quantise."""
-    lo, hi, res = params.spec(sensor)
     x = np.asarray(true_value, dtype=float)  # never modified in place
-    for f in faults:
-        if f.sensor != sensor or not f.active(t):
-            continue
-        if f.kind == "gain":
-            x = f.value * x
-        elif f.kind == "offset":
-            x = x + f.value
-        elif f.kind == "stuck":
-            if math.isnan(f.value):
-                prev = np.zeros_like(x) if last_reading is None else np.asarray(last_reading, dtype=float)
-                x = np.broadcast_to(prev, x.shape).astype(float)
-            else:
-                x = np.full_like(x, f.value)
-        elif f.kind == "dead":
-            x = np.zeros_like(x)
-        else:  # noise
-            x = x + rng.normal(0.0, f.value, size=x.shape)
-    return quantise(np.minimum(np.maximum(x, lo), hi), res)
+    return np.asarray(read_channel(ARRAY, channel(params, faults, sensor), x, t, rng, last_reading))
 
 
 def measure(

@@ -102,15 +102,15 @@ def rule_table(
                 groups: list[list[float | None]] = []
                 present = False
                 for t in tables:
-                    vals: list[float | None] = []
+                    cell_vals: list[float | None] = []
                     for st in stack:
                         ante = {r: rs, c: cs}
                         if st is not None:
                             ante[rest[0]] = st
                         v = t.get(tuple(sorted(ante.items())), {}).get(o)
                         present = present or v is not None
-                        vals.append(v)
-                    groups.append(vals)
+                        cell_vals.append(v)
+                    groups.append(cell_vals)
                 if present:
                     if rest:
                         inner = "; ".join(", ".join(fmt(v, digits) for v in g) for g in groups)

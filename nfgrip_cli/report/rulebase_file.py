@@ -62,14 +62,19 @@ def rulebase_text(
         if all(isinstance(s, str) for s in i.sets):
             sets = "[" + ", ".join(str(s) for s in i.sets) + "]"
         else:
-            sets = "[" + ", ".join(
-                f"{{name: {s.name}, points: [{', '.join(_num(p) for p in s.points)}]}}"
-                for s in i.sets
-                if isinstance(s, TriangleSet)
-            ) + "]"
+            sets = (
+                "["
+                + ", ".join(
+                    f"{{name: {s.name}, points: [{', '.join(_num(p) for p in s.points)}]}}"
+                    for s in i.sets
+                    if isinstance(s, TriangleSet)
+                )
+                + "]"
+            )
         extra = "" if i.shoulders else ", shoulders: false"
         out.append(
-            f"  - {{name: {i.name}, unit: {_q(i.unit)}, range: [{_num(i.range[0])}, {_num(i.range[1])}], sets: {sets}{extra}}}"
+            f"  - {{name: {i.name}, unit: {_q(i.unit)}, "
+            f"range: [{_num(i.range[0])}, {_num(i.range[1])}], sets: {sets}{extra}}}"
         )
     o = base.output
     out += ["output:", f"  name: {o.name}", f"  unit: {_q(o.unit)}"]

@@ -131,7 +131,9 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
             outcomes = []
             for r in group:
                 m = r.metrics
-                outcomes.append(f"held {int(m.held.sum())}/{n}, dropped {int(m.dropped.sum())}, crushed {int(m.crushed.sum())}")
+                outcomes.append(
+                    f"held {int(m.held.sum())}/{n}, dropped {int(m.dropped.sum())}, crushed {int(m.crushed.sum())}"
+                )
             t.add_row("outcomes", *outcomes)
             for key in sums[0]:
                 if key in ("held", "dropped", "crushed"):

@@ -52,7 +52,9 @@ def _scenario(spec: ScenarioSpec) -> dict[str, Any]:
         "object": f"{spec.object.mass_kg} kg, mu_s {spec.object.mu_static}, crush {spec.object.crush_force_n} N",
         "pulses": [f"{p.force_n:+g} N at {p.start_s:g} s for {p.width_s * 1000:g} ms" for p in d.pulses],
         "acceleration": (
-            f"{len(d.acceleration.blocks)} block(s)" if d.acceleration.blocks else f"{len(d.acceleration.points)} point(s)"
+            f"{len(d.acceleration.blocks)} block(s)"
+            if d.acceleration.blocks
+            else f"{len(d.acceleration.points)} point(s)"
         ),
         "faults": [
             f"{f.sensor} {f.kind}" + (f" {f.value:g}" if f.value is not None else "") + f" from {f.start_s:g} s"

@@ -7,6 +7,8 @@ from .training import TrainingSpec, check_training
 
 register("rulebase", RulebaseSpec, check_rulebase, "fuzzy sets, output sets and rules with confidences")
 register("training", TrainingSpec, check_training, "supervised training: data, start rule base, hyperparameters")
-register("scenario", ScenarioSpec, check_scenario, "one closed-loop trial: object, gripper, sensors, disturbances, faults")
+register(
+    "scenario", ScenarioSpec, check_scenario, "one closed-loop trial: object, gripper, sensors, disturbances, faults"
+)
 
 __all__ = ["KINDS", "Loaded", "RulebaseSpec", "ScenarioSpec", "TrainingSpec", "load_spec", "register"]

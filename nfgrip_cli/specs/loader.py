@@ -62,9 +62,7 @@ def _line_map(node: yaml.Node) -> tuple[dict[PathKey, int], list[Problem]]:
             for k, v in n.value:
                 key = str(k.value)
                 if key in seen:
-                    dups.append(
-                        Problem(format_loc(path + (key,)), f"duplicate key {key!r}", k.start_mark.line + 1)
-                    )
+                    dups.append(Problem(format_loc(path + (key,)), f"duplicate key {key!r}", k.start_mark.line + 1))
                 seen.add(key)
                 lines[path + (key,)] = k.start_mark.line + 1
                 walk(v, path + (key,))
@@ -113,10 +111,9 @@ def _pydantic_problems(exc: ValidationError, data: Any) -> list[Problem]:
         cur: Any = data
         for i, part in enumerate(loc):
             last = i == len(loc) - 1
-            if isinstance(cur, dict) and part in cur:
-                path.append(part)
-                cur = cur[part]
-            elif isinstance(cur, list | tuple) and isinstance(part, int) and 0 <= part < len(cur):
+            in_dict = isinstance(cur, dict) and part in cur
+            in_list = isinstance(cur, list | tuple) and isinstance(part, int) and 0 <= part < len(cur)
+            if in_dict or in_list:
                 path.append(part)
                 cur = cur[part]
             elif last and err["type"] == "missing":
@@ -174,7 +171,9 @@ def parse_yaml(path: Path, text: str) -> tuple[Any, dict[PathKey, int]]:
     if dups:
         raise SpecError(name, dups)
     if not isinstance(data, dict):
-        raise SpecError(name, [Problem("", f"top level must be a mapping with a 'kind:' key, not a {type(data).__name__}")])
+        raise SpecError(
+            name, [Problem("", f"top level must be a mapping with a 'kind:' key, not a {type(data).__name__}")]
+        )
     return data, lines
 
 

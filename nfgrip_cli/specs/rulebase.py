@@ -35,9 +35,7 @@ class InputVar(Strict):
         min_length=1,
         description="names (evenly spaced triangles, a partition of unity) or explicit triangles",
     )
-    shoulders: bool = Field(
-        default=True, description="first set is 1 below its peak, last set is 1 above its peak"
-    )
+    shoulders: bool = Field(default=True, description="first set is 1 below its peak, last set is 1 above its peak")
 
     def set_names(self) -> list[str]:
         return [s if isinstance(s, str) else s.name for s in self.sets]
@@ -108,9 +106,7 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
                         Problem(f"{loc}.sets[{j}].points", f"triangle {list(s.points)} needs left <= peak <= right")
                     )
                 elif lo < hi and (b < lo or b > hi):
-                    errors.append(
-                        Problem(f"{loc}.sets[{j}].points", f"peak {b} lies outside the range [{lo}, {hi}]")
-                    )
+                    errors.append(Problem(f"{loc}.sets[{j}].points", f"peak {b} lies outside the range [{lo}, {hi}]"))
     out = spec.output
     widths = [v.width if isinstance(v, OutputSet) else None for v in out.sets.values()]
     if any(w is None for w in widths) and any(w is not None for w in widths):
@@ -137,7 +133,8 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
                 errors.append(
                     Problem(
                         f"{loc}.if.{key}",
-                        f"unknown set {val!r} for input {key!r} (sets: {', '.join(spec.inputs[names.index(key)].set_names())})",
+                        f"unknown set {val!r} for input {key!r} "
+                        f"(sets: {', '.join(spec.inputs[names.index(key)].set_names())})",
                     )
                 )
                 ok = False
@@ -149,7 +146,10 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
             cell = tuple(rule.if_[n] for n in names)
             if cell in seen:
                 errors.append(
-                    Problem(f"{loc}.if", f"duplicate antecedent {dict(zip(names, cell, strict=True))} (also rules[{seen[cell]}])")
+                    Problem(
+                        f"{loc}.if",
+                        f"duplicate antecedent {dict(zip(names, cell, strict=True))} (also rules[{seen[cell]}])",
+                    )
                 )
             else:
                 seen[cell] = r

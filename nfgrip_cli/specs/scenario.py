@@ -118,8 +118,11 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
         errors.append(Problem("object.mu_kinetic", "kinetic friction must not exceed static friction"))
     if spec.gripper.opening_mm <= spec.object.width_mm:
         errors.append(
-            Problem("gripper.opening_mm", f"opening {spec.gripper.opening_mm} mm must exceed the object width "
-                    f"{spec.object.width_mm} mm (the fingers start open)")
+            Problem(
+                "gripper.opening_mm",
+                f"opening {spec.gripper.opening_mm} mm must exceed the object width "
+                f"{spec.object.width_mm} mm (the fingers start open)",
+            )
         )
     for name in ("slip", "force", "acceleration"):
         r = getattr(spec.sensors, name).range
@@ -142,8 +145,10 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
     for i, b in enumerate(acc.blocks):
         if b.end_s - b.start_s < 2 * acc.ramp_s or b.end_s <= b.start_s:
             errors.append(
-                Problem(f"disturbances.acceleration.blocks[{i}].end_s",
-                        f"a block must last longer than its two ramps ({2 * acc.ramp_s} s)")
+                Problem(
+                    f"disturbances.acceleration.blocks[{i}].end_s",
+                    f"a block must last longer than its two ramps ({2 * acc.ramp_s} s)",
+                )
             )
         if i and b.start_s < acc.blocks[i - 1].end_s:
             errors.append(Problem(f"disturbances.acceleration.blocks[{i}].start_s", "overlaps the previous block"))

@@ -1,0 +1,91 @@
+"""`nfgrip data record` and `nfgrip train` end to end through the CLI."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+from typer.testing import CliRunner
+
+from nfgrip_cli.build import network_from_spec
+from nfgrip_cli.cli import app
+from nfgrip_cli.learn.confidences import from_scratch
+from nfgrip_cli.learn.supervised import SupervisedParams, train_supervised
+from nfgrip_cli.specs import load_spec
+
+runner = CliRunner()
+
+
+def _record(tmp: Path, name: str, seed: int = 3, trials: int = 3) -> Path:
+    out = tmp / name
+    r = runner.invoke(app, ["data", "record", "--seed", str(seed), "--trials", str(trials), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    return out
+
+
+def test_record_then_train_is_reproducible_and_usable(tmp_path: Path) -> None:
+    demos = _record(tmp_path, "demos.csv")
+    again = _record(tmp_path, "demos2.csv")
+    assert demos.read_bytes() == again.read_bytes()
+    other = _record(tmp_path, "demos3.csv", seed=4)
+    assert other.read_bytes() != demos.read_bytes()
+    header = [ln for ln in demos.read_text().splitlines() if not ln.startswith("#")][0]
+    assert header == "trial,t [s],slip [mm/s],force [mN],acceleration [m/s^2],voltage [V]"
+    before = demos.read_bytes()
+
+    outs = []
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+        out = tmp_path / sub / "learned.yaml"
+        r = runner.invoke(
+            app, ["train", "--data", str(demos), "--out", str(out), "--history", str(tmp_path / sub / "h.csv")]
+        )
+        assert r.exit_code == 0, r.output
+        outs.append(out)
+    assert outs[0].read_bytes() == outs[1].read_bytes()  # same seed, same data: byte-identical
+    assert demos.read_bytes() == before  # the data file is never modified
+    doc = yaml.safe_load(outs[0].read_text())
+    prov = doc["provenance"]
+    assert prov["method"] == "supervised" and len(prov["data_sha256"]) == 64
+    assert prov["hyperparameters"]["eta"] == 0.5 and prov["hyperparameters"]["momentum"] == 0.5
+    hist = (tmp_path / "a" / "h.csv").read_text().splitlines()
+    assert hist[0] == "epoch,mse [V^2]" and len(hist) - 1 == prov["epochs"]
+    # the learned file works with every other command
+    for args in (["validate", str(outs[0])], ["table", "export", str(outs[0]), "table-5.1-supervised"],
+                 ["eval", str(outs[0]), "-i", "slip=80", "-i", "force=0"], ["export", "fll", str(outs[0])]):
+        r = runner.invoke(app, args)
+        assert r.exit_code == 0, (args, r.output)
+    r = runner.invoke(app, ["simulate", "-r", str(outs[0]), "-s", "hold", "--json"])
+    assert r.exit_code == 0, r.output
+
+
+def test_train_refuses_bad_data_and_writes_nothing(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text("trial,t [s],slip [mm/s],force [mN],voltage [V]\n0,0.0,1.0,abc,2.0\n")
+    out = tmp_path / "out.yaml"
+    r = runner.invoke(app, ["train", "--data", str(bad), "--out", str(out)])
+    assert r.exit_code == 2
+    assert f"{bad}:2" in r.stderr and "force" in r.stderr and "Traceback" not in r.output
+    assert not out.exists()
+    bad.write_text("trial,t [s],slip [mm/s],force [mN],voltage [V]\n0,0.0,1.0,9000,2.0\n")
+    r = runner.invoke(app, ["train", "--data", str(bad), "--out", str(out)])
+    assert r.exit_code == 2 and "outside the range" in r.stderr and not out.exists()
+    bad.write_text("slip,force\n1,2\n")
+    r = runner.invoke(app, ["train", "--data", str(bad), "--out", str(out)])
+    assert r.exit_code == 2 and "missing column" in r.stderr and not out.exists()
+    r = runner.invoke(app, ["train", "--data", str(bad), "--out", str(bad)])
+    assert r.exit_code == 2 and bad.read_text() == "slip,force\n1,2\n"
+
+
+def test_adaptive_step_never_raises_the_error(tmp_path: Path) -> None:
+    demos = _record(tmp_path, "demos.csv")
+    spec = load_spec("rulebases/table-5.1-supervised.yaml").spec
+    net = from_scratch(network_from_spec(spec))
+    rows = [ln.split(",") for ln in demos.read_text().splitlines()[2:]]
+    X = np.array([[float(r[2]), float(r[3])] for r in rows])
+    y = np.array([float(r[5]) for r in rows])
+    res = train_supervised(net, X, y, SupervisedParams(max_epochs=200, target_mse=0.0))
+    assert np.all(np.diff(res.history) <= 1e-12)
+    fixed = train_supervised(net, X, y, SupervisedParams(max_epochs=200, target_mse=0.0, adaptive=False))
+    assert res.final_mse <= fixed.final_mse
