@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -32,7 +33,10 @@ from nfgrip_cli.plant import (
     step,
 )
 from nfgrip_cli.plant.disturbances import pulse_force_interval
-from nfgrip_cli.plant.sensors import read
+from nfgrip_cli.plant.gripper import advance, advance_period, grip_code, prepare, slip_reading
+from nfgrip_cli.plant.ops import ARRAY, SCALAR
+from nfgrip_cli.plant.sensors import channel, read, read_channel
+from nfgrip_cli.specs.scenario import ObjectSpec
 
 GP = GripperParams()
 OP = ObjectParams()
@@ -240,6 +244,266 @@ def test_batched_step_equals_a_loop_of_single_steps() -> None:
         for f in PlantState.__slots__:
             want = np.asarray(getattr(batched, f))[i : i + 1]
             np.testing.assert_array_equal(getattr(single, f), want, err_msg=f)
+
+
+def random_state(rng: np.random.Generator, B: int, gp: GripperParams, supported: bool = False) -> PlantState:
+    """A valid state: force from x, u = 0 when dropped or still on the support, |s| < finger length,
+    flags with their times."""
+    gap, xmax = np.broadcast_to(gp.gap_mm, (B,)), np.broadcast_to(gp.x_max_mm, (B,))
+    where = rng.integers(0, 4, B)  # open, near the gap, in contact, near the end stop
+    x = np.select(
+        [where == 0, where == 1, where == 2],
+        [
+            rng.uniform(0, 0.5, B) * (rng.random(B) < 0.7),
+            gap + rng.uniform(-0.5, 0.5, B),
+            rng.uniform(gap, xmax),
+        ],
+        xmax - rng.uniform(0, 0.5, B) * (rng.random(B) < 0.9),
+    )
+    x = np.clip(x, 0.0, xmax)
+    dropped = ~np.array(supported) & (rng.random(B) < 0.15)
+    crushed = rng.random(B) < 0.15
+    moving = rng.random(B) < 0.3
+    return PlantState(
+        x_mm=x,
+        v_mm_s=np.where(rng.random(B) < 0.3, 0.0, rng.uniform(-20, 20, B)),
+        u_m_s=np.where(moving & ~dropped & ~np.array(supported), rng.normal(0, 0.02, B), 0.0),
+        s_m=np.where(supported, 0.0, rng.uniform(-0.9, 0.9, B) * gp.finger_length_mm / 1000.0),  # still held
+        slip_path_mm=rng.uniform(0, 10, B),
+        force_N=np.where(dropped, 0.0, gp.stiffness_n_per_mm * np.maximum(x - gap, 0.0)),
+        dropped=dropped,
+        dropped_at_s=np.where(dropped, 1.5, np.nan),
+        crushed=crushed,
+        crushed_at_s=np.where(crushed, 1.2, np.nan),
+    )
+
+
+def element(state: PlantState, i: int, scalar: bool = False) -> PlantState:
+    """Element ``i`` of a batched state: a batch of one, or Python numbers for the scalar backend."""
+    if scalar:
+        return PlantState(*(np.asarray(getattr(state, f))[i].item() for f in PlantState.__slots__))
+    return PlantState(*(np.asarray(getattr(state, f))[i : i + 1] for f in PlantState.__slots__))
+
+
+def random_params(rng: np.random.Generator, B: int) -> tuple[GripperParams, ObjectParams]:
+    mu_s = rng.uniform(0.3, 0.9, B)
+    gp = GripperParams(
+        kv_mm_s_per_volt=rng.uniform(2, 6, B),
+        tau_s=rng.uniform(0.01, 0.06, B),
+        gap_mm=rng.uniform(0.5, 6, B),
+        max_squeeze_mm=rng.uniform(3, 20, B),
+        stiffness_n_per_mm=rng.uniform(0.2, 1.0, B),
+        finger_length_mm=rng.uniform(3, 40, B),
+    )
+    obj = ObjectParams(
+        mass_kg=rng.uniform(0.02, 0.3, B),
+        mu_static=mu_s,
+        mu_kinetic=mu_s * rng.uniform(0.5, 1.0, B),
+        crush_force_n=rng.uniform(1.0, 8.0, B),
+    )
+    return gp, obj
+
+
+def params_of(gp: GripperParams, obj: ObjectParams, i: int) -> tuple[GripperParams, ObjectParams]:
+    def pick(v: object) -> object:
+        a = np.asarray(v)
+        return float(a) if a.ndim == 0 else float(a[i])
+
+    g = GripperParams(**{f: pick(getattr(gp, f)) for f in gp.__dataclass_fields__})  # type: ignore[arg-type]
+    o = ObjectParams(**{f: pick(getattr(obj, f)) for f in obj.__dataclass_fields__})  # type: ignore[arg-type]
+    return g, o
+
+
+def test_default_kinetic_friction_is_the_scenario_default() -> None:
+    assert ObjectParams().mu_kinetic == 0.55 == ObjectSpec().mu_kinetic
+
+
+def test_scalar_backend_steps_exactly_like_the_array_backend() -> None:
+    rng = np.random.default_rng(3)
+    B = 48
+    for rnd in range(12):
+        gp, obj = random_params(rng, B)
+        t = AFTER_LIFTOFF if rnd % 3 else 0.5  # a third of the rounds before lift-off
+        state = random_state(rng, B, gp, supported=t < 1.0)
+        volts, acc = rng.uniform(-6, 6, B), rng.normal(0, 8, B)
+        fext = rng.normal(0, 3, B) * (rng.random(B) < 0.5)
+        batched = advance(prepare(gp, obj, DT), state, volts, acc, fext, t)
+        for i in range(B):
+            g, o = params_of(gp, obj, i)
+            inputs = float(volts[i]), float(acc[i]), float(fext[i])
+            one = advance(prepare(g, o, DT, scalar=True), element(state, i, scalar=True), *inputs, t)
+            for f in PlantState.__slots__:
+                got, want = getattr(one, f), np.asarray(getattr(batched, f))[i]
+                assert type(got) in (float, bool), f  # Python numbers throughout
+                np.testing.assert_array_equal(got, want, err_msg=f)
+            assert grip_code(SCALAR, one.force_N, one.u_m_s, one.dropped, 1.0, 3.6) == grip_state(
+                GripperParams(), ObjectParams(), batched
+            )[i]
+            assert slip_reading(SCALAR, one.force_N, one.u_m_s) == true_slip(batched)[i]
+
+
+def true_slip(state: PlantState) -> np.ndarray:
+    return np.asarray(slip_reading(ARRAY, state.force_N, state.u_m_s))
+
+
+def period_inputs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per physics step acceleration (m/s^2) and average pulse force (N) over one control period."""
+    kind = rng.integers(0, 4)
+    if kind == 0:
+        acc = np.zeros(n)
+    elif kind == 1:
+        acc = np.full(n, rng.uniform(-12, 12))
+    else:  # a ramp
+        acc = np.linspace(rng.uniform(-12, 12), rng.uniform(-12, 12), n)
+    fext = np.zeros(n)
+    if rng.random() < 0.25:  # a pulse somewhere in the period
+        j = rng.integers(0, n)
+        fext[j : j + rng.integers(1, 4)] = rng.choice([-1, 1]) * rng.uniform(0.01, 12)
+    return acc, fext
+
+
+def aim_a_turn(
+    rng: np.random.Generator, gp: GripperParams, obj: ObjectParams, state: PlantState
+) -> tuple[PlantState, float, int]:
+    """Fingers moving one way and driven the other, so that ``v`` passes 0 inside the period; ``x0`` is
+    placed so that the extreme there lands just either side of a threshold (end stops, first contact,
+    crush, the static capacity for 1 g). Returns the state, the voltage and the period's step count."""
+    sign = float(rng.choice([-1.0, 1.0]))  # +1: closing, peaks; -1: opening, dips
+    v0, volts = sign * rng.uniform(3, 20), -sign * float(rng.uniform(0.5, 5))
+    gap, k, tau = float(gp.gap_mm), float(gp.stiffness_n_per_mm), float(gp.tau_s)
+    v_ss = float(gp.kv_mm_s_per_volt) * volts
+    t_turn = tau * math.log((v0 - v_ss) / -v_ss)
+    excursion = tau * v0 + v_ss * t_turn  # x at the turn minus x0
+    if sign > 0:
+        thresholds = [float(gp.x_max_mm), gap + float(obj.crush_force_n) / k]
+    else:
+        hold = float(obj.mass_kg) * GRAVITY_M_S2 / (2 * float(obj.mu_static) * k)
+        thresholds = [0.0, gap, gap + hold]
+    x0 = thresholds[rng.integers(0, len(thresholds))] - excursion * rng.uniform(0.7, 1.3)
+    x0 = float(np.clip(x0, 0.0, gp.x_max_mm))
+    force = 0.0 if state.dropped[0] else k * max(x0 - gap, 0.0)
+    moved = dataclasses.replace(state, x_mm=np.full(1, x0), v_mm_s=np.full(1, v0), force_N=np.full(1, force))
+    return moved, volts, math.ceil(t_turn / DT) + int(rng.integers(1, 8))
+
+
+def test_macro_step_equals_the_physics_steps_it_replaces() -> None:
+    # random single plants around every threshold the macro step tests (travel limits, contact, crush,
+    # the static capacity): whenever it takes the period in one update, the result is what the steps give
+    rng = np.random.default_rng(11)
+    taken = refused = 0
+    N = 2000
+    pool_gp, pool_obj = random_params(rng, N)
+    pool_state = random_state(rng, N, pool_gp)
+    for i in range(N):
+        gp, obj = params_of(pool_gp, pool_obj, i)
+        n = int(rng.integers(2, 25))
+        supported = bool(rng.random() < 0.25)
+        lift = 1.0
+        t0 = lift - n * DT - rng.uniform(0, 0.1) if supported else lift + rng.uniform(-(n - 1) * DT, 1.0)
+        state = element(pool_state, i)
+        if supported:  # still on the support: not dropped, not moving
+            state = dataclasses.replace(
+                state,
+                u_m_s=np.zeros(1),
+                force_N=contact(gp, state.x_mm),
+                dropped=np.zeros(1, bool),
+                dropped_at_s=np.full(1, math.nan),
+            )
+        if rng.random() < 0.5 and state.force_N[0] > 0:  # a load near the static capacity
+            m = 2 * float(obj.mu_static) * state.force_N[0] * rng.uniform(0.7, 1.3) / GRAVITY_M_S2
+            obj = dataclasses.replace(obj, mass_kg=m)
+        volts = 0.0 if rng.random() < 0.3 else float(rng.uniform(-5, 5))
+        if rng.random() < 0.3:
+            state, volts, n = aim_a_turn(rng, gp, obj, state)
+            t0 = lift - n * DT - 0.01 if supported else t0
+        acc, fext = period_inputs(rng, n)
+        g_max, f_max = float(np.max(np.abs(GRAVITY_M_S2 + acc))), float(np.max(np.abs(fext)))
+        want = state
+        c = prepare(gp, obj, DT)
+        for j in range(n):
+            want = advance(c, want, volts, acc[j], fext[j], t0 + j * DT, liftoff_s=lift)
+        macro = advance_period(prepare(gp, obj, n * DT), state, volts, g_max, f_max, supported)
+        one = element(state, 0, scalar=True)
+        scalar = advance_period(prepare(gp, obj, n * DT, scalar=True), one, volts, g_max, f_max, supported)
+        assert (macro is None) == (scalar is None)
+        if macro is None or scalar is None:
+            refused += 1
+            continue
+        taken += 1
+        for f in PlantState.__slots__:
+            w = np.asarray(getattr(want, f))
+            for got in (np.asarray(getattr(macro, f)), np.asarray([getattr(scalar, f)])):
+                if w.dtype == bool:
+                    np.testing.assert_array_equal(got, w, err_msg=f)
+                else:
+                    np.testing.assert_allclose(got, w, rtol=1e-12, atol=1e-12, err_msg=f)
+    assert taken > 400 and refused > 400, (taken, refused)  # both branches well exercised
+
+
+def contact(gp: GripperParams, x: np.ndarray) -> np.ndarray:
+    """Contact force for finger travel ``x``, N."""
+    return np.asarray(gp.stiffness_n_per_mm * np.maximum(x - gp.gap_mm, 0.0))
+
+
+def test_macro_step_refuses_what_only_the_physics_steps_get_right() -> None:
+    n, c1 = 17, prepare(GP, OP, DT)
+    cp = prepare(GP, OP, n * DT)
+    g = GRAVITY_M_S2
+    held = held_state(1.5)  # capacity 1.8 N against 0.981 N
+    assert advance_period(cp, held, 0.0, g, 0.0, False) is not None
+    assert advance_period(cp, held, 0.0, g, 10.0, False) is None  # a 10 N pulse breaks it loose
+    assert advance_period(cp, held, 0.0, g + 10.0, 0.0, False) is None  # 2 g: 1.96 N > 1.8 N
+    assert advance_period(cp, held_state(1.5, u_m_s=0.01), 0.0, g, 0.0, False) is None  # slipping
+    assert advance_period(cp, held_state(3.98), 5.0, g, 0.0, False) is None  # squeezes past the crush force
+    assert advance_period(cp, held_state(3.95), 0.0, g, 0.0, False) is not None  # holds just below it
+    light = prepare(GP, ObjectParams(mass_kg=0.001), n * DT)  # 9.8 mN, held by 20 mN of grip
+    assert advance_period(light, held_state(0.02), 0.0, g, 0.0, False) is not None
+    assert advance_period(light, held_state(0.02), -5.0, g, 0.0, False) is None  # lets go: a drop
+    assert advance_period(cp, held_state(0.05), -2.0, g, 0.0, True) is not None  # on the support
+    end = dataclasses.replace(held, x_mm=np.full(1, GP.x_max_mm - 0.01), v_mm_s=np.full(1, 2.0))
+    assert advance_period(cp, end, 1.0, g, 0.0, True) is None  # the end stop
+    opened = initial_state(1)
+    assert advance_period(cp, opened, 0.0, g, 0.0, True) is not None  # at rest, fully open
+    assert advance_period(cp, opened, -1.0, g, 0.0, True) is None  # pushing against the open stop
+    # closing at 20 mm/s, then -5 V: v passes 0 at tau ln 2 = 20.8 ms, where x peaks 0.18 mm further on
+    # (the macro step's bound: tau v0 = 0.6 mm); over 40 ms x ends only 0.08 mm further on, so the end
+    # points alone would miss the end stop
+    n, strong = 40, ObjectParams(crush_force_n=100.0)
+    c1, cp = prepare(GP, strong, DT), prepare(GP, strong, n * DT)
+    for x0, refused in ((GP.x_max_mm - 0.15, True), (GP.x_max_mm - 0.7, False)):
+        near = dataclasses.replace(held, x_mm=np.full(1, x0), v_mm_s=np.full(1, 20.0))
+        macro = advance_period(cp, near, -5.0, g, 0.0, True)
+        s, x_peak = near, 0.0
+        for j in range(n):
+            s = advance(c1, s, -5.0, 0.0, 0.0, 0.1 + j * DT)
+            x_peak = max(x_peak, float(s.x_mm[0]))
+        assert s.x_mm[0] < GP.x_max_mm and (x_peak == GP.x_max_mm) == refused
+        assert (macro is None) == refused
+        if macro is not None:
+            assert macro.x_mm[0] == pytest.approx(s.x_mm[0], rel=1e-13)
+
+
+def test_sensor_channel_reads_like_read_on_both_backends() -> None:
+    sp = SensorParams()
+    faults = (
+        Fault("force", "gain", 1.3, 0.0, 1.0),
+        Fault("force", "offset", -40.0, 0.5, 2.0),
+        Fault("force", "stuck", math.nan, 1.5, 2.5),
+        Fault("force", "noise", 25.0, 2.2, 3.0),
+        Fault("force", "dead", start_s=3.5),
+        Fault("slip", "stuck", 12.3, 0.0, 1.0),
+    )
+    true = np.random.default_rng(1).uniform(-100, 3000, 400)
+    for name in ("force", "slip", "acceleration"):
+        ch = channel(sp, faults, name)
+        last: float | None = None
+        r1, r2 = np.random.default_rng(5), np.random.default_rng(5)
+        for k, x in enumerate(true):
+            t = k * 0.01
+            want = read(name, sp, faults, np.array([x]), t, r1, None if last is None else np.array([last]))
+            got = read_channel(SCALAR, ch, float(x), t, r2, last)
+            assert type(got) is float and got == want[0], (name, t)
+            last = got
 
 
 # ---------------------------------------------------------------- outcomes and grip state

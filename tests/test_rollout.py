@@ -9,10 +9,14 @@ from collections.abc import Callable, Mapping
 import numpy as np
 import pytest
 
+from nfgrip_cli.build import network_from_spec
 from nfgrip_cli.errors import InputError
-from nfgrip_cli.plant import Fault, ObjectParams, Pulse, accel_blocks
+from nfgrip_cli.plant import Fault, GripperParams, ObjectParams, Pulse, accel_blocks
 from nfgrip_cli.plant.sensors import quantise
-from nfgrip_cli.sim import Sim, SimSetup, Trace, compute_metrics, rollout
+from nfgrip_cli.resources import resolve
+from nfgrip_cli.sim import Controller, Sim, SimSetup, Trace, compute_metrics, rollout
+from nfgrip_cli.sim.controllers import network_controller
+from nfgrip_cli.specs import load_spec
 
 FloatArray = np.ndarray
 
@@ -233,6 +237,181 @@ def test_metrics() -> None:
 
     squeeze = compute_metrics(rollout(setup, constant(5.0)), setup)
     assert squeeze.outcome[0] == "crushed" and squeeze.crushed[0] and squeeze.time_crushing_s[0] > 0
+
+
+# ---------------------------------------------------------------- speed paths give the same results
+
+
+def random_setup(rng: np.random.Generator, batch: int) -> SimSetup:
+    """A random trial: plant parameters (per element in a batch, sometimes), timing, lift-off, pulses,
+    acceleration blocks and sensor faults of every kind."""
+
+    def p(lo: float, hi: float) -> float | np.ndarray:
+        return float(rng.uniform(lo, hi)) if batch == 1 or rng.random() < 0.5 else rng.uniform(lo, hi, batch)
+
+    dt = float(rng.choice([0.001, 0.0005, 0.002]))
+    n_sub = int(rng.integers(2, 20))
+    duration = float(rng.uniform(1.5, 3.5))
+    lift = float(rng.uniform(0.2, 1.2))
+    mu_s = p(0.4, 0.9)
+    gripper = GripperParams(
+        kv_mm_s_per_volt=p(2, 6),
+        tau_s=p(0.01, 0.06),
+        gap_mm=p(0.5, 6),
+        max_squeeze_mm=p(3, 20),
+        stiffness_n_per_mm=p(0.2, 1.0),
+        finger_length_mm=p(3, 40),
+        slip_threshold_mm_s=p(0.5, 2),
+    )
+    obj = ObjectParams(
+        mass_kg=p(0.03, 0.3),
+        mu_static=mu_s,
+        mu_kinetic=np.asarray(mu_s) * rng.uniform(0.5, 1.0),
+        crush_force_n=p(1.5, 8),
+    )
+    pulses = tuple(
+        Pulse(
+            float(rng.uniform(lift, duration)),
+            float(rng.uniform(0.0005, 0.02)),
+            float(rng.choice([-1, 1]) * rng.uniform(0.5, 15)),
+        )
+        for _ in range(rng.integers(0, 4))
+    )
+    blocks, t = [], lift
+    for _ in range(rng.integers(0, 3)):
+        start = t + float(rng.uniform(0.05, 0.5))
+        t = start + float(rng.uniform(0.2, 0.6))
+        blocks.append((start, t, float(rng.uniform(-12, 12))))
+    faults = []
+    for _ in range(rng.integers(0, 3)):
+        kind = str(rng.choice(["gain", "offset", "stuck", "dead", "noise"]))
+        value = {
+            "gain": rng.uniform(0.3, 2),
+            "offset": rng.uniform(-200, 200),
+            "stuck": math.nan if rng.random() < 0.5 else rng.uniform(0, 1000),
+            "dead": math.nan,
+            "noise": rng.uniform(0, 30),
+        }[kind]
+        start = float(rng.uniform(0, duration))
+        sensor = str(rng.choice(["slip", "force", "acceleration"]))
+        faults.append(Fault(sensor, kind, float(value), start, start + float(rng.uniform(0.1, 3))))
+    return SimSetup(
+        duration_s=duration,
+        control_period_s=n_sub * dt,
+        dt_s=dt,
+        gripper=gripper,
+        obj=obj,
+        faults=tuple(faults),
+        pulses=pulses,
+        accel_points=tuple(accel_blocks(blocks, ramp_s=0.04)),
+        liftoff_s=lift,
+    )
+
+
+RULEBASES = ("table-5.1-supervised", "table-5.2")
+NETS = [network_from_spec(load_spec(resolve(name, "rulebases")).spec) for name in RULEBASES]
+
+
+def random_controller(rng: np.random.Generator) -> Callable[[], Controller]:
+    """A factory of fresh controllers of one random kind (some keep state, so each rollout gets its own)."""
+    kind = int(rng.integers(0, 5))
+    if kind == 0:  # proportional on force and slip
+        target, kf, ks = rng.uniform(300, 3000), rng.uniform(0.001, 0.01), rng.uniform(0, 0.2)
+        return lambda: lambda r: np.clip(kf * (target - r["force"]) + ks * r["slip"], -5, 5)
+    if kind == 1:  # close, then hold with 0 V
+        thr, v = rng.uniform(200, 2400), rng.uniform(1, 5)
+        return lambda: lambda r: np.where(r["force"] < thr, v, 0.0)
+    if kind == 2:  # a fuzzy rule base (the scalar path for B=1, forward for a batch)
+        net = NETS[int(rng.integers(0, len(NETS)))]
+        return lambda: network_controller(net)
+    if kind == 3:  # a fixed voltage sequence that opens and closes: limits, drops, reversals
+        seq = rng.uniform(-6, 6, 400) * (rng.random(400) < 0.6)
+
+        def sequence() -> Controller:
+            k = [0]
+
+            def control(r: Mapping[str, FloatArray]) -> FloatArray:
+                k[0] += 1
+                return np.full(r["force"].shape, seq[(k[0] // 7) % seq.size])
+
+            return control
+
+        return sequence
+    thr = rng.uniform(500, 2000)  # three-level: close, hold, ease off
+    return lambda: lambda r: np.where(r["force"] < thr, 4.0, np.where(r["force"] > thr + 300, -0.75, 0.0))
+
+
+def assert_traces_close(a: Trace, b: Trace, rtol: float = 1e-9, atol: float = 1e-9) -> None:
+    """Float signals agree to ``rtol``/``atol`` (NaN where NaN); flags, grip states, times exactly."""
+    for f in dataclasses.fields(Trace):
+        x, y = np.asarray(getattr(a, f.name)), np.asarray(getattr(b, f.name))
+        if x.dtype.kind == "f" and not f.name.endswith("_at_s") and f.name not in ("t_s", "end_s"):
+            np.testing.assert_allclose(x, y, rtol=rtol, atol=atol, err_msg=f.name)
+        else:
+            np.testing.assert_array_equal(x, y, err_msg=f.name)
+
+
+def macro_share(setup: SimSetup, make: Callable[[], Controller], batch: int, seed: int) -> tuple[int, int]:
+    """(control periods advanced by the macro step, control periods) in one trial."""
+    sim = Sim(setup, batch, np.random.default_rng(seed))
+    res, control = sim.reset(), make()
+    while not res.done:
+        res = sim.step(control(res.readings))
+    return sim.macro_periods, sim.n_steps
+
+
+@pytest.mark.parametrize("batch, trials", [(1, 60), (4, 8)])
+def test_macro_steps_give_the_physics_steps_results_on_random_trials(batch: int, trials: int) -> None:
+    macro = total = 0
+    for seed in range(trials):
+        rng = np.random.default_rng(1000 * batch + seed)
+        setup, make = random_setup(rng, batch), random_controller(rng)
+        fast = rollout(setup, make(), batch=batch, rng=np.random.default_rng(seed))
+        slow = rollout(setup, make(), batch=batch, rng=np.random.default_rng(seed), macro_steps=False)
+        assert_traces_close(fast, slow)
+        m, n = macro_share(setup, make, batch, seed)
+        macro, total = macro + m, total + n
+    assert macro > 0.3 * total  # the macro step did most of the work, so the comparison means something
+
+
+def test_scalar_backend_gives_the_array_backends_numbers_exactly() -> None:
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        setup, make = random_setup(rng, 1), random_controller(rng)
+        for macro in (True, False):
+            a = rollout(setup, make(), rng=np.random.default_rng(seed), macro_steps=macro)
+            b = rollout(setup, make(), rng=np.random.default_rng(seed), macro_steps=macro, scalar=False)
+            assert_traces_equal(a, b)
+
+
+def test_a_held_object_is_advanced_by_macro_steps() -> None:
+    sim = Sim(STANDARD)
+    res = sim.reset()
+    while not res.done:
+        res = sim.step(grip_then_hold(res.readings))
+    assert sim.macro_periods > 0.8 * sim.n_steps
+    again = Sim(STANDARD, macro_steps=False)
+    assert again.reset().t_s == 0.0 and again.macro_periods == 0
+
+
+def test_scalar_backend_keeps_the_array_interface() -> None:
+    sim = Sim(STANDARD)
+    res = sim.reset()
+    for _ in range(80):  # into contact
+        res = sim.step(3.0)  # a Python float is a valid voltage
+    assert res.state.x_mm.shape == (1,) and res.state.dropped.dtype == bool
+    assert res.grip_state.shape == (1,) and res.grip_state.dtype == np.int8
+    assert all(v.shape == (1,) for v in res.readings.values())
+    np.testing.assert_array_equal(sim.voltage, [3.0])
+    assert sim.state.x_mm[0] == res.state.x_mm[0] > 0
+    res = sim.step(np.array([9.0]))
+    np.testing.assert_array_equal(sim.voltage, [5.0])  # clipped
+    with pytest.raises(ValueError):
+        sim.step(np.array([1.0, 2.0]))  # not a batch of one
+    with pytest.raises(ValueError, match="non-finite"):
+        sim.step(math.inf)
+    with pytest.raises(InputError, match="one plant"):
+        Sim(STANDARD, batch=2, scalar=True)
 
 
 def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:

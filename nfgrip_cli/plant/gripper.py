@@ -504,8 +504,9 @@ def advance_period(
     the ``n`` calls of :func:`advance` return, up to rounding. That holds when, for every element, over
     the whole period (bounds on the exact motor trajectory, with :data:`MACRO_MARGIN` to spare):
 
-    * no travel limit is reached (``x`` is monotone unless ``v`` changes sign, and then its extreme is
-      ``x0 + tau v0 + v_ss t*`` with ``0 < t* < n dt``), or the fingers are at rest with ``V = 0``;
+    * no travel limit is reached (``x`` is monotone unless ``v`` changes sign, and then its extreme
+      ``x0 + tau v0 + v_ss t*``, ``0 < t* < n dt``, lies between ``x0`` and ``x0 + tau v0``), or the
+      fingers are at rest with ``V = 0``;
     * no crush begins (already crushed, or the largest ``F`` stays below the crush force);
     * unless supported or already dropped, the object is stuck (``u = 0``) and stays stuck: the load
       bound ``m max|g + a| + max|F_ext|`` is below the static capacity ``2 mu_s F_min`` (so ``F > 0``
@@ -519,11 +520,12 @@ def advance_period(
     lo = o.minimum(x0, x)
     hi = o.maximum(x0, x)
     turn = v0 * v < 0.0
-    if o.any(turn):  # v passes 0 at t* in (0, n dt): x has an extreme there
+    if o.any(turn):
+        # v passes 0 at t* in (0, n dt), where x has its extreme x0 + tau v0 + v_ss t*; v_ss has the
+        # sign opposite to v0, so x0 + tau v0 bounds it (from above when closing, below when opening)
         ext = x0 + c.tau_s * v0
-        drift = v_ss * c.dt_s  # v_ss t* lies between 0 and this
-        lo = o.where(turn, o.minimum(lo, ext + o.minimum(drift, 0.0)), lo)
-        hi = o.where(turn, o.maximum(hi, ext + o.maximum(drift, 0.0)), hi)
+        lo = o.where(turn, o.minimum(lo, ext), lo)
+        hi = o.where(turn, o.maximum(hi, ext), hi)
     at_rest = (v0 == 0.0) & (v_ss == 0.0)  # then x does not change at all, on either path
     ok = at_rest | ((lo > MACRO_MARGIN) & (hi < c.x_max_mm - MACRO_MARGIN))
     if not o.all(ok):

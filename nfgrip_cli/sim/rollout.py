@@ -11,6 +11,11 @@ Inputs of each physics step ``[t, t + dt)``: the exact average pulse force over 
 acceleration profile at the step's midpoint (the exact average on linear segments of the profile).
 The accelerometer reads the profile at ``t_k``.
 
+Speed. A control period in which nothing but the motor can change for any element is advanced by the
+plant's exact macro step (:func:`~nfgrip_cli.plant.gripper.advance_period`) instead of its physics steps
+(the results agree to rounding, about 1e-12 relative), and a batch of one runs the plant and sensors on
+Python floats rather than one-element arrays (:mod:`nfgrip_cli.plant.ops`; the same numbers exactly).
+
 A controller is any callable ``controller(readings) -> voltage`` where ``readings`` maps ``"slip"``
 (mm/s), ``"force"`` (mN) and ``"acceleration"`` (m/s^2) to ``(B,)`` arrays and the voltage (V) is a float
 or a ``(B,)`` array; it is clipped to the motor limit and must be finite.
