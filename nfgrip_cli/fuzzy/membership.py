@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_left
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,9 +38,12 @@ class Partition:
         if n == 1:
             pts = np.array([[0.0, 0.0, 1.0]])
         else:
+            # feet at the neighbouring peaks exactly, so the grades sum to 1 to the last bit
             peaks = np.arange(n) / (n - 1)
             step = 1.0 / (n - 1)
-            pts = np.stack([peaks - step, peaks, peaks + step], axis=1)
+            left = np.concatenate([[peaks[0] - step], peaks[:-1]])
+            right = np.concatenate([peaks[1:], [peaks[-1] + step]])
+            pts = np.stack([left, peaks, right], axis=1)
         return Partition(name, float(lo), float(hi), tuple(names), pts, True, unit)
 
     @staticmethod
@@ -95,25 +99,21 @@ class Partition:
         result: FloatArray = np.clip(mu, 0.0, 1.0)
         return result
 
-    @property
+    @cached_property
     def _kernel(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, bool]:
         """(a, b - a, c, c - b) per set, shoulders' outer sides at infinity; whether a set is irregular."""
-        cached = self.__dict__.get("_kernel_cache")
-        if cached is None:
-            a, b, c = (self.points[:, i].astype(float) for i in range(3))
-            da, dc = b - a, c - b
-            first = np.zeros(self.size, dtype=bool)
-            last = np.zeros(self.size, dtype=bool)
-            if self.shoulders:
-                first[0] = last[-1] = True
-            irregular = bool(((da <= 0) & ~first).any() or ((dc <= 0) & ~last).any())
-            a = np.where(first, -np.inf, a)
-            da = np.where(first, 1.0, da)
-            c = np.where(last, np.inf, c)
-            dc = np.where(last, 1.0, dc)
-            cached = (a, da, c, dc, irregular)
-            object.__setattr__(self, "_kernel_cache", cached)
-        return cached
+        a, b, c = (self.points[:, i].astype(float) for i in range(3))
+        da, dc = b - a, c - b
+        first = np.zeros(self.size, dtype=bool)
+        last = np.zeros(self.size, dtype=bool)
+        if self.shoulders:
+            first[0] = last[-1] = True
+        irregular = bool(((da <= 0) & ~first).any() or ((dc <= 0) & ~last).any())
+        a = np.where(first, -np.inf, a)
+        da = np.where(first, 1.0, da)
+        c = np.where(last, np.inf, c)
+        dc = np.where(last, 1.0, dc)
+        return a, da, c, dc, irregular
 
     def grades_scalar(self, x: float) -> list[tuple[int, float]]:
         """Non-zero grades of one physical value as (set index, grade), in set order: the fast path.
@@ -145,7 +145,7 @@ class Partition:
                 out.append((j, m if m < 1.0 else 1.0))
         return out
 
-    @property
+    @cached_property
     def _scalar_index(self) -> tuple[list[float], list[list[_SetRow]], list[list[_SetRow]]]:
         """(feet, sets at each foot, sets over each gap): which sets may be nonzero where.
 
@@ -154,28 +154,16 @@ class Partition:
         ``in_gap[k]`` those that cover the open gap (feet[k-1], feet[k]) (k = 0 and k = len(feet) are
         the unbounded gaps).  Each list keeps set order.
         """
-        cached = self.__dict__.get("_scalar_cache")
-        if cached is None:
-            last_j = self.size - 1
-            rows: list[_SetRow] = [
-                (j, a, b, c, self.shoulders and j == 0, self.shoulders and j == last_j)
-                for j, (a, b, c) in enumerate(self._pts_list)
-            ]
-            support = [(-math.inf if r[4] else r[1], math.inf if r[5] else r[3]) for r in rows]
-            feet = sorted({v for s in support for v in s if math.isfinite(v)})
-            spans = list(zip(rows, support, strict=True))
-            at_break = [[r for r, (s0, s1) in spans if s0 <= p <= s1] for p in feet]
-            bounds = [-math.inf, *feet, math.inf]
-            gaps = zip(bounds[:-1], bounds[1:], strict=True)
-            in_gap = [[r for r, (s0, s1) in spans if s0 <= g0 and s1 >= g1] for g0, g1 in gaps]
-            cached = (feet, at_break, in_gap)
-            object.__setattr__(self, "_scalar_cache", cached)
-        return cached
-
-    @property
-    def _pts_list(self) -> list[tuple[float, float, float]]:
-        cached = self.__dict__.get("_pts_cache")
-        if cached is None:
-            cached = [tuple(float(v) for v in row) for row in self.points]
-            object.__setattr__(self, "_pts_cache", cached)
-        return cached
+        last_j = self.size - 1
+        rows: list[_SetRow] = [
+            (j, float(a), float(b), float(c), self.shoulders and j == 0, self.shoulders and j == last_j)
+            for j, (a, b, c) in enumerate(self.points)
+        ]
+        support = [(-math.inf if r[4] else r[1], math.inf if r[5] else r[3]) for r in rows]
+        feet = sorted({v for s in support for v in s if math.isfinite(v)})
+        spans = list(zip(rows, support, strict=True))
+        at_break = [[r for r, (s0, s1) in spans if s0 <= p <= s1] for p in feet]
+        bounds = [-math.inf, *feet, math.inf]
+        gaps = zip(bounds[:-1], bounds[1:], strict=True)
+        in_gap = [[r for r, (s0, s1) in spans if s0 <= g0 and s1 >= g1] for g0, g1 in gaps]
+        return feet, at_break, in_gap

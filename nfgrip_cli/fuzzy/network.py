@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import cast
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -49,7 +49,6 @@ class FuzzyNetwork:
     output_range: tuple[float, float] | None = None
     output_unit: str = ""
     fallback: float = 0.0
-    _cache: dict[str, object] = field(default_factory=dict, repr=False, compare=False)
 
     # ---------------------------------------------------------------- structure
     @property
@@ -123,13 +122,18 @@ class FuzzyNetwork:
             F = (F[:, :, None] * mu[:, None, :]).reshape(B, -1)
         return F
 
+    @cached_property
     def _num_den(self) -> tuple[FloatArray, FloatArray]:
-        cached = self._cache.get("numden")
-        if cached is None:
-            wa = self.weights * self.areas[None, :]
-            cached = (wa @ self.centres, wa.sum(axis=1))
-            self._cache["numden"] = cached
-        return cached  # type: ignore[return-value]
+        """Per cell: sum_k w a z (numerator) and sum_k w a (denominator) of the defuzzifier."""
+        wa = self.weights * self.areas[None, :]
+        return wa @ self.centres, wa.sum(axis=1)
+
+    @cached_property
+    def _scalar_tables(self) -> tuple[list[float], list[float], list[int]]:
+        """The per-cell sums and the cell-index strides as plain Python lists, for :meth:`evaluate`."""
+        num_c, den_c = self._num_den
+        strides = [int(np.prod(self.shape[i + 1 :])) for i in range(self.n_inputs)]
+        return num_c.tolist(), den_c.tolist(), strides
 
     def _finish(self, num: FloatArray, den: FloatArray) -> FloatArray:
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -145,7 +149,7 @@ class FuzzyNetwork:
         temporaries stay in cache (every row's arithmetic is the same as in one block).
         """
         X = self.as_matrix(x)
-        num_c, den_c = self._num_den()
+        num_c, den_c = self._num_den
         rows = max(512, _BLOCK_ELEMENTS // max(1, self.n_cells) // 256 * 256)
         if X.shape[0] <= rows:
             F = self.firing(X)
@@ -159,7 +163,7 @@ class FuzzyNetwork:
     def forward_with_firing(self, X: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(y, F, D) for learners: output, firing strengths and the defuzzifier's denominator."""
         F = self.firing(X)
-        num_c, den_c = self._num_den()
+        num_c, den_c = self._num_den
         den = F @ den_c
         return self._finish(F @ num_c, den), F, den
 
@@ -170,7 +174,7 @@ class FuzzyNetwork:
         """
         X = self.as_matrix(x)
         F = self.firing(X)
-        num_c, den_c = self._num_den()
+        num_c, den_c = self._num_den
         den = F @ den_c
         num = F @ num_c
         safe = np.where(den > 0.0, den, 1.0)
@@ -187,13 +191,7 @@ class FuzzyNetwork:
         Only the sets an input value touches are visited; two inputs (the gripper's slip and force)
         take an unrolled loop with the same arithmetic, in the same order, as the general one.
         """
-        cached = self._cache.get("scalar")
-        if cached is None:
-            num_c, den_c = self._num_den()
-            strides = [int(np.prod(self.shape[i + 1 :])) for i in range(self.n_inputs)]
-            cached = (num_c.tolist(), den_c.tolist(), strides)
-            self._cache["scalar"] = cached
-        num_l, den_l, strides = cast(tuple[list[float], list[float], list[int]], cached)
+        num_l, den_l, strides = self._scalar_tables
         parts = self.inputs
         if len(values) != len(parts):
             raise InputError(f"expected {self.n_inputs} inputs ({', '.join(self.input_names)}), got {len(values)}")
