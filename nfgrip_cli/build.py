@@ -7,12 +7,14 @@ import math
 import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
+from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
 from .plant.gripper import GripperParams, ObjectParams
 from .plant.sensors import Fault, SensorParams
 from .sim.rollout import SimSetup
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
+from .specs.training import SupervisedSpec
 
 
 def partition_from_spec(inp: InputVar) -> Partition:
@@ -122,3 +124,16 @@ def rules_from_network(net: FuzzyNetwork, digits: int = 4) -> list[dict[str, dic
             then[net.output_names[best]] = round(float(net.weights[c, best]), digits)
         rules.append({"if": dict(zip(net.input_names, label, strict=True)), "then": then})
     return rules
+
+
+def supervised_params_from_spec(sp: SupervisedSpec) -> SupervisedParams:
+    """The learner's parameters (``sp.init`` picks the start instead, see ``learn.confidences``)."""
+    return SupervisedParams(
+        eta=sp.eta,
+        momentum=sp.momentum,
+        target_mse=sp.target_mse,
+        max_epochs=sp.max_epochs,
+        mode=sp.mode,
+        projection=sp.projection,
+        adaptive=sp.adaptive,
+    )

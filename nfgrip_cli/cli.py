@@ -312,10 +312,10 @@ def simulate(
     if plot is not None:
         from .report.plots import plot_results
 
-        png = plot_results(plot, results)
+        png = plot_results(results)  # before anything is written: it may fail (no matplotlib)
     if trace is not None:
         atomic_write_text(trace, trace_csv(results), protect=inputs)
-    if png is not None and plot is not None:
+    if plot is not None and png is not None:
         atomic_write_bytes(plot, png, protect=inputs)
     if as_json:
         emit_json([result_dict(r) for r in results])
@@ -327,31 +327,41 @@ def simulate(
 DEFAULT_DEMO_SCENARIOS = ("can-50g", "can-125g", "can-210g")
 
 
-def _demo_setups(scenarios: list[str], masses: list[float]) -> tuple[list[Any], list[Path]]:
+def _demo_setups(scenarios: list[str], masses: list[float]) -> tuple[list[Any], tuple[Path, ...]]:
+    """Simulator setups for the operator (each scenario once per mass), and the scenario files read."""
     import dataclasses
 
     from .build import setup_from_scenario
 
+    bad = [m for m in masses if not m > 0]
+    if bad:
+        raise InputError(f"--mass {bad[0]}: a mass must be > 0 kg")
     loaded = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in scenarios]
     setups = []
     for lo in loaded:
         base = setup_from_scenario(lo.spec)
         if not masses:
             setups.append(base)
-        for m in masses:
-            if not m > 0:
-                raise InputError(f"--mass {m}: a mass must be > 0 kg")
-            setups.append(dataclasses.replace(base, obj=dataclasses.replace(base.obj, mass_kg=m)))
-    return setups, [lo.path for lo in loaded]
+        setups += [dataclasses.replace(base, obj=dataclasses.replace(base.obj, mass_kg=m)) for m in masses]
+    return setups, tuple(lo.path for lo in loaded)
 
 
-def _record(scenarios: list[str], masses: list[float], trials: int, max_attempts: int, seed: int) -> Any:
+def _record(setups: list[Any], trials: int, max_attempts: int, seed: int) -> Any:
     from .learn.teacher import OperatorParams, record_demonstrations
     from .seeding import streams
 
-    setups, _ = _demo_setups(scenarios, masses)
-    rng = streams(seed)["operator"]
-    return record_demonstrations(setups, trials, OperatorParams(), rng, max_attempts)
+    return record_demonstrations(setups, trials, OperatorParams(), streams(seed)["operator"], max_attempts)
+
+
+def _check_new_output(path: Path | None, option: str, force: bool, protect: tuple[Path, ...] = ()) -> None:
+    """Before any work: the folder exists, an existing file needs --force, inputs are never overwritten."""
+    if path is None:
+        return
+    _check_out_dir(path, option)
+    if any(q.exists() and path.exists() and path.resolve() == q.resolve() for q in protect):
+        raise InputError(f"{option} {path}: refusing to overwrite an input file")
+    if path.exists() and not force:
+        raise InputError(f"{option} {path}: exists; use --force to overwrite")
 
 
 @data_app.command("record")
@@ -373,21 +383,53 @@ def data_record(
     from .datasets import demonstrations_csv
     from .report.io import atomic_write_text
 
-    _check_out_dir(out_path, "--out")
-    if out_path.exists() and not force:
-        raise InputError(f"{out_path}: exists; use --force to overwrite")
     scen = scenario or list(DEFAULT_DEMO_SCENARIOS)
-    demos = _record(scen, mass or [], trials, max_attempts, seed)
+    setups, inputs = _demo_setups(scen, mass or [])
+    _check_new_output(out_path, "--out", force, inputs)
+    demos = _record(setups, trials, max_attempts, seed)
     comment = f"nfgrip {__version__} data record --seed {seed}; scenarios: {', '.join(scen)}" + (
         f"; masses (kg): {', '.join(map(str, mass))}" if mass else ""
     )
-    atomic_write_text(out_path, demonstrations_csv(demos, comment), force=True)
+    atomic_write_text(out_path, demonstrations_csv(demos, comment), protect=inputs, force=True)
     d = demos.discarded
     typer.echo(
         f"kept {demos.n_kept} of {demos.attempts} trials (discarded: dropped {d['dropped']}, crushed "
         f"{d['crushed']}, not held OK {d['not_ok']}); wrote {demos.n_rows} rows to {out_path}",
         err=True,
     )
+
+
+def _training_spec(config: Path | None, top: dict[str, Any], supervised: dict[str, Any]) -> Any:
+    """The training file (or the defaults) with command-line overrides, validated, paths made absolute.
+
+    Paths in the file are relative to the file; a name that is no file there is taken as given
+    (a shipped name, or a path from the working directory).
+    """
+    from pydantic import ValidationError
+
+    from .specs.training import TrainingSpec
+
+    if config is None:
+        data: dict[str, Any] = TrainingSpec(kind="training", name="cli").model_dump()
+    else:
+        lo = load_spec(config, expect="training")
+        data = lo.spec.model_dump()
+
+        def rel(name: str) -> str:
+            p = config.parent / name
+            return str(p) if p.exists() else name
+
+        data["init"] = rel(data["init"])
+        if data["data"] is not None:
+            data["data"] = rel(data["data"])
+        data["record"]["scenarios"] = [rel(s) for s in data["record"]["scenarios"]]
+    data |= {k: v for k, v in top.items() if v is not None}
+    data["supervised"] |= {k: v for k, v in supervised.items() if v is not None}
+    try:
+        return TrainingSpec.model_validate(data)
+    except ValidationError as e:
+        msgs = "; ".join(f"--{str(err['loc'][-1]).replace('_', '-')}: {err['msg']}" for err in e.errors())
+        raise InputError(f"bad option value: {msgs}") from None
 
 
 @app.command()
@@ -409,7 +451,7 @@ def train(
         ),
     ] = None,
     seed: Annotated[int | None, typer.Option(min=0, help="Seed of every random draw.")] = None,
-    eta: Annotated[float | None, typer.Option(help="Learning rate (chapter: 0.5).")] = None,
+    eta: Annotated[float | None, typer.Option(help="(Largest) learning rate (chapter: 0.5).")] = None,
     momentum: Annotated[float | None, typer.Option(help="Momentum (chapter: 0.5).")] = None,
     target_mse: Annotated[
         float | None, typer.Option(help="Stop at this mean squared error, V^2 (chapter: 0.2).")
@@ -417,9 +459,7 @@ def train(
     max_epochs: Annotated[int | None, typer.Option(min=1, help="Epoch limit (then: not converged).")] = None,
     mode: Annotated[str | None, typer.Option(help="batch or online.")] = None,
     history: Annotated[Path | None, typer.Option(help="Write the error curve (epoch, MSE) as CSV.")] = None,
-    force: Annotated[
-        bool, typer.Option(help="Allow overwriting an existing output (never the inputs unless given).")
-    ] = False,
+    force: Annotated[bool, typer.Option(help="Allow overwriting an existing output (never an input).")] = False,
 ) -> None:
     """Learn rule confidences from demonstrations (delta rule with momentum) and write a rule base."""
     import hashlib
@@ -427,72 +467,49 @@ def train(
 
     from rich.progress import BarColumn, Progress, TextColumn
 
-    from .build import rules_from_network
+    from .build import rules_from_network, supervised_params_from_spec
     from .datasets import demonstrations_csv, read_dataset
     from .learn.confidences import from_scratch as scratch
-    from .learn.supervised import SupervisedParams, train_supervised
+    from .learn.supervised import train_supervised
     from .report.io import atomic_write_text
     from .report.rulebase_file import rulebase_text
     from .seeding import streams
-    from .specs.training import TrainingSpec
     from .tabular import fmt_float, to_csv
 
     if method != "supervised":
         raise InputError(
             f"--method {method!r}: this version trains 'supervised' (reinforcement and hybrid are planned)"
         )
-    base_dir = Path(".")
-    if config is not None:
-        tspec: TrainingSpec = load_spec(config, expect="training").spec
-        base_dir = config.parent
-    else:
-        tspec = TrainingSpec(kind="training", name="cli")
+    tspec = _training_spec(
+        config,
+        {"init": init, "from_scratch": from_scratch, "seed": seed, "data": None if data is None else str(data)},
+        {"eta": eta, "momentum": momentum, "target_mse": target_mse, "max_epochs": max_epochs, "mode": mode},
+    )
     sp = tspec.supervised
-    upd = {
-        k: v
-        for k, v in {
-            "eta": eta,
-            "momentum": momentum,
-            "target_mse": target_mse,
-            "max_epochs": max_epochs,
-            "mode": mode,
-        }.items()
-        if v is not None
-    }
-    try:
-        sp = sp.model_validate({**sp.model_dump(), **upd})
-    except Exception as e:  # pydantic ValidationError: a bad flag value
-        raise InputError(f"bad hyperparameter: {e}") from None
-    seed_v = tspec.seed if seed is None else seed
-    scratch_v = tspec.from_scratch if from_scratch is None else from_scratch
-    init_name = init or (str(base_dir / tspec.init) if (base_dir / tspec.init).exists() else tspec.init)
-    init_lo = load_rulebase(init_name)
-    data_path = data if data is not None else (base_dir / tspec.data if tspec.data else None)
-    protect = tuple(p for p in (init_lo.path, data_path, config) if p is not None)
-    for p, opt in ((out_path, "--out"), (history, "--history")):
-        _check_out_dir(p, opt)
-        if p is not None and p.exists() and not force:
-            raise InputError(f"{opt} {p}: exists; use --force to overwrite")
-        if p is not None and any(p.resolve() == q.resolve() for q in protect if q.exists()):
-            raise InputError(f"{opt} {p}: refusing to overwrite an input file")
+    init_lo = load_rulebase(tspec.init)
+    data_path = Path(tspec.data) if tspec.data is not None else None
+    setups, scenario_files = ([], ()) if data_path is not None else _demo_setups(tspec.record.scenarios, [])
+    protect = tuple(p for p in (init_lo.path, data_path, config, *scenario_files) if p is not None)
+    _check_new_output(out_path, "--out", force, protect)
+    _check_new_output(history, "--history", force, protect)
     net0 = network_from_spec(init_lo.spec)
-    rngs = streams(seed_v)
+    rngs = streams(tspec.seed)
     if data_path is not None:
         ds = read_dataset(data_path, net0)
         X, y, digest, data_desc = ds.X, ds.y, ds.sha256, str(data_path)
     else:
         rec = tspec.record
         typer.echo(
-            f"no --data: recording {rec.trials} demonstrations with the operator model (seed {seed_v})", err=True
+            f"no --data: recording {rec.trials} demonstrations with the operator model (seed {tspec.seed})",
+            err=True,
         )
-        demos = _record(rec.scenarios, [], rec.trials, rec.max_attempts, seed_v)
+        demos = _record(setups, rec.trials, rec.max_attempts, tspec.seed)
         X, y = demos.inputs(net0.input_names), demos.voltage_v
         digest = hashlib.sha256(demonstrations_csv(demos).encode()).hexdigest()
-        data_desc = f"recorded: nfgrip data record --seed {seed_v} ({', '.join(rec.scenarios)}, {rec.trials} trials)"
-    net = scratch(net0, sp.init, rngs["exploration"]) if scratch_v else net0
-    params = SupervisedParams(
-        eta=sp.eta, momentum=sp.momentum, target_mse=sp.target_mse, max_epochs=sp.max_epochs, mode=sp.mode
-    )
+        data_desc = (
+            f"recorded: nfgrip data record --seed {tspec.seed} ({', '.join(rec.scenarios)}, {rec.trials} trials)"
+        )
+    net = scratch(net0, sp.init, rngs["exploration"]) if tspec.from_scratch else net0
     t0 = time.perf_counter()
     with Progress(
         TextColumn("epoch {task.completed:>5.0f}"),
@@ -506,7 +523,7 @@ def train(
         def cb(epoch: int, mse: float) -> None:
             prog.update(task, completed=epoch, mse=mse)
 
-        res = train_supervised(net, X, y, params, rngs["shuffle"], cb)
+        res = train_supervised(net, X, y, supervised_params_from_spec(sp), rngs["shuffle"], cb)
     wall = time.perf_counter() - t0
     provenance = {
         "method": "supervised",
@@ -514,25 +531,17 @@ def train(
         "data_sha256": digest,
         "rows": int(len(y)),
         "init": init_lo.spec.name,
-        "from_scratch": bool(scratch_v),
-        "seed": int(seed_v),
-        "hyperparameters": {
-            "eta": sp.eta,
-            "momentum": sp.momentum,
-            "target_mse_v2": sp.target_mse,
-            "max_epochs": sp.max_epochs,
-            "mode": sp.mode,
-            "init": sp.init,
-        },
+        "from_scratch": bool(tspec.from_scratch),
+        "seed": int(tspec.seed),
+        "hyperparameters": sp.model_dump(),
         "epochs": int(res.epochs),
         "converged": bool(res.converged),
         "final_mse_v2": float(res.final_mse),
         "nfgrip_version": __version__,
     }
-    name = out_path.stem
     text = rulebase_text(
         init_lo.spec,
-        name,
+        out_path.stem,
         f"nfgrip train --method supervised ({data_desc})",
         rules_from_network(res.network),
         provenance,

@@ -89,3 +89,34 @@ def test_adaptive_step_never_raises_the_error(tmp_path: Path) -> None:
     assert np.all(np.diff(res.history) <= 1e-12)
     fixed = train_supervised(net, X, y, SupervisedParams(max_epochs=200, target_mse=0.0, adaptive=False))
     assert res.final_mse <= fixed.final_mse
+
+
+def test_training_file_paths_are_relative_to_it_and_flags_override(tmp_path: Path, monkeypatch) -> None:
+    cfg_dir = tmp_path / "cfg"
+    cfg_dir.mkdir()
+    _record(cfg_dir, "demos.csv")
+    cfg = cfg_dir / "train.yaml"
+    cfg.write_text(
+        "kind: training\nname: t\ninit: table-5.1-supervised\ndata: demos.csv\n"
+        "supervised: {max_epochs: 7, target_mse: 0.01}\nseed: 5\n"
+    )
+    r = runner.invoke(app, ["validate", str(cfg)])
+    assert r.exit_code == 0, r.output
+    monkeypatch.chdir(tmp_path)  # the data path must resolve against the file, not the working directory
+    out = tmp_path / "learned.yaml"
+    r = runner.invoke(app, ["train", "--config", str(cfg), "--out", str(out), "--max-epochs", "3"])
+    assert r.exit_code == 0, r.output
+    prov = yaml.safe_load(out.read_text())["provenance"]
+    assert prov["epochs"] == 3 and prov["seed"] == 5 and prov["data"].endswith("demos.csv")
+    assert prov["hyperparameters"]["target_mse"] == 0.01
+    assert prov["hyperparameters"]["projection"] == "simplex" and prov["hyperparameters"]["adaptive"] is True
+
+
+def test_bad_hyperparameter_flags_exit_2_and_write_nothing(tmp_path: Path) -> None:
+    demos = _record(tmp_path, "demos.csv")
+    out = tmp_path / "out.yaml"
+    for flags, text in ((["--eta", "-1"], "--eta"), (["--mode", "sideways"], "--mode")):
+        r = runner.invoke(app, ["train", "--data", str(demos), "--out", str(out), *flags])
+        assert r.exit_code == 2, r.output
+        assert text in r.stderr and "Traceback" not in r.output
+        assert not out.exists()

@@ -94,7 +94,7 @@ class SupervisedParams:
     eta: float = 0.5  # learning rate
     momentum: float = 0.5  # momentum constant m, 0 <= m < 1
     target_mse: float = 0.2  # stop when the mean squared error (V^2) is <= this
-    max_epochs: int = 2000  # passes over the data set; stop there, not converged
+    max_epochs: int = 5000  # passes over the data set; stop there, not converged
     mode: Mode = "batch"
     shuffle: bool = True  # online mode: a fresh permutation every epoch
     batch_size: int = 1  # online mode: samples per update (1 = per-pattern delta rule)

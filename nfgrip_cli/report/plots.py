@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import io
 from collections.abc import Sequence
-from pathlib import Path
 
 from ..errors import InputError
 from .simulation import SimResult
@@ -15,7 +14,7 @@ from .simulation import SimResult
 STYLES = ("-", "--", ":", "-.")
 
 
-def plot_results(path: Path, results: Sequence[SimResult]) -> bytes:
+def plot_results(results: Sequence[SimResult]) -> bytes:
     """PNG bytes: one column of four panels per scenario, one line style per rule base."""
     try:
         import matplotlib

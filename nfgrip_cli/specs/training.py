@@ -10,15 +10,26 @@ from typing import Literal
 from pydantic import Field
 
 from ..errors import Problem
+from ..learn.supervised import SupervisedParams
 from .common import Strict
+
+_SP = SupervisedParams()  # the learner's defaults (the chapter's values) are the file's defaults
 
 
 class SupervisedSpec(Strict):
-    eta: float = Field(default=0.5, gt=0, description="learning rate (chapter: 0.5)")
-    momentum: float = Field(default=0.5, ge=0, lt=1, description="momentum constant m (chapter: 0.5)")
-    target_mse: float = Field(default=0.2, gt=0, description="stop at this mean squared error, V^2 (chapter: 0.2)")
-    max_epochs: int = Field(default=5000, ge=1, description="give up (not converged) after this many epochs")
-    mode: Literal["batch", "online"] = Field(default="batch", description="full-batch or per-sample updates")
+    eta: float = Field(default=_SP.eta, gt=0, description="(largest) learning rate (chapter: 0.5)")
+    momentum: float = Field(default=_SP.momentum, ge=0, lt=1, description="momentum constant m (chapter: 0.5)")
+    target_mse: float = Field(
+        default=_SP.target_mse, gt=0, description="stop at this mean squared error, V^2 (chapter: 0.2)"
+    )
+    max_epochs: int = Field(default=_SP.max_epochs, ge=1, description="give up (not converged) after this many")
+    mode: Literal["batch", "online"] = Field(default=_SP.mode, description="full-batch or per-sample updates")
+    projection: Literal["simplex", "renormalise"] = Field(
+        default=_SP.projection, description="after each update: Euclidean simplex projection, or clip and divide"
+    )
+    adaptive: bool = Field(
+        default=_SP.adaptive, description="batch mode: undo an epoch that raised the error and halve the rate"
+    )
     init: Literal["uniform", "random"] = Field(
         default="uniform", description="initial confidences when learning from scratch"
     )
