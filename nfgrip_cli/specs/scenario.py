@@ -12,28 +12,55 @@ from typing import Literal
 from pydantic import Field
 
 from ..errors import Problem
+from ..plant.gripper import GripperParams, ObjectParams
+from ..plant.sensors import SensorParams
 from .common import Strict
+
+# One set of defaults: the simulator's parameter dataclasses (the chapter's figures, our choices).
+_G, _O, _S = GripperParams(), ObjectParams(), SensorParams()
+_WIDTH_MM = 70.0  # default object width; the default opening leaves the simulator's gap
+
+
+def _f(value: object) -> float:
+    return float(value)  # type: ignore[arg-type]  # the defaults are plain floats
 
 
 class ObjectSpec(Strict):
-    mass_kg: float = Field(default=0.1, gt=0, description="object mass, kg (chapter: 0.1 kg simulated)")
-    mu_static: float = Field(default=0.6, gt=0, description="static friction coefficient finger/object")
-    mu_kinetic: float = Field(default=0.55, gt=0, description="kinetic friction coefficient (<= mu_static)")
-    crush_force_n: float = Field(default=4.0, gt=0, description="true finger force that crushes the object, N")
-    width_mm: float = Field(default=70.0, gt=0, description="object width between the fingers, mm")
+    mass_kg: float = Field(default=_f(_O.mass_kg), gt=0, description="object mass, kg (chapter: 0.1 kg simulated)")
+    mu_static: float = Field(default=_f(_O.mu_static), gt=0, description="static friction coefficient finger/object")
+    mu_kinetic: float = Field(
+        default=_f(_O.mu_kinetic), gt=0, description="kinetic friction coefficient (<= mu_static)"
+    )
+    crush_force_n: float = Field(
+        default=_f(_O.crush_force_n), gt=0, description="true finger force that crushes the object, N"
+    )
+    width_mm: float = Field(default=_WIDTH_MM, gt=0, description="object width between the fingers, mm")
 
 
 class GripperSpec(Strict):
-    opening_mm: float = Field(default=75.0, gt=0, description="finger opening at the start, mm (gap = opening - width)")
-    kv_mm_s_per_volt: float = Field(default=4.0, gt=0, description="closing speed per volt, mm/s/V")
-    tau_s: float = Field(default=0.030, gt=0, description="motor time constant, s")
-    voltage_limit_v: float = Field(default=5.0, gt=0, description="motor voltage limit, V (chapter: -5..5 V)")
-    max_squeeze_mm: float = Field(default=20.0, gt=0, description="travel past first contact to the end stop, mm")
-    stiffness_n_per_mm: float = Field(default=0.5, gt=0, description="contact stiffness, N/mm")
-    finger_length_mm: float = Field(default=30.0, gt=0, description="slide past this and the object is dropped, mm")
-    slip_threshold_mm_s: float = Field(default=1.0, ge=0, description="grip state 'slipping' above this, mm/s")
+    opening_mm: float = Field(
+        default=_WIDTH_MM + _f(_G.gap_mm), gt=0, description="finger opening at the start, mm (gap = opening - width)"
+    )
+    kv_mm_s_per_volt: float = Field(default=_f(_G.kv_mm_s_per_volt), gt=0, description="closing speed per volt, mm/s/V")
+    tau_s: float = Field(default=_f(_G.tau_s), gt=0, description="motor time constant, s")
+    voltage_limit_v: float = Field(
+        default=_G.voltage_limit_v, gt=0, description="motor voltage limit, V (chapter: -5..5 V)"
+    )
+    max_squeeze_mm: float = Field(
+        default=_f(_G.max_squeeze_mm), gt=0, description="travel past first contact to the end stop, mm"
+    )
+    stiffness_n_per_mm: float = Field(default=_f(_G.stiffness_n_per_mm), gt=0, description="contact stiffness, N/mm")
+    finger_length_mm: float = Field(
+        default=_f(_G.finger_length_mm), gt=0, description="slide past this and the object is dropped, mm"
+    )
+    slip_threshold_mm_s: float = Field(
+        default=_f(_G.slip_threshold_mm_s), ge=0, description="grip state 'slipping' above this, mm/s"
+    )
     crush_warning_fraction: float = Field(
-        default=0.9, gt=0, le=1, description="grip state 'crushing' above this fraction of the crush force"
+        default=_f(_G.crush_warning_fraction),
+        gt=0,
+        le=1,
+        description="grip state 'crushing' above this fraction of the crush force",
     )
 
 
@@ -43,9 +70,9 @@ class SensorRange(Strict):
 
 
 class SensorsSpec(Strict):
-    slip: SensorRange = SensorRange(range=(0.0, 80.0), resolution=0.5)
-    force: SensorRange = SensorRange(range=(0.0, 2500.0), resolution=2.0)
-    acceleration: SensorRange = SensorRange(range=(-20.0, 20.0), resolution=0.01)
+    slip: SensorRange = SensorRange(range=_S.slip_range_mm_s, resolution=_S.slip_resolution_mm_s)
+    force: SensorRange = SensorRange(range=_S.force_range_mn, resolution=_S.force_resolution_mn)
+    acceleration: SensorRange = SensorRange(range=_S.accel_range_m_s2, resolution=_S.accel_resolution_m_s2)
 
 
 class PulseSpec(Strict):
