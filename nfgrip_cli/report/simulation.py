@@ -146,11 +146,12 @@ _UNITS = {"_mm": " (mm)", "_s": " (s)", "_mn": " (mN)", "_vs": " (V·s)"}
 
 
 def _label(key: str) -> str:
+    """``slip_phase_mm.pulse_1`` -> ``slip_phase pulse_1 (mm)``: the unit suffix of the group, in brackets."""
+    group, _, member = key.partition(".")
     for suf, unit in _UNITS.items():
-        if key.split(".")[0].endswith(suf) or key.endswith(suf):
-            base = key
-            return base + unit if not key.endswith(suf) else key[: -len(suf)] + unit
-    return key
+        if group.endswith(suf):
+            return f"{group[: -len(suf)]} {member}".strip().replace("_", " ") + unit
+    return key.replace("_", " ")
 
 
 def _fmt(v: Any) -> str:
