@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -152,8 +153,8 @@ def _parse_assignments(values: list[str], names: tuple[str, ...]) -> dict[str, f
             got[k] = float(v)
         except ValueError:
             raise InputError(f"--input {item!r}: {v!r} is not a number") from None
-        if got[k] != got[k]:
-            raise InputError(f"--input {item!r}: NaN is not a value")
+        if not math.isfinite(got[k]):
+            raise InputError(f"--input {item!r}: give a finite number (values outside the range are clipped)")
     missing = [n for n in names if n not in got]
     if missing:
         raise InputError(f"missing --input for {', '.join(missing)}")

@@ -21,7 +21,7 @@ from .fuzzy import FuzzyNetwork
 from .learn.teacher import Demonstrations
 from .tabular import fmt_float, read_csv, to_csv
 
-SIGNALS = {"slip": "mm/s", "force": "mN", "acceleration": "m/s^2", "voltage": "V", "t": "s"}
+SIGNALS = {"slip": "mm/s", "force": "mN", "acceleration": "m/s^2", "voltage": "V"}
 DEMO_HEADER = ("trial", "t [s]", "slip [mm/s]", "force [mN]", "acceleration [m/s^2]", "voltage [V]")
 
 
@@ -41,7 +41,6 @@ class Dataset:
     X: np.ndarray  # (N, n_inputs), in the network's input order
     y: np.ndarray  # (N,) desired output
     sha256: str
-    n_trials: int | None
 
 
 def read_dataset(path: str | Path, net: FuzzyNetwork, voltage_limit_v: float = 5.0) -> Dataset:
@@ -51,8 +50,5 @@ def read_dataset(path: str | Path, net: FuzzyNetwork, voltage_limit_v: float = 5
     table = read_csv(p, required=(*net.input_names, net.output_name), units=units)
     cols = [table.floats(part.name, part.lo, part.hi) for part in net.inputs]
     y = table.floats(net.output_name, -voltage_limit_v, voltage_limit_v)
-    n_trials = None
-    if "trial" in table.names:
-        n_trials = int(np.unique(table.floats("trial")).size)
     digest = hashlib.sha256(p.read_bytes()).hexdigest()
-    return Dataset(np.stack(cols, axis=1), y, digest, n_trials)
+    return Dataset(np.stack(cols, axis=1), y, digest)

@@ -44,7 +44,6 @@ class Loaded:
     kind: str
     spec: Any
     warnings: list[Problem] = field(default_factory=list)
-    text: str = ""
 
     def render_warnings(self) -> list[str]:
         return [w.render(str(self.path)) for w in self.warnings]
@@ -151,8 +150,12 @@ def read_text(path: Path) -> str:
 def parse_yaml(path: Path, text: str) -> tuple[Any, dict[PathKey, int]]:
     name = str(path)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        loader = yaml.SafeLoader(text)  # one parse: the node tree gives lines, the same tree the data
+        try:
+            node = loader.get_single_node()
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -216,4 +219,4 @@ def load_spec(path: str | Path, strict: bool = False, expect: str | None = None)
     text = read_text(p)
     data, lines = parse_yaml(p, text)
     kind, spec, warnings = validate_data(str(p), data, lines, strict=strict, expect=expect)
-    return Loaded(p, kind, spec, warnings, text)
+    return Loaded(p, kind, spec, warnings)
