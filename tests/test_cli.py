@@ -466,3 +466,11 @@ def test_local_file_wins_over_shipped_name(tmp_path: Path, monkeypatch: pytest.M
 def test_version() -> None:
     result = run("--version")
     assert result.exit_code == 0 and result.stdout.startswith("nfgrip ")
+
+
+def test_table_export_three_inputs_from_two_files_groups_per_file() -> None:
+    r = runner.invoke(app, ["table", "export", "table-5.3", "table-5.3"])
+    assert r.exit_code == 0, r.output
+    row_z = next(line for line in r.stdout.splitlines() if line.startswith("| Z |"))
+    # Table 5.3 slip Z, force Z: VVL (0.7, 0.6, 0.6, 0.7, 0.75) per file, the files' groups split by "; "
+    assert "VVL (0.7, 0.6, 0.6, 0.7, 0.75; 0.7, 0.6, 0.6, 0.7, 0.75)" in row_z

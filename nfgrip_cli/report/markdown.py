@@ -40,6 +40,13 @@ def _check_same_structure(specs: Sequence[RulebaseSpec], names: Sequence[str]) -
             raise InputError(f"{n}: output sets differ from {names[0]}")
 
 
+def _key(ante: dict[str, str], third: str | None, value: str | None) -> tuple[tuple[str, str], ...]:
+    """The lookup key of an antecedent, with the third input's set added when there is one."""
+    if third is not None and value is not None:
+        ante = {**ante, third: value}
+    return tuple(sorted(ante.items()))
+
+
 def _row(cells: Sequence[str]) -> str:
     return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
 
@@ -56,7 +63,7 @@ def rule_table(
     _check_same_structure(specs, names)
     first = specs[0]
     inputs = {i.name: i for i in first.inputs}
-    order = [o for o in first.output.sets]
+    order = list(first.output.sets)
     tables = [_lookup(s) for s in specs]
     title = " / ".join(s.name for s in specs)
     lines = [f"**{first.output.name}** ({first.output.unit or 'no unit'}) — {title}", ""]
@@ -94,28 +101,16 @@ def rule_table(
         lines[0] += " — " + ("groups" if rest else "values") + " in file order: " + ", ".join(names)
     lines.append(_row([f"{r} \\ {c}"] + inputs[c].set_names()))
     lines.append(_row(["---"] * (1 + len(inputs[c].sets))))
+    third = rest[0] if rest else None
     for rs in inputs[r].set_names():
         cells = [rs]
         for cs in inputs[c].set_names():
-            parts: list[str] = []
+            parts = []
             for o in order:
-                groups: list[list[float | None]] = []
-                present = False
-                for t in tables:
-                    cell_vals: list[float | None] = []
-                    for st in stack:
-                        ante = {r: rs, c: cs}
-                        if st is not None:
-                            ante[rest[0]] = st
-                        v = t.get(tuple(sorted(ante.items())), {}).get(o)
-                        present = present or v is not None
-                        cell_vals.append(v)
-                    groups.append(cell_vals)
-                if present:
-                    if rest:
-                        inner = "; ".join(", ".join(fmt(v, digits) for v in g) for g in groups)
-                    else:
-                        inner = ", ".join(fmt(g[0], digits) for g in groups)
+                # one group per file; within it one value per set of the third input (if any)
+                groups = [[t.get(_key({r: rs, c: cs}, third, st), {}).get(o) for st in stack] for t in tables]
+                if any(v is not None for g in groups for v in g):
+                    inner = ("; " if third else ", ").join(", ".join(fmt(v, digits) for v in g) for g in groups)
                     parts.append(f"{o} ({inner})")
             cells.append("<br>".join(parts) if parts else MISSING)
         lines.append(_row(cells))
