@@ -100,6 +100,7 @@ def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
         pulses=pulses,
         accel_points=tuple(points),
         liftoff_s=spec.liftoff_s,
+        seed=spec.seed,
     )
 
 

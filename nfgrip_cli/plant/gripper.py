@@ -489,20 +489,41 @@ def advance_period(
     c: StepCoeffs,
     state: PlantState,
     voltage: ArrayLike,
-    g_abs_max: float,
-    f_abs_max: float,
+    g_abs_max: Param,
+    f_abs_max: Param,
     supported: bool,
 ) -> PlantState | None:
-    """The exact macro step: a whole control period in one update, or ``None`` when that is not exact.
+    """The exact macro step for the whole batch, or ``None`` unless every element qualifies.
+
+    See :func:`advance_period_where` (this is it with an all-or-nothing answer).
+    """
+    nxt, ok = advance_period_where(c, state, voltage, g_abs_max, f_abs_max, supported)
+    return nxt if c.ops.all(ok) else None
+
+
+def advance_period_where(
+    c: StepCoeffs,
+    state: PlantState,
+    voltage: ArrayLike,
+    g_abs_max: Param,
+    f_abs_max: Param,
+    supported: bool,
+) -> tuple[PlantState, Any]:
+    """The exact macro step: a whole control period in one update, and where that is exact.
+
+    Returns ``(next, ok)``: ``ok`` (a ``(B,)`` mask, or a bool on the scalar backend) marks the elements
+    for which ``next`` is what the period's physics steps give, up to rounding; for the others ``next`` is
+    meaningless and the caller takes the physics steps. Each element's answer depends on its own state
+    and inputs only, so an element is advanced the same way in any batch.
 
     ``c`` is :func:`prepare` for the *period* (``n`` physics steps of ``dt``); ``g_abs_max`` is the largest
-    ``|g + a|`` and ``f_abs_max`` the largest ``|F_ext|`` among the period's physics-step inputs, and
-    ``supported`` says that every physics step of the period starts before lift-off.
+    ``|g + a|`` and ``f_abs_max`` the largest ``|F_ext|`` among the period's physics-step inputs (floats, or
+    ``(B,)`` arrays when elements have their own profiles), and ``supported`` says that every physics step
+    of the period starts before lift-off.
 
     When nothing but the motor can change during the period, the ``n`` physics steps reduce to the
-    motor's exact solution over ``n dt`` (the exponential lag composes exactly), so this returns what
-    the ``n`` calls of :func:`advance` return, up to rounding. That holds when, for every element, over
-    the whole period (bounds on the exact motor trajectory, with :data:`MACRO_MARGIN` to spare):
+    motor's exact solution over ``n dt`` (the exponential lag composes exactly). That holds for an element
+    when, over the whole period (bounds on the exact motor trajectory, with :data:`MACRO_MARGIN` to spare):
 
     * no travel limit is reached (``x`` is monotone unless ``v`` changes sign, and then its extreme
       ``x0 + tau v0 + v_ss t*``, ``0 < t* < n dt``, lies between ``x0`` and ``x0 + tau v0``), or the
@@ -511,8 +532,6 @@ def advance_period(
     * unless supported or already dropped, the object is stuck (``u = 0``) and stays stuck: the load
       bound ``m max|g + a| + max|F_ext|`` is below the static capacity ``2 mu_s F_min`` (so ``F > 0``
       throughout: no drop).
-
-    Otherwise nothing is advanced and the caller takes the physics steps.
     """
     o = c.ops
     x0, v0 = state.x_mm, state.v_mm_s
@@ -528,20 +547,16 @@ def advance_period(
         hi = o.where(turn, o.maximum(hi, ext), hi)
     at_rest = (v0 == 0.0) & (v_ss == 0.0)  # then x does not change at all, on either path
     ok = at_rest | ((lo > MACRO_MARGIN) & (hi < c.x_max_mm - MACRO_MARGIN))
-    if not o.all(ok):
-        return None
     gone = state.dropped
-    ok = gone | state.crushed | (c.stiffness * (hi - c.gap_mm) < c.crush_force_n - MACRO_MARGIN)
+    ok = ok & (gone | state.crushed | (c.stiffness * (hi - c.gap_mm) < c.crush_force_n - MACRO_MARGIN))
     if not supported:
         f_min = c.stiffness * (lo - c.gap_mm)
         load = c.mass_kg * g_abs_max + f_abs_max
         ok = ok & (gone | ((state.u_m_s == 0.0) & (load < c.two_mu_s * f_min - MACRO_MARGIN)))
-    if not o.all(ok):
-        return None
     force = c.stiffness * o.maximum(x - c.gap_mm, 0.0)
     if o.any(gone):
         force = o.where(gone, 0.0, force)
-    return PlantState(
+    nxt = PlantState(
         x_mm=x,
         v_mm_s=v,
         u_m_s=state.u_m_s,
@@ -553,6 +568,12 @@ def advance_period(
         crushed=state.crushed,
         crushed_at_s=state.crushed_at_s,
     )
+    return nxt, ok
+
+
+def merge_states(ok: BoolArray, a: PlantState, b: PlantState) -> PlantState:
+    """Element-wise choice between two batched states: ``a`` where ``ok``, else ``b``."""
+    return PlantState(*(np.where(ok, getattr(a, f), getattr(b, f)) for f in PlantState.__slots__))
 
 
 def grip_code(

@@ -149,14 +149,21 @@ def channel(params: SensorParams, faults: Sequence[Fault], sensor: str) -> Chann
     return Channel(sensor, float(lo), float(hi), float(res), _divisor(res), mine)
 
 
-def read_channel(
-    o: Ops, ch: Channel, x: Any, t: float, rng: np.random.Generator, last_reading: Any = None
-) -> Any:
-    """:func:`read` on either backend (``x`` a float array, or a Python float on the scalar backend)."""
+def read_channel(o: Ops, ch: Channel, x: Any, t: float, noise: Any, last_reading: Any = None) -> Any:
+    """:func:`read` on either backend (``x`` a float array, or a Python float on the scalar backend).
+
+    ``noise`` is a ``numpy.random.Generator`` (noise faults draw from it as they act), or the noise
+    already drawn for this reading: ``noise[j]`` is a standard normal (shaped like ``x``) for the ``j``-th
+    noise fault of the channel, in list order (the simulator draws each element's noise from that
+    element's own stream, so a reading does not depend on the rest of the batch).
+    """
+    j = 0
     for f in ch.faults:
+        kind = f.kind
+        if kind == "noise":
+            j += 1
         if not f.start_s <= t < f.end_s:
             continue
-        kind = f.kind
         if kind == "gain":
             x = f.value * x
         elif kind == "offset":
@@ -168,9 +175,16 @@ def read_channel(
                 x = o.full_like(x, f.value)
         elif kind == "dead":
             x = o.full_like(x, 0.0)
-        else:  # noise
-            x = x + o.normal(rng, f.value, x)
+        elif isinstance(noise, np.random.Generator):
+            x = x + o.normal(noise, f.value, x)
+        else:
+            x = x + f.value * noise[j - 1]
     return _quantise(o, o.minimum(o.maximum(x, ch.lo), ch.hi), ch.resolution, ch.divisor)
+
+
+def n_noise(faults: Sequence[Fault], sensor: str) -> int:
+    """Number of noise faults on ``sensor`` (the rows of pre-drawn noise its channel reads)."""
+    return sum(1 for f in faults if f.sensor == sensor and f.kind == "noise")
 
 
 def read(

@@ -1,35 +1,143 @@
-"""Closed-loop controllers built from numeric networks (numpy only)."""
+"""Closed-loop controllers: small frozen dataclasses over rule models (numpy only; picklable).
+
+A controller is called once per control period with the loop signals (``(B,)`` arrays keyed as in
+:data:`~nfgrip_cli.sim.signals.LOOP_SIGNALS`) and returns a voltage or an
+:class:`~nfgrip_cli.sim.rollout.Action`. These are plain data (a closure cannot go to a process pool or
+a Ray worker), so a grid of runs can be shipped to other processes.
+
+* :class:`NetworkController` — the voltage is a rule model's output on the signals its inputs name
+  (Figure 5.9's flat network, Table 5.3's three-input one, or the hierarchy of Section 5.6.3);
+* :class:`LimiterController` — Figure 5.21: controller (1) sets the voltage; controller (2), a rule model
+  of force and applied voltage (Table 5.6), gives ``|a_max|``, which limits the arm.
+
+Units are checked when a controller is built: every input must be a loop signal in the loop's unit,
+and the output must be what the loop takes (V for a voltage, m/s^2 for ``|a_max|``); a mismatch (e.g.
+Table 5.5's "% increase" driving the motor) is refused with the mismatch named.
+
+Exactness: a batch takes the same arithmetic, in the same order, as the plain-Python scalar path
+(:meth:`FuzzyNetwork.evaluate`) element by element (:func:`exact_forward`), so an element of a batch
+gets exactly the voltages it would get alone (a BLAS matrix product would not: its summation order
+depends on the batch size).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
 from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
-from .rollout import Controller
+from ..fuzzy.membership import FloatArray
+from .rollout import Action
+from .signals import LOOP_SIGNALS, canonical_unit
 
 SENSORS = ("slip", "force", "acceleration")
 
 
-def network_controller(net: FuzzyNetwork, label: str = "rule base") -> Controller:
-    """Voltage = the network's output on the measured signals named by its inputs.
+class LoopModel(Protocol):
+    """What a controller needs of a rule model (:class:`FuzzyNetwork` and the hierarchy have it)."""
 
-    A batch of one takes the plain-Python scalar path (the fast one for a single rollout).
+    @property
+    def input_names(self) -> tuple[str, ...]: ...
+
+    def evaluate(self, *values: float) -> float: ...
+
+
+def _input_units(model: Any) -> list[tuple[str, str]]:
+    parts = getattr(model, "inputs", None)
+    if parts is not None:
+        return [(p.name, p.unit) for p in parts]
+    return list(zip(model.input_names, model.input_units, strict=True))
+
+
+def check_units(model: Any, label: str, output_unit: str, role: str) -> None:
+    """Refuse a model whose inputs are not loop signals in the loop's units, or whose output unit is wrong."""
+    problems = []
+    for name, unit in _input_units(model):
+        if name not in LOOP_SIGNALS:
+            problems.append(f"input {name!r} is not a signal of the loop ({', '.join(LOOP_SIGNALS)})")
+        elif unit and canonical_unit(unit) != LOOP_SIGNALS[name]:
+            problems.append(f"input {name!r} is in {unit!r}, the loop gives {LOOP_SIGNALS[name]!r}")
+    unit = canonical_unit(getattr(model, "output_unit", "") or "")
+    if unit and unit != output_unit:
+        problems.append(f"its output is in {unit!r}; {role} needs {output_unit!r}")
+    if problems:
+        raise InputError(f"{label}: cannot be used as {role}: " + "; ".join(problems))
+
+
+def exact_forward(net: FuzzyNetwork, X: FloatArray) -> FloatArray:
+    """``net.evaluate`` on every row of ``X`` (B, n), vectorised, bit for bit (independent of B).
+
+    The scalar path adds each fired cell's ``F_c num_c`` and ``F_c den_c`` in row-major cell order;
+    adding the cells that did not fire (exact zeros) in between changes nothing, so a loop over the
+    cells in the same order gives the same sums.
     """
-    names = net.input_names
-    bad = [n for n in names if n not in SENSORS]
-    if bad:
-        raise InputError(
-            f"{label}: input(s) {', '.join(bad)} are not sensor signals; a gripper controller reads "
-            f"{', '.join(SENSORS)}"
-        )
+    F = net.firing(X)
+    num_c, den_c = net._num_den
+    num = np.zeros(F.shape[0])
+    den = np.zeros(F.shape[0])
+    for c in range(F.shape[1]):
+        f = F[:, c]
+        num += f * num_c[c]
+        den += f * den_c[c]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        y = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), net.fallback)
+    if net.output_range is not None:
+        y = np.clip(y, *net.output_range)
+    return np.asarray(y)
 
-    def control(readings: Mapping[str, np.ndarray]) -> np.ndarray:
-        first = readings[names[0]]
-        if first.shape[0] == 1:
-            return np.array([net.evaluate(*(float(readings[n][0]) for n in names))])
-        return net.forward(np.stack([readings[n] for n in names], axis=1))
 
-    return control
+def _evaluate(model: Any, signals: Mapping[str, FloatArray], names: tuple[str, ...]) -> FloatArray:
+    first = signals[names[0]]
+    if first.shape[0] == 1:
+        return np.array([model.evaluate(*(float(signals[n][0]) for n in names))])
+    X = np.stack([signals[n] for n in names], axis=1)
+    if isinstance(model, FuzzyNetwork):
+        return exact_forward(model, X)
+    return np.asarray(model.evaluate_batch(X))
+
+
+@dataclass(frozen=True)
+class NetworkController:
+    """Voltage (V) = the rule model's output on the loop signals named by its inputs."""
+
+    model: Any
+    """a :class:`FuzzyNetwork` or another rule model with ``input_names`` and ``evaluate``"""
+    label: str = "rule base"
+
+    def __post_init__(self) -> None:
+        check_units(self.model, self.label, "V", "a voltage controller")
+
+    def __call__(self, signals: Mapping[str, FloatArray]) -> FloatArray:
+        return _evaluate(self.model, signals, tuple(self.model.input_names))
+
+
+@dataclass(frozen=True)
+class LimiterController:
+    """Figure 5.21: controller (1) sets the voltage; controller (2) limits the arm's acceleration.
+
+    Controller (2) reads the loop signals with ``voltage`` replaced by the voltage controller (1) just
+    chose (the applied motor voltage of Table 5.6), and its output is ``|a_max|`` (m/s^2): the arm then
+    follows ``a = min(|a_max|, |a_d|) sgn(a_d)`` (the absolute value of the output is used).
+    """
+
+    controller: NetworkController
+    limiter: Any
+    """controller (2): a rule model of loop signals (Table 5.6: force, voltage) giving ``|a_max|`` in m/s^2"""
+    label: str = "limiter"
+
+    def __post_init__(self) -> None:
+        check_units(self.limiter, self.label, "m/s^2", "an acceleration limiter")
+
+    def __call__(self, signals: Mapping[str, FloatArray]) -> Action:
+        v = self.controller(signals)
+        a_max = _evaluate(self.limiter, {**signals, "voltage": np.asarray(v, dtype=float)}, self.limiter.input_names)
+        return Action(v, np.abs(a_max))
+
+
+def network_controller(net: FuzzyNetwork, label: str = "rule base") -> NetworkController:
+    """A :class:`NetworkController` for ``net`` (kept for callers of the first version)."""
+    return NetworkController(net, label)

@@ -16,9 +16,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from numpy.typing import NDArray
 
 from ..plant.gripper import CRUSHING, NOT_TOUCHING, OK, SLIPPING, BoolArray, FloatArray
@@ -27,6 +30,13 @@ from .rollout import SimSetup, Trace
 
 @dataclass(frozen=True, eq=False)
 class Metrics:
+    """Figures of merit of ``B`` runs of one setup: every field is ``(B,)`` (see the module docstring).
+
+    ``phase_slip_mm`` maps a phase name (``pulse_1``, ..., ``acceleration``) to its ``(B,)`` slip, and
+    ``phase_windows_s`` gives each phase's ``(start, end)`` in s. Build with :func:`compute_metrics`; take
+    runs out with :meth:`select` and put batches together with :func:`concat_metrics`.
+    """
+
     outcome: NDArray[np.str_]
     held: BoolArray
     dropped: BoolArray
@@ -43,6 +53,31 @@ class Metrics:
     time_crushing_s: FloatArray
     time_ok_s: FloatArray
     control_effort_vs: FloatArray
+
+    def select(self, idx: ArrayLike) -> Metrics:
+        """The runs ``idx`` (an index array or slice), in that order."""
+        changes = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name == "phase_windows_s":
+                continue
+            changes[f.name] = {k: a[idx] for k, a in v.items()} if isinstance(v, dict) else v[idx]
+        return dataclasses.replace(self, **changes)
+
+
+def concat_metrics(parts: Sequence[Metrics]) -> Metrics:
+    """The runs of several :class:`Metrics` of the same setup, one after the other."""
+    first = parts[0]
+    changes = {}
+    for f in dataclasses.fields(first):
+        if f.name == "phase_windows_s":
+            continue
+        v = getattr(first, f.name)
+        if isinstance(v, dict):
+            changes[f.name] = {k: np.concatenate([getattr(p, f.name)[k] for p in parts]) for k in v}
+        else:
+            changes[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
+    return dataclasses.replace(first, **changes)
 
 
 def _cumulative_at(trace: Trace, tau: float) -> FloatArray:

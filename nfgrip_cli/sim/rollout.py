@@ -1,33 +1,62 @@
-"""Closed-loop simulation: a stepwise :class:`Sim`; :func:`rollout` loops over it, recording a :class:`Trace`.
+"""Closed-loop simulation: the step contract (:class:`Sim`), :func:`rollout` looping over it into a :class:`Trace`.
+
+The step contract
+-----------------
+One control period is one ``Sim.step(action)``. An action (:class:`Action`, or just a voltage) is the
+motor voltage held over the period and, optionally, the arm command: an acceleration limit ``|a_max|``
+(m/s^2) with which the arm follows the scenario's desired acceleration ``a_d`` as
+``a = min(|a_max|, |a_d|) sgn(a_d)`` (Section 5.6.4's limiter; without a limit the arm follows ``a_d``).
+The scenario supplies ``a_d``; a controller passes it on or limits it.
+
+What follows a step is computed by separate pure functions of (state, action, next state), in the
+manner of Gymnasium's ``phys2d`` environments, so that every reader uses the same definitions:
+
+* :func:`observe` — the sensor readings (through faults, range and resolution, see
+  :mod:`nfgrip_cli.plant.sensors`);
+* :func:`nfgrip_cli.plant.gripper.grip_code` — the MDP grip state;
+* :func:`terminated` — the object is dropped or crushed (the episode is over for that element; in a
+  batch the plant keeps running, the outcome is latched); ``truncated`` — the scenario's time is up;
+* a reward (:class:`Reward`, optional): any function of (state, action, next state) and the readings.
 
 Timing. The controller acts every ``control_period_s`` (default 17 ms, the chapter's sampling period);
 the plant runs at ``dt_s`` (default 1 ms) inside it, so the control period must be a whole number of
 physics steps. At the start of control period ``k`` (time ``t_k = k * n_sub * dt``) the sensors are read
-from the plant state at ``t_k``; the controller's voltage is then held (zero-order hold) for the
-``n_sub`` physics steps of the period. A trial has ``ceil(duration_s / control_period_s)`` periods, so
-it ends at the first period boundary at or after ``duration_s``.
+from the plant state at ``t_k``; the action is then held (zero-order hold) for the ``n_sub`` physics
+steps of the period. A trial has ``ceil(duration_s / control_period_s)`` periods, so it ends at the
+first period boundary at or after ``duration_s``.
 
 Inputs of each physics step ``[t, t + dt)``: the exact average pulse force over the step and the
-acceleration profile at the step's midpoint (the exact average on linear segments of the profile).
-The accelerometer reads the profile at ``t_k``.
+desired acceleration at the step's midpoint (the exact average on linear segments of the profile),
+limited by the period's arm command. The accelerometer reads the arm's acceleration at ``t_k``.
 
-Speed. A control period in which nothing but the motor can change for any element is advanced by the
-plant's exact macro step (:func:`~nfgrip_cli.plant.gripper.advance_period`) instead of its physics steps
-(the results agree to rounding, about 1e-12 relative), and a batch of one runs the plant and sensors on
-Python floats rather than one-element arrays (:mod:`nfgrip_cli.plant.ops`; the same numbers exactly).
+Batches. ``Sim(setup, batch=B)`` runs ``B`` copies of one setup (its parameters may be ``(B,)`` arrays);
+``Sim([setup_0, ..., setup_{B-1}])`` gives every element its own setup: object, gripper parameters,
+pulses, acceleration profile and faults (the timing, the sensors' ranges and the motor limit must be
+shared). Elements that share a pulse train or a profile share one precomputed copy. Every element is
+advanced exactly as it would be alone: the macro step is decided element by element, and each
+element's sensor noise comes from its own generator.
 
-A controller is any callable ``controller(readings) -> voltage`` where ``readings`` maps ``"slip"``
-(mm/s), ``"force"`` (mN) and ``"acceleration"`` (m/s^2) to ``(B,)`` arrays and the voltage (V) is a float
-or a ``(B,)`` array; it is clipped to the motor limit and must be finite.
+Speed. A control period in which nothing but the motor can change for an element is advanced by the
+plant's exact macro step (:func:`~nfgrip_cli.plant.gripper.advance_period_where`) instead of its physics
+steps (the results agree to rounding, about 1e-12 relative), and a batch of one runs the plant and
+sensors on Python floats rather than one-element arrays (:mod:`nfgrip_cli.plant.ops`; the same numbers
+exactly).
+
+A controller is any callable ``controller(signals) -> action``; ``signals`` maps the loop signals of
+:data:`~nfgrip_cli.sim.signals.LOOP_SIGNALS` (``slip`` mm/s, ``force`` mN, ``acceleration`` m/s^2 as
+measured, the ``voltage`` applied over the last period, V, and the ``desired_acceleration``, m/s^2) to
+``(B,)`` arrays; the action is a voltage (V, a float or ``(B,)`` array; clipped to the motor limit, must
+be finite) or an :class:`Action`. Picklable controllers (frozen dataclasses) live in
+:mod:`nfgrip_cli.sim.controllers`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,18 +71,50 @@ from ..plant.gripper import (
     ObjectParams,
     PlantState,
     advance,
-    advance_period,
+    advance_period_where,
     grip_code,
     initial_state,
+    merge_states,
     prepare,
     slip_reading,
-    true_slip_mm_s,
 )
-from ..plant.ops import ARRAY, SCALAR
-from ..plant.sensors import SENSOR_NAMES, Fault, SensorParams, channel, read_channel
+from ..plant.ops import ARRAY, SCALAR, Ops
+from ..plant.sensors import SENSOR_NAMES, Channel, Fault, SensorParams, channel, n_noise, read_channel
+from .signals import TRACE_SIGNALS
 
 Readings = Mapping[str, FloatArray]
-Controller = Callable[[Readings], ArrayLike]
+Signals = Mapping[str, FloatArray]
+
+
+@dataclass(frozen=True, slots=True)
+class Action:
+    """What a controller commands for one control period.
+
+    ``voltage_v``: motor voltage, V (float or ``(B,)``), clipped to the motor limit.
+    ``accel_limit_m_s2``: the arm command, ``|a_max|`` in m/s^2 (float or ``(B,)``, >= 0): the arm
+    follows ``a = min(|a_max|, |a_d|) sgn(a_d)`` during the period; ``None`` (or inf) passes ``a_d`` on.
+    """
+
+    voltage_v: ArrayLike
+    accel_limit_m_s2: ArrayLike | None = None
+
+
+Controller = Callable[[Signals], "Action | ArrayLike"]
+
+
+class Reward(Protocol):
+    """A reward: a function of (state, action, next state) and what the sensors read, one value per element.
+
+    ``reset(batch)`` is called by :meth:`Sim.reset` (a reward may keep a memory, e.g. time in a state);
+    ``__call__`` after every step with the true states before and after, the voltage applied, the readings
+    after the step and the grip-state codes after it; it returns a ``(B,)`` array.
+    """
+
+    def reset(self, batch: int) -> None: ...
+
+    def __call__(
+        self, state: PlantState, voltage: FloatArray, next_state: PlantState, readings: Readings, grip: NDArray[np.int8]
+    ) -> FloatArray: ...
 
 
 @dataclass(frozen=True)
@@ -72,6 +133,8 @@ class SimSetup:
     """piecewise-linear end-effector acceleration ``(t_s, a_m_s2)``, 0 outside (see plant.disturbances)"""
     liftoff_s: float = 1.0
     """the object rests on its support (cannot slip) until this time"""
+    seed: int = 0
+    """the scenario's own seed: a run's random streams are keyed by (run seed, this seed)"""
 
     def __post_init__(self) -> None:
         # accept lists for the sequence fields, store tuples (keeps the setup immutable)
@@ -106,43 +169,72 @@ class SimSetup:
 
 
 class StepResult:
-    """What the loop sees at the start of a control period.
+    """What the loop sees at the start of a control period (after ``reset`` or a ``step``).
 
-    ``state`` and ``grip_state`` are built on first access when the simulator runs on Python floats
-    (one plant): most loops never look at them.
+    ``state``, ``grip_state`` and ``terminated`` are built on first access when the simulator runs on
+    Python floats (one plant): most loops never look at them.
     """
 
-    __slots__ = ("t_s", "readings", "accel_m_s2", "done", "_state", "_grip", "_raw", "_raw_grip")
+    __slots__ = (
+        "t_s",
+        "readings",
+        "signals",
+        "accel_m_s2",
+        "accel_desired_m_s2",
+        "truncated",
+        "reward",
+        "_state",
+        "_grip",
+        "_raw",
+        "_raw_grip",
+    )
 
     t_s: float
     """time of this sample, s"""
     readings: dict[str, FloatArray]
     """measured ``slip`` (mm/s), ``force`` (mN), ``acceleration`` (m/s^2), each ``(B,)``"""
-    accel_m_s2: float
-    """true end-effector acceleration at ``t_s``"""
-    done: bool
-    """the trial's last control period has been simulated (no further ``step``)"""
+    signals: dict[str, FloatArray]
+    """what a controller may read: the readings plus ``voltage`` and ``desired_acceleration`` (``(B,)``)"""
+    accel_m_s2: float | FloatArray
+    """true end-effector acceleration at ``t_s`` (a float when every element shares it, else ``(B,)``)"""
+    accel_desired_m_s2: float | FloatArray
+    """the desired acceleration a_d at ``t_s`` (float or ``(B,)``)"""
+    truncated: bool
+    """the trial's last control period has been simulated (time is up; no further ``step``)"""
+    reward: FloatArray | None
+    """the reward of the step that led here (``(B,)``), or None (after ``reset``, or without a reward)"""
 
     def __init__(
         self,
         t_s: float,
         readings: dict[str, FloatArray],
+        signals: dict[str, FloatArray],
         grip_state: NDArray[np.int8] | None,
-        accel_m_s2: float,
+        accel_m_s2: float | FloatArray,
+        accel_desired_m_s2: float | FloatArray,
         state: PlantState | None,
-        done: bool,
+        truncated: bool,
+        reward: FloatArray | None = None,
         *,
         raw_state: PlantState | None = None,
         raw_grip: int = 0,
     ):
         self.t_s = t_s
         self.readings = readings
+        self.signals = signals
         self.accel_m_s2 = accel_m_s2
-        self.done = done
+        self.accel_desired_m_s2 = accel_desired_m_s2
+        self.truncated = truncated
+        self.reward = reward
         self._state = state
         self._grip = grip_state
         self._raw = raw_state
         self._raw_grip = raw_grip
+
+    @property
+    def done(self) -> bool:
+        """Same as :attr:`truncated`: time is up (kept for loops written against the first contract)."""
+        return self.truncated
 
     @property
     def state(self) -> PlantState:
@@ -158,6 +250,64 @@ class StepResult:
         if self._grip is None:
             self._grip = np.array([self._raw_grip], dtype=np.int8)
         return self._grip
+
+    @property
+    def terminated(self) -> BoolArray:
+        """Per element: the object has been dropped or crushed (see :func:`terminated`)."""
+        return terminated(self.state)
+
+
+# ----------------------------------------------------------------------------- pure functions
+
+
+def terminated(state: PlantState) -> Any:
+    """The episode is over for an element: its object was dropped or crushed (latched outcomes)."""
+    return state.dropped | state.crushed
+
+
+SensorGroups = tuple[tuple[NDArray[np.intp] | None, Channel], ...]
+"""one sensor's channels: ``(element indices or None for all, channel with those elements' faults)``"""
+
+
+def observe_sensor(o: Ops, groups: SensorGroups, x: Any, t: float, noise: Sequence[Any], last: Any) -> Any:
+    """One sensor's reading of the true values ``x`` at ``t`` for every element (its own faults each).
+
+    ``noise[g]`` is group ``g``'s pre-drawn noise for this reading (rows: the channel's noise faults), or
+    None when the group has none; ``last`` is the previous reading (for ``stuck`` faults).
+    """
+    if len(groups) == 1 and groups[0][0] is None:
+        return read_channel(o, groups[0][1], x, t, noise[0], last)
+    out = np.empty(np.shape(x))
+    for (idx, ch), z in zip(groups, noise, strict=True):
+        out[idx] = read_channel(ARRAY, ch, x[idx], t, z, None if last is None else last[idx])
+    return out
+
+
+def observe(
+    o: Ops,
+    sensors: tuple[SensorGroups, SensorGroups, SensorGroups],
+    next_state: PlantState,
+    accel_m_s2: Any,
+    t: float,
+    noise: tuple[Sequence[Any], Sequence[Any], Sequence[Any]],
+    last: tuple[Any, Any, Any] | None,
+) -> tuple[Any, Any, Any]:
+    """Sensor readings (slip mm/s, force mN, acceleration m/s^2) of the state after a step, at ``t``.
+
+    The slip sensor reads the object's speed ``|u|`` relative to the fingers (0 without contact), the
+    force sensor the finger normal force, the accelerometer the arm's acceleration.
+    """
+    slip_true = slip_reading(o, next_state.force_N, next_state.u_m_s)
+    force_true = next_state.force_N * 1000.0
+    prev = (None, None, None) if last is None else last
+    return (
+        observe_sensor(o, sensors[0], slip_true, t, noise[0], prev[0]),
+        observe_sensor(o, sensors[1], force_true, t, noise[1], prev[1]),
+        observe_sensor(o, sensors[2], accel_m_s2, t, noise[2], prev[2]),
+    )
+
+
+# ----------------------------------------------------------------------------- batch assembly
 
 
 def _array_state(st: PlantState) -> PlantState:
@@ -198,75 +348,201 @@ def _scalar_param(x: object) -> object:
     return float(a.item()) if a.size == 1 else a
 
 
-class Sim:
-    """Stepwise closed loop for ``batch`` plants: ``reset()`` then ``step(voltage)`` once per control period.
+_SHARED = ("duration_s", "control_period_s", "dt_s", "liftoff_s", "sensors")
 
-    ``rng`` (a ``numpy.random.Generator``) drives sensor noise only; default ``default_rng(0)``.
+
+def _stack_params(parts: Sequence[Any]) -> Any:
+    """One parameter dataclass from one per element: a field equal for all stays a float, else ``(B,)``."""
+    changes: dict[str, Any] = {}
+    for f in dataclasses.fields(parts[0]):
+        values = [getattr(p, f.name) for p in parts]
+        if any(np.ndim(v) != 0 for v in values):
+            raise InputError(
+                f"{type(parts[0]).__name__}.{f.name}: with one setup per element, every parameter must be one number"
+            )
+        if any(v != values[0] for v in values):
+            if f.name == "voltage_limit_v":
+                raise InputError("setups in one batch must share gripper.voltage_limit_v")
+            changes[f.name] = np.array(values, dtype=float)
+    return dataclasses.replace(parts[0], **changes) if changes else parts[0]
+
+
+def _unique(keys: Sequence[Any]) -> tuple[list[Any], NDArray[np.intp]]:
+    """The distinct keys in first-seen order and each element's index into them."""
+    index: dict[Any, int] = {}
+    inv = np.array([index.setdefault(k, len(index)) for k in keys], dtype=np.intp)
+    return list(index), inv
+
+
+def _per_element(columns: list[FloatArray], inv: NDArray[np.intp]) -> FloatArray:
+    """Per-unique columns (each ``(n,)``) as an ``(n, B)`` array of the elements' values."""
+    return np.ascontiguousarray(np.stack(columns, axis=1)[:, inv])
+
+
+class Sim:
+    """Stepwise closed loop: ``reset()`` then ``step(action)`` once per control period (see the module doc).
+
+    ``setup`` is one :class:`SimSetup` for ``batch`` plants (default 1), or a sequence of setups, one per
+    element. ``rng`` feeds the sensor-noise faults: one ``numpy.random.Generator`` per element, or one
+    generator (used as is for one element, split with ``Generator.spawn`` for a batch); it is needed only
+    when a setup has a noise fault (there is no hidden default). ``reward``: an optional :class:`Reward`.
 
     Speed, without changing the results (both options exist for tests and benchmarks):
 
-    * ``macro_steps``: a control period in which nothing but the motor can change for any element
-      (see :func:`~nfgrip_cli.plant.gripper.advance_period`) is advanced in one exact update instead of
-      ``substeps`` physics steps; the two agree to rounding (about 1e-15 relative).
-    * ``scalar``: run the plant and sensors on Python floats instead of one-element arrays; the
-      default ``None`` does so when ``batch == 1``. Both backends give the same numbers.
+    * ``macro_steps``: a control period in which nothing but the motor can change for an element is
+      advanced in one exact update instead of ``substeps`` physics steps; the two agree to rounding
+      (about 1e-15 relative).
+    * ``scalar``: run the plant and sensors on Python floats instead of one-element arrays; the default
+      ``None`` does so when ``batch == 1``. Both backends give the same numbers.
     """
 
     def __init__(
         self,
-        setup: SimSetup,
-        batch: int = 1,
-        rng: np.random.Generator | None = None,
+        setup: SimSetup | Sequence[SimSetup],
+        batch: int | None = None,
+        rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
         *,
+        reward: Reward | None = None,
         macro_steps: bool = True,
         scalar: bool | None = None,
     ):
+        setups = (setup,) if isinstance(setup, SimSetup) else tuple(setup)
+        if not setups:
+            raise InputError("Sim needs at least one setup")
+        if batch is None:
+            batch = len(setups)
         if batch < 1:
             raise InputError(f"batch size must be >= 1, got {batch}")
-        _check_batch(setup, batch)
+        if len(setups) > 1 and batch != len(setups):
+            raise InputError(f"{len(setups)} setups given for a batch of {batch}: give one per element")
+        shared = setups[0]
+        for s in setups[1:]:
+            for name in _SHARED:
+                if getattr(s, name) != getattr(shared, name):
+                    raise InputError(
+                        f"setups in one batch must share {name} ({getattr(shared, name)!r} != {getattr(s, name)!r})"
+                    )
+        if len(setups) == 1:
+            _check_batch(shared, batch)
+            gripper, obj = shared.gripper, shared.obj
+            setups = setups * batch
+        else:
+            gripper = _stack_params([s.gripper for s in setups])
+            obj = _stack_params([s.obj for s in setups])
         self._scalar = batch == 1 if scalar is None else bool(scalar)
         if self._scalar and batch != 1:
             raise InputError(f"the scalar backend simulates one plant, not {batch}")
         self._ops = SCALAR if self._scalar else ARRAY
-        self.setup = setup
+        self.setup = shared
+        """the first element's setup (its timing, sensors and motor limit hold for every element)"""
+        self.setups: tuple[SimSetup, ...] = setups
+        """one setup per element"""
         self.batch = batch
-        n_sub = self.n_sub = setup.substeps
-        n_steps = self.n_steps = setup.n_control_steps
-        dt = setup.dt_s
+        self.gripper, self.obj = gripper, obj
+        n_sub = self.n_sub = shared.substeps
+        n_steps = self.n_steps = shared.n_control_steps
+        dt = shared.dt_s
         n_phys = n_steps * n_sub
         t0 = np.arange(n_phys + 1) * dt
-        fext = pulse_force_interval(setup.pulses, t0[:-1], t0[1:])
-        accel = accel_at(setup.accel_points, t0[:-1] + 0.5 * dt)
-        # per physics step inputs, precomputed once (exact tiling: step j covers [t0[j], t0[j+1]])
+        mid = t0[:-1] + 0.5 * dt
         self._t: list[float] = t0.tolist()
-        self._fext: list[float] = fext.tolist()
-        self._accel: list[float] = accel.tolist()
-        # per control period: sample time and true acceleration there, and the macro step's inputs
         self._t_sample: list[float] = t0[::n_sub].tolist()
-        self._a_sample: list[float] = accel_at(setup.accel_points, t0[::n_sub]).tolist()
-        self._g_max: list[float] = np.abs(GRAVITY_M_S2 + accel).reshape(n_steps, n_sub).max(axis=1).tolist()
-        self._f_max: list[float] = np.abs(fext).reshape(n_steps, n_sub).max(axis=1).tolist()
-        self._supported: list[bool] = (t0[n_sub - 1 : n_phys : n_sub] < setup.liftoff_s).tolist()
-        g, o = setup.gripper, setup.obj
-        self._coeffs = prepare(g, o, dt, scalar=self._scalar)
-        self._period = prepare(g, o, n_sub * dt, scalar=self._scalar) if macro_steps and n_sub > 1 else None
-        # constants of the observation
-        sens, faults = setup.sensors, setup.faults
-        self._channels = tuple(channel(sens, faults, name) for name in SENSOR_NAMES)
-        thr, warn = g.slip_threshold_mm_s, o.crush_force_n * g.crush_warning_fraction
+        self._supported: list[bool] = (t0[n_sub - 1 : n_phys : n_sub] < shared.liftoff_s).tolist()
+        # per physics step inputs, precomputed once per distinct pulse train / profile
+        # (exact tiling: step j covers [t0[j], t0[j+1]])
+        pulses, inv_p = _unique([s.pulses for s in setups])
+        profiles, inv_a = _unique([s.accel_points for s in setups])
+        fext_u = [pulse_force_interval(p, t0[:-1], t0[1:]) for p in pulses]
+        acc_u = [accel_at(pts, mid) for pts in profiles]
+        samp_u = [accel_at(pts, t0[::n_sub]) for pts in profiles]
+        gmax_u = [np.abs(GRAVITY_M_S2 + a).reshape(n_steps, n_sub).max(axis=1) for a in acc_u]
+        fmax_u = [np.abs(f).reshape(n_steps, n_sub).max(axis=1) for f in fext_u]
+        self._shared_pulses = len(pulses) == 1
+        self._shared_profile = len(profiles) == 1
+        self._fext: Any = fext_u[0].tolist() if self._shared_pulses else _per_element(fext_u, inv_p)
+        self._f_max: Any = fmax_u[0].tolist() if self._shared_pulses else _per_element(fmax_u, inv_p)
+        self._accel: Any = acc_u[0].tolist() if self._shared_profile else _per_element(acc_u, inv_a)
+        self._g_max: Any = gmax_u[0].tolist() if self._shared_profile else _per_element(gmax_u, inv_a)
+        self._a_sample: Any = samp_u[0].tolist() if self._shared_profile else _per_element(samp_u, inv_a)
+        self._coeffs = prepare(gripper, obj, dt, scalar=self._scalar)
+        self._period = prepare(gripper, obj, n_sub * dt, scalar=self._scalar) if macro_steps and n_sub > 1 else None
+        # sensors: one channel per distinct fault list (elements that share faults share a channel)
+        fault_sets, inv_f = _unique([s.faults for s in setups])
+        groups: list[list[tuple[NDArray[np.intp] | None, Channel]]] = [[], [], []]
+        for u, faults in enumerate(fault_sets):
+            idx = None if len(fault_sets) == 1 else np.nonzero(inv_f == u)[0]
+            for i, name in enumerate(SENSOR_NAMES):
+                groups[i].append((idx, channel(shared.sensors, faults, name)))
+        self._sensors = (tuple(groups[0]), tuple(groups[1]), tuple(groups[2]))
+        self._fault_sets, self._fault_idx = fault_sets, inv_f
+        self._needs_noise = any(f.kind == "noise" for fs in fault_sets for f in fs)
+        self._rngs = self._generators(rng)
+        thr, warn = gripper.slip_threshold_mm_s, obj.crush_force_n * gripper.crush_warning_fraction
         if self._scalar:
             thr, warn = _scalar_param(thr), _scalar_param(warn)  # type: ignore[assignment]
         self._slip_threshold = thr
         self._crush_warning = warn
-        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._reward = reward
         self.macro_periods = 0
-        """control periods advanced by the exact macro step since ``reset``"""
+        """control periods in which every element was advanced by the exact macro step, since ``reset``"""
+        self.macro_element_periods = 0
+        """element-periods advanced by the exact macro step since ``reset`` (at most ``batch`` per period)"""
         self._k = 0
         self._state = self._initial()
         self._v: FloatArray | float = 0.0
+        self._a_now: Any = 0.0
+        self._limit: Any = None
+        self._noise: tuple[list[Any], list[Any], list[Any]] = ([], [], [])
         self._last: StepResult | None = None
-        self._last_readings: tuple[object, ...] | None = None
+        self._last_readings: tuple[Any, Any, Any] | None = None
         self._row: tuple[Any, ...] = ()
+
+    def _generators(
+        self, rng: np.random.Generator | Sequence[np.random.Generator] | None
+    ) -> list[np.random.Generator] | None:
+        if rng is None:
+            return None
+        if isinstance(rng, np.random.Generator):
+            return [rng] if self.batch == 1 else list(rng.spawn(self.batch))
+        gens = list(rng)
+        if len(gens) != self.batch:
+            raise InputError(f"{len(gens)} random generators given for a batch of {self.batch}: give one per element")
+        return gens
+
+    def _draw_noise(self) -> None:
+        """Every element's sensor noise for the whole trial, from its own generator (see the class doc)."""
+        self._noise = ([], [], [])
+        if not self._needs_noise:
+            for i in range(3):
+                self._noise[i].extend([None] * len(self._sensors[i]))
+            return
+        if self._rngs is None:
+            raise InputError("a sensor noise fault needs a random generator: pass rng (a numpy Generator)")
+        n = self.n_steps + 1
+        per_element: dict[int, FloatArray] = {}
+        for b, u in enumerate(self._fault_idx):
+            m = sum(1 for f in self._fault_sets[u] if f.kind == "noise")
+            if m:
+                per_element[b] = self._rngs[b].standard_normal((n, m))
+        for u, faults in enumerate(self._fault_sets):
+            noisy = [f for f in faults if f.kind == "noise"]
+            members = np.nonzero(self._fault_idx == u)[0]
+            for i, name in enumerate(SENSOR_NAMES):
+                if n_noise(faults, name) == 0:
+                    self._noise[i].append(None)
+                    continue
+                cols = [j for j, f in enumerate(noisy) if f.sensor == name]
+                z = np.stack([per_element[b][:, cols] for b in members], axis=-1)  # (n, rows, members)
+                self._noise[i].append(z[:, :, 0].tolist() if self._scalar else z)
+
+    def _noise_at(self, k: int) -> tuple[list[Any], list[Any], list[Any]]:
+        if not self._needs_noise:
+            return self._noise
+        return (
+            [None if z is None else z[k] for z in self._noise[0]],
+            [None if z is None else z[k] for z in self._noise[1]],
+            [None if z is None else z[k] for z in self._noise[2]],
+        )
 
     def _initial(self) -> PlantState:
         st = initial_state(self.batch)
@@ -310,16 +586,26 @@ class Sim:
         return np.asarray(self._t_sample[: self.n_steps], dtype=float)
 
     # --- loop
-    def reset(self, rng: np.random.Generator | None = None) -> StepResult:
-        """Back to the initial state (fingers open, object supported); returns the first sample."""
+    def reset(self, rng: np.random.Generator | Sequence[np.random.Generator] | None = None) -> StepResult:
+        """Back to the initial state (fingers open, object supported); returns the first sample.
+
+        A new ``rng`` replaces the sensor-noise generators; each element's noise for the whole trial is
+        drawn here.
+        """
         if rng is not None:
-            self._rng = rng
+            self._rngs = self._generators(rng)
         self._k = 0
         self.macro_periods = 0
+        self.macro_element_periods = 0
         self._state = self._initial()
         self._v = 0.0 if self._scalar else np.zeros(self.batch)
+        self._limit = None
+        self._draw_noise()
+        if self._reward is not None:
+            self._reward.reset(self.batch)
         self._last_readings = None
-        self._last = self._observe()
+        self._a_now = self._a_sample[0]
+        self._last = self._observe(None)
         return self._last
 
     def _voltage_in(self, voltage: ArrayLike) -> FloatArray | float:
@@ -340,69 +626,121 @@ class Sim:
             raise ValueError(f"controller returned a non-finite voltage: {v}")
         return np.minimum(np.maximum(np.broadcast_to(v, (self.batch,)), -lim), lim)
 
-    def step(self, voltage: ArrayLike) -> StepResult:
-        """Hold ``voltage`` (V, float or ``(B,)``) for one control period; returns the next sample."""
+    def _limit_in(self, limit: ArrayLike | None) -> Any:
+        """The arm command ``|a_max|`` as None (no limit), a float (scalar) or a ``(B,)`` array."""
+        if limit is None:
+            return None
+        a = np.broadcast_to(np.asarray(limit, dtype=float), (self.batch,))
+        if np.isnan(a).any() or (a < 0).any():
+            raise ValueError(f"controller returned an acceleration limit that is NaN or negative: {limit!r}")
+        if np.isinf(a).all():
+            return None
+        return float(a[0]) if self._scalar else a
+
+    def _accel_block(self, j0: int) -> tuple[Any, Any]:
+        """This period's arm accelerations per physics step and its largest ``|g + a|`` (with the limit)."""
+        lim, n = self._limit, self.n_sub
+        if self._scalar or self._shared_profile and np.ndim(lim) == 0:
+            block = self._accel[j0 : j0 + n]
+            if not self._scalar and not isinstance(block, list):
+                block = list(block)
+            limited = [min(max(a, -lim), lim) for a in block]
+            return limited, max(abs(GRAVITY_M_S2 + a) for a in limited)
+        block = np.asarray(self._accel[j0 : j0 + n], dtype=float)
+        if block.ndim == 1:
+            block = np.broadcast_to(block[:, None], (n, self.batch))
+        limited = np.clip(block, -lim, lim)
+        return list(limited), np.abs(GRAVITY_M_S2 + limited).max(axis=0)
+
+    def step(self, action: Action | ArrayLike) -> StepResult:
+        """Hold ``action`` (an :class:`Action` or a voltage, V, float or ``(B,)``) for one control period.
+
+        Returns the next sample.
+        """
         if self._last is None:
             raise RuntimeError("Sim.reset() has not been called")
         if self.done:
             raise RuntimeError("the trial is over; call Sim.reset()")
-        v = self._v = self._voltage_in(voltage)
-        k = self._k
-        state = self._state
-        nxt = None
-        if self._period is not None:
-            nxt = advance_period(self._period, state, v, self._g_max[k], self._f_max[k], self._supported[k])
-        if nxt is None:
-            coeffs, lift = self._coeffs, self.setup.liftoff_s
-            ts, fext, acc = self._t, self._fext, self._accel
-            j0 = k * self.n_sub
-            for j in range(j0, j0 + self.n_sub):
-                state = advance(coeffs, state, v, acc[j], fext[j], ts[j], liftoff_s=lift)
+        if type(action) is Action:
+            v = self._v = self._voltage_in(action.voltage_v)
+            self._limit = self._limit_in(action.accel_limit_m_s2)
         else:
+            v = self._v = self._voltage_in(action)  # type: ignore[arg-type]
+            self._limit = None
+        k = self._k
+        prev = self._state
+        j0 = k * self.n_sub
+        if self._limit is None:
+            acc: Any = self._accel
+            g_max = self._g_max[k]
+            offset = 0
+        else:
+            acc, g_max = self._accel_block(j0)
+            offset = j0
+        nxt, ok = (None, False)
+        if self._period is not None:
+            nxt, ok = advance_period_where(self._period, prev, v, g_max, self._f_max[k], self._supported[k])
+        o = self._ops
+        if o.all(ok):
             state = nxt
             self.macro_periods += 1
+            self.macro_element_periods += self.batch
+        else:
+            coeffs, lift = self._coeffs, self.setup.liftoff_s
+            ts, fext = self._t, self._fext
+            state = prev
+            for j in range(j0, j0 + self.n_sub):
+                state = advance(coeffs, state, v, acc[j - offset], fext[j], ts[j], liftoff_s=lift)
+            if nxt is not None and o.any(ok):
+                state = merge_states(ok, nxt, state)
+                self.macro_element_periods += int(np.count_nonzero(ok))
         self._state = state
         self._k = k + 1
-        self._last = self._observe()
+        a_d = self._a_sample[k + 1]
+        if self._limit is None:
+            self._a_now = a_d
+        elif self._scalar:
+            self._a_now = min(max(a_d, -self._limit), self._limit)
+        else:
+            self._a_now = np.clip(a_d, -self._limit, self._limit)
+        self._last = self._observe(prev)
         return self._last
 
-    def _observe(self) -> StepResult:
+    def _observe(self, prev: PlantState | None) -> StepResult:
         o, k, st = self._ops, self._k, self._state
-        t, a = self._t_sample[k], self._a_sample[k]
-        force, u = st.force_N, st.u_m_s
-        slip_true = slip_reading(o, force, u)
-        force_true = force * 1000.0
-        accel = a if self._scalar else np.full(self.batch, a)
-        rng, last = self._rng, self._last_readings
-        ch_slip, ch_force, ch_accel = self._channels
-        r_slip = read_channel(o, ch_slip, slip_true, t, rng, None if last is None else last[0])
-        r_force = read_channel(o, ch_force, force_true, t, rng, None if last is None else last[1])
-        r_accel = read_channel(o, ch_accel, accel, t, rng, None if last is None else last[2])
+        t, a, a_d = self._t_sample[k], self._a_now, self._a_sample[k]
+        accel = a if self._scalar else np.broadcast_to(np.asarray(a, dtype=float), (self.batch,))
+        r_slip, r_force, r_accel = observe(
+            o, self._sensors, st, accel, t, self._noise_at(k), self._last_readings
+        )
         self._last_readings = (r_slip, r_force, r_accel)
-        code = grip_code(o, force, u, st.dropped, self._slip_threshold, self._crush_warning)
-        done = k >= self.n_steps
+        code = grip_code(o, st.force_N, st.u_m_s, st.dropped, self._slip_threshold, self._crush_warning)
+        truncated = k >= self.n_steps
         if self._scalar:
-            arr = np.array((r_slip, r_force, r_accel))
+            arr = np.array((r_slip, r_force, r_accel, self._v, a_d))
             readings = {"slip": arr[0:1], "force": arr[1:2], "acceleration": arr[2:3]}
+            signals = {**readings, "voltage": arr[3:4], "desired_acceleration": arr[4:5]}
             # what rollout records for this sample, in the order of _ROW_FIELDS
-            self._row = (slip_true, r_slip, force_true, r_force, a, r_accel)
+            force_true = st.force_N * 1000.0
+            self._row = (slip_reading(o, st.force_N, st.u_m_s), r_slip, force_true, r_force, a, r_accel, a_d)
             self._row += (st.s_m * 1000.0, st.slip_path_mm, st.x_mm, code)
-            return StepResult(t, readings, None, a, None, done, raw_state=st, raw_grip=code)
+            reward = None
+            if self._reward is not None and prev is not None:
+                grip = np.array([code], dtype=np.int8)
+                reward = self._reward(_array_state(prev), self.voltage, _array_state(st), readings, grip)
+            return StepResult(t, readings, signals, None, a, a_d, None, truncated, reward, raw_state=st, raw_grip=code)
         readings = {"slip": r_slip, "force": r_force, "acceleration": r_accel}
-        return StepResult(t, readings, np.asarray(code, dtype=np.int8), a, st, done)
+        volts = self._v if isinstance(self._v, np.ndarray) else np.full(self.batch, self._v)
+        desired = np.broadcast_to(np.asarray(a_d, dtype=float), (self.batch,))
+        signals = {**readings, "voltage": volts, "desired_acceleration": desired}
+        grip = np.asarray(code, dtype=np.int8)
+        reward = None
+        if self._reward is not None and prev is not None:
+            reward = self._reward(prev, volts, st, readings, grip)
+        return StepResult(t, readings, signals, grip, a, a_d, st, truncated, reward)
 
 
-_ROW_FIELDS = (
-    "slip_true_mm_s",
-    "slip_measured_mm_s",
-    "force_true_mn",
-    "force_measured_mn",
-    "accel_m_s2",
-    "accel_measured_m_s2",
-    "slip_position_mm",
-    "slip_path_mm",
-    "finger_travel_mm",
-)
+_ROW_FIELDS = tuple(s.attr for s in TRACE_SIGNALS if s.attr != "voltage_v")
 
 
 @dataclass(frozen=True, eq=False)
@@ -410,7 +748,8 @@ class Trace:
     """A recorded trial: ``t_s`` has shape ``(T,)`` (control samples), signals ``(B, T)``, outcomes ``(B,)``.
 
     Column ``k`` holds the plant and sensors at ``t_s[k]`` and the voltage held over
-    ``[t_s[k], t_s[k] + control_period_s)``.
+    ``[t_s[k], t_s[k] + control_period_s)``. The signals are those of
+    :data:`~nfgrip_cli.sim.signals.TRACE_SIGNALS` (names, units, meanings).
     """
 
     t_s: FloatArray
@@ -421,6 +760,7 @@ class Trace:
     voltage_v: FloatArray
     accel_m_s2: FloatArray
     accel_measured_m_s2: FloatArray
+    accel_desired_m_s2: FloatArray
     grip_state: NDArray[np.int8]
     slip_position_mm: FloatArray
     """object displacement relative to the fingers, mm, positive down"""
@@ -439,29 +779,39 @@ class Trace:
     def batch(self) -> int:
         return int(self.voltage_v.shape[0])
 
+    def select(self, idx: ArrayLike) -> Trace:
+        """The trace of the elements ``idx`` (an index array or slice), in that order."""
+        changes = {
+            f.name: getattr(self, f.name)[idx]
+            for f in dataclasses.fields(self)
+            if f.name not in ("t_s", "end_s")
+        }
+        return dataclasses.replace(self, **changes)
+
 
 def rollout(
-    setup: SimSetup,
+    setup: SimSetup | Sequence[SimSetup],
     controller: Controller,
-    batch: int = 1,
-    rng: np.random.Generator | None = None,
+    batch: int | None = None,
+    rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
     *,
     macro_steps: bool = True,
     scalar: bool | None = None,
 ) -> Trace:
     """Run one trial of ``batch`` plants under ``controller`` and record it (a loop over :class:`Sim`).
 
-    ``macro_steps`` and ``scalar`` are passed to :class:`Sim` (speed only; the results do not change).
+    ``setup``, ``batch`` and ``rng`` are as for :class:`Sim`; ``macro_steps`` and ``scalar`` are passed to
+    it (speed only; the results do not change).
     """
     sim = Sim(setup, batch, rng, macro_steps=macro_steps, scalar=scalar)
     res = sim.reset()
-    T, B = sim.n_steps, batch
+    T, B = sim.n_steps, sim.batch
     if sim._scalar:
         rows: list[tuple[Any, ...]] = []
         volts: list[float] = []
         for _ in range(T):
             rows.append(sim._row)
-            res = sim.step(controller(res.readings))
+            res = sim.step(controller(res.signals))
             volts.append(sim._v)  # type: ignore[arg-type]
         data = np.array(rows, dtype=float).T.copy()  # (fields, T)
         rec = {name: data[i : i + 1] for i, name in enumerate(_ROW_FIELDS)}
@@ -474,17 +824,18 @@ def rollout(
         gst = np.zeros((T, B), dtype=np.int8)
         for k in range(T):
             st, rd = res.state, res.readings
-            cols["slip_true_mm_s"][k] = true_slip_mm_s(st)
+            cols["slip_true_mm_s"][k] = slip_reading(ARRAY, st.force_N, st.u_m_s)
             cols["force_true_mn"][k] = st.force_N * 1000.0
             cols["slip_measured_mm_s"][k] = rd["slip"]
             cols["force_measured_mn"][k] = rd["force"]
             cols["accel_measured_m_s2"][k] = rd["acceleration"]
             cols["accel_m_s2"][k] = res.accel_m_s2
+            cols["accel_desired_m_s2"][k] = res.accel_desired_m_s2
             cols["slip_position_mm"][k] = st.s_m * 1000.0
             cols["slip_path_mm"][k] = st.slip_path_mm
             cols["finger_travel_mm"][k] = st.x_mm
             gst[k] = res.grip_state
-            res = sim.step(controller(rd))
+            res = sim.step(controller(res.signals))
             cols["voltage_v"][k] = sim.voltage
         rec = {name: c.T for name, c in cols.items()}  # (B, T) views, column-major
         gs = gst.T
