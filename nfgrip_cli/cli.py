@@ -279,49 +279,78 @@ def simulate(
     ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of every random draw (sensor noise).")] = 0,
     seeds: Annotated[
-        int, typer.Option(min=1, help="Run this many seeded rollouts as one batch; report mean and spread.")
+        int, typer.Option(min=1, help="Run seeds SEED, SEED+1, ... as vectorised batches; report mean and spread.")
     ] = 1,
     trace: Annotated[Path | None, typer.Option(help="Write the time series as CSV (units in the header).")] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Draw the four panels (slip, voltage, force, acceleration) as PNG.")
+        Path | None, typer.Option(help="Draw the four panels (slip, voltage, force, acceleration): .png, .svg or .pdf.")
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
     from .build import setup_from_scenario
     from .report.io import atomic_write_bytes, atomic_write_text
-    from .report.simulation import SimResult, print_results, result_dict, trace_csv
-    from .seeding import streams
-    from .sim.controllers import network_controller
-    from .sim.metrics import compute_metrics
-    from .sim.rollout import rollout
+    from .report.simulation import print_results, trace_csv
+    from .sim.controllers import NetworkController
+    from .sim.experiments import run_grid
+    from .sim.results import SimResult, result_dict
 
     _check_out_dir(trace, "--trace")
     _check_out_dir(plot, "--plot")
+    plot_format = _plot_format(plot)
     rbs = [load_rulebase(r) for r in (rulebase or [DEFAULT_RULEBASE])]
     scs = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in (scenario or [DEFAULT_SCENARIO])]
-    controllers = [(lo.spec.name, network_controller(network_from_spec(lo.spec), str(lo.path))) for lo in rbs]
+    controllers = dict(
+        zip(
+            _labels([lo.spec.name for lo in rbs]),
+            [NetworkController(network_from_spec(lo.spec), str(lo.path)) for lo in rbs],
+            strict=True,
+        )
+    )
+    setups = dict(zip(_labels([sc.spec.name for sc in scs]), [setup_from_scenario(sc.spec) for sc in scs], strict=True))
     inputs = tuple(lo.path for lo in rbs + scs)
-    results: list[SimResult] = []
-    for sc in scs:
-        setup = setup_from_scenario(sc.spec)
-        for name, ctrl in controllers:
-            rng = streams(seed, sc.spec.seed)["sensor_noise"]
-            tr = rollout(setup, ctrl, batch=seeds, rng=rng)
-            results.append(SimResult(name, sc.spec.name, seed, tr, compute_metrics(tr, setup)))
-    png = None
+    keep = trace is not None or plot is not None
+    grid = run_grid(setups, controllers, range(seed, seed + seeds), keep_traces=keep)
+    results = [
+        SimResult(c, s, seed, grid.metrics[(s, c)], None if grid.traces is None else grid.traces[(s, c)])
+        for s in setups
+        for c in controllers
+    ]
+    image = None
     if plot is not None:
-        from .report.plots import plot_results
+        from .report.plots import figure_bytes, plot_results
 
-        png = plot_results(results)  # before anything is written: it may fail (no matplotlib)
+        image = figure_bytes(plot_results(results), plot_format)  # before anything is written: it may fail
     if trace is not None:
         atomic_write_text(trace, trace_csv(results), protect=inputs)
-    if plot is not None and png is not None:
-        atomic_write_bytes(plot, png, protect=inputs)
+    if plot is not None and image is not None:
+        atomic_write_bytes(plot, image, protect=inputs)
     if as_json:
         emit_json([result_dict(r) for r in results])
     else:
         print_results(out, results)
+
+
+def _labels(names: list[str]) -> list[str]:
+    """Names made unique in order: a repeated name gets ``#2``, ``#3``, ..."""
+    seen: dict[str, int] = {}
+    out = []
+    for n in names:
+        seen[n] = seen.get(n, 0) + 1
+        out.append(n if seen[n] == 1 else f"{n}#{seen[n]}")
+    return out
+
+
+PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def _plot_format(path: Path | None) -> str:
+    if path is None:
+        return "png"
+    fmt = PLOT_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise InputError(f"--plot {path}: give a .png, .svg or .pdf file name (the suffix picks the format)")
+    return fmt
 
 
 # ----------------------------------------------------------------------------- data record / train

@@ -1,53 +1,85 @@
-"""The chapter's four panels (slip, voltage, force, acceleration), like Figures 5.16 and 5.20.
+"""Plots of simulation results: the chapter's four panels (slip, voltage, force, acceleration).
 
-matplotlib comes from the ``plot`` extra; without it, a clear message says what to install.
+Every function draws on the matplotlib ``Axes`` it is given (or makes a figure) and returns the figure,
+so a report can compose panels (as python-control's ``time_response_plot(..., ax=)``). matplotlib comes
+from the ``plot`` extra; without it, a clear message says what to install.
 """
 
 from __future__ import annotations
 
 import io
 from collections.abc import Sequence
+from typing import Any
 
 from ..errors import InputError
-from .simulation import SimResult
+from ..sim.results import SimResult
+from ..sim.signals import SIGNALS
 
 STYLES = ("-", "--", ":", "-.")
+PANELS = ("slip_true_mm_s", "voltage_v", "force_true_mn", "accel_m_s2")
+"""the chapter's panels (a)-(d) of Figures 5.10-5.12, 5.16, 5.20, 5.23"""
 
 
-def plot_results(results: Sequence[SimResult]) -> bytes:
-    """PNG bytes: one column of four panels per scenario, one line style per rule base."""
+def _pyplot() -> Any:
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        raise InputError("--plot needs matplotlib: pip install 'nfgrip[plot]' (or pip install matplotlib)") from None
+        raise InputError("plotting needs matplotlib: pip install 'nfgrip[plot]' (or pip install matplotlib)") from None
+    return plt
+
+
+def panel_label(attr: str, letter: str = "") -> str:
+    s = SIGNALS[attr]
+    unit = s.unit.replace("^2", "²")
+    return f"{f'({letter}) ' if letter else ''}{s.label} ({unit})"
+
+
+def plot_panels(results: Sequence[SimResult], axes: Sequence[Any] | None = None, run: int = 0) -> Any:
+    """Draw run ``run`` of each result on the four panels ``axes`` (made if None); returns the figure.
+
+    One line style per result (solid, dashed, dotted, dash-dot), labelled with the rule base.
+    """
+    plt = _pyplot()
+    if axes is None:
+        fig, made = plt.subplots(4, 1, figsize=(6.5, 9), sharex=True)
+        axes = list(made)
+    fig = axes[0].figure
+    for n, r in enumerate(results):
+        tr = r.trace
+        if tr is None:
+            raise InputError(f"{r.rulebase} on {r.scenario}: no trace was kept to plot")
+        style = STYLES[n % len(STYLES)]
+        for ax, attr in zip(axes, PANELS, strict=True):
+            ax.plot(tr.t_s, getattr(tr, attr)[run], style, color="k", lw=1.0, label=r.rulebase)
+    for ax, attr, letter in zip(axes, PANELS, "abcd", strict=True):
+        ax.set_ylabel(panel_label(attr, letter))
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].legend(fontsize=8)
+    return fig
+
+
+def plot_results(results: Sequence[SimResult]) -> Any:
+    """A figure with one column of four panels per scenario, one line style per rule base."""
+    plt = _pyplot()
     scenarios = list(dict.fromkeys(r.scenario for r in results))
-    rulebases = list(dict.fromkeys(r.rulebase for r in results))
     fig, axes = plt.subplots(4, len(scenarios), figsize=(6.5 * len(scenarios), 9), sharex="col", squeeze=False)
-    panels = (
-        ("(a) slip (mm/s)", "slip_true_mm_s"),
-        ("(b) voltage (V)", "voltage_v"),
-        ("(c) force (mN)", "force_true_mn"),
-        ("(d) acceleration (m/s²)", "accel_m_s2"),
-    )
     for j, scen in enumerate(scenarios):
-        for r in results:
-            if r.scenario != scen:
-                continue
-            style = STYLES[rulebases.index(r.rulebase) % len(STYLES)]
-            tr = r.trace
-            for i, (_, attr) in enumerate(panels):
-                axes[i][j].plot(tr.t_s, getattr(tr, attr)[0], style, color="k", lw=1.0, label=r.rulebase)
+        plot_panels([r for r in results if r.scenario == scen], [axes[i][j] for i in range(4)])
         axes[0][j].set_title(scen)
-        for i, (label, _) in enumerate(panels):
-            axes[i][j].set_ylabel(label)
-            axes[i][j].grid(alpha=0.3)
-        axes[-1][j].set_xlabel("time (s)")
-        axes[0][j].legend(fontsize=8)
     fig.tight_layout()
+    return fig
+
+
+def figure_bytes(fig: Any, fmt: str = "png") -> bytes:
+    """The figure rendered (``png``, ``svg`` or ``pdf``) without a timestamp, then closed."""
+    plt = _pyplot()
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    meta = {"Software": None} if fmt == "png" else {"Creator": None, "Date": None} if fmt == "svg" else {
+        "Creator": None, "Producer": None, "CreationDate": None}
+    fig.savefig(buf, format=fmt, dpi=90, metadata=meta)
     plt.close(fig)
     return buf.getvalue()
