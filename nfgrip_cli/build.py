@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,7 +18,10 @@ from .plant.sensors import Fault, SensorParams
 from .sim.rollout import SimSetup
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
-from .specs.training import SupervisedSpec
+from .specs.training import SupervisedSpec, TrainingSpec
+
+if TYPE_CHECKING:
+    from .learn.train import TrainingConfig
 
 
 def partition_from_spec(inp: InputVar) -> Partition:
@@ -138,3 +145,59 @@ def supervised_params_from_spec(sp: SupervisedSpec) -> SupervisedParams:
         projection=sp.projection,
         adaptive=sp.adaptive,
     )
+
+
+def demo_setups(scenarios: Sequence[str], masses: Sequence[float] = ()) -> tuple[list[SimSetup], tuple[Path, ...]]:
+    """Simulator setups for the operator (each scenario once per mass, kg), and the scenario files read."""
+    from .errors import InputError
+    from .resources import resolve
+    from .specs import load_spec
+
+    bad = [m for m in masses if not (math.isfinite(m) and m > 0)]
+    if bad:
+        raise InputError(f"--mass {bad[0]}: a mass must be a finite number > 0 kg")
+    loaded = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in scenarios]
+    setups = []
+    for lo in loaded:
+        base = setup_from_scenario(lo.spec)
+        if not masses:
+            setups.append(base)
+        setups += [dataclasses.replace(base, obj=dataclasses.replace(base.obj, mass_kg=m)) for m in masses]
+    return setups, tuple(lo.path for lo in loaded)
+
+
+def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...]]:
+    """A validated training spec -> the learner's configuration, and every file it read (to protect)."""
+    from .datasets import read_dataset
+    from .learn.train import DataSource, RecordSource, TrainingConfig
+    from .resources import resolve
+    from .specs import load_spec
+
+    init = load_spec(resolve(spec.init, "rulebases"), expect="rulebase")
+    net = network_from_spec(init.spec)
+    files: list[Path] = [init.path]
+    source: DataSource | RecordSource
+    if spec.data is not None:
+        path = Path(spec.data)
+        ds = read_dataset(path, net)
+        source = DataSource(ds.X, ds.y, ds.sha256, str(path))
+        files.append(path)
+    else:
+        rec = spec.record
+        setups, scenario_files = demo_setups(rec.scenarios)
+        files += scenario_files
+        desc = f"recorded: nfgrip data record --seed {spec.seed} ({', '.join(rec.scenarios)}, {rec.trials} trials)"
+        source = RecordSource(tuple(setups), rec.trials, rec.max_attempts, desc)
+    sp = spec.supervised
+    config = TrainingConfig(
+        method=spec.method,
+        init=net,
+        init_name=init.spec.name,
+        source=source,
+        seed=spec.seed,
+        from_scratch=spec.from_scratch,
+        init_mode=sp.init,
+        supervised=supervised_params_from_spec(sp),
+        hyperparameters=sp.model_dump(),
+    )
+    return config, tuple(files)

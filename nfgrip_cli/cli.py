@@ -357,32 +357,6 @@ def _plot_format(path: Path | None) -> str:
 DEFAULT_DEMO_SCENARIOS = ("can-50g", "can-125g", "can-210g")
 
 
-def _demo_setups(scenarios: list[str], masses: list[float]) -> tuple[list[Any], tuple[Path, ...]]:
-    """Simulator setups for the operator (each scenario once per mass), and the scenario files read."""
-    import dataclasses
-
-    from .build import setup_from_scenario
-
-    bad = [m for m in masses if not m > 0]
-    if bad:
-        raise InputError(f"--mass {bad[0]}: a mass must be > 0 kg")
-    loaded = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in scenarios]
-    setups = []
-    for lo in loaded:
-        base = setup_from_scenario(lo.spec)
-        if not masses:
-            setups.append(base)
-        setups += [dataclasses.replace(base, obj=dataclasses.replace(base.obj, mass_kg=m)) for m in masses]
-    return setups, tuple(lo.path for lo in loaded)
-
-
-def _record(setups: list[Any], trials: int, max_attempts: int, seed: int) -> Any:
-    from .learn.teacher import OperatorParams, record_demonstrations
-    from .seeding import streams
-
-    return record_demonstrations(setups, trials, OperatorParams(), streams(seed)["operator"], max_attempts)
-
-
 def _check_new_output(path: Path | None, option: str, force: bool, protect: tuple[Path, ...] = ()) -> None:
     """Before any work: the folder exists, an existing file needs --force, inputs are never overwritten."""
     if path is None:
@@ -410,13 +384,15 @@ def data_record(
     force: Annotated[bool, typer.Option(help="Overwrite an existing output file.")] = False,
 ) -> None:
     """Record demonstrations: a simulated operator grips with the chapter's keys; keeps held trials only."""
+    from .build import demo_setups
     from .datasets import demonstrations_csv
+    from .learn.train import RecordSource, record
     from .report.io import atomic_write_text
 
     scen = scenario or list(DEFAULT_DEMO_SCENARIOS)
-    setups, inputs = _demo_setups(scen, mass or [])
+    setups, inputs = demo_setups(scen, mass or [])
     _check_new_output(out_path, "--out", force, inputs)
-    demos = _record(setups, trials, max_attempts, seed)
+    demos = record(RecordSource(tuple(setups), trials, max_attempts, ", ".join(scen)), seed)
     comment = f"nfgrip {__version__} data record --seed {seed}; scenarios: {', '.join(scen)}" + (
         f"; masses (kg): {', '.join(map(str, mass))}" if mass else ""
     )
@@ -427,39 +403,6 @@ def data_record(
         f"{d['crushed']}, not held OK {d['not_ok']}); wrote {demos.n_rows} rows to {out_path}",
         err=True,
     )
-
-
-def _training_spec(config: Path | None, top: dict[str, Any], supervised: dict[str, Any]) -> Any:
-    """The training file (or the defaults) with command-line overrides, validated, paths made absolute.
-
-    Paths in the file are relative to the file; a name that is no file there is taken as given
-    (a shipped name, or a path from the working directory).
-    """
-    from pydantic import ValidationError
-
-    from .specs.training import TrainingSpec
-
-    if config is None:
-        data: dict[str, Any] = TrainingSpec(kind="training", name="cli").model_dump()
-    else:
-        lo = load_spec(config, expect="training")
-        data = lo.spec.model_dump()
-
-        def rel(name: str) -> str:
-            p = config.parent / name
-            return str(p) if p.exists() else name
-
-        data["init"] = rel(data["init"])
-        if data["data"] is not None:
-            data["data"] = rel(data["data"])
-        data["record"]["scenarios"] = [rel(s) for s in data["record"]["scenarios"]]
-    data |= {k: v for k, v in top.items() if v is not None}
-    data["supervised"] |= {k: v for k, v in supervised.items() if v is not None}
-    try:
-        return TrainingSpec.model_validate(data)
-    except ValidationError as e:
-        msgs = "; ".join(f"--{str(err['loc'][-1]).replace('_', '-')}: {err['msg']}" for err in e.errors())
-        raise InputError(f"bad option value: {msgs}") from None
 
 
 @app.command()
@@ -492,54 +435,37 @@ def train(
     force: Annotated[bool, typer.Option(help="Allow overwriting an existing output (never an input).")] = False,
 ) -> None:
     """Learn rule confidences from demonstrations (delta rule with momentum) and write a rule base."""
-    import hashlib
     import time
 
     from rich.progress import BarColumn, Progress, TextColumn
 
-    from .build import rules_from_network, supervised_params_from_spec
-    from .datasets import demonstrations_csv, read_dataset
-    from .learn.confidences import from_scratch as scratch
-    from .learn.supervised import train_supervised
+    from .build import rules_from_network, training_config
+    from .learn.train import METHODS, history_rows
+    from .learn.train import train as run_training
     from .report.io import atomic_write_text
     from .report.rulebase_file import rulebase_text
-    from .seeding import streams
+    from .specs.training import with_overrides
     from .tabular import fmt_float, to_csv
 
-    if method != "supervised":
-        raise InputError(
-            f"--method {method!r}: this version trains 'supervised' (reinforcement and hybrid are planned)"
-        )
-    tspec = _training_spec(
-        config,
+    if method not in METHODS:
+        raise InputError(f"--method {method!r}: this version trains {', '.join(map(repr, METHODS))}")
+    loaded = None if config is None else load_spec(config, expect="training")
+    tspec = with_overrides(
+        None if loaded is None else loaded.spec,
+        None if config is None else config.parent,
         {"init": init, "from_scratch": from_scratch, "seed": seed, "data": None if data is None else str(data)},
         {"eta": eta, "momentum": momentum, "target_mse": target_mse, "max_epochs": max_epochs, "mode": mode},
     )
-    sp = tspec.supervised
-    init_lo = load_rulebase(tspec.init)
-    data_path = Path(tspec.data) if tspec.data is not None else None
-    setups, scenario_files = ([], ()) if data_path is not None else _demo_setups(tspec.record.scenarios, [])
-    protect = tuple(p for p in (init_lo.path, data_path, config, *scenario_files) if p is not None)
+    cfg, files = training_config(tspec)
+    protect = tuple(p for p in (*files, config) if p is not None)
     _check_new_output(out_path, "--out", force, protect)
     _check_new_output(history, "--history", force, protect)
-    net0 = network_from_spec(init_lo.spec)
-    rngs = streams(tspec.seed)
-    if data_path is not None:
-        ds = read_dataset(data_path, net0)
-        X, y, digest, data_desc = ds.X, ds.y, ds.sha256, str(data_path)
-    else:
+    if tspec.data is None:
         rec = tspec.record
         typer.echo(
             f"no --data: recording {rec.trials} demonstrations with the operator model (seed {tspec.seed})",
             err=True,
         )
-        demos = _record(setups, rec.trials, rec.max_attempts, tspec.seed)
-        X, y = demos.inputs(net0.input_names), demos.voltage_v
-        digest = hashlib.sha256(demonstrations_csv(demos).encode()).hexdigest()
-        data_desc = (
-            f"recorded: nfgrip data record --seed {tspec.seed} ({', '.join(rec.scenarios)}, {rec.trials} trials)"
-        )
-    net = scratch(net0, sp.init, rngs["exploration"]) if tspec.from_scratch else net0
     t0 = time.perf_counter()
     with Progress(
         TextColumn("epoch {task.completed:>5.0f}"),
@@ -548,44 +474,25 @@ def train(
         transient=True,
         console=Console(stderr=True),
     ) as prog:
-        task = prog.add_task("train", total=sp.max_epochs, mse=float("nan"))
+        task = prog.add_task("train", total=tspec.supervised.max_epochs, mse=float("nan"))
 
         def cb(epoch: int, mse: float) -> None:
             prog.update(task, completed=epoch, mse=mse)
 
-        res = train_supervised(net, X, y, supervised_params_from_spec(sp), rngs["shuffle"], cb)
+        res = run_training(cfg, cb)
     wall = time.perf_counter() - t0
-    provenance = {
-        "method": "supervised",
-        "data": data_desc,
-        "data_sha256": digest,
-        "rows": int(len(y)),
-        "init": init_lo.spec.name,
-        "from_scratch": bool(tspec.from_scratch),
-        "seed": int(tspec.seed),
-        "hyperparameters": sp.model_dump(),
-        "epochs": int(res.epochs),
-        "converged": bool(res.converged),
-        "final_mse_v2": float(res.final_mse),
-        "nfgrip_version": __version__,
-    }
     text = rulebase_text(
-        init_lo.spec,
+        load_rulebase(tspec.init).spec,
         out_path.stem,
-        f"nfgrip train --method supervised ({data_desc})",
+        f"nfgrip train --method {cfg.method} ({res.provenance['data']})",
         rules_from_network(res.network),
-        provenance,
+        res.provenance,
     )
-    hist_text = to_csv(["epoch", "mse [V^2]"], [[i + 1, fmt_float(v)] for i, v in enumerate(res.history)])
+    hist_text = to_csv(["epoch", "mse [V^2]"], [[i, fmt_float(v)] for i, v in history_rows(res)])
     atomic_write_text(out_path, text, protect=protect, force=True)
     if history is not None:
         atomic_write_text(history, hist_text, protect=protect, force=True)
-    status = "converged" if res.converged else "NOT converged"
-    typer.echo(
-        f"{status}: MSE {res.final_mse:.4f} V² (target {sp.target_mse}) after {res.epochs} epoch(s) "
-        f"in {wall:.2f} s on {len(y)} rows; wrote {out_path}",
-        err=True,
-    )
+    typer.echo(f"{res.summary} in {wall:.2f} s; wrote {out_path}", err=True)
 
 
 # ----------------------------------------------------------------------------- schema

@@ -180,7 +180,7 @@ def _concat_traces(parts: Sequence[Trace]) -> Trace:
     import dataclasses
 
     first = parts[0]
-    changes = {
+    changes: dict[str, Any] = {
         f.name: np.concatenate([getattr(p, f.name) for p in parts])
         for f in dataclasses.fields(first)
         if f.name not in ("t_s", "end_s")

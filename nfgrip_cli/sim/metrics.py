@@ -19,10 +19,10 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..plant.gripper import CRUSHING, NOT_TOUCHING, OK, SLIPPING, BoolArray, FloatArray
 from .rollout import SimSetup, Trace
@@ -56,7 +56,7 @@ class Metrics:
 
     def select(self, idx: ArrayLike) -> Metrics:
         """The runs ``idx`` (an index array or slice), in that order."""
-        changes = {}
+        changes: dict[str, Any] = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if f.name == "phase_windows_s":
@@ -68,7 +68,7 @@ class Metrics:
 def concat_metrics(parts: Sequence[Metrics]) -> Metrics:
     """The runs of several :class:`Metrics` of the same setup, one after the other."""
     first = parts[0]
-    changes = {}
+    changes: dict[str, Any] = {}
     for f in dataclasses.fields(first):
         if f.name == "phase_windows_s":
             continue

@@ -520,7 +520,7 @@ class Sim:
             raise InputError("a sensor noise fault needs a random generator: pass rng (a numpy Generator)")
         n = self.n_steps + 1
         per_element: dict[int, FloatArray] = {}
-        for b, u in enumerate(self._fault_idx):
+        for b, u in enumerate(self._fault_idx.tolist()):
             m = sum(1 for f in self._fault_sets[u] if f.kind == "noise")
             if m:
                 per_element[b] = self._rngs[b].standard_normal((n, m))
@@ -532,7 +532,7 @@ class Sim:
                     self._noise[i].append(None)
                     continue
                 cols = [j for j, f in enumerate(noisy) if f.sensor == name]
-                z = np.stack([per_element[b][:, cols] for b in members], axis=-1)  # (n, rows, members)
+                z = np.stack([per_element[int(b)][:, cols] for b in members], axis=-1)  # (n, rows, members)
                 self._noise[i].append(z[:, :, 0].tolist() if self._scalar else z)
 
     def _noise_at(self, k: int) -> tuple[list[Any], list[Any], list[Any]]:
@@ -681,7 +681,7 @@ class Sim:
         if self._period is not None:
             nxt, ok = advance_period_where(self._period, prev, v, g_max, self._f_max[k], self._supported[k])
         o = self._ops
-        if o.all(ok):
+        if nxt is not None and o.all(ok):
             state = nxt
             self.macro_periods += 1
             self.macro_element_periods += self.batch
@@ -692,7 +692,7 @@ class Sim:
             for j in range(j0, j0 + self.n_sub):
                 state = advance(coeffs, state, v, acc[j - offset], fext[j], ts[j], liftoff_s=lift)
             if nxt is not None and o.any(ok):
-                state = merge_states(ok, nxt, state)
+                state = merge_states(ok, nxt, state)  # type: ignore[arg-type]  # a mask on the array backend
                 self.macro_element_periods += int(np.count_nonzero(ok))
         self._state = state
         self._k = k + 1

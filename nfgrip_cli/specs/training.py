@@ -5,11 +5,12 @@ Paths inside the file are relative to the file.  Command-line flags override the
 
 from __future__ import annotations
 
-from typing import Literal
+from pathlib import Path
+from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, ValidationError
 
-from ..errors import Problem
+from ..errors import InputError, Problem
 from ..learn.supervised import SupervisedParams
 from .common import Strict
 
@@ -69,3 +70,33 @@ def check_training(spec: TrainingSpec, strict: bool = False) -> tuple[list[Probl
     if not spec.record.scenarios:
         errors.append(Problem("record.scenarios", "needs at least one scenario"))
     return errors, []
+
+
+def with_overrides(
+    spec: TrainingSpec | None, base_dir: Path | None, top: dict[str, Any], supervised: dict[str, Any]
+) -> TrainingSpec:
+    """The training file's spec (or the defaults) with command-line overrides, validated.
+
+    Names in the file are relative to ``base_dir`` (the file's folder) when such a file exists there,
+    else taken as given (a shipped name, or a path from the working directory). ``top`` and
+    ``supervised`` hold the flags given (None: not given), keyed by field name; a bad value is reported
+    with its flag (``--eta: ...``).
+    """
+    data: dict[str, Any] = (spec or TrainingSpec(kind="training", name="cli")).model_dump()
+    if spec is not None and base_dir is not None:
+
+        def rel(name: str) -> str:
+            p = base_dir / name
+            return str(p) if p.exists() else name
+
+        data["init"] = rel(data["init"])
+        if data["data"] is not None:
+            data["data"] = rel(data["data"])
+        data["record"]["scenarios"] = [rel(s) for s in data["record"]["scenarios"]]
+    data |= {k: v for k, v in top.items() if v is not None}
+    data["supervised"] |= {k: v for k, v in supervised.items() if v is not None}
+    try:
+        return TrainingSpec.model_validate(data)
+    except ValidationError as e:
+        msgs = "; ".join(f"--{str(err['loc'][-1]).replace('_', '-')}: {err['msg']}" for err in e.errors())
+        raise InputError(f"bad option value: {msgs}") from None

@@ -1,0 +1,156 @@
+"""One training entry point with a method registry: a built configuration in, a result out (numpy only).
+
+:func:`train` looks the method up in :data:`METHODS` and returns a :class:`TrainingResult`: the learned
+network, its history (one value per epoch or interaction) and the provenance that a learned rule-base
+file records (method, data and its SHA-256, seed, hyperparameters, outcome, nfgrip version). The
+command line only parses flags, builds a :class:`TrainingConfig` (:func:`nfgrip_cli.build.training_config`)
+and renders; the same call trains from Python.
+
+Methods: ``supervised`` (Section 5.4.1, :mod:`.supervised`, from demonstrations — a CSV or recorded with
+the simulated operator, :mod:`.teacher`). The on-line methods register here too.
+
+Random streams (:func:`nfgrip_cli.seeding.streams` of the configuration's seed): ``operator`` records the
+demonstrations, ``exploration`` draws a random start (``init: random``), ``shuffle`` orders on-line
+epochs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError
+from ..fuzzy import FuzzyNetwork
+from ..fuzzy.membership import FloatArray
+from ..seeding import streams
+from ..sim.rollout import SimSetup
+from .confidences import Init, from_scratch
+from .supervised import SupervisedParams, train_supervised
+from .teacher import Demonstrations, OperatorParams, record_demonstrations
+
+Progress = Callable[[int, float], None]
+"""``progress(step, value)``: epoch and MSE for supervised learning"""
+
+
+@dataclass(frozen=True)
+class DataSource:
+    """Training pairs read from a file: inputs ``X`` (N, n) in the network's input order, targets ``y`` (N,)."""
+
+    X: FloatArray
+    y: FloatArray
+    sha256: str
+    description: str
+    """where the data came from (the file name)"""
+
+
+@dataclass(frozen=True)
+class RecordSource:
+    """Demonstrations to record with the simulated operator: setups gripped in turn."""
+
+    setups: tuple[SimSetup, ...]
+    trials: int
+    max_attempts: int
+    description: str
+    """what was recorded (scenario names), for the provenance"""
+    operator: OperatorParams = field(default_factory=OperatorParams)
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """Everything a training run needs, built from files and flags (see :func:`nfgrip_cli.build.training_config`)."""
+
+    method: str
+    init: FuzzyNetwork
+    """the rule base giving the structure (and, unless ``from_scratch``, the start)"""
+    init_name: str
+    source: DataSource | RecordSource
+    seed: int = 0
+    from_scratch: bool = True
+    init_mode: Init = "uniform"
+    supervised: SupervisedParams = field(default_factory=SupervisedParams)
+    hyperparameters: dict[str, Any] = field(default_factory=dict)
+    """the hyperparameters as the file states them, recorded in the provenance"""
+
+
+@dataclass(frozen=True, eq=False)
+class TrainingResult:
+    network: FuzzyNetwork
+    history: FloatArray
+    """per epoch (supervised: MSE, V^2)"""
+    provenance: dict[str, Any]
+    converged: bool
+    summary: str
+    """one line for the user: what happened"""
+    demonstrations: Demonstrations | None = None
+    """the recorded demonstrations, when the source was a recording"""
+
+
+def record(source: RecordSource, seed: int) -> Demonstrations:
+    """The operator's demonstrations for ``source``, drawn from the ``operator`` stream of ``seed``."""
+    return record_demonstrations(
+        source.setups, source.trials, source.operator, streams(seed)["operator"], source.max_attempts
+    )
+
+
+def demonstrations_digest(demos: Demonstrations) -> str:
+    """SHA-256 of the demonstrations as :func:`nfgrip_cli.datasets.demonstrations_csv` writes them."""
+    from ..datasets import demonstrations_csv
+
+    return hashlib.sha256(demonstrations_csv(demos).encode()).hexdigest()
+
+
+def _supervised(config: TrainingConfig, progress: Progress | None) -> TrainingResult:
+    rngs = streams(config.seed)
+    net0 = config.init
+    demos = None
+    if isinstance(config.source, DataSource):
+        X, y, digest, desc = config.source.X, config.source.y, config.source.sha256, config.source.description
+    else:
+        demos = record(config.source, config.seed)
+        X, y = demos.inputs(net0.input_names), demos.voltage_v
+        digest, desc = demonstrations_digest(demos), config.source.description
+    net = from_scratch(net0, config.init_mode, rngs["exploration"]) if config.from_scratch else net0
+    res = train_supervised(net, X, y, config.supervised, rngs["shuffle"], progress)
+    provenance = {
+        "method": "supervised",
+        "data": desc,
+        "data_sha256": digest,
+        "rows": int(len(y)),
+        "init": config.init_name,
+        "from_scratch": bool(config.from_scratch),
+        "seed": int(config.seed),
+        "hyperparameters": dict(config.hyperparameters),
+        "epochs": int(res.epochs),
+        "converged": bool(res.converged),
+        "final_mse_v2": float(res.final_mse),
+        "nfgrip_version": __version__,
+    }
+    status = "converged" if res.converged else "NOT converged"
+    summary = (
+        f"{status}: MSE {res.final_mse:.4f} V² (target {config.supervised.target_mse}) after {res.epochs} "
+        f"epoch(s) on {len(y)} rows"
+    )
+    return TrainingResult(res.network, res.history, provenance, res.converged, summary, demos)
+
+
+Method = Callable[[TrainingConfig, "Progress | None"], TrainingResult]
+METHODS: dict[str, Method] = {"supervised": _supervised}
+"""the learning methods by name"""
+
+
+def train(config: TrainingConfig, progress: Progress | None = None) -> TrainingResult:
+    """Run the configuration's method (see :data:`METHODS`)."""
+    fn = METHODS.get(config.method)
+    if fn is None:
+        raise InputError(f"unknown training method {config.method!r} (known: {', '.join(METHODS)})")
+    return fn(config, progress)
+
+
+def history_rows(result: TrainingResult) -> Sequence[tuple[int, float]]:
+    """(epoch, value) pairs of the history, epochs counted from 1."""
+    return [(i + 1, float(v)) for i, v in enumerate(np.asarray(result.history))]
