@@ -9,6 +9,8 @@ Rows, for Table 5.1 (i) (``table-5.1-supervised``) unless ``--rulebase`` says ot
   every control period (median over blocks of calls, microseconds per call);
 * single point, ``net.forward`` on a (1, 2) array (numpy);
 * batch, ``net.forward`` on 100,000 points (points per second, median of repeats);
+* on-line update, ``net.with_weights(w).evaluate(slip, force)``: what an on-line learner does every
+  control period (new confidences, then one output), microseconds per update + call;
 * pyfuzzylite: single point (set the inputs, ``engine.process()``, read the output) and batch
   (pyfuzzylite 8 is vectorised: input values set to numpy arrays, one ``process()``);
 * the ratios, against the targets: single point <= 10 us and >= 300x faster than pyfuzzylite,
@@ -65,6 +67,22 @@ def batch_rate(run: Callable[[], object], n: int, repeats: int) -> float:
     return n / statistics.median(times)
 
 
+def online_update_us(net: FuzzyNetwork, pts: list[tuple[float, ...]], calls: int, blocks: int) -> float:
+    """``net.with_weights(w_i).evaluate(*x_i)`` per call (us): a new confidence matrix every call.
+
+    The matrices are prepared beforehand (small seeded perturbations of the network's own), so only
+    the update and the evaluation are timed.
+    """
+    rng = np.random.default_rng(0)
+    ws = [net.weights + 0.01 * rng.random(net.weights.shape) for _ in range(min(calls, 64))]
+    with_weights = net.with_weights
+
+    def call(i: int) -> object:
+        return with_weights(ws[i % len(ws)]).evaluate(*pts[i % len(pts)])
+
+    return per_call_us(call, calls, blocks)
+
+
 def sample(net: FuzzyNetwork, n: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
     return np.stack([rng.uniform(p.lo, p.hi, n) for p in net.inputs], axis=1)
@@ -113,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     t_eval = per_call_us(lambda i: evaluate(*pts_list[i]), n_single, blocks)
     t_fwd1 = per_call_us(lambda i: net.forward(pts_1[i]), n_single // 4, blocks)
     r_batch = batch_rate(lambda: net.forward(X), len(X), repeats)
+    t_online = online_update_us(net, pts_list, n_single // 4, blocks)
     print("nfgrip")
     row(
         "single point, net.evaluate (plain Python)",
@@ -125,6 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{r_batch:,.0f} pts/s",
         f"({len(X) / r_batch * 1e3:.1f} ms)",
     )
+    row("on-line update, net.with_weights(w).evaluate", f"{t_online:.2f} us")
 
     ok = t_eval <= SINGLE_MAX_US
     if fl is None:
