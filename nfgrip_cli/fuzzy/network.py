@@ -5,8 +5,8 @@ Layers, for inputs x_1..x_n (batched over a leading axis B):
 * fuzzification: grades mu_ij(x_i) of each input's sets (:mod:`.membership`);
 * rule layer: one cell per antecedent, c = (j_1, ..., j_n) in row-major order (the first input
   varies slowest), firing strength F_c = prod_i mu_{i j_i}(x_i) (product AND);
-* defuzzification: confidence-weighted centre of sums over the output sets k with centres z_k and
-  areas a_k (all 1 unless widths are given):
+* defuzzification (:class:`.defuzz.Defuzzifier`): confidence-weighted centre of sums over the
+  output sets k with centres z_k and areas a_k (all 1 unless widths are given):
 
       y = sum_c F_c sum_k w_ck a_k z_k  /  sum_c F_c sum_k w_ck a_k
 
@@ -18,27 +18,61 @@ The confidences w (P, K) are the only learned parameters; ``mask`` (P, K) marks 
 rule may use (the ones listed in the file).  ``grad_weights`` returns dy/dw:
 
       dy/dw_ck = F_c a_k (z_k - y) / D,   D = sum_c F_c sum_k w_ck a_k.
+
+The inputs are whatever the partitions name: the gripper controller's slip and force, the
+limiter's force and applied voltage (Table 5.6), subnetwork B's acceleration.  A network is a
+:class:`.model.RuleModel` with one weight block.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..errors import InputError
+from .defuzz import BoolArray, Defuzzifier
 from .membership import FloatArray, Partition
+from .model import InputLike, check_block_count, input_matrix
 
-BoolArray = NDArray[np.bool_]
 _BLOCK_ELEMENTS = 1 << 17  # firing strengths per row block in ``forward`` (1 MiB of float64)
+_ScalarTables = tuple[list[float], list[float], list[int], Callable[[float, float], float]]
+# structure-only caches: :meth:`FuzzyNetwork.with_weights` hands them to the new network
+_STRUCTURE_CACHES = ("defuzzifier", "_strides")
 
 
 @dataclass(frozen=True)
 class FuzzyNetwork:
+    """A flat neurofuzzy network (Figure 5.9): n inputs -> one output, confidences learned.
+
+    ==================  ==========  =======================================================
+    field               shape       meaning
+    ==================  ==========  =======================================================
+    ``inputs``          n           one :class:`.Partition` per input (name, range, sets)
+    ``output_name``                 e.g. ``voltage``; ``output_unit`` e.g. ``V``
+    ``output_names``    K           the output sets' names
+    ``centres``         (K,)        z_k, output units
+    ``areas``           (K,)        a_k (1 unless the sets have widths)
+    ``weights``         (P, K)      confidences w_ck, P = prod_i N_i cells in row-major order
+    ``mask``            (P, K)      consequents each cell may use (0 weight elsewhere)
+    ``output_range``                clip of y, or None
+    ``fallback``                    y when nothing fires
+    ==================  ==========  =======================================================
+
+    Output y = sum_c F_c n_c / sum_c F_c d_c with n_c = sum_k w_ck a_k z_k and
+    d_c = sum_k w_ck a_k (see :mod:`.defuzz`), F_c = prod_i mu_{i j_i}(x_i).
+
+    API: ``forward(x)`` (B,) and ``evaluate(*values)`` (one point, plain Python, the hot path);
+    ``firing(X)`` (B, P); ``forward_with_firing(X)`` (y, F, D); ``grad_weights(x)`` dy/dw
+    (B, P, K); ``with_weights(w)`` a new network sharing this one's structure caches;
+    ``as_matrix(x)`` for mappings or arrays.  As a :class:`.model.RuleModel` it has one block:
+    ``weight_blocks == (weights,)`` and so on.
+    """
+
     inputs: tuple[Partition, ...]
     output_name: str
     output_names: tuple[str, ...]
@@ -67,17 +101,43 @@ class FuzzyNetwork:
     def n_cells(self) -> int:
         return int(np.prod(self.shape))
 
+    @property
+    def n_antecedents(self) -> int:
+        """Antecedent cells P (the chapter's "combinations in the antecedent part")."""
+        return self.n_cells
+
+    @property
+    def n_possible_rules(self) -> int:
+        """P K: every (antecedent, consequent) pair (the chapter's "possible number of rules")."""
+        return self.n_cells * len(self.output_names)
+
     def cell_labels(self) -> list[tuple[str, ...]]:
         return list(itertools.product(*(p.names for p in self.inputs)))
 
     def covered(self) -> BoolArray:
         return np.asarray(self.mask.any(axis=1), dtype=bool)
 
+    @cached_property
+    def defuzzifier(self) -> Defuzzifier:
+        return Defuzzifier(self.centres, self.areas, self.fallback, self.output_range)
+
+    @cached_property
+    def _strides(self) -> list[int]:
+        """Cell-index stride of each input (row-major)."""
+        shape = self.shape
+        return [math.prod(shape[i + 1 :]) for i in range(len(shape))]
+
     def with_weights(self, weights: FloatArray) -> FuzzyNetwork:
+        """The same network with confidences ``weights`` (P, K), zeroed outside the mask.
+
+        The new network shares the partitions and the structure-only caches (defuzzifier,
+        strides); only the per-cell tables are recomputed, here rather than on first use (an
+        on-line learner calls this every control period and then evaluates once).
+        """
         w = np.asarray(weights, dtype=float)
         if w.shape != self.weights.shape:
             raise ValueError(f"weights shape {w.shape} != {self.weights.shape}")
-        return FuzzyNetwork(
+        new = FuzzyNetwork(
             self.inputs,
             self.output_name,
             self.output_names,
@@ -89,29 +149,38 @@ class FuzzyNetwork:
             self.output_unit,
             self.fallback,
         )
+        cache, shared = self.__dict__, new.__dict__
+        for key in _STRUCTURE_CACHES:
+            if key in cache:
+                shared[key] = cache[key]
+        # fill the cached_property slots directly: cheaper than its first, locked, lookup
+        num_c, den_c = shared["cell_tables"] = new.defuzzifier.tables(new.weights)
+        shared["_scalar_tables"] = (num_c.tolist(), den_c.tolist(), new._strides, new.defuzzifier.scalar)
+        return new
+
+    # ---------------------------------------------------------------- the rule-model protocol
+    @property
+    def weight_blocks(self) -> tuple[FloatArray, ...]:
+        return (self.weights,)
+
+    @property
+    def mask_blocks(self) -> tuple[BoolArray, ...]:
+        return (self.mask,)
+
+    def with_weight_blocks(self, blocks: Sequence[FloatArray]) -> FuzzyNetwork:
+        check_block_count(self, blocks)
+        return self.with_weights(blocks[0])
+
+    def firing_blocks(self, X: FloatArray) -> tuple[FloatArray, ...]:
+        return (self.firing(X),)
+
+    def grad_blocks(self, x: InputLike) -> tuple[FloatArray, ...]:
+        return (self.grad_weights(x),)
 
     # ---------------------------------------------------------------- batched
-    def as_matrix(self, x: Mapping[str, FloatArray] | FloatArray | Sequence[Sequence[float]]) -> FloatArray:
+    def as_matrix(self, x: InputLike) -> FloatArray:
         """Inputs as a (B, n) float matrix, columns in input order; NaN is rejected."""
-        if isinstance(x, Mapping):
-            missing = [n for n in self.input_names if n not in x]
-            if missing:
-                raise InputError(f"missing input(s): {', '.join(missing)} (inputs: {', '.join(self.input_names)})")
-            cols = [np.asarray(x[n], dtype=float).reshape(-1) for n in self.input_names]
-            lengths = {len(c) for c in cols}
-            if len(lengths) > 1:
-                raise InputError("inputs have different lengths")
-            X = np.stack(cols, axis=1)
-        else:
-            X = np.asarray(x, dtype=float)
-            if X.ndim == 1:
-                X = X[None, :]
-            if X.ndim != 2 or X.shape[1] != self.n_inputs:
-                raise InputError(f"expected inputs of shape (B, {self.n_inputs}), got {X.shape}")
-        if np.isnan(X).any():
-            bad = sorted({self.input_names[j] for j in np.nonzero(np.isnan(X).any(axis=0))[0]})
-            raise InputError(f"input {', '.join(bad)} is NaN; give a number")
-        return X
+        return input_matrix(self.input_names, x)
 
     def firing(self, X: FloatArray) -> FloatArray:
         """Rule firing strengths F, shape (B, P)."""
@@ -123,75 +192,63 @@ class FuzzyNetwork:
         return F
 
     @cached_property
-    def _num_den(self) -> tuple[FloatArray, FloatArray]:
-        """Per cell: sum_k w a z (numerator) and sum_k w a (denominator) of the defuzzifier."""
-        wa = self.weights * self.areas[None, :]
-        return wa @ self.centres, wa.sum(axis=1)
+    def cell_tables(self) -> tuple[FloatArray, FloatArray]:
+        """Per cell: sum_k w a z (numerator) and sum_k w a (denominator) of the defuzzifier, (P,) each."""
+        return self.defuzzifier.tables(self.weights)
 
     @cached_property
-    def _scalar_tables(self) -> tuple[list[float], list[float], list[int]]:
-        """The per-cell sums and the cell-index strides as plain Python lists, for :meth:`evaluate`."""
-        num_c, den_c = self._num_den
-        strides = [int(np.prod(self.shape[i + 1 :])) for i in range(self.n_inputs)]
-        return num_c.tolist(), den_c.tolist(), strides
+    def _scalar_tables(self) -> _ScalarTables:
+        """For :meth:`evaluate`: the per-cell sums and the strides as plain lists, the scalar finish."""
+        num_c, den_c = self.cell_tables
+        return num_c.tolist(), den_c.tolist(), self._strides, self.defuzzifier.scalar
 
-    def _finish(self, num: FloatArray, den: FloatArray) -> FloatArray:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            y = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), self.fallback)
-        if self.output_range is not None:
-            y = np.clip(y, *self.output_range)
-        return y
-
-    def forward(self, x: Mapping[str, FloatArray] | FloatArray) -> FloatArray:
+    def forward(self, x: InputLike) -> FloatArray:
         """Output y, shape (B,).
 
         Large batches go through in row blocks of about a megabyte of firing strengths, so the
         temporaries stay in cache (every row's arithmetic is the same as in one block).
         """
         X = self.as_matrix(x)
-        num_c, den_c = self._num_den
+        num_c, den_c = self.cell_tables
+        finish = self.defuzzifier.finish
         rows = max(512, _BLOCK_ELEMENTS // max(1, self.n_cells) // 256 * 256)
         if X.shape[0] <= rows:
             F = self.firing(X)
-            return self._finish(F @ num_c, F @ den_c)
+            return finish(F @ num_c, F @ den_c)
         y = np.empty(X.shape[0])
         for start in range(0, X.shape[0], rows):
             F = self.firing(X[start : start + rows])
-            y[start : start + rows] = self._finish(F @ num_c, F @ den_c)
+            y[start : start + rows] = finish(F @ num_c, F @ den_c)
         return y
 
     def forward_with_firing(self, X: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(y, F, D) for learners: output, firing strengths and the defuzzifier's denominator."""
         F = self.firing(X)
-        num_c, den_c = self._num_den
+        num_c, den_c = self.cell_tables
         den = F @ den_c
-        return self._finish(F @ num_c, den), F, den
+        return self.defuzzifier.finish(F @ num_c, den), F, den
 
-    def grad_weights(self, x: Mapping[str, FloatArray] | FloatArray) -> FloatArray:
+    def grad_weights(self, x: InputLike) -> FloatArray:
         """dy/dw, shape (B, P, K); zero where the mask forbids a consequent or nothing fired.
 
         The output clip (``output_range``) is ignored: this is the gradient of the defuzzifier.
         """
         X = self.as_matrix(x)
         F = self.firing(X)
-        num_c, den_c = self._num_den
+        num_c, den_c = self.cell_tables
         den = F @ den_c
         num = F @ num_c
-        safe = np.where(den > 0.0, den, 1.0)
-        y = np.where(den > 0.0, num / safe, self.fallback)
-        g = F[:, :, None] * (self.areas[None, None, :] * (self.centres[None, None, :] - y[:, None, None]))
-        g = g / safe[:, None, None]
-        g = np.where((den > 0.0)[:, None, None] & self.mask[None, :, :], g, 0.0)
-        return g
+        d = self.defuzzifier
+        return d.grad(F, d.raw(num, den), den, self.mask)
 
     # ---------------------------------------------------------------- scalar fast path
     def evaluate(self, *values: float) -> float:
         """One point, positional in input order, in plain Python (the controller's hot path).
 
-        Only the sets an input value touches are visited; two inputs (the gripper's slip and force)
-        take an unrolled loop with the same arithmetic, in the same order, as the general one.
+        Only the sets an input value touches are visited; two inputs take an unrolled loop with
+        the same arithmetic, in the same order, as the general one.
         """
-        num_l, den_l, strides = self._scalar_tables
+        num_l, den_l, strides, finish = self._scalar_tables
         parts = self.inputs
         if len(values) != len(parts):
             raise InputError(f"expected {self.n_inputs} inputs ({', '.join(self.input_names)}), got {len(values)}")
@@ -219,8 +276,4 @@ class FuzzyNetwork:
             for c, f in terms:
                 num += f * num_l[c]
                 den += f * den_l[c]
-        y = num / den if den > 0.0 else self.fallback
-        if self.output_range is not None:
-            lo, hi = self.output_range
-            y = lo if y < lo else hi if y > hi else y
-        return y
+        return finish(num, den)

@@ -139,21 +139,16 @@ class _Problem:
     def __init__(self, net: FuzzyNetwork, X: FloatArray, y: FloatArray):
         self.F = net.firing(X)  # (N, P)
         self.target = y
-        self.z = net.centres
-        self.a = net.areas
         self.mask = net.mask
-        self.fallback = float(net.fallback)
-        self.clip = net.output_range
+        self.defuzz = net.defuzzifier
 
     def outputs(self, W: FloatArray, F: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(clipped output, defuzzifier output, denominator D) for the rows F."""
-        wa = W * self.a
-        num = F @ (wa @ self.z)
-        den = F @ wa.sum(axis=1)
-        ok = den > 0.0
-        raw = np.where(ok, num / np.where(ok, den, 1.0), self.fallback)
-        out = raw if self.clip is None else np.clip(raw, *self.clip)
-        return out, raw, den
+        num_c, den_c = self.defuzz.tables(W)
+        num = F @ num_c
+        den = F @ den_c
+        raw = self.defuzz.raw(num, den)
+        return self.defuzz.clip(raw), raw, den
 
     def mse(self, W: FloatArray) -> float:
         out, _, _ = self.outputs(W, self.F)
@@ -165,12 +160,7 @@ class _Problem:
         t = self.target if idx is None else self.target[idx]
         out, raw, den = self.outputs(W, F)
         e = t - out
-        ok = den > 0.0
-        u = np.where(ok, e / np.where(ok, den, 1.0), 0.0)  # e / D
-        s1 = F.T @ u  # (P,)
-        s2 = F.T @ (u * raw)  # (P,)
-        g = self.a[None, :] * (s1[:, None] * self.z[None, :] - s2[:, None]) / F.shape[0]
-        return float(np.mean(e**2)), np.where(self.mask, g, 0.0)
+        return float(np.mean(e**2)), self.defuzz.vjp(F, raw, den, e, self.mask) / F.shape[0]
 
 
 def _check_data(net: FuzzyNetwork, X: object, y: object) -> tuple[FloatArray, FloatArray]:

@@ -16,7 +16,7 @@ def explain_point(net: FuzzyNetwork, values: dict[str, float]) -> dict[str, Any]
     X = net.as_matrix({k: np.array([v]) for k, v in values.items()})
     y, F, den = net.forward_with_firing(X)
     f = F[0]
-    wa = net.weights * net.areas[None, :]
+    _, den_c = net.cell_tables  # per cell: sum_k w a, its share of the denominator D
     labels = net.cell_labels()
     fired = []
     total = float(den[0])
@@ -29,7 +29,7 @@ def explain_point(net: FuzzyNetwork, values: dict[str, float]) -> dict[str, Any]
                 "if": dict(zip(net.input_names, labels[c], strict=True)),
                 "firing": float(f[c]),
                 "then": cons,
-                "share": float(f[c] * wa[c].sum() / total) if total > 0 else 0.0,
+                "share": float(f[c] * den_c[c] / total) if total > 0 else 0.0,
                 "covered": bool(net.mask[c].any()),
             }
         )
