@@ -11,6 +11,8 @@ Rows, for Table 5.1 (i) (``table-5.1-supervised``) unless ``--rulebase`` says ot
 * batch, ``net.forward`` on 100,000 points (points per second, median of repeats);
 * on-line update, ``net.with_weights(w).evaluate(slip, force)``: what an on-line learner does every
   control period (new confidences, then one output), microseconds per update + call;
+* the hierarchy of Section 5.6.3 (Tables 5.4 x 5.5, V = V_A (1 + y_B / 100)): ``h.evaluate(slip,
+  force, acceleration)`` and the on-line update ``h.with_weight_blocks(blocks).evaluate(...)``;
 * pyfuzzylite: single point (set the inputs, ``engine.process()``, read the output) and batch
   (pyfuzzylite 8 is vectorised: input values set to numpy arrays, one ``process()``);
 * the ratios, against the targets: single point <= 10 us and >= 300x faster than pyfuzzylite,
@@ -33,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from nfgrip_cli.build import network_from_spec
-from nfgrip_cli.fuzzy import FuzzyNetwork
+from nfgrip_cli.fuzzy import FuzzyNetwork, Hierarchy
 from nfgrip_cli.report.fll import to_fll
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
@@ -81,6 +83,24 @@ def online_update_us(net: FuzzyNetwork, pts: list[tuple[float, ...]], calls: int
         return with_weights(ws[i % len(ws)]).evaluate(*pts[i % len(pts)])
 
     return per_call_us(call, calls, blocks)
+
+
+def load_network(name: str) -> FuzzyNetwork:
+    return network_from_spec(load_spec(resolve(name, "rulebases"), expect="rulebase").spec)
+
+
+def hierarchy_us(calls: int, blocks: int, seed: int) -> tuple[float, float]:
+    """(``h.evaluate`` us, ``h.with_weight_blocks(b).evaluate`` us) for the shipped Tables 5.4 x 5.5."""
+    a, b = (load_network(n) for n in ("table-5.4", "table-5.5"))
+    h = Hierarchy(a, b, (-5.0, 5.0))
+    pts = np.concatenate([sample(a, calls, seed), sample(b, calls, seed + 1)], axis=1)
+    pts_list = [tuple(float(v) for v in r) for r in pts]
+    rng = np.random.default_rng(0)
+    bs = [[w + 0.01 * rng.random(w.shape) for w in h.weight_blocks] for _ in range(64)]
+    evaluate, update = h.evaluate, h.with_weight_blocks
+    t_eval = per_call_us(lambda i: evaluate(*pts_list[i]), calls, blocks)
+    t_online = per_call_us(lambda i: update(bs[i % 64]).evaluate(*pts_list[i]), calls // 4, blocks)
+    return t_eval, t_online
 
 
 def sample(net: FuzzyNetwork, n: int, seed: int) -> np.ndarray:
@@ -145,6 +165,9 @@ def main(argv: list[str] | None = None) -> int:
         f"({len(X) / r_batch * 1e3:.1f} ms)",
     )
     row("on-line update, net.with_weights(w).evaluate", f"{t_online:.2f} us")
+    t_h, t_h_online = hierarchy_us(n_single, blocks, args.seed)
+    row("hierarchy 5.4 x 5.5: h.evaluate", f"{t_h:.2f} us")
+    row("hierarchy: with_weight_blocks(b).evaluate", f"{t_h_online:.2f} us")
 
     ok = t_eval <= SINGLE_MAX_US
     if fl is None:
