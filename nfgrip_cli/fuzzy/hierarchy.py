@@ -31,6 +31,7 @@ Tables 5.4 and 5.5, 20 + 7 = 27 and 20 x 8 + 7 x 4 = 160 + 28 = 188, the chapter
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -69,7 +70,7 @@ class Hierarchy:
             )
         if self.output_range is not None:
             lo, hi = self.output_range
-            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise InputError(f"output_range must be two finite numbers lo < hi, not {self.output_range}")
 
     # ---------------------------------------------------------------- structure
