@@ -392,10 +392,20 @@ def test_pickle_round_trip_gives_identical_outputs(warm: bool) -> None:
         assert [p2.grades_scalar(v) for v in col.tolist()] == [p.grades_scalar(v) for v in col.tolist()]
 
 
-def test_defuzzifier_scalar_equals_batched() -> None:
+def test_defuzzifier_finish_fallback_and_clip() -> None:
     d = Defuzzifier(np.array([-1.0, 0.0, 2.0]), np.ones(3), fallback=0.5, output_range=(-0.5, 1.5))
     num = np.array([3.0, -4.0, 1.0, 0.0, 0.7])
     den = np.array([2.0, 2.0, 0.0, -1.0, 1.0])
-    expected = [1.5, -0.5, 0.5, 0.5, 0.7]
-    assert d.finish(num, den).tolist() == expected
-    assert [d.scalar(n, m) for n, m in zip(num.tolist(), den.tolist(), strict=True)] == expected
+    assert d.raw(num, den).tolist() == [1.5, -2.0, 0.5, 0.5, 0.7]
+    assert d.finish(num, den).tolist() == [1.5, -0.5, 0.5, 0.5, 0.7]
+
+
+def test_evaluate_inlines_the_same_finish() -> None:
+    # fallback and clip both reached: an uncovered cell, and an output range inside the centres
+    w = A.weights.copy()
+    w[0] = 0.0  # slip Z, force Z fires nothing
+    odd = dataclasses.replace(A, weights=w, output_range=(0.0, 3.0), fallback=0.25)
+    Xa = np.concatenate([X[:, :2], [[0.0, 0.0]]])
+    fwd = odd.forward(Xa)
+    assert fwd[-1] == 0.25 and (fwd == 3.0).any() and (fwd == 0.0).any()
+    np.testing.assert_allclose([odd.evaluate(*r) for r in Xa.tolist()], fwd, rtol=0, atol=1e-12)

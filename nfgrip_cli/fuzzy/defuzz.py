@@ -10,11 +10,14 @@ per-cell tables        n_c = sum_k w_ck a_k z_k,   d_c = sum_k w_ck a_k  (P,), (
 sums (caller)          N = F n,   D = F d                                (B,), (B,)  ``F @ n``
 output, unclipped      y = N / D if D > 0, else ``fallback``             (B,)        ``raw``
 output                 y clipped to ``output_range`` (if given)          (B,)        ``finish``
-one point              the same for plain floats N, D                    float       ``scalar``
 derivative             dy/dw_ck = F_c a_k (z_k - y) / D  (0 if D = 0)    (B, P, K)   ``grad``
 vector-Jacobian        sum_b v_b dy_b/dw_ck                              (P, K)      ``vjp``
                        = a_k [ (F^T (v/D))_c z_k - (F^T (v y/D))_c ]
 =====================  ===========================================================  =============
+
+The plain-Python form for one point (``N / D if D > 0 else fallback``, then the clip) is written
+inline in ``FuzzyNetwork.evaluate``, the control loop's hot path, where a call would cost 2 % of
+the time; tests hold it equal to ``finish``.
 
 With equal areas and each rule's confidences summing to 1 the output is the firing-weighted mean
 of the rules' centroids.  The derivatives are those of the unclipped output (the clip is treated
@@ -61,14 +64,6 @@ class Defuzzifier:
     def finish(self, num: FloatArray, den: FloatArray) -> FloatArray:
         """The output y (B,) from the sums N = F n and D = F d: ``clip(raw(N, D))``."""
         return self.clip(self.raw(num, den))
-
-    def scalar(self, num: float, den: float) -> float:
-        """:meth:`finish` for one point in plain Python (the same arithmetic)."""
-        y = num / den if den > 0.0 else self.fallback
-        if self.output_range is not None:
-            lo, hi = self.output_range
-            y = lo if y < lo else hi if y > hi else y
-        return y
 
     def grad(self, F: FloatArray, y: FloatArray, den: FloatArray, mask: BoolArray) -> FloatArray:
         """dy/dw (B, P, K) from firing F (B, P), the unclipped output y and D (B,), zero outside mask (P, K)."""

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -40,7 +40,7 @@ from .membership import FloatArray, Partition
 from .model import InputLike, check_block_count, input_matrix
 
 _BLOCK_ELEMENTS = 1 << 17  # firing strengths per row block in ``forward`` (1 MiB of float64)
-_ScalarTables = tuple[list[float], list[float], list[int], Callable[[float, float], float]]
+_ScalarTables = tuple[list[float], list[float], list[int], float, tuple[float, float] | None]
 # structure-only caches: :meth:`FuzzyNetwork.with_weights` hands them to the new network
 _STRUCTURE_CACHES = ("defuzzifier", "_strides")
 
@@ -155,7 +155,7 @@ class FuzzyNetwork:
                 shared[key] = cache[key]
         # fill the cached_property slots directly: cheaper than its first, locked, lookup
         num_c, den_c = shared["cell_tables"] = new.defuzzifier.tables(new.weights)
-        shared["_scalar_tables"] = (num_c.tolist(), den_c.tolist(), new._strides, new.defuzzifier.scalar)
+        shared["_scalar_tables"] = (num_c.tolist(), den_c.tolist(), new._strides, new.fallback, new.output_range)
         return new
 
     # ---------------------------------------------------------------- the rule-model protocol
@@ -198,9 +198,9 @@ class FuzzyNetwork:
 
     @cached_property
     def _scalar_tables(self) -> _ScalarTables:
-        """For :meth:`evaluate`: the per-cell sums and the strides as plain lists, the scalar finish."""
+        """For :meth:`evaluate`: the per-cell sums and the strides as plain lists, fallback and clip."""
         num_c, den_c = self.cell_tables
-        return num_c.tolist(), den_c.tolist(), self._strides, self.defuzzifier.scalar
+        return num_c.tolist(), den_c.tolist(), self._strides, self.fallback, self.output_range
 
     def forward(self, x: InputLike) -> FloatArray:
         """Output y, shape (B,).
@@ -248,7 +248,7 @@ class FuzzyNetwork:
         Only the sets an input value touches are visited; two inputs take an unrolled loop with
         the same arithmetic, in the same order, as the general one.
         """
-        num_l, den_l, strides, finish = self._scalar_tables
+        num_l, den_l, strides, fallback, clip = self._scalar_tables
         parts = self.inputs
         if len(values) != len(parts):
             raise InputError(f"expected {self.n_inputs} inputs ({', '.join(self.input_names)}), got {len(values)}")
@@ -276,4 +276,9 @@ class FuzzyNetwork:
             for c, f in terms:
                 num += f * num_l[c]
                 den += f * den_l[c]
-        return finish(num, den)
+        # Defuzzifier.finish for one point, inline (see :mod:`.defuzz`)
+        y = num / den if den > 0.0 else fallback
+        if clip is not None:
+            lo, hi = clip
+            y = lo if y < lo else hi if y > hi else y
+        return y
