@@ -9,6 +9,10 @@ Rows, for Table 5.1 (i) (``table-5.1-supervised``) unless ``--rulebase`` says ot
   every control period (median over blocks of calls, microseconds per call);
 * single point, ``net.forward`` on a (1, 2) array (numpy);
 * batch, ``net.forward`` on 100,000 points (points per second, median of repeats);
+* on-line update, ``net.with_weights(w).evaluate(slip, force)``: what an on-line learner does every
+  control period (new confidences, then one output), microseconds per update + call;
+* the hierarchy of Section 5.6.3 (Tables 5.4 x 5.5, V = V_A (1 + y_B / 100)): ``h.evaluate(slip,
+  force, acceleration)`` and the on-line update ``h.with_weight_blocks(blocks).evaluate(...)``;
 * pyfuzzylite: single point (set the inputs, ``engine.process()``, read the output) and batch
   (pyfuzzylite 8 is vectorised: input values set to numpy arrays, one ``process()``);
 * the ratios, against the targets: single point <= 10 us and >= 300x faster than pyfuzzylite,
@@ -31,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from nfgrip_cli.build import network_from_spec
-from nfgrip_cli.fuzzy import FuzzyNetwork
+from nfgrip_cli.fuzzy import FuzzyNetwork, Hierarchy
 from nfgrip_cli.report.fll import to_fll
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
@@ -63,6 +67,40 @@ def batch_rate(run: Callable[[], object], n: int, repeats: int) -> float:
         run()
         times.append(time.perf_counter() - t0)
     return n / statistics.median(times)
+
+
+def online_update_us(net: FuzzyNetwork, pts: list[tuple[float, ...]], calls: int, blocks: int) -> float:
+    """``net.with_weights(w_i).evaluate(*x_i)`` per call (us): a new confidence matrix every call.
+
+    The matrices are prepared beforehand (small seeded perturbations of the network's own), so only
+    the update and the evaluation are timed.
+    """
+    rng = np.random.default_rng(0)
+    ws = [net.weights + 0.01 * rng.random(net.weights.shape) for _ in range(min(calls, 64))]
+    with_weights = net.with_weights
+
+    def call(i: int) -> object:
+        return with_weights(ws[i % len(ws)]).evaluate(*pts[i % len(pts)])
+
+    return per_call_us(call, calls, blocks)
+
+
+def load_network(name: str) -> FuzzyNetwork:
+    return network_from_spec(load_spec(resolve(name, "rulebases"), expect="rulebase").spec)
+
+
+def hierarchy_us(calls: int, blocks: int, seed: int) -> tuple[float, float]:
+    """(``h.evaluate`` us, ``h.with_weight_blocks(b).evaluate`` us) for the shipped Tables 5.4 x 5.5."""
+    a, b = (load_network(n) for n in ("table-5.4", "table-5.5"))
+    h = Hierarchy(a, b, (-5.0, 5.0))
+    pts = np.concatenate([sample(a, calls, seed), sample(b, calls, seed + 1)], axis=1)
+    pts_list = [tuple(float(v) for v in r) for r in pts]
+    rng = np.random.default_rng(0)
+    bs = [[w + 0.01 * rng.random(w.shape) for w in h.weight_blocks] for _ in range(64)]
+    evaluate, update = h.evaluate, h.with_weight_blocks
+    t_eval = per_call_us(lambda i: evaluate(*pts_list[i]), calls, blocks)
+    t_online = per_call_us(lambda i: update(bs[i % 64]).evaluate(*pts_list[i]), calls // 4, blocks)
+    return t_eval, t_online
 
 
 def sample(net: FuzzyNetwork, n: int, seed: int) -> np.ndarray:
@@ -113,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     t_eval = per_call_us(lambda i: evaluate(*pts_list[i]), n_single, blocks)
     t_fwd1 = per_call_us(lambda i: net.forward(pts_1[i]), n_single // 4, blocks)
     r_batch = batch_rate(lambda: net.forward(X), len(X), repeats)
+    t_online = online_update_us(net, pts_list, n_single // 4, blocks)
     print("nfgrip")
     row(
         "single point, net.evaluate (plain Python)",
@@ -125,6 +164,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{r_batch:,.0f} pts/s",
         f"({len(X) / r_batch * 1e3:.1f} ms)",
     )
+    row("on-line update, net.with_weights(w).evaluate", f"{t_online:.2f} us")
+    t_h, t_h_online = hierarchy_us(n_single, blocks, args.seed)
+    row("hierarchy 5.4 x 5.5: h.evaluate", f"{t_h:.2f} us")
+    row("hierarchy: with_weight_blocks(b).evaluate", f"{t_h_online:.2f} us")
 
     ok = t_eval <= SINGLE_MAX_US
     if fl is None:
