@@ -121,3 +121,25 @@ def test_every_controller_kind_and_a_setup_pickle() -> None:
         np.testing.assert_array_equal(va, vb)
     for setup in SETUPS.values():
         assert pickle.loads(pickle.dumps(setup)) == setup
+
+
+def test_the_hierarchy_and_the_limiter_run_in_closed_loop_exactly_in_a_batch() -> None:
+    from nfgrip_cli.fuzzy.hierarchy import Hierarchy
+
+    hier = NetworkController(Hierarchy(net("table-5.4"), net("table-5.5"), (-5.0, 5.0)), "hierarchy")
+    lim = LimiterController(hier, net("table-5.6"), "table-5.6")
+    setups = {"std": BASE, "heavy": SETUPS["heavy-noisy"]}
+    g = run_grid(setups, {"h": hier, "lim": lim}, (0, 3), keep_traces=True)
+    for s_name, setup in setups.items():
+        for c_name, ctrl in (("h", hier), ("lim", lim)):
+            for seed in (0, 3):
+                alone = rollout(setup, ctrl, rng=noise_generator(seed, setup))
+                _, tr = g.run(s_name, c_name, seed)
+                assert tr is not None
+                assert_traces_equal(tr, alone)
+    # the limiter limits: |a| <= |a_d| everywhere, and strictly less somewhere in the acceleration blocks
+    tr = g.traces[("std", "lim")]  # type: ignore[index]
+    assert np.all(np.abs(tr.accel_m_s2) <= np.abs(tr.accel_desired_m_s2) + 1e-12)
+    assert np.any(np.abs(tr.accel_m_s2) < np.abs(tr.accel_desired_m_s2) - 0.5)
+    plain = g.traces[("std", "h")]  # type: ignore[index]
+    np.testing.assert_array_equal(plain.accel_m_s2, plain.accel_desired_m_s2)

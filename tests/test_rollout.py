@@ -419,8 +419,79 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
     import sys
 
     code = (
-        "import sys, nfgrip_cli.plant, nfgrip_cli.sim; "
+        "import sys, nfgrip_cli.plant, nfgrip_cli.sim, nfgrip_cli.sim.experiments, nfgrip_cli.sim.controllers, "
+        "nfgrip_cli.sim.results, nfgrip_cli.fuzzy.hierarchy, nfgrip_cli.learn.train; "
         "bad = [m for m in ('pydantic', 'yaml', 'rich', 'typer') if m in sys.modules]; "
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# ---------------------------------------------------------------- the step contract
+
+
+def test_terminated_is_drop_or_crush_and_truncated_is_time() -> None:
+    sim = Sim([SimSetup(duration_s=2.0), SimSetup(duration_s=2.0)])
+    res = sim.reset()
+    assert not res.terminated.any() and not res.truncated
+    dropped_at = None
+    while not res.truncated:
+        # element 0 never closes (dropped at lift-off), element 1 squeezes until it crushes
+        res = sim.step(np.array([0.0, 5.0]))
+        if dropped_at is None and res.terminated[0]:
+            dropped_at = res.t_s
+    assert res.terminated.tolist() == [True, True]
+    assert res.state.dropped.tolist() == [True, False] and res.state.crushed.tolist() == [False, True]
+    assert dropped_at is not None and 1.0 <= dropped_at < 1.02
+    assert res.done == res.truncated and sim.k == sim.n_steps
+
+
+def test_an_acceleration_limit_clips_the_desired_profile_and_the_accelerometer_sees_it() -> None:
+    from nfgrip_cli.sim.rollout import Action
+
+    setup = SimSetup(duration_s=3.0, accel_points=tuple(accel_blocks([(1.5, 2.5, 8.0)], ramp_s=0.05)))
+
+    def limited(signals: Mapping[str, FloatArray]) -> Action:
+        return Action(grip_then_hold(signals), 3.0)
+
+    tr = rollout(setup, limited)
+    np.testing.assert_allclose(tr.accel_m_s2, np.clip(tr.accel_desired_m_s2, -3.0, 3.0))
+    assert tr.accel_desired_m_s2.max() == 8.0 and tr.accel_m_s2.max() == 3.0
+    np.testing.assert_array_equal(tr.accel_measured_m_s2, quantise(tr.accel_m_s2, 0.01))
+    free = rollout(setup, grip_then_hold)
+    np.testing.assert_array_equal(free.accel_m_s2, free.accel_desired_m_s2)
+    # the limited arm loads the grip less: no more slip than with the full profile
+    assert tr.slip_total_mm[0] <= free.slip_total_mm[0]
+    with pytest.raises(ValueError, match="NaN or negative"):
+        rollout(setup, lambda s: Action(0.0, -1.0))
+
+
+def test_a_reward_sees_state_action_next_state_and_readings() -> None:
+    calls: list[tuple[float, float]] = []
+
+    class SlipCost:
+        def reset(self, batch: int) -> None:
+            calls.clear()
+
+        def __call__(self, state, voltage, next_state, readings, grip):  # type: ignore[no-untyped-def]
+            calls.append((float(voltage[0]), float(next_state.slip_path_mm[0] - state.slip_path_mm[0])))
+            return -(next_state.slip_path_mm - state.slip_path_mm)
+
+    for scalar in (True, False):
+        sim = Sim(STANDARD, reward=SlipCost(), scalar=scalar)
+        res = sim.reset()
+        assert res.reward is None
+        total = 0.0
+        while not res.truncated:
+            res = sim.step(proportional(res.signals))
+            assert res.reward is not None
+            total += float(res.reward[0])
+        assert len(calls) == sim.n_steps
+        assert total == pytest.approx(-float(sim.state.slip_path_mm[0]), rel=1e-12)
+        assert any(v > 0 for v, _ in calls)
+
+
+def test_a_noise_fault_needs_a_generator() -> None:
+    noisy = SimSetup(duration_s=0.5, faults=(Fault("force", "noise", 10.0),))
+    with pytest.raises(InputError, match="random generator"):
+        rollout(noisy, proportional)

@@ -24,12 +24,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
+from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from .rollout import Action
 from .signals import LOOP_SIGNALS, canonical_unit
@@ -37,20 +38,10 @@ from .signals import LOOP_SIGNALS, canonical_unit
 SENSORS = ("slip", "force", "acceleration")
 
 
-class LoopModel(Protocol):
-    """What a controller needs of a rule model (:class:`FuzzyNetwork` and the hierarchy have it)."""
-
-    @property
-    def input_names(self) -> tuple[str, ...]: ...
-
-    def evaluate(self, *values: float) -> float: ...
-
-
 def _input_units(model: Any) -> list[tuple[str, str]]:
-    parts = getattr(model, "inputs", None)
-    if parts is not None:
-        return [(p.name, p.unit) for p in parts]
-    return list(zip(model.input_names, model.input_units, strict=True))
+    if isinstance(model, Hierarchy):
+        return _input_units(model.a) + _input_units(model.b)
+    return [(p.name, p.unit) for p in model.inputs]
 
 
 def check_units(model: Any, label: str, output_unit: str, role: str) -> None:
@@ -68,44 +59,43 @@ def check_units(model: Any, label: str, output_unit: str, role: str) -> None:
         raise InputError(f"{label}: cannot be used as {role}: " + "; ".join(problems))
 
 
-def exact_forward(net: FuzzyNetwork, X: FloatArray) -> FloatArray:
-    """``net.evaluate`` on every row of ``X`` (B, n), vectorised, bit for bit (independent of B).
+def exact_forward(model: Any, X: FloatArray) -> FloatArray:
+    """``model.evaluate`` on every row of ``X`` (B, n), vectorised, bit for bit (independent of B).
 
-    The scalar path adds each fired cell's ``F_c num_c`` and ``F_c den_c`` in row-major cell order;
-    adding the cells that did not fire (exact zeros) in between changes nothing, so a loop over the
-    cells in the same order gives the same sums.
+    For a :class:`FuzzyNetwork` the scalar path adds each fired cell's ``F_c num_c`` and ``F_c den_c`` in
+    row-major cell order; adding the cells that did not fire (exact zeros) in between changes nothing,
+    so a loop over the cells in the same order gives the same sums. A :class:`Hierarchy` combines its
+    subnetworks' exact outputs with the scalar path's formula.
     """
-    F = net.firing(X)
-    num_c, den_c = net._num_den
+    if isinstance(model, Hierarchy):
+        n = model.a.n_inputs
+        v = exact_forward(model.a, X[:, :n]) * (1.0 + model.scale * exact_forward(model.b, X[:, n:]))
+        return v if model.output_range is None else np.clip(v, *model.output_range)
+    if not isinstance(model, FuzzyNetwork):
+        raise InputError(f"cannot evaluate a {type(model).__name__} in the loop")
+    F = model.firing(X)
+    num_c, den_c = model.cell_tables
     num = np.zeros(F.shape[0])
     den = np.zeros(F.shape[0])
     for c in range(F.shape[1]):
         f = F[:, c]
         num += f * num_c[c]
         den += f * den_c[c]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        y = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), net.fallback)
-    if net.output_range is not None:
-        y = np.clip(y, *net.output_range)
-    return np.asarray(y)
+    return model.defuzzifier.finish(num, den)
 
 
 def _evaluate(model: Any, signals: Mapping[str, FloatArray], names: tuple[str, ...]) -> FloatArray:
     first = signals[names[0]]
     if first.shape[0] == 1:
         return np.array([model.evaluate(*(float(signals[n][0]) for n in names))])
-    X = np.stack([signals[n] for n in names], axis=1)
-    if isinstance(model, FuzzyNetwork):
-        return exact_forward(model, X)
-    return np.asarray(model.evaluate_batch(X))
+    return exact_forward(model, np.stack([signals[n] for n in names], axis=1))
 
 
 @dataclass(frozen=True)
 class NetworkController:
     """Voltage (V) = the rule model's output on the loop signals named by its inputs."""
 
-    model: Any
-    """a :class:`FuzzyNetwork` or another rule model with ``input_names`` and ``evaluate``"""
+    model: FuzzyNetwork | Hierarchy
     label: str = "rule base"
 
     def __post_init__(self) -> None:
@@ -125,7 +115,7 @@ class LimiterController:
     """
 
     controller: NetworkController
-    limiter: Any
+    limiter: FuzzyNetwork
     """controller (2): a rule model of loop signals (Table 5.6: force, voltage) giving ``|a_max|`` in m/s^2"""
     label: str = "limiter"
 
