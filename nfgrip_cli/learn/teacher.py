@@ -99,7 +99,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError, NfgripError
 from ..plant.disturbances import Pulse
-from ..plant.gripper import GRAVITY_M_S2, OK, FloatArray
+from ..plant.gripper import GRAVITY_M_S2, OK, FloatArray, param_float
 from ..sim.rollout import Sim, SimSetup
 
 FIXED_KEYS_V: tuple[float, ...] = (-5.0, 0.0, 1.5, 2.7, 3.9, 5.0)
@@ -314,9 +314,8 @@ def randomise_disturbances(setup: SimSetup, rng: np.random.Generator, params: Di
 
 
 def _scalar(value: object) -> float:
-    """A parameter of a B=1 setup as a float (parameters may be floats or arrays)."""
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    return float(arr[0])
+    """A parameter of a B=1 setup as a float (parameters may be floats or one-element arrays)."""
+    return param_float(value)  # type: ignore[arg-type]
 
 
 def choose_key(voltage: float, intended: float, params: OperatorParams) -> float | None:

@@ -296,10 +296,12 @@ def _a(x: ArrayLike) -> FloatArray:
     return np.asarray(x, dtype=float)
 
 
-def _item(name: str, x: FloatArray) -> float:
-    if x.size != 1:
-        raise InputError(f"{name} has shape {x.shape}; the scalar backend simulates one plant")
-    return float(x.item())
+def param_float(x: ArrayLike, name: str = "parameter") -> float:
+    """A parameter of one plant as a Python float (a float, or an array with one element)."""
+    a = np.asarray(x, dtype=float)
+    if a.size != 1:
+        raise InputError(f"{name} has shape {a.shape}; one plant needs one number")
+    return float(a.item())
 
 
 def prepare(params: GripperParams, obj: ObjectParams, dt: float, *, scalar: bool = False) -> StepCoeffs:
@@ -331,7 +333,7 @@ def prepare(params: GripperParams, obj: ObjectParams, dt: float, *, scalar: bool
         "crush_force_n": _a(obj.crush_force_n),
     }
     if scalar:
-        floats = {k: _item(k, v) for k, v in values.items()}
+        floats = {k: param_float(v, k) for k, v in values.items()}
         return StepCoeffs(ops=SCALAR, dt=float(dt), mass_kg=floats["mass_arr"], **floats)
     return StepCoeffs(
         ops=ARRAY,

@@ -75,6 +75,7 @@ from ..plant.gripper import (
     grip_code,
     initial_state,
     merge_states,
+    param_float,
     prepare,
     slip_reading,
 )
@@ -343,11 +344,6 @@ def _check_batch(setup: SimSetup, batch: int) -> None:
                 )
 
 
-def _scalar_param(x: object) -> object:
-    a = np.asarray(x, dtype=float)
-    return float(a.item()) if a.size == 1 else a
-
-
 _SHARED = ("duration_s", "control_period_s", "dt_s", "liftoff_s", "sensors")
 
 
@@ -479,7 +475,7 @@ class Sim:
         self._rngs = self._generators(rng)
         thr, warn = gripper.slip_threshold_mm_s, obj.crush_force_n * gripper.crush_warning_fraction
         if self._scalar:
-            thr, warn = _scalar_param(thr), _scalar_param(warn)  # type: ignore[assignment]
+            thr, warn = param_float(thr, "slip_threshold_mm_s"), param_float(warn, "crush warning")
         self._slip_threshold = thr
         self._crush_warning = warn
         self._reward = reward
