@@ -143,3 +143,24 @@ def test_the_hierarchy_and_the_limiter_run_in_closed_loop_exactly_in_a_batch() -
     assert np.any(np.abs(tr.accel_m_s2) < np.abs(tr.accel_desired_m_s2) - 0.5)
     plain = g.traces[("std", "h")]  # type: ignore[index]
     np.testing.assert_array_equal(plain.accel_m_s2, plain.accel_desired_m_s2)
+
+
+@pytest.mark.parametrize(
+    "name", ["table-5.1-supervised", "table-5.1-hybrid", "table-5.2", "table-5.3", "table-5.6", "table-5.5"]
+)
+def test_the_batched_controller_path_is_the_scalar_path_bit_for_bit(name: str) -> None:
+    from nfgrip_cli.sim.controllers import exact_forward
+
+    model = net(name)
+    rng = np.random.default_rng(sum(map(ord, name)))
+    cols = []
+    for p in model.inputs:
+        x = rng.uniform(p.lo - 0.1 * (p.hi - p.lo), p.hi + 0.1 * (p.hi - p.lo), 3000)
+        x[::3] = np.round(x[::3] * 2) / 2  # sensor-like quantised values, set peaks among them
+        x[::11] = p.lo
+        cols.append(x)
+    X = np.stack(cols, axis=1)
+    scalar = np.array([model.evaluate(*row) for row in X.tolist()])
+    for B in (1, 7, 3000):
+        got = np.concatenate([exact_forward(model, X[i : i + B]) for i in range(0, len(X), B)])
+        assert np.array_equal(got, scalar) and np.array_equal(np.signbit(got), np.signbit(scalar))

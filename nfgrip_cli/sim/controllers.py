@@ -64,7 +64,8 @@ def exact_forward(model: Any, X: FloatArray) -> FloatArray:
 
     For a :class:`FuzzyNetwork` the scalar path adds each fired cell's ``F_c num_c`` and ``F_c den_c`` in
     row-major cell order; adding the cells that did not fire (exact zeros) in between changes nothing,
-    so a loop over the cells in the same order gives the same sums. A :class:`Hierarchy` combines its
+    so running sums over all cells in the same order give the same sums (a BLAS product would not: its
+    summation order depends on the batch size). A :class:`Hierarchy` combines its
     subnetworks' exact outputs with the scalar path's formula.
     """
     if isinstance(model, Hierarchy):
@@ -75,13 +76,10 @@ def exact_forward(model: Any, X: FloatArray) -> FloatArray:
         raise InputError(f"cannot evaluate a {type(model).__name__} in the loop")
     F = model.firing(X)
     num_c, den_c = model.cell_tables
-    num = np.zeros(F.shape[0])
-    den = np.zeros(F.shape[0])
-    for c in range(F.shape[1]):
-        f = F[:, c]
-        num += f * num_c[c]
-        den += f * den_c[c]
-    return model.defuzzifier.finish(num, den)
+    # running sums over the cells in order: add.accumulate adds left to right, one term at a time
+    # (a reduction such as sum() would add pairwise)
+    sums = np.add.accumulate(F[:, :, None] * np.stack([num_c, den_c], axis=1)[None, :, :], axis=1)[:, -1, :]
+    return model.defuzzifier.finish(np.ascontiguousarray(sums[:, 0]), np.ascontiguousarray(sums[:, 1]))
 
 
 def _evaluate(model: Any, signals: Mapping[str, FloatArray], names: tuple[str, ...]) -> FloatArray:
