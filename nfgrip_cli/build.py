@@ -78,6 +78,7 @@ def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
         force_resolution_mn=s.force.resolution,
         accel_range_m_s2=s.acceleration.range,
         accel_resolution_m_s2=s.acceleration.resolution,
+        slip_mode=s.slip_mode,
     )
     faults = tuple(
         Fault(

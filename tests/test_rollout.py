@@ -495,3 +495,21 @@ def test_a_noise_fault_needs_a_generator() -> None:
     noisy = SimSetup(duration_s=0.5, faults=(Fault("force", "noise", 10.0),))
     with pytest.raises(InputError, match="random generator"):
         rollout(noisy, proportional)
+
+
+def test_the_encoder_sees_a_slip_that_the_instant_sample_misses() -> None:
+    pulse = (Pulse(3.0005, 0.002, -10.0),)  # upward knock, between two samples (3.009 and 3.026 s)
+    base = SimSetup(duration_s=3.5, pulses=pulse)
+    instant = dataclasses.replace(base, sensors=dataclasses.replace(base.sensors, slip_mode="instant"))
+    enc, ins = rollout(base, grip_then_hold), rollout(instant, grip_then_hold)
+    np.testing.assert_array_equal(enc.slip_path_mm, ins.slip_path_mm)  # the same plant, other sensor
+    moved = float(enc.slip_total_mm[0])
+    assert moved > 0.05  # the knock makes the object slide ...
+    assert ins.slip_measured_mm_s.max() == 0.0  # ... between two samples: |u| is 0 at every sample
+    # the encoder reads the distance over each period / the period, quantised to 0.5 mm/s and clipped
+    period = base.control_period_s
+    expected = quantise(np.clip(np.diff(enc.slip_path_mm[0]) / (base.substeps * base.dt_s), 0, 80), 0.5)
+    np.testing.assert_array_equal(enc.slip_measured_mm_s[0, 1:], expected)
+    assert enc.slip_measured_mm_s[0, 0] == 0.0
+    assert enc.slip_measured_mm_s.max() == pytest.approx(quantise(moved / period, 0.5), abs=0.5)
+    assert enc.slip_measured_mm_s.max() >= 0.5

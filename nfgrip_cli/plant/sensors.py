@@ -3,10 +3,16 @@
 ===== ============ ========= ============= ====================================================
 name  unit         range     resolution    true value read
 ===== ============ ========= ============= ====================================================
-slip  mm/s         0 .. 80   0.5           ``|u|`` of the object rel. fingers (0 without contact)
+slip  mm/s         0 .. 80   0.5           encoder (default): slip distance over the last control
+                                           period / the period; instant: ``|u|`` (0 without contact)
 force mN           0 .. 2500 2             finger normal force
 accel m/s^2        -20 .. 20 0.01          end-effector vertical acceleration (positive up)
 ===== ============ ========= ============= ====================================================
+
+The slip sensor is a roller on an optical shaft encoder (Section 5.2.1): it counts the distance the
+object slides over the finger, so its speed is counts per sampling period — a slip shorter than the
+period is seen in full, averaged over the period, where an instantaneous sample of ``|u|`` could miss it
+entirely (``slip_mode: instant`` keeps that ideal sensor for comparison).
 
 A reading is made in this order: the true value, then every active fault in list order (each acts on the
 value left by the previous one), then clip to the range, then quantise to the resolution (round to the
@@ -43,6 +49,7 @@ from .ops import ARRAY, Ops
 
 SENSOR_NAMES: tuple[str, ...] = ("slip", "force", "acceleration")
 FAULT_KINDS: tuple[str, ...] = ("gain", "offset", "stuck", "dead", "noise")
+SLIP_MODES: tuple[str, ...] = ("encoder", "instant")
 
 
 @dataclass(frozen=True)
@@ -55,8 +62,13 @@ class SensorParams:
     force_resolution_mn: float = 2.0
     accel_range_m_s2: tuple[float, float] = (-20.0, 20.0)
     accel_resolution_m_s2: float = 0.01
+    slip_mode: str = "encoder"
+    """``encoder``: the slip distance over the last control period / the period (what the roller's shaft
+    encoder counts); ``instant``: the object's speed ``|u|`` at the sample (an ideal velocity sensor)"""
 
     def __post_init__(self) -> None:
+        if self.slip_mode not in SLIP_MODES:
+            raise InputError(f"sensors: slip mode must be one of {', '.join(SLIP_MODES)}, got {self.slip_mode!r}")
         for name in SENSOR_NAMES:
             lo, hi, res = self.spec(name)
             if not lo < hi:

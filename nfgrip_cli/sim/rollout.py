@@ -284,26 +284,38 @@ def observe_sensor(o: Ops, groups: SensorGroups, x: Any, t: float, noise: Sequen
     return out
 
 
+def true_slip(o: Ops, mode: str, state: PlantState | None, next_state: PlantState, period_s: float) -> Any:
+    """What the slip sensor measures before faults, range and resolution (mm/s).
+
+    ``encoder``: the slip distance over the period, ``(path' - path) / period`` (0 for the first sample);
+    ``instant``: ``|u|`` of the state after the step (0 without contact).
+    """
+    if mode == "instant":
+        return slip_reading(o, next_state.force_N, next_state.u_m_s)
+    if state is None:
+        return o.full_like(next_state.slip_path_mm, 0.0)
+    return (next_state.slip_path_mm - state.slip_path_mm) / period_s
+
+
 def observe(
     o: Ops,
     sensors: tuple[SensorGroups, SensorGroups, SensorGroups],
+    slip_mm_s: Any,
     next_state: PlantState,
     accel_m_s2: Any,
     t: float,
     noise: tuple[Sequence[Any], Sequence[Any], Sequence[Any]],
     last: tuple[Any, Any, Any] | None,
 ) -> tuple[Any, Any, Any]:
-    """Sensor readings (slip mm/s, force mN, acceleration m/s^2) of the state after a step, at ``t``.
+    """Sensor readings (slip mm/s, force mN, acceleration m/s^2) after a step, at ``t``.
 
-    The slip sensor reads the object's speed ``|u|`` relative to the fingers (0 without contact), the
-    force sensor the finger normal force, the accelerometer the arm's acceleration.
+    ``slip_mm_s`` is what the slip sensor measures (:func:`true_slip`), the force sensor reads the finger
+    normal force of ``next_state``, the accelerometer the arm's acceleration ``accel_m_s2``.
     """
-    slip_true = slip_reading(o, next_state.force_N, next_state.u_m_s)
-    force_true = next_state.force_N * 1000.0
     prev = (None, None, None) if last is None else last
     return (
-        observe_sensor(o, sensors[0], slip_true, t, noise[0], prev[0]),
-        observe_sensor(o, sensors[1], force_true, t, noise[1], prev[1]),
+        observe_sensor(o, sensors[0], slip_mm_s, t, noise[0], prev[0]),
+        observe_sensor(o, sensors[1], next_state.force_N * 1000.0, t, noise[1], prev[1]),
         observe_sensor(o, sensors[2], accel_m_s2, t, noise[2], prev[2]),
     )
 
@@ -460,6 +472,7 @@ class Sim:
         self._accel: Any = acc_u[0].tolist() if self._shared_profile else _per_element(acc_u, inv_a)
         self._g_max: Any = gmax_u[0].tolist() if self._shared_profile else _per_element(gmax_u, inv_a)
         self._a_sample: Any = samp_u[0].tolist() if self._shared_profile else _per_element(samp_u, inv_a)
+        self._period_s = n_sub * dt
         self._coeffs = prepare(gripper, obj, dt, scalar=self._scalar)
         self._period = prepare(gripper, obj, n_sub * dt, scalar=self._scalar) if macro_steps and n_sub > 1 else None
         # sensors: one channel per distinct fault list (elements that share faults share a channel)
@@ -706,9 +719,8 @@ class Sim:
         o, k, st = self._ops, self._k, self._state
         t, a, a_d = self._t_sample[k], self._a_now, self._a_sample[k]
         accel = a if self._scalar else np.broadcast_to(np.asarray(a, dtype=float), (self.batch,))
-        r_slip, r_force, r_accel = observe(
-            o, self._sensors, st, accel, t, self._noise_at(k), self._last_readings
-        )
+        slip = true_slip(o, self.setup.sensors.slip_mode, prev, st, self._period_s)
+        r_slip, r_force, r_accel = observe(o, self._sensors, slip, st, accel, t, self._noise_at(k), self._last_readings)
         self._last_readings = (r_slip, r_force, r_accel)
         code = grip_code(o, st.force_N, st.u_m_s, st.dropped, self._slip_threshold, self._crush_warning)
         truncated = k >= self.n_steps

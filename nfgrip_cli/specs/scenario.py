@@ -73,6 +73,11 @@ class SensorsSpec(Strict):
     slip: SensorRange = SensorRange(range=_S.slip_range_mm_s, resolution=_S.slip_resolution_mm_s)
     force: SensorRange = SensorRange(range=_S.force_range_mn, resolution=_S.force_resolution_mn)
     acceleration: SensorRange = SensorRange(range=_S.accel_range_m_s2, resolution=_S.accel_resolution_m_s2)
+    slip_mode: Literal["encoder", "instant"] = Field(
+        default=_S.slip_mode,  # type: ignore[arg-type]
+        description="encoder: slip distance over the last control period / period (the roller's encoder); "
+        "instant: the object's speed at the sample",
+    )
 
 
 class PulseSpec(Strict):
