@@ -1,20 +1,25 @@
 kind: scenario
 name: sensor-failure
 description: >
-  The standard pattern with the chapter's "simulated sensor failure": from 5.5 s the force sensor
-  reads 3 times the true force (a gain fault), so the controller believes it grips harder than it does.
-duration_s: 10.5
-object: {mass_kg: 0.1}
+  Section 5.5's "simulated sensor failure" (Figures 5.10-5.12): from 5.5 s the force sensor reads 3
+  times the true force (a gain fault), so the controller believes it grips harder than it does. Otherwise
+  as section-5.5: a can with weights in it (150 g,
+  heavier than the empty cans of the training data) gripped from open fingers, lifted off at 1 s, the
+  gripper at rest (no arm motion); slip induced by hand, the major disturbance at 3 s (the chapter
+  aligns its plots there): a push of six 2 ms knocks 40 ms apart, 2 N down, then a smaller upward
+  push at 4.5 s. One 8 s interaction.
+duration_s: 8.0
+object: {mass_kg: 0.15}
 disturbances:
   pulses:
-    - {start_s: 3.0, width_s: 0.002, force_n: 10.0}
-    - {start_s: 5.0, width_s: 0.002, force_n: -10.0}
-  acceleration:
-    ramp_s: 0.1
-    blocks:
-      - {start_s: 6.0, end_s: 6.8, value_m_s2: 10.0}
-      - {start_s: 7.0, end_s: 7.8, value_m_s2: -10.0}
-      - {start_s: 8.0, end_s: 8.8, value_m_s2: 10.0}
-      - {start_s: 9.0, end_s: 9.8, value_m_s2: -10.0}
+    - {start_s: 3.00, width_s: 0.002, force_n: 2.0}
+    - {start_s: 3.04, width_s: 0.002, force_n: 2.0}
+    - {start_s: 3.08, width_s: 0.002, force_n: 2.0}
+    - {start_s: 3.12, width_s: 0.002, force_n: 2.0}
+    - {start_s: 3.16, width_s: 0.002, force_n: 2.0}
+    - {start_s: 3.20, width_s: 0.002, force_n: 2.0}
+    - {start_s: 4.50, width_s: 0.002, force_n: -1.5}
+    - {start_s: 4.54, width_s: 0.002, force_n: -1.5}
+    - {start_s: 4.58, width_s: 0.002, force_n: -1.5}
 faults:
   - {sensor: force, kind: gain, value: 3.0, start_s: 5.5}
