@@ -1,0 +1,446 @@
+r"""On-line reinforcement learning of the rule confidences: GARIC (Section 5.4.2, Figures 5.5–5.7).
+
+Numpy only. ``B`` learners run side by side (one per seed, say): each has its own confidences, critic,
+exploration stream and plant; they share nothing, and a learner's numbers do not depend on how many
+run beside it (every reduction is per element).
+
+The parts, per learner and control period ``t`` (17 ms):
+
+* **ASN** (actor): the rule model (a :class:`~nfgrip_cli.fuzzy.FuzzyNetwork`, or a
+  :class:`~nfgrip_cli.fuzzy.hierarchy.Hierarchy`); its output ``f(t)`` is the provisional voltage and its
+  confidences are the learned parameters, kept on each rule's simplex of listed consequents after every
+  update (:func:`~nfgrip_cli.learn.confidences.project_simplex`).
+* **SAM** (stochastic action modifier): the applied voltage is ``y'(t) ~ N(f(t), sigma(t))`` clipped to
+  the motor's ±5 V, ``sigma(t) = sigma0 * clip(exp(-r̂(t-1)), sigma_min, sigma_max)`` (V), and
+  ``s(t) = (y'(t) - f(t)) / sigma(t)``; a draw may be held for ``hold_s``.
+* **AEN** (critic, Figure 5.7): inputs ``x`` = normalised slip (/80 mm/s), force (/2500 mN), applied
+  voltage ((V + 5)/10) and, when the actor reads it, acceleration ((a + 20)/40); ``H`` = 5 sigmoid hidden
+  units ``y_j = sig(sum_i a_ij x_i)`` and direct input–output weights: ``v = sum_i b_i x_i + sum_j c_j y_j``.
+* **internal reinforcement** (eq. 2): ``r̂ = 0`` at the start; ``sign*r(t) - v(t-1)`` on failure;
+  ``sign*r(t) + gamma v(t) - v(t-1)`` otherwise, with ``sign = -1`` as printed (``reinforcement_sign:
+  chapter``) or ``+1`` (``garic``, the consistent sign for a reward to be maximised).
+* **AEN update** (the chapter's three formulas, ``beta1``, ``beta2``, with ``sgn(c) in {0, 1}`` as printed
+  or ``{-1, 1}``, ``sgn: chapter | garic``), with the previous step's inputs and hidden outputs.
+* **ASN update** (eq. 1): ``Δw(n) = eta sum_k m^(n-k) r̂(k) s(k) dv(k)/dw``, i.e. a running sum
+  ``e = m e + r̂ s dv/dw`` and ``Δw = eta e`` (``actor: value``, ``dv/dw = dv/du · du/dw`` through the
+  critic's voltage input). The alternative ``actor: output`` is the eligibility rule
+  ``Δw = eta r̂ e``, ``e = lambda e + s du/dw`` with ``lambda = exp(-period / trace_s)``: credit goes to
+  the perturbation actually taken, not to the critic's opinion of the voltage.
+
+Credit assignment: ``r̂(t)`` scores the transition caused by the action of period ``t - 1``, so the
+updates at ``t`` use that action's ``s`` and gradients (the chapter writes the indices loosely).
+
+A **trial** is a sequence of interactions (Section 5.5: about 6 s each); the weights carry over, the
+plant is reset at the start of each. A **failure** (the measured force falls to zero after contact —
+how the chapter's system detects a drop — or a crush, which the chapter's operator signals) ends the
+learner's interaction: the failure update is made and the learner waits for the next interaction.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
+
+import numpy as np
+
+from ..errors import InputError
+from ..fuzzy import FuzzyNetwork
+from ..fuzzy.hierarchy import Hierarchy
+from ..fuzzy.membership import FloatArray
+from ..sim.rollout import Sim, SimSetup
+from .confidences import project_simplex
+
+Sign = Literal["chapter", "garic"]
+Actor = Literal["value", "output"]
+
+
+@dataclass(frozen=True)
+class GaricParams:
+    """GARIC's constants; the defaults are the chapter's where it gives them."""
+
+    gamma: float = 0.47
+    """discount per control period (chapter: 0.47)"""
+    beta1: float = 0.68
+    """critic's hidden-layer rate (chapter)"""
+    beta2: float = 0.45
+    """critic's output-layer rate (chapter)"""
+    eta: float = 0.75
+    """actor's learning rate (chapter)"""
+    momentum: float = 0.75
+    """m of eq. (1) (chapter); used by ``actor: value``"""
+    hidden: int = 5
+    """critic hidden units (chapter: 5)"""
+    reinforcement_sign: Sign = "chapter"
+    """eq. (2) as printed (-r) or GARIC's (+r)"""
+    sgn: Sign = "chapter"
+    """sgn(c) in the critic update: 1 if positive else 0 (chapter) or ±1 (GARIC)"""
+    sigma0_v: float = 1.0
+    """exploration scale, V (the chapter's sigma = exp(-r̂) is in volts: 1)"""
+    sigma_min: float = 0.0
+    """clip of exp(-r̂) from below"""
+    sigma_max: float = math.inf
+    """clip of exp(-r̂) from above"""
+    rhat_clip: float = math.inf
+    """|r̂| is clipped to this before it is used"""
+    actor: Actor = "value"
+    """``value``: eq. (1) with dv/dw (chapter); ``output``: eligibility trace of s du/dw"""
+    trace_s: float = 0.3
+    """eligibility time constant of ``actor: output``, s"""
+    hold_s: float = 0.0
+    """an exploration draw is held this long, s (0: a new draw every period)"""
+    critic_init: float = 0.1
+    """the critic's weights start uniform in [-critic_init, critic_init]"""
+
+    def __post_init__(self) -> None:
+        problems = []
+        for name in ("gamma",):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 <= v <= 1.0):
+                problems.append(f"{name} must be in [0, 1], not {v}")
+        for name in ("beta1", "beta2", "eta", "sigma0_v", "trace_s", "critic_init"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                problems.append(f"{name} must be a finite number >= 0, not {v}")
+        if not (math.isfinite(self.momentum) and 0.0 <= self.momentum < 1.0):
+            problems.append(f"momentum must be in [0, 1), not {self.momentum}")
+        if not (self.sigma_min >= 0.0 and self.sigma_max >= self.sigma_min):
+            problems.append("sigma_min must be >= 0 and sigma_max >= sigma_min")
+        if not self.rhat_clip > 0.0:
+            problems.append(f"rhat_clip must be > 0, not {self.rhat_clip}")
+        if not (math.isfinite(self.hold_s) and self.hold_s >= 0.0):
+            problems.append(f"hold_s must be >= 0, not {self.hold_s}")
+        if int(self.hidden) != self.hidden or self.hidden < 1:
+            problems.append(f"hidden must be a whole number >= 1, not {self.hidden}")
+        if self.reinforcement_sign not in ("chapter", "garic") or self.sgn not in ("chapter", "garic"):
+            problems.append('reinforcement_sign and sgn are "chapter" or "garic"')
+        if self.actor not in ("value", "output"):
+            problems.append(f'actor must be "value" or "output", not {self.actor!r}')
+        if problems:
+            raise InputError("; ".join(problems))
+
+
+# ----------------------------------------------------------------------------- the actor, batched
+
+
+class BatchedActor:
+    """``B`` copies of a rule model, each with its own confidences: output and d output / d confidences.
+
+    Works for a :class:`FuzzyNetwork` (one block) and a :class:`Hierarchy` (blocks A and B). Every sum is
+    over the last axis of a per-element array, so element ``b``'s numbers do not depend on ``B``.
+    """
+
+    def __init__(self, model: FuzzyNetwork | Hierarchy, batch: int):
+        self.model = model
+        self.nets: tuple[FuzzyNetwork, ...] = (model.a, model.b) if isinstance(model, Hierarchy) else (model,)
+        self.masks = tuple(n.mask for n in self.nets)
+        self.W = [np.broadcast_to(n.weights, (batch, *n.weights.shape)).copy() for n in self.nets]
+        self.W = [project_simplex(w, m) for w, m in zip(self.W, self.masks, strict=True)]
+        self.batch = batch
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(self.model.input_names)
+
+    def _net(self, net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences."""
+        F = net.firing(X)  # (B, P)
+        wa = W * net.areas  # (B, P, K)
+        num = (F * (wa * net.centres).sum(axis=-1)).sum(axis=-1)
+        den = (F * wa.sum(axis=-1)).sum(axis=-1)
+        ok = den > 0.0
+        safe = np.where(ok, den, 1.0)
+        y = np.where(ok, num / safe, net.fallback)
+        g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / safe[:, None, None]
+        g = np.where(ok[:, None, None] & net.mask, g, 0.0)
+        if net.output_range is not None:
+            y = np.clip(y, *net.output_range)
+        return y, g
+
+    def forward(self, X: FloatArray) -> tuple[FloatArray, list[FloatArray]]:
+        """(output (B,), [du/dW per block, each (B, P, K)]) for inputs X (B, n)."""
+        if isinstance(self.model, Hierarchy):
+            h = self.model
+            n = h.a.n_inputs
+            va, ga = self._net(h.a, self.W[0], X[:, :n])
+            yb, gb = self._net(h.b, self.W[1], X[:, n:])
+            factor = 1.0 + h.scale * yb
+            v = va * factor
+            grads = [ga * factor[:, None, None], gb * (va * h.scale)[:, None, None]]
+            if h.output_range is not None:
+                v = np.clip(v, *h.output_range)
+            return v, grads
+        y, g = self._net(self.nets[0], self.W[0], X)
+        return y, [g]
+
+    def update(self, deltas: Sequence[FloatArray], active: FloatArray) -> None:
+        """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
+        for i, (d, m) in enumerate(zip(deltas, self.masks, strict=True)):
+            step = np.where(active[:, None, None], d, 0.0)
+            self.W[i] = project_simplex(self.W[i] + step, m)
+
+    def model_of(self, b: int) -> FuzzyNetwork | Hierarchy:
+        """Learner ``b``'s rule model with its current confidences."""
+        if isinstance(self.model, Hierarchy):
+            return self.model.with_weight_blocks([self.W[0][b], self.W[1][b]])
+        return self.model.with_weights(self.W[0][b])
+
+
+# ----------------------------------------------------------------------------- the critic, batched
+
+_NORMALISE = {
+    "slip": (0.0, 80.0),
+    "force": (0.0, 2500.0),
+    "voltage": (-5.0, 5.0),
+    "acceleration": (-20.0, 20.0),
+}
+
+
+def _sigmoid(z: FloatArray) -> FloatArray:
+    return np.asarray(1.0 / (1.0 + np.exp(-z)))
+
+
+@dataclass
+class Critic:
+    """``B`` action evaluation networks (Figure 5.7): ``v = b·x + c·sig(a^T x)``."""
+
+    inputs: tuple[str, ...]
+    a: FloatArray  # (B, n, H)
+    b: FloatArray  # (B, n)
+    c: FloatArray  # (B, H)
+
+    @staticmethod
+    def new(inputs: tuple[str, ...], hidden: int, init: float, rngs: Sequence[np.random.Generator]) -> Critic:
+        n = len(inputs)
+        draws = [g.uniform(-init, init, size=n * hidden + n + hidden) for g in rngs]
+        w = np.stack(draws) if draws else np.zeros((0, n * hidden + n + hidden))
+        return Critic(
+            inputs,
+            w[:, : n * hidden].reshape(-1, n, hidden).copy(),
+            w[:, n * hidden : n * hidden + n].copy(),
+            w[:, n * hidden + n :].copy(),
+        )
+
+    def features(self, signals: dict[str, FloatArray]) -> FloatArray:
+        """The normalised inputs x (B, n), each in [0, 1]."""
+        cols = []
+        for name in self.inputs:
+            lo, hi = _NORMALISE[name]
+            cols.append((np.clip(signals[name], lo, hi) - lo) / (hi - lo))
+        return np.stack(cols, axis=1)
+
+    def value(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(v (B,), hidden outputs y (B, H))."""
+        y = _sigmoid((x[:, :, None] * self.a).sum(axis=1))
+        return (self.b * x).sum(axis=-1) + (self.c * y).sum(axis=-1), y
+
+    def dv_du(self, x: FloatArray, y: FloatArray, which: int, scale: float) -> FloatArray:
+        """d v / d (input ``which``, in its physical unit) ``(B,)``; ``scale`` is 1 / (hi - lo)."""
+        return (self.b[:, which] + (self.c * y * (1.0 - y) * self.a[:, which, :]).sum(axis=-1)) * scale
+
+    def update(self, rhat: FloatArray, x_prev: FloatArray, y_prev: FloatArray, p: GaricParams, active: FloatArray) -> None:
+        """The chapter's three formulas with the previous step's x and y, where ``active``."""
+        r = np.where(active, rhat, 0.0)
+        sg = (self.c > 0.0).astype(float) if p.sgn == "chapter" else np.sign(self.c)
+        self.a = self.a + p.beta1 * r[:, None, None] * (y_prev * (1.0 - y_prev) * sg)[:, None, :] * x_prev[:, :, None]
+        self.b = self.b + p.beta2 * r[:, None] * x_prev
+        self.c = self.c + p.beta2 * r[:, None] * y_prev
+
+
+# ----------------------------------------------------------------------------- rewards
+
+
+class SlipReward:
+    """``r = -(measured slip distance over the period, mm)``; ``failure_reward`` on a failure.
+
+    What the chapter's system could know: the slip sensor's reading times the period, and a drop seen as
+    the measured force falling to zero after contact; a crush is the operator's flag (the true crush).
+    """
+
+    def __init__(self, period_s: float, failure_reward: float = -10.0):
+        self.period_s = period_s
+        self.failure_reward = failure_reward
+        self.touched = np.zeros(0, dtype=bool)
+
+    def reset(self, batch: int) -> None:
+        self.touched = np.zeros(batch, dtype=bool)
+
+    def failure(self, readings: dict[str, FloatArray], crushed: FloatArray) -> FloatArray:
+        """Per element: dropped as the force sensor sees it, or crushed (updates the contact memory)."""
+        force = readings["force"]
+        dropped = self.touched & (force <= 0.0)
+        self.touched = self.touched | (force > 0.0)
+        return np.asarray(dropped | crushed)
+
+    def __call__(self, readings: dict[str, FloatArray], failed: FloatArray) -> FloatArray:
+        r = -readings["slip"] * self.period_s
+        return np.where(failed, self.failure_reward, r)
+
+
+# ----------------------------------------------------------------------------- interactions
+
+
+@dataclass(frozen=True, eq=False)
+class InteractionLog:
+    """What happened to each learner in one interaction (arrays ``(B,)``)."""
+
+    index: int
+    held: FloatArray
+    """neither dropped nor crushed by the end"""
+    failed_at_s: FloatArray
+    """time of the failure (NaN if none)"""
+    dropped: FloatArray
+    crushed: FloatArray
+    slip_mm: FloatArray
+    """true slip distance over the interaction, mm"""
+    reward: FloatArray
+    """sum of the rewards"""
+    mean_rhat: FloatArray
+    largest_change: FloatArray
+    """largest absolute confidence change over the interaction"""
+
+
+@dataclass(eq=False)
+class GaricState:
+    """The learners' memory that carries over from one interaction to the next."""
+
+    actor: BatchedActor
+    critic: Critic
+    trace: list[FloatArray]
+
+
+@dataclass(frozen=True, eq=False)
+class GaricResult:
+    models: tuple[Any, ...]
+    """each learner's rule model with its learned confidences"""
+    logs: tuple[InteractionLog, ...]
+    state: GaricState = field(repr=False)
+
+
+def critic_inputs(model: FuzzyNetwork | Hierarchy) -> tuple[str, ...]:
+    """Slip, force and voltage (Figure 5.7), plus acceleration when the actor reads it (Figure 5.14)."""
+    names = ("slip", "force", "voltage")
+    return (*names, "acceleration") if "acceleration" in model.input_names else names
+
+
+def new_state(
+    model: FuzzyNetwork | Hierarchy, params: GaricParams, critic_rngs: Sequence[np.random.Generator]
+) -> GaricState:
+    actor = BatchedActor(model, len(critic_rngs))
+    critic = Critic.new(critic_inputs(model), params.hidden, params.critic_init, critic_rngs)
+    return GaricState(actor, critic, [np.zeros_like(w) for w in actor.W])
+
+
+def run_interaction(
+    state: GaricState,
+    setups: Sequence[SimSetup],
+    params: GaricParams,
+    exploration: Sequence[np.random.Generator],
+    noise: Sequence[np.random.Generator] | None,
+    index: int = 0,
+    learn: bool = True,
+    reward: SlipReward | None = None,
+) -> InteractionLog:
+    """One interaction of every learner (learner ``b`` on ``setups[b]``); updates ``state`` in place.
+
+    ``exploration[b]`` drives learner ``b``'s SAM; ``noise`` the sensor noise. With ``learn=False`` the
+    controller is greedy (no SAM noise, no update): the learned controller as it would be deployed.
+    """
+    sim = Sim(list(setups), rng=noise)
+    B, T = sim.batch, sim.n_steps
+    period = sim._period_s
+    rew = reward or SlipReward(period)
+    rew.reset(B)
+    actor, critic, p = state.actor, state.critic, params
+    hold = max(1, int(round(p.hold_s / period))) if p.hold_s > 0 else 1
+    z = np.stack([g.standard_normal(T // hold + 1) for g in exploration])  # (B, draws)
+    sign = -1.0 if p.reinforcement_sign == "chapter" else 1.0
+    lam = math.exp(-period / p.trace_s) if p.trace_s > 0 else 0.0
+    which_u = critic.inputs.index("voltage")
+    u_scale = 1.0 / (_NORMALISE["voltage"][1] - _NORMALISE["voltage"][0])
+    res = sim.reset()
+    active = np.ones(B, dtype=bool)
+    failed_at = np.full(B, np.nan)
+    total_r = np.zeros(B)
+    sum_rhat = np.zeros(B)
+    n_rhat = np.zeros(B)
+    w_start = [w.copy() for w in actor.W]
+    rhat_prev = np.zeros(B)
+    momentum = [np.zeros_like(w) for w in actor.W]
+    prev: dict[str, Any] | None = None
+    for k in range(T):
+        sig = res.signals
+        X = np.stack([sig[n] for n in actor.input_names], axis=1)
+        f, grads = actor.forward(X)
+        if learn:
+            sigma = p.sigma0_v * np.clip(np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip)), p.sigma_min, p.sigma_max)
+            sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
+            applied = np.clip(f + sigma * z[:, k // hold], -5.0, 5.0)
+            s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
+        else:
+            applied, s = np.clip(f, -5.0, 5.0), np.zeros(B)
+        res = sim.step(np.where(active, applied, 0.0))
+        if not learn:
+            failed = rew.failure(res.readings, res.state.crushed)
+            failed_at = np.where(active & failed & np.isnan(failed_at), res.t_s, failed_at)
+            active &= ~failed
+            continue
+        # the critic's view of the state after the step: the applied voltage is that of the period
+        after = {**res.signals, "voltage": np.asarray(applied)}
+        failed = rew.failure(res.readings, res.state.crushed) & active
+        r = rew(res.readings, failed)
+        x_now = critic.features(after)
+        v_now, y_now = critic.value(x_now)
+        if prev is None:
+            rhat = np.zeros(B)  # the start state
+        else:
+            target = np.where(failed, 0.0, p.gamma * v_now)
+            rhat = sign * r + target - prev["v"]
+            rhat = np.clip(rhat, -p.rhat_clip, p.rhat_clip)
+            critic.update(rhat, prev["x"], prev["y"], p, active)
+            if p.actor == "value":
+                dvdu = critic.dv_du(prev["x"], prev["y"], which_u, u_scale)
+                coef = rhat * prev["s"] * dvdu
+                for i, g in enumerate(prev["grads"]):
+                    momentum[i] = p.momentum * momentum[i] + coef[:, None, None] * g
+                deltas = [p.eta * mom for mom in momentum]
+            else:
+                for i, g in enumerate(prev["grads"]):
+                    state.trace[i] = lam * state.trace[i] + prev["s"][:, None, None] * g
+                deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
+            actor.update(deltas, active)
+        total_r += np.where(active, r, 0.0)
+        sum_rhat += np.where(active, rhat, 0.0)
+        n_rhat += active
+        rhat_prev = np.where(active, rhat, rhat_prev)
+        failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
+        active = active & ~failed
+        prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
+        # the next step's actor gradient is taken at the next forward pass; keep this step's for credit
+        if not active.any():
+            break
+    st = sim.state
+    change = np.zeros(B)
+    for w0, w in zip(w_start, actor.W, strict=True):
+        change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))
+    return InteractionLog(
+        index=index,
+        held=~(st.dropped | st.crushed),
+        failed_at_s=failed_at,
+        dropped=st.dropped.copy(),
+        crushed=st.crushed.copy(),
+        slip_mm=st.slip_path_mm.copy(),
+        reward=total_r,
+        mean_rhat=np.where(n_rhat > 0, sum_rhat / np.maximum(n_rhat, 1), 0.0),
+        largest_change=change,
+    )
+
+
+def with_fault_from_start(setup: SimSetup) -> SimSetup:
+    """The setup with every fault active from t = 0 (a sensor that failed in an earlier interaction)."""
+    return replace(setup, faults=tuple(replace(f, start_s=0.0) for f in setup.faults))
+
+
+Schedule = Callable[[int], SimSetup]
+"""interaction index -> the setup it runs"""
