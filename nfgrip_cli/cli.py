@@ -349,9 +349,9 @@ def _demo_setups(scenarios: list[str], masses: list[float]) -> tuple[list[Any], 
 
 def _record(setups: list[Any], trials: int, max_attempts: int, seed: int) -> Any:
     from .learn.teacher import OperatorParams, record_demonstrations
-    from .seeding import streams
+    from .seeding import sequences
 
-    return record_demonstrations(setups, trials, OperatorParams(), streams(seed)["operator"], max_attempts)
+    return record_demonstrations(setups, trials, OperatorParams(), sequences(seed)["operator"], max_attempts)
 
 
 def _check_new_output(path: Path | None, option: str, force: bool, protect: tuple[Path, ...] = ()) -> None:

@@ -41,3 +41,7 @@ class DataError(NfgripError):
 
 class InputError(NfgripError):
     """A value given on the command line or through the API that cannot be used."""
+
+
+class DemonstrationError(NfgripError):
+    """The operator could not produce the requested number of good trials within the allowed attempts."""

@@ -9,16 +9,23 @@ import sys
 import numpy as np
 import pytest
 
+from nfgrip_cli import errors
 from nfgrip_cli.build import setup_from_scenario
 from nfgrip_cli.errors import InputError
+from nfgrip_cli.learn import teacher
 from nfgrip_cli.learn.teacher import (
+    ATTEMPT_STREAMS,
     FIXED_KEYS_V,
     STEP_KEYS_V,
     DemonstrationError,
     Demonstrations,
     DisturbanceParams,
     OperatorParams,
+    Perception,
+    attempt_streams,
     choose_key,
+    intended_voltage,
+    random_pulses,
     randomise_disturbances,
     record_demonstrations,
 )
@@ -36,25 +43,29 @@ def cans() -> list[SimSetup]:
     return [setup_from_scenario(load_spec(resolve(f"can-{m}g", "scenarios")).spec) for m in (50, 125, 210)]
 
 
+def seq(n: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence(n)
+
+
 @pytest.fixture(scope="module")
 def demos(cans: list[SimSetup]) -> Demonstrations:
-    return record_demonstrations(cans, 6, OperatorParams(), np.random.default_rng(3), max_attempts=60)
+    return record_demonstrations(cans, 6, OperatorParams(), seq(3), max_attempts=60)
 
 
 @pytest.fixture(scope="module")
 def clumsy(cans: list[SimSetup]) -> tuple[OperatorParams, Demonstrations]:
-    """An operator who grips too lightly (below what friction needs): many cans fall."""
-    params = OperatorParams(hold_ratio=0.8)
-    return params, record_demonstrations(cans[:1], 2, params, np.random.default_rng(2), max_attempts=40)
+    """An operator who grips the 210 g can barely above what friction needs, never harder: many cans fall."""
+    params = OperatorParams(hold_mn=1900.0, slip_gain_v_per_mm_s=0.0)
+    return params, record_demonstrations(cans[2:], 2, params, seq(2), max_attempts=40)
 
 
 def replay(setup: SimSetup, t_rows: np.ndarray, v_rows: np.ndarray) -> Trace:
     """Re-run a trial with the recorded voltages; a paused period keeps the last recorded voltage."""
-    times = Sim(setup).sample_times()
+    times = Sim(setup, 1, np.random.default_rng(0)).sample_times()
     idx = np.searchsorted(t_rows, times + 1e-9, side="right") - 1
     assert idx[0] == 0, "the first control period is always recorded"
     volts = iter(v_rows[idx])
-    return rollout(setup, lambda readings: next(volts))
+    return rollout(setup, lambda readings: next(volts), rng=np.random.default_rng(0))
 
 
 def test_numeric_core_imports_no_front_end_libraries() -> None:
@@ -67,12 +78,12 @@ def test_numeric_core_imports_no_front_end_libraries() -> None:
 
 
 def test_same_seed_same_data_other_seed_other_data(cans: list[SimSetup], demos: Demonstrations) -> None:
-    again = record_demonstrations(cans, 6, OperatorParams(), np.random.default_rng(3), max_attempts=60)
+    again = record_demonstrations(cans, 6, OperatorParams(), seq(3), max_attempts=60)
     for name in ROW_ARRAYS + TRIAL_ARRAYS:
         assert np.array_equal(getattr(demos, name), getattr(again, name)), name
     assert again.attempt_outcomes == demos.attempt_outcomes
     assert again.trial_setups == demos.trial_setups
-    other = record_demonstrations(cans, 6, OperatorParams(), np.random.default_rng(4), max_attempts=60)
+    other = record_demonstrations(cans, 6, OperatorParams(), seq(4), max_attempts=60)
     assert not (
         other.n_rows == demos.n_rows
         and np.array_equal(other.voltage_v, demos.voltage_v)
@@ -154,7 +165,7 @@ def test_discarded_trials_are_counted_and_never_kept(cans: list[SimSetup], clums
     # too few attempts allowed: an error that says how many were kept
     message = r"kept only [0-2] of 3 trials in 3 attempts \(dropped [1-3]"
     with pytest.raises(DemonstrationError, match=message):
-        record_demonstrations(cans[:1], 3, params, np.random.default_rng(2), max_attempts=3)
+        record_demonstrations(cans[2:], 3, params, seq(2), max_attempts=3)
 
 
 def test_the_operator_only_uses_the_keys(demos: Demonstrations) -> None:
@@ -173,7 +184,7 @@ def test_the_operator_only_uses_the_keys(demos: Demonstrations) -> None:
                 used_fixed.add(round(after, 2))
             elif after != before:
                 used_step.add(round(after - before, 2))
-    assert {5.0, 0.0, 1.5} <= used_fixed
+    assert {2.7, 0.0} <= used_fixed
     assert used_step  # fine adjustments through the step keys
 
 
@@ -182,7 +193,7 @@ def test_paused_periods_are_not_recorded(cans: list[SimSetup], demos: Demonstrat
     assert np.any(gaps > 1.5 * 0.017)  # pauses leave holes in the data
     full = Sim(cans[0]).n_steps
     assert np.any(demos.rows_per_trial < full)
-    calm = record_demonstrations(cans, 3, OperatorParams(pause_prob=0.0), np.random.default_rng(3), 30)
+    calm = record_demonstrations(cans, 3, OperatorParams(pause_prob=0.0), seq(3), 30)
     gaps = np.concatenate([np.diff(calm.t_s[calm.trial == i]) for i in range(calm.n_kept)])
     assert np.allclose(gaps, 0.017)
     assert np.all(calm.rows_per_trial == full)
@@ -193,8 +204,12 @@ def test_the_data_are_informative(demos: Demonstrations) -> None:
     held = (demos.slip_mm_s == 0.0) & (demos.force_mn > np.median(demos.force_mn))
     assert slip.sum() >= 10 and held.sum() >= 100
     assert demos.voltage_v[slip].mean() > demos.voltage_v[held].mean() + 0.2
-    # without contact the operator closes the fingers fast
-    assert demos.voltage_v[demos.force_mn == 0.0].mean() > 3.0
+    # without contact the operator closes the fingers with the approach key
+    assert np.allclose(demos.voltage_v[demos.force_mn == 0.0], OperatorParams().approach_v)
+    # held at the hold force, whatever the can: the operator does not know the mass
+    for i in range(demos.n_kept):
+        t, f = demos.t_s[demos.trial == i], demos.force_mn[demos.trial == i]
+        assert 1900.0 < np.median(f[t > 2.0]) < 2500.0
     x = demos.inputs(("slip", "force", "acceleration"))
     assert x.shape == (demos.n_rows, 3) and np.array_equal(x[:, 1], demos.force_mn)
 
@@ -217,10 +232,117 @@ def test_parameter_checks(cans: list[SimSetup]) -> None:
         OperatorParams(reaction_delay_s=-0.1)
     with pytest.raises(InputError, match="pause_prob"):
         OperatorParams(pause_prob=1.5)
+    with pytest.raises(InputError, match="hold_mn"):
+        OperatorParams(hold_mn=0.0)
     with pytest.raises(InputError, match="at least one pulse"):
         DisturbanceParams(pulses=(0, 3))
-    rng = np.random.default_rng(0)
     with pytest.raises(InputError, match="n_keep"):
-        record_demonstrations(cans, 0, OperatorParams(), rng, 10)
+        record_demonstrations(cans, 0, OperatorParams(), seq(0), 10)
     with pytest.raises(InputError, match="no setups"):
-        record_demonstrations([], 1, OperatorParams(), rng, 10)
+        record_demonstrations([], 1, OperatorParams(), seq(0), 10)
+    with pytest.raises(TypeError, match="SeedSequence"):
+        record_demonstrations(cans, 1, OperatorParams(), np.random.default_rng(0), 10)  # type: ignore[arg-type]
+
+
+def test_demonstration_error_lives_in_the_error_module() -> None:
+    assert DemonstrationError is errors.DemonstrationError
+    assert issubclass(DemonstrationError, errors.NfgripError)
+
+
+def test_intention_is_the_table_of_the_docstring() -> None:
+    p = OperatorParams()
+    def seen(slip: float, force: float, touching: bool = True, gap: float = 0.0) -> float:
+        return intended_voltage(p, Perception(slip, force, touching, gap))
+
+    assert seen(0.0, 0.0, touching=False, gap=4.0) == p.approach_v == 2.7  # the gap is not looked at
+    assert seen(0.0, 2200.0) == 0.0  # at the hold force: hold
+    assert seen(0.0, 2300.0) == 0.0  # within the dead band
+    assert seen(0.0, 1200.0) == pytest.approx(1.0)  # 1 V per N below the hold force
+    assert seen(0.0, 20.0) == pytest.approx(2.18)
+    assert seen(0.0, 2500.0) == pytest.approx(-0.3)  # ease off, gently
+    assert seen(0.0, 9000.0) == -p.max_ease_v
+    assert seen(0.9, 2200.0) == 0.0  # slip below the noticing threshold
+    assert seen(20.0, 2200.0) == pytest.approx(2.0)  # 0.1 V per mm/s of slip
+    assert seen(80.0, 1000.0) == 5.0  # clipped at the motor's limit
+    assert seen(20.0, 2450.0) == pytest.approx(-0.25)  # looks as high as it may go: no squeeze for slip
+    gap_watcher = OperatorParams(far_gap_mm=3.0)
+    assert intended_voltage(gap_watcher, Perception(0.0, 0.0, False, 4.0)) == 5.0
+    assert intended_voltage(gap_watcher, Perception(0.0, 0.0, False, 2.0)) == 2.7
+
+
+def test_keys_follow_from_the_readings_alone_whatever_the_mass(cans: list[SimSetup]) -> None:
+    """With no delay, noise or pauses, every recorded voltage follows from the recorded readings.
+
+    The replay below is given the readings and the keyboard's state only -- no mass, no setup -- and
+    reproduces every key of the 50 g, 125 g and 210 g trials. (The old operator kept a target force
+    from the can's guessed weight and from its slip history, so equal readings could give other keys.)
+    """
+    p = OperatorParams(
+        reaction_delay_s=0.0, reaction_jitter_s=0.0, slip_noise_rel=0.0, force_noise_rel=0.0,
+        force_noise_mn=0.0, gap_noise_mm=0.0, pause_prob=0.0,
+    )
+    d = record_demonstrations(cans, 3, p, seq(11), max_attempts=30)
+    assert sorted(d.trial_mass_kg.tolist()) == [0.05, 0.125, 0.21]
+    for i in range(d.n_kept):
+        rows = d.trial == i
+        t, slip, force, volts = d.t_s[rows], d.slip_mm_s[rows], d.force_mn[rows], d.voltage_v[rows]
+        v, last_look, since = 0.0, -np.inf, 0
+        for k in range(t.shape[0]):
+            if t[k] - last_look >= p.key_interval_s - 1e-9:
+                last_look = t[k]
+                seen = Perception(float(slip[since : k + 1].max()), float(force[k]), bool(force[k] > p.touch_mn), 0.0)
+                key = choose_key(v, intended_voltage(p, seen), p)
+                v = v if key is None else key
+                since = k + 1
+            assert volts[k] == pytest.approx(v), (i, t[k])
+    # the replay covered both cans at equal readings
+    heavy, light = (np.flatnonzero(d.trial_mass_kg == m)[0] for m in (0.21, 0.05))
+    calm = d.slip_mm_s == 0
+    f = np.intersect1d(d.force_mn[(d.trial == heavy) & calm], d.force_mn[(d.trial == light) & calm])
+    assert f.size > 10  # the two cans share many readings, and the replay above gave them the same keys
+
+
+def test_each_attempt_has_its_own_streams_by_purpose(cans: list[SimSetup]) -> None:
+    root = seq(5)
+    a = record_demonstrations(cans, 3, OperatorParams(), root, max_attempts=30)
+    assert root.n_children_spawned == 0  # the sequence passed in is not advanced
+    # another operator (other noise, delay and pauses) meets the same disturbances, attempt by attempt
+    other_params = OperatorParams(force_noise_rel=0.1, slip_noise_rel=0.4, reaction_delay_s=0.1, pause_prob=0.2)
+    b = record_demonstrations(cans, 3, other_params, seq(5), max_attempts=30)
+    assert not np.array_equal(a.voltage_v[: min(a.n_rows, b.n_rows)], b.voltage_v[: min(a.n_rows, b.n_rows)])
+
+    def retries(d: Demonstrations) -> list[int]:
+        """(slot, retry) of each kept trial: its slot is its index; retry = attempts at that slot before it."""
+        first = [0, *(int(x) + 1 for x in d.trial_attempt[:-1])]
+        return [int(k) - f for k, f in zip(d.trial_attempt, first, strict=True)]
+
+    same = 0
+    for slot, (ra, rb) in enumerate(zip(retries(a), retries(b), strict=True)):
+        # each kept setup's pulses are exactly those of its attempt's disturbance stream
+        for d, r in ((a, ra), (b, rb)):
+            rng = attempt_streams(seq(5), slot, r)["disturbances"]
+            assert d.trial_setups[slot].pulses == random_pulses(cans[slot], rng, DisturbanceParams())
+        if ra == rb:  # the same attempt under either operator: the same disturbances
+            assert a.trial_setups[slot].pulses == b.trial_setups[slot].pulses
+            same += 1
+    assert same >= 1
+    # the purposes are independent streams, and attempts differ
+    s00, s01, s10 = attempt_streams(seq(5), 0, 0), attempt_streams(seq(5), 0, 1), attempt_streams(seq(5), 1, 0)
+    assert tuple(s00) == ATTEMPT_STREAMS
+    draws = {(k, name): float(g.random()) for k, s in enumerate((s00, s01, s10)) for name, g in s.items()}
+    assert len(set(draws.values())) == len(draws)
+
+
+def test_the_sensor_noise_stream_reaches_the_simulator(cans: list[SimSetup], monkeypatch) -> None:
+    seen: list[object] = []
+    real_sim = teacher.Sim
+
+    def spy(setup: SimSetup, batch: int, rng: object) -> object:
+        seen.append(rng)
+        return real_sim(setup, batch, rng)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(teacher, "Sim", spy)
+    record_demonstrations(cans[:1], 1, OperatorParams(), seq(8), max_attempts=5)
+    expected = attempt_streams(seq(8), 0, 0)["sensor_noise"]
+    assert len(seen) == 1 and isinstance(seen[0], np.random.Generator)
+    assert seen[0].random() == expected.random()  # type: ignore[attr-defined]

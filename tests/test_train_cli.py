@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,20 @@ def test_record_then_train_is_reproducible_and_usable(tmp_path: Path) -> None:
         assert r.exit_code == 0, (args, r.output)
     r = runner.invoke(app, ["simulate", "-r", str(outs[0]), "-s", "hold", "--json"])
     assert r.exit_code == 0, r.output
+
+
+def test_fifteen_demonstrations_train_a_controller_that_holds_the_heaviest_can(tmp_path: Path) -> None:
+    """The chapter's condition (i) end to end: 15 kept trials, from scratch, 0.2 V^2, then hold 210 g."""
+    demos = _record(tmp_path, "demos.csv", trials=15)
+    out = tmp_path / "learned.yaml"
+    r = runner.invoke(app, ["train", "--data", str(demos), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    prov = yaml.safe_load(out.read_text())["provenance"]
+    assert prov["converged"] is True and prov["final_mse_v2"] <= 0.2 and prov["from_scratch"] is True
+    r = runner.invoke(app, ["simulate", "-r", str(out), "-s", "can-210g", "-s", "can-50g", "--json"])
+    assert r.exit_code == 0, r.output
+    results = json.loads(r.stdout)
+    assert [(x["scenario"], x["outcome"]) for x in results] == [("can-210g", "held"), ("can-50g", "held")]
 
 
 def test_train_refuses_bad_data_and_writes_nothing(tmp_path: Path) -> None:

@@ -8,12 +8,18 @@ disturbances of different sizes make them slip, and keeps the 15 collections in 
 up held properly (fast, stable, minimum finger force, not dropped); trials in which the can fell or was
 crushed are thrown away. This module imitates that procedure on the simulator.
 
+The operator sees what a person sees and nothing else: the key pressed at a look depends only on what
+is perceived at that look (below), never on hidden state such as the can's mass, the true plant state,
+the friction coefficient or the history of earlier slips. A person does not know what a can weighs
+from looking at it, so the same grip is used on every can: firm enough for the heaviest.
+
 What the operator sees
 ----------------------
 The operator *looks* once every ``key_interval_s`` (default 50 ms, about every third control period;
 nobody types 60 keys a second) and may press one key per look; between looks the voltage is unchanged.
-What they see is the situation one *reaction delay* ago (drawn once per trial, ``reaction_delay_s`` +-
-``reaction_jitter_s``, default 0.15 +- 0.03 s, rounded to whole control periods):
+What they see is the gripper as it was one *reaction delay* ago (drawn once per trial,
+``reaction_delay_s`` +- ``reaction_jitter_s``, default 0.15 +- 0.03 s, rounded to whole control
+periods):
 
 * the measured slip (mm/s): the largest reading since the previous look (a slip between two looks is
   not missed), seen with multiplicative judgement noise ``slip_noise_rel``;
@@ -22,50 +28,53 @@ What they see is the situation one *reaction delay* ago (drawn once per trial, `
 * whether the fingers touch the can (measured force above ``touch_mn``) and, before contact, how far the
   fingers still are from it (the true gap, seen with ``gap_noise_mm`` noise).
 
-All noise is Gaussian and drawn from the generator passed in. The operator also knows roughly what the
-can weighs (they picked it up): the guessed weight is the true one times ``1 + N(0, weight_guess_rel)``.
-They never see the true state, the crush limit or the friction coefficient.
+All noise is Gaussian and drawn from the operator's own generator.
 
 How the operator decides
 ------------------------
-The operator keeps a *target force*. It starts at ``hold_ratio`` times the guessed weight ``m g`` (in
-mN; default 1.2, i.e. some 45 % above what the default friction needs). When a slip episode ends (no
-slip seen for ``slip_quiet_s``) the target becomes ``max(target * (1 + slip_raise_rel), seen force *
-(1 + slip_margin_rel))``: a margin above the force at which the slip stopped, and more after every slip.
-After ``relax_after_s`` without slip it is lowered again by ``relax_rel_per_s`` per second, never below
-its starting value (the "minimum finger force" part of a good grip). It never exceeds
-``max_target_mn`` (2400 mN, just under the 2500 mN the force sensor can read).
+At each look the operator forms an *intended voltage* from the seen slip ``s`` (mm/s) and force ``F``
+(mN) alone (and, only if ``far_gap_mm`` > 0, from the seen gap before contact), first match wins:
 
-At each look the operator forms an *intended voltage*, first match wins:
+=================================================== ====================================================
+situation seen                                      intended voltage
+=================================================== ====================================================
+no contact, gap seen > ``far_gap_mm`` (if > 0)      ``far_v`` (5 V)
+no contact                                          ``approach_v`` (2.7 V: close at a moderate speed)
+in contact                                          ``gain_v_per_n`` x (``hold_mn`` - F) / 1000
+                                                    (1 V per N below 2200 mN)
+                                                    + ``slip_gain_v_per_mm_s`` x s (0.1 V per mm/s,
+                                                    only while s > ``slip_seen_mm_s`` (1 mm/s) and
+                                                    F < ``max_squeeze_mn`` (2400 mN)),
+                                                    then 0 V if within ``band_v`` (0.15 V) of 0,
+                                                    clipped to [-``max_ease_v``, 5] = [-1, 5] V
+=================================================== ====================================================
 
-======================================================= ================================================
-situation seen                                          intended voltage
-======================================================= ================================================
-no contact, fingers farther than ``near_gap_mm``        5 V (close fast)
-no contact, fingers near the can                        1.5 V (slow down for a soft contact)
-the previous look pressed a burst key (5, 3.9 or -5 V)  0 V, then watch (hold 0 V) for one reaction
-                                                        delay to see what the burst did
-slip above ``big_slip_mm_s`` (15 mm/s)                  5 V burst (one look long); 0 V if the force
-                                                        seen is already at ``max_target_mn``
-slip above ``slip_seen_mm_s`` (2 mm/s)                  3.9 V burst (idem)
-slip seen within the last ``slip_quiet_s``              0 V (the can may still move: hold and watch)
-force within ``band_rel`` (8 %) of the target           0 V (hold: the worm drive keeps the grip)
-force above the target by more than ``far_above_rel``   -5 V burst ("briefly", one look long)
-(30 %) and ``far_above_mn`` (800 mN)
-otherwise                                               ``gain_v_per_n`` (1 V/N) x (target - force),
-                                                        at least ``min_creep_v`` (0.25 V) in size,
-                                                        clipped to [-``max_ease_v``, 5] = [-1, 5] V
-======================================================= ================================================
+So the operator closes the fingers at 2.7 V (a fixed key) and in contact squeezes towards one *hold
+force* (``hold_mn``, 2200 mN, the same for every can: about 28 % above the m g / (2 mu_s) = 1.72 N that
+friction needs to hold the 210 g can with mu_s = 0.6, and 18 % above the 1.87 N at which kinetic
+friction (mu_k = 0.55) still stops a sliding 210 g can; well below the 4 N crush force and below the
+2500 mN the force sensor reads), proportionally, squeezes harder the faster the can is seen to slip,
+stops adding for slip once the force looks as high as ``max_squeeze_mn`` (nearly what the sensor can
+read), holds at 0 V when the force looks right (the worm drive keeps the grip), and eases off gently
+(at most -1 V) when the force is above the hold force (the "minimum finger force" of a good grip).
 
-and then presses the one key whose result is closest to that intention: any of the fixed-voltage keys,
-or a step key (+-0.1 V, +-0.25 V from the present voltage). If no key gets closer than the present
-voltage, no key is pressed and the voltage stays. So big changes (start, slip, stop, release) go
-through the fixed keys and fine adjustments through the steps: far below a high target the operator
-presses 2.7 or 1.5 V, close to it steps down by 0.25 V, at it presses 0 V, and eases off with -0.25 V
-steps when the force is above the target.
+In contact the intention is linear in the seen slip and the seen force, so a 5 x 4 rule table
+(piecewise linear between its centres) can represent it except for the dead band, the clipping and
+the slip threshold; what it cannot represent is the reaction delay and the noise between what the
+operator saw and what the recorded row shows, and the key mechanics (one key per look, the nearest
+key). The moderate approach and gain keep that gap small: with 0.15 s of delay the force moves by
+(2 N/s per V) x V x delay between a look and its key, so a 5 V approach or a 2 V/N gain doubles the
+error of the contact transient (see ``benchmarks/operator_mse.py``). Looking at the gap as well
+(``far_gap_mm`` > 0: 5 V while far, 2.7 V near) gives rows with the same (slip, force) = (0, 0) and two
+voltages, which no function of (slip, force) fits; it is off by default.
 
-Pauses. When there is nothing to do (contact, at the target, motor at 0 V, no slip, not watching a
-burst) the operator presses the stop key with probability ``pause_prob`` per look and thinks for
+The operator then presses the one key whose result is closest to that intention: any of the
+fixed-voltage keys, or a step key (+-0.1 V, +-0.25 V from the present voltage). If no key gets closer
+than the present voltage, no key is pressed and the voltage stays. So big changes (start, slip) go
+through the fixed keys and fine adjustments through the steps.
+
+Pauses. When there is nothing to do (contact, the intention is 0 V, the motor is at 0 V, no slip seen)
+the operator presses the stop key with probability ``pause_prob`` per look and thinks for
 ``U(pause_min_s, pause_max_s)`` seconds. The motor keeps its voltage during a pause (0 V, so the grip
 holds, but a disturbance during the pause gets no reaction); the paused control periods are not
 recorded.
@@ -79,9 +88,15 @@ can's weight). The setups are taken in turn and a setup is repeated until one of
 (the operator tries a can again until the collection is good, then moves to the next can), so the kept
 trials are spread evenly over the setups: with the three can scenarios, 5 trials per can for 15. A trial
 is kept when at its end the object is neither dropped nor crushed and in the OK grip state (touching,
-not slipping, below the crush warning). Everything random (operator, disturbances, sensor noise) is
-drawn from the one generator passed in, in a fixed order, so the result is deterministic given its
-seed.
+not slipping, below the crush warning).
+
+Random streams. Every attempt is identified by ``(slot, retry)``: the index of the kept trial it tries
+to produce (which fixes the setup) and how many attempts at that slot came before it. Its random draws
+come from three generators spawned from the :class:`numpy.random.SeedSequence` passed in, by attempt
+and by purpose (:data:`ATTEMPT_STREAMS`): the operator (reaction delay, perception noise, pauses), the
+disturbances (the pulse trains) and the sensor noise (passed to :class:`~nfgrip_cli.sim.rollout.Sim`).
+So the result is deterministic given the seed sequence, and changing how the operator draws (or what
+it decides) never changes the disturbances of a given attempt.
 
 Numpy only: this module imports no pydantic, yaml, rich or typer.
 """
@@ -97,10 +112,30 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError, NfgripError
+from ..errors import DemonstrationError, InputError
 from ..plant.disturbances import Pulse
 from ..plant.gripper import GRAVITY_M_S2, OK, FloatArray
 from ..sim.rollout import Sim, SimSetup
+
+__all__ = [
+    "ATTEMPT_STREAMS",
+    "FIXED_KEYS_V",
+    "OUTCOMES",
+    "STEP_KEYS_V",
+    "DemonstrationError",
+    "Demonstrations",
+    "DisturbanceParams",
+    "OperatorParams",
+    "Perception",
+    "TrialResult",
+    "attempt_streams",
+    "choose_key",
+    "intended_voltage",
+    "random_pulses",
+    "randomise_disturbances",
+    "record_demonstrations",
+    "run_trial",
+]
 
 FIXED_KEYS_V: tuple[float, ...] = (-5.0, 0.0, 1.5, 2.7, 3.9, 5.0)
 """the chapter's six fixed-voltage keys, V"""
@@ -110,9 +145,11 @@ STEP_KEYS_V: tuple[float, ...] = (0.1, 0.25)
 OUTCOMES: tuple[str, ...] = ("kept", "dropped", "crushed", "not_ok")
 """trial outcomes: kept, or discarded because the object was dropped, crushed, or not held OK at the end"""
 
+ATTEMPT_STREAMS: tuple[str, ...] = ("operator", "disturbances", "sensor_noise")
+"""the purposes of an attempt's random generators, in spawn order"""
 
-class DemonstrationError(NfgripError):
-    """The operator could not produce the requested number of good trials within the allowed attempts."""
+MAX_INTENDED_V = 5.0
+"""the largest voltage the operator intends in contact, V (the motor's limit)"""
 
 
 def _finite(
@@ -144,42 +181,28 @@ class OperatorParams:
     """noise on the seen finger-to-can distance before contact, mm (standard deviation)"""
     touch_mn: float = 10.0
     """the fingers are seen to touch the can when the measured force exceeds this, mN"""
-    weight_guess_rel: float = 0.15
-    """relative error of the operator's guess of the can's weight (standard deviation)"""
-    # target force
-    hold_ratio: float = 1.2
-    """initial target force per guessed weight (mN per mN of ``m g``; dimensionless)"""
-    band_rel: float = 0.08
-    """the force is "at target" within this fraction of the target"""
-    slip_raise_rel: float = 0.15
-    """the target grows by this fraction after each slip episode"""
-    slip_margin_rel: float = 0.1
-    """after a slip the target is at least this fraction above the force at which the slip stopped"""
-    slip_quiet_s: float = 0.15
-    """a slip episode ends when no slip has been seen for this long, s"""
-    relax_after_s: float = 1.0
-    """after this long without slip the operator starts lowering the target again ("minimum force"), s"""
-    relax_rel_per_s: float = 0.1
-    """... by this fraction of the target per second, down to the initial target, 1/s"""
-    max_target_mn: float = 2400.0
-    """the target never exceeds this, mN (the force sensor reads up to 2500 mN)"""
     # decisions
-    near_gap_mm: float = 3.0
-    """before contact: close at 5 V while the fingers look farther than this from the can, else 1.5 V, mm"""
-    slip_seen_mm_s: float = 2.0
-    """slip is noticed above this, mm/s"""
-    big_slip_mm_s: float = 15.0
-    """a slip above this gets 5 V, a smaller one 3.9 V, mm/s"""
-    far_above_rel: float = 0.3
-    """force more than this fraction above the target (and ``far_above_mn``) gets a brief -5 V"""
-    far_above_mn: float = 800.0
-    """... and more than this above it, mN (a -5 V press takes some 500 mN off)"""
+    approach_v: float = 2.7
+    """before contact: close at this voltage, V (a fixed key)"""
+    far_gap_mm: float = 0.0
+    """before contact: close at ``far_v`` while the fingers look farther than this from the can, mm
+    (0, the default: the gap is not looked at; see the module docstring)"""
+    far_v: float = 5.0
+    """before contact, fingers seen farther than ``far_gap_mm``: this voltage, V"""
+    hold_mn: float = 2200.0
+    """the force the operator squeezes towards in contact, mN (the same for every can)"""
     gain_v_per_n: float = 1.0
-    """intended voltage per newton of force error (target - seen force), V/N"""
-    min_creep_v: float = 0.25
-    """outside the band the intended voltage is at least this in size, V"""
+    """intended voltage per newton of force below the hold force, V/N"""
+    slip_seen_mm_s: float = 1.0
+    """slip is noticed above this, mm/s"""
+    slip_gain_v_per_mm_s: float = 0.1
+    """extra intended voltage per mm/s of seen slip, V s/mm"""
+    max_squeeze_mn: float = 2400.0
+    """at or above this seen force, slip adds no voltage (the sensor reads up to 2500 mN), mN"""
+    band_v: float = 0.15
+    """an intention within this of 0 V is 0 V ("the force looks right"), V"""
     max_ease_v: float = 1.0
-    """the intended voltage is not below -max_ease_v except for the -5 V burst, V"""
+    """the intended voltage is not below -max_ease_v, V"""
     key_interval_s: float = 0.05
     """the operator looks (and may press one key) once every this many seconds"""
     # pauses
@@ -206,23 +229,18 @@ class OperatorParams:
             "force_noise_mn",
             "gap_noise_mm",
             "touch_mn",
-            "weight_guess_rel",
-            "band_rel",
-            "slip_raise_rel",
-            "slip_margin_rel",
-            "slip_quiet_s",
-            "relax_after_s",
-            "relax_rel_per_s",
-            "near_gap_mm",
+            "approach_v",
+            "far_gap_mm",
+            "far_v",
             "slip_seen_mm_s",
-            "min_creep_v",
+            "slip_gain_v_per_mm_s",
+            "band_v",
             "max_ease_v",
             "key_interval_s",
         ):
             _finite(name, getattr(self, name), 0.0)
-        for name in ("hold_ratio", "max_target_mn", "far_above_rel", "far_above_mn", "gain_v_per_n"):
+        for name in ("hold_mn", "gain_v_per_n", "max_squeeze_mn"):
             _finite(name, getattr(self, name), 0.0, lo_open=True)
-        _finite("big_slip_mm_s", self.big_slip_mm_s, self.slip_seen_mm_s)
         _finite("pause_prob", self.pause_prob, 0.0, 1.0)
         _finite("pause_min_s", self.pause_min_s, 0.0)
         _finite("pause_max_s", self.pause_max_s, self.pause_min_s)
@@ -338,92 +356,51 @@ def choose_key(voltage: float, intended: float, params: OperatorParams) -> float
     return best
 
 
-class _Operator:
-    """The operator's memory during one trial (target force, slip episode, key timing)."""
+@dataclass(frozen=True)
+class Perception:
+    """What the operator sees at one look (see the module docstring)."""
 
-    def __init__(self, params: OperatorParams, setup: SimSetup, rng: np.random.Generator):
+    slip_mm_s: float
+    """seen slip, mm/s (the largest measured reading since the previous look, with noise)"""
+    force_mn: float
+    """seen finger force, mN (the measured reading, with noise)"""
+    touching: bool
+    """the fingers are seen to touch the can"""
+    gap_mm: float
+    """seen distance from the fingers to the can before contact, mm (with noise)"""
+
+
+def intended_voltage(params: OperatorParams, seen: Perception) -> float:
+    """The voltage the operator intends, V: a function of what they see and of nothing else."""
+    p = params
+    if not seen.touching:
+        return p.far_v if p.far_gap_mm > 0.0 and seen.gap_mm > p.far_gap_mm else p.approach_v
+    v = p.gain_v_per_n * (p.hold_mn - seen.force_mn) / 1000.0
+    if seen.slip_mm_s > p.slip_seen_mm_s and seen.force_mn < p.max_squeeze_mn:
+        v += p.slip_gain_v_per_mm_s * seen.slip_mm_s
+    if abs(v) <= p.band_v:
+        return 0.0
+    return min(max(v, -p.max_ease_v), MAX_INTENDED_V)
+
+
+class _Operator:
+    """One trial's operator: the reaction delay drawn for it and the perception noise."""
+
+    def __init__(self, params: OperatorParams, control_period_s: float, rng: np.random.Generator):
         self.p = params
         self.rng = rng
-        period = setup.control_period_s
         delay = max(0.0, float(rng.normal(params.reaction_delay_s, params.reaction_jitter_s)))
-        self.delay_steps = int(round(delay / period))
-        self.delay_s = self.delay_steps * period
-        mass = _scalar(setup.obj.mass_kg)
-        guess = mass * max(0.05, 1.0 + float(rng.normal(0.0, params.weight_guess_rel)))
-        self.target_mn = min(params.max_target_mn, params.hold_ratio * guess * GRAVITY_M_S2 * 1000.0)
-        self.initial_target_mn = self.target_mn
-        self.last_look_s = 0.0
-        self.in_slip = False
-        self.last_slip_s = -math.inf
-        self.last_decision_s = -math.inf
-        self.burst = False  # a burst key (5, 3.9 or -5 V) was intended at the last look: next, 0 V
-        self.watch_until_s = -math.inf
+        self.delay_steps = int(round(delay / control_period_s))
+        self.delay_s = self.delay_steps * control_period_s
 
-    def perceive(self, slip: float, force: float, gap_mm: float) -> tuple[float, float, float]:
-        p, rng = self.p, self.rng
-        n = rng.normal(size=4)
+    def perceive(self, slip: float, force: float, touching: bool, gap_mm: float) -> Perception:
+        """The measured slip and force and the true gap as seen, with judgement noise."""
+        p = self.p
+        n = self.rng.normal(size=4)
         seen_slip = max(0.0, slip * (1.0 + p.slip_noise_rel * float(n[0])))
         seen_force = force * (1.0 + p.force_noise_rel * float(n[1])) + p.force_noise_mn * float(n[2])
-        seen_force = max(0.0, seen_force)
         seen_gap = gap_mm + p.gap_noise_mm * float(n[3])
-        return seen_slip, seen_force, seen_gap
-
-    def calm(self, t: float, touching: bool, slip: float, force: float, voltage: float) -> bool:
-        """Nothing to do at this look: held at the target, motor stopped, no slip (a moment to pause)."""
-        p = self.p
-        return (
-            touching
-            and voltage == 0.0
-            and slip <= p.slip_seen_mm_s
-            and not (self.in_slip or self.burst)
-            and t >= self.watch_until_s
-            and abs(self.target_mn - force) <= p.band_rel * self.target_mn
-        )
-
-    def intend(self, t: float, touching: bool, slip: float, force: float, gap: float) -> float:
-        """The intended voltage at a look at time ``t`` (updates the target and the operator's memory)."""
-        p = self.p
-        if not touching:
-            self.in_slip = self.burst = False
-            self.last_look_s = t
-            return 5.0 if gap > p.near_gap_mm else 1.5
-        slipping = slip > p.slip_seen_mm_s
-        if slipping:
-            self.in_slip = True
-            self.last_slip_s = t
-        elif not self.in_slip and t - self.last_slip_s > p.relax_after_s:
-            relaxed = self.target_mn * (1.0 - p.relax_rel_per_s * (t - self.last_look_s))
-            self.target_mn = max(self.initial_target_mn, relaxed)
-        self.last_look_s = t
-        if self.burst:  # a burst key was pressed at the last look: stop and watch what it does
-            self.burst = False
-            self.watch_until_s = t + self.delay_s
-            return 0.0
-        if t < self.watch_until_s - 1e-9:
-            return 0.0
-        if slipping:
-            if force >= p.max_target_mn:  # squeezing harder would risk crushing the can
-                return 0.0
-            self.burst = True
-            return 5.0 if slip > p.big_slip_mm_s else 3.9
-        if self.in_slip:
-            if t - self.last_slip_s < p.slip_quiet_s - 1e-9:
-                return 0.0  # the can may still be moving: hold and watch
-            # the slip episode is over: aim higher from now on
-            self.in_slip = False
-            self.target_mn = min(
-                p.max_target_mn,
-                max(self.target_mn * (1.0 + p.slip_raise_rel), force * (1.0 + p.slip_margin_rel)),
-            )
-        err = self.target_mn - force
-        if abs(err) <= p.band_rel * self.target_mn:
-            return 0.0
-        if -err > max(p.far_above_rel * self.target_mn, p.far_above_mn):
-            self.burst = True
-            return -5.0
-        v = p.gain_v_per_n * err / 1000.0
-        v = math.copysign(max(abs(v), p.min_creep_v), v)
-        return min(max(v, -p.max_ease_v), 5.0)
+        return Perception(seen_slip, max(0.0, seen_force), touching, seen_gap)
 
 
 @dataclass(frozen=True, eq=False)
@@ -446,19 +423,29 @@ class TrialResult:
     """true finger force at the end, mN"""
 
 
-def run_trial(setup: SimSetup, params: OperatorParams, rng: np.random.Generator) -> TrialResult:
-    """The operator drives one B=1 trial of ``setup``; sensor noise comes from ``rng`` too."""
-    op = _Operator(params, setup, rng)
-    sim = Sim(setup, 1, rng)
+def run_trial(
+    setup: SimSetup,
+    params: OperatorParams,
+    operator_rng: np.random.Generator,
+    sensor_rng: np.random.Generator,
+) -> TrialResult:
+    """The operator drives one B=1 trial of ``setup``.
+
+    ``operator_rng`` draws the reaction delay, the perception noise and the pauses; ``sensor_rng`` is
+    the simulator's sensor-noise generator.
+    """
+    op = _Operator(params, setup.control_period_s, operator_rng)
+    sim = Sim(setup, 1, sensor_rng)
     res = sim.reset()
     gap0 = _scalar(setup.gripper.gap_mm)
     lim = setup.gripper.voltage_limit_v
-    seen_slip: list[float] = []
-    seen_force: list[float] = []
-    seen_gap: list[float] = []
+    meas_slip: list[float] = []
+    meas_force: list[float] = []
+    true_gap: list[float] = []
     rows: list[tuple[float, float, float, float, float]] = []
     voltage = 0.0
     paused_until = -math.inf
+    last_look = -math.inf
     paused = 0
     last_seen = -1
     eps = 1e-9
@@ -466,27 +453,27 @@ def run_trial(setup: SimSetup, params: OperatorParams, rng: np.random.Generator)
         t = res.t_s
         rd = res.readings
         slip, force, acc = float(rd["slip"][0]), float(rd["force"][0]), float(rd["acceleration"][0])
-        seen_slip.append(slip)
-        seen_force.append(force)
-        seen_gap.append(gap0 - float(res.state.x_mm[0]))
+        meas_slip.append(slip)
+        meas_force.append(force)
+        true_gap.append(gap0 - float(res.state.x_mm[0]))
         if t < paused_until - eps:
             paused += 1
-        elif t - op.last_decision_s < params.key_interval_s - eps:
+        elif t - last_look < params.key_interval_s - eps:
             rows.append((t, slip, force, acc, voltage))  # between two looks: no key
         else:
-            op.last_decision_s = t
+            last_look = t
             j = max(0, k - op.delay_steps)
             # the operator watches all the time: a slip since the last look is noticed
             j0 = min(j, last_seen + 1)
             last_seen = j
-            touching = seen_force[j] > params.touch_mn
-            s, f, g = op.perceive(max(seen_slip[j0 : j + 1]), seen_force[j], seen_gap[j])
-            calm = op.calm(t, touching, s, f, voltage)
-            if calm and params.pause_prob > 0 and float(rng.random()) < params.pause_prob:
-                paused_until = t + float(rng.uniform(params.pause_min_s, params.pause_max_s))
+            seen = op.perceive(max(meas_slip[j0 : j + 1]), meas_force[j], meas_force[j] > params.touch_mn, true_gap[j])
+            intended = intended_voltage(params, seen)
+            calm = seen.touching and intended == 0.0 and voltage == 0.0 and seen.slip_mm_s <= params.slip_seen_mm_s
+            if calm and params.pause_prob > 0 and float(operator_rng.random()) < params.pause_prob:
+                paused_until = t + float(operator_rng.uniform(params.pause_min_s, params.pause_max_s))
                 paused += 1
             else:
-                key = choose_key(voltage, op.intend(t, touching, s, f, g), params)
+                key = choose_key(voltage, intended, params)
                 if key is not None:
                     voltage = min(max(key, -lim), lim)
                 rows.append((t, slip, force, acc, voltage))
@@ -573,11 +560,27 @@ class Demonstrations:
         return np.stack([cols[n] for n in names], axis=1)
 
 
+def attempt_streams(seed_seq: np.random.SeedSequence, slot: int, retry: int) -> dict[str, np.random.Generator]:
+    """The generators of one attempt, by purpose (:data:`ATTEMPT_STREAMS`).
+
+    Attempt ``retry`` (0-based) at kept-trial ``slot`` gets the children ``(slot, retry, i)`` of
+    ``seed_seq`` (``i`` the purpose's index): the same whatever happened in other attempts, and
+    ``seed_seq`` itself is not advanced.
+    """
+    key = (*seed_seq.spawn_key, int(slot), int(retry))
+    return {
+        name: np.random.default_rng(
+            np.random.SeedSequence(seed_seq.entropy, spawn_key=(*key, i), pool_size=seed_seq.pool_size)
+        )
+        for i, name in enumerate(ATTEMPT_STREAMS)
+    }
+
+
 def record_demonstrations(
     setups: Sequence[SimSetup],
     n_keep: int,
     params: OperatorParams,
-    rng: np.random.Generator,
+    seed_seq: np.random.SeedSequence,
     max_attempts: int,
     *,
     disturbances: DisturbanceParams | None = DisturbanceParams(),  # noqa: B008 (frozen, immutable)
@@ -586,8 +589,11 @@ def record_demonstrations(
 
     The setups are taken in turn: a setup is repeated until one of its trials is kept, then the next
     one is used. Each trial gets random pulses from ``disturbances`` (None: the setup's own pulses).
-    Raises :class:`DemonstrationError` if ``max_attempts`` trials did not give ``n_keep`` good ones.
+    Every attempt draws from its own generators (:func:`attempt_streams`). Raises
+    :class:`DemonstrationError` if ``max_attempts`` trials did not give ``n_keep`` good ones.
     """
+    if not isinstance(seed_seq, np.random.SeedSequence):
+        raise TypeError(f"record_demonstrations: seed_seq must be a numpy.random.SeedSequence, not {seed_seq!r}")
     if not setups:
         raise InputError("record_demonstrations: no setups given")
     if n_keep < 1:
@@ -599,6 +605,7 @@ def record_demonstrations(
     kept_attempt: list[int] = []
     attempt_setup: list[int] = []
     outcomes: list[str] = []
+    retry = 0
     while len(kept) < n_keep:
         if len(outcomes) >= max_attempts:
             c = Counter(outcomes)
@@ -606,15 +613,21 @@ def record_demonstrations(
                 f"the operator kept only {len(kept)} of {n_keep} trials in {max_attempts} attempts "
                 f"(dropped {c['dropped']}, crushed {c['crushed']}, not held OK {c['not_ok']})"
             )
-        i = len(kept) % len(setups)
-        setup = setups[i] if disturbances is None else randomise_disturbances(setups[i], rng, disturbances)
-        result = run_trial(setup, params, rng)
+        slot = len(kept)
+        i = slot % len(setups)
+        rngs = attempt_streams(seed_seq, slot, retry)
+        setup = setups[i]
+        if disturbances is not None:
+            setup = randomise_disturbances(setup, rngs["disturbances"], disturbances)
+        result = run_trial(setup, params, rngs["operator"], rngs["sensor_noise"])
         attempt_setup.append(i)
         outcomes.append(result.outcome)
+        retry += 1
         if result.outcome == "kept":
             kept_attempt.append(len(outcomes) - 1)
             kept.append(result)
             kept_setup.append(i)
+            retry = 0
     sizes = [r.t_s.shape[0] for r in kept]
     return Demonstrations(
         trial=np.repeat(np.arange(len(kept), dtype=np.int64), sizes),
