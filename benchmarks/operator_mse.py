@@ -14,10 +14,12 @@ eta = m = 0.5 (the default :class:`SupervisedParams`, stop at 0.2 V^2 or 5,000 e
 * reached: the seeds that reached 0.2 V^2;
 * floor: the MSE after 2,000 epochs with no stop criterion (the best the 5 x 4 network gets);
 * holds all: the seeds whose learned controller holds the object (not dropped, not crushed, OK at the
-  end) in all of can-50g, can-125g, can-210g, hold and standard.
+  end) in all of can-50g, can-125g, can-210g, hold and standard; "at the floor": the same for the
+  network trained the 2,000 epochs (is holding an accident of where the 0.2 V^2 stop falls?).
 
 At the default operator, over ``--default-seeds`` seeds (default 20), the same plus the fraction of
-seeds whose learned controller holds each of those scenarios. A last table varies one thing at the
+seeds whose learned controller holds each of those scenarios and sensor-failure (reported apart: not a
+training condition), and how far the slip VS..L cells moved from the uniform start. A last table varies one thing at the
 default point: the operator who also looks at the gap before contact (5 V while the fingers look
 farther than 3 mm from the can, 2.7 V nearer: what one more dependence costs), a gentler slip
 response (0.05 V per mm/s, also with no delay) and a faster approach with a steeper force law.
@@ -56,6 +58,7 @@ from nfgrip_cli.specs.loader import load_spec  # noqa: E402
 
 RECORD_SCENARIOS = ("can-50g", "can-125g", "can-210g")
 HOLD_SCENARIOS = ("can-50g", "can-125g", "can-210g", "hold", "standard")
+EXTRA_SCENARIO = "sensor-failure"
 DELAYS_S = (0.0, 0.1, 0.15, 0.25)
 NOISE_FACTORS = (0.0, 0.5, 1.0, 2.0)
 NOISE_FIELDS = ("slip_noise_rel", "force_noise_rel", "force_noise_mn", "gap_noise_mm")
@@ -84,6 +87,10 @@ class Run:
     reached: bool
     floor: float
     holds: dict[str, bool]
+    holds_floor: dict[str, bool]
+    """the same checks for the network trained 2,000 epochs (to the floor)"""
+    moved_v: float
+    """largest change of a slip VS..L cell's voltage from the uniform start, V (early-stopped network)"""
 
 
 def one_run(
@@ -92,17 +99,33 @@ def one_run(
     try:
         demos = record_demonstrations(cans, TRIALS, params, sequences(seed)["operator"], MAX_ATTEMPTS)
     except DemonstrationError:  # the operator could not keep 15 trials: nothing to learn from
-        return Run(seed, MAX_ATTEMPTS, 0, math.nan, 0, False, math.nan, dict.fromkeys(checks, False))
+        none = dict.fromkeys(checks, False)
+        return Run(seed, MAX_ATTEMPTS, 0, math.nan, 0, False, math.nan, none, none, math.nan)
     X, y = demos.inputs(net0.input_names), demos.voltage_v
     start = from_scratch(net0)
     res = train_supervised(start, X, y, SupervisedParams())
-    floor = train_supervised(start, X, y, SupervisedParams(target_mse=0.0, max_epochs=2000)).final_mse
-    ctrl = network_controller(res.network)
-    holds = {}
-    for name, setup in checks.items():
-        m = compute_metrics(rollout(setup, ctrl, rng=np.random.default_rng(0)), setup)
-        holds[name] = bool(m.held[0])
-    return Run(seed, demos.attempts, demos.n_rows, res.final_mse, res.epochs, res.converged, floor, holds)
+    best = train_supervised(start, X, y, SupervisedParams(target_mse=0.0, max_epochs=2000))
+    cells = _cell_voltages(res.network) - _cell_voltages(start)
+    moved = float(np.abs(cells.reshape(5, 4)[1:]).max())
+    return Run(
+        seed, demos.attempts, demos.n_rows, res.final_mse, res.epochs, res.converged, best.final_mse,
+        _holds(res.network, checks), _holds(best.network, checks), moved,
+    )
+
+
+def _cell_voltages(net: FuzzyNetwork) -> np.ndarray:
+    """Each antecedent cell's weighted-average output voltage, V (what the data can identify)."""
+    wa = net.weights * net.areas
+    out: np.ndarray = (wa @ net.centres) / wa.sum(axis=1)
+    return out
+
+
+def _holds(net: FuzzyNetwork, checks: dict[str, SimSetup]) -> dict[str, bool]:
+    ctrl = network_controller(net)
+    return {
+        name: bool(compute_metrics(rollout(setup, ctrl, rng=np.random.default_rng(0)), setup).held[0])
+        for name, setup in checks.items()
+    }
 
 
 def _summary(runs: Sequence[Run]) -> list[str]:
@@ -111,7 +134,7 @@ def _summary(runs: Sequence[Run]) -> list[str]:
     ok = [r for r in runs if r.rows > 0]
     failed = f" ({n - len(ok)} recordings failed)" if len(ok) < n else ""
     if not ok:
-        return ["–", "–", f"0/{n}{failed}", "–", f"0/{n}"]
+        return ["–", "–", f"0/{n}{failed}", "–", f"0/{n}", f"0/{n}"]
     mse = [r.mse for r in ok]
     ep = [r.epochs for r in ok]
     return [
@@ -119,7 +142,8 @@ def _summary(runs: Sequence[Run]) -> list[str]:
         f"{statistics.median(ep):g} ({min(ep)}–{max(ep)})",
         f"{sum(r.reached for r in runs)}/{n}{failed}",
         f"{statistics.fmean(r.floor for r in ok):.3f}",
-        f"{sum(all(r.holds.values()) for r in runs)}/{n}",
+        f"{sum(all(r.holds[k] for k in HOLD_SCENARIOS) for r in runs)}/{n}",
+        f"{sum(all(r.holds_floor[k] for k in HOLD_SCENARIOS) for r in runs)}/{n}",
     ]
 
 
@@ -136,7 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     cans = [_setup(n) for n in RECORD_SCENARIOS]
-    checks = {n: _setup(n) for n in HOLD_SCENARIOS}
+    checks = {n: _setup(n) for n in (*HOLD_SCENARIOS, EXTRA_SCENARIO)}
     net0 = network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases")).spec)
     base = OperatorParams()
     print(
@@ -146,7 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
 
     header = ["delay (s)", "noise", "MSE (V²), mean (range)", "epochs, median (range)", "reached 0.2", "floor",
-              "holds all 5"]
+              "holds all 5", "holds all 5 at the floor"]
     rows = []
     for delay in DELAYS_S:
         for noise in NOISE_FACTORS:
@@ -164,10 +188,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     print()
     print(_table(["scenario", "learned controller holds"],
                  [[name, f"{sum(r.holds[name] for r in runs)}/{n} seeds"] for name in HOLD_SCENARIOS]))
+    moved = [r.moved_v for r in runs]
+    uniform = _cell_voltages(from_scratch(net0))[0]
+    print(f"\nlargest change of a slip VS..L cell from the uniform start ({uniform:.2f} V): "
+          f"{min(moved):.2f}–{max(moved):.2f} V")
+    print(f"sensor-failure (not a training condition; the chapter's supervised controller drops): held in "
+          f"{sum(r.holds[EXTRA_SCENARIO] for r in runs)}/{n} seeds")
     att = [r.attempts for r in runs]
     rws = [r.rows for r in runs]
     print(f"\nattempts for {TRIALS} kept trials: {min(att)}–{max(att)}; rows: {min(rws)}–{max(rws)}")
-    failed = [(r.seed, [k for k, v in r.holds.items() if not v]) for r in runs if not all(r.holds.values())]
+    failed = [(r.seed, [k for k in HOLD_SCENARIOS if not r.holds[k]]) for r in runs]
+    failed = [(seed, f) for seed, f in failed if f]
     if failed:
         listed = "; ".join(f"{s}: {', '.join(f)}" for s, f in failed)
         print(f"seeds whose learned controller fails a scenario: {listed}")
