@@ -62,11 +62,12 @@ In contact the intention is linear in the seen slip and the seen force, so a 5 x
 (piecewise linear between its centres) can represent it except for the dead band, the clipping and
 the slip threshold; what it cannot represent is the reaction delay and the noise between what the
 operator saw and what the recorded row shows, and the key mechanics (one key per look, the nearest
-key). The moderate approach and gain keep that gap small: with 0.15 s of delay the force moves by
-(2 N/s per V) x V x delay between a look and its key, so a 5 V approach or a 2 V/N gain doubles the
-error of the contact transient (see ``benchmarks/operator_mse.py``). Looking at the gap as well
+key). The moderate approach and gain keep that gap small: between a look and its key the force moves
+by about (2 N/s per V) x V x delay, so the faster the fingers move the more the recorded voltage lags
+the recorded force. Measured (``benchmarks/operator_mse.py``, 0.15 s delay): the best 5 x 4 fit is
+about 0.1 V^2 with these values and 0.39 V^2 with a 5 V approach and 2 V/N. Looking at the gap as well
 (``far_gap_mm`` > 0: 5 V while far, 2.7 V near) gives rows with the same (slip, force) = (0, 0) and two
-voltages, which no function of (slip, force) fits; it is off by default.
+voltages, which no function of (slip, force) fits (best fit about 0.12 V^2); it is off by default.
 
 The operator then presses the one key whose result is closest to that intention: any of the
 fixed-voltage keys, or a step key (+-0.1 V, +-0.25 V from the present voltage). If no key gets closer
