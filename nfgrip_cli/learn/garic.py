@@ -47,6 +47,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
+from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..sim.rollout import Sim, SimSetup
@@ -174,7 +175,7 @@ class BatchedActor:
         y, g = self._net(self.nets[0], self.W[0], X)
         return y, [g]
 
-    def update(self, deltas: Sequence[FloatArray], active: FloatArray) -> None:
+    def update(self, deltas: Sequence[FloatArray], active: BoolArray) -> None:
         """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
         for i, (d, m) in enumerate(zip(deltas, self.masks, strict=True)):
             step = np.where(active[:, None, None], d, 0.0)
@@ -239,11 +240,14 @@ class Critic:
         """d v / d (input ``which``, in its physical unit) ``(B,)``; ``scale`` is 1 / (hi - lo)."""
         return (self.b[:, which] + (self.c * y * (1.0 - y) * self.a[:, which, :]).sum(axis=-1)) * scale
 
-    def update(self, rhat: FloatArray, x_prev: FloatArray, y_prev: FloatArray, p: GaricParams, active: FloatArray) -> None:
+    def update(
+        self, rhat: FloatArray, x_prev: FloatArray, y_prev: FloatArray, p: GaricParams, active: BoolArray
+    ) -> None:
         """The chapter's three formulas with the previous step's x and y, where ``active``."""
         r = np.where(active, rhat, 0.0)
         sg = (self.c > 0.0).astype(float) if p.sgn == "chapter" else np.sign(self.c)
-        self.a = self.a + p.beta1 * r[:, None, None] * (y_prev * (1.0 - y_prev) * sg)[:, None, :] * x_prev[:, :, None]
+        hidden = (y_prev * (1.0 - y_prev) * sg)[:, None, :]
+        self.a = self.a + p.beta1 * r[:, None, None] * hidden * x_prev[:, :, None]
         self.b = self.b + p.beta2 * r[:, None] * x_prev
         self.c = self.c + p.beta2 * r[:, None] * y_prev
 
@@ -266,14 +270,14 @@ class SlipReward:
     def reset(self, batch: int) -> None:
         self.touched = np.zeros(batch, dtype=bool)
 
-    def failure(self, readings: dict[str, FloatArray], crushed: FloatArray) -> FloatArray:
+    def failure(self, readings: dict[str, FloatArray], crushed: BoolArray) -> BoolArray:
         """Per element: dropped as the force sensor sees it, or crushed (updates the contact memory)."""
         force = readings["force"]
         dropped = self.touched & (force <= 0.0)
         self.touched = self.touched | (force > 0.0)
         return np.asarray(dropped | crushed)
 
-    def __call__(self, readings: dict[str, FloatArray], failed: FloatArray) -> FloatArray:
+    def __call__(self, readings: dict[str, FloatArray], failed: BoolArray) -> FloatArray:
         r = -readings["slip"] * self.period_s
         return np.where(failed, self.failure_reward, r)
 
@@ -286,12 +290,12 @@ class InteractionLog:
     """What happened to each learner in one interaction (arrays ``(B,)``)."""
 
     index: int
-    held: FloatArray
+    held: BoolArray
     """neither dropped nor crushed by the end"""
     failed_at_s: FloatArray
     """time of the failure (NaN if none)"""
-    dropped: FloatArray
-    crushed: FloatArray
+    dropped: BoolArray
+    crushed: BoolArray
     slip_mm: FloatArray
     """true slip distance over the interaction, mm"""
     reward: FloatArray
@@ -374,7 +378,8 @@ def run_interaction(
         X = np.stack([sig[n] for n in actor.input_names], axis=1)
         f, grads = actor.forward(X)
         if learn:
-            sigma = p.sigma0_v * np.clip(np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip)), p.sigma_min, p.sigma_max)
+            spread = np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip))
+            sigma = p.sigma0_v * np.clip(spread, p.sigma_min, p.sigma_max)
             sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
             applied = np.clip(f + sigma * z[:, k // hold], -5.0, 5.0)
             s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)

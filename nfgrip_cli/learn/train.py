@@ -27,7 +27,7 @@ from .. import __version__
 from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
-from ..seeding import streams
+from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
 from .confidences import Init, from_scratch
 from .supervised import SupervisedParams, train_supervised
@@ -91,9 +91,11 @@ class TrainingResult:
 
 
 def record(source: RecordSource, seed: int) -> Demonstrations:
-    """The operator's demonstrations for ``source``, drawn from the ``operator`` stream of ``seed``."""
+    """The operator's demonstrations for ``source``, from the ``operator`` seed sequence of ``seed``
+
+    (it spawns each attempt's operator, disturbance and sensor-noise streams)."""
     return record_demonstrations(
-        source.setups, source.trials, source.operator, streams(seed)["operator"], source.max_attempts
+        source.setups, source.trials, source.operator, sequences(seed)["operator"], source.max_attempts
     )
 
 
