@@ -35,7 +35,7 @@ SETUPS = {
         faults=(Fault("force", "noise", 30.0, 2.0), Fault("slip", "noise", 1.5, 2.5, 4.0)),
     ),
     "fault": dataclasses.replace(
-        BASE, seed=7, faults=(Fault("force", "gain", 2.0, 4.0), Fault("slip", "noise", 2.0, 3.0))
+        BASE, seed=7, liftoff_s=0.8, faults=(Fault("force", "gain", 2.0, 4.0), Fault("slip", "noise", 2.0, 3.0))
     ),
 }
 CONTROLLERS = {

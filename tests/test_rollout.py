@@ -513,3 +513,35 @@ def test_the_encoder_sees_a_slip_that_the_instant_sample_misses() -> None:
     assert enc.slip_measured_mm_s[0, 0] == 0.0
     assert enc.slip_measured_mm_s.max() == pytest.approx(quantise(moved / period, 0.5), abs=0.5)
     assert enc.slip_measured_mm_s.max() >= 0.5
+
+
+def test_a_trial_continues_from_where_another_left_the_plant() -> None:
+    # 240 periods of 17 ms = 4.08 s; a held object, no events: two halves make the whole
+    whole = SimSetup(duration_s=8.16)
+    first = SimSetup(duration_s=4.08)
+    second = SimSetup(duration_s=4.08, liftoff_s=0.0)  # the object is already lifted
+    full = rollout(whole, proportional)
+    sim = Sim(first)
+    res = sim.reset()
+    while not res.truncated:
+        res = sim.step(proportional(res.signals))
+    sim2 = Sim(second)
+    res = sim2.reset(initial=sim.state)
+    volts = []
+    while not res.truncated:
+        v = proportional(res.signals)
+        volts.append(float(v[0]))
+        res = sim2.step(v)
+    np.testing.assert_array_equal(volts, full.voltage_v[0, 240:])
+    sim_whole = Sim(whole)
+    res = sim_whole.reset()
+    while not res.truncated:
+        res = sim_whole.step(proportional(res.signals))
+    for f in ("x_mm", "v_mm_s", "force_N", "slip_path_mm", "dropped"):
+        np.testing.assert_array_equal(getattr(sim2.state, f), getattr(sim_whole.state, f), err_msg=f)
+    # a batch may mix lift-off times: each element as it would be alone
+    mixed = rollout([first, second], proportional, scalar=False)
+    alone = rollout(second, proportional)
+    np.testing.assert_array_equal(mixed.slip_path_mm[1], alone.slip_path_mm[0])
+    np.testing.assert_array_equal(mixed.voltage_v[1], alone.voltage_v[0])
+    np.testing.assert_array_equal(mixed.voltage_v[0], rollout(first, proportional).voltage_v[0])

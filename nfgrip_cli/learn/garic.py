@@ -51,7 +51,7 @@ from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..sim.rollout import Sim, SimSetup
-from .confidences import project_simplex
+from .confidences import project, project_simplex
 
 Sign = Literal["chapter", "garic"]
 Actor = Literal["value", "output"]
@@ -137,7 +137,8 @@ class BatchedActor:
         self.nets: tuple[FuzzyNetwork, ...] = (model.a, model.b) if isinstance(model, Hierarchy) else (model,)
         self.masks = tuple(n.mask for n in self.nets)
         self.W = [np.broadcast_to(n.weights, (batch, *n.weights.shape)).copy() for n in self.nets]
-        self.W = [project_simplex(w, m) for w, m in zip(self.W, self.masks, strict=True)]
+        # a printed row that does not sum to 1 is rescaled, as the supervised learner does
+        self.W = [project(w, np.broadcast_to(m, w.shape)) for w, m in zip(self.W, self.masks, strict=True)]
         self.batch = batch
 
     @property
@@ -179,7 +180,7 @@ class BatchedActor:
         """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
         for i, (d, m) in enumerate(zip(deltas, self.masks, strict=True)):
             step = np.where(active[:, None, None], d, 0.0)
-            self.W[i] = project_simplex(self.W[i] + step, m)
+            self.W[i] = project_simplex(self.W[i] + step, np.broadcast_to(m, step.shape))
 
     def model_of(self, b: int) -> FuzzyNetwork | Hierarchy:
         """Learner ``b``'s rule model with its current confidences."""
@@ -449,3 +450,54 @@ def with_fault_from_start(setup: SimSetup) -> SimSetup:
 
 Schedule = Callable[[int], SimSetup]
 """interaction index -> the setup it runs"""
+
+
+def sensor_failure_schedule(setup: SimSetup) -> Schedule:
+    """Section 5.5's protocol: interaction 0 is ``setup`` (its faults from their start times); every later
+    interaction starts with the sensor already failed (the faults from t = 0)."""
+    failed = with_fault_from_start(setup)
+    return lambda i: setup if i == 0 else failed
+
+
+def train_garic(
+    model: FuzzyNetwork | Hierarchy,
+    schedule: Schedule,
+    interactions: int,
+    params: GaricParams,
+    seeds: Sequence[int],
+    *,
+    state: GaricState | None = None,
+    start: int = 0,
+    callback: Callable[[InteractionLog], None] | None = None,
+) -> GaricResult:
+    """On-line learning over ``interactions`` interactions, one learner per seed (see the module docstring).
+
+    Learner ``b`` draws its critic's start and its exploration from ``streams(seeds[b])["exploration"]``
+    and interaction ``i``'s sensor noise from ``streams(seeds[b], setup.seed, i)["sensor_noise"]``.
+    ``state``/``start`` resume a trial (the exploration streams are then re-derived by skipping the
+    draws of the interactions already run, so a resumed trial equals an uninterrupted one).
+    """
+    from ..seeding import streams
+
+    if interactions < 0:
+        raise InputError(f"interactions must be >= 0, not {interactions}")
+    seeds = [int(s) for s in seeds]
+    explore = [streams(s)["exploration"] for s in seeds]
+    st = state or new_state(model, params, explore)
+    if state is not None:  # replay the draws the earlier interactions used
+        _ = Critic.new(st.critic.inputs, params.hidden, params.critic_init, explore)
+        for i in range(start):
+            setup = schedule(i)
+            n = setup.n_control_steps
+            hold = max(1, int(round(params.hold_s / setup.control_period_s))) if params.hold_s > 0 else 1
+            for g in explore:
+                g.standard_normal(n // hold + 1)
+    logs = []
+    for i in range(start, start + interactions):
+        setup = schedule(i)
+        noise = [streams(s, setup.seed, i)["sensor_noise"] for s in seeds]
+        log = run_interaction(st, [setup] * len(seeds), params, explore, noise, index=i)
+        logs.append(log)
+        if callback is not None:
+            callback(log)
+    return GaricResult(tuple(st.actor.model_of(b) for b in range(len(seeds))), tuple(logs), st)

@@ -54,7 +54,8 @@ displacement (m):
 * ``s`` integrates ``u`` and ``slip_path`` accumulates ``|ds|`` (mm), so reversals are counted in full.
 
 The object rests on a support (a table) until ``liftoff_s``: during any step that starts before
-``liftoff_s`` it does not slip (``u = 0``, ``s`` unchanged).
+``liftoff_s`` it does not slip (``u = 0``, ``s`` unchanged) and cannot be dropped. ``liftoff_s`` may be a
+``(B,)`` array (each element lifted at its own time: a gripper that re-grips after a drop).
 
 Outcomes (latched: once set they stay)
 --------------------------------------
@@ -380,7 +381,7 @@ def advance(
     f_ext_avg: Param,
     t: float,
     *,
-    liftoff_s: float = 1.0,
+    liftoff_s: Param = 1.0,
 ) -> PlantState:
     """The physics step (the only copy): :func:`step` with the constants precomputed by :func:`prepare`.
 
@@ -405,14 +406,18 @@ def advance(
     u = u0 = state.u_m_s
     s = state.s_m
     path = state.slip_path_mm
-    supported = t < liftoff_s
+    supported = t < liftoff_s  # a bool, or a (B,) mask when elements have their own lift-off times
+    all_supported = o.all(supported)
+    some_supported = not all_supported and o.any(supported)
     moved = False
-    if not supported:
+    if not all_supported:
         load = c.mass_kg * (GRAVITY_M_S2 + accel) + f_ext_avg  # Python floats when all are scalar
         holds = o.abs(load) <= c.two_mu_s * force
         frozen = (u0 == 0.0) & holds
         if any_gone:
             frozen = frozen | gone
+        if some_supported:
+            frozen = frozen | supported
         if not o.all(frozen):
             moved = True
             u, ds, dpath = _slip(o, u0, load, holds, c.two_mu_k * force, c.mass_arr, c.dt_s)
@@ -426,10 +431,12 @@ def advance(
     # --- outcomes (latched); nothing can drop while supported (s does not change then)
     dropped = gone
     dropped_at = state.dropped_at_s
-    if not supported:
+    if not all_supported:
         hit = force <= 0.0
         if moved:
             hit = hit | (o.abs(s) > c.finger_length_m)
+        if some_supported:
+            hit = hit & ~supported
         if o.any(hit):
             dropped = gone | hit
             new_drop = dropped ^ gone
@@ -493,7 +500,7 @@ def advance_period(
     voltage: ArrayLike,
     g_abs_max: Param,
     f_abs_max: Param,
-    supported: bool,
+    supported: Any,
 ) -> PlantState | None:
     """The exact macro step for the whole batch, or ``None`` unless every element qualifies.
 
@@ -509,7 +516,7 @@ def advance_period_where(
     voltage: ArrayLike,
     g_abs_max: Param,
     f_abs_max: Param,
-    supported: bool,
+    supported: Any,
 ) -> tuple[PlantState, Any]:
     """The exact macro step: a whole control period in one update, and where that is exact.
 
@@ -521,7 +528,7 @@ def advance_period_where(
     ``c`` is :func:`prepare` for the *period* (``n`` physics steps of ``dt``); ``g_abs_max`` is the largest
     ``|g + a|`` and ``f_abs_max`` the largest ``|F_ext|`` among the period's physics-step inputs (floats, or
     ``(B,)`` arrays when elements have their own profiles), and ``supported`` says that every physics step
-    of the period starts before lift-off.
+    of the period starts before lift-off (a bool, or a ``(B,)`` mask when lift-off times differ).
 
     When nothing but the motor can change during the period, the ``n`` physics steps reduce to the
     motor's exact solution over ``n dt`` (the exponential lag composes exactly). That holds for an element
@@ -551,10 +558,10 @@ def advance_period_where(
     ok = at_rest | ((lo > MACRO_MARGIN) & (hi < c.x_max_mm - MACRO_MARGIN))
     gone = state.dropped
     ok = ok & (gone | state.crushed | (c.stiffness * (hi - c.gap_mm) < c.crush_force_n - MACRO_MARGIN))
-    if not supported:
+    if not o.all(supported):
         f_min = c.stiffness * (lo - c.gap_mm)
         load = c.mass_kg * g_abs_max + f_abs_max
-        ok = ok & (gone | ((state.u_m_s == 0.0) & (load < c.two_mu_s * f_min - MACRO_MARGIN)))
+        ok = ok & (gone | supported | ((state.u_m_s == 0.0) & (load < c.two_mu_s * f_min - MACRO_MARGIN)))
     force = c.stiffness * o.maximum(x - c.gap_mm, 0.0)
     if o.any(gone):
         force = o.where(gone, 0.0, force)

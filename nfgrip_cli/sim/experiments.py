@@ -145,8 +145,7 @@ def run_grid(
     # elements that may share a batch: same timing, sensors and motor limit
     families: dict[tuple[Any, ...], list[tuple[str, str, int]]] = {}
     for s_name, setup in setups.items():
-        fam = (setup.duration_s, setup.control_period_s, setup.dt_s, setup.liftoff_s, setup.sensors,
-               setup.gripper.voltage_limit_v)
+        fam = (setup.duration_s, setup.control_period_s, setup.dt_s, setup.sensors, setup.gripper.voltage_limit_v)
         for c_name in controllers:
             families.setdefault(fam, []).extend((s_name, c_name, seed) for seed in seeds)
     chunks = [

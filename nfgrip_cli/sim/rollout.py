@@ -356,7 +356,7 @@ def _check_batch(setup: SimSetup, batch: int) -> None:
                 )
 
 
-_SHARED = ("duration_s", "control_period_s", "dt_s", "liftoff_s", "sensors")
+_SHARED = ("duration_s", "control_period_s", "dt_s", "sensors")
 
 
 def _stack_params(parts: Sequence[Any]) -> Any:
@@ -455,7 +455,14 @@ class Sim:
         mid = t0[:-1] + 0.5 * dt
         self._t: list[float] = t0.tolist()
         self._t_sample: list[float] = t0[::n_sub].tolist()
-        self._supported: list[bool] = (t0[n_sub - 1 : n_phys : n_sub] < shared.liftoff_s).tolist()
+        lifts = sorted({s.liftoff_s for s in setups})
+        last_starts = t0[n_sub - 1 : n_phys : n_sub]
+        if len(lifts) == 1:
+            self._liftoff: Any = shared.liftoff_s
+            self._supported: Any = (last_starts < shared.liftoff_s).tolist()
+        else:  # every element its own lift-off time (e.g. a re-grip after a drop)
+            self._liftoff = np.array([s.liftoff_s for s in setups])
+            self._supported = last_starts[:, None] < self._liftoff[None, :]
         # per physics step inputs, precomputed once per distinct pulse train / profile
         # (exact tiling: step j covers [t0[j], t0[j+1]])
         pulses, inv_p = _unique([s.pulses for s in setups])
@@ -595,18 +602,29 @@ class Sim:
         return np.asarray(self._t_sample[: self.n_steps], dtype=float)
 
     # --- loop
-    def reset(self, rng: np.random.Generator | Sequence[np.random.Generator] | None = None) -> StepResult:
-        """Back to the initial state (fingers open, object supported); returns the first sample.
+    def reset(
+        self,
+        rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
+        initial: PlantState | None = None,
+    ) -> StepResult:
+        """Back to the start: fingers open, object supported (or ``initial``); returns the first sample.
 
         A new ``rng`` replaces the sensor-noise generators; each element's noise for the whole trial is
-        drawn here.
+        drawn here. ``initial`` (fields ``(B,)``) starts the plants elsewhere — where an earlier trial
+        left them, say (give such elements ``liftoff_s = 0``: the object is already lifted).
         """
         if rng is not None:
             self._rngs = self._generators(rng)
         self._k = 0
         self.macro_periods = 0
         self.macro_element_periods = 0
-        self._state = self._initial()
+        if initial is None:
+            self._state = self._initial()
+        else:
+            if initial.batch != self.batch:
+                raise InputError(f"initial state of {initial.batch} plants for a batch of {self.batch}")
+            st = PlantState(*(np.array(getattr(initial, f), copy=True) for f in PlantState.__slots__))
+            self._state = _scalar_state(st) if self._scalar else st
         self._v = 0.0 if self._scalar else np.zeros(self.batch)
         self._limit = None
         self._draw_noise()
@@ -695,7 +713,7 @@ class Sim:
             self.macro_periods += 1
             self.macro_element_periods += self.batch
         else:
-            coeffs, lift = self._coeffs, self.setup.liftoff_s
+            coeffs, lift = self._coeffs, self._liftoff
             ts, fext = self._t, self._fext
             state = prev
             for j in range(j0, j0 + self.n_sub):
