@@ -30,10 +30,13 @@ The parts, per learner and control period ``t`` (17 ms):
 Credit assignment: ``r̂(t)`` scores the transition caused by the action of period ``t - 1``, so the
 updates at ``t`` use that action's ``s`` and gradients (the chapter writes the indices loosely).
 
-A **trial** is a sequence of interactions (Section 5.5: about 6 s each); the weights carry over, the
-plant is reset at the start of each. A **failure** (the measured force falls to zero after contact —
+A **trial** is a sequence of interactions (Section 5.5: about 6 s each, each with the experimenter's
+disturbances); the weights carry over and so does the plant: a learner that still holds its object
+goes on holding it (no support), one whose object was dropped or crushed re-grips from open fingers
+(the object supported until lift-off). A **failure** (the measured force falls to zero after contact —
 how the chapter's system detects a drop — or a crush, which the chapter's operator signals) ends the
-learner's interaction: the failure update is made and the learner waits for the next interaction.
+learner's interaction: the failure update is made and the plant waits for the next interaction. The
+encoder's first reading of an interaction is 0 (it starts counting there).
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ from ..fuzzy import FuzzyNetwork
 from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
+from ..plant.gripper import PlantState, initial_state, merge_states
 from ..sim.rollout import Sim, SimSetup
 from .confidences import project, project_simplex
 
@@ -200,7 +204,8 @@ _NORMALISE = {
 
 
 def _sigmoid(z: FloatArray) -> FloatArray:
-    return np.asarray(1.0 / (1.0 + np.exp(-z)))
+    with np.errstate(over="ignore"):  # exp(-z) overflows to inf for z << 0: the sigmoid is then 0
+        return np.asarray(1.0 / (1.0 + np.exp(-z)))
 
 
 @dataclass
@@ -308,11 +313,15 @@ class InteractionLog:
 
 @dataclass(eq=False)
 class GaricState:
-    """The learners' memory that carries over from one interaction to the next."""
+    """What carries over from one interaction to the next: the learners and their plants."""
 
     actor: BatchedActor
     critic: Critic
     trace: list[FloatArray]
+    plant: PlantState | None = None
+    """where each plant was left (None: every plant starts with open fingers)"""
+    regrip: BoolArray | None = None
+    """which plants failed (dropped or crushed) and start again with open fingers"""
 
 
 @dataclass(frozen=True, eq=False)
@@ -352,8 +361,17 @@ def run_interaction(
     ``exploration[b]`` drives learner ``b``'s SAM; ``noise`` the sensor noise. With ``learn=False`` the
     controller is greedy (no SAM noise, no update): the learned controller as it would be deployed.
     """
-    sim = Sim(list(setups), rng=noise)
-    B, T = sim.batch, sim.n_steps
+    B = len(setups)
+    if state.plant is None or state.regrip is None:
+        regrip = np.ones(B, dtype=bool)
+        start_state = None
+    else:
+        regrip = state.regrip
+        start_state = merge_states(regrip, initial_state(B), state.plant)
+    # a plant that continues holds its object already: no support; one that re-grips gets the support
+    per_element = [s if regrip[b] else replace(s, liftoff_s=0.0) for b, s in enumerate(setups)]
+    sim = Sim(per_element, rng=noise)
+    T = sim.n_steps
     period = sim._period_s
     rew = reward or SlipReward(period)
     rew.reset(B)
@@ -364,7 +382,7 @@ def run_interaction(
     lam = math.exp(-period / p.trace_s) if p.trace_s > 0 else 0.0
     which_u = critic.inputs.index("voltage")
     u_scale = 1.0 / (_NORMALISE["voltage"][1] - _NORMALISE["voltage"][0])
-    res = sim.reset()
+    res = sim.reset(initial=start_state)
     active = np.ones(B, dtype=bool)
     failed_at = np.full(B, np.nan)
     total_r = np.zeros(B)
@@ -379,10 +397,12 @@ def run_interaction(
         X = np.stack([sig[n] for n in actor.input_names], axis=1)
         f, grads = actor.forward(X)
         if learn:
-            spread = np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip))
+            with np.errstate(over="ignore"):
+                spread = np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip))
             sigma = p.sigma0_v * np.clip(spread, p.sigma_min, p.sigma_max)
             sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
-            applied = np.clip(f + sigma * z[:, k // hold], -5.0, 5.0)
+            with np.errstate(over="ignore", invalid="ignore"):
+                applied = np.clip(f + sigma * z[:, k // hold], -5.0, 5.0)
             s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
         else:
             applied, s = np.clip(f, -5.0, 5.0), np.zeros(B)
@@ -413,7 +433,8 @@ def run_interaction(
                 deltas = [p.eta * mom for mom in momentum]
             else:
                 for i, g in enumerate(prev["grads"]):
-                    state.trace[i] = lam * state.trace[i] + prev["s"][:, None, None] * g
+                    e = lam * state.trace[i] + (1.0 - lam) * prev["s"][:, None, None] * g
+                    state.trace[i] = np.where(active[:, None, None], e, state.trace[i])
                 deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
             actor.update(deltas, active)
         total_r += np.where(active, r, 0.0)
@@ -427,6 +448,8 @@ def run_interaction(
         if not active.any():
             break
     st = sim.state
+    state.plant = st
+    state.regrip = ~active | st.dropped | st.crushed
     change = np.zeros(B)
     for w0, w in zip(w_start, actor.W, strict=True):
         change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))
