@@ -545,3 +545,23 @@ def test_a_trial_continues_from_where_another_left_the_plant() -> None:
     np.testing.assert_array_equal(mixed.slip_path_mm[1], alone.slip_path_mm[0])
     np.testing.assert_array_equal(mixed.voltage_v[1], alone.voltage_v[0])
     np.testing.assert_array_equal(mixed.voltage_v[0], rollout(first, proportional).voltage_v[0])
+
+
+def test_regrip_restarts_an_element_as_a_fresh_trial_from_now() -> None:
+    quiet = SimSetup(duration_s=4.08)
+    sim = Sim(quiet, batch=2)
+    res = sim.reset()
+    for _ in range(120):  # 2.04 s
+        res = sim.step(proportional(res.signals))
+    held = sim.state
+    res = sim.regrip(np.array([False, True]))
+    assert res.state.x_mm[1] == 0.0 and res.state.x_mm[0] == held.x_mm[0]
+    after = []
+    while not res.truncated:
+        v = proportional(res.signals)
+        after.append(v)
+        res = sim.step(v)
+    fresh = rollout(SimSetup(duration_s=2.04), proportional)
+    # the restarted element does what a fresh trial does: grips, is supported for liftoff_s, lifts, holds
+    np.testing.assert_allclose(np.array(after)[:, 1], fresh.voltage_v[0], atol=1e-9)
+    assert not sim.state.dropped.any()

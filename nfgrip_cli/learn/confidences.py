@@ -58,13 +58,20 @@ def project_simplex(weights: FloatArray, mask: BoolArray) -> FloatArray:
     summing to 1 (rows with no allowed entry: all 0).  Unlike :func:`project` (clip, then divide
     by the row sum), a gradient step followed by this projection has exactly the constrained
     optima as fixed points (projected gradient descent); see :mod:`.supervised`.  Sort-based
-    (Duchi et al., 2008), vectorised over rows; NaN entries are treated as 0.
+    (Duchi et al., 2008), vectorised over rows; NaN entries are treated as 0, infinite ones as very
+    large, and each row is shifted so its largest allowed entry is 0 first (the projection is invariant
+    to the shift), so rows of huge entries are projected exactly.
     """
     w = np.asarray(weights, dtype=float)
     m = np.asarray(mask, dtype=bool)
     if w.shape != m.shape:
         raise ValueError(f"weights shape {w.shape} != mask shape {m.shape}")
-    v = np.where(np.isnan(w), 0.0, w)
+    big = np.finfo(float).max / 4
+    v = np.clip(np.where(np.isnan(w), 0.0, w), -big, big)
+    # the projection is unchanged when a constant is added to a row: shift each row's largest allowed
+    # entry to 0, so that rows of huge entries (a diverging learner) lose no precision in v - theta
+    top = np.max(np.where(m, v, -np.inf), axis=-1, keepdims=True)
+    v = v - np.where(np.isfinite(top), top, 0.0)
     u = -np.sort(np.where(m, -v, np.inf), axis=-1)  # allowed entries descending, then -inf
     valid = np.isfinite(u)
     css = np.cumsum(np.where(valid, u, 0.0), axis=-1)

@@ -33,10 +33,12 @@ updates at ``t`` use that action's ``s`` and gradients (the chapter writes the i
 A **trial** is a sequence of interactions (Section 5.5: about 6 s each, each with the experimenter's
 disturbances); the weights carry over and so does the plant: a learner that still holds its object
 goes on holding it (no support), one whose object was dropped or crushed re-grips from open fingers
-(the object supported until lift-off). A **failure** (the measured force falls to zero after contact —
-how the chapter's system detects a drop — or a crush, which the chapter's operator signals) ends the
-learner's interaction: the failure update is made and the plant waits for the next interaction. The
-encoder's first reading of an interaction is 0 (it starts counting there).
+(the object supported until lift-off). On a **failure** (the measured force falls to zero after
+contact — how the chapter's system detects a drop — or a crush, which the chapter's operator signals)
+the update with the failure branch of eq. (2) is made, the gripper grips anew at once (fingers open, the
+object on its support for the scenario's lift-off time: the operator hands it back) and the next step
+is a start state (r̂ = 0). The encoder's first reading of an interaction is 0 (it starts counting
+there).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
@@ -276,6 +279,10 @@ class SlipReward:
     def reset(self, batch: int) -> None:
         self.touched = np.zeros(batch, dtype=bool)
 
+    def restart(self, mask: BoolArray) -> None:
+        """The elements in ``mask`` grip anew (no contact seen yet)."""
+        self.touched = self.touched & ~mask
+
     def failure(self, readings: dict[str, FloatArray], crushed: BoolArray) -> BoolArray:
         """Per element: dropped as the force sensor sees it, or crushed (updates the contact memory)."""
         force = readings["force"]
@@ -297,11 +304,11 @@ class InteractionLog:
 
     index: int
     held: BoolArray
-    """neither dropped nor crushed by the end"""
+    """no failure (drop or crush) during the interaction"""
+    failures: NDArray[np.int64]
+    """failures during the interaction (after each the gripper grips anew)"""
     failed_at_s: FloatArray
-    """time of the failure (NaN if none)"""
-    dropped: BoolArray
-    crushed: BoolArray
+    """time of the first failure in the interaction (NaN if none), s"""
     slip_mm: FloatArray
     """true slip distance over the interaction, mm"""
     reward: FloatArray
@@ -309,6 +316,8 @@ class InteractionLog:
     mean_rhat: FloatArray
     largest_change: FloatArray
     """largest absolute confidence change over the interaction"""
+    diverged: BoolArray
+    """the learner's critic has produced non-finite values (its learning stopped there)"""
 
 
 @dataclass(eq=False)
@@ -322,6 +331,8 @@ class GaricState:
     """where each plant was left (None: every plant starts with open fingers)"""
     regrip: BoolArray | None = None
     """which plants failed (dropped or crushed) and start again with open fingers"""
+    diverged: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """learners whose critic produced non-finite values: they stopped learning there"""
 
 
 @dataclass(frozen=True, eq=False)
@@ -343,7 +354,8 @@ def new_state(
 ) -> GaricState:
     actor = BatchedActor(model, len(critic_rngs))
     critic = Critic.new(critic_inputs(model), params.hidden, params.critic_init, critic_rngs)
-    return GaricState(actor, critic, [np.zeros_like(w) for w in actor.W])
+    diverged = np.zeros(len(critic_rngs), dtype=bool)
+    return GaricState(actor, critic, [np.zeros_like(w) for w in actor.W], diverged=diverged)
 
 
 def run_interaction(
@@ -383,15 +395,18 @@ def run_interaction(
     which_u = critic.inputs.index("voltage")
     u_scale = 1.0 / (_NORMALISE["voltage"][1] - _NORMALISE["voltage"][0])
     res = sim.reset(initial=start_state)
-    active = np.ones(B, dtype=bool)
+    started = np.zeros(B, dtype=bool)  # the learner has a previous step to score (False: a start state)
+    failures = np.zeros(B, dtype=np.int64)
     failed_at = np.full(B, np.nan)
     total_r = np.zeros(B)
     sum_rhat = np.zeros(B)
     n_rhat = np.zeros(B)
+    slip = np.zeros(B)
+    path = np.array(res.state.slip_path_mm, dtype=float)
     w_start = [w.copy() for w in actor.W]
     rhat_prev = np.zeros(B)
     momentum = [np.zeros_like(w) for w in actor.W]
-    prev: dict[str, Any] | None = None
+    prev: dict[str, Any] = {}
     for k in range(T):
         sig = res.signals
         X = np.stack([sig[n] for n in actor.input_names], axis=1)
@@ -406,63 +421,68 @@ def run_interaction(
             s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
         else:
             applied, s = np.clip(f, -5.0, 5.0), np.zeros(B)
-        res = sim.step(np.where(active, applied, 0.0))
-        if not learn:
-            failed = rew.failure(res.readings, res.state.crushed)
-            failed_at = np.where(active & failed & np.isnan(failed_at), res.t_s, failed_at)
-            active &= ~failed
-            continue
-        # the critic's view of the state after the step: the applied voltage is that of the period
-        after = {**res.signals, "voltage": np.asarray(applied)}
-        failed = rew.failure(res.readings, res.state.crushed) & active
-        r = rew(res.readings, failed)
-        x_now = critic.features(after)
-        v_now, y_now = critic.value(x_now)
-        if prev is None:
-            rhat = np.zeros(B)  # the start state
-        else:
-            target = np.where(failed, 0.0, p.gamma * v_now)
-            rhat = sign * r + target - prev["v"]
-            rhat = np.clip(rhat, -p.rhat_clip, p.rhat_clip)
-            critic.update(rhat, prev["x"], prev["y"], p, active)
-            if p.actor == "value":
-                dvdu = critic.dv_du(prev["x"], prev["y"], which_u, u_scale)
-                coef = rhat * prev["s"] * dvdu
-                for i, g in enumerate(prev["grads"]):
-                    momentum[i] = p.momentum * momentum[i] + coef[:, None, None] * g
-                deltas = [p.eta * mom for mom in momentum]
+        res = sim.step(applied)
+        now = res.state.slip_path_mm
+        slip += now - path
+        failed = rew.failure(res.readings, res.state.crushed)
+        if learn:
+            # the critic's view of the state after the step: the applied voltage is that of the period
+            r = rew(res.readings, failed)
+            x_now = critic.features({**res.signals, "voltage": np.asarray(applied)})
+            v_now, y_now = critic.value(x_now)
+            if started.any():
+                target = np.where(failed, 0.0, p.gamma * v_now)
+                rhat = np.where(started, sign * r + target - prev["v"], 0.0)
+                rhat = np.clip(rhat, -p.rhat_clip, p.rhat_clip)
+                # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
+                state.diverged |= started & ~np.isfinite(rhat)
+                learning = started & ~state.diverged
+                rhat = np.where(learning, rhat, 0.0)
+                critic.update(rhat, prev["x"], prev["y"], p, learning)
+                if p.actor == "value":
+                    dvdu = critic.dv_du(prev["x"], prev["y"], which_u, u_scale)
+                    coef = rhat * prev["s"] * dvdu
+                    for i, g in enumerate(prev["grads"]):
+                        momentum[i] = p.momentum * momentum[i] + coef[:, None, None] * g
+                    deltas = [p.eta * mom for mom in momentum]
+                else:
+                    for i, g in enumerate(prev["grads"]):
+                        e = lam * state.trace[i] + (1.0 - lam) * prev["s"][:, None, None] * g
+                        state.trace[i] = np.where(learning[:, None, None], e, state.trace[i])
+                    deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
+                finite = np.all([np.isfinite(d).reshape(B, -1).all(axis=1) for d in deltas], axis=0)
+                state.diverged |= learning & ~finite
+                actor.update(deltas, learning & finite)
             else:
-                for i, g in enumerate(prev["grads"]):
-                    e = lam * state.trace[i] + (1.0 - lam) * prev["s"][:, None, None] * g
-                    state.trace[i] = np.where(active[:, None, None], e, state.trace[i])
-                deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
-            actor.update(deltas, active)
-        total_r += np.where(active, r, 0.0)
-        sum_rhat += np.where(active, rhat, 0.0)
-        n_rhat += active
-        rhat_prev = np.where(active, rhat, rhat_prev)
+                rhat = np.zeros(B)
+            total_r += r
+            sum_rhat += np.where(started, rhat, 0.0)
+            n_rhat += started
+            rhat_prev = np.where(failed, 0.0, rhat)
+            prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
+            started = ~failed
         failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
-        active = active & ~failed
-        prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
-        # the next step's actor gradient is taken at the next forward pass; keep this step's for credit
-        if not active.any():
-            break
+        failures += failed
+        if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
+            rew.restart(failed)
+            res = sim.regrip(failed)
+        path = np.array(res.state.slip_path_mm, dtype=float)
     st = sim.state
     state.plant = st
-    state.regrip = ~active | st.dropped | st.crushed
+    state.regrip = st.dropped | st.crushed
     change = np.zeros(B)
     for w0, w in zip(w_start, actor.W, strict=True):
         change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))
     return InteractionLog(
         index=index,
-        held=~(st.dropped | st.crushed),
+        held=failures == 0,
+        failures=failures,
         failed_at_s=failed_at,
-        dropped=st.dropped.copy(),
-        crushed=st.crushed.copy(),
-        slip_mm=st.slip_path_mm.copy(),
+        slip_mm=slip,
         reward=total_r,
         mean_rhat=np.where(n_rhat > 0, sum_rhat / np.maximum(n_rhat, 1), 0.0),
         largest_change=change,
+        diverged=state.diverged.copy(),
     )
 
 

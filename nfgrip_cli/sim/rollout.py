@@ -455,14 +455,11 @@ class Sim:
         mid = t0[:-1] + 0.5 * dt
         self._t: list[float] = t0.tolist()
         self._t_sample: list[float] = t0[::n_sub].tolist()
-        lifts = sorted({s.liftoff_s for s in setups})
-        last_starts = t0[n_sub - 1 : n_phys : n_sub]
-        if len(lifts) == 1:
-            self._liftoff: Any = shared.liftoff_s
-            self._supported: Any = (last_starts < shared.liftoff_s).tolist()
-        else:  # every element its own lift-off time (e.g. a re-grip after a drop)
-            self._liftoff = np.array([s.liftoff_s for s in setups])
-            self._supported = last_starts[:, None] < self._liftoff[None, :]
+        self._last_starts = t0[n_sub - 1 : n_phys : n_sub]
+        self._lift_setup = np.array([s.liftoff_s for s in setups])
+        self._liftoff: Any = None
+        self._supported: Any = None
+        self._set_liftoff(self._lift_setup)
         # per physics step inputs, precomputed once per distinct pulse train / profile
         # (exact tiling: step j covers [t0[j], t0[j+1]])
         pulses, inv_p = _unique([s.pulses for s in setups])
@@ -510,6 +507,7 @@ class Sim:
         self._limit: Any = None
         self._noise: tuple[list[Any], list[Any], list[Any]] = ([], [], [])
         self._last: StepResult | None = None
+        self._prev: PlantState | None = None
         self._last_readings: tuple[Any, Any, Any] | None = None
         self._row: tuple[Any, ...] = ()
 
@@ -559,6 +557,41 @@ class Sim:
             [None if z is None else z[k] for z in self._noise[1]],
             [None if z is None else z[k] for z in self._noise[2]],
         )
+
+    def _set_liftoff(self, lift: FloatArray) -> None:
+        """Lift-off times per element (s): one float when they agree, else a ``(B,)`` array."""
+        if np.all(lift == lift[0]):
+            self._liftoff = float(lift[0])
+            self._supported = (self._last_starts < self._liftoff).tolist()
+        else:  # every element its own lift-off time (e.g. a re-grip after a drop)
+            self._liftoff = np.array(lift, dtype=float)
+            self._supported = self._last_starts[:, None] < self._liftoff[None, :]
+
+    def regrip(self, mask: ArrayLike) -> StepResult:
+        """The elements in ``mask`` start again now: fingers open, the object back on its support for the
+        setup's ``liftoff_s`` from now (the operator hands it back after a drop or a crush).
+
+        Returns the sample at this time read again (the restarted elements' sensors see open fingers).
+        """
+        if self._last is None:
+            raise RuntimeError("Sim.reset() has not been called")
+        m = np.broadcast_to(np.asarray(mask, dtype=bool), (self.batch,))
+        if not m.any():
+            return self._last
+        t = self._t_sample[self._k]
+        lift = np.broadcast_to(np.asarray(self._liftoff, dtype=float), (self.batch,)).copy()
+        lift[m] = t + self._lift_setup[m]
+        self._set_liftoff(lift)
+        fresh = initial_state(self.batch)
+        if self._scalar:
+            self._state = self._prev = _scalar_state(fresh)
+            self._v = 0.0
+        else:
+            self._state = merge_states(m, fresh, self._state)
+            self._prev = None if self._prev is None else merge_states(m, fresh, self._prev)
+            self._v = np.where(m, 0.0, self._v)
+        self._last = self._observe(self._prev)
+        return self._last
 
     def _initial(self) -> PlantState:
         st = initial_state(self.batch)
@@ -618,6 +651,7 @@ class Sim:
         self._k = 0
         self.macro_periods = 0
         self.macro_element_periods = 0
+        self._set_liftoff(self._lift_setup)
         if initial is None:
             self._state = self._initial()
         else:
@@ -631,6 +665,7 @@ class Sim:
         if self._reward is not None:
             self._reward.reset(self.batch)
         self._last_readings = None
+        self._prev = None
         self._a_now = self._a_sample[0]
         self._last = self._observe(None)
         return self._last
@@ -722,6 +757,7 @@ class Sim:
                 state = merge_states(ok, nxt, state)  # type: ignore[arg-type]  # a mask on the array backend
                 self.macro_element_periods += int(np.count_nonzero(ok))
         self._state = state
+        self._prev = prev
         self._k = k + 1
         a_d = self._a_sample[k + 1]
         if self._limit is None:
