@@ -1,6 +1,7 @@
 """Pydantic models for each YAML file kind, and the loader (file -> spec)."""
 
 from .loader import KINDS, Loaded, load_spec, register
+from .mdp import MdpSpec, check_mdp
 from .rulebase import RulebaseSpec, check_rulebase
 from .scenario import ScenarioSpec, check_scenario
 from .training import TrainingSpec, check_training
@@ -10,5 +11,6 @@ register("training", TrainingSpec, check_training, "supervised training: data, s
 register(
     "scenario", ScenarioSpec, check_scenario, "one closed-loop trial: object, gripper, sensors, disturbances, faults"
 )
+register("mdp", MdpSpec, check_mdp, "the MDP transition graph: states, actions, arcs with probability and reward")
 
-__all__ = ["KINDS", "Loaded", "RulebaseSpec", "ScenarioSpec", "TrainingSpec", "load_spec", "register"]
+__all__ = ["KINDS", "Loaded", "MdpSpec", "RulebaseSpec", "ScenarioSpec", "TrainingSpec", "load_spec", "register"]

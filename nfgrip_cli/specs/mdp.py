@@ -1,0 +1,279 @@
+"""``kind: mdp`` — the hand-designed MDP transition graph of Section 5.4.2 (Figure 5.4).
+
+The chapter fixes the state set {not_touching, slipping, crushing, OK} and the action set {grip, release},
+the parameters alpha and beta (transition probabilities), the OK reward c (F_max - F)/F_max (1 + t_OK)
+and the -16 punishment of arcs that should never occur. Figure 5.4 itself is not printed, so the arcs
+are the file's to declare. Each state carries the sensor thresholds that classify a reading as that
+state; each action how an applied voltage maps to it.
+
+Structure is checked by pydantic; the cross-field checks (names resolve, each action node's
+probabilities sum to 1, every state reachable from the start state, rewards finite, alpha + beta < 1)
+live in :func:`check_mdp` so that every problem is reported at once.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import Field
+
+from ..errors import Problem
+from .common import Strict
+
+STATES = ("not_touching", "slipping", "crushing", "OK")
+ACTIONS = ("grip", "release")
+PARAMETERS = ("alpha", "beta", "rest")
+SUM_TOLERANCE = 1e-9
+
+
+class NotTouchingState(Strict):
+    description: str = ""
+    force_at_most_mn: float = Field(
+        default=0.0,
+        ge=0,
+        description="measured force <= this (mN) classifies as not_touching (the chapter: the force signal is zero); "
+        "checked first",
+    )
+
+
+class CrushingState(Strict):
+    description: str = ""
+    by: Literal["operator", "force"] = Field(
+        default="operator",
+        description="operator: the operator's indication (in simulation the true crush outcome stands in for it; "
+        "the chapter's choice); force: measured force above force_above_mn. Checked second",
+    )
+    force_above_mn: float | None = Field(
+        default=None, gt=0, description="with by: force, measured force > this (mN) classifies as crushing"
+    )
+
+
+class SlippingState(Strict):
+    description: str = ""
+    slip_above_mm_s: float = Field(
+        default=0.0, ge=0, description="measured slip rate > this (mm/s) classifies as slipping; checked third"
+    )
+
+
+class OkState(Strict):
+    description: str = Field(default="", description="OK is every reading the other three states do not claim")
+
+
+class StatesSpec(Strict):
+    """The chapter's four states, each with what classifies a sensor reading as it (first match wins)."""
+
+    not_touching: NotTouchingState = NotTouchingState()
+    slipping: SlippingState = SlippingState()
+    crushing: CrushingState = CrushingState()
+    OK: OkState = OkState()
+
+
+class GripAction(Strict):
+    description: str = ""
+    voltage_above_v: float = Field(
+        default=0.0, description="applied motor voltage > this (V) is the action grip; anything else is release"
+    )
+
+
+class ReleaseAction(Strict):
+    description: str = Field(default="", description="release is every voltage grip does not claim")
+
+
+class ActionsSpec(Strict):
+    grip: GripAction = GripAction()
+    release: ReleaseAction = ReleaseAction()
+
+
+class ParametersSpec(Strict):
+    alpha: float = Field(gt=0, lt=1, description="transition probability into the desired state (chapter: 0.85)")
+    beta: float = Field(gt=0, lt=1, description="usually into an undesirable state (chapter: 0.12)")
+
+
+class OkRewardSpec(Strict):
+    c: float = Field(default=20.0, description="the constant c of c (F_max - F)/F_max (1 + t_OK) (chapter: 20)")
+    f_max_mn: float = Field(default=2500.0, gt=0, description="F_max, mN (chapter: 2500)")
+
+
+class TimedReward(Strict):
+    timed: float = Field(description="reward value * (1 + t), t = time spent in the origin state, s")
+
+
+class SolveSpec(Strict):
+    gamma: float = Field(default=0.47, ge=0, lt=1, description="discount factor (chapter: 0.47)")
+    time_in_state_s: float = Field(
+        default=0.0, ge=0, description="nominal time in the origin state for time-scaled rewards, s"
+    )
+    force_mn: float = Field(default=1000.0, ge=0, description="nominal measured force F for the OK reward, mN")
+
+
+Probability = float | Literal["alpha", "beta", "rest"]
+RewardValue = float | Literal["ok", "never"] | TimedReward
+
+
+class Arc(Strict):
+    from_: str = Field(alias="from", description="origin state")
+    action: str = Field(description="grip or release")
+    to: str = Field(description="destination state")
+    probability: Probability = Field(description="a number in [0, 1], or alpha, beta, rest (rest = 1 - alpha - beta)")
+    reward: RewardValue = Field(
+        description="a number (fixed); {timed: r} (r (1 + t in the origin state, s)); ok (the chapter's OK "
+        "reward); never (the never-expected punishment)"
+    )
+    note: str = ""
+
+
+class MdpSpec(Strict):
+    kind: Literal["mdp"]
+    name: str = Field(min_length=1)
+    source: str = ""
+    description: str = ""
+    start: str = Field(default="not_touching", description="the state on power-up; every state must be reachable")
+    states: StatesSpec = StatesSpec()
+    actions: ActionsSpec = ActionsSpec()
+    parameters: ParametersSpec
+    ok_reward: OkRewardSpec = OkRewardSpec()
+    never_expected_reward: float = Field(
+        default=-16.0, description="reward of a transition with no arc, and of arcs written 'never' (chapter: -16)"
+    )
+    arcs: list[Arc] = Field(min_length=1)
+    solve: SolveSpec = SolveSpec()
+
+    def probability(self, p: Probability) -> float:
+        """An arc's probability as a number (alpha, beta and rest resolved)."""
+        if isinstance(p, str):
+            a, b = self.parameters.alpha, self.parameters.beta
+            return {"alpha": a, "beta": b, "rest": 1.0 - a - b}[p]
+        return float(p)
+
+
+def _finite(x: float) -> bool:
+    return math.isfinite(x)
+
+
+def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    """Cross-field checks; returns (errors, warnings)."""
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    a, b = spec.parameters.alpha, spec.parameters.beta
+    if not a + b < 1.0:
+        errors.append(
+            Problem("parameters", f"alpha + beta = {a + b:g} must be < 1 (so that rest = 1 - alpha - beta > 0)")
+        )
+    if spec.start not in STATES:
+        errors.append(Problem("start", f"unknown state {spec.start!r} (states: {', '.join(STATES)})"))
+    cr = spec.states.crushing
+    if cr.by == "force" and cr.force_above_mn is None:
+        errors.append(Problem("states.crushing.force_above_mn", "by: force needs force_above_mn (mN)"))
+    if cr.by == "operator" and cr.force_above_mn is not None:
+        warnings.append(Problem("states.crushing.force_above_mn", "ignored: crushing is flagged by the operator"))
+    nt = spec.states.not_touching.force_at_most_mn
+    if cr.by == "force" and cr.force_above_mn is not None:
+        if cr.force_above_mn <= nt:
+            errors.append(
+                Problem(
+                    "states.crushing.force_above_mn",
+                    f"{cr.force_above_mn:g} mN must exceed not_touching.force_at_most_mn ({nt:g} mN)",
+                )
+            )
+        if cr.force_above_mn >= spec.ok_reward.f_max_mn:
+            warnings.append(
+                Problem(
+                    "states.crushing.force_above_mn",
+                    f"at or above F_max ({spec.ok_reward.f_max_mn:g} mN): a force sensor saturating at F_max never "
+                    "reads it",
+                )
+            )
+    for loc, x in (
+        ("states.not_touching.force_at_most_mn", nt),
+        ("states.slipping.slip_above_mm_s", spec.states.slipping.slip_above_mm_s),
+        ("actions.grip.voltage_above_v", spec.actions.grip.voltage_above_v),
+        ("ok_reward.c", spec.ok_reward.c),
+        ("ok_reward.f_max_mn", spec.ok_reward.f_max_mn),
+        ("never_expected_reward", spec.never_expected_reward),
+        ("solve.time_in_state_s", spec.solve.time_in_state_s),
+        ("solve.force_mn", spec.solve.force_mn),
+    ):
+        if not _finite(x):
+            errors.append(Problem(loc, f"must be finite (got {x})"))
+    if cr.force_above_mn is not None and not _finite(cr.force_above_mn):
+        errors.append(Problem("states.crushing.force_above_mn", f"must be finite (got {cr.force_above_mn})"))
+
+    groups: dict[tuple[str, str], list[int]] = {}
+    seen: dict[tuple[str, str, str], int] = {}
+    edges: dict[str, set[str]] = {s: set() for s in STATES}
+    for i, arc in enumerate(spec.arcs):
+        loc = f"arcs[{i}]"
+        ok = True
+        for key, name in (("from", arc.from_), ("to", arc.to)):
+            if name not in STATES:
+                errors.append(Problem(f"{loc}.{key}", f"unknown state {name!r} (states: {', '.join(STATES)})"))
+                ok = False
+        if arc.action not in ACTIONS:
+            errors.append(Problem(f"{loc}.action", f"unknown action {arc.action!r} (actions: {', '.join(ACTIONS)})"))
+            ok = False
+        p = arc.probability
+        if isinstance(p, float | int) and not (0.0 <= p <= 1.0):
+            errors.append(Problem(f"{loc}.probability", f"probability {p} is outside [0, 1]"))
+            ok = False
+        r = arc.reward
+        value = r.timed if isinstance(r, TimedReward) else r
+        if isinstance(value, float | int) and not _finite(value):
+            where = f"{loc}.reward.timed" if isinstance(r, TimedReward) else f"{loc}.reward"
+            errors.append(Problem(where, f"reward must be finite (got {value})"))
+        if not ok:
+            continue
+        key3 = (arc.from_, arc.action, arc.to)
+        if key3 in seen:
+            errors.append(
+                Problem(loc, f"duplicate arc {arc.from_} --{arc.action}--> {arc.to} (also arcs[{seen[key3]}])")
+            )
+            continue
+        seen[key3] = i
+        groups.setdefault((arc.from_, arc.action), []).append(i)
+        if spec.probability(p) > 0:
+            edges[arc.from_].add(arc.to)
+    if a + b < 1.0:
+        for (s, act), idx in groups.items():
+            total = sum(spec.probability(spec.arcs[i].probability) for i in idx)
+            if abs(total - 1.0) > SUM_TOLERANCE:
+                listed = ", ".join(f"arcs[{i}]" for i in idx)
+                errors.append(
+                    Problem(
+                        f"arcs[{idx[0]}].probability",
+                        f"probabilities of {s} --{act}--> sum to {total:.6g}, not 1 ({listed}; "
+                        f"alpha {a:g}, beta {b:g}, rest {1 - a - b:g})",
+                    )
+                )
+    for s in STATES:
+        acts = [act for act in ACTIONS if (s, act) in groups]
+        if not acts:
+            errors.append(Problem("arcs", f"state {s!r} has no arcs: give it at least one action"))
+        else:
+            for act in ACTIONS:
+                if act not in acts:
+                    warnings.append(
+                        Problem(
+                            "arcs",
+                            f"state {s!r} has no arcs for {act!r}: every {act} observed there will "
+                            "count as never expected",
+                        )
+                    )
+    if spec.start in STATES:
+        reached = {spec.start}
+        frontier = [spec.start]
+        while frontier:
+            for nxt in edges[frontier.pop()]:
+                if nxt not in reached:
+                    reached.add(nxt)
+                    frontier.append(nxt)
+        missing = [s for s in STATES if s not in reached]
+        if missing:
+            errors.append(
+                Problem(
+                    "arcs",
+                    f"state(s) {', '.join(missing)} cannot be reached from the start state {spec.start!r} "
+                    "(no arc with probability > 0 leads there)",
+                )
+            )
+    return errors, warnings
