@@ -11,11 +11,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
+from .learn.mdp import ACTION_NAMES, FIXED, MDP, OK_FORM, STATE_NAMES, TIMED, Classifier
 from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
 from .plant.gripper import GripperParams, ObjectParams
 from .plant.sensors import Fault, SensorParams
 from .sim.rollout import SimSetup
+from .specs.mdp import MdpSpec, TimedReward
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
 from .specs.training import SupervisedSpec, TrainingSpec
@@ -202,3 +204,45 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         hyperparameters=sp.model_dump(),
     )
     return config, tuple(files)
+
+
+def mdp_from_spec(spec: MdpSpec) -> MDP:
+    """A validated ``kind: mdp`` file -> the numeric MDP (states and actions in the chapter's order)."""
+    S, A = len(STATE_NAMES), len(ACTION_NAMES)
+    si = {n: i for i, n in enumerate(STATE_NAMES)}
+    ai = {n: i for i, n in enumerate(ACTION_NAMES)}
+    P = np.zeros((S, A, S))
+    arc = np.zeros((S, A, S), dtype=bool)
+    form = np.zeros((S, A, S), dtype=np.int8)
+    value = np.zeros((S, A, S))
+    for a in spec.arcs:
+        k = (si[a.from_], ai[a.action], si[a.to])
+        P[k] = spec.probability(a.probability)
+        arc[k] = True
+        r = a.reward
+        if isinstance(r, TimedReward):
+            form[k], value[k] = TIMED, r.timed
+        elif r == "ok":
+            form[k], value[k] = OK_FORM, spec.ok_reward.c
+        elif r == "never":
+            form[k], value[k] = FIXED, spec.never_expected_reward
+        else:
+            form[k], value[k] = FIXED, float(r)
+    st = spec.states
+    classifier = Classifier(
+        not_touching_max_mn=st.not_touching.force_at_most_mn,
+        slipping_above_mm_s=st.slipping.slip_above_mm_s,
+        crushing_by=st.crushing.by,
+        crushing_above_mn=math.inf if st.crushing.force_above_mn is None else st.crushing.force_above_mn,
+        grip_above_v=spec.actions.grip.voltage_above_v,
+    )
+    return MDP(
+        P=P,
+        arc=arc,
+        form=form,
+        value=value,
+        f_max_mn=spec.ok_reward.f_max_mn,
+        never_expected=spec.never_expected_reward,
+        classifier=classifier,
+        start=si[spec.start],
+    )
