@@ -9,7 +9,7 @@ from .errors import InputError
 
 
 def shipped_dir(kind: str) -> Path:
-    """``rulebases`` or ``scenarios``: the installed copy, or the source tree's folder."""
+    """``rulebases``, ``scenarios`` or ``mdp``: the installed copy, or the source tree's folder."""
     installed = Path(str(files("nfgrip_cli"))) / "_shipped" / kind
     if installed.is_dir():
         return installed
@@ -33,4 +33,5 @@ def resolve(name_or_path: str | Path, kind: str) -> Path:
         if candidate.is_file():
             return candidate
     names = ", ".join(shipped_names(kind)) or "none"
-    raise InputError(f"{name_or_path}: no such file, and no shipped {kind[:-1]} of that name (shipped: {names})")
+    what = kind[:-1] if kind.endswith("s") else f"{kind} file"
+    raise InputError(f"{name_or_path}: no such file, and no shipped {what} of that name (shipped: {names})")

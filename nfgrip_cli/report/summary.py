@@ -6,6 +6,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ..specs import Loaded
+from ..specs.mdp import MdpSpec, TimedReward
 from ..specs.rulebase import RulebaseSpec
 from ..specs.scenario import ScenarioSpec
 
@@ -61,3 +62,42 @@ def _scenario(spec: ScenarioSpec) -> dict[str, Any]:
             for f in spec.faults
         ],
     }
+
+
+@describer("mdp")
+def _mdp(spec: MdpSpec) -> dict[str, Any]:
+    st, cr = spec.states, spec.states.crushing
+    crushing = "operator's flag" if cr.by == "operator" else f"force > {cr.force_above_mn:g} mN"
+    p = spec.parameters
+
+    def reward(r: Any) -> str:
+        if isinstance(r, TimedReward):
+            return f"{r.timed:g}(1+t)"
+        if r == "ok":
+            return f"ok: {spec.ok_reward.c:g}(F_max-F)/F_max(1+t), F_max {spec.ok_reward.f_max_mn:g} mN"
+        if r == "never":
+            return f"never ({spec.never_expected_reward:g})"
+        return f"{float(r):g}"
+
+    out: dict[str, Any] = {
+        "name": spec.name,
+        "start": spec.start,
+        "states": {
+            "not_touching": f"force <= {st.not_touching.force_at_most_mn:g} mN",
+            "crushing": crushing,
+            "slipping": f"slip > {st.slipping.slip_above_mm_s:g} mm/s",
+            "OK": "otherwise",
+        },
+        "actions": {"grip": f"voltage > {spec.actions.grip.voltage_above_v:g} V", "release": "otherwise"},
+        "parameters": {"alpha": p.alpha, "beta": p.beta, "rest": round(1.0 - p.alpha - p.beta, 12)},
+        "never_expected_reward": spec.never_expected_reward,
+        "arcs": len(spec.arcs),
+    }
+    # one line per action node (plain strings: no brackets, which a console would read as markup)
+    for arc in spec.arcs:
+        node = f"{arc.from_} --{arc.action}-->"
+        p_ = spec.probability(arc.probability)
+        shown = f"{arc.probability} = {p_:g}" if isinstance(arc.probability, str) else f"{p_:g}"
+        entry = f"{arc.to} (p {shown}, r {reward(arc.reward)})"
+        out[node] = f"{out[node]}, {entry}" if node in out else entry
+    return out

@@ -202,6 +202,8 @@ def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[
     groups: dict[tuple[str, str], list[int]] = {}
     seen: dict[tuple[str, str, str], int] = {}
     edges: dict[str, set[str]] = {s: set() for s in STATES}
+    tainted: set[tuple[str, str]] = set()
+    names_ok = True  # the graph checks (arcs per state, reachability) would mislead after a misspelt name
     for i, arc in enumerate(spec.arcs):
         loc = f"arcs[{i}]"
         ok = True
@@ -222,6 +224,9 @@ def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[
             where = f"{loc}.reward.timed" if isinstance(r, TimedReward) else f"{loc}.reward"
             errors.append(Problem(where, f"reward must be finite (got {value})"))
         if not ok:
+            names_ok = names_ok and arc.from_ in STATES and arc.to in STATES and arc.action in ACTIONS
+            if arc.from_ in STATES and arc.action in ACTIONS:
+                tainted.add((arc.from_, arc.action))  # its sum would only repeat this problem
             continue
         key3 = (arc.from_, arc.action, arc.to)
         if key3 in seen:
@@ -235,6 +240,8 @@ def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[
             edges[arc.from_].add(arc.to)
     if a + b < 1.0:
         for (s, act), idx in groups.items():
+            if (s, act) in tainted:
+                continue
             total = sum(spec.probability(spec.arcs[i].probability) for i in idx)
             if abs(total - 1.0) > SUM_TOLERANCE:
                 listed = ", ".join(f"arcs[{i}]" for i in idx)
@@ -245,7 +252,7 @@ def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[
                         f"alpha {a:g}, beta {b:g}, rest {1 - a - b:g})",
                     )
                 )
-    for s in STATES:
+    for s in STATES if names_ok else ():
         acts = [act for act in ACTIONS if (s, act) in groups]
         if not acts:
             errors.append(Problem("arcs", f"state {s!r} has no arcs: give it at least one action"))
@@ -259,7 +266,7 @@ def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[
                             "count as never expected",
                         )
                     )
-    if spec.start in STATES:
+    if spec.start in STATES and names_ok:
         reached = {spec.start}
         frontier = [spec.start]
         while frontier:
