@@ -250,7 +250,8 @@ class MdpReward:
     is counted (it awaits a restart, :meth:`reset`).
 
     Attributes after each call (``(B,)``): ``state`` (current state code), ``time_in_state_s``,
-    ``unexpected`` (transitions without an arc), ``failed``, ``last_action``, ``last_had_arc``;
+    ``unexpected`` (transitions without an arc), ``failed``, ``touched`` (the force has read above the
+    not-touching level since the reset), ``last_action``, ``last_had_arc``;
     ``counts[b, s, a, s']``: observed transitions (before failure).
     """
 
