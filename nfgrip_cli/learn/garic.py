@@ -265,34 +265,41 @@ class Critic:
 
 
 class SlipReward:
-    """``r = -(measured slip distance over the period, mm)``; ``failure_reward`` on a failure.
+    """``r = -(measured slip distance over the period, mm)`` each step; ``failure_reward`` on a failure.
 
-    What the chapter's system could know: the slip sensor's reading times the period, and a drop seen as
-    the measured force falling to zero after contact; a crush is the operator's flag (the true crush).
+    A :class:`~nfgrip_cli.sim.rollout.Reward` that knows only what the chapter's system could know: the
+    slip sensor's reading times the period, and a drop seen as the measured force falling to zero after
+    contact; a crush is the operator's flag (the true crush stands in for it). Like
+    :class:`~nfgrip_cli.learn.mdp.MdpReward` it exposes ``failed`` (``(B,)``, latched: afterwards the element
+    earns 0) and ``restart(mask)`` (those elements grip anew).
     """
 
-    def __init__(self, period_s: float, failure_reward: float = -10.0):
-        self.period_s = period_s
-        self.failure_reward = failure_reward
-        self.touched = np.zeros(0, dtype=bool)
+    def __init__(self, control_period_s: float, failure_reward: float = -10.0):
+        if not control_period_s > 0:
+            raise InputError(f"control_period_s must be > 0, got {control_period_s}")
+        self.control_period_s = float(control_period_s)
+        self.failure_reward = float(failure_reward)
+        self.reset(1)
 
     def reset(self, batch: int) -> None:
         self.touched = np.zeros(batch, dtype=bool)
+        self.failed = np.zeros(batch, dtype=bool)
 
     def restart(self, mask: BoolArray) -> None:
-        """The elements in ``mask`` grip anew (no contact seen yet)."""
+        """The elements in ``mask`` grip anew (no contact seen yet, not failed)."""
         self.touched = self.touched & ~mask
+        self.failed = self.failed & ~mask
 
-    def failure(self, readings: dict[str, FloatArray], crushed: BoolArray) -> BoolArray:
-        """Per element: dropped as the force sensor sees it, or crushed (updates the contact memory)."""
-        force = readings["force"]
-        dropped = self.touched & (force <= 0.0)
+    def __call__(
+        self, state: PlantState, voltage: FloatArray, next_state: PlantState, readings: Any, grip: Any
+    ) -> FloatArray:
+        force = np.asarray(readings["force"], dtype=float)
+        new = ~self.failed & ((self.touched & (force <= 0.0)) | np.asarray(next_state.crushed))
+        r = np.where(new, self.failure_reward, -np.asarray(readings["slip"], dtype=float) * self.control_period_s)
+        r = np.where(self.failed, 0.0, r)
+        self.failed = self.failed | new
         self.touched = self.touched | (force > 0.0)
-        return np.asarray(dropped | crushed)
-
-    def __call__(self, readings: dict[str, FloatArray], failed: BoolArray) -> FloatArray:
-        r = -readings["slip"] * self.period_s
-        return np.where(failed, self.failure_reward, r)
+        return np.asarray(r)
 
 
 # ----------------------------------------------------------------------------- interactions
@@ -331,6 +338,8 @@ class GaricState:
     """where each plant was left (None: every plant starts with open fingers)"""
     regrip: BoolArray | None = None
     """which plants failed (dropped or crushed) and start again with open fingers"""
+    support_s: FloatArray | None = None
+    """how long each continuing plant's object stays on its support at the next interaction's start, s"""
     diverged: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     """learners whose critic produced non-finite values: they stopped learning there"""
 
@@ -366,27 +375,31 @@ def run_interaction(
     noise: Sequence[np.random.Generator] | None,
     index: int = 0,
     learn: bool = True,
-    reward: SlipReward | None = None,
+    reward: Any = None,
 ) -> InteractionLog:
     """One interaction of every learner (learner ``b`` on ``setups[b]``); updates ``state`` in place.
 
-    ``exploration[b]`` drives learner ``b``'s SAM; ``noise`` the sensor noise. With ``learn=False`` the
-    controller is greedy (no SAM noise, no update): the learned controller as it would be deployed.
+    ``exploration[b]`` drives learner ``b``'s SAM; ``noise`` the sensor noise. ``reward``: a simulator
+    :class:`~nfgrip_cli.sim.rollout.Reward` with ``failed`` and ``restart(mask)`` (:class:`SlipReward`, the
+    default, or :class:`~nfgrip_cli.learn.mdp.MdpReward`). With ``learn=False`` the controller is greedy
+    (no SAM noise, no update): the learned controller as it would be deployed.
     """
     B = len(setups)
-    if state.plant is None or state.regrip is None:
+    if state.plant is None or state.regrip is None or state.support_s is None:
         regrip = np.ones(B, dtype=bool)
         start_state = None
+        support = np.array([s.liftoff_s for s in setups])
     else:
         regrip = state.regrip
         start_state = merge_states(regrip, initial_state(B), state.plant)
-    # a plant that continues holds its object already: no support; one that re-grips gets the support
-    per_element = [s if regrip[b] else replace(s, liftoff_s=0.0) for b, s in enumerate(setups)]
-    sim = Sim(per_element, rng=noise)
+        # a plant that continues keeps what is left of its support (none once its object is lifted);
+        # one that re-grips gets the scenario's
+        support = np.where(regrip, [s.liftoff_s for s in setups], state.support_s)
+    per_element = [replace(s, liftoff_s=float(support[b])) for b, s in enumerate(setups)]
+    rew = reward if reward is not None else SlipReward(per_element[0].control_period_s)
+    sim = Sim(per_element, rng=noise, reward=rew)
     T = sim.n_steps
-    period = sim._period_s
-    rew = reward or SlipReward(period)
-    rew.reset(B)
+    period = sim.period_s
     actor, critic, p = state.actor, state.critic, params
     hold = max(1, int(round(p.hold_s / period))) if p.hold_s > 0 else 1
     z = np.stack([g.standard_normal(T // hold + 1) for g in exploration])  # (B, draws)
@@ -424,10 +437,10 @@ def run_interaction(
         res = sim.step(applied)
         now = res.state.slip_path_mm
         slip += now - path
-        failed = rew.failure(res.readings, res.state.crushed)
+        r = np.asarray(res.reward)
+        failed = rew.failed.copy()
         if learn:
             # the critic's view of the state after the step: the applied voltage is that of the period
-            r = rew(res.readings, failed)
             x_now = critic.features({**res.signals, "voltage": np.asarray(applied)})
             v_now, y_now = critic.value(x_now)
             if started.any():
@@ -470,6 +483,7 @@ def run_interaction(
     st = sim.state
     state.plant = st
     state.regrip = st.dropped | st.crushed
+    state.support_s = np.maximum(sim.liftoff_s - sim.t_s, 0.0)
     change = np.zeros(B)
     for w0, w in zip(w_start, actor.W, strict=True):
         change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))
@@ -512,12 +526,13 @@ def train_garic(
     state: GaricState | None = None,
     start: int = 0,
     callback: Callable[[InteractionLog], None] | None = None,
+    reward: Callable[[int], Any] | None = None,
 ) -> GaricResult:
     """On-line learning over ``interactions`` interactions, one learner per seed (see the module docstring).
 
     Learner ``b`` draws its critic's start and its exploration from ``streams(seeds[b])["exploration"]``
     and interaction ``i``'s sensor noise from ``streams(seeds[b], setup.seed, i)["sensor_noise"]``.
-    ``state``/``start`` resume a trial (the exploration streams are then re-derived by skipping the
+    ``reward(batch)`` makes the reward (default :class:`SlipReward`); ``state``/``start`` resume a trial (the exploration streams are then re-derived by skipping the
     draws of the interactions already run, so a resumed trial equals an uninterrupted one).
     """
     from ..seeding import streams
@@ -539,7 +554,8 @@ def train_garic(
     for i in range(start, start + interactions):
         setup = schedule(i)
         noise = [streams(s, setup.seed, i)["sensor_noise"] for s in seeds]
-        log = run_interaction(st, [setup] * len(seeds), params, explore, noise, index=i)
+        rew = None if reward is None else reward(len(seeds))
+        log = run_interaction(st, [setup] * len(seeds), params, explore, noise, index=i, reward=rew)
         logs.append(log)
         if callback is not None:
             callback(log)

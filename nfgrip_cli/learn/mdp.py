@@ -273,6 +273,15 @@ class MdpReward:
         self.last_had_arc = np.ones(batch, dtype=bool)
         self.counts = np.zeros((batch, S, A, S), dtype=np.int64)
 
+    def restart(self, mask: NDArray[np.bool_]) -> None:
+        """The elements in ``mask`` start again (the object gripped anew after a failure): the start
+        state, no time in it, not failed, no contact seen yet; their counts are kept."""
+        m = np.asarray(mask, dtype=bool)
+        self.state = np.where(m, self.mdp.start, self.state)
+        self.time_in_state_s = np.where(m, 0.0, self.time_in_state_s)
+        self.failed = self.failed & ~m
+        self.touched = self.touched & ~m
+
     def __call__(
         self,
         state: PlantState,

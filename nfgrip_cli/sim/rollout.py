@@ -604,6 +604,16 @@ class Sim:
         return _array_state(self._state) if self._scalar else self._state
 
     @property
+    def liftoff_s(self) -> FloatArray:
+        """Each element's lift-off time in this trial (s): the setup's, or later after a :meth:`regrip`."""
+        return np.broadcast_to(np.asarray(self._liftoff, dtype=float), (self.batch,)).copy()
+
+    @property
+    def period_s(self) -> float:
+        """The control period as the simulator steps it (``substeps * dt_s``), s."""
+        return self._period_s
+
+    @property
     def k(self) -> int:
         """Index of the current control period (number of ``step`` calls since ``reset``)."""
         return self._k
