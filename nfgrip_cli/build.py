@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
+from .learn.garic import GaricParams
 from .learn.mdp import ACTION_NAMES, FIXED, MDP, OK_FORM, STATE_NAMES, TIMED, Classifier
 from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
@@ -20,7 +21,7 @@ from .sim.rollout import SimSetup
 from .specs.mdp import MdpSpec, TimedReward
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
-from .specs.training import SupervisedSpec, TrainingSpec
+from .specs.training import ReinforcementSpec, SupervisedSpec, TrainingSpec
 
 if TYPE_CHECKING:
     from .learn.train import TrainingConfig
@@ -172,14 +173,37 @@ def demo_setups(scenarios: Sequence[str], masses: Sequence[float] = ()) -> tuple
 def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...]]:
     """A validated training spec -> the learner's configuration, and every file it read (to protect)."""
     from .datasets import read_dataset
-    from .learn.train import DataSource, RecordSource, TrainingConfig
+    from .learn.train import DataSource, OnlineSource, RecordSource, TrainingConfig
     from .resources import resolve
     from .specs import load_spec
 
     init = load_spec(resolve(spec.init, "rulebases"), expect="rulebase")
     net = network_from_spec(init.spec)
     files: list[Path] = [init.path]
-    source: DataSource | RecordSource
+    source: DataSource | RecordSource | OnlineSource
+    if spec.method == "reinforcement":
+        rl = spec.reinforcement
+        scen = load_spec(resolve(rl.scenario, "scenarios"), expect="scenario")
+        files.append(scen.path)
+        setup = dataclasses.replace(setup_from_scenario(scen.spec), duration_s=rl.interaction_s)
+        mdp = None
+        if rl.reward != "slip":
+            mdp_file = load_spec(resolve(rl.reward, "mdp"), expect="mdp")
+            files.append(mdp_file.path)
+            mdp = mdp_from_spec(mdp_file.spec)
+        desc = f"{scen.spec.name} ({rl.protocol}, {rl.interaction_s:g} s interactions)"
+        source = OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward)
+        config = TrainingConfig(
+            method=spec.method,
+            init=net,
+            init_name=init.spec.name,
+            source=source,
+            seed=spec.seed,
+            from_scratch=False,
+            garic=garic_params_from_spec(rl, setup.control_period_s),
+            hyperparameters=rl.model_dump(),
+        )
+        return config, tuple(files)
     if spec.data is not None:
         path = Path(spec.data)
         ds = read_dataset(path, net)
@@ -245,4 +269,27 @@ def mdp_from_spec(spec: MdpSpec) -> MDP:
         never_expected=spec.never_expected_reward,
         classifier=classifier,
         start=si[spec.start],
+    )
+
+
+def garic_params_from_spec(rl: ReinforcementSpec, control_period_s: float) -> GaricParams:
+    """GARIC's constants from a training file's ``reinforcement`` block (``horizon_s`` sets gamma)."""
+    gamma = rl.gamma if rl.horizon_s is None else math.exp(-control_period_s / rl.horizon_s)
+    return GaricParams(
+        gamma=gamma,
+        beta1=rl.beta1,
+        beta2=rl.beta2,
+        eta=rl.eta,
+        momentum=rl.momentum,
+        hidden=rl.hidden,
+        reinforcement_sign=rl.reinforcement_sign,
+        sgn=rl.sgn,
+        sigma0_v=rl.sigma0_v,
+        sigma_min=rl.sigma_min,
+        sigma_max=rl.sigma_max,
+        rhat_clip=rl.rhat_clip,
+        actor=rl.actor,
+        trace_s=rl.trace_s,
+        hold_s=rl.hold_s,
+        critic_init=rl.critic_init,
     )

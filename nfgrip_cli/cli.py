@@ -409,7 +409,9 @@ def data_record(
 @guarded
 def train(
     out_path: Annotated[Path, typer.Option("--out", help="Learned rule base (kind: rulebase) to write.")],
-    method: Annotated[str, typer.Option(help="Learning method.")] = "supervised",
+    method: Annotated[
+        str | None, typer.Option(help="supervised (default) or reinforcement (GARIC, on-line).")
+    ] = None,
     config: Annotated[Path | None, typer.Option(help="A `kind: training` file; flags override it.")] = None,
     data: Annotated[
         Path | None, typer.Option(help="Demonstration CSV (default: record with the operator model).")
@@ -424,17 +426,31 @@ def train(
         ),
     ] = None,
     seed: Annotated[int | None, typer.Option(min=0, help="Seed of every random draw.")] = None,
-    eta: Annotated[float | None, typer.Option(help="(Largest) learning rate (chapter: 0.5).")] = None,
-    momentum: Annotated[float | None, typer.Option(help="Momentum (chapter: 0.5).")] = None,
+    eta: Annotated[float | None, typer.Option(help="(Largest) learning rate (chapter: 0.5; GARIC 0.75).")] = None,
+    momentum: Annotated[float | None, typer.Option(help="Momentum (chapter: 0.5; GARIC 0.75).")] = None,
     target_mse: Annotated[
         float | None, typer.Option(help="Stop at this mean squared error, V^2 (chapter: 0.2).")
     ] = None,
     max_epochs: Annotated[int | None, typer.Option(min=1, help="Epoch limit (then: not converged).")] = None,
     mode: Annotated[str | None, typer.Option(help="batch or online.")] = None,
     history: Annotated[Path | None, typer.Option(help="Write the error curve (epoch, MSE) as CSV.")] = None,
+    scenario: Annotated[
+        str | None, typer.Option("--scenario", "-s", help="reinforcement: the scenario of the interactions.")
+    ] = None,
+    interactions: Annotated[int | None, typer.Option(min=1, help="reinforcement: interactions to run.")] = None,
+    minutes: Annotated[
+        float | None, typer.Option(min=0.01, help="reinforcement: simulated minutes (instead of --interactions).")
+    ] = None,
+    log: Annotated[Path | None, typer.Option(help="reinforcement: per-interaction log as CSV.")] = None,
+    checkpoint: Annotated[
+        Path | None, typer.Option(help="reinforcement: save the learner after every interaction (.npz).")
+    ] = None,
+    resume: Annotated[
+        Path | None, typer.Option(help="reinforcement: continue from a checkpoint of the same configuration.")
+    ] = None,
     force: Annotated[bool, typer.Option(help="Allow overwriting an existing output (never an input).")] = False,
 ) -> None:
-    """Learn rule confidences from demonstrations (delta rule with momentum) and write a rule base."""
+    """Learn rule confidences and write a rule base: from demonstrations (delta rule) or on-line (GARIC)."""
     import time
 
     from rich.progress import BarColumn, Progress, TextColumn
@@ -447,52 +463,142 @@ def train(
     from .specs.training import with_overrides
     from .tabular import fmt_float, to_csv
 
-    if method not in METHODS:
+    if method is not None and method not in METHODS:
         raise InputError(f"--method {method!r}: this version trains {', '.join(map(repr, METHODS))}")
+    if interactions is not None and minutes is not None:
+        raise InputError("give --interactions or --minutes, not both")
     loaded = None if config is None else load_spec(config, expect="training")
+    base = None if loaded is None else loaded.spec
+    rl_flags: dict[str, Any] = {"scenario": scenario, "interactions": interactions, "eta": eta, "momentum": momentum}
     tspec = with_overrides(
-        None if loaded is None else loaded.spec,
+        base,
         None if config is None else config.parent,
-        {"init": init, "from_scratch": from_scratch, "seed": seed, "data": None if data is None else str(data)},
+        {
+            "method": method,
+            "init": init,
+            "from_scratch": from_scratch,
+            "seed": seed,
+            "data": None if data is None else str(data),
+        },
         {"eta": eta, "momentum": momentum, "target_mse": target_mse, "max_epochs": max_epochs, "mode": mode},
+        rl_flags,
     )
+    if minutes is not None:
+        n = max(1, math.ceil(minutes * 60.0 / tspec.reinforcement.interaction_s - 1e-9))
+        tspec = with_overrides(tspec, None, {}, {}, {"interactions": n})
+    online = tspec.method == "reinforcement"
+    for flag, value in (("--log", log), ("--checkpoint", checkpoint), ("--resume", resume)):
+        if value is not None and not online:
+            raise InputError(f"{flag} is for --method reinforcement")
+    if history is not None and online:
+        raise InputError("--history is for supervised training (reinforcement writes --log)")
     cfg, files = training_config(tspec)
-    protect = tuple(p for p in (*files, config) if p is not None)
-    _check_new_output(out_path, "--out", force, protect)
-    _check_new_output(history, "--history", force, protect)
-    if tspec.data is None:
+    protect = tuple(p for p in (*files, config, resume) if p is not None)
+    for path, option in ((out_path, "--out"), (history, "--history"), (log, "--log")):
+        _check_new_output(path, option, force, protect)
+    if checkpoint is not None:
+        _check_new_output(checkpoint, "--checkpoint", True, protect)
+    fingerprint = _training_fingerprint(tspec, files)
+    options: dict[str, Any] = {}
+    pattern = [""]  # H/F per interaction so far: a checkpoint keeps it for the provenance of the whole trial
+    if resume is not None:
+        options["resume"] = _read_checkpoint(resume, cfg.init, fingerprint)
+        pattern[0] = options["resume"][2]
+    if checkpoint is not None:
+
+        def save(lg: Any, st: Any) -> None:
+            pattern[0] += "H" if lg.held[0] else "F"
+            _write_checkpoint(checkpoint, st, lg.index + 1, fingerprint, pattern[0])
+
+        options["on_interaction"] = save
+    if tspec.data is None and not online:
         rec = tspec.record
         typer.echo(
             f"no --data: recording {rec.trials} demonstrations with the operator model (seed {tspec.seed})",
             err=True,
         )
     t0 = time.perf_counter()
-    with Progress(
-        TextColumn("epoch {task.completed:>5.0f}"),
-        BarColumn(),
-        TextColumn("MSE {task.fields[mse]:.4f} V²"),
-        transient=True,
-        console=Console(stderr=True),
-    ) as prog:
-        task = prog.add_task("train", total=tspec.supervised.max_epochs, mse=float("nan"))
+    if online:
+        columns = (TextColumn("interaction {task.completed:>4.0f}/{task.total:.0f}"), BarColumn(),
+                   TextColumn("last: {task.fields[last]}"))
+        total = tspec.reinforcement.interactions
+    else:
+        columns = (TextColumn("epoch {task.completed:>5.0f}"), BarColumn(), TextColumn("MSE {task.fields[last]} V²"))
+        total = tspec.supervised.max_epochs
+    with Progress(*columns, transient=True, console=Console(stderr=True)) as prog:
+        task = prog.add_task("train", total=total, last="–")
 
-        def cb(epoch: int, mse: float) -> None:
-            prog.update(task, completed=epoch, mse=mse)
+        def cb(step: int, value: float) -> None:
+            last = ("held" if value else "failure") if online else f"{value:.4f}"
+            prog.update(task, completed=step, last=last)
 
-        res = run_training(cfg, cb)
+        res = run_training(cfg, cb, **options)
     wall = time.perf_counter() - t0
     text = rulebase_text(
         load_rulebase(tspec.init).spec,
         out_path.stem,
-        f"nfgrip train --method {cfg.method} ({res.provenance['data']})",
+        f"nfgrip train --method {cfg.method} ({res.provenance.get('data') or res.provenance.get('scenario')})",
         rules_from_network(res.network),
         res.provenance,
     )
-    hist_text = to_csv(["epoch", "mse [V^2]"], [[i, fmt_float(v)] for i, v in history_rows(res)])
     atomic_write_text(out_path, text, protect=protect, force=True)
     if history is not None:
+        hist_text = to_csv(["epoch", "mse [V^2]"], [[i, fmt_float(v)] for i, v in history_rows(res)])
         atomic_write_text(history, hist_text, protect=protect, force=True)
+    if log is not None:
+        from .report.training import interaction_log_csv
+
+        atomic_write_text(log, interaction_log_csv(res.interactions, cfg.init), protect=protect, force=True)
     typer.echo(f"{res.summary} in {wall:.2f} s; wrote {out_path}", err=True)
+
+
+def _training_fingerprint(tspec: Any, files: tuple[Path, ...]) -> str:
+    """SHA-256 of what determines a trial (the spec without its interaction count, the files' bytes)."""
+    import hashlib
+
+    spec = tspec.model_dump()
+    spec["reinforcement"].pop("interactions", None)
+    h = hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode())
+    for f in files:
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()
+
+
+def _write_checkpoint(path: Path, state: Any, next_index: int, fingerprint: str, pattern: str) -> None:
+    import io
+
+    from .learn.garic import state_arrays
+    from .report.io import atomic_write_bytes
+
+    buf = io.BytesIO()
+    arrays = {
+        **state_arrays(state),
+        "next_interaction": np.array(next_index),
+        "fingerprint": np.array(fingerprint),
+        "held_pattern": np.array(pattern),
+    }
+    np.savez(buf, **arrays)  # type: ignore[arg-type]
+    atomic_write_bytes(path, buf.getvalue(), force=True)
+
+
+def _read_checkpoint(path: Path, model: Any, fingerprint: str) -> tuple[Any, int, str]:
+    from .learn.garic import state_from_arrays
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise InputError(f"--resume {path}: no such file") from None
+    except (OSError, ValueError) as e:
+        raise InputError(f"--resume {path}: not a checkpoint nfgrip wrote ({e})") from None
+    if str(arrays.pop("fingerprint", "")) != fingerprint:
+        raise InputError(f"--resume {path}: the checkpoint is of another configuration (files or options differ)")
+    try:
+        index = int(arrays.pop("next_interaction"))
+        pattern = str(arrays.pop("held_pattern"))
+    except KeyError as e:
+        raise InputError(f"--resume {path}: not a checkpoint nfgrip wrote (no {e.args[0]})") from None
+    return state_from_arrays(model, arrays), index, pattern
 
 
 # ----------------------------------------------------------------------------- schema

@@ -135,3 +135,34 @@ def test_bad_hyperparameter_flags_exit_2_and_write_nothing(tmp_path: Path) -> No
         assert r.exit_code == 2, r.output
         assert text in r.stderr and "Traceback" not in r.output
         assert not out.exists()
+
+
+def test_reinforcement_through_the_cli_is_reproducible_resumable_and_logged(tmp_path: Path) -> None:
+    args = ["train", "--method", "reinforcement", "--init", "table-5.1-supervised", "--scenario", "sensor-failure",
+            "--seed", "2"]
+    full, again, part, rest = (tmp_path / n for n in ("full.yaml", "again.yaml", "part.yaml", "rest.yaml"))
+    log, ckpt = tmp_path / "log.csv", tmp_path / "ckpt.npz"
+    r = runner.invoke(app, [*args, "--interactions", "3", "--out", str(full), "--log", str(log)])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, [*args, "--interactions", "3", "--out", str(again)])
+    assert r.exit_code == 0, r.output
+    strip = lambda p: [ln for ln in p.read_text().splitlines() if "name:" not in ln]  # noqa: E731
+    assert strip(full) == strip(again)
+    rows = log.read_text().splitlines()
+    assert rows[0].startswith("interaction,held,failures") and len(rows) == 4
+    # two interactions with a checkpoint, then the third resumed: the same learned file
+    r = runner.invoke(app, [*args, "--interactions", "2", "--out", str(part), "--checkpoint", str(ckpt)])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, [*args, "--interactions", "3", "--out", str(rest), "--resume", str(ckpt)])
+    assert r.exit_code == 0, r.output
+    assert strip(rest) == strip(full)
+    prov = yaml.safe_load(full.read_text())["provenance"]
+    assert prov["method"] == "reinforcement" and prov["interactions"] == 3 and len(prov["held_per_interaction"]) == 3
+    assert prov["hyperparameters"]["gamma"] == 0.47  # the chapter's constants are the defaults
+    # a checkpoint of another configuration is refused, and so are flags of the other method
+    r = runner.invoke(app, [*args, "--seed", "3", "--interactions", "3", "--out", str(tmp_path / "x.yaml"),
+                            "--resume", str(ckpt)])
+    assert r.exit_code == 2 and "another configuration" in r.output
+    r = runner.invoke(app, ["train", "--out", str(tmp_path / "y.yaml"), "--log", str(log)])
+    assert r.exit_code == 2 and "--log is for --method reinforcement" in r.output
+    assert not (tmp_path / "x.yaml").exists() and not (tmp_path / "y.yaml").exists()

@@ -325,6 +325,8 @@ class InteractionLog:
     """largest absolute confidence change over the interaction"""
     diverged: BoolArray
     """the learner's critic has produced non-finite values (its learning stopped there)"""
+    weights: tuple[FloatArray, ...] = ()
+    """the confidences after the interaction, one ``(B, P, K)`` array per block"""
 
 
 @dataclass(eq=False)
@@ -396,6 +398,7 @@ def run_interaction(
         # one that re-grips gets the scenario's
         support = np.where(regrip, [s.liftoff_s for s in setups], state.support_s)
     per_element = [replace(s, liftoff_s=float(support[b])) for b, s in enumerate(setups)]
+    regrip_support = np.array([s.liftoff_s for s in setups])
     rew = reward if reward is not None else SlipReward(per_element[0].control_period_s)
     sim = Sim(per_element, rng=noise, reward=rew)
     T = sim.n_steps
@@ -478,7 +481,7 @@ def run_interaction(
         failures += failed
         if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
             rew.restart(failed)
-            res = sim.regrip(failed)
+            res = sim.regrip(failed, regrip_support)
         path = np.array(res.state.slip_path_mm, dtype=float)
     st = sim.state
     state.plant = st
@@ -497,6 +500,7 @@ def run_interaction(
         mean_rhat=np.where(n_rhat > 0, sum_rhat / np.maximum(n_rhat, 1), 0.0),
         largest_change=change,
         diverged=state.diverged.copy(),
+        weights=tuple(w.copy() for w in actor.W),
     )
 
 
@@ -525,14 +529,15 @@ def train_garic(
     *,
     state: GaricState | None = None,
     start: int = 0,
-    callback: Callable[[InteractionLog], None] | None = None,
+    callback: Callable[[InteractionLog, GaricState], None] | None = None,
     reward: Callable[[int], Any] | None = None,
 ) -> GaricResult:
     """On-line learning over ``interactions`` interactions, one learner per seed (see the module docstring).
 
     Learner ``b`` draws its critic's start and its exploration from ``streams(seeds[b])["exploration"]``
     and interaction ``i``'s sensor noise from ``streams(seeds[b], setup.seed, i)["sensor_noise"]``.
-    ``reward(batch)`` makes the reward (default :class:`SlipReward`); ``state``/``start`` resume a trial (the exploration streams are then re-derived by skipping the
+    ``reward(batch)`` makes the reward (default :class:`SlipReward`); ``state``/``start`` resume a trial
+    (the exploration streams are then re-derived by skipping the
     draws of the interactions already run, so a resumed trial equals an uninterrupted one).
     """
     from ..seeding import streams
@@ -558,5 +563,45 @@ def train_garic(
         log = run_interaction(st, [setup] * len(seeds), params, explore, noise, index=i, reward=rew)
         logs.append(log)
         if callback is not None:
-            callback(log)
+            callback(log, st)
     return GaricResult(tuple(st.actor.model_of(b) for b in range(len(seeds))), tuple(logs), st)
+
+
+def state_arrays(state: GaricState) -> dict[str, np.ndarray]:
+    """The learners' state as named arrays (a checkpoint's content; see :func:`state_from_arrays`)."""
+    out: dict[str, np.ndarray] = {}
+    for i, (w, e) in enumerate(zip(state.actor.W, state.trace, strict=True)):
+        out[f"actor_w{i}"] = w
+        out[f"actor_trace{i}"] = e
+    out |= {"critic_a": state.critic.a, "critic_b": state.critic.b, "critic_c": state.critic.c}
+    out["diverged"] = state.diverged
+    if state.plant is not None and state.regrip is not None and state.support_s is not None:
+        for f in PlantState.__slots__:
+            out[f"plant_{f}"] = np.asarray(getattr(state.plant, f))
+        out["regrip"] = state.regrip
+        out["support_s"] = state.support_s
+    return out
+
+
+def state_from_arrays(model: FuzzyNetwork | Hierarchy, arrays: dict[str, np.ndarray]) -> GaricState:
+    """The learners' state from :func:`state_arrays` for ``model`` (shapes are checked)."""
+    try:
+        blocks = len(BatchedActor(model, 1).W)
+        B = arrays["actor_w0"].shape[0]
+        actor = BatchedActor(model, B)
+        for i in range(blocks):
+            w = np.asarray(arrays[f"actor_w{i}"], dtype=float)
+            if w.shape != actor.W[i].shape:
+                raise InputError(f"checkpoint: confidences of shape {w.shape}, the rule base needs {actor.W[i].shape}")
+            actor.W[i] = w
+        trace = [np.asarray(arrays[f"actor_trace{i}"], dtype=float) for i in range(blocks)]
+        a, b, c = (np.asarray(arrays[k], dtype=float) for k in ("critic_a", "critic_b", "critic_c"))
+        critic = Critic(critic_inputs(model), a, b, c)
+        st = GaricState(actor, critic, trace, diverged=np.asarray(arrays["diverged"], dtype=bool))
+        if "regrip" in arrays:
+            st.plant = PlantState(*(np.asarray(arrays[f"plant_{f}"]) for f in PlantState.__slots__))
+            st.regrip = np.asarray(arrays["regrip"], dtype=bool)
+            st.support_s = np.asarray(arrays["support_s"], dtype=float)
+    except KeyError as e:
+        raise InputError(f"checkpoint: missing {e.args[0]!r}; not a checkpoint of this trial") from None
+    return st

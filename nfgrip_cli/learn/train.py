@@ -7,7 +7,8 @@ command line only parses flags, builds a :class:`TrainingConfig` (:func:`nfgrip_
 and renders; the same call trains from Python.
 
 Methods: ``supervised`` (Section 5.4.1, :mod:`.supervised`, from demonstrations — a CSV or recorded with
-the simulated operator, :mod:`.teacher`). The on-line methods register here too.
+the simulated operator, :mod:`.teacher`) and ``reinforcement`` (Section 5.4.2, :mod:`.garic`: on-line
+over a sequence of interactions, from the initial rule base).
 
 Random streams (:func:`nfgrip_cli.seeding.streams` of the configuration's seed): ``operator`` records the
 demonstrations, ``exploration`` draws a random start (``init: random``), ``shuffle`` orders on-line
@@ -30,6 +31,8 @@ from ..fuzzy.membership import FloatArray
 from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
 from .confidences import Init, from_scratch
+from .garic import GaricParams, GaricState, InteractionLog, SlipReward, sensor_failure_schedule, train_garic
+from .mdp import MDP, MdpReward
 from .supervised import SupervisedParams, train_supervised
 from .teacher import Demonstrations, OperatorParams, record_demonstrations
 
@@ -61,6 +64,20 @@ class RecordSource:
 
 
 @dataclass(frozen=True)
+class OnlineSource:
+    """On-line learning: interactions of ``setup`` (its duration is the interaction's length)."""
+
+    setup: SimSetup
+    protocol: str
+    """``sensor-failure`` (faults from their start in the first interaction, from t = 0 after) or ``repeat``"""
+    interactions: int
+    description: str
+    mdp: MDP | None = None
+    """the reward: the MDP's when given, else the slip reward"""
+    failure_reward: float = -10.0
+
+
+@dataclass(frozen=True)
 class TrainingConfig:
     """Everything a training run needs, built from files and flags (see :func:`nfgrip_cli.build.training_config`)."""
 
@@ -68,26 +85,32 @@ class TrainingConfig:
     init: FuzzyNetwork
     """the rule base giving the structure (and, unless ``from_scratch``, the start)"""
     init_name: str
-    source: DataSource | RecordSource
+    source: DataSource | RecordSource | OnlineSource
     seed: int = 0
     from_scratch: bool = True
     init_mode: Init = "uniform"
     supervised: SupervisedParams = field(default_factory=SupervisedParams)
+    garic: GaricParams = field(default_factory=GaricParams)
     hyperparameters: dict[str, Any] = field(default_factory=dict)
     """the hyperparameters as the file states them, recorded in the provenance"""
 
 
 @dataclass(frozen=True, eq=False)
 class TrainingResult:
-    network: FuzzyNetwork
+    network: Any
+    """the learned rule model (a FuzzyNetwork, or the hierarchy)"""
     history: FloatArray
-    """per epoch (supervised: MSE, V^2)"""
+    """per epoch (supervised: MSE, V^2) or per interaction (reinforcement: the return)"""
     provenance: dict[str, Any]
     converged: bool
     summary: str
     """one line for the user: what happened"""
     demonstrations: Demonstrations | None = None
     """the recorded demonstrations, when the source was a recording"""
+    interactions: tuple[InteractionLog, ...] = ()
+    """on-line learning: what happened in each interaction"""
+    state: GaricState | None = None
+    """on-line learning: the learner's state after the last interaction (for a checkpoint)"""
 
 
 def record(source: RecordSource, seed: int) -> Demonstrations:
@@ -110,6 +133,8 @@ def _supervised(config: TrainingConfig, progress: Progress | None) -> TrainingRe
     rngs = streams(config.seed)
     net0 = config.init
     demos = None
+    if isinstance(config.source, OnlineSource):
+        raise InputError("supervised learning needs demonstrations (--data, or record them)")
     if isinstance(config.source, DataSource):
         X, y, digest, desc = config.source.X, config.source.y, config.source.sha256, config.source.description
     else:
@@ -140,17 +165,84 @@ def _supervised(config: TrainingConfig, progress: Progress | None) -> TrainingRe
     return TrainingResult(res.network, res.history, provenance, res.converged, summary, demos)
 
 
-Method = Callable[[TrainingConfig, "Progress | None"], TrainingResult]
-METHODS: dict[str, Method] = {"supervised": _supervised}
-"""the learning methods by name"""
+def _reinforcement(
+    config: TrainingConfig,
+    progress: Progress | None,
+    resume: tuple[GaricState, int, str] | None = None,
+    on_interaction: Callable[[InteractionLog, GaricState], None] | None = None,
+) -> TrainingResult:
+    """GARIC over the source's interactions; ``resume`` = (state, next interaction, the held pattern so
+    far: ``H``/``F`` per interaction) continues a trial; ``on_interaction(log, state)`` is called after
+    each (a checkpoint)."""
+    src = config.source
+    if not isinstance(src, OnlineSource):
+        raise InputError("reinforcement learning runs interactions of a scenario (give --scenario)")
+    setup = src.setup
+    schedule = sensor_failure_schedule(setup) if src.protocol == "sensor-failure" else (lambda i: setup)
+    period, mdp, failure = setup.control_period_s, src.mdp, src.failure_reward
+
+    def reward(batch: int) -> MdpReward | SlipReward:
+        return MdpReward(mdp, period) if mdp is not None else SlipReward(period, failure)
+
+    state, start, before = (None, 0, "") if resume is None else resume
+    if start > src.interactions:
+        raise InputError(f"the checkpoint is at interaction {start}, beyond the {src.interactions} asked for")
+    logs: list[InteractionLog] = []
+
+    def each(log: InteractionLog, st: GaricState) -> None:
+        logs.append(log)
+        if progress is not None:
+            progress(log.index + 1, float(log.held[0]))
+        if on_interaction is not None:
+            on_interaction(log, st)
+
+    res = train_garic(
+        config.init, schedule, src.interactions - start, config.garic, [config.seed],
+        state=state, start=start, callback=each, reward=reward,
+    )
+    held = [bool(log.held[0]) for log in logs]
+    pattern = before + "".join("H" if h else "F" for h in held)
+    provenance = {
+        "method": "reinforcement",
+        "scenario": src.description,
+        "protocol": src.protocol,
+        "interactions": int(src.interactions),
+        "reward": "mdp" if mdp is not None else f"slip (failure {failure:g})",
+        "init": config.init_name,
+        "seed": int(config.seed),
+        "hyperparameters": dict(config.hyperparameters),
+        "held_per_interaction": pattern,
+        "diverged": bool(res.state.diverged[0]),
+        "nfgrip_version": __version__,
+    }
+    span = f"interactions {start + 1}-{src.interactions}"
+    summary = f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)"
+    if provenance["diverged"]:
+        summary += "; the critic DIVERGED (non-finite values) and learning stopped there"
+    history = np.array([float(log.reward[0]) for log in logs])
+    return TrainingResult(
+        network=res.models[0],
+        history=history,
+        provenance=provenance,
+        converged=bool(held and held[-1]),
+        summary=summary,
+        interactions=tuple(logs),
+        state=res.state,
+    )
 
 
-def train(config: TrainingConfig, progress: Progress | None = None) -> TrainingResult:
-    """Run the configuration's method (see :data:`METHODS`)."""
+Method = Callable[..., TrainingResult]
+METHODS: dict[str, Method] = {"supervised": _supervised, "reinforcement": _reinforcement}
+"""the learning methods by name: ``fn(config, progress, **options)``"""
+
+
+def train(config: TrainingConfig, progress: Progress | None = None, **options: Any) -> TrainingResult:
+    """Run the configuration's method (see :data:`METHODS`); ``options`` go to the method
+    (``reinforcement``: ``resume=(state, next interaction)``, ``on_interaction=fn(log, state)``)."""
     fn = METHODS.get(config.method)
     if fn is None:
         raise InputError(f"unknown training method {config.method!r} (known: {', '.join(METHODS)})")
-    return fn(config, progress)
+    return fn(config, progress, **options)
 
 
 def history_rows(result: TrainingResult) -> Sequence[tuple[int, float]]:

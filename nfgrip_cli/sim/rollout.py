@@ -567,9 +567,10 @@ class Sim:
             self._liftoff = np.array(lift, dtype=float)
             self._supported = self._last_starts[:, None] < self._liftoff[None, :]
 
-    def regrip(self, mask: ArrayLike) -> StepResult:
-        """The elements in ``mask`` start again now: fingers open, the object back on its support for the
-        setup's ``liftoff_s`` from now (the operator hands it back after a drop or a crush).
+    def regrip(self, mask: ArrayLike, support_s: ArrayLike | None = None) -> StepResult:
+        """The elements in ``mask`` start again now: fingers open, the object back on its support for
+        ``support_s`` from now (default: the setup's ``liftoff_s``) — the operator hands it back after a
+        drop or a crush.
 
         Returns the sample at this time read again (the restarted elements' sensors see open fingers).
         """
@@ -580,7 +581,8 @@ class Sim:
             return self._last
         t = self._t_sample[self._k]
         lift = np.broadcast_to(np.asarray(self._liftoff, dtype=float), (self.batch,)).copy()
-        lift[m] = t + self._lift_setup[m]
+        hold = self._lift_setup if support_s is None else np.broadcast_to(np.asarray(support_s, float), (self.batch,))
+        lift[m] = t + hold[m]
         self._set_liftoff(lift)
         fresh = initial_state(self.batch)
         if self._scalar:

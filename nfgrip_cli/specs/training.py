@@ -11,10 +11,12 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError
 
 from ..errors import InputError, Problem
+from ..learn.garic import GaricParams
 from ..learn.supervised import SupervisedParams
 from .common import Strict
 
 _SP = SupervisedParams()  # the learner's defaults (the chapter's values) are the file's defaults
+_GP = GaricParams()
 
 
 class SupervisedSpec(Strict):
@@ -45,11 +47,53 @@ class RecordSpec(Strict):
     max_attempts: int = Field(default=200, ge=1, description="give up after this many trials")
 
 
+class ReinforcementSpec(Strict):
+    """GARIC's constants (Section 5.4.2) and the on-line protocol; the defaults are the chapter's."""
+
+    scenario: str = Field(default="sensor-failure", description="scenario file or shipped name of the interactions")
+    protocol: Literal["sensor-failure", "repeat"] = Field(
+        default="sensor-failure",
+        description="sensor-failure: the scenario's faults act from their start times in the first interaction "
+        "and from t = 0 afterwards (the sensor stays failed); repeat: every interaction is the scenario as written",
+    )
+    interactions: int = Field(default=10, ge=1, le=100_000, description="interactions to run")
+    interaction_s: float = Field(default=6.0, gt=0, le=600, description="length of an interaction, s (chapter: ~6 s)")
+    reward: str = Field(
+        default="slip",
+        description="slip: minus the measured slip distance per period, failure_reward on a drop or crush; "
+        "or an mdp file / shipped name (kind: mdp): the MDP's rewards",
+    )
+    failure_reward: float = Field(default=-10.0, le=0, ge=-1e6, description="the slip reward's value on a failure")
+    gamma: float = Field(default=_GP.gamma, ge=0, le=1, description="discount per control period (chapter: 0.47)")
+    horizon_s: float | None = Field(
+        default=None, gt=0, le=1e4, description="if given, gamma = exp(-period / horizon_s) instead of gamma"
+    )
+    beta1: float = Field(default=_GP.beta1, ge=0, le=1e3, description="critic hidden-layer rate (chapter: 0.68)")
+    beta2: float = Field(default=_GP.beta2, ge=0, le=1e3, description="critic output-layer rate (chapter: 0.45)")
+    eta: float = Field(default=_GP.eta, ge=0, le=1e3, description="actor rate (chapter: 0.75)")
+    momentum: float = Field(default=_GP.momentum, ge=0, lt=1, description="m of eq. (1) (chapter: 0.75)")
+    hidden: int = Field(default=_GP.hidden, ge=1, le=1000, description="critic hidden units (chapter: 5)")
+    reinforcement_sign: Literal["chapter", "garic"] = Field(
+        default=_GP.reinforcement_sign, description="eq. (2) as printed (-r) or GARIC's (+r)"
+    )
+    sgn: Literal["chapter", "garic"] = Field(default=_GP.sgn, description="sgn() in the critic update: {0,1} or ±1")
+    sigma0_v: float = Field(default=_GP.sigma0_v, ge=0, le=100, description="exploration scale, V")
+    sigma_min: float = Field(default=_GP.sigma_min, ge=0, description="clip of exp(-r̂) from below")
+    sigma_max: float = Field(default=_GP.sigma_max, ge=0, description="clip of exp(-r̂) from above (.inf: none)")
+    rhat_clip: float = Field(default=_GP.rhat_clip, gt=0, description="|r̂| clipped to this (.inf: none)")
+    actor: Literal["value", "output"] = Field(
+        default=_GP.actor, description="value: eq. (1) with dv/dw; output: eligibility trace of s du/dw"
+    )
+    trace_s: float = Field(default=_GP.trace_s, gt=0, le=1e4, description="eligibility time constant, s")
+    hold_s: float = Field(default=_GP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
+    critic_init: float = Field(default=_GP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
+
+
 class TrainingSpec(Strict):
     kind: Literal["training"]
     name: str = Field(min_length=1)
     description: str = ""
-    method: Literal["supervised"] = "supervised"
+    method: Literal["supervised", "reinforcement"] = "supervised"
     init: str = Field(
         default="table-5.1-supervised",
         description="rule base giving the structure (inputs, sets, output) and, unless from_scratch, the start",
@@ -60,6 +104,7 @@ class TrainingSpec(Strict):
     data: str | None = Field(default=None, description="demonstration CSV; omit to record with the operator model")
     record: RecordSpec = RecordSpec()
     supervised: SupervisedSpec = SupervisedSpec()
+    reinforcement: ReinforcementSpec = ReinforcementSpec()
     seed: int = Field(default=0, ge=0)
 
 
@@ -73,7 +118,11 @@ def check_training(spec: TrainingSpec, strict: bool = False) -> tuple[list[Probl
 
 
 def with_overrides(
-    spec: TrainingSpec | None, base_dir: Path | None, top: dict[str, Any], supervised: dict[str, Any]
+    spec: TrainingSpec | None,
+    base_dir: Path | None,
+    top: dict[str, Any],
+    supervised: dict[str, Any],
+    reinforcement: dict[str, Any] | None = None,
 ) -> TrainingSpec:
     """The training file's spec (or the defaults) with command-line overrides, validated.
 
@@ -93,8 +142,12 @@ def with_overrides(
         if data["data"] is not None:
             data["data"] = rel(data["data"])
         data["record"]["scenarios"] = [rel(s) for s in data["record"]["scenarios"]]
+        data["reinforcement"]["scenario"] = rel(data["reinforcement"]["scenario"])
+        if data["reinforcement"]["reward"] != "slip":
+            data["reinforcement"]["reward"] = rel(data["reinforcement"]["reward"])
     data |= {k: v for k, v in top.items() if v is not None}
     data["supervised"] |= {k: v for k, v in supervised.items() if v is not None}
+    data["reinforcement"] |= {k: v for k, v in (reinforcement or {}).items() if v is not None}
     try:
         return TrainingSpec.model_validate(data)
     except ValidationError as e:
