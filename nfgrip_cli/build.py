@@ -12,6 +12,7 @@ import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
 from .learn.garic import GaricParams
+from .learn.hybrid import HybridParams
 from .learn.mdp import ACTION_NAMES, FIXED, MDP, OK_FORM, STATE_NAMES, TIMED, Classifier
 from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
@@ -181,7 +182,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
     net = network_from_spec(init.spec)
     files: list[Path] = [init.path]
     source: DataSource | RecordSource | OnlineSource
-    if spec.method == "reinforcement":
+    if spec.method in ("reinforcement", "hybrid"):
         rl = spec.reinforcement
         scen = load_spec(resolve(rl.scenario, "scenarios"), expect="scenario")
         files.append(scen.path)
@@ -193,6 +194,25 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
             mdp = mdp_from_spec(mdp_file.spec)
         desc = f"{scen.spec.name} ({rl.protocol}, {rl.interaction_s:g} s interactions)"
         source = OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward)
+        hybrid: HybridParams | None = None
+        prelabelled: DataSource | RecordSource | None = None
+        hyper = rl.model_dump()
+        if spec.method == "hybrid":
+            hy = spec.hybrid
+            sln = supervised_params_from_spec(spec.supervised)
+            hybrid = HybridParams(hy.ok_window_s, hy.transfer, hy.threshold, sln)
+            hyper |= {"hybrid": hy.model_dump(), "supervised": spec.supervised.model_dump()}
+            if hy.prelabelled == "record":
+                setups, scenario_files = demo_setups(spec.record.scenarios)
+                files += scenario_files
+                prelabelled = RecordSource(
+                    tuple(setups), spec.record.trials, spec.record.max_attempts, "recorded demonstrations"
+                )
+            elif hy.prelabelled != "none":
+                path = Path(hy.prelabelled)
+                ds = read_dataset(path, net)
+                prelabelled = DataSource(ds.X, ds.y, ds.sha256, str(path))
+                files.append(path)
         config = TrainingConfig(
             method=spec.method,
             init=net,
@@ -201,7 +221,9 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
             seed=spec.seed,
             from_scratch=False,
             garic=garic_params_from_spec(rl, setup.control_period_s),
-            hyperparameters=rl.model_dump(),
+            hybrid=hybrid,
+            prelabelled=prelabelled,
+            hyperparameters=hyper,
         )
         return config, tuple(files)
     if spec.data is not None:

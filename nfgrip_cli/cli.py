@@ -410,7 +410,7 @@ def data_record(
 def train(
     out_path: Annotated[Path, typer.Option("--out", help="Learned rule base (kind: rulebase) to write.")],
     method: Annotated[
-        str | None, typer.Option(help="supervised (default) or reinforcement (GARIC, on-line).")
+        str | None, typer.Option(help="supervised (default), reinforcement (GARIC, on-line) or hybrid.")
     ] = None,
     config: Annotated[Path | None, typer.Option(help="A `kind: training` file; flags override it.")] = None,
     data: Annotated[
@@ -486,10 +486,10 @@ def train(
     if minutes is not None:
         n = max(1, math.ceil(minutes * 60.0 / tspec.reinforcement.interaction_s - 1e-9))
         tspec = with_overrides(tspec, None, {}, {}, {"interactions": n})
-    online = tspec.method == "reinforcement"
+    online = tspec.method in ("reinforcement", "hybrid")
     for flag, value in (("--log", log), ("--checkpoint", checkpoint), ("--resume", resume)):
         if value is not None and not online:
-            raise InputError(f"{flag} is for --method reinforcement")
+            raise InputError(f"{flag} is for --method reinforcement or hybrid")
     if history is not None and online:
         raise InputError("--history is for supervised training (reinforcement writes --log)")
     cfg, files = training_config(tspec)

@@ -378,13 +378,16 @@ def run_interaction(
     index: int = 0,
     learn: bool = True,
     reward: Any = None,
+    recorder: Callable[[FloatArray, FloatArray, Any, BoolArray], None] | None = None,
 ) -> InteractionLog:
     """One interaction of every learner (learner ``b`` on ``setups[b]``); updates ``state`` in place.
 
     ``exploration[b]`` drives learner ``b``'s SAM; ``noise`` the sensor noise. ``reward``: a simulator
     :class:`~nfgrip_cli.sim.rollout.Reward` with ``failed`` and ``restart(mask)`` (:class:`SlipReward`, the
     default, or :class:`~nfgrip_cli.learn.mdp.MdpReward`). With ``learn=False`` the controller is greedy
-    (no SAM noise, no update): the learned controller as it would be deployed.
+    (no SAM noise, no update): the learned controller as it would be deployed. ``recorder(X, applied,
+    signals, restarted)`` sees every step: the actor's inputs, the voltage applied, the loop signals the
+    inputs came from and which learners re-gripped after the step (the hybrid collects good windows).
     """
     B = len(setups)
     if state.plant is None or state.regrip is None or state.support_s is None:
@@ -477,6 +480,8 @@ def run_interaction(
             rhat_prev = np.where(failed, 0.0, rhat)
             prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
             started = ~failed
+        if recorder is not None:
+            recorder(X, np.asarray(applied), sig, failed)
         failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
         failures += failed
         if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
@@ -531,12 +536,18 @@ def train_garic(
     start: int = 0,
     callback: Callable[[InteractionLog, GaricState], None] | None = None,
     reward: Callable[[int], Any] | None = None,
+    learn: bool = True,
+    recorder: Callable[[FloatArray, FloatArray, Any, BoolArray], None] | None = None,
 ) -> GaricResult:
     """On-line learning over ``interactions`` interactions, one learner per seed (see the module docstring).
 
     Learner ``b`` draws its critic's start and its exploration from ``streams(seeds[b])["exploration"]``
     and interaction ``i``'s sensor noise from ``streams(seeds[b], setup.seed, i)["sensor_noise"]``.
-    ``reward(batch)`` makes the reward (default :class:`SlipReward`); ``state``/``start`` resume a trial
+    ``learn=False`` runs the same interactions with the initial controller, greedy and frozen (the
+    supervised controller's trial). ``reward(batch)`` makes the reward (default :class:`SlipReward`);
+    ``recorder`` is passed to :func:`run_interaction`; ``callback(log, state)`` runs after each
+    interaction and may change the actor's confidences (the hybrid's transfer lands there).
+    ``state``/``start`` resume a trial
     (the exploration streams are then re-derived by skipping the
     draws of the interactions already run, so a resumed trial equals an uninterrupted one).
     """
@@ -560,7 +571,9 @@ def train_garic(
         setup = schedule(i)
         noise = [streams(s, setup.seed, i)["sensor_noise"] for s in seeds]
         rew = None if reward is None else reward(len(seeds))
-        log = run_interaction(st, [setup] * len(seeds), params, explore, noise, index=i, reward=rew)
+        log = run_interaction(
+            st, [setup] * len(seeds), params, explore, noise, index=i, learn=learn, reward=rew, recorder=recorder
+        )
         logs.append(log)
         if callback is not None:
             callback(log, st)

@@ -32,6 +32,7 @@ from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
 from .confidences import Init, from_scratch
 from .garic import GaricParams, GaricState, InteractionLog, SlipReward, sensor_failure_schedule, train_garic
+from .hybrid import Hybrid, HybridParams
 from .mdp import MDP, MdpReward
 from .supervised import SupervisedParams, train_supervised
 from .teacher import Demonstrations, OperatorParams, record_demonstrations
@@ -91,6 +92,10 @@ class TrainingConfig:
     init_mode: Init = "uniform"
     supervised: SupervisedParams = field(default_factory=SupervisedParams)
     garic: GaricParams = field(default_factory=GaricParams)
+    hybrid: HybridParams | None = None
+    """the hybrid's background network (``method: hybrid``)"""
+    prelabelled: DataSource | RecordSource | None = None
+    """the hybrid's pre-labelled data"""
     hyperparameters: dict[str, Any] = field(default_factory=dict)
     """the hyperparameters as the file states them, recorded in the provenance"""
 
@@ -111,6 +116,17 @@ class TrainingResult:
     """on-line learning: what happened in each interaction"""
     state: GaricState | None = None
     """on-line learning: the learner's state after the last interaction (for a checkpoint)"""
+
+
+def prelabelled_pairs(config: TrainingConfig) -> tuple[FloatArray, FloatArray] | None:
+    """The hybrid's pre-labelled (inputs, voltage) pairs: read, recorded with the operator, or none."""
+    src = config.prelabelled
+    if src is None:
+        return None
+    if isinstance(src, DataSource):
+        return src.X, src.y
+    demos = record(src, config.seed)
+    return demos.inputs(config.init.input_names), demos.voltage_v
 
 
 def record(source: RecordSource, seed: int) -> Demonstrations:
@@ -188,8 +204,15 @@ def _reinforcement(
     if start > src.interactions:
         raise InputError(f"the checkpoint is at interaction {start}, beyond the {src.interactions} asked for")
     logs: list[InteractionLog] = []
+    hybrid = None
+    if config.method == "hybrid":
+        if resume is not None:
+            raise InputError("--resume is not supported for the hybrid (its labelled windows are not checkpointed)")
+        hybrid = Hybrid(config.init, config.hybrid or HybridParams(), 1, period, prelabelled_pairs(config))
 
     def each(log: InteractionLog, st: GaricState) -> None:
+        if hybrid is not None:
+            hybrid.after(log, st)
         logs.append(log)
         if progress is not None:
             progress(log.index + 1, float(log.held[0]))
@@ -199,11 +222,12 @@ def _reinforcement(
     res = train_garic(
         config.init, schedule, src.interactions - start, config.garic, [config.seed],
         state=state, start=start, callback=each, reward=reward,
+        recorder=None if hybrid is None else hybrid.record,
     )
     held = [bool(log.held[0]) for log in logs]
     pattern = before + "".join("H" if h else "F" for h in held)
     provenance = {
-        "method": "reinforcement",
+        "method": config.method,
         "scenario": src.description,
         "protocol": src.protocol,
         "interactions": int(src.interactions),
@@ -219,6 +243,11 @@ def _reinforcement(
     summary = f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)"
     if provenance["diverged"]:
         summary += "; the critic DIVERGED (non-finite values) and learning stopped there"
+    if hybrid is not None:
+        moved = [h.transferred[0] for h in hybrid.history]
+        provenance["hybrid_transferred_per_interaction"] = moved
+        provenance["hybrid_labelled_rows"] = hybrid.history[-1].rows[0] if hybrid.history else 0
+        summary += f"; hybrid: {sum(moved)} confidence transfer(s), {provenance['hybrid_labelled_rows']} labelled rows"
     history = np.array([float(log.reward[0]) for log in logs])
     return TrainingResult(
         network=res.models[0],
@@ -232,7 +261,7 @@ def _reinforcement(
 
 
 Method = Callable[..., TrainingResult]
-METHODS: dict[str, Method] = {"supervised": _supervised, "reinforcement": _reinforcement}
+METHODS: dict[str, Method] = {"supervised": _supervised, "reinforcement": _reinforcement, "hybrid": _reinforcement}
 """the learning methods by name: ``fn(config, progress, **options)``"""
 
 

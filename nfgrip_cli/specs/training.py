@@ -89,11 +89,26 @@ class ReinforcementSpec(Strict):
     critic_init: float = Field(default=_GP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
 
 
+class HybridSpec(Strict):
+    """The background supervised network of Section 5.4.3 (its learner is the ``supervised`` block)."""
+
+    ok_window_s: float = Field(default=3.0, gt=0, le=600, description="a good window: this long in OK, s (chapter: 3)")
+    transfer: Literal["chapter", "replace"] = Field(
+        default="chapter", description="eq. (3): w <- 0.95 w_SLN where within the threshold (chapter), or w <- w_SLN"
+    )
+    threshold: float = Field(default=0.05, ge=0, le=1e6, description="relative agreement for a transfer (chapter: 5 %)")
+    prelabelled: str = Field(
+        default="record",
+        description="the SLN's pre-labelled data: record (the operator's demonstrations, the record block), "
+        "none, or a demonstration CSV",
+    )
+
+
 class TrainingSpec(Strict):
     kind: Literal["training"]
     name: str = Field(min_length=1)
     description: str = ""
-    method: Literal["supervised", "reinforcement"] = "supervised"
+    method: Literal["supervised", "reinforcement", "hybrid"] = "supervised"
     init: str = Field(
         default="table-5.1-supervised",
         description="rule base giving the structure (inputs, sets, output) and, unless from_scratch, the start",
@@ -105,6 +120,7 @@ class TrainingSpec(Strict):
     record: RecordSpec = RecordSpec()
     supervised: SupervisedSpec = SupervisedSpec()
     reinforcement: ReinforcementSpec = ReinforcementSpec()
+    hybrid: HybridSpec = HybridSpec()
     seed: int = Field(default=0, ge=0)
 
 

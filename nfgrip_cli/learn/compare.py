@@ -1,0 +1,145 @@
+"""Comparing the learning methods on the sensor-failure protocol (Section 5.5, Figures 5.10–5.12).
+
+Numpy only. Every method starts from the same rule base (Table 5.1 (i), the supervised controller) and
+runs the same interactions (:func:`~nfgrip_cli.learn.garic.sensor_failure_schedule`: the force sensor
+fails during interaction 1, stays failed after), one learner per seed, all seeds as one batch:
+
+* ``supervised``: the rule base as it is, frozen (it cannot adapt without new data);
+* ``reinforcement``: GARIC on-line (:mod:`.garic`);
+* ``hybrid``: GARIC with the background supervised network of Section 5.4.3 (:mod:`.hybrid`), when given.
+
+Each method is also judged greedy (no exploration, no learning) after its trial on the no-fault
+patterns (the healthy controller must not have been broken by learning under the fault).
+
+The chapter's claims are checked by rules written here, each with the numbers it read
+(:func:`claims`); interaction numbers in the report count from 1, so interaction 2 is "the first
+interaction after the failure".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..fuzzy import FuzzyNetwork
+from ..fuzzy.membership import FloatArray
+from ..sim.controllers import NetworkController
+from ..sim.experiments import run_grid
+from ..sim.rollout import SimSetup
+from .garic import GaricParams, InteractionLog, Schedule, train_garic
+
+Trainer = Callable[[FuzzyNetwork, Schedule, int, Sequence[int]], tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
+"""(start model, schedule, interactions, seeds) -> (each seed's final model, the interaction logs)"""
+
+
+@dataclass(frozen=True, eq=False)
+class MethodResult:
+    name: str
+    held: FloatArray
+    """(interactions, seeds): held through the interaction"""
+    first_failure_s: FloatArray
+    """(interactions, seeds): time of the first failure in the interaction, NaN if none"""
+    failures: FloatArray
+    """(interactions, seeds): failures (drops/crushes, each followed by a re-grip)"""
+    greedy_held: dict[str, FloatArray]
+    """per no-fault pattern: (seeds,) held by the final controller, greedy"""
+    diverged: FloatArray
+    """(seeds,): the learner's critic blew up"""
+
+
+def supervised_trainer() -> Trainer:
+    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int]) -> Any:
+        res = train_garic(model, schedule, n, GaricParams(), seeds, learn=False)
+        return res.models, res.logs
+
+    return run
+
+
+def garic_trainer(params: GaricParams, reward: Callable[[int], Any] | None = None) -> Trainer:
+    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int]) -> Any:
+        res = train_garic(model, schedule, n, params, seeds, reward=reward)
+        return res.models, res.logs
+
+    return run
+
+
+def compare(
+    model: FuzzyNetwork,
+    schedule: Schedule,
+    interactions: int,
+    seeds: Sequence[int],
+    methods: Mapping[str, Trainer],
+    healthy: Mapping[str, SimSetup],
+) -> list[MethodResult]:
+    """Every method's trial over ``seeds``, and its final controllers judged greedy on ``healthy``."""
+    out = []
+    for name, trainer in methods.items():
+        models, logs = trainer(model, schedule, interactions, seeds)
+        pairs = enumerate(zip(models, seeds, strict=True))
+        ctrls = {f"{b}": NetworkController(m, f"{name} seed {s}") for b, (m, s) in pairs}
+        greedy: dict[str, FloatArray] = {}
+        if healthy:
+            grid = run_grid(healthy, ctrls, [0])
+            greedy = {h: np.array([bool(grid.metrics[(h, c)].held[0]) for c in ctrls]) for h in healthy}
+        out.append(
+            MethodResult(
+                name=name,
+                held=np.array([log.held for log in logs], dtype=float),
+                first_failure_s=np.array([log.failed_at_s for log in logs]),
+                failures=np.array([log.failures for log in logs], dtype=float),
+                greedy_held=greedy,
+                diverged=np.asarray(logs[-1].diverged, dtype=float) if logs else np.zeros(len(seeds)),
+            )
+        )
+    return out
+
+
+def _frac(x: FloatArray) -> float:
+    return float(np.mean(x)) if np.size(x) else float("nan")
+
+
+def claims(results: Sequence[MethodResult], after: int = 1, by: int = 5) -> dict[str, dict[str, Any]]:
+    """The chapter's three on-line claims, each with its rule, the numbers it read and a verdict.
+
+    ``after`` is the index of the first interaction after the failure (the failure is in index 0),
+    ``by`` the interaction (counted after the failure) by which reinforcement should hold.
+    """
+    res = {r.name: r for r in results}
+    out: dict[str, dict[str, Any]] = {}
+    sup = res.get("supervised")
+    if sup is not None:
+        healthy = min((_frac(v) for v in sup.greedy_held.values()), default=float("nan"))
+        dropped = 1.0 - _frac(sup.held[after:])
+        out["1"] = {
+            "claim": "the supervised controller grips under normal conditions and drops after the sensor failure",
+            "rule": "held on every no-fault pattern in >= 90 % of seeds, and a failure in >= 90 % of the "
+            "seed-interactions after the failure",
+            "numbers": {"healthy_held_fraction": healthy, "failed_after_fault_fraction": dropped},
+            "reproduced": bool(healthy >= 0.9 and dropped >= 0.9),
+        }
+    rl = res.get("reinforcement")
+    if rl is not None:
+        first = 1.0 - _frac(rl.held[after])
+        idx = after + by - 1
+        later = _frac(rl.held[idx]) if idx < rl.held.shape[0] else float("nan")
+        out["2"] = {
+            "claim": "reinforcement learning drops in the first interaction after the failure and holds by the fifth",
+            "rule": f"a failure in interaction {after + 1} in >= 50 % of seeds, and held through interaction "
+            f"{idx + 1} (the {by}th after the failure) in >= 80 %",
+            "numbers": {"failed_first_after_fraction": first, f"held_interaction_{idx + 1}_fraction": later},
+            "reproduced": bool(first >= 0.5 and later >= 0.8),
+        }
+    hy = res.get("hybrid")
+    if hy is not None and rl is not None and sup is not None:
+        h, r, s = _frac(hy.held[after]), _frac(rl.held[after]), _frac(sup.held[after])
+        out["3"] = {
+            "claim": "the hybrid holds in the first interaction after the failure, where supervised fails",
+            "rule": f"held through interaction {after + 1} more often than reinforcement and than supervised, "
+            "in >= 50 % of seeds",
+            "numbers": {"hybrid": h, "reinforcement": r, "supervised": s},
+            "reproduced": bool(h > r and h > s and h >= 0.5),
+        }
+    return out
