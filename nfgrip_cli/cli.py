@@ -601,6 +601,84 @@ def _read_checkpoint(path: Path, model: Any, fingerprint: str) -> tuple[Any, int
     return state_from_arrays(model, arrays), index, pattern
 
 
+# ----------------------------------------------------------------------------- compare
+@app.command()
+@guarded
+def compare(
+    config: Annotated[
+        Path | None, typer.Option(help="A `kind: training` file: its reinforcement, hybrid and supervised blocks.")
+    ] = None,
+    init: Annotated[str | None, typer.Option(help="Start rule base of every method. Default: Table 5.1 (i).")] = None,
+    scenario: Annotated[
+        str | None, typer.Option("--scenario", "-s", help="The interactions' scenario. Default: sensor-failure.")
+    ] = None,
+    method: Annotated[
+        list[str] | None,
+        typer.Option("--method", "-m", help="supervised, reinforcement, hybrid (repeat; default all three)."),
+    ] = None,
+    seeds: Annotated[int, typer.Option(min=1, max=1000, help="Learners (seeds SEED, SEED+1, ...).")] = 20,
+    seed: Annotated[int, typer.Option(min=0, help="The first seed.")] = 0,
+    interactions: Annotated[int, typer.Option(min=2, max=1000, help="Interactions per trial.")] = 8,
+    healthy: Annotated[
+        list[str] | None,
+        typer.Option(help="No-fault scenarios the final controllers are judged on, greedy (repeat)."),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+) -> None:
+    """Supervised vs reinforcement vs hybrid on the sensor-failure protocol, with the chapter's claims judged."""
+    from .build import setup_from_scenario, training_config
+    from .learn import compare as cmp
+    from .learn.train import prelabelled_pairs
+    from .report.compare import print_comparison
+    from .specs.training import with_overrides
+
+    chosen = method or ["supervised", "reinforcement", "hybrid"]
+    bad = [m for m in chosen if m not in ("supervised", "reinforcement", "hybrid")]
+    if bad:
+        raise InputError(f"--method {bad[0]!r}: compare knows supervised, reinforcement, hybrid")
+    loaded = None if config is None else load_spec(config, expect="training")
+    tspec = with_overrides(
+        None if loaded is None else loaded.spec,
+        None if config is None else config.parent,
+        {"method": "hybrid", "init": init, "seed": seed},
+        {},
+        {"scenario": scenario, "interactions": interactions},
+    )
+    cfg, _ = training_config(tspec)
+    src = cfg.source
+    from .learn.garic import SlipReward, sensor_failure_schedule
+    from .learn.mdp import MdpReward
+    from .learn.train import OnlineSource
+
+    if not isinstance(src, OnlineSource):
+        raise InputError("compare runs interactions of a scenario")
+    period = src.setup.control_period_s
+    mdp = src.mdp
+
+    def reward(batch: int) -> Any:
+        return MdpReward(mdp, period) if mdp is not None else SlipReward(period, src.failure_reward)
+
+    trainers: dict[str, Any] = {}
+    if "supervised" in chosen:
+        trainers["supervised"] = cmp.supervised_trainer()
+    if "reinforcement" in chosen:
+        trainers["reinforcement"] = cmp.garic_trainer(cfg.garic, reward)
+    if "hybrid" in chosen:
+        trainers["hybrid"] = cmp.hybrid_trainer(cfg.garic, cfg.hybrid, prelabelled_pairs(cfg), reward)
+    healthy_setups = {
+        h: setup_from_scenario(load_spec(resolve(h, "scenarios"), expect="scenario").spec)
+        for h in (healthy or ["section-5.5", "standard"])
+    }
+    schedule = sensor_failure_schedule(src.setup) if src.protocol == "sensor-failure" else (lambda i: src.setup)
+    seed_list = list(range(seed, seed + seeds))
+    results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups)
+    claim_rows = cmp.claims(results)
+    if as_json:
+        emit_json(cmp.result_dict(results, claim_rows))
+    else:
+        print_comparison(out, results, claim_rows, src.description, seed_list)
+
+
 # ----------------------------------------------------------------------------- schema
 @app.command()
 @guarded

@@ -143,3 +143,49 @@ def claims(results: Sequence[MethodResult], after: int = 1, by: int = 5) -> dict
             "reproduced": bool(h > r and h > s and h >= 0.5),
         }
     return out
+
+
+def hybrid_trainer(
+    params: GaricParams,
+    hybrid: Any,
+    prelabelled: tuple[FloatArray, FloatArray] | None,
+    reward: Callable[[int], Any] | None = None,
+) -> Trainer:
+    """GARIC with the background SLN (:class:`.hybrid.Hybrid`) over every seed."""
+    from .hybrid import Hybrid
+
+    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int]) -> Any:
+        hy = Hybrid(model, hybrid, len(seeds), schedule(0).control_period_s, prelabelled)
+        res = train_garic(model, schedule, n, params, seeds, reward=reward, recorder=hy.record, callback=hy.after)
+        return res.models, res.logs
+
+    return run
+
+
+def result_dict(results: Sequence[MethodResult], claim_rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """JSON-ready, stable keys: ``methods``, ``interactions``, per method and interaction ``held`` (the
+    fraction of seeds), ``dropped_at_s`` (first failure times of the seeds that failed), ``greedy_held``,
+    and ``claims`` (``reproduced``, ``rule``, ``numbers``)."""
+    n = results[0].held.shape[0] if results else 0
+    out: dict[str, Any] = {"methods": [r.name for r in results], "interactions": n, "per_method": {}}
+    for r in results:
+        out["per_method"][r.name] = {
+            "held": [float(np.mean(r.held[i])) for i in range(n)],
+            "dropped_at_s": [[float(t) for t in r.first_failure_s[i] if not np.isnan(t)] for i in range(n)],
+            "failures_mean": [float(np.mean(r.failures[i])) for i in range(n)],
+            "greedy_held": {k: float(np.mean(v)) for k, v in r.greedy_held.items()},
+            "diverged": float(np.mean(r.diverged)),
+        }
+    out["claims"] = claim_rows
+    return _json_safe(out)
+
+
+def _json_safe(x: Any) -> Any:
+    """NaN (a number that could not be measured, e.g. an interaction beyond the trial) becomes None."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and x != x:
+        return None
+    return x

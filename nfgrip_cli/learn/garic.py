@@ -426,68 +426,70 @@ def run_interaction(
     rhat_prev = np.zeros(B)
     momentum = [np.zeros_like(w) for w in actor.W]
     prev: dict[str, Any] = {}
-    for k in range(T):
-        sig = res.signals
-        X = np.stack([sig[n] for n in actor.input_names], axis=1)
-        f, grads = actor.forward(X)
-        if learn:
-            with np.errstate(over="ignore"):
-                spread = np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip))
-            sigma = p.sigma0_v * np.clip(spread, p.sigma_min, p.sigma_max)
-            sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
-            with np.errstate(over="ignore", invalid="ignore"):
-                applied = np.clip(f + sigma * z[:, k // hold], -5.0, 5.0)
-            s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
-        else:
-            applied, s = np.clip(f, -5.0, 5.0), np.zeros(B)
-        res = sim.step(applied)
-        now = res.state.slip_path_mm
-        slip += now - path
-        r = np.asarray(res.reward)
-        failed = rew.failed.copy()
-        if learn:
-            # the critic's view of the state after the step: the applied voltage is that of the period
-            x_now = critic.features({**res.signals, "voltage": np.asarray(applied)})
-            v_now, y_now = critic.value(x_now)
-            if started.any():
-                target = np.where(failed, 0.0, p.gamma * v_now)
-                rhat = np.where(started, sign * r + target - prev["v"], 0.0)
-                rhat = np.clip(rhat, -p.rhat_clip, p.rhat_clip)
-                # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
-                state.diverged |= started & ~np.isfinite(rhat)
-                learning = started & ~state.diverged
-                rhat = np.where(learning, rhat, 0.0)
-                critic.update(rhat, prev["x"], prev["y"], p, learning)
-                if p.actor == "value":
-                    dvdu = critic.dv_du(prev["x"], prev["y"], which_u, u_scale)
-                    coef = rhat * prev["s"] * dvdu
-                    for i, g in enumerate(prev["grads"]):
-                        momentum[i] = p.momentum * momentum[i] + coef[:, None, None] * g
-                    deltas = [p.eta * mom for mom in momentum]
-                else:
-                    for i, g in enumerate(prev["grads"]):
-                        e = lam * state.trace[i] + (1.0 - lam) * prev["s"][:, None, None] * g
-                        state.trace[i] = np.where(learning[:, None, None], e, state.trace[i])
-                    deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
-                finite = np.all([np.isfinite(d).reshape(B, -1).all(axis=1) for d in deltas], axis=0)
-                state.diverged |= learning & ~finite
-                actor.update(deltas, learning & finite)
+    # a critic that blows up (the chapter's constants can) is detected and reported per learner, not warned about
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(T):
+            sig = res.signals
+            X = np.stack([sig[n] for n in actor.input_names], axis=1)
+            f, grads = actor.forward(X)
+            if learn:
+                with np.errstate(over="ignore"):
+                    spread = np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip))
+                sigma = p.sigma0_v * np.clip(spread, p.sigma_min, p.sigma_max)
+                sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
+                with np.errstate(over="ignore", invalid="ignore"):
+                    applied = np.clip(f + sigma * z[:, k // hold], -5.0, 5.0)
+                s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
             else:
-                rhat = np.zeros(B)
-            total_r += r
-            sum_rhat += np.where(started, rhat, 0.0)
-            n_rhat += started
-            rhat_prev = np.where(failed, 0.0, rhat)
-            prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
-            started = ~failed
-        if recorder is not None:
-            recorder(X, np.asarray(applied), sig, failed)
-        failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
-        failures += failed
-        if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
-            rew.restart(failed)
-            res = sim.regrip(failed, regrip_support)
-        path = np.array(res.state.slip_path_mm, dtype=float)
+                applied, s = np.clip(f, -5.0, 5.0), np.zeros(B)
+            res = sim.step(applied)
+            now = res.state.slip_path_mm
+            slip += now - path
+            r = np.asarray(res.reward)
+            failed = rew.failed.copy()
+            if learn:
+                # the critic's view of the state after the step: the applied voltage is that of the period
+                x_now = critic.features({**res.signals, "voltage": np.asarray(applied)})
+                v_now, y_now = critic.value(x_now)
+                if started.any():
+                    target = np.where(failed, 0.0, p.gamma * v_now)
+                    rhat = np.where(started, sign * r + target - prev["v"], 0.0)
+                    rhat = np.clip(rhat, -p.rhat_clip, p.rhat_clip)
+                    # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
+                    state.diverged |= started & ~np.isfinite(rhat)
+                    learning = started & ~state.diverged
+                    rhat = np.where(learning, rhat, 0.0)
+                    critic.update(rhat, prev["x"], prev["y"], p, learning)
+                    if p.actor == "value":
+                        dvdu = critic.dv_du(prev["x"], prev["y"], which_u, u_scale)
+                        coef = rhat * prev["s"] * dvdu
+                        for i, g in enumerate(prev["grads"]):
+                            momentum[i] = p.momentum * momentum[i] + coef[:, None, None] * g
+                        deltas = [p.eta * mom for mom in momentum]
+                    else:
+                        for i, g in enumerate(prev["grads"]):
+                            e = lam * state.trace[i] + (1.0 - lam) * prev["s"][:, None, None] * g
+                            state.trace[i] = np.where(learning[:, None, None], e, state.trace[i])
+                        deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
+                    finite = np.all([np.isfinite(d).reshape(B, -1).all(axis=1) for d in deltas], axis=0)
+                    state.diverged |= learning & ~finite
+                    actor.update(deltas, learning & finite)
+                else:
+                    rhat = np.zeros(B)
+                total_r += r
+                sum_rhat += np.where(started, rhat, 0.0)
+                n_rhat += started
+                rhat_prev = np.where(failed, 0.0, rhat)
+                prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
+                started = ~failed
+            if recorder is not None:
+                recorder(X, np.asarray(applied), sig, failed)
+            failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
+            failures += failed
+            if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
+                rew.restart(failed)
+                res = sim.regrip(failed, regrip_support)
+            path = np.array(res.state.slip_path_mm, dtype=float)
     st = sim.state
     state.plant = st
     state.regrip = st.dropped | st.crushed

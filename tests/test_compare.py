@@ -1,0 +1,57 @@
+"""`nfgrip compare` through the CLI: stable JSON keys, claims judged by their written rules, reproducible."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from typer.testing import CliRunner
+
+from nfgrip_cli.cli import app
+from nfgrip_cli.learn.compare import MethodResult, claims
+
+runner = CliRunner()
+
+
+def test_compare_json_has_stable_keys_and_is_reproducible() -> None:
+    args = ["compare", "--seeds", "3", "--interactions", "3", "--json", "-m", "supervised", "-m", "reinforcement"]
+    r = runner.invoke(app, args)
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    assert data["methods"] == ["supervised", "reinforcement"] and data["interactions"] == 3
+    for m in data["methods"]:
+        per = data["per_method"][m]
+        assert len(per["held"]) == 3 and all(0.0 <= h <= 1.0 for h in per["held"])
+        assert set(per["greedy_held"]) == {"section-5.5", "standard"}
+        assert len(per["dropped_at_s"]) == 3
+    # the frozen supervised controller: held before the failure, a failure in every later interaction
+    sup = data["per_method"]["supervised"]
+    assert sup["held"][0] == 1.0 and sup["held"][1] == 0.0
+    assert set(data["claims"]) == {"1", "2"}
+    for c in data["claims"].values():
+        assert isinstance(c["reproduced"], bool) and c["rule"] and c["numbers"]
+    again = runner.invoke(app, args)
+    assert again.stdout == r.stdout
+
+
+def test_compare_refuses_an_unknown_method() -> None:
+    r = runner.invoke(app, ["compare", "-m", "ppo"])
+    assert r.exit_code == 2 and "compare knows" in r.output
+
+
+def _result(name: str, held: list[list[int]], greedy: float = 1.0) -> MethodResult:
+    h = np.array(held, dtype=float)
+    greedy_held = {"x": np.full(h.shape[1], greedy)}
+    return MethodResult(name, h, np.full(h.shape, np.nan), 1 - h, greedy_held, np.zeros(h.shape[1]))
+
+
+def test_the_claim_rules_decide_as_written() -> None:
+    sup = _result("supervised", [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0]])
+    rl = _result("reinforcement", [[1, 1], [0, 0], [0, 1], [1, 1], [1, 1], [1, 1]])
+    hy = _result("hybrid", [[1, 1], [1, 0], [1, 1], [1, 1], [1, 1], [1, 1]])
+    c = claims([sup, rl, hy])
+    assert c["1"]["reproduced"] and c["2"]["reproduced"] and c["3"]["reproduced"]
+    slow = _result("reinforcement", [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 1]])
+    assert not claims([sup, slow])["2"]["reproduced"]
+    broken = _result("supervised", [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0]], greedy=0.5)
+    assert not claims([broken])["1"]["reproduced"]
