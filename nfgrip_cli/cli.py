@@ -511,6 +511,98 @@ def schema(kind: Annotated[str | None, typer.Argument(help="File kind; omit to l
     emit_json(KINDS[kind].model.model_json_schema(by_alias=True))
 
 
+# ----------------------------------------------------------------------------- calibrate
+@app.command()
+@guarded
+def calibrate(
+    levels: Annotated[int, typer.Option(help="Levels per parameter in the sweeps and the pair grids (3-41).")] = 11,
+    jobs: Annotated[int, typer.Option(help="Worker processes (0: one per core).")] = 0,
+    out_dir: Annotated[
+        Path, typer.Option("--out", help="Folder for region.png and margins.csv (made if missing).")
+    ] = Path("calibration"),
+    quick: Annotated[
+        bool, typer.Option(help="A small grid (3 levels), in process: seconds, for a smoke test.")
+    ] = False,
+    centre: Annotated[
+        list[str] | None,
+        typer.Option("--at", help="Sweep around NAME=VALUE instead of the shipped value (repeat; names as printed)."),
+    ] = None,
+    plot: Annotated[bool, typer.Option(help="Draw region.png (needs matplotlib, the 'plot' extra).")] = True,
+) -> None:
+    """Sweep the plant's free parameters and report where each of the chapter's qualitative facts holds."""
+    import os
+    import time
+
+    from .build import setup_from_scenario
+    from .report.calibration import margins_csv, print_calibration
+    from .report.io import atomic_write_bytes, atomic_write_text
+    from .sim import calibration as cal_mod
+    from .sim.controllers import NetworkController
+    from .sim.experiments import local_pool
+
+    if quick:
+        levels = 3
+    if levels < 3 or levels > 41:
+        raise InputError(f"--levels {levels}: must be between 3 and 41")
+    if jobs < 0:
+        raise InputError(f"--jobs {jobs}: must be >= 0 (0: one per core)")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out {out_dir}: exists and is not a folder")
+    params = cal_mod.PARAMETERS
+    scen = {
+        s: setup_from_scenario(load_spec(resolve(s, "scenarios"), expect="scenario").spec) for s in cal_mod.SCENARIOS
+    }
+    ctrls = {
+        c: NetworkController(network_from_spec(load_rulebase(c).spec), c) for c in cal_mod.CONTROLLERS
+    }
+    point = cal_mod.point_of(scen["standard"], params)
+    names = [p.name for p in params]
+    for item in centre or []:
+        name, sep, value = item.partition("=")
+        if not sep or name.strip() not in names:
+            raise InputError(f"--at {item!r}: expected NAME=VALUE with NAME one of {', '.join(names)}")
+        try:
+            v = float(value)
+        except ValueError:
+            raise InputError(f"--at {item!r}: {value!r} is not a number") from None
+        p = params[names.index(name.strip())]
+        if not (math.isfinite(v) and p.low <= v <= p.high):
+            raise InputError(f"--at {item!r}: {p.name} must be within the swept range [{p.low:g}, {p.high:g}]")
+        point[names.index(name.strip())] = v
+    if plot:
+        from .report.plots import _pyplot
+
+        _pyplot()  # fail now, not after the sweep
+    n_jobs = 1 if quick else (jobs or os.cpu_count() or 1)
+    t0, c0 = time.perf_counter(), os.times()
+    if n_jobs == 1:
+        cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels)
+    else:
+        with local_pool(n_jobs) as pool:
+            cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, executor=pool)
+    wall = time.perf_counter() - t0
+    c1 = os.times()
+    cpu = (c1.user + c1.system + c1.children_user + c1.children_system) - (
+        c0.user + c0.system + c0.children_user + c0.children_system
+    )
+    image = None
+    if plot:
+        from .report.calibration import plot_region
+        from .report.plots import figure_bytes
+
+        image = figure_bytes(plot_region(cal))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out_dir / "margins.csv", margins_csv(cal))
+    if image is not None:
+        atomic_write_bytes(out_dir / "region.png", image)
+    print_calibration(out, cal)
+    typer.echo(
+        f"{cal.runs} runs in {wall:.1f} s on {n_jobs} process(es), {cpu:.1f} s CPU; "
+        f"wrote {out_dir / 'margins.csv'}" + (f" and {out_dir / 'region.png'}" if image is not None else ""),
+        err=True,
+    )
+
+
 def main() -> None:
     app()
 
