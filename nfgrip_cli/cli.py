@@ -515,7 +515,7 @@ def schema(kind: Annotated[str | None, typer.Argument(help="File kind; omit to l
 @app.command()
 @guarded
 def calibrate(
-    levels: Annotated[int, typer.Option(help="Levels per parameter in the sweeps and the pair grids (3-41).")] = 11,
+    levels: Annotated[int, typer.Option(help="Levels per parameter in the sweeps and the pair grids (3-41).")] = 9,
     jobs: Annotated[int, typer.Option(help="Worker processes (0: one per core).")] = 0,
     out_dir: Annotated[
         Path, typer.Option("--out", help="Folder for region.png and margins.csv (made if missing).")

@@ -51,6 +51,15 @@ Constraints (:data:`CONSTRAINTS`; thresholds are choices, stated here once)
     [1/3, 3] ("same order": within a factor of 3). Margin: ``log10(3) - |log10(ratio)|`` (ratio of the
     slips floored at 0.01 mm), minus 1 if a pulse slips less than 0.1 mm.
 
+``operator``
+    Section 5.5's demonstrations: the cans could be gripped by an operator at the keyboard, so the
+    simulated operator (:mod:`nfgrip_cli.learn.teacher`, default :class:`OperatorParams` and random
+    knocks) keeps at least 2/3 of its attempts on the three cans: 9 attempts (3 per can, one seeded
+    stream shared by every point, so points differ only by the plant). Margin: the kept fraction
+    minus 2/3. The operator is a scalar loop, not a :func:`run_grid` batch (about 0.2 s per point); it
+    depends only on the plant's parameters, so the pair grids involving the pulse width or the
+    acceleration reuse the sweeps' points.
+
 A point satisfies a constraint when its boolean holds (the margin is positive exactly then, by
 construction, except where a term is floored; the boolean is the definition).
 
@@ -61,7 +70,7 @@ the others at the centre) and a ``levels x levels`` grid for every pair of param
 the centre), for the figure. Duplicate points are run once, and so are duplicate simulator setups (a
 can does not depend on the pulse width), so the work is three :func:`~.experiments.run_grid` calls,
 one per scenario family: the cans (Table 5.1 x 3 cans), the standard pattern (Table 5.2), the Section
-5.5 pair (Table 5.1 (i)).
+5.5 pair (Table 5.1 (i)); and the operator's trials, mapped over the same executor.
 
 Reading the result (:func:`parameter_margins`, :func:`suggest_centre`)
 ----------------------------------------------------------------------
@@ -276,6 +285,33 @@ def _pulse_symmetry(runs: Mapping[tuple[str, str], Runs]) -> tuple[np.ndarray, F
     return ok, np.asarray(margin)
 
 
+OPERATOR_ATTEMPTS = 9
+OPERATOR_KEEP_MIN = 2.0 / 3.0
+OPERATOR_SEED = 0
+
+
+def _operator(runs: Mapping[tuple[str, str], Runs]) -> tuple[np.ndarray, FloatArray]:
+    kept = runs[("cans", "operator")].phase_slip_mm["kept_fraction"]
+    return kept >= OPERATOR_KEEP_MIN - 1e-12, np.asarray(kept - OPERATOR_KEEP_MIN)
+
+
+def operator_kept_fraction(cans: tuple[SimSetup, ...]) -> float:
+    """Fraction of :data:`OPERATOR_ATTEMPTS` operator trials (the cans in turn) that are kept."""
+    from ..learn.teacher import DisturbanceParams, OperatorParams, randomise_disturbances, run_trial
+
+    rng = np.random.default_rng(OPERATOR_SEED)
+    op, dist = OperatorParams(), DisturbanceParams()
+    kept = 0
+    for k in range(OPERATOR_ATTEMPTS):
+        setup = randomise_disturbances(cans[k % len(cans)], rng, dist)
+        kept += run_trial(setup, op, rng).outcome == "kept"
+    return kept / OPERATOR_ATTEMPTS
+
+
+def _operator_batch(batch: tuple[tuple[SimSetup, ...], ...]) -> list[float]:
+    return [operator_kept_fraction(c) for c in batch]
+
+
 CONSTRAINTS: tuple[Constraint, ...] = (
     Constraint(
         "cans", "Table 5.1 (i), (ii), (iii) hold the 50/125/210 g cans at rest and under the knocks", "cans", _cans
@@ -299,12 +335,19 @@ CONSTRAINTS: tuple[Constraint, ...] = (
         "pattern",
         _pulse_symmetry,
     ),
+    Constraint(
+        "operator",
+        f"the simulated operator keeps >= {OPERATOR_KEEP_MIN:.2g} of {OPERATOR_ATTEMPTS} attempts on the cans",
+        "operator",
+        _operator,
+    ),
 )
 
 FAMILIES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "cans": (CANS, TABLE_51),
     "pattern": (("standard",), (TABLE_52,)),
     "fault": (("section-5.5", "sensor-failure"), (TABLE_51[0],)),
+    "operator": (CANS, ()),
 }
 """family -> (scenarios, controllers) it runs"""
 
@@ -435,7 +478,7 @@ def evaluate(
     total_runs = 0
     plan: list[tuple[str, dict[str, SimSetup], list[list[str]], tuple[str, ...], tuple[str, ...]]] = []
     for fam in FAMILIES:
-        if fam not in needed:
+        if fam not in needed or fam == "operator":
             continue
         scen_names, ctrl_names = FAMILIES[fam]
         unique: dict[SimSetup, str] = {}
@@ -465,6 +508,25 @@ def evaluate(
                 pos = {n: k for k, n in enumerate(dict.fromkeys(names))}
                 m = concat_metrics(ms).select(np.array([pos[n] for n in names], dtype=np.intp))
                 runs[(s, c)] = _runs_of(m, sts)
+    if "operator" in needed:
+        cans = [
+            tuple(apply_point(scenarios[c], params, p, pattern=False) for c in CANS) for p in points
+        ]
+        unique_cans = list(dict.fromkeys(cans))
+        size = max(1, math.ceil(len(unique_cans) / 64))
+        batches = [tuple(unique_cans[i : i + size]) for i in range(0, len(unique_cans), size)]
+        mapper = map if executor is None else executor.map
+        fractions: dict[tuple[SimSetup, ...], float] = {}
+        for batch, res_batch in zip(batches, mapper(_operator_batch, batches), strict=True):
+            fractions.update(zip(batch, res_batch, strict=True))
+            if progress is not None:
+                progress(done_before + len(fractions), total_runs + len(unique_cans) * OPERATOR_ATTEMPTS)
+        total_runs += len(unique_cans) * OPERATOR_ATTEMPTS
+        kept = np.array([fractions[c] for c in cans])
+        z = np.zeros(P)
+        runs[("cans", "operator")] = Runs(
+            z.astype(bool), z.astype(bool), z, z, {"kept_fraction": kept}, z, z, z, 0.0, 1.0
+        )
     ok = np.zeros((len(constraints), P), dtype=bool)
     margin = np.zeros((len(constraints), P))
     for k, con in enumerate(constraints):
@@ -480,7 +542,7 @@ def calibrate(
     params: Sequence[Parameter] = PARAMETERS,
     constraints: Sequence[Constraint] = CONSTRAINTS,
     centre: Sequence[float] | FloatArray | None = None,
-    levels: int = 11,
+    levels: int = 9,
     pairs: bool = True,
     executor: Executor | None = None,
     progress: Callable[[int, int], None] | None = None,
