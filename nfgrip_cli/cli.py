@@ -521,7 +521,7 @@ def calibrate(
         Path, typer.Option("--out", help="Folder for region.png and margins.csv (made if missing).")
     ] = Path("calibration"),
     quick: Annotated[
-        bool, typer.Option(help="A small grid (3 levels), in process: seconds, for a smoke test.")
+        bool, typer.Option(help="Sweeps only (3 levels, no pair grids, no figure), in process: a smoke test.")
     ] = False,
     centre: Annotated[
         list[str] | None,
@@ -541,7 +541,7 @@ def calibrate(
     from .sim.experiments import local_pool
 
     if quick:
-        levels = 3
+        levels, plot = 3, False
     if levels < 3 or levels > 41:
         raise InputError(f"--levels {levels}: must be between 3 and 41")
     if jobs < 0:
@@ -576,7 +576,7 @@ def calibrate(
     n_jobs = 1 if quick else (jobs or os.cpu_count() or 1)
     t0, c0 = time.perf_counter(), os.times()
     if n_jobs == 1:
-        cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels)
+        cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, pairs=not quick)
     else:
         with local_pool(n_jobs) as pool:
             cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, executor=pool)

@@ -93,7 +93,8 @@ def test_motor_lag_is_integrated_exactly_whatever_dt() -> None:
             s = step(GP, OP, s, 3.0, 0.0, 0.0, k * dt, dt)
         t = n * dt
         assert s.x_mm[0] == pytest.approx(x_open_loop(3.0, t), rel=1e-12)
-        assert s.v_mm_s[0] == pytest.approx(4.0 * 3.0 * (1.0 - math.exp(-t / 0.03)), rel=1e-12)
+        kv, tau = float(GP.kv_mm_s_per_volt), float(GP.tau_s)
+        assert s.v_mm_s[0] == pytest.approx(kv * 3.0 * (1.0 - math.exp(-t / tau)), rel=1e-12)
 
 
 def test_voltage_is_clipped_to_motor_limit() -> None:
@@ -109,7 +110,10 @@ def test_contact_time_matches_motor_lag() -> None:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if x_open_loop(3.0, mid) < GP.gap_mm else (lo, mid)
     t_c = hi
-    assert t_c == pytest.approx(5.0 / 12.0 + 0.03, abs=1e-6)  # exp(-t/tau) is negligible by then
+    # gap / (Kv V) + tau: exp(-t/tau) is negligible by then
+    kv, tau = float(GP.kv_mm_s_per_volt), float(GP.tau_s)
+    assert math.exp(-t_c / tau) < 1e-4
+    assert t_c == pytest.approx(float(GP.gap_mm) / (kv * 3.0) + tau, abs=1e-6)
     s = initial_state(1)
     k = 0
     while s.force_N[0] == 0.0:
@@ -123,11 +127,12 @@ def test_zero_voltage_holds_finger_position_and_force() -> None:
     assert s.force_N[0] > 0
     x1, v1 = s.x_mm[0], s.v_mm_s[0]
     s = run(s, 300, volts=0.0, t0=0.6)  # the lag runs out: x -> x1 + v1 tau (1 - exp(-t / tau))
-    assert s.x_mm[0] == pytest.approx(x1 + v1 * 0.03 * (1 - math.exp(-0.3 / 0.03)), rel=1e-12)
+    tau = float(GP.tau_s)
+    assert s.x_mm[0] == pytest.approx(x1 + v1 * tau * (1 - math.exp(-0.3 / tau)), rel=1e-12)
     # energy-free sanity: nothing pushes the fingers back, even with the object loaded after lift-off
     s = run(s, 1000, volts=0.0, t0=0.9, f_ext=0.3)
     f_hold, x_hold = s.force_N[0], s.x_mm[0]
-    assert x_hold == pytest.approx(x1 + v1 * 0.03, rel=1e-12)
+    assert x_hold == pytest.approx(x1 + v1 * tau, rel=1e-12)
     assert f_hold == pytest.approx(GP.stiffness_n_per_mm * (x_hold - GP.gap_mm), rel=1e-12)
     s = run(s, 1000, volts=0.0, t0=1.9, f_ext=0.3)
     assert abs(s.x_mm[0] - x_hold) < 1e-12
@@ -152,7 +157,7 @@ def test_object_sticks_iff_static_friction_carries_the_load(force_n: float) -> N
     accels = np.array([-5.0, 0.0, 2.0, 5.0])
     m = np.repeat(masses, accels.size)
     a = np.tile(accels, masses.size)
-    cap = 2 * 0.6 * force_n
+    cap = 2 * float(OP.mu_static) * force_n
     load = m * (GRAVITY_M_S2 + a)
     assert not np.any(np.isclose(load, cap))  # keep clear of the boundary
     s = step(GP, ObjectParams(mass_kg=m), held_state(force_n, m.size), 0.0, a, 0.0, AFTER_LIFTOFF, DT)
@@ -233,7 +238,7 @@ def test_batched_step_equals_a_loop_of_single_steps() -> None:
         one = PlantState(*(np.asarray(getattr(state, f))[i : i + 1] for f in PlantState.__slots__))
         single = step(
             GP,
-            ObjectParams(mass_kg=float(m[i]), mu_kinetic=float(obj.mu_kinetic[i])),  # type: ignore[index]
+            ObjectParams(mass_kg=float(m[i]), mu_static=0.6, mu_kinetic=float(obj.mu_kinetic[i])),  # type: ignore[index]
             one,
             volts[i],
             acc[i],
@@ -314,8 +319,10 @@ def params_of(gp: GripperParams, obj: ObjectParams, i: int) -> tuple[GripperPara
     return g, o
 
 
-def test_default_kinetic_friction_is_the_scenario_default() -> None:
-    assert ObjectParams().mu_kinetic == 0.55 == ObjectSpec().mu_kinetic
+def test_default_friction_is_the_scenario_default() -> None:
+    # one set of defaults (the calibrated point, pinned by tests/test_calibration.py)
+    assert ObjectParams().mu_kinetic == ObjectSpec().mu_kinetic
+    assert ObjectParams().mu_static == ObjectSpec().mu_static
 
 
 def test_scalar_backend_steps_exactly_like_the_array_backend() -> None:
@@ -449,11 +456,12 @@ def test_macro_step_refuses_what_only_the_physics_steps_get_right() -> None:
     n, c1 = 17, prepare(GP, OP, DT)
     cp = prepare(GP, OP, n * DT)
     g = GRAVITY_M_S2
-    held = held_state(1.5)  # capacity 1.8 N against 0.981 N
+    held = held_state(1.8 / (2 * float(OP.mu_static)))  # capacity 1.8 N against 0.981 N
     assert advance_period(cp, held, 0.0, g, 0.0, False) is not None
     assert advance_period(cp, held, 0.0, g, 10.0, False) is None  # a 10 N pulse breaks it loose
     assert advance_period(cp, held, 0.0, g + 10.0, 0.0, False) is None  # 2 g: 1.96 N > 1.8 N
-    assert advance_period(cp, held_state(1.5, u_m_s=0.01), 0.0, g, 0.0, False) is None  # slipping
+    slipping = held_state(1.8 / (2 * float(OP.mu_static)), u_m_s=0.01)
+    assert advance_period(cp, slipping, 0.0, g, 0.0, False) is None
     assert advance_period(cp, held_state(3.98), 5.0, g, 0.0, False) is None  # squeezes past the crush force
     assert advance_period(cp, held_state(3.95), 0.0, g, 0.0, False) is not None  # holds just below it
     light = prepare(GP, ObjectParams(mass_kg=0.001), n * DT)  # 9.8 mN, held by 20 mN of grip
@@ -465,12 +473,19 @@ def test_macro_step_refuses_what_only_the_physics_steps_get_right() -> None:
     opened = initial_state(1)
     assert advance_period(cp, opened, 0.0, g, 0.0, True) is not None  # at rest, fully open
     assert advance_period(cp, opened, -1.0, g, 0.0, True) is None  # pushing against the open stop
-    # closing at 20 mm/s, then -5 V: v passes 0 at tau ln 2 = 20.8 ms, where x peaks 0.18 mm further on
-    # (the macro step's bound: tau v0 = 0.6 mm); over 40 ms x ends only 0.08 mm further on, so the end
-    # points alone would miss the end stop
+    # closing at v0 = 20 mm/s, then -5 V (v_ss = -5 Kv): v passes 0 at t* = tau ln((v0 - v_ss) / -v_ss), where
+    # x peaks further on than where it ends after 40 ms, so the end points alone would miss the end stop
+    # between the two (the macro step's bound is tau v0)
     n, strong = 40, ObjectParams(crush_force_n=100.0)
+    tau, v0, v_ss = float(GP.tau_s), 20.0, -5.0 * float(GP.kv_mm_s_per_volt)
+
+    def travel(t: float) -> float:
+        return v_ss * t + (v0 - v_ss) * tau * (1 - math.exp(-t / tau))
+
+    peak, end_travel = travel(tau * math.log((v0 - v_ss) / -v_ss)), travel(n * DT)
+    assert 0 < end_travel < peak - 0.02 and peak < tau * v0
     c1, cp = prepare(GP, strong, DT), prepare(GP, strong, n * DT)
-    for x0, refused in ((GP.x_max_mm - 0.15, True), (GP.x_max_mm - 0.7, False)):
+    for x0, refused in ((GP.x_max_mm - (peak + end_travel) / 2, True), (GP.x_max_mm - 1.2 * tau * v0, False)):
         near = dataclasses.replace(held, x_mm=np.full(1, x0), v_mm_s=np.full(1, 20.0))
         macro = advance_period(cp, near, -5.0, g, 0.0, True)
         s, x_peak = near, 0.0

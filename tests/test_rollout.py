@@ -61,15 +61,18 @@ def test_timing_and_shapes() -> None:
 
 
 def test_constant_voltage_makes_contact_when_the_motor_lag_predicts() -> None:
-    tr = rollout(SimSetup(duration_s=0.8), constant(3.0))
-    # x(t) = Kv V (t - tau (1 - exp(-t / tau))) = gap: t_c = 5/12 + 0.03 s (exp(-t_c / tau) ~ 1e-6)
-    t_c = 5.0 / 12.0 + 0.03
+    gp = GripperParams()
+    kv, tau, gap, k = (float(v) for v in (gp.kv_mm_s_per_volt, gp.tau_s, gp.gap_mm, gp.stiffness_n_per_mm))
+    tr = rollout(SimSetup(duration_s=0.2 + gap / (3.0 * kv)), constant(3.0))
+    # x(t) = Kv V (t - tau (1 - exp(-t / tau))) = gap: t_c = gap / (Kv V) + tau while exp(-t_c / tau) ~ 0
+    t_c = gap / (3.0 * kv) + tau
+    assert math.exp(-t_c / tau) < 1e-3
     first = int(np.argmax(tr.force_true_mn[0] > 0))
     assert tr.t_s[first - 1] < t_c <= tr.t_s[first]
     # in contact the force follows the same exact solution, and the recorded voltage is what was applied
     t = tr.t_s[first:]
-    x = 12.0 * (t - 0.03 * (1 - np.exp(-t / 0.03)))
-    np.testing.assert_allclose(tr.force_true_mn[0, first:], 1000 * 0.5 * (x - 5.0), rtol=1e-9)
+    x = 3.0 * kv * (t - tau * (1 - np.exp(-t / tau)))
+    np.testing.assert_allclose(tr.force_true_mn[0, first:], 1000 * k * (x - gap), rtol=1e-9)
     expected = quantise(np.minimum(tr.force_true_mn[0], 2500), 2.0)
     np.testing.assert_array_equal(tr.force_measured_mn[0], expected)
     np.testing.assert_array_equal(tr.voltage_v, 3.0)
@@ -102,10 +105,17 @@ def test_slip_grows_with_pulse_impulse() -> None:
     assert slips[0] > 0
 
 
+def hold_force_n() -> float:
+    """The grip force (N) grip_then_hold settles at on the default plant (it does not depend on the mass)."""
+    return float(rollout(SimSetup(duration_s=1.0), grip_then_hold).force_true_mn[0, -1]) / 1000.0
+
+
 def test_pulse_slip_matches_the_impulse_analysis_for_each_mass() -> None:
     # stuck object, grip force F held by the worm drive, kinetic friction ck = 2 mu_k F:
     # during the pulse a1 = (Fp + m g - ck) / m; afterwards it decelerates at (ck - m g) / m and sticks.
-    masses, mu_k = np.array([0.03, 0.05, 0.08, 0.1, 0.12]), 0.5
+    # masses from light to near the kinetic limit m g = ck (a heavy object is hard to stop)
+    mu_k = 0.5
+    masses = 2 * mu_k * hold_force_n() / 9.81 * np.array([0.15, 0.3, 0.5, 0.7, 0.95])
     fp, w = 10.0, 0.002
     obj = ObjectParams(mass_kg=masses, mu_kinetic=mu_k)
     setup = SimSetup(duration_s=3.0, pulses=(Pulse(2.0, w, fp),), obj=obj)
@@ -124,8 +134,10 @@ def test_pulse_slip_matches_the_impulse_analysis_for_each_mass() -> None:
 
 
 def test_slip_under_acceleration_grows_with_mass_in_one_batch() -> None:
-    # grip force ~1.68 N: static friction carries 0.1 kg at 6 m/s^2 up, not 0.13 kg and more
-    masses = np.array([0.1, 0.13, 0.135, 0.14])
+    # static friction 2 mu_s F carries m* = 2 mu_s F / (g + 6) at 6 m/s^2 up: below m* no slip, above it
+    # more slip the heavier the object
+    m_star = 2 * float(ObjectParams().mu_static) * hold_force_n() / (9.81 + 6.0)
+    masses = m_star * np.array([0.8, 1.02, 1.04, 1.06])
     setup = SimSetup(
         duration_s=3.0,
         accel_points=tuple(accel_blocks([(2.0, 2.1, 6.0)], ramp_s=0.02)),
@@ -138,9 +150,14 @@ def test_slip_under_acceleration_grows_with_mass_in_one_batch() -> None:
 
 
 def test_upward_pulse_slips_the_object_upward() -> None:
-    setup = SimSetup(duration_s=3.0, pulses=(Pulse(2.0, 0.002, -10.0),))
+    fp, w = 10.0, 0.002
+    setup = SimSetup(duration_s=3.0, pulses=(Pulse(2.0, w, -fp),))
     tr = rollout(setup, grip_then_hold)
-    assert tr.slip_position_mm[0, -1] < -0.5
+    # upward: a1 = (Fp - m g - ck) / m during the pulse; afterwards gravity and friction both stop it
+    m, ck = float(setup.obj.mass_kg), 2 * float(setup.obj.mu_kinetic) * tr.force_true_mn[0, -1] / 1000.0
+    a1 = (fp - m * 9.81 - ck) / m
+    expected_mm = 1000 * (0.5 * a1 * w**2 + (a1 * w) ** 2 * m / (2 * (ck + m * 9.81)))
+    assert tr.slip_position_mm[0, -1] == pytest.approx(-expected_mm, rel=1e-9)
     assert tr.slip_total_mm[0] == pytest.approx(-tr.slip_position_mm[0, -1])
 
 
@@ -201,10 +218,14 @@ def test_stepwise_api_matches_rollout() -> None:
 
 
 def test_acceleration_loads_the_grip() -> None:
-    up = SimSetup(duration_s=3.0, accel_points=tuple(accel_blocks([(2.0, 2.5, 15.0)])))
+    # an object held at rest (m g = 0.5 of the static capacity) that 15 m/s^2 up overloads (1.26x)
+    mass = 0.5 * 2 * float(ObjectParams().mu_static) * hold_force_n() / 9.81
+    up = SimSetup(
+        duration_s=3.0, accel_points=tuple(accel_blocks([(2.0, 2.5, 15.0)])), obj=ObjectParams(mass_kg=mass)
+    )
     tr = rollout(up, grip_then_hold)
     m = compute_metrics(tr, up)
-    assert m.phase_slip_mm["acceleration"][0] > 0  # 0.1 (9.81 + 15) N > 2 * 0.6 * F (F ~ 1.6 N)
+    assert m.phase_slip_mm["acceleration"][0] > 0  # m (g + 15) > 2 mu_s F
     assert m.phase_slip_mm["acceleration"][0] == pytest.approx(m.slip_total_mm[0])
     win = (tr.t_s >= 2.1) & (tr.t_s < 2.4)
     np.testing.assert_allclose(tr.accel_m_s2[0, win], 15.0)
@@ -214,7 +235,8 @@ def test_acceleration_loads_the_grip() -> None:
 
 
 def test_metrics() -> None:
-    setup = SimSetup(duration_s=2.0, pulses=(Pulse(1.5, 0.002, 10.0),))
+    # 5 N for 20 ms: longer than a control period, so a sample sees the object slipping
+    setup = SimSetup(duration_s=2.0, pulses=(Pulse(1.5, 0.02, 5.0),))
     tr = rollout(setup, grip_then_hold, batch=2)
     m = compute_metrics(tr, setup)
     T = tr.t_s.size

@@ -188,7 +188,16 @@ def test_paused_periods_are_not_recorded(cans: list[SimSetup], demos: Demonstrat
     assert np.all(calm.rows_per_trial == full)
 
 
-def test_the_data_are_informative(demos: Demonstrations) -> None:
+@pytest.fixture(scope="module")
+def demos15(cans: list[SimSetup]) -> Demonstrations:
+    """What ``nfgrip data record`` records by default: 15 kept trials (the chapter's 15 collections)."""
+    return record_demonstrations(cans, 15, OperatorParams(), np.random.default_rng(3), max_attempts=60)
+
+
+def test_the_data_are_informative(demos15: Demonstrations) -> None:
+    # 15 trials, not 6: at the calibrated friction (mu_s 0.91) the knocks (0.5-3 x the can's weight) make the
+    # can slip visibly less often than at mu_s 0.6; 6 trials of seed 3 hold only 2 rows above 5 mm/s
+    demos = demos15
     slip = demos.slip_mm_s > 5.0
     held = (demos.slip_mm_s == 0.0) & (demos.force_mn > np.median(demos.force_mn))
     assert slip.sum() >= 10 and held.sum() >= 100

@@ -81,11 +81,11 @@ Signals (:class:`PlantState`, all shape ``(B,)``)
 field          unit    meaning                             bounds
 ============== ======= =================================== ==========================================
 x_mm           mm      finger closing travel               [0, x_max] (default 25)
-v_mm_s         mm/s    finger closing speed                [-Kv V_lim, Kv V_lim] = [-20, 20]
+v_mm_s         mm/s    finger closing speed                [-Kv V_lim, Kv V_lim] = [-17.5, 17.5]
 u_m_s          m/s     object speed rel. fingers (+ down)  unbounded (0 while stuck, supported, dropped)
 s_m            m       object displacement rel. fingers    dropped once ``|s| > finger_length``
 slip_path_mm   mm      accumulated ``sum |ds|``            >= 0, non-decreasing
-force_N        N       finger normal force ``F``           [0, k_c max_squeeze] (default 10)
+force_N        N       finger normal force ``F``           [0, k_c max_squeeze] (default 20)
 dropped        bool    latched drop flag
 dropped_at_s   s       time of drop                        NaN if not dropped
 crushed        bool    latched crush flag
@@ -95,9 +95,11 @@ crushed_at_s   s       time of crush                       NaN if not crushed
 Inputs of :func:`step`: ``voltage`` (V, clipped to ``[-V_lim, V_lim]`` = [-5, 5]), ``accel`` (m/s^2),
 ``f_ext_avg`` (N), ``t`` (s, start of the step), ``dt`` (s).
 
-Defaults: Kv 4 mm/s/V, tau 30 ms, gap 5 mm, max squeeze 20 mm, k_c 0.5 N/mm, finger length 30 mm;
-object 0.1 kg, mu_s 0.6, mu_k 0.55, crush force 4 N. A 0.1 kg object at rest needs
-``F >= m g / (2 mu_s) = 0.8175 N`` (817.5 mN) to be held. Note that the force sensor saturates at
+Defaults: Kv 3.5 mm/s/V, tau 35 ms, gap 5 mm, max squeeze 20 mm, k_c 1 N/mm, finger length 30 mm;
+object 0.1 kg, mu_s 0.91, mu_k 0.87, crush force 4 N (friction, drive gain and lag and stiffness are
+the centre of the region where the chapter's qualitative facts hold: ``nfgrip calibrate``,
+:mod:`nfgrip_cli.sim.calibration`). A 0.1 kg object at rest needs
+``F >= m g / (2 mu_s) = 0.539 N`` (539 mN) to be held. Note that the force sensor saturates at
 2500 mN, below the crush warning (3.6 N) and the crush force (4 N): a controller cannot see crushing
 coming through the force reading alone.
 
@@ -152,9 +154,9 @@ def _check(ok: object, message: str) -> None:
 class GripperParams:
     """Gripper (motor, drive, fingers) and grip-state classification parameters."""
 
-    kv_mm_s_per_volt: Param = 4.0
+    kv_mm_s_per_volt: Param = 3.5
     """steady-state closing speed per volt, mm/s per V"""
-    tau_s: Param = 0.030
+    tau_s: Param = 0.035
     """motor time constant, s"""
     voltage_limit_v: float = 5.0
     """motor voltage is clipped to [-voltage_limit_v, voltage_limit_v], V"""
@@ -162,7 +164,7 @@ class GripperParams:
     """initial clearance between open fingers and the object, mm"""
     max_squeeze_mm: Param = 20.0
     """travel beyond first contact before the end stop, mm (x_max = gap + max_squeeze)"""
-    stiffness_n_per_mm: Param = 0.5
+    stiffness_n_per_mm: Param = 1.0
     """contact stiffness k_c: finger normal force per mm of penetration, N/mm"""
     finger_length_mm: Param = 30.0
     """the object is dropped once it has slid this far relative to the fingers, mm"""
@@ -195,10 +197,10 @@ class ObjectParams:
 
     mass_kg: Param = 0.1
     """object mass, kg"""
-    mu_static: Param = 0.6
+    mu_static: Param = 0.91
     """static friction coefficient finger/object (dimensionless)"""
-    mu_kinetic: Param = 0.55
-    """kinetic friction coefficient finger/object (dimensionless, <= mu_static; default 0.55)"""
+    mu_kinetic: Param = 0.87
+    """kinetic friction coefficient finger/object (dimensionless, <= mu_static; default 0.87)"""
     crush_force_n: Param = 4.0
     """the object is crushed when the finger normal force exceeds this, N"""
 
