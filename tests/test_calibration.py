@@ -4,6 +4,7 @@ over the plant's free parameters, and the shipped defaults inside every constrai
 from __future__ import annotations
 
 import csv
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +13,7 @@ from typer.testing import CliRunner
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
+from nfgrip_cli.errors import InputError
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.sim import calibration as C
 from nfgrip_cli.sim.controllers import NetworkController
@@ -149,3 +151,6 @@ def test_region_figure_has_one_panel_per_pair() -> None:
     drawn = [ax for ax in fig.axes if ax.axison]
     assert len(drawn) == 1 and drawn[0].get_xlabel().startswith("pulse width")
     assert figure_bytes(fig).startswith(b"\x89PNG")
+    sweeps_only = dataclasses.replace(cal, slices=tuple(s for s in cal.slices if s.j is None))
+    with pytest.raises(InputError, match="pair grids"):
+        plot_region(sweeps_only)

@@ -10,6 +10,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from ..errors import InputError
 from ..sim.calibration import Calibration, Interval, Parameter, parameter_margins, suggest_centre, summary_rows
 from ..tabular import fmt_float, to_csv
 from .plots import _pyplot
@@ -151,6 +152,8 @@ def plot_region(cal: Calibration, axes: Sequence[Sequence[Any]] | None = None) -
     """One panel per pair of parameters (lower triangle), with a legend in the free corner."""
     plt = _pyplot()
     n = len(cal.params)
+    if n < 2 or not any(s.j is not None for s in cal.slices):
+        raise InputError("the region figure needs the pair grids (a calibration of >= 2 parameters with pairs)")
     if axes is None:
         fig, made = plt.subplots(n - 1, n - 1, figsize=(2.1 * (n - 1) + 1, 2.1 * (n - 1) + 0.5), squeeze=False)
         axes = made

@@ -206,6 +206,8 @@ class Runs:
     mu_s: FloatArray
     liftoff_s: float
     duration_s: float
+    values: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
+    """other per-point numbers (the operator's kept fraction)"""
 
 
 def _reserve(r: Runs) -> FloatArray:
@@ -291,7 +293,7 @@ OPERATOR_SEED = 0
 
 
 def _operator(runs: Mapping[tuple[str, str], Runs]) -> tuple[np.ndarray, FloatArray]:
-    kept = runs[("cans", "operator")].phase_slip_mm["kept_fraction"]
+    kept = runs[("cans", "operator")].values["kept_fraction"]
     return kept >= OPERATOR_KEEP_MIN - 1e-12, np.asarray(kept - OPERATOR_KEEP_MIN)
 
 
@@ -525,7 +527,7 @@ def evaluate(
         kept = np.array([fractions[c] for c in cans])
         z = np.zeros(P)
         runs[("cans", "operator")] = Runs(
-            z.astype(bool), z.astype(bool), z, z, {"kept_fraction": kept}, z, z, z, 0.0, 1.0
+            z.astype(bool), z.astype(bool), z, z, {}, z, z, z, 0.0, 1.0, {"kept_fraction": kept}
         )
     ok = np.zeros((len(constraints), P), dtype=bool)
     margin = np.zeros((len(constraints), P))
