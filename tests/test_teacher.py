@@ -29,7 +29,7 @@ from nfgrip_cli.learn.teacher import (
     randomise_disturbances,
     record_demonstrations,
 )
-from nfgrip_cli.plant.gripper import GRAVITY_M_S2, OK
+from nfgrip_cli.plant.gripper import GRAVITY_M_S2, OK, ObjectParams
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.sim.rollout import Sim, SimSetup, Trace, rollout
 from nfgrip_cli.specs.loader import load_spec
@@ -55,7 +55,8 @@ def demos(cans: list[SimSetup]) -> Demonstrations:
 @pytest.fixture(scope="module")
 def clumsy(cans: list[SimSetup]) -> tuple[OperatorParams, Demonstrations]:
     """An operator who grips the 210 g can barely above what friction needs, never harder: many cans fall."""
-    params = OperatorParams(hold_mn=1900.0, slip_gain_v_per_mm_s=0.0)
+    need_mn = 0.21 * GRAVITY_M_S2 / (2 * float(ObjectParams().mu_static)) * 1000.0  # the plant's, not a number
+    params = OperatorParams(hold_mn=1.2 * need_mn, slip_gain_v_per_mm_s=0.0)  # 20 % above: knocks drop some
     return params, record_demonstrations(cans[2:], 2, params, seq(2), max_attempts=40)
 
 
@@ -199,8 +200,17 @@ def test_paused_periods_are_not_recorded(cans: list[SimSetup], demos: Demonstrat
     assert np.all(calm.rows_per_trial == full)
 
 
-def test_the_data_are_informative(demos: Demonstrations) -> None:
-    slip = demos.slip_mm_s > 5.0
+@pytest.fixture(scope="module")
+def demos15(cans: list[SimSetup]) -> Demonstrations:
+    """What ``nfgrip data record`` records by default: 15 kept trials (the chapter's 15 collections)."""
+    return record_demonstrations(cans, 15, OperatorParams(), seq(3), max_attempts=60)
+
+
+def test_the_data_are_informative(demos15: Demonstrations) -> None:
+    # 15 trials, not 6: at the calibrated friction (mu_s 0.91) the knocks (0.5-3 x the can's weight) make the
+    # can slip less often than at mu_s 0.6: the encoder sees some slip in 36-79 rows of 15 trials (seeds 0-3)
+    demos = demos15
+    slip = demos.slip_mm_s > 0.0
     held = (demos.slip_mm_s == 0.0) & (demos.force_mn > np.median(demos.force_mn))
     assert slip.sum() >= 10 and held.sum() >= 100
     assert demos.voltage_v[slip].mean() > demos.voltage_v[held].mean() + 0.2
