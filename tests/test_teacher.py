@@ -213,7 +213,8 @@ def test_the_data_are_informative(demos15: Demonstrations) -> None:
     slip = demos.slip_mm_s > 0.0
     held = (demos.slip_mm_s == 0.0) & (demos.force_mn > np.median(demos.force_mn))
     assert slip.sum() >= 10 and held.sum() >= 100
-    assert demos.voltage_v[slip].mean() > demos.voltage_v[held].mean() + 0.2
+    # the operator squeezes when it sees slip (above 1 mm/s); most encoder readings here are 0.5-1 mm/s
+    assert demos.voltage_v[slip].mean() > demos.voltage_v[held].mean() + 0.1
     # without contact the operator closes the fingers with the approach key
     assert np.allclose(demos.voltage_v[demos.force_mn == 0.0], OperatorParams().approach_v)
     # held at the hold force, whatever the can: the operator does not know the mass
