@@ -21,6 +21,12 @@ from ..errors import Problem, SpecError
 Checker = Callable[..., tuple[list[Problem], list[Problem]]]
 PathKey = tuple[str | int, ...]
 
+# Bounds on the work a file can ask for (README, "Limits"); each is refused with the file and the line.
+MAX_FILE_BYTES = 2 * 1024 * 1024  # a YAML file of at most 2 MiB
+MAX_NODES = 200_000  # YAML nodes after alias expansion (every reference counted)
+MAX_ALIAS_NODES = 10_000  # nodes reached through aliases (*name), in all
+MAX_DEPTH = 100  # nesting of lists and mappings
+
 
 @dataclass(frozen=True)
 class Kind:
@@ -47,6 +53,79 @@ class Loaded:
 
     def render_warnings(self) -> list[str]:
         return [w.render(str(self.path)) for w in self.warnings]
+
+
+class _Refused(Exception):
+    """The file asks for more work than the loader's budget allows."""
+
+    def __init__(self, message: str, mark: yaml.Mark | None):
+        super().__init__(message)
+        self.message = message
+        self.line = mark.line + 1 if mark is not None else None
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """``SafeLoader`` that counts nodes while it composes them.
+
+    An alias costs the size of the tree it names, so an alias bomb (anchors nested inside anchors)
+    is refused after a few thousand nodes instead of expanding into gigabytes downstream.  Nesting
+    is refused beyond :data:`MAX_DEPTH` before the composer's recursion gets anywhere near Python's
+    limit, and a value the constructor cannot build (a date like 2020-02-30, an integer of
+    thousands of digits) is reported with its line instead of escaping as a ``ValueError``.
+    """
+
+    def __init__(self, stream: str):
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+        self._alias_nodes = 0
+        self._sizes: dict[int, int] = {}  # id(node) -> nodes in its expanded subtree
+
+    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            target = self.anchors.get(event.anchor)
+            if target is not None:
+                size = self._sizes.get(id(target))
+                if size is None:
+                    msg = f"alias *{event.anchor} refers to a node that contains it (a cycle)"
+                    raise _Refused(msg, event.start_mark)
+                self._alias_nodes += size
+                self._nodes += size
+                if self._alias_nodes > MAX_ALIAS_NODES:
+                    raise _Refused(
+                        f"aliases expand to more than {MAX_ALIAS_NODES:,} nodes (alias *{event.anchor}); "
+                        "write the values out or use fewer nested aliases",
+                        event.start_mark,
+                    )
+                self._check_total(event.start_mark)
+            return super().compose_node(parent, index)
+        mark = self.peek_event().start_mark
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise _Refused(f"nested deeper than {MAX_DEPTH} levels", mark)
+        start = self._nodes
+        self._nodes += 1
+        self._check_total(mark)
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        self._sizes[id(node)] = self._nodes - start
+        return node
+
+    def _check_total(self, mark: yaml.Mark) -> None:
+        if self._nodes > MAX_NODES:
+            raise _Refused(f"more than {MAX_NODES:,} YAML nodes (aliases counted at their expanded size)", mark)
+
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, OverflowError) as e:
+            shown = repr(node.value) if isinstance(node, yaml.ScalarNode) else "value"
+            if len(shown) > 60:
+                shown = shown[:57] + "..."
+            raise _Refused(f"cannot read {shown}: {str(e).split(';')[0]}", node.start_mark) from None
 
 
 def _line_map(node: yaml.Node) -> tuple[dict[PathKey, int], list[Problem]]:
@@ -140,7 +219,12 @@ def read_text(path: Path) -> str:
     if path.is_dir():
         raise SpecError(str(path), [Problem("", "is a directory, not a file")])
     try:
-        return path.read_text(encoding="utf-8")
+        with path.open("rb") as fh:  # bounded read: a device such as /dev/zero never ends
+            raw = fh.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            limit = f"larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB, the limit for a YAML file"
+            raise SpecError(str(path), [Problem("", limit)])
+        return raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise SpecError(str(path), [Problem("", f"not UTF-8 text ({e.reason} at byte {e.start})")]) from None
     except OSError as e:
@@ -150,12 +234,14 @@ def read_text(path: Path) -> str:
 def parse_yaml(path: Path, text: str) -> tuple[Any, dict[PathKey, int]]:
     name = str(path)
     try:
-        loader = yaml.SafeLoader(text)  # one parse: the node tree gives lines, the same tree the data
+        loader = _BoundedLoader(text)  # one parse: the node tree gives lines, the same tree the data
         try:
             node = loader.get_single_node()
             data = loader.construct_document(node) if node is not None else None
         finally:
             loader.dispose()
+    except _Refused as e:
+        raise SpecError(name, [Problem("", e.message, e.line)]) from None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
