@@ -333,10 +333,11 @@ def _demo_setups(scenarios: list[str], masses: list[float]) -> tuple[list[Any], 
     import dataclasses
 
     from .build import setup_from_scenario
+    from .specs.scenario import MAX_MASS_KG
 
-    bad = [m for m in masses if not m > 0]
+    bad = [m for m in masses if not 0 < m <= MAX_MASS_KG]  # NaN and inf fail too
     if bad:
-        raise InputError(f"--mass {bad[0]}: a mass must be > 0 kg")
+        raise InputError(f"--mass {bad[0]}: a mass must be a finite number in (0, {MAX_MASS_KG:g}] kg")
     loaded = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in scenarios]
     setups = []
     for lo in loaded:

@@ -109,3 +109,89 @@ def test_values_the_constructor_cannot_build(tmp_path: Path, text: str, fragment
     f.write_text(text)
     err = load_error(f)
     assert err.problems[0].line == 2 and fragment in str(err)
+
+
+# --------------------------------------------------------------------------- numbers: strict, finite, in range
+def test_exponent_without_a_dot_is_a_number_and_an_integer_is_a_float(tmp_path: Path) -> None:
+    f = tmp_path / "s.yaml"
+    f.write_text("kind: scenario\nname: s\nduration_s: 1e1\nobject: {mass_kg: 1}\nliftoff_s: 5E-1\n")
+    spec = load_spec(f).spec
+    assert (spec.duration_s, spec.object.mass_kg, spec.liftoff_s) == (10.0, 1.0, 0.5)
+    assert isinstance(spec.object.mass_kg, float)
+
+
+SIM_CRASHERS = {
+    "duration": ("duration_s: 1e308\n", "duration_s: Input should be less than or equal to 600"),
+    "mass": ("object: {mass_kg: 1e308}\n", "object.mass_kg: Input should be less than or equal to 10"),
+    "noise": ("faults: [{sensor: force, kind: noise, value: -0.0}]\n", "faults[0].value: noise standard deviation"),
+    "period": ("control_period_s: .inf\n", "control_period_s: Input should be a finite number"),
+    "long": ("duration_s: 1e6\n", "duration_s: Input should be less than or equal to 600"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SIM_CRASHERS))
+def test_values_that_crashed_simulate_are_refused_at_load_time(tmp_path: Path, case: str) -> None:
+    from test_cli import assert_user_error, run
+
+    body, message = SIM_CRASHERS[case]
+    f = tmp_path / "s.yaml"
+    f.write_text("kind: scenario\nname: s\n" + body)
+    assert_user_error(run("validate", f), f"{f}:3: {message}")
+    assert_user_error(run("simulate", "-s", f), f"{f}:3: {message}")
+
+
+def test_grid_limit_refuses_a_small_file_with_a_huge_grid(tmp_path: Path) -> None:
+    inputs = "".join(f"  - {{name: x{i}, range: [0, 1], sets: [A, B, C, D, E]}}\n" for i in range(12))
+    f = tmp_path / "grid.yaml"
+    f.write_text(f"kind: rulebase\nname: grid\ninputs:\n{inputs}output: {{name: v, sets: {{Z: 0, L: 1}}}}\n")
+    assert f.stat().st_size < 1000
+    for args in (("validate", f), ("eval", f, "-i", "x0=0")):
+        r = run_capped(*args)
+        assert r.returncode == 2, r.stderr
+        assert f"{f}:3: inputs: 244,140,625 antecedents" in r.stderr and "above the limit of 100,000" in r.stderr
+
+
+def test_grid_at_the_limit_is_accepted(tmp_path: Path) -> None:
+    from nfgrip_cli.specs.rulebase import MAX_POSSIBLE_RULES
+
+    # 10 x 10 x 10 antecedents x 100 output sets = 100,000 possible rules
+    sets = ", ".join(f"S{j}" for j in range(10))
+    inputs = "".join(f"  - {{name: x{i}, range: [0, 1], sets: [{sets}]}}\n" for i in range(3))
+    outs = ", ".join(f"O{k}: {k}" for k in range(100))
+    f = tmp_path / "grid.yaml"
+    f.write_text(f"kind: rulebase\nname: grid\ninputs:\n{inputs}output: {{name: v, sets: {{{outs}}}}}\n")
+    assert load_spec(f).spec.n_possible_rules() == MAX_POSSIBLE_RULES
+    f.write_text(f.read_text().replace("O99: 99", "O99: 99, O100: 100"))
+    assert "101,000 possible rules, above the limit" in str(load_error(f))
+
+
+def test_infinite_output_width_is_refused_by_eval() -> None:
+    from test_cli import assert_user_error, run
+
+    bad = MALFORMED / "infinite-output-width.yaml"
+    assert_user_error(run("eval", bad, "-i", "slip=1"), f"{bad}:11: output.sets.Z.width: Input should be a finite")
+
+
+def test_record_mass_flag_names_the_flag(tmp_path: Path) -> None:
+    from test_cli import assert_user_error, run
+
+    out = tmp_path / "d.csv"
+    for m in ("inf", "nan", "0", "1e9"):
+        assert_user_error(run("data", "record", "--mass", m, "--out", out), f"--mass {float(m)}", "(0, 10] kg")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "fragment"),
+    [
+        (["--eta", "inf"], "--eta: Input should be a finite number"),
+        (["--target-mse", "1e308"], "--target-mse: Input should be less than or equal to 100"),
+        (["--momentum", "nan"], "--momentum: Input should be a finite number"),
+    ],
+)
+def test_train_flags_out_of_range(tmp_path: Path, flags: list[str], fragment: str) -> None:
+    from test_cli import assert_user_error, run
+
+    out = tmp_path / "o.yaml"
+    assert_user_error(run("train", "--out", out, *flags), fragment)
+    assert not out.exists()

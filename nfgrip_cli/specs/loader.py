@@ -128,6 +128,15 @@ class _BoundedLoader(yaml.SafeLoader):
             raise _Refused(f"cannot read {shown}: {str(e).split(';')[0]}", node.start_mark) from None
 
 
+# YAML 1.1 reads 1e6 (no dot) as a string; with strict numbers that would be refused as "not a number".
+# Read it as YAML 1.2 does: a float.
+_BoundedLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
 def _line_map(node: yaml.Node) -> tuple[dict[PathKey, int], list[Problem]]:
     """Map every field path to its 1-based line; also report duplicate mapping keys."""
     lines: dict[PathKey, int] = {}

@@ -8,61 +8,72 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Any, Literal
+from collections import Counter
+from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
 from ..errors import Problem
-from .common import Strict
+from .common import COORD_LIMIT, Bool, Real, Strict, Text
 
 SUM_TOLERANCE = 1e-6
+MAX_POSSIBLE_RULES = 100_000
+"""Largest grid: antecedents (the product of the inputs' set counts) x output sets.  The network holds
+one weight per possible rule and evaluates every antecedent, so this bounds its memory and time."""
+
+Coord = Annotated[Real, Field(ge=-COORD_LIMIT, le=COORD_LIMIT)]
+Confidence = Real  # [0, 1] is checked in check_rulebase, which reports the value as "outside [0, 1]"
 
 
 class TriangleSet(Strict):
     """An explicit triangle, in the input's physical unit."""
 
-    name: str = Field(min_length=1, description="set name, e.g. VS")
-    points: tuple[float, float, float] = Field(
+    name: Text = Field(min_length=1, description="set name, e.g. VS")
+    points: tuple[Coord, Coord, Coord] = Field(
         description="[left foot, peak, right foot] in the input's unit, left <= peak <= right"
     )
 
 
 class InputVar(Strict):
-    name: str = Field(min_length=1, description="input name, e.g. slip")
-    unit: str = Field(default="", description="physical unit, e.g. mm/s")
-    range: tuple[float, float] = Field(description="[lo, hi] physical range; values are clipped to it")
-    sets: list[str | TriangleSet] = Field(
+    name: Text = Field(min_length=1, description="input name, e.g. slip")
+    unit: Text = Field(default="", description="physical unit, e.g. mm/s")
+    range: tuple[Coord, Coord] = Field(
+        description=f"[lo, hi] physical range, |value| <= {COORD_LIMIT:g}; values are clipped to it"
+    )
+    sets: list[Text | TriangleSet] = Field(
         min_length=1,
         description="names (evenly spaced triangles, a partition of unity) or explicit triangles",
     )
-    shoulders: bool = Field(default=True, description="first set is 1 below its peak, last set is 1 above its peak")
+    shoulders: Bool = Field(default=True, description="first set is 1 below its peak, last set is 1 above its peak")
 
     def set_names(self) -> list[str]:
         return [s if isinstance(s, str) else s.name for s in self.sets]
 
 
 class OutputSet(Strict):
-    centre: float = Field(description="centre in the output's unit")
-    width: float | None = Field(default=None, gt=0, description="half-base width; the set's area")
+    centre: Coord = Field(description="centre in the output's unit")
+    width: Real | None = Field(
+        default=None, gt=0, le=COORD_LIMIT, description="half-base width; the set's area (finite, > 0)"
+    )
 
 
 class OutputVar(Strict):
-    name: str = Field(min_length=1)
-    unit: str = ""
-    sets: dict[str, float | OutputSet] = Field(min_length=1, description="set name -> centre (or {centre, width})")
-    range: tuple[float, float] | None = Field(default=None, description="optional [lo, hi]; the output is clipped")
+    name: Text = Field(min_length=1)
+    unit: Text = ""
+    sets: dict[str, Coord | OutputSet] = Field(min_length=1, description="set name -> centre (or {centre, width})")
+    range: tuple[Coord, Coord] | None = Field(default=None, description="optional [lo, hi]; the output is clipped")
 
 
 class Rule(Strict):
-    if_: dict[str, str] = Field(alias="if", description="input name -> set name (one per input)")
-    then: dict[str, float] = Field(min_length=1, description="consequent set -> confidence in [0, 1]")
+    if_: dict[str, Text] = Field(alias="if", description="input name -> set name (one per input)")
+    then: dict[str, Confidence] = Field(min_length=1, description="consequent set -> confidence in [0, 1]")
 
 
 class RulebaseSpec(Strict):
     kind: Literal["rulebase"]
-    name: str = Field(min_length=1)
-    source: str = ""
-    description: str = ""
+    name: Text = Field(min_length=1)
+    source: Text = ""
+    description: Text = ""
     inputs: list[InputVar] = Field(min_length=1)
     output: OutputVar
     rules: list[Rule] = Field(default_factory=list)
@@ -93,7 +104,7 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
         if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
             errors.append(Problem(f"{loc}.range", f"range [{lo}, {hi}] must be finite with lo < hi"))
         set_names = inp.set_names()
-        for dup in sorted({n for n in set_names if set_names.count(n) > 1}):
+        for dup in sorted(n for n, c in Counter(set_names).items() if c > 1):  # linear in the set count
             errors.append(Problem(f"{loc}.sets", f"duplicate set name {dup!r}"))
         kinds = {isinstance(s, str) for s in inp.sets}
         if len(kinds) > 1:
@@ -164,6 +175,16 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
             total += conf
         if rule.then and abs(total - 1.0) > SUM_TOLERANCE and all(0 <= c <= 1 for c in rule.then.values()):
             warnings.append(Problem(f"{loc}.then", f"confidences sum to {total:g}, not 1"))
+    n_possible = spec.n_possible_rules()
+    if n_possible > MAX_POSSIBLE_RULES:
+        counts = " x ".join(str(len(i.sets)) for i in spec.inputs)
+        errors.append(
+            Problem(
+                "inputs",
+                f"{spec.n_antecedents():,} antecedents ({counts} sets) x {len(out.sets)} output sets = "
+                f"{n_possible:,} possible rules, above the limit of {MAX_POSSIBLE_RULES:,}",
+            )
+        )
     if not errors:
         all_cells = itertools.product(*(i.set_names() for i in spec.inputs))
         uncovered = [c for c in all_cells if c not in seen]

@@ -7,14 +7,27 @@ so a scenario file states only what differs.  Units are in the field names.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field
 
 from ..errors import Problem
 from ..plant.gripper import GripperParams, ObjectParams
 from ..plant.sensors import SensorParams
-from .common import Strict
+from .common import Int, Real, Strict, Text
+
+# Bounds (README, "Limits"): a trial is at most 10 minutes and a million physics steps, so one rollout
+# is bounded in time and memory whatever the file says; every other field has a physical range.
+MAX_DURATION_S = 600.0
+MAX_PHYSICS_STEPS = 1_000_000
+MAX_MASS_KG = 10.0
+MAX_FORCE_N = 1000.0
+MAX_ACCEL_M_S2 = 1000.0  # about 100 g
+MAX_SENSOR_VALUE = 1e6  # magnitude of a sensor range end or a fault value, in the sensor's unit
+
+Time = Annotated[Real, Field(ge=0, le=MAX_DURATION_S)]
+Accel = Annotated[Real, Field(ge=-MAX_ACCEL_M_S2, le=MAX_ACCEL_M_S2)]
+SensorValue = Annotated[Real, Field(ge=-MAX_SENSOR_VALUE, le=MAX_SENSOR_VALUE)]
 
 # One set of defaults: the simulator's parameter dataclasses (the chapter's figures, our choices).
 _G, _O, _S = GripperParams(), ObjectParams(), SensorParams()
@@ -26,37 +39,48 @@ def _f(value: object) -> float:
 
 
 class ObjectSpec(Strict):
-    mass_kg: float = Field(default=_f(_O.mass_kg), gt=0, description="object mass, kg (chapter: 0.1 kg simulated)")
-    mu_static: float = Field(default=_f(_O.mu_static), gt=0, description="static friction coefficient finger/object")
-    mu_kinetic: float = Field(
-        default=_f(_O.mu_kinetic), gt=0, description="kinetic friction coefficient (<= mu_static)"
+    mass_kg: Real = Field(
+        default=_f(_O.mass_kg), gt=0, le=MAX_MASS_KG, description="object mass, kg (chapter: 0.1 kg simulated)"
     )
-    crush_force_n: float = Field(
-        default=_f(_O.crush_force_n), gt=0, description="true finger force that crushes the object, N"
+    mu_static: Real = Field(
+        default=_f(_O.mu_static), gt=0, le=5, description="static friction coefficient finger/object"
     )
-    width_mm: float = Field(default=_WIDTH_MM, gt=0, description="object width between the fingers, mm")
+    mu_kinetic: Real = Field(
+        default=_f(_O.mu_kinetic), gt=0, le=5, description="kinetic friction coefficient (<= mu_static)"
+    )
+    crush_force_n: Real = Field(
+        default=_f(_O.crush_force_n), gt=0, le=10_000, description="true finger force that crushes the object, N"
+    )
+    width_mm: Real = Field(default=_WIDTH_MM, gt=0, le=1000, description="object width between the fingers, mm")
 
 
 class GripperSpec(Strict):
-    opening_mm: float = Field(
-        default=_WIDTH_MM + _f(_G.gap_mm), gt=0, description="finger opening at the start, mm (gap = opening - width)"
+    opening_mm: Real = Field(
+        default=_WIDTH_MM + _f(_G.gap_mm),
+        gt=0,
+        le=2000,
+        description="finger opening at the start, mm (gap = opening - width)",
     )
-    kv_mm_s_per_volt: float = Field(default=_f(_G.kv_mm_s_per_volt), gt=0, description="closing speed per volt, mm/s/V")
-    tau_s: float = Field(default=_f(_G.tau_s), gt=0, description="motor time constant, s")
-    voltage_limit_v: float = Field(
-        default=_G.voltage_limit_v, gt=0, description="motor voltage limit, V (chapter: -5..5 V)"
+    kv_mm_s_per_volt: Real = Field(
+        default=_f(_G.kv_mm_s_per_volt), gt=0, le=1000, description="closing speed per volt, mm/s/V"
     )
-    max_squeeze_mm: float = Field(
-        default=_f(_G.max_squeeze_mm), gt=0, description="travel past first contact to the end stop, mm"
+    tau_s: Real = Field(default=_f(_G.tau_s), gt=0, le=10, description="motor time constant, s")
+    voltage_limit_v: Real = Field(
+        default=_G.voltage_limit_v, gt=0, le=100, description="motor voltage limit, V (chapter: -5..5 V)"
     )
-    stiffness_n_per_mm: float = Field(default=_f(_G.stiffness_n_per_mm), gt=0, description="contact stiffness, N/mm")
-    finger_length_mm: float = Field(
-        default=_f(_G.finger_length_mm), gt=0, description="slide past this and the object is dropped, mm"
+    max_squeeze_mm: Real = Field(
+        default=_f(_G.max_squeeze_mm), gt=0, le=100, description="travel past first contact to the end stop, mm"
     )
-    slip_threshold_mm_s: float = Field(
-        default=_f(_G.slip_threshold_mm_s), ge=0, description="grip state 'slipping' above this, mm/s"
+    stiffness_n_per_mm: Real = Field(
+        default=_f(_G.stiffness_n_per_mm), gt=0, le=1e5, description="contact stiffness, N/mm"
     )
-    crush_warning_fraction: float = Field(
+    finger_length_mm: Real = Field(
+        default=_f(_G.finger_length_mm), gt=0, le=1000, description="slide past this and the object is dropped, mm"
+    )
+    slip_threshold_mm_s: Real = Field(
+        default=_f(_G.slip_threshold_mm_s), ge=0, le=1000, description="grip state 'slipping' above this, mm/s"
+    )
+    crush_warning_fraction: Real = Field(
         default=_f(_G.crush_warning_fraction),
         gt=0,
         le=1,
@@ -65,8 +89,8 @@ class GripperSpec(Strict):
 
 
 class SensorRange(Strict):
-    range: tuple[float, float]
-    resolution: float = Field(gt=0)
+    range: tuple[SensorValue, SensorValue] = Field(description="[lo, hi] the sensor reads, its unit")
+    resolution: Real = Field(ge=1e-9, le=MAX_SENSOR_VALUE, description="reading step, the sensor's unit")
 
 
 class SensorsSpec(Strict):
@@ -76,23 +100,29 @@ class SensorsSpec(Strict):
 
 
 class PulseSpec(Strict):
-    start_s: float = Field(ge=0, description="pulse start, s")
-    width_s: float = Field(default=0.002, gt=0, description="pulse width, s (default 2 ms: slip scales with impulse)")
-    force_n: float = Field(description="external force on the object, N (positive = downward, out of the grip)")
+    start_s: Time = Field(description="pulse start, s")
+    width_s: Real = Field(
+        default=0.002, gt=0, le=MAX_DURATION_S, description="pulse width, s (default 2 ms: slip scales with impulse)"
+    )
+    force_n: Real = Field(
+        ge=-MAX_FORCE_N,
+        le=MAX_FORCE_N,
+        description="external force on the object, N (positive = downward, out of the grip)",
+    )
 
 
 class BlockSpec(Strict):
-    start_s: float = Field(ge=0)
-    end_s: float
-    value_m_s2: float = Field(description="end-effector vertical acceleration, m/s^2 (positive = up)")
+    start_s: Time
+    end_s: Time
+    value_m_s2: Accel = Field(description="end-effector vertical acceleration, m/s^2 (positive = up)")
 
 
 class AccelerationSpec(Strict):
-    points: list[tuple[float, float]] = Field(
+    points: list[tuple[Time, Accel]] = Field(
         default_factory=list, description="piecewise-linear [t s, a m/s^2] points; 0 outside"
     )
     blocks: list[BlockSpec] = Field(default_factory=list, description="constant blocks with linear ramps")
-    ramp_s: float = Field(default=0.05, ge=0, description="ramp time of each block edge, s")
+    ramp_s: Real = Field(default=0.05, ge=0, le=10, description="ramp time of each block edge, s")
 
 
 class DisturbancesSpec(Strict):
@@ -103,24 +133,26 @@ class DisturbancesSpec(Strict):
 class FaultSpec(Strict):
     sensor: Literal["slip", "force", "acceleration"]
     kind: Literal["gain", "offset", "stuck", "dead", "noise"]
-    value: float | None = Field(
+    value: SensorValue | None = Field(
         default=None,
         description="gain: factor; offset: added, sensor unit; stuck: the reading (omit: last reading); "
         "noise: standard deviation, sensor unit; dead: not used",
     )
-    start_s: float = Field(default=0.0, ge=0)
-    end_s: float | None = Field(default=None, description="omit for a permanent fault")
+    start_s: Time = 0.0
+    end_s: Time | None = Field(default=None, description="omit for a permanent fault")
 
 
 class ScenarioSpec(Strict):
     kind: Literal["scenario"]
-    name: str = Field(min_length=1)
-    description: str = ""
-    duration_s: float = Field(default=10.5, gt=0)
-    control_period_s: float = Field(default=0.017, gt=0, description="controller sampling period, s (chapter: 17 ms)")
-    physics_step_s: float = Field(default=0.001, gt=0, description="physics integration step, s")
-    liftoff_s: float = Field(default=1.0, ge=0, description="the object rests on a support until this time, s")
-    seed: int = Field(default=0, ge=0, description="seed of the scenario's noise (combined with --seed)")
+    name: Text = Field(min_length=1)
+    description: Text = ""
+    duration_s: Real = Field(default=10.5, gt=0, le=MAX_DURATION_S, description="trial length, s")
+    control_period_s: Real = Field(
+        default=0.017, gt=0, le=1, description="controller sampling period, s (chapter: 17 ms)"
+    )
+    physics_step_s: Real = Field(default=0.001, ge=1e-6, le=0.1, description="physics integration step, s")
+    liftoff_s: Time = Field(default=1.0, description="the object rests on a support until this time, s")
+    seed: Int = Field(default=0, ge=0, lt=2**64, description="seed of the scenario's noise (combined with --seed)")
     object: ObjectSpec = ObjectSpec()
     gripper: GripperSpec = GripperSpec()
     sensors: SensorsSpec = SensorsSpec()
@@ -132,6 +164,15 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
     errors: list[Problem] = []
     warnings: list[Problem] = []
     T = spec.duration_s
+    n_phys = T / spec.physics_step_s
+    if n_phys > MAX_PHYSICS_STEPS:
+        errors.append(
+            Problem(
+                "duration_s",
+                f"{T:g} s at physics steps of {spec.physics_step_s:g} s is {n_phys:,.0f} steps, above the limit "
+                f"of {MAX_PHYSICS_STEPS:,}",
+            )
+        )
     ratio = spec.control_period_s / spec.physics_step_s
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         errors.append(
@@ -185,8 +226,8 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
             errors.append(Problem(f"{loc}.end_s", "must be after start_s"))
         if f.kind in ("gain", "offset", "noise") and f.value is None:
             errors.append(Problem(f"{loc}.value", f"a {f.kind} fault needs a value"))
-        if f.kind == "noise" and f.value is not None and f.value < 0:
-            errors.append(Problem(f"{loc}.value", "noise standard deviation must be >= 0"))
+        if f.kind == "noise" and f.value is not None and not f.value > 0:
+            errors.append(Problem(f"{loc}.value", f"noise standard deviation must be > 0, got {f.value:g}"))
         if f.kind == "dead" and f.value is not None:
             warnings.append(Problem(f"{loc}.value", "a dead sensor reads 0; the value is ignored"))
         if f.start_s >= T:
