@@ -182,6 +182,9 @@ def eval_cmd(
     if csv_in is not None:
         if inputs:
             raise InputError("give either --input or --csv, not both")
+        from .report.io import check_destination, write_text
+
+        dest = check_destination(out_path, "--out", protect=(csv_in, loaded.path), stdout_ok=True)
         units = {p.name: p.unit for p in net.inputs}
         table = read_csv(csv_in, required=net.input_names, units=units)
         if net.output_name in table.names:
@@ -190,12 +193,10 @@ def eval_cmd(
         y = net.forward(X)
         header = table.header + [f"{net.output_name} [{net.output_unit}]" if net.output_unit else net.output_name]
         text = to_csv(header, [row + [fmt_float(v)] for row, v in zip(table.rows, y, strict=True)])
-        if out_path is None:
+        if dest is None:
             sys.stdout.write(text)
         else:
-            from .report.io import atomic_write_text
-
-            atomic_write_text(out_path, text, protect=(csv_in, loaded.path))
+            write_text(dest, text)
             typer.echo(f"wrote {len(y)} row(s) to {out_path}", err=True)
         return
     if out_path is not None:
@@ -219,17 +220,17 @@ def table_export(
     out_path: Annotated[Path | None, typer.Option("--out", help="Write the Markdown here.")] = None,
 ) -> None:
     """Print rule tables as Markdown in the chapter's layout (Tables 5.1-5.6)."""
+    from .report.io import check_destination, write_text
     from .report.markdown import rule_table
 
     loaded = [load_rulebase(f) for f in files]
+    dest = check_destination(out_path, "--out", protect=[lo.path for lo in loaded], stdout_ok=True)
     specs: list[RulebaseSpec] = [lo.spec for lo in loaded]
     text = rule_table(specs, list(files), rows=rows, columns=columns, digits=digits)
-    if out_path is None:
+    if dest is None:
         sys.stdout.write(text)
     else:
-        from .report.io import atomic_write_text
-
-        atomic_write_text(out_path, text, protect=tuple(lo.path for lo in loaded))
+        write_text(dest, text)
         typer.echo(f"wrote {out_path}", err=True)
 
 
@@ -242,26 +243,28 @@ def export_fll(
 ) -> None:
     """The rule base in the FuzzyLite Language (runs unchanged in fuzzylite C++, Java, Python)."""
     from .report.fll import to_fll
+    from .report.io import check_destination, write_text
 
     loaded = load_rulebase(rulebase)
+    dest = check_destination(out_path, "--out", protect=(loaded.path,), stdout_ok=True)
     text = to_fll(network_from_spec(loaded.spec), name=loaded.spec.name, description=loaded.spec.source)
-    if out_path is None:
+    if dest is None:
         sys.stdout.write(text)
     else:
-        from .report.io import atomic_write_text
-
-        atomic_write_text(out_path, text, protect=(loaded.path,))
+        write_text(dest, text)
         typer.echo(f"wrote {out_path}", err=True)
 
 
 # ----------------------------------------------------------------------------- simulate
 DEFAULT_RULEBASE = "table-5.1-supervised"
 DEFAULT_SCENARIO = "standard"
+MAX_SEED_STEPS = 4_000_000  # runs x control steps held in memory by one simulate (about 100 bytes each)
 
 
 def _check_out_dir(path: Path | None, option: str) -> None:
-    if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
-        raise InputError(f"{option} {path}: folder {path.parent} does not exist")
+    from .report.io import check_destination
+
+    check_destination(path, option, stdout_ok=True)
 
 
 @app.command()
@@ -289,19 +292,28 @@ def simulate(
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
     from .build import setup_from_scenario
-    from .report.io import atomic_write_bytes, atomic_write_text
-    from .report.simulation import SimResult, print_results, result_dict, trace_csv
+    from .report.io import check_destination, write_bytes, write_text
+    from .report.plots import plot_format
+    from .report.simulation import SimResult, iter_trace_csv, print_results, result_dict
     from .seeding import streams
     from .sim.controllers import network_controller
     from .sim.metrics import compute_metrics
     from .sim.rollout import rollout
 
-    _check_out_dir(trace, "--trace")
-    _check_out_dir(plot, "--plot")
+    plot_fmt = plot_format(plot) if plot is not None else "png"
     rbs = [load_rulebase(r) for r in (rulebase or [DEFAULT_RULEBASE])]
     scs = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in (scenario or [DEFAULT_SCENARIO])]
     controllers = [(lo.spec.name, network_controller(network_from_spec(lo.spec), str(lo.path))) for lo in rbs]
     inputs = tuple(lo.path for lo in rbs + scs)
+    trace_dest = check_destination(trace, "--trace", protect=inputs, stdout_ok=True)
+    plot_dest = check_destination(plot, "--plot", protect=inputs)
+    steps = sum(setup_from_scenario(sc.spec).n_control_steps for sc in scs) * len(rbs)
+    if seeds * steps > MAX_SEED_STEPS:
+        raise InputError(
+            f"--seeds {seeds}: {seeds:,} runs x {steps:,} control steps (over the scenarios and rule bases) = "
+            f"{seeds * steps:,}, above the limit of {MAX_SEED_STEPS:,} held in memory; "
+            f"use at most --seeds {max(1, MAX_SEED_STEPS // steps)}"
+        )
     results: list[SimResult] = []
     for sc in scs:
         setup = setup_from_scenario(sc.spec)
@@ -313,11 +325,11 @@ def simulate(
     if plot is not None:
         from .report.plots import plot_results
 
-        png = plot_results(results)  # before anything is written: it may fail (no matplotlib)
-    if trace is not None:
-        atomic_write_text(trace, trace_csv(results), protect=inputs)
-    if plot is not None and png is not None:
-        atomic_write_bytes(plot, png, protect=inputs)
+        png = plot_results(results, plot_fmt)  # before anything is written: it may fail (no matplotlib)
+    if trace_dest is not None:
+        write_text(trace_dest, iter_trace_csv(results))
+    if plot_dest is not None and png is not None:
+        write_bytes(plot_dest, png)
     if as_json:
         emit_json([result_dict(r) for r in results])
     else:
@@ -357,13 +369,9 @@ def _record(setups: list[Any], trials: int, max_attempts: int, seed: int) -> Any
 
 def _check_new_output(path: Path | None, option: str, force: bool, protect: tuple[Path, ...] = ()) -> None:
     """Before any work: the folder exists, an existing file needs --force, inputs are never overwritten."""
-    if path is None:
-        return
-    _check_out_dir(path, option)
-    if any(q.exists() and path.exists() and path.resolve() == q.resolve() for q in protect):
-        raise InputError(f"{option} {path}: refusing to overwrite an input file")
-    if path.exists() and not force:
-        raise InputError(f"{option} {path}: exists; use --force to overwrite")
+    from .report.io import check_destination
+
+    check_destination(path, option, force=force, protect=protect)
 
 
 @data_app.command("record")
@@ -383,16 +391,16 @@ def data_record(
 ) -> None:
     """Record demonstrations: a simulated operator grips with the chapter's keys; keeps held trials only."""
     from .datasets import demonstrations_csv
-    from .report.io import atomic_write_text
+    from .report.io import check_destination, write_text
 
     scen = scenario or list(DEFAULT_DEMO_SCENARIOS)
     setups, inputs = _demo_setups(scen, mass or [])
-    _check_new_output(out_path, "--out", force, inputs)
+    dest = check_destination(out_path, "--out", force=force, protect=inputs, stdout_ok=True)
     demos = _record(setups, trials, max_attempts, seed)
     comment = f"nfgrip {__version__} data record --seed {seed}; scenarios: {', '.join(scen)}" + (
         f"; masses (kg): {', '.join(map(str, mass))}" if mass else ""
     )
-    atomic_write_text(out_path, demonstrations_csv(demos, comment), protect=inputs, force=True)
+    write_text(dest, demonstrations_csv(demos, comment))
     d = demos.discarded
     typer.echo(
         f"kept {demos.n_kept} of {demos.attempts} trials (discarded: dropped {d['dropped']}, crushed "
@@ -473,7 +481,7 @@ def train(
     from .datasets import demonstrations_csv, read_dataset
     from .learn.confidences import from_scratch as scratch
     from .learn.supervised import train_supervised
-    from .report.io import atomic_write_text
+    from .report.io import check_destination, write_text
     from .report.rulebase_file import rulebase_text
     from .seeding import streams
     from .tabular import fmt_float, to_csv
@@ -492,8 +500,8 @@ def train(
     data_path = Path(tspec.data) if tspec.data is not None else None
     setups, scenario_files = ([], ()) if data_path is not None else _demo_setups(tspec.record.scenarios, [])
     protect = tuple(p for p in (init_lo.path, data_path, config, *scenario_files) if p is not None)
-    _check_new_output(out_path, "--out", force, protect)
-    _check_new_output(history, "--history", force, protect)
+    out_dest = check_destination(out_path, "--out", force=force, protect=protect)
+    hist_dest = check_destination(history, "--history", force=force, protect=protect)
     net0 = network_from_spec(init_lo.spec)
     rngs = streams(tspec.seed)
     if data_path is not None:
@@ -510,6 +518,13 @@ def train(
         digest = hashlib.sha256(demonstrations_csv(demos).encode()).hexdigest()
         data_desc = (
             f"recorded: nfgrip data record --seed {tspec.seed} ({', '.join(rec.scenarios)}, {rec.trials} trials)"
+        )
+    from .specs.training import MAX_FIRING_VALUES
+
+    if len(y) * net0.n_cells > MAX_FIRING_VALUES:
+        raise InputError(
+            f"{len(y):,} rows x {net0.n_cells:,} antecedents = {len(y) * net0.n_cells:,} firing strengths, above "
+            f"the limit of {MAX_FIRING_VALUES:,} held in memory; use fewer rows or a rule base with fewer sets"
         )
     net = scratch(net0, sp.init, rngs["exploration"]) if tspec.from_scratch else net0
     t0 = time.perf_counter()
@@ -549,9 +564,8 @@ def train(
         provenance,
     )
     hist_text = to_csv(["epoch", "mse [V^2]"], [[i + 1, fmt_float(v)] for i, v in enumerate(res.history)])
-    atomic_write_text(out_path, text, protect=protect, force=True)
-    if history is not None:
-        atomic_write_text(history, hist_text, protect=protect, force=True)
+    write_text(out_dest, text)
+    write_text(hist_dest, hist_text)
     status = "converged" if res.converged else "NOT converged"
     typer.echo(
         f"{status}: MSE {res.final_mse:.4f} V² (target {sp.target_mse}) after {res.epochs} epoch(s) "

@@ -110,10 +110,13 @@ def read_csv(path: str | Path, required: Sequence[str] = (), units: Mapping[str,
 
 
 def to_csv(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    return csv_rows([header]) + csv_rows(rows)
+
+
+def csv_rows(rows: Sequence[Sequence[object]]) -> str:
+    """Rows as CSV lines (no header): for writing a long table in chunks."""
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    w.writerows(rows)
+    csv.writer(buf, lineterminator="\n").writerows(rows)
     return buf.getvalue()
 
 

@@ -195,3 +195,51 @@ def test_train_flags_out_of_range(tmp_path: Path, flags: list[str], fragment: st
     out = tmp_path / "o.yaml"
     assert_user_error(run("train", "--out", out, *flags), fragment)
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- simulate: runs x steps in memory
+@pytest.mark.parametrize("seeds", ["100000", "1000000"])
+def test_many_seeds_are_refused_with_the_numbers(seeds: str) -> None:
+    r = run_capped("simulate", "--seeds", seeds)
+    assert r.returncode == 2, r.stderr
+    n = int(seeds)
+    assert f"--seeds {n}: {n:,} runs x 618 control steps" in r.stderr
+    assert "above the limit of 4,000,000 held in memory; use at most --seeds 6472" in r.stderr
+
+
+def test_seed_cap_counts_every_scenario_and_rule_base() -> None:
+    from test_cli import assert_user_error, run
+
+    # 3000 x 618 is allowed for one pair; two rule bases x two scenarios is four times that
+    assert_user_error(
+        run("simulate", "--seeds", "3000", "-r", "table-5.1-supervised", "-r", "table-5.2", "-s", "standard",
+            "-s", "sensor-failure"),
+        "3,000 runs x 2,472 control steps",
+    )
+
+
+def test_too_many_control_steps(tmp_path: Path) -> None:
+    f = tmp_path / "s.yaml"
+    f.write_text("kind: scenario\nname: s\nduration_s: 300\ncontrol_period_s: 0.001\n")
+    assert "300,000 control steps, above the limit of 200,000" in str(load_error(f))
+
+
+def test_training_data_times_antecedents_is_bounded(tmp_path: Path) -> None:
+    from test_cli import assert_user_error, run
+
+    sets = ", ".join(f"S{j}" for j in range(50))
+    rb = tmp_path / "wide.yaml"
+    rb.write_text(
+        "kind: rulebase\nname: wide\ninputs:\n"
+        f"  - {{name: slip, unit: mm/s, range: [0, 80], sets: [{sets}]}}\n"
+        f"  - {{name: force, unit: mN, range: [0, 2500], sets: [{sets}]}}\n"
+        "output: {name: voltage, unit: V, sets: {Z: 0, L: 4}}\n"
+    )
+    data = tmp_path / "d.csv"
+    data.write_text("slip [mm/s],force [mN],voltage [V]\n" + "1,2,3\n" * 8001)
+    out = tmp_path / "o.yaml"
+    assert_user_error(
+        run("train", "--init", rb, "--data", data, "--out", out),
+        "8,001 rows x 2,500 antecedents = 20,002,500 firing strengths, above the limit of 20,000,000",
+    )
+    assert not out.exists()

@@ -1,14 +1,227 @@
-"""Atomic output files: a reader never sees a half-written file."""
+"""Output files, in one place: checked before any work, written atomically, never a special file clobbered.
+
+A command calls :func:`check_destination` for each output *before* it does its work (so a bad path
+costs nothing and is reported with exit code 2), and hands the returned :class:`Destination` to
+:func:`write_text` or :func:`write_bytes` at the end.  The rules:
+
+* ``-`` is standard output, where the command allows it (``stdout_ok``).
+* A regular file (or a symlink to one) is replaced atomically: the data goes to a temporary file in
+  the same folder, then ``os.replace``.  A replaced file keeps its mode; a new file gets
+  ``0o666 & ~umask``, like any file a shell redirection creates.
+* Without ``force`` an existing file is refused, and the file is published with ``os.link``, which
+  fails if the name appeared meanwhile: two runs with the same ``--out`` cannot both succeed.
+* A character device or a FIFO (``/dev/null``, ``/dev/stdout``, a named pipe) is written through,
+  never replaced by a regular file; anything else that is not a regular file (a directory, a block
+  device, a socket) is refused.
+* Inputs of the command (``protect``) are never overwritten, whatever ``force`` says.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import os
+import stat
+import sys
 import tempfile
+from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
 
+STDOUT = "-"
+_THROUGH = ("/dev/stdout", "/dev/stderr", "/dev/fd/", "/proc/self/fd/")
 
+
+@dataclass(frozen=True)
+class Destination:
+    """Where an output goes, as checked by :func:`check_destination`."""
+
+    shown: str  # as the user wrote it, for messages
+    option: str  # e.g. "--out"
+    target: Path | None  # the file to write (symlinks resolved); None: standard output
+    how: str  # "stdout", "new" (must not exist), "replace" (a regular file may be replaced), "stream"
+    mode: int | None = None  # the mode an existing regular file keeps
+    owner: tuple[int, int] | None = None  # and its owner and group (kept when we may, e.g. as root)
+
+
+def _folder(p: Path) -> Path:
+    return p.parent if str(p.parent) else Path(".")
+
+
+def _err(option: str, shown: str, what: str) -> InputError:
+    return InputError(f"{option} {shown}: {what}")
+
+
+def check_destination(
+    path: str | Path | None,
+    option: str = "--out",
+    *,
+    force: bool = True,
+    protect: Iterable[Path | None] = (),
+    stdout_ok: bool = False,
+    force_hint: bool = True,
+) -> Destination | None:
+    """Check an output path before the work; ``None`` in, ``None`` out (no output asked for).
+
+    ``force``: an existing regular file may be replaced (commands without a ``--force`` flag pass True);
+    ``force_hint``: the message for an existing file suggests ``--force``.
+    """
+    if path is None:
+        return None
+    shown = str(path)
+    if shown == STDOUT:
+        if not stdout_ok:
+            raise _err(option, shown, "this output cannot go to standard output; give a file name")
+        return Destination(shown, option, None, "stdout")
+    p = Path(path)
+    target = p
+    if shown.startswith(_THROUGH):  # /dev/stdout and friends: the file descriptor, whatever it is
+        if not os.path.exists(p):
+            raise _err(option, shown, "does not exist")
+        return Destination(shown, option, p, "stream")
+    if p.is_symlink():
+        target = Path(os.path.realpath(p))
+        if not os.path.lexists(target):
+            raise _err(option, shown, f"is a symbolic link to {target}, which does not exist")
+    for q in protect:
+        if q is not None and q.exists() and target.exists() and os.path.samefile(target, q):
+            raise _err(option, shown, "refusing to overwrite an input file; choose another output path")
+    folder = _folder(target)
+    if not folder.is_dir():
+        raise _err(option, shown, f"folder {_folder(p)} does not exist")
+    try:
+        st = target.stat()
+    except FileNotFoundError:
+        st = None
+    except OSError as e:
+        raise _err(option, shown, f"cannot use: {e.strerror}") from None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise _err(option, shown, "is a directory; give a file name")
+        if stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode):
+            if not os.access(target, os.W_OK):
+                raise _err(option, shown, "not writable")
+            return Destination(shown, option, target, "stream")
+        if not stat.S_ISREG(st.st_mode):
+            raise _err(option, shown, "is not a regular file, a character device or a FIFO; refusing to replace it")
+        if not force:
+            raise _err(option, shown, "exists; use --force to overwrite" if force_hint else "exists")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise _err(option, shown, f"folder {folder} is not writable")
+    if st is None:
+        return Destination(shown, option, target, "replace" if force else "new")
+    return Destination(shown, option, target, "replace", stat.S_IMODE(st.st_mode), (st.st_uid, st.st_gid))
+
+
+def write_text(dest: Destination | None, text: str | Iterable[str]) -> None:
+    """Write text (UTF-8), or an iterable of text chunks (streamed: the whole text is never held)."""
+    if isinstance(text, str):
+        write_bytes(dest, text.encode("utf-8"))
+    else:
+        write_bytes(dest, (chunk.encode("utf-8") for chunk in text))
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_bytes(dest: Destination | None, data: bytes | Iterable[bytes]) -> None:
+    """Write to a checked destination; any failure leaves no file and no temporary file behind."""
+    if dest is None:
+        return
+    chunks: Iterable[bytes] = (data,) if isinstance(data, bytes | bytearray) else data
+    try:
+        if dest.how == "stdout":
+            sys.stdout.flush()
+            out = sys.stdout.buffer if hasattr(sys.stdout, "buffer") else None
+            for chunk in chunks:
+                if out is not None:
+                    out.write(chunk)
+                else:
+                    sys.stdout.write(chunk.decode("utf-8"))
+            sys.stdout.flush()
+            return
+        assert dest.target is not None
+        if dest.how == "stream":
+            _write_stream(dest, chunks)
+        else:
+            _write_atomic(dest, chunks)
+    except OSError as e:
+        raise _err(dest.option, dest.shown, f"cannot write: {e.strerror or e}") from None
+
+
+def _write_stream(dest: Destination, chunks: Iterable[bytes]) -> None:
+    assert dest.target is not None
+    flags = os.O_WRONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0)
+    if dest.target.is_file():  # /dev/stdout redirected to a file: the shell truncated it (>) or not (>>)
+        flags |= os.O_APPEND
+    try:
+        fd = os.open(dest.target, flags)  # no O_CREAT, no O_TRUNC: a device or a pipe, never a new file
+    except OSError as e:
+        if e.errno == errno.ENXIO:  # a FIFO without a reader: fail instead of waiting for ever
+            raise _err(dest.option, dest.shown, "is a named pipe with no reader") from None
+        raise
+    try:
+        os.set_blocking(fd, True)
+        for chunk in chunks:
+            view = memoryview(chunk)
+            while view:
+                n = os.write(fd, view)
+                view = view[n:]
+    finally:
+        os.close(fd)
+
+
+def _write_atomic(dest: Destination, chunks: Iterable[bytes]) -> None:
+    target = dest.target
+    assert target is not None
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=_folder(target))
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            for chunk in chunks:
+                fh.write(chunk)
+            fh.flush()
+            os.fchmod(fh.fileno(), dest.mode if dest.mode is not None else 0o666 & ~_umask())
+            if dest.owner is not None and dest.owner != (os.geteuid(), os.getegid()):
+                with contextlib.suppress(PermissionError):  # only root may give a file away
+                    os.fchown(fh.fileno(), *dest.owner)
+        if dest.how == "new":
+            _publish_exclusively(dest, tmp)
+        else:
+            os.replace(tmp, target)
+    finally:
+        if os.path.lexists(tmp):
+            os.unlink(tmp)
+
+
+def _publish_exclusively(dest: Destination, tmp: str) -> None:
+    """Give the finished file its name only if that name is still free (``link`` fails if it exists)."""
+    target = dest.target
+    assert target is not None
+    try:
+        os.link(tmp, target)
+    except FileExistsError:
+        raise _err(dest.option, dest.shown, "was created by someone else meanwhile; use --force to overwrite") from None
+    except OSError as e:
+        if e.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EXDEV):
+            raise
+        # a file system without hard links: exclusive create, then copy (not atomic, still exclusive)
+        try:
+            fd = os.open(target, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except FileExistsError:
+            raise _err(
+                dest.option, dest.shown, "was created by someone else meanwhile; use --force to overwrite"
+            ) from None
+        with os.fdopen(fd, "wb") as out, open(tmp, "rb") as src:
+            out.write(src.read())
+            os.fchmod(out.fileno(), os.stat(tmp).st_mode & 0o7777)
+
+
+# ----------------------------------------------------------------------------- one-call wrappers
 def atomic_write_text(
     path: str | Path, text: str, protect: tuple[Path, ...] = (), force: bool = False, force_hint: bool = False
 ) -> Path:
@@ -18,26 +231,10 @@ def atomic_write_text(
 def atomic_write_bytes(
     path: str | Path, data: bytes, protect: tuple[Path, ...] = (), force: bool = False, force_hint: bool = False
 ) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and an atomic rename.
+    """Check and write in one call (an existing regular file is replaced; inputs never are).
 
-    ``protect`` lists input files that must never be overwritten unless ``force`` is given
-    (``force_hint``: the command has a ``--force`` flag, so the message mentions it).
+    ``force`` is kept for callers that checked the destination themselves: inputs stay protected.
     """
-    p = Path(path)
-    if not force:
-        for q in protect:
-            if q.exists() and p.exists() and p.resolve() == q.resolve():
-                hint = " (use --force)" if force_hint else "; choose another output path"
-                raise InputError(f"{p}: refusing to overwrite an input file{hint}")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{p}: folder {parent} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return p
+    dest = check_destination(path, "--out", force=True, protect=protect, force_hint=force_hint)
+    write_bytes(dest, data)
+    return Path(path)

@@ -7,15 +7,32 @@ from __future__ import annotations
 
 import io
 from collections.abc import Sequence
+from pathlib import Path
 
 from ..errors import InputError
 from .simulation import SimResult
 
 STYLES = ("-", "--", ":", "-.")
+FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+# no timestamps or version strings in the file: the same results give the same bytes
+_METADATA: dict[str, dict[str, None]] = {
+    "png": {"Software": None},
+    "svg": {"Date": None, "Creator": None},
+    "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
+}
 
 
-def plot_results(results: Sequence[SimResult]) -> bytes:
-    """PNG bytes: one column of four panels per scenario, one line style per rule base."""
+def plot_format(path: str | Path, option: str = "--plot") -> str:
+    """The format a file name's suffix names (png, svg or pdf); anything else is refused."""
+    fmt = FORMATS.get(Path(path).suffix.lower())
+    if fmt is None:
+        raise InputError(f"{option} {path}: name the format with the suffix: {', '.join(FORMATS)}")
+    return fmt
+
+
+def plot_results(results: Sequence[SimResult], fmt: str = "png") -> bytes:
+    """The figure's bytes in ``fmt`` (png, svg, pdf): one column of four panels per scenario, one line
+    style per rule base."""
     try:
         import matplotlib
 
@@ -48,6 +65,6 @@ def plot_results(results: Sequence[SimResult]) -> bytes:
         axes[0][j].legend(fontsize=8)
     fig.tight_layout()
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    fig.savefig(buf, format=fmt, dpi=90, metadata=_METADATA[fmt])
     plt.close(fig)
     return buf.getvalue()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,7 +14,7 @@ from rich.table import Table
 from ..plant.gripper import GRIP_STATE_NAMES
 from ..sim.metrics import Metrics
 from ..sim.rollout import Trace
-from ..tabular import fmt_float, to_csv
+from ..tabular import csv_rows, fmt_float, to_csv
 
 
 @dataclass
@@ -188,10 +188,16 @@ TRACE_COLUMNS = (
 
 
 def trace_csv(results: Sequence[SimResult]) -> str:
-    rows: list[list[object]] = []
+    return "".join(iter_trace_csv(results))
+
+
+def iter_trace_csv(results: Sequence[SimResult]) -> Iterator[str]:
+    """The trace CSV in chunks (one run at a time), so a long or many-seeded trace is never one string."""
+    yield to_csv(TRACE_COLUMNS, [])
     for r in results:
         tr = r.trace
         for b in range(tr.batch):
+            rows: list[list[object]] = []
             for k, t in enumerate(tr.t_s):
                 rows.append(
                     [
@@ -210,4 +216,4 @@ def trace_csv(results: Sequence[SimResult]) -> str:
                         GRIP_STATE_NAMES[int(tr.grip_state[b, k])],
                     ]
                 )
-    return to_csv(TRACE_COLUMNS, rows)
+            yield csv_rows(rows)

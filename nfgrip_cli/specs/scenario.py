@@ -16,10 +16,12 @@ from ..plant.gripper import GripperParams, ObjectParams
 from ..plant.sensors import SensorParams
 from .common import Int, Real, Strict, Text
 
-# Bounds (README, "Limits"): a trial is at most 10 minutes and a million physics steps, so one rollout
-# is bounded in time and memory whatever the file says; every other field has a physical range.
+# Bounds (README, "Limits"): a trial is at most 10 minutes, a million physics steps and 200,000 control
+# steps, so one rollout is bounded in time and memory whatever the file says; every other field has a
+# physical range.
 MAX_DURATION_S = 600.0
 MAX_PHYSICS_STEPS = 1_000_000
+MAX_CONTROL_STEPS = 200_000
 MAX_MASS_KG = 10.0
 MAX_FORCE_N = 1000.0
 MAX_ACCEL_M_S2 = 1000.0  # about 100 g
@@ -171,6 +173,15 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
                 "duration_s",
                 f"{T:g} s at physics steps of {spec.physics_step_s:g} s is {n_phys:,.0f} steps, above the limit "
                 f"of {MAX_PHYSICS_STEPS:,}",
+            )
+        )
+    n_ctrl = T / spec.control_period_s
+    if n_ctrl > MAX_CONTROL_STEPS:
+        errors.append(
+            Problem(
+                "control_period_s",
+                f"{T:g} s at a control period of {spec.control_period_s:g} s is {n_ctrl:,.0f} control steps, "
+                f"above the limit of {MAX_CONTROL_STEPS:,}",
             )
         )
     ratio = spec.control_period_s / spec.physics_step_s

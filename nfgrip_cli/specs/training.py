@@ -17,6 +17,7 @@ MAX_EPOCHS = 1_000_000
 MAX_TRIALS = 1000
 MAX_ATTEMPTS = 100_000
 MAX_MSE_V2 = 100.0  # (2 x 5 V)^2: the largest squared error between two voltages in -5..5 V
+MAX_FIRING_VALUES = 20_000_000  # data rows x antecedents: the learner holds one firing strength for each
 
 _SP = SupervisedParams()  # the learner's defaults (the chapter's values) are the file's defaults
 
