@@ -40,7 +40,7 @@ data_app = typer.Typer(help="Demonstration data for supervised learning.", no_ar
 app.add_typer(export_app, name="export")
 app.add_typer(data_app, name="data")
 
-out = Console(highlight=False, soft_wrap=True)
+out = Console(highlight=False, soft_wrap=True, emoji=False)  # user text is printed as it is
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -115,18 +115,20 @@ def validate(
 
 
 def _print_summary(r: dict[str, Any]) -> None:
-    out.print(f"[bold]{r['file']}[/bold]: {r['kind']} ok")
+    from rich.markup import escape  # every user string (names, paths, fault texts) is text, not markup
+
+    out.print(f"[bold]{escape(r['file'])}[/bold]: {r['kind']} ok")
     skip = {"file", "kind", "ok", "warnings"}
     for k, v in r.items():
         if k in skip:
             continue
         if isinstance(v, dict):
             inner = "; ".join(f"{kk}: {_short(vv)}" for kk, vv in v.items())
-            out.print(f"  {k}: {inner}")
+            out.print(f"  {k}: {escape(inner)}")
         else:
-            out.print(f"  {k}: {_short(v)}")
+            out.print(f"  {k}: {escape(_short(v))}")
     for w in r["warnings"]:
-        out.print(f"  [yellow]warning[/yellow]: {w}")
+        out.print(f"  [yellow]warning[/yellow]: {escape(w)}")
 
 
 def _short(v: Any) -> str:

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from ..fuzzy import FuzzyNetwork
@@ -43,13 +44,15 @@ def explain_point(net: FuzzyNetwork, values: dict[str, float]) -> dict[str, Any]
 
 def print_explanation(console: Console, result: dict[str, Any], top: int) -> None:
     o = result["output"]
-    console.print(f"[bold]{o['name']} = {o['value']:.6g} {o['unit']}[/bold]")
+    console.print(f"[bold]{escape(o['name'])} = {o['value']:.6g} {escape(o['unit'])}[/bold]")
     if result["no_rule_fired"]:
         console.print("[yellow]no rule fired: the output is the fallback value[/yellow]")
     t = Table("rule (if)", "firing", "share", "then (confidences)")
     for r in result["fired"][:top]:
-        ante = ", ".join(f"{k} is {v}" for k, v in r["if"].items())
-        then = " ".join(f"{k} ({v:g})" for k, v in r["then"].items()) or "[yellow]no rule for this cell[/yellow]"
+        ante = escape(", ".join(f"{k} is {v}" for k, v in r["if"].items()))
+        then = (
+            escape(" ".join(f"{k} ({v:g})" for k, v in r["then"].items())) or "[yellow]no rule for this cell[/yellow]"
+        )
         t.add_row(ante, f"{r['firing']:.4f}", f"{r['share']:.3f}", then)
     console.print(t)
     if len(result["fired"]) > top:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from ..plant.gripper import GRIP_STATE_NAMES
@@ -113,11 +114,11 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
         by_scenario.setdefault(r.scenario, []).append(r)
     for scen, group in by_scenario.items():
         n = len(group[0].metrics.outcome)
-        title = f"scenario {scen}" + (f" — {n} seeded runs: mean ± sd [min, max]" if n > 1 else "")
+        title = f"scenario {escape(scen)}" + (f" — {n} seeded runs: mean ± sd [min, max]" if n > 1 else "")
         t = Table(title=title, title_justify="left")
         t.add_column("metric")
         for r in group:
-            t.add_column(r.rulebase, justify="right")
+            t.add_column(escape(r.rulebase), justify="right")
         if n == 1:
             rows = [run_dict(r.metrics, 0) for r in group]
             flat = [_flat(x) for x in rows]
@@ -125,7 +126,7 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
             for key in flat[0]:
                 if key in ("outcome", "held", "dropped", "dropped_at_s", "crushed", "crushed_at_s"):
                     continue
-                t.add_row(_label(key), *[_fmt(f[key]) for f in flat])
+                t.add_row(escape(_label(key)), *[escape(_fmt(f[key])) for f in flat])
         else:
             sums = [summary_dict(r.metrics) for r in group]
             outcomes = []
@@ -138,7 +139,7 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
             for key in sums[0]:
                 if key in ("held", "dropped", "crushed"):
                     continue
-                t.add_row(_label(key), *[_fmt_summary(s[key]) for s in sums])
+                t.add_row(escape(_label(key)), *[escape(_fmt_summary(s[key])) for s in sums])
         console.print(t)
 
 
