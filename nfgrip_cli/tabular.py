@@ -10,6 +10,7 @@ import csv
 import io
 import math
 import re
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from .errors import DataError
+
+MAX_CSV_BYTES = 32 * 1024 * 1024  # README, "Limits": what one CSV may hold, read in bounded memory
+MAX_CSV_ROWS = 1_000_000
+MAX_CSV_COLUMNS = 1000
+MAX_CSV_CELLS = 5_000_000
 
 _HEADER = re.compile(r"^\s*([^\[\](]+?)\s*(?:[\[(]\s*([^\])]*?)\s*[\])])?\s*$")
 
@@ -64,18 +70,37 @@ def read_csv(path: str | Path, required: Sequence[str] = (), units: Mapping[str,
     if p.is_dir():
         raise DataError(f"{p}: is a directory, not a CSV file")
     try:
-        text = p.read_text(encoding="utf-8-sig")
+        with p.open("rb") as fh:  # bounded read: a device such as /dev/zero never ends
+            raw = fh.read(MAX_CSV_BYTES + 1)
+    except OSError as e:
+        raise DataError(f"{p}: cannot read: {e.strerror}") from None
+    if len(raw) > MAX_CSV_BYTES:
+        raise DataError(f"{p}: larger than {MAX_CSV_BYTES // (1024 * 1024)} MiB, the limit for a CSV file")
+    try:
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         raise DataError(f"{p}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    del raw
     if not text.strip():
         raise DataError(f"{p}: file is empty (expected a header line with columns {', '.join(required)})")
     reader = csv.reader(io.StringIO(text))
+    records: list[tuple[int, list[str]]] = []
+    cells = 0
     try:
-        records = [(reader.line_num, row) for row in reader]
+        for row in reader:  # reader.line_num is the line where the record *ended*; fine for one-line records
+            if not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
+                continue
+            if len(row) > MAX_CSV_COLUMNS:
+                raise DataError(f"{p}:{reader.line_num}: {len(row):,} cells, above the limit of {MAX_CSV_COLUMNS:,}")
+            if len(records) > MAX_CSV_ROWS:
+                raise DataError(f"{p}:{reader.line_num}: more than {MAX_CSV_ROWS:,} data rows, the limit")
+            cells += len(row)
+            if cells > MAX_CSV_CELLS:
+                raise DataError(f"{p}:{reader.line_num}: more than {MAX_CSV_CELLS:,} cells, the limit")
+            records.append((reader.line_num, row))
     except csv.Error as e:
         raise DataError(f"{p}:{reader.line_num}: malformed CSV: {e}") from None
-    # reader.line_num is the line where the record *ended*; fine for one-line records
-    records = [(n, r) for n, r in records if any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+    del text
     if not records:
         raise DataError(f"{p}: no header line")
     hline, header = records[0]
@@ -87,9 +112,10 @@ def read_csv(path: str | Path, required: Sequence[str] = (), units: Mapping[str,
             raise DataError(f"{p}:{hline}: column {j + 1}: cannot read header cell {cell!r}")
         names.append(m.group(1))
         hunits.append(m.group(2))
-    for dup in sorted({n for n in names if names.count(n) > 1}):
+    counts = Counter(names)  # linear in the columns (a list's count() per name was quadratic)
+    for dup in sorted(n for n, c in counts.items() if c > 1):
         raise DataError(f"{p}:{hline}: column {dup!r} appears more than once")
-    missing = [n for n in required if n not in names]
+    missing = [n for n in required if n not in counts]
     if missing:
         raise DataError(f"{p}:{hline}: missing column(s) {', '.join(missing)} (found: {', '.join(names)})")
     for n, u in (units or {}).items():

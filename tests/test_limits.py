@@ -243,3 +243,61 @@ def test_training_data_times_antecedents_is_bounded(tmp_path: Path) -> None:
         "8,001 rows x 2,500 antecedents = 20,002,500 firing strengths, above the limit of 20,000,000",
     )
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- CSV input
+def test_eval_csv_from_an_endless_device_is_refused() -> None:
+    r = run_capped("eval", "table-5.1-supervised", "--csv", "/dev/zero")
+    assert r.returncode == 2, r.stderr
+    assert "/dev/zero: larger than 32 MiB, the limit for a CSV file" in r.stderr
+
+
+def test_csv_with_100000_columns_is_refused_quickly(tmp_path: Path) -> None:
+    import time
+
+    f = tmp_path / "wide.csv"
+    n = 100_000
+    f.write_text(",".join(f"c{i}" for i in range(n)) + ",slip,force\n" + ",".join(["1"] * (n + 2)) + "\n")
+    t0 = time.perf_counter()
+    r = run_capped("eval", "table-5.1-supervised", "--csv", f)
+    assert time.perf_counter() - t0 < 10
+    assert r.returncode == 2 and f"{f}:1: 100,002 cells, above the limit of 1,000" in r.stderr
+
+
+def test_csv_header_check_is_linear_in_the_columns(tmp_path: Path) -> None:
+    import time
+
+    from nfgrip_cli.errors import DataError
+    from nfgrip_cli.tabular import MAX_CSV_COLUMNS, read_csv
+
+    f = tmp_path / "w.csv"
+    names = [f"c{i}" for i in range(MAX_CSV_COLUMNS - 1)] + ["c7"]  # one duplicate, at the end
+    f.write_text(",".join(names) + "\n" + ",".join(["1"] * MAX_CSV_COLUMNS) + "\n")
+    t0 = time.perf_counter()
+    with pytest.raises(DataError, match="column 'c7' appears more than once"):
+        read_csv(f)
+    assert time.perf_counter() - t0 < 1.0
+
+
+@pytest.mark.parametrize(
+    ("body", "fragment"),
+    [
+        ("slip,force\n" + "1,2\n" * 1_000_002, "more than 1,000,000 data rows, the limit"),
+        ("slip,force," + ",".join(f"c{i}" for i in range(998)) + "\n" + ("1," * 1000)[:-1] + "\n" * 1,
+         None),
+        ("slip,force," + ",".join(f"c{i}" for i in range(998)) + "\n" + (("1," * 1000)[:-1] + "\n") * 5001,
+         "more than 5,000,000 cells, the limit"),
+    ],
+    ids=["rows", "columns-at-the-limit", "cells"],
+)
+def test_csv_row_and_cell_limits(tmp_path: Path, body: str, fragment: str | None) -> None:
+    from nfgrip_cli.errors import DataError
+    from nfgrip_cli.tabular import read_csv
+
+    f = tmp_path / "d.csv"
+    f.write_text(body)
+    if fragment is None:
+        assert len(read_csv(f, required=("slip", "force")).header) == 1000
+    else:
+        with pytest.raises(DataError, match=fragment):
+            read_csv(f)
