@@ -30,7 +30,25 @@ import yaml
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data" / "chapter_tables.txt"
 RULEBASES = HERE.parent / "rulebases"
-CHAPTER = Path(os.environ.get("NFGRIP_CHAPTER", "/work/shared/seed/000_bbe195fb114417d4.txt"))
+CHAPTER_NAME = Path("shared", "seed", "000_bbe195fb114417d4.txt")
+
+
+def find_chapter(start: Path = HERE, env: dict[str, str] | None = None) -> tuple[Path | None, str]:
+    """The chapter text: $NFGRIP_CHAPTER, else ``shared/seed/...`` beside the test file or any ancestor.
+
+    Returns (path or None, where it was looked for) so a skip can say why.
+    """
+    env = os.environ if env is None else env
+    if env.get("NFGRIP_CHAPTER"):
+        p = Path(env["NFGRIP_CHAPTER"])
+        return (p if p.is_file() else None), f"NFGRIP_CHAPTER={p}"
+    for d in (start, *start.parents):
+        if (d / CHAPTER_NAME).is_file():
+            return d / CHAPTER_NAME, str(d / CHAPTER_NAME)
+    return None, f"{CHAPTER_NAME} beside {start} or any folder above it (or set NFGRIP_CHAPTER)"
+
+
+CHAPTER, CHAPTER_WHERE = find_chapter()
 
 MARKER_RE = re.compile(r"^=== Table (5\.\d)\s*$")
 CONSEQUENT_RE = re.compile(r"([A-Z]+)\s*\(([^()]*)\)")
@@ -249,8 +267,8 @@ def test_every_printed_number_is_used_once():
 
 
 def test_data_file_is_verbatim_chapter_text():
-    if not CHAPTER.is_file():
-        pytest.skip(f"chapter text not available at {CHAPTER} (set NFGRIP_CHAPTER)")
+    if CHAPTER is None:
+        pytest.skip(f"chapter text not found: looked for {CHAPTER_WHERE}")
     chapter = CHAPTER.read_text(encoding="utf-8").splitlines()
     for table, lines in BLOCKS.items():
         # Tables 5.2 and 5.4 share their title and header lines: try every match.
@@ -269,3 +287,18 @@ def test_loader_accepts_shipped_file(name):
         pytest.skip(f"nfgrip_cli.specs.load_spec is not importable yet: {exc}")
     loaded = load_spec(RULEBASES / f"{name}.yaml")  # raises SpecError on any problem
     assert loaded.kind == "rulebase"
+
+
+def test_chapter_is_found_by_searching_upwards_or_through_the_environment(tmp_path):
+    checkout = tmp_path / "ci" / "clone" / "tests"
+    checkout.mkdir(parents=True)
+    assert find_chapter(checkout, env={})[0] is None
+    text = tmp_path / "ci" / CHAPTER_NAME
+    text.parent.mkdir(parents=True)
+    text.write_text("chapter")
+    assert find_chapter(checkout, env={}) == (text, str(text))
+    other = tmp_path / "elsewhere.txt"
+    other.write_text("chapter")
+    assert find_chapter(checkout, env={"NFGRIP_CHAPTER": str(other)})[0] == other
+    missing, where = find_chapter(checkout, env={"NFGRIP_CHAPTER": str(tmp_path / "nope.txt")})
+    assert missing is None and "nope.txt" in where
