@@ -301,3 +301,15 @@ def test_csv_row_and_cell_limits(tmp_path: Path, body: str, fragment: str | None
     else:
         with pytest.raises(DataError, match=fragment):
             read_csv(f)
+
+
+# --------------------------------------------------------------------------- the whole corpus under the caps
+def test_every_corpus_file_under_one_gib_and_fifteen_seconds() -> None:
+    corpus = sorted(MALFORMED.glob("*.yaml"))
+    shipped = sorted((HERE.parent / "rulebases").glob("*.yaml")) + sorted((HERE.parent / "scenarios").glob("*.yaml"))
+    r = run_capped("validate", *corpus, *shipped)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+    assert f"{len(shipped)} of {len(corpus) + len(shipped)} file(s) valid" in r.stdout
+    for f in corpus:
+        assert str(f) in r.stderr, f

@@ -261,8 +261,14 @@ def parse_yaml(path: Path, text: str) -> tuple[Any, dict[PathKey, int]]:
             what = f"{e.context} (started at line {cm.line + 1}, column {cm.column + 1}) {e.problem or ''}".strip()
         line = mark.line + 1 if mark else None
         raise SpecError(name, [Problem("", f"YAML syntax error: {where}{what}", line)]) from None
+    except yaml.reader.ReaderError as e:  # a character YAML does not allow (a control character, say)
+        line = text.count("\n", 0, e.position) + 1
+        col = e.position - (text.rfind("\n", 0, e.position) + 1) + 1
+        what = f"character #x{e.character:04x} is not allowed" if isinstance(e.character, int) else e.reason
+        raise SpecError(name, [Problem("", f"YAML syntax error: line {line}, column {col}: {what}", line)]) from None
     except yaml.YAMLError as e:
-        raise SpecError(name, [Problem("", f"YAML syntax error: {e}")]) from None
+        flat = " ".join(str(e).split())  # one line: every line of a message names the file
+        raise SpecError(name, [Problem("", f"YAML syntax error: {flat}")]) from None
     if node is None or data is None:
         raise SpecError(name, [Problem("", "file is empty")])
     lines, dups = _line_map(node)
