@@ -386,8 +386,8 @@ def data_record(
     mass: Annotated[
         list[float] | None, typer.Option(help="Object mass, kg, applied to each scenario (repeat).")
     ] = None,
-    trials: Annotated[int, typer.Option(min=1, help="Successful trials to keep (chapter: 15).")] = 15,
-    max_attempts: Annotated[int, typer.Option(min=1, help="Give up after this many trials.")] = 200,
+    trials: Annotated[int, typer.Option(min=1, max=1000, help="Successful trials to keep (chapter: 15).")] = 15,
+    max_attempts: Annotated[int, typer.Option(min=1, max=100_000, help="Give up after this many trials.")] = 200,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the operator, disturbances and noise.")] = 0,
     force: Annotated[bool, typer.Option(help="Overwrite an existing output file.")] = False,
 ) -> None:

@@ -313,3 +313,13 @@ def test_every_corpus_file_under_one_gib_and_fifteen_seconds() -> None:
     assert f"{len(shipped)} of {len(corpus) + len(shipped)} file(s) valid" in r.stdout
     for f in corpus:
         assert str(f) in r.stderr, f
+
+
+def test_record_trial_counts_are_bounded(tmp_path: Path) -> None:
+    from test_cli import run
+
+    out = tmp_path / "d.csv"
+    for flags in (["--trials", "1001"], ["--max-attempts", "100001"]):
+        r = run("data", "record", "--out", out, *flags)
+        assert r.exit_code == 2 and "less than or equal to" in r.stderr, r.stderr
+    assert not out.exists()
