@@ -54,6 +54,11 @@ def guarded(fn: F) -> F:
         except NfgripError as e:
             typer.echo(f"error: {e}" if not isinstance(e, SpecError) else str(e), err=True)
             raise typer.Exit(2) from None
+        except OSError as e:  # the file system refused a path the user gave (a bug has no file name)
+            if e.filename is None:
+                raise
+            typer.echo(f"error: {str(e.filename)[:200]}: {e.strerror or e}", err=True)
+            raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
 

@@ -24,8 +24,11 @@ def shipped_names(kind: str) -> list[str]:
 def resolve(name_or_path: str | Path, kind: str) -> Path:
     """A path that exists, else the shipped file of that name (with or without ``.yaml``)."""
     p = Path(name_or_path)
-    if p.exists():
-        return p
+    try:
+        if p.exists():
+            return p
+    except OSError as e:  # e.g. a name too long for the file system
+        raise InputError(f"{str(name_or_path)[:200]}: {e.strerror}") from None
     d = shipped_dir(kind)
     stem = p.name[:-5] if p.name.endswith(".yaml") else p.name
     if p.parent == Path(".") or p.parent == Path(kind):

@@ -65,11 +65,11 @@ class CsvTable:
 
 def read_csv(path: str | Path, required: Sequence[str] = (), units: Mapping[str, str] | None = None) -> CsvTable:
     p = Path(path)
-    if not p.exists():
-        raise DataError(f"{p}: no such file")
-    if p.is_dir():
-        raise DataError(f"{p}: is a directory, not a CSV file")
     try:
+        if not p.exists():
+            raise DataError(f"{p}: no such file")
+        if p.is_dir():
+            raise DataError(f"{p}: is a directory, not a CSV file")
         with p.open("rb") as fh:  # bounded read: a device such as /dev/zero never ends
             raw = fh.read(MAX_CSV_BYTES + 1)
     except OSError as e:

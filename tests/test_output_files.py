@@ -261,3 +261,35 @@ def test_plot_with_an_unknown_suffix_is_refused_before_simulating(tmp_path: Path
     out = tmp_path / "p.jpg"
     assert_user_error(run("simulate", "-s", "hold", "--plot", out), "name the format with the suffix: .png, .svg, .pdf")
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- paths the file system refuses
+LONG = "a" * 5000  # longer than any file name the file system allows
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("validate", LONG),
+        ("eval", LONG, "-i", "x=1"),
+        ("eval", "table-5.1-supervised", "--csv", LONG),
+        ("simulate", "-s", LONG),
+        ("table", "export", "table-5.5", "--out", LONG),
+        ("train", "--data", LONG, "--out", "x.yaml"),
+    ],
+    ids=["validate", "eval", "eval-csv", "simulate", "table-out", "train-data"],
+)
+def test_a_name_too_long_is_a_user_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: tuple) -> None:
+    monkeypatch.chdir(tmp_path)
+    r = run(*args)
+    assert r.exit_code == 2, (r.stderr, r.exception)
+    assert "Traceback" not in r.stderr and "too long" in r.stderr.lower()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_loop_of_symbolic_links_is_a_user_error(tmp_path: Path) -> None:
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.symlink_to(b)
+    b.symlink_to(a)
+    assert_user_error(run(*TABLE, "--out", a), "Too many levels of symbolic links")
+    assert a.is_symlink() and b.is_symlink()

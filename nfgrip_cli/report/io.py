@@ -70,6 +70,15 @@ def check_destination(
     """
     if path is None:
         return None
+    try:
+        return _check(path, option, force, protect, stdout_ok, force_hint)
+    except OSError as e:  # e.g. a name too long for the file system, a loop of symbolic links
+        raise _err(option, str(path), f"cannot use: {e.strerror or e}") from None
+
+
+def _check(
+    path: str | Path, option: str, force: bool, protect: Iterable[Path | None], stdout_ok: bool, force_hint: bool
+) -> Destination:
     shown = str(path)
     if shown == STDOUT:
         if not stdout_ok:
@@ -95,8 +104,6 @@ def check_destination(
         st = target.stat()
     except FileNotFoundError:
         st = None
-    except OSError as e:
-        raise _err(option, shown, f"cannot use: {e.strerror}") from None
     if st is not None:
         if stat.S_ISDIR(st.st_mode):
             raise _err(option, shown, "is a directory; give a file name")

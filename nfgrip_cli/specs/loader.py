@@ -223,11 +223,11 @@ def _pydantic_problems(exc: ValidationError, data: Any) -> list[Problem]:
 
 
 def read_text(path: Path) -> str:
-    if not path.exists():
-        raise SpecError(str(path), [Problem("", "no such file")])
-    if path.is_dir():
-        raise SpecError(str(path), [Problem("", "is a directory, not a file")])
     try:
+        if not path.exists():
+            raise SpecError(str(path), [Problem("", "no such file")])
+        if path.is_dir():
+            raise SpecError(str(path), [Problem("", "is a directory, not a file")])
         with path.open("rb") as fh:  # bounded read: a device such as /dev/zero never ends
             raw = fh.read(MAX_FILE_BYTES + 1)
         if len(raw) > MAX_FILE_BYTES:
