@@ -168,6 +168,9 @@ def _parse_assignments(values: list[str], names: tuple[str, ...]) -> dict[str, f
     return got
 
 
+MAX_EVAL_FIRING = 200_000_000  # eval --csv: rows x antecedents (a few seconds of work)
+
+
 @app.command("eval")
 @guarded
 def eval_cmd(
@@ -196,6 +199,12 @@ def eval_cmd(
         table = read_csv(csv_in, required=net.input_names, units=units)
         if net.output_name in table.names:
             raise InputError(f"{csv_in}: already has a column {net.output_name!r}")
+        if len(table.rows) * net.n_cells > MAX_EVAL_FIRING:
+            raise InputError(
+                f"{csv_in}: {len(table.rows):,} rows x {net.n_cells:,} antecedents = "
+                f"{len(table.rows) * net.n_cells:,} firing strengths, above the limit of {MAX_EVAL_FIRING:,}; "
+                "split the file"
+            )
         X = np.stack([table.floats(n) for n in net.input_names], axis=1)
         y = net.forward(X)
         header = table.header + [f"{net.output_name} [{net.output_unit}]" if net.output_unit else net.output_name]

@@ -282,18 +282,21 @@ def test_csv_header_check_is_linear_in_the_columns(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("body", "fragment"),
     [
-        ("slip,force\n" + "1,2\n" * 1_000_002, "more than 1,000,000 data rows, the limit"),
+        ("slip\n" + "1\n" * 1_002, "more than 1,000 data rows, the limit"),
         ("slip,force," + ",".join(f"c{i}" for i in range(998)) + "\n" + ("1," * 1000)[:-1] + "\n" * 1,
          None),
-        ("slip,force," + ",".join(f"c{i}" for i in range(998)) + "\n" + (("1," * 1000)[:-1] + "\n") * 5001,
-         "more than 5,000,000 cells, the limit"),
+        ("slip,force,c\n" + "1,2,3\n" * 700, "more than 2,000 cells, the limit"),
     ],
     ids=["rows", "columns-at-the-limit", "cells"],
 )
-def test_csv_row_and_cell_limits(tmp_path: Path, body: str, fragment: str | None) -> None:
+def test_csv_row_and_cell_limits(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, body: str,
+                                 fragment: str | None) -> None:
+    import nfgrip_cli.tabular as tabular
     from nfgrip_cli.errors import DataError
     from nfgrip_cli.tabular import read_csv
 
+    monkeypatch.setattr(tabular, "MAX_CSV_ROWS", 1000)  # the same code path as 1,000,000, in less time
+    monkeypatch.setattr(tabular, "MAX_CSV_CELLS", 2000)
     f = tmp_path / "d.csv"
     f.write_text(body)
     if fragment is None:
@@ -322,4 +325,43 @@ def test_record_trial_counts_are_bounded(tmp_path: Path) -> None:
     for flags in (["--trials", "1001"], ["--max-attempts", "100001"]):
         r = run("data", "record", "--out", out, *flags)
         assert r.exit_code == 2 and "less than or equal to" in r.stderr, r.stderr
+    assert not out.exists()
+
+
+def test_sets_and_inputs_per_rule_base_are_bounded(tmp_path: Path) -> None:
+    f = tmp_path / "rb.yaml"
+    sets = ", ".join(f"S{i}" for i in range(1001))
+    f.write_text(f"kind: rulebase\nname: s\ninputs:\n  - {{name: x, range: [0, 1], sets: [{sets}]}}\n"
+                 "output: {name: v, sets: {Z: 0}}\n")
+    assert "inputs[0].sets: List should have at most 1000 items" in str(load_error(f))
+    inputs = "".join(f"  - {{name: x{i}, range: [0, 1], sets: [A]}}\n" for i in range(17))
+    f.write_text(f"kind: rulebase\nname: s\ninputs:\n{inputs}output: {{name: v, sets: {{Z: 0}}}}\n")
+    assert "inputs: List should have at most 16 items" in str(load_error(f))
+
+
+def test_simulate_with_a_thousand_sets_finishes(tmp_path: Path) -> None:
+    sets = ", ".join(f"S{i}" for i in range(1000))
+    f = tmp_path / "rb.yaml"
+    f.write_text(f"kind: rulebase\nname: s\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
+                 "output: {name: voltage, unit: V, sets: {Z: 0, L: 5}}\n")
+    r = run_capped("simulate", "-r", f, "-s", "hold")
+    assert r.returncode == 0, r.stderr
+
+
+def test_eval_csv_rows_times_antecedents_is_bounded(tmp_path: Path) -> None:
+    from test_cli import assert_user_error, run
+
+    sets = ", ".join(f"S{i}" for i in range(1000))
+    rb = tmp_path / "rb.yaml"
+    rb.write_text(
+        f"kind: rulebase\nname: w\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
+        "  - {name: force, range: [0, 2500], sets: [A, B, C]}\noutput: {name: voltage, sets: {Z: 0, L: 5}}\n"
+    )
+    data = tmp_path / "in.csv"
+    data.write_text("slip,force\n" + "1,2\n" * 66_667)
+    out = tmp_path / "out.csv"
+    assert_user_error(
+        run("eval", rb, "--csv", data, "--out", out),
+        "66,667 rows x 3,000 antecedents = 200,001,000 firing strengths, above the limit of 200,000,000",
+    )
     assert not out.exists()

@@ -23,7 +23,7 @@ PathKey = tuple[str | int, ...]
 
 # Bounds on the work a file can ask for (README, "Limits"); each is refused with the file and the line.
 MAX_FILE_BYTES = 2 * 1024 * 1024  # a YAML file of at most 2 MiB
-MAX_NODES = 200_000  # YAML nodes after alias expansion (every reference counted)
+MAX_NODES = 100_000  # YAML nodes after alias expansion (every reference counted); ~5 s of parsing
 MAX_ALIAS_NODES = 10_000  # nodes reached through aliases (*name), in all
 MAX_DEPTH = 100  # nesting of lists and mappings
 

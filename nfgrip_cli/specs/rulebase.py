@@ -21,6 +21,9 @@ MAX_POSSIBLE_RULES = 100_000
 """Largest grid: antecedents (the product of the inputs' set counts) x output sets.  The network holds
 one weight per possible rule and evaluates every antecedent, so this bounds its memory and time."""
 
+MAX_INPUTS = 16
+MAX_SETS = 1000  # fuzzy sets of one input, and output sets
+
 Coord = Annotated[Real, Field(ge=-COORD_LIMIT, le=COORD_LIMIT)]
 Confidence = Real  # [0, 1] is checked in check_rulebase, which reports the value as "outside [0, 1]"
 
@@ -42,6 +45,7 @@ class InputVar(Strict):
     )
     sets: list[Text | TriangleSet] = Field(
         min_length=1,
+        max_length=MAX_SETS,
         description="names (evenly spaced triangles, a partition of unity) or explicit triangles",
     )
     shoulders: Bool = Field(default=True, description="first set is 1 below its peak, last set is 1 above its peak")
@@ -60,7 +64,9 @@ class OutputSet(Strict):
 class OutputVar(Strict):
     name: Text = Field(min_length=1)
     unit: Text = ""
-    sets: dict[str, Coord | OutputSet] = Field(min_length=1, description="set name -> centre (or {centre, width})")
+    sets: dict[str, Coord | OutputSet] = Field(
+        min_length=1, max_length=MAX_SETS, description="set name -> centre (or {centre, width})"
+    )
     range: tuple[Coord, Coord] | None = Field(default=None, description="optional [lo, hi]; the output is clipped")
 
 
@@ -74,7 +80,7 @@ class RulebaseSpec(Strict):
     name: Text = Field(min_length=1)
     source: Text = ""
     description: Text = ""
-    inputs: list[InputVar] = Field(min_length=1)
+    inputs: list[InputVar] = Field(min_length=1, max_length=MAX_INPUTS)
     output: OutputVar
     rules: list[Rule] = Field(default_factory=list)
     provenance: dict[str, Any] | None = Field(default=None, description="written by `nfgrip train`")
