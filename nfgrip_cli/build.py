@@ -157,10 +157,11 @@ def demo_setups(scenarios: Sequence[str], masses: Sequence[float] = ()) -> tuple
     from .errors import InputError
     from .resources import resolve
     from .specs import load_spec
+    from .specs.scenario import MAX_MASS_KG
 
-    bad = [m for m in masses if not (math.isfinite(m) and m > 0)]
+    bad = [m for m in masses if not 0 < m <= MAX_MASS_KG]  # NaN and inf fail too
     if bad:
-        raise InputError(f"--mass {bad[0]}: a mass must be a finite number > 0 kg")
+        raise InputError(f"--mass {bad[0]}: a mass must be a finite number in (0, {MAX_MASS_KG:g}] kg")
     loaded = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in scenarios]
     setups = []
     for lo in loaded:
@@ -308,8 +309,8 @@ def garic_params_from_spec(rl: ReinforcementSpec, control_period_s: float) -> Ga
         sgn=rl.sgn,
         sigma0_v=rl.sigma0_v,
         sigma_min=rl.sigma_min,
-        sigma_max=rl.sigma_max,
-        rhat_clip=rl.rhat_clip,
+        sigma_max=math.inf if rl.sigma_max is None else rl.sigma_max,
+        rhat_clip=math.inf if rl.rhat_clip is None else rl.rhat_clip,
         actor=rl.actor,
         trace_s=rl.trace_s,
         hold_s=rl.hold_s,

@@ -40,7 +40,7 @@ data_app = typer.Typer(help="Demonstration data for supervised learning.", no_ar
 app.add_typer(export_app, name="export")
 app.add_typer(data_app, name="data")
 
-out = Console(highlight=False, soft_wrap=True)
+out = Console(highlight=False, soft_wrap=True, emoji=False)  # user text is printed as it is
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -53,6 +53,11 @@ def guarded(fn: F) -> F:
             return fn(*args, **kwargs)
         except NfgripError as e:
             typer.echo(f"error: {e}" if not isinstance(e, SpecError) else str(e), err=True)
+            raise typer.Exit(2) from None
+        except OSError as e:  # the file system refused a path the user gave (a bug has no file name)
+            if e.filename is None:
+                raise
+            typer.echo(f"error: {str(e.filename)[:200]}: {e.strerror or e}", err=True)
             raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
@@ -115,18 +120,20 @@ def validate(
 
 
 def _print_summary(r: dict[str, Any]) -> None:
-    out.print(f"[bold]{r['file']}[/bold]: {r['kind']} ok")
+    from rich.markup import escape  # every user string (names, paths, fault texts) is text, not markup
+
+    out.print(f"[bold]{escape(r['file'])}[/bold]: {r['kind']} ok")
     skip = {"file", "kind", "ok", "warnings"}
     for k, v in r.items():
         if k in skip:
             continue
         if isinstance(v, dict):
             inner = "; ".join(f"{kk}: {_short(vv)}" for kk, vv in v.items())
-            out.print(f"  {k}: {inner}")
+            out.print(f"  {k}: {escape(inner)}")
         else:
-            out.print(f"  {k}: {_short(v)}")
+            out.print(f"  {k}: {escape(_short(v))}")
     for w in r["warnings"]:
-        out.print(f"  [yellow]warning[/yellow]: {w}")
+        out.print(f"  [yellow]warning[/yellow]: {escape(w)}")
 
 
 def _short(v: Any) -> str:
@@ -161,6 +168,9 @@ def _parse_assignments(values: list[str], names: tuple[str, ...]) -> dict[str, f
     return got
 
 
+MAX_EVAL_FIRING = 200_000_000  # eval --csv: rows x antecedents (a few seconds of work)
+
+
 @app.command("eval")
 @guarded
 def eval_cmd(
@@ -182,20 +192,27 @@ def eval_cmd(
     if csv_in is not None:
         if inputs:
             raise InputError("give either --input or --csv, not both")
+        from .report.io import check_destination, write_text
+
+        dest = check_destination(out_path, "--out", protect=(csv_in, loaded.path), stdout_ok=True)
         units = {p.name: p.unit for p in net.inputs}
         table = read_csv(csv_in, required=net.input_names, units=units)
         if net.output_name in table.names:
             raise InputError(f"{csv_in}: already has a column {net.output_name!r}")
+        if len(table.rows) * net.n_cells > MAX_EVAL_FIRING:
+            raise InputError(
+                f"{csv_in}: {len(table.rows):,} rows x {net.n_cells:,} antecedents = "
+                f"{len(table.rows) * net.n_cells:,} firing strengths, above the limit of {MAX_EVAL_FIRING:,}; "
+                "split the file"
+            )
         X = np.stack([table.floats(n) for n in net.input_names], axis=1)
         y = net.forward(X)
         header = table.header + [f"{net.output_name} [{net.output_unit}]" if net.output_unit else net.output_name]
         text = to_csv(header, [row + [fmt_float(v)] for row, v in zip(table.rows, y, strict=True)])
-        if out_path is None:
+        if dest is None:
             sys.stdout.write(text)
         else:
-            from .report.io import atomic_write_text
-
-            atomic_write_text(out_path, text, protect=(csv_in, loaded.path))
+            write_text(dest, text)
             typer.echo(f"wrote {len(y)} row(s) to {out_path}", err=True)
         return
     if out_path is not None:
@@ -219,17 +236,17 @@ def table_export(
     out_path: Annotated[Path | None, typer.Option("--out", help="Write the Markdown here.")] = None,
 ) -> None:
     """Print rule tables as Markdown in the chapter's layout (Tables 5.1-5.6)."""
+    from .report.io import check_destination, write_text
     from .report.markdown import rule_table
 
     loaded = [load_rulebase(f) for f in files]
+    dest = check_destination(out_path, "--out", protect=[lo.path for lo in loaded], stdout_ok=True)
     specs: list[RulebaseSpec] = [lo.spec for lo in loaded]
     text = rule_table(specs, list(files), rows=rows, columns=columns, digits=digits)
-    if out_path is None:
+    if dest is None:
         sys.stdout.write(text)
     else:
-        from .report.io import atomic_write_text
-
-        atomic_write_text(out_path, text, protect=tuple(lo.path for lo in loaded))
+        write_text(dest, text)
         typer.echo(f"wrote {out_path}", err=True)
 
 
@@ -242,26 +259,28 @@ def export_fll(
 ) -> None:
     """The rule base in the FuzzyLite Language (runs unchanged in fuzzylite C++, Java, Python)."""
     from .report.fll import to_fll
+    from .report.io import check_destination, write_text
 
     loaded = load_rulebase(rulebase)
+    dest = check_destination(out_path, "--out", protect=(loaded.path,), stdout_ok=True)
     text = to_fll(network_from_spec(loaded.spec), name=loaded.spec.name, description=loaded.spec.source)
-    if out_path is None:
+    if dest is None:
         sys.stdout.write(text)
     else:
-        from .report.io import atomic_write_text
-
-        atomic_write_text(out_path, text, protect=(loaded.path,))
+        write_text(dest, text)
         typer.echo(f"wrote {out_path}", err=True)
 
 
 # ----------------------------------------------------------------------------- simulate
 DEFAULT_RULEBASE = "table-5.1-supervised"
 DEFAULT_SCENARIO = "standard"
+MAX_SEED_STEPS = 4_000_000  # runs x control steps held in memory by one simulate (about 100 bytes each)
 
 
 def _check_out_dir(path: Path | None, option: str) -> None:
-    if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
-        raise InputError(f"{option} {path}: folder {path.parent} does not exist")
+    from .report.io import check_destination
+
+    check_destination(path, option, stdout_ok=True)
 
 
 @app.command()
@@ -289,15 +308,14 @@ def simulate(
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
     from .build import setup_from_scenario
-    from .report.io import atomic_write_bytes, atomic_write_text
-    from .report.simulation import print_results, trace_csv
+    from .report.io import check_destination, write_bytes, write_text
+    from .report.plots import plot_format
+    from .report.simulation import iter_trace_csv, print_results
     from .sim.controllers import NetworkController
     from .sim.experiments import run_grid
     from .sim.results import SimResult, result_dict
 
-    _check_out_dir(trace, "--trace")
-    _check_out_dir(plot, "--plot")
-    plot_format = _plot_format(plot)
+    plot_fmt = plot_format(plot) if plot is not None else "png"
     rbs = [load_rulebase(r) for r in (rulebase or [DEFAULT_RULEBASE])]
     scs = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in (scenario or [DEFAULT_SCENARIO])]
     controllers = dict(
@@ -309,6 +327,15 @@ def simulate(
     )
     setups = dict(zip(_labels([sc.spec.name for sc in scs]), [setup_from_scenario(sc.spec) for sc in scs], strict=True))
     inputs = tuple(lo.path for lo in rbs + scs)
+    trace_dest = check_destination(trace, "--trace", protect=inputs, stdout_ok=True)
+    plot_dest = check_destination(plot, "--plot", protect=inputs)
+    steps = sum(setup.n_control_steps for setup in setups.values()) * len(controllers)
+    if seeds * steps > MAX_SEED_STEPS:
+        raise InputError(
+            f"--seeds {seeds}: {seeds:,} runs x {steps:,} control steps (over the scenarios and rule bases) = "
+            f"{seeds * steps:,}, above the limit of {MAX_SEED_STEPS:,} held in memory; "
+            f"use at most --seeds {max(1, MAX_SEED_STEPS // steps)}"
+        )
     keep = trace is not None or plot is not None
     grid = run_grid(setups, controllers, range(seed, seed + seeds), keep_traces=keep)
     results = [
@@ -320,11 +347,11 @@ def simulate(
     if plot is not None:
         from .report.plots import figure_bytes, plot_results
 
-        image = figure_bytes(plot_results(results), plot_format)  # before anything is written: it may fail
-    if trace is not None:
-        atomic_write_text(trace, trace_csv(results), protect=inputs)
-    if plot is not None and image is not None:
-        atomic_write_bytes(plot, image, protect=inputs)
+        image = figure_bytes(plot_results(results), plot_fmt)  # before anything is written: it may fail
+    if trace_dest is not None:
+        write_text(trace_dest, iter_trace_csv(results))
+    if plot_dest is not None and image is not None:
+        write_bytes(plot_dest, image)
     if as_json:
         emit_json([result_dict(r) for r in results])
     else:
@@ -341,31 +368,15 @@ def _labels(names: list[str]) -> list[str]:
     return out
 
 
-PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
-
-
-def _plot_format(path: Path | None) -> str:
-    if path is None:
-        return "png"
-    fmt = PLOT_FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise InputError(f"--plot {path}: give a .png, .svg or .pdf file name (the suffix picks the format)")
-    return fmt
-
-
 # ----------------------------------------------------------------------------- data record / train
 DEFAULT_DEMO_SCENARIOS = ("can-50g", "can-125g", "can-210g")
 
 
 def _check_new_output(path: Path | None, option: str, force: bool, protect: tuple[Path, ...] = ()) -> None:
     """Before any work: the folder exists, an existing file needs --force, inputs are never overwritten."""
-    if path is None:
-        return
-    _check_out_dir(path, option)
-    if any(q.exists() and path.exists() and path.resolve() == q.resolve() for q in protect):
-        raise InputError(f"{option} {path}: refusing to overwrite an input file")
-    if path.exists() and not force:
-        raise InputError(f"{option} {path}: exists; use --force to overwrite")
+    from .report.io import check_destination
+
+    check_destination(path, option, force=force, protect=protect)
 
 
 @data_app.command("record")
@@ -378,8 +389,8 @@ def data_record(
     mass: Annotated[
         list[float] | None, typer.Option(help="Object mass, kg, applied to each scenario (repeat).")
     ] = None,
-    trials: Annotated[int, typer.Option(min=1, help="Successful trials to keep (chapter: 15).")] = 15,
-    max_attempts: Annotated[int, typer.Option(min=1, help="Give up after this many trials.")] = 200,
+    trials: Annotated[int, typer.Option(min=1, max=1000, help="Successful trials to keep (chapter: 15).")] = 15,
+    max_attempts: Annotated[int, typer.Option(min=1, max=100_000, help="Give up after this many trials.")] = 200,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the operator, disturbances and noise.")] = 0,
     force: Annotated[bool, typer.Option(help="Overwrite an existing output file.")] = False,
 ) -> None:
@@ -387,16 +398,16 @@ def data_record(
     from .build import demo_setups
     from .datasets import demonstrations_csv
     from .learn.train import RecordSource, record
-    from .report.io import atomic_write_text
+    from .report.io import check_destination, write_text
 
     scen = scenario or list(DEFAULT_DEMO_SCENARIOS)
     setups, inputs = demo_setups(scen, mass or [])
-    _check_new_output(out_path, "--out", force, inputs)
+    dest = check_destination(out_path, "--out", force=force, protect=inputs, stdout_ok=True)
     demos = record(RecordSource(tuple(setups), trials, max_attempts, ", ".join(scen)), seed)
     comment = f"nfgrip {__version__} data record --seed {seed}; scenarios: {', '.join(scen)}" + (
         f"; masses (kg): {', '.join(map(str, mass))}" if mass else ""
     )
-    atomic_write_text(out_path, demonstrations_csv(demos, comment), protect=inputs, force=True)
+    write_text(dest, demonstrations_csv(demos, comment))
     d = demos.discarded
     typer.echo(
         f"kept {demos.n_kept} of {demos.attempts} trials (discarded: dropped {d['dropped']}, crushed "
@@ -458,7 +469,7 @@ def train(
     from .build import rules_from_network, training_config
     from .learn.train import METHODS, history_rows
     from .learn.train import train as run_training
-    from .report.io import atomic_write_text
+    from .report.io import check_destination, write_bytes, write_text
     from .report.rulebase_file import rulebase_text
     from .specs.training import with_overrides
     from .tabular import fmt_float, to_csv
@@ -494,10 +505,10 @@ def train(
         raise InputError("--history is for supervised training (reinforcement writes --log)")
     cfg, files = training_config(tspec)
     protect = tuple(p for p in (*files, config, resume) if p is not None)
-    for path, option in ((out_path, "--out"), (history, "--history"), (log, "--log")):
-        _check_new_output(path, option, force, protect)
-    if checkpoint is not None:
-        _check_new_output(checkpoint, "--checkpoint", True, protect)
+    out_dest = check_destination(out_path, "--out", force=force, protect=protect)
+    hist_dest = check_destination(history, "--history", force=force, protect=protect)
+    log_dest = check_destination(log, "--log", force=force, protect=protect, stdout_ok=True)
+    ckpt_dest = check_destination(checkpoint, "--checkpoint", force=True, protect=protect)
     fingerprint = _training_fingerprint(tspec, files)
     options: dict[str, Any] = {}
     pattern = [""]  # H/F per interaction so far: a checkpoint keeps it for the provenance of the whole trial
@@ -508,7 +519,7 @@ def train(
 
         def save(lg: Any, st: Any) -> None:
             pattern[0] += "H" if lg.held[0] else "F"
-            _write_checkpoint(checkpoint, st, lg.index + 1, fingerprint, pattern[0])
+            write_bytes(ckpt_dest, _checkpoint_bytes(st, lg.index + 1, fingerprint, pattern[0]))
 
         options["on_interaction"] = save
     if tspec.data is None and not online:
@@ -541,14 +552,13 @@ def train(
         rules_from_network(res.network),
         res.provenance,
     )
-    atomic_write_text(out_path, text, protect=protect, force=True)
-    if history is not None:
-        hist_text = to_csv(["epoch", "mse [V^2]"], [[i, fmt_float(v)] for i, v in history_rows(res)])
-        atomic_write_text(history, hist_text, protect=protect, force=True)
-    if log is not None:
+    write_text(out_dest, text)
+    if hist_dest is not None:
+        write_text(hist_dest, to_csv(["epoch", "mse [V^2]"], [[i, fmt_float(v)] for i, v in history_rows(res)]))
+    if log_dest is not None:
         from .report.training import interaction_log_csv
 
-        atomic_write_text(log, interaction_log_csv(res.interactions, cfg.init), protect=protect, force=True)
+        write_text(log_dest, interaction_log_csv(res.interactions, cfg.init))
     typer.echo(f"{res.summary} in {wall:.2f} s; wrote {out_path}", err=True)
 
 
@@ -564,11 +574,11 @@ def _training_fingerprint(tspec: Any, files: tuple[Path, ...]) -> str:
     return h.hexdigest()
 
 
-def _write_checkpoint(path: Path, state: Any, next_index: int, fingerprint: str, pattern: str) -> None:
+def _checkpoint_bytes(state: Any, next_index: int, fingerprint: str, pattern: str) -> bytes:
+    """The learner's state, the next interaction, the configuration's fingerprint and the held pattern (.npz)."""
     import io
 
     from .learn.garic import state_arrays
-    from .report.io import atomic_write_bytes
 
     buf = io.BytesIO()
     arrays = {
@@ -578,7 +588,7 @@ def _write_checkpoint(path: Path, state: Any, next_index: int, fingerprint: str,
         "held_pattern": np.array(pattern),
     }
     np.savez(buf, **arrays)  # type: ignore[arg-type]
-    atomic_write_bytes(path, buf.getvalue(), force=True)
+    return buf.getvalue()
 
 
 def _read_checkpoint(path: Path, model: Any, fingerprint: str) -> tuple[Any, int, str]:

@@ -82,6 +82,9 @@ from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
 from .confidences import project, project_simplex
 
+MAX_FIRING_VALUES = 20_000_000
+"""data rows x antecedents: the learner holds one firing strength for each (160 MB)"""
+
 Mode = Literal["batch", "online"]
 Projection = Literal["simplex", "renormalise"]
 Callback = Callable[[int, float], None]

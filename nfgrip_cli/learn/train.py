@@ -34,7 +34,7 @@ from .confidences import Init, from_scratch
 from .garic import GaricParams, GaricState, InteractionLog, SlipReward, sensor_failure_schedule, train_garic
 from .hybrid import Hybrid, HybridParams
 from .mdp import MDP, MdpReward
-from .supervised import SupervisedParams, train_supervised
+from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
 from .teacher import Demonstrations, OperatorParams, record_demonstrations
 
 Progress = Callable[[int, float], None]
@@ -157,6 +157,11 @@ def _supervised(config: TrainingConfig, progress: Progress | None) -> TrainingRe
         demos = record(config.source, config.seed)
         X, y = demos.inputs(net0.input_names), demos.voltage_v
         digest, desc = demonstrations_digest(demos), config.source.description
+    if len(y) * net0.n_cells > MAX_FIRING_VALUES:
+        raise InputError(
+            f"{len(y):,} rows x {net0.n_cells:,} antecedents = {len(y) * net0.n_cells:,} firing strengths, above "
+            f"the limit of {MAX_FIRING_VALUES:,} held in memory; use fewer rows or a rule base with fewer sets"
+        )
     net = from_scratch(net0, config.init_mode, rngs["exploration"]) if config.from_scratch else net0
     res = train_supervised(net, X, y, config.supervised, rngs["shuffle"], progress)
     provenance = {

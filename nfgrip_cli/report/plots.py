@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
@@ -18,6 +19,21 @@ from ..sim.signals import SIGNALS
 STYLES = ("-", "--", ":", "-.")
 PANELS = ("slip_true_mm_s", "voltage_v", "force_true_mn", "accel_m_s2")
 """the chapter's panels (a)-(d) of Figures 5.10-5.12, 5.16, 5.20, 5.23"""
+FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+# no timestamps or version strings in the file: the same results give the same bytes
+_METADATA: dict[str, dict[str, None]] = {
+    "png": {"Software": None},
+    "svg": {"Date": None, "Creator": None},
+    "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
+}
+
+
+def plot_format(path: str | Path, option: str = "--plot") -> str:
+    """The format a file name's suffix names (png, svg or pdf); anything else is refused."""
+    fmt = FORMATS.get(Path(path).suffix.lower())
+    if fmt is None:
+        raise InputError(f"{option} {path}: name the format with the suffix: {', '.join(FORMATS)}")
+    return fmt
 
 
 def _pyplot() -> Any:
@@ -78,8 +94,6 @@ def figure_bytes(fig: Any, fmt: str = "png") -> bytes:
     """The figure rendered (``png``, ``svg`` or ``pdf``) without a timestamp, then closed."""
     plt = _pyplot()
     buf = io.BytesIO()
-    meta = {"Software": None} if fmt == "png" else {"Creator": None, "Date": None} if fmt == "svg" else {
-        "Creator": None, "Producer": None, "CreationDate": None}
-    fig.savefig(buf, format=fmt, dpi=90, metadata=meta)
+    fig.savefig(buf, format=fmt, dpi=90, metadata=_METADATA[fmt])
     plt.close(fig)
     return buf.getvalue()

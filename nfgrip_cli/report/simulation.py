@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from rich.console import Console
 from rich.markup import escape
@@ -11,7 +11,7 @@ from rich.table import Table
 from ..plant.gripper import GRIP_STATE_NAMES
 from ..sim.results import SimResult, flat, metric_label, outcome_text, run_dict, summary_dict
 from ..sim.signals import TRACE_SIGNALS
-from ..tabular import fmt_float, to_csv
+from ..tabular import csv_rows, fmt_float, to_csv
 
 _OUTCOME_KEYS = ("outcome", "held", "dropped", "dropped_at_s", "crushed", "crushed_at_s")
 
@@ -33,7 +33,7 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
             t.add_row("outcome", *[outcome_text(r.metrics, 0) for r in group])
             for key in rows[0]:
                 if key not in _OUTCOME_KEYS:
-                    t.add_row(escape(metric_label(key)), *[_fmt(row[key]) for row in rows])
+                    t.add_row(escape(metric_label(key)), *[escape(_fmt(row[key])) for row in rows])
         else:
             sums = [summary_dict(r.metrics) for r in group]
             outcomes = []
@@ -45,7 +45,7 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
             t.add_row("outcomes", *outcomes)
             for key in sums[0]:
                 if key not in ("held", "dropped", "crushed"):
-                    t.add_row(escape(metric_label(key)), *[_fmt_summary(s[key]) for s in sums])
+                    t.add_row(escape(metric_label(key)), *[escape(_fmt_summary(s[key])) for s in sums])
         console.print(t)
 
 
@@ -77,17 +77,23 @@ TRACE_COLUMNS = (
 
 def trace_csv(results: Sequence[SimResult]) -> str:
     """Every kept trace as CSV: one row per element and sample, the signals of the registry, units in the header."""
-    rows: list[list[object]] = []
+    return "".join(iter_trace_csv(results))
+
+
+def iter_trace_csv(results: Sequence[SimResult]) -> Iterator[str]:
+    """The trace CSV in chunks (one run at a time), so a long or many-seeded trace is never one string."""
+    yield to_csv(TRACE_COLUMNS, [])
     for r in results:
         tr = r.trace
         if tr is None:
             continue
         signals = [getattr(tr, s.attr) for s in TRACE_SIGNALS]
         for b in range(tr.batch):
+            rows: list[list[object]] = []
             for k, t in enumerate(tr.t_s):
                 rows.append(
                     [r.rulebase, r.scenario, b, fmt_float(t)]
                     + [fmt_float(x[b, k]) for x in signals]
                     + [GRIP_STATE_NAMES[int(tr.grip_state[b, k])]]
                 )
-    return to_csv(TRACE_COLUMNS, rows)
+            yield csv_rows(rows)

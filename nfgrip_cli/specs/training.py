@@ -12,25 +12,35 @@ from pydantic import Field, ValidationError
 
 from ..errors import InputError, Problem
 from ..learn.garic import GaricParams
-from ..learn.supervised import SupervisedParams
-from .common import Strict
+from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
+from .common import Bool, Int, Real, Strict, Text
+
+MAX_EPOCHS = 1_000_000
+MAX_TRIALS = 1000
+MAX_ATTEMPTS = 100_000
+MAX_MSE_V2 = 100.0  # (2 x 5 V)^2: the largest squared error between two voltages in -5..5 V
 
 _SP = SupervisedParams()  # the learner's defaults (the chapter's values) are the file's defaults
 _GP = GaricParams()
 
 
 class SupervisedSpec(Strict):
-    eta: float = Field(default=_SP.eta, gt=0, description="(largest) learning rate (chapter: 0.5)")
-    momentum: float = Field(default=_SP.momentum, ge=0, lt=1, description="momentum constant m (chapter: 0.5)")
-    target_mse: float = Field(
-        default=_SP.target_mse, gt=0, description="stop at this mean squared error, V^2 (chapter: 0.2)"
+    eta: Real = Field(default=_SP.eta, gt=0, le=100, description="(largest) learning rate (chapter: 0.5)")
+    momentum: Real = Field(default=_SP.momentum, ge=0, lt=1, description="momentum constant m (chapter: 0.5)")
+    target_mse: Real = Field(
+        default=_SP.target_mse,
+        gt=0,
+        le=MAX_MSE_V2,
+        description="stop at this mean squared error, V^2 (chapter: 0.2; at most (2 x 5 V)^2)",
     )
-    max_epochs: int = Field(default=_SP.max_epochs, ge=1, description="give up (not converged) after this many")
+    max_epochs: Int = Field(
+        default=_SP.max_epochs, ge=1, le=MAX_EPOCHS, description="give up (not converged) after this many"
+    )
     mode: Literal["batch", "online"] = Field(default=_SP.mode, description="full-batch or per-sample updates")
     projection: Literal["simplex", "renormalise"] = Field(
         default=_SP.projection, description="after each update: Euclidean simplex projection, or clip and divide"
     )
-    adaptive: bool = Field(
+    adaptive: Bool = Field(
         default=_SP.adaptive, description="batch mode: undo an epoch that raised the error and halve the rate"
     )
     init: Literal["uniform", "random"] = Field(
@@ -39,65 +49,65 @@ class SupervisedSpec(Strict):
 
 
 class RecordSpec(Strict):
-    scenarios: list[str] = Field(
+    scenarios: list[Text] = Field(
         default_factory=lambda: ["can-50g", "can-125g", "can-210g"],
         description="scenario files or shipped names the operator grips in turn",
     )
-    trials: int = Field(default=15, ge=1, description="successful trials to keep (chapter: 15)")
-    max_attempts: int = Field(default=200, ge=1, description="give up after this many trials")
+    trials: Int = Field(default=15, ge=1, le=MAX_TRIALS, description="successful trials to keep (chapter: 15)")
+    max_attempts: Int = Field(default=200, ge=1, le=MAX_ATTEMPTS, description="give up after this many trials")
 
 
 class ReinforcementSpec(Strict):
     """GARIC's constants (Section 5.4.2) and the on-line protocol; the defaults are the chapter's."""
 
-    scenario: str = Field(default="sensor-failure", description="scenario file or shipped name of the interactions")
+    scenario: Text = Field(default="sensor-failure", description="scenario file or shipped name of the interactions")
     protocol: Literal["sensor-failure", "repeat"] = Field(
         default="sensor-failure",
         description="sensor-failure: the scenario's faults act from their start times in the first interaction "
         "and from t = 0 afterwards (the sensor stays failed); repeat: every interaction is the scenario as written",
     )
-    interactions: int = Field(default=10, ge=1, le=100_000, description="interactions to run")
-    interaction_s: float = Field(default=6.0, gt=0, le=600, description="length of an interaction, s (chapter: ~6 s)")
-    reward: str = Field(
+    interactions: Int = Field(default=10, ge=1, le=100_000, description="interactions to run")
+    interaction_s: Real = Field(default=6.0, gt=0, le=600, description="length of an interaction, s (chapter: ~6 s)")
+    reward: Text = Field(
         default="slip",
         description="slip: minus the measured slip distance per period, failure_reward on a drop or crush; "
         "or an mdp file / shipped name (kind: mdp): the MDP's rewards",
     )
-    failure_reward: float = Field(default=-10.0, le=0, ge=-1e6, description="the slip reward's value on a failure")
-    gamma: float = Field(default=_GP.gamma, ge=0, le=1, description="discount per control period (chapter: 0.47)")
-    horizon_s: float | None = Field(
+    failure_reward: Real = Field(default=-10.0, le=0, ge=-1e6, description="the slip reward's value on a failure")
+    gamma: Real = Field(default=_GP.gamma, ge=0, le=1, description="discount per control period (chapter: 0.47)")
+    horizon_s: Real | None = Field(
         default=None, gt=0, le=1e4, description="if given, gamma = exp(-period / horizon_s) instead of gamma"
     )
-    beta1: float = Field(default=_GP.beta1, ge=0, le=1e3, description="critic hidden-layer rate (chapter: 0.68)")
-    beta2: float = Field(default=_GP.beta2, ge=0, le=1e3, description="critic output-layer rate (chapter: 0.45)")
-    eta: float = Field(default=_GP.eta, ge=0, le=1e3, description="actor rate (chapter: 0.75)")
-    momentum: float = Field(default=_GP.momentum, ge=0, lt=1, description="m of eq. (1) (chapter: 0.75)")
-    hidden: int = Field(default=_GP.hidden, ge=1, le=1000, description="critic hidden units (chapter: 5)")
+    beta1: Real = Field(default=_GP.beta1, ge=0, le=1e3, description="critic hidden-layer rate (chapter: 0.68)")
+    beta2: Real = Field(default=_GP.beta2, ge=0, le=1e3, description="critic output-layer rate (chapter: 0.45)")
+    eta: Real = Field(default=_GP.eta, ge=0, le=1e3, description="actor rate (chapter: 0.75)")
+    momentum: Real = Field(default=_GP.momentum, ge=0, lt=1, description="m of eq. (1) (chapter: 0.75)")
+    hidden: Int = Field(default=_GP.hidden, ge=1, le=1000, description="critic hidden units (chapter: 5)")
     reinforcement_sign: Literal["chapter", "garic"] = Field(
         default=_GP.reinforcement_sign, description="eq. (2) as printed (-r) or GARIC's (+r)"
     )
     sgn: Literal["chapter", "garic"] = Field(default=_GP.sgn, description="sgn() in the critic update: {0,1} or ±1")
-    sigma0_v: float = Field(default=_GP.sigma0_v, ge=0, le=100, description="exploration scale, V")
-    sigma_min: float = Field(default=_GP.sigma_min, ge=0, description="clip of exp(-r̂) from below")
-    sigma_max: float = Field(default=_GP.sigma_max, ge=0, description="clip of exp(-r̂) from above (.inf: none)")
-    rhat_clip: float = Field(default=_GP.rhat_clip, gt=0, description="|r̂| clipped to this (.inf: none)")
+    sigma0_v: Real = Field(default=_GP.sigma0_v, ge=0, le=100, description="exploration scale, V")
+    sigma_min: Real = Field(default=_GP.sigma_min, ge=0, le=1e6, description="clip of exp(-r̂) from below")
+    sigma_max: Real | None = Field(default=None, ge=0, le=1e6, description="clip of exp(-r̂) from above (null: none)")
+    rhat_clip: Real | None = Field(default=None, gt=0, le=1e6, description="|r̂| clipped to this (null: none)")
     actor: Literal["value", "output"] = Field(
         default=_GP.actor, description="value: eq. (1) with dv/dw; output: eligibility trace of s du/dw"
     )
-    trace_s: float = Field(default=_GP.trace_s, gt=0, le=1e4, description="eligibility time constant, s")
-    hold_s: float = Field(default=_GP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
-    critic_init: float = Field(default=_GP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
+    trace_s: Real = Field(default=_GP.trace_s, gt=0, le=1e4, description="eligibility time constant, s")
+    hold_s: Real = Field(default=_GP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
+    critic_init: Real = Field(default=_GP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
 
 
 class HybridSpec(Strict):
     """The background supervised network of Section 5.4.3 (its learner is the ``supervised`` block)."""
 
-    ok_window_s: float = Field(default=3.0, gt=0, le=600, description="a good window: this long in OK, s (chapter: 3)")
+    ok_window_s: Real = Field(default=3.0, gt=0, le=600, description="a good window: this long in OK, s (chapter: 3)")
     transfer: Literal["chapter", "replace"] = Field(
         default="chapter", description="eq. (3): w <- 0.95 w_SLN where within the threshold (chapter), or w <- w_SLN"
     )
-    threshold: float = Field(default=0.05, ge=0, le=1e6, description="relative agreement for a transfer (chapter: 5 %)")
-    prelabelled: str = Field(
+    threshold: Real = Field(default=0.05, ge=0, le=1e6, description="relative agreement for a transfer (chapter: 5 %)")
+    prelabelled: Text = Field(
         default="record",
         description="the SLN's pre-labelled data: record (the operator's demonstrations, the record block), "
         "none, or a demonstration CSV",
@@ -106,22 +116,22 @@ class HybridSpec(Strict):
 
 class TrainingSpec(Strict):
     kind: Literal["training"]
-    name: str = Field(min_length=1)
-    description: str = ""
+    name: Text = Field(min_length=1)
+    description: Text = ""
     method: Literal["supervised", "reinforcement", "hybrid"] = "supervised"
-    init: str = Field(
+    init: Text = Field(
         default="table-5.1-supervised",
         description="rule base giving the structure (inputs, sets, output) and, unless from_scratch, the start",
     )
-    from_scratch: bool = Field(
+    from_scratch: Bool = Field(
         default=True, description="every antecedent may use every output set; confidences start uniform"
     )
-    data: str | None = Field(default=None, description="demonstration CSV; omit to record with the operator model")
+    data: Text | None = Field(default=None, description="demonstration CSV; omit to record with the operator model")
     record: RecordSpec = RecordSpec()
     supervised: SupervisedSpec = SupervisedSpec()
     reinforcement: ReinforcementSpec = ReinforcementSpec()
     hybrid: HybridSpec = HybridSpec()
-    seed: int = Field(default=0, ge=0)
+    seed: Int = Field(default=0, ge=0, lt=2**64)
 
 
 def check_training(spec: TrainingSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
