@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,12 +17,15 @@ from .plant.disturbances import Pulse, accel_blocks
 from .plant.gripper import GripperParams, ObjectParams
 from .plant.sensors import Fault, SensorParams
 from .sim.rollout import SimSetup
+from .specs.loader import Loaded
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
+from .specs.sweep import RangeSpec, SweepSpec
 from .specs.training import SupervisedSpec, TrainingSpec
 
 if TYPE_CHECKING:
     from .learn.train import TrainingConfig
+    from .sim.sweep import SweepPlan
 
 
 def partition_from_spec(inp: InputVar) -> Partition:
@@ -202,3 +206,155 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         hyperparameters=sp.model_dump(),
     )
     return config, tuple(files)
+
+
+def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None) -> tuple[SweepPlan, tuple[Path, ...]]:
+    """A loaded ``kind: sweep`` file -> the plan to run, and every file it read (to protect).
+
+    Names in the file are relative to the file's folder when such a file exists there, else shipped
+    names. Everything that depends on the scenario is checked here and reported at its place in the
+    sweep file: a list index the scenario does not have, a phase it does not have, a value (or a
+    combination of values) that makes an invalid scenario, a controller that is not a voltage controller.
+    ``seed``/``seeds`` override the file's.
+    """
+    import itertools
+
+    from pydantic import ValidationError
+
+    from .errors import InputError, NfgripError, Problem
+    from .resources import resolve
+    from .sim.controllers import NetworkController
+    from .sim.sweep import SweepPlan, combo_label
+    from .specs import load_spec
+    from .specs.loader import locate
+    from .specs.scenario import check_scenario
+    from .specs.sweep import metric_columns, path_tokens
+
+    spec: SweepSpec = loaded.spec
+    base_dir = loaded.path.parent
+
+    def rel(name: str) -> str:
+        p = base_dir / name
+        return str(p) if p.exists() else name
+
+    problems: list[Problem] = []
+    files: list[Path] = [loaded.path]
+    try:
+        sc = load_spec(resolve(rel(spec.scenario), "scenarios"), expect="scenario")
+    except InputError as e:
+        raise locate(loaded.path, [Problem("scenario", str(e))]) from None
+    files.append(sc.path)
+    base = sc.spec.model_dump()
+
+    controllers: dict[str, NetworkController] = {}
+    for i, name in enumerate(spec.controllers):
+        try:
+            rb = load_spec(resolve(rel(name), "rulebases"), expect="rulebase")
+        except InputError as e:
+            problems.append(Problem(f"controllers[{i}]", str(e)))
+            continue
+        label = rb.spec.name
+        n = 2
+        while label in controllers:
+            label, n = f"{rb.spec.name}#{n}", n + 1
+        try:
+            controllers[label] = NetworkController(network_from_spec(rb.spec), str(rb.path))
+        except NfgripError as e:
+            problems.append(Problem(f"controllers[{i}]", str(e)))
+        files.append(rb.path)
+
+    def missing_index(toks: tuple[str | int, ...]) -> str | None:
+        """Why the scenario has no such list entry (None: every index exists)."""
+        cur: Any = base
+        where = ""
+        for tok in toks[:-1]:
+            if isinstance(tok, int):
+                if tok >= len(cur):
+                    n = len(cur)
+                    return f"the scenario {sc.path} has {n} entr{'y' if n == 1 else 'ies'} in {where}: no [{tok}]"
+                where += f"[{tok}]"
+            else:
+                where += f".{tok}" if where else tok
+            cur = cur[tok]
+        return None
+
+    def set_path(data: dict[str, Any], toks: tuple[str | int, ...], value: float) -> None:
+        cur: Any = data
+        for tok in toks[:-1]:
+            cur = cur[tok]
+        cur[toks[-1]] = value
+
+    def scenario_with(
+        assign: list[tuple[tuple[str | int, ...], float]], cross: bool = True
+    ) -> tuple[ScenarioSpec | None, str | None]:
+        """The scenario with the values assigned; ``cross``: also the checks between fields."""
+        data = copy.deepcopy(base)
+        for toks, v in assign:
+            set_path(data, toks, v)
+        try:
+            s = ScenarioSpec.model_validate(data)
+        except ValidationError as e:
+            err = e.errors()[0]
+            return None, str(err["msg"])
+        if not cross:
+            return s, None
+        errors, _ = check_scenario(s)
+        if errors:
+            return None, errors[0].message
+        return s, None
+
+    tokens = [path_tokens(p.path) for p in spec.parameters]
+    values = [p.value_list() for p in spec.parameters]
+    for i, (p, toks, vals) in enumerate(zip(spec.parameters, tokens, values, strict=True)):
+        missing = missing_index(toks)
+        if missing is not None:
+            problems.append(Problem(f"parameters[{i}].path", f"{p.path!r}: {missing}"))
+            continue
+        for j, v in enumerate(vals):
+            _, why = scenario_with([(toks, v)], cross=False)  # a field's own bounds; between fields: below
+            if why is not None:
+                where = f"parameters[{i}].values" + ("" if isinstance(p.values, RangeSpec) else f"[{j}]")
+                problems.append(Problem(where, f"{p.path} = {v:g}: {why}"))
+                break
+    phases = tuple(f"pulse_{k}" for k in range(1, len(sc.spec.disturbances.pulses) + 1))
+    acc = sc.spec.disturbances.acceleration
+    if acc.points or acc.blocks:
+        phases += ("acceleration",)
+    columns: list[str] = []
+    for i, m in enumerate(spec.metrics):
+        cols = metric_columns(m, phases)
+        if isinstance(cols, str):
+            problems.append(Problem(f"metrics[{i}]", cols))
+            continue
+        dup = [c for c in cols if c in columns]
+        if dup:
+            problems.append(Problem(f"metrics[{i}]", f"{dup[0]!r} is already collected by an earlier metric"))
+        columns += [c for c in cols if c not in columns]
+    if problems:
+        raise locate(loaded.path, problems)
+
+    names = tuple(p.path for p in spec.parameters)
+    combos = tuple(tuple(c) for c in itertools.product(*values))
+    setups: dict[str, SimSetup] = {}
+    bad: list[str] = []
+    for combo in combos:
+        s, why = scenario_with(list(zip(tokens, combo, strict=True)))
+        if s is None:
+            bad.append(f"{combo_label(names, combo)}: {why}")
+            continue
+        setups[combo_label(names, combo)] = setup_from_scenario(s)
+    if bad:
+        more = f" (and {len(bad) - 3} more combinations)" if len(bad) > 3 else ""
+        raise locate(loaded.path, [Problem("parameters", "; ".join(bad[:3]) + more)])
+    first = spec.seed if seed is None else seed
+    count = spec.seeds if seeds is None else seeds
+    plan = SweepPlan(
+        name=spec.name,
+        parameters=names,
+        combos=combos,
+        setups=setups,
+        controllers=controllers,
+        seeds=tuple(range(first, first + count)),
+        metrics=tuple(columns),
+    )
+    return plan, tuple(dict.fromkeys(files))

@@ -517,3 +517,163 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# ----------------------------------------------------------------------------- sweep
+def _resolve_sweep(name: str) -> Loaded:
+    return load_spec(resolve(name, "sweeps"), expect="sweep")
+
+
+@app.command()
+@guarded
+def sweep(
+    file: Annotated[str, typer.Argument(help="A kind: sweep file, or a shipped sweep's name (friction-mass).")],
+    out_path: Annotated[
+        Path | None, typer.Option("--out", help="Write the runs as CSV here (default: standard output).")
+    ] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(help="Folder for one plot per metric (mean over seeds): heat maps over two parameters."),
+    ] = None,
+    plot_format: Annotated[str, typer.Option(help="Format of the --plot files: png, svg or pdf.")] = "png",
+    executor_name: Annotated[
+        str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
+    ] = "local",
+    jobs: Annotated[
+        int | None, typer.Option(min=1, help="Workers (default: all cores; with ray: CPUs of a local instance).")
+    ] = None,
+    ray_address: Annotated[
+        str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="First seed (overrides the file's).")] = None,
+    seeds: Annotated[
+        int | None, typer.Option(min=1, help="Runs per setup and controller (overrides the file's).")
+    ] = None,
+) -> None:
+    """Run a grid of scenario parameters x controllers x seeds and write one CSV row per run."""
+    import time
+
+    from .build import sweep_plan
+    from .executors import EXECUTORS, executor, workers
+    from .report.io import atomic_write_bytes, atomic_write_text
+    from .report.sweep import plot_sweep_metric, plottable, sweep_csv
+    from .sim.sweep import balanced_chunk, run_sweep
+
+    if executor_name not in EXECUTORS:
+        raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
+    if plot_format not in PLOT_FORMATS.values():
+        raise InputError(f"--plot-format {plot_format!r}: one of {', '.join(PLOT_FORMATS.values())}")
+    _check_out_dir(out_path, "--out")
+    if plot is not None:
+        if plot.exists() and not plot.is_dir():
+            raise InputError(f"--plot {plot}: exists and is not a folder")
+        _check_out_dir(plot, "--plot")
+    loaded = _resolve_sweep(file)
+    plan, inputs = sweep_plan(loaded, seed=seed, seeds=seeds)
+    if plot is not None:
+        from .report.plots import _pyplot
+
+        _pyplot()  # matplotlib present, before the runs
+        if len(plan.parameters) > 2:
+            raise InputError(
+                f"--plot: {loaded.path} varies {len(plan.parameters)} parameters; "
+                "plots show one (curves) or two (heat maps)"
+            )
+    n_workers = 1 if executor_name == "local" and jobs == 1 else workers(executor_name, jobs)
+    chunk = balanced_chunk(plan.n_runs, n_workers)
+    t0 = time.perf_counter()
+    with executor(executor_name, jobs, ray_address) as ex:
+        result = run_sweep(plan, executor=ex, chunk=chunk)
+    wall = time.perf_counter() - t0
+    text = sweep_csv(result)
+    images: dict[Path, bytes] = {}
+    if plot is not None:
+        from .report.plots import figure_bytes
+
+        for m in plottable(result):
+            images[plot / f"{m}.{plot_format}"] = figure_bytes(plot_sweep_metric(result, m), plot_format)
+    if out_path is not None:
+        atomic_write_text(out_path, text, protect=inputs)
+    else:
+        sys.stdout.write(text)
+    if plot is not None:
+        plot.mkdir(exist_ok=True)
+        for path, data in images.items():
+            atomic_write_bytes(path, data, protect=inputs)
+    runs = f"{len(plan.combos)} setups x {len(plan.controllers)} controllers x {len(plan.seeds)} seeds"
+    where = f"; wrote {out_path}" if out_path is not None else ""
+    if plot is not None:
+        where += f" and {len(images)} plot(s) in {plot}"
+    typer.echo(f"{plan.name}: {plan.n_runs} runs ({runs}) in {wall:.2f} s on {executor_name}{where}", err=True)
+
+
+# ----------------------------------------------------------------------------- plot
+plot_app = typer.Typer(help="Look at a controller: its output surface and its fuzzy sets.", no_args_is_help=True)
+app.add_typer(plot_app, name="plot")
+
+
+def _figure_format(path: Path) -> str:
+    fmt = PLOT_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise InputError(f"--out {path}: give a .png, .svg or .pdf file name (the suffix picks the format)")
+    return fmt
+
+
+def _parse_at(values: list[str]) -> dict[str, float]:
+    got: dict[str, float] = {}
+    for item in values:
+        k, eq, v = item.partition("=")
+        k = k.strip()
+        if not eq or not k:
+            raise InputError(f"--at {item!r}: write NAME=VALUE, e.g. --at acceleration=0")
+        if k in got:
+            raise InputError(f"--at {k} given twice")
+        try:
+            got[k] = float(v)
+        except ValueError:
+            raise InputError(f"--at {item!r}: {v.strip()!r} is not a number") from None
+        if not math.isfinite(got[k]):
+            raise InputError(f"--at {item!r}: give a finite number (values outside the range are clipped)")
+    return got
+
+
+@plot_app.command("surface")
+@guarded
+def plot_surface_cmd(
+    rulebase: Annotated[str, typer.Argument(help="Rule base file or shipped name.")],
+    out_path: Annotated[Path, typer.Option("--out", help="Image file: .png, .svg or .pdf.")],
+    x: Annotated[str | None, typer.Option("--x", help="Input across (default: the first).")] = None,
+    y: Annotated[str | None, typer.Option("--y", help="Input up (default: the next one).")] = None,
+    at: Annotated[
+        list[str] | None,
+        typer.Option(help="Fix another input: NAME=VALUE (repeat; default: the middle of its range)."),
+    ] = None,
+) -> None:
+    """The output over two inputs, the others fixed (like MATLAB's gensurf); one input gives a curve."""
+    from .report.io import atomic_write_bytes
+    from .report.plots import figure_bytes
+    from .report.rulebase_plots import plot_surface
+
+    fmt = _figure_format(out_path)
+    _check_out_dir(out_path, "--out")
+    lo = load_rulebase(rulebase)
+    fig = plot_surface(network_from_spec(lo.spec), lo.spec.name, x, y, _parse_at(at or []))
+    atomic_write_bytes(out_path, figure_bytes(fig, fmt), protect=(lo.path,))
+
+
+@plot_app.command("sets")
+@guarded
+def plot_sets_cmd(
+    rulebase: Annotated[str, typer.Argument(help="Rule base file or shipped name.")],
+    out_path: Annotated[Path, typer.Option("--out", help="Image file: .png, .svg or .pdf.")],
+) -> None:
+    """Each input's fuzzy sets and the output's sets (stems at their centres, as tall as their widths)."""
+    from .report.io import atomic_write_bytes
+    from .report.plots import figure_bytes
+    from .report.rulebase_plots import plot_sets
+
+    fmt = _figure_format(out_path)
+    _check_out_dir(out_path, "--out")
+    lo = load_rulebase(rulebase)
+    fig = plot_sets(network_from_spec(lo.spec), lo.spec.name)
+    atomic_write_bytes(out_path, figure_bytes(fig, fmt), protect=(lo.path,))

@@ -36,6 +36,30 @@ class SimResult:
     trace: Trace | None = None
 
 
+METRIC_KEYS = (
+    "outcome",
+    "held",
+    "dropped",
+    "dropped_at_s",
+    "crushed",
+    "crushed_at_s",
+    "slip_total_mm",
+    "peak_force_mn",
+    "mean_force_mn",
+    "control_effort_vs",
+)
+"""the scalar keys of :func:`run_dict`"""
+METRIC_GROUPS = {"time_in_state_s": ("not_touching", "slipping", "crushing", "OK")}
+"""the nested keys of :func:`run_dict` with fixed members (``slip_phase_mm`` has the setup's phases)"""
+
+
+def run_keys(phases: tuple[str, ...]) -> list[str]:
+    """The keys of ``flat(run_dict(m, i))`` in order, for metrics with slip phases ``phases``."""
+    keys = list(METRIC_KEYS[:7]) + [f"slip_phase_mm.{p}" for p in phases] + list(METRIC_KEYS[7:9])
+    keys += [f"time_in_state_s.{s}" for s in METRIC_GROUPS["time_in_state_s"]]
+    return keys + [METRIC_KEYS[9]]
+
+
 def _num(x: float) -> float | None:
     x = float(x)
     return None if math.isnan(x) else x

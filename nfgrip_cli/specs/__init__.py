@@ -3,6 +3,7 @@
 from .loader import KINDS, Loaded, load_spec, register
 from .rulebase import RulebaseSpec, check_rulebase
 from .scenario import ScenarioSpec, check_scenario
+from .sweep import SweepSpec, check_sweep
 from .training import TrainingSpec, check_training
 
 register("rulebase", RulebaseSpec, check_rulebase, "fuzzy sets, output sets and rules with confidences")
@@ -10,5 +11,6 @@ register("training", TrainingSpec, check_training, "supervised training: data, s
 register(
     "scenario", ScenarioSpec, check_scenario, "one closed-loop trial: object, gripper, sensors, disturbances, faults"
 )
+register("sweep", SweepSpec, check_sweep, "a grid: a base scenario, controllers, parameters to vary, seeds, metrics")
 
-__all__ = ["KINDS", "Loaded", "RulebaseSpec", "ScenarioSpec", "TrainingSpec", "load_spec", "register"]
+__all__ = ["KINDS", "Loaded", "RulebaseSpec", "ScenarioSpec", "SweepSpec", "TrainingSpec", "load_spec", "register"]

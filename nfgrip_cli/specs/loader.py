@@ -220,3 +220,13 @@ def load_spec(path: str | Path, strict: bool = False, expect: str | None = None)
     data, lines = parse_yaml(p, text)
     kind, spec, warnings = validate_data(str(p), data, lines, strict=strict, expect=expect)
     return Loaded(p, kind, spec, warnings)
+
+
+def locate(path: str | Path, problems: list[Problem]) -> SpecError:
+    """A :class:`SpecError` for problems found after loading (checks that read other files), with lines.
+
+    The file is parsed again for its line map; it validated a moment ago, so this cannot fail.
+    """
+    p = Path(path)
+    _, lines = parse_yaml(p, read_text(p))
+    return SpecError(str(p), [_with_line(pr, lines) for pr in problems])
