@@ -42,6 +42,14 @@ def _peaks(p: Partition) -> np.ndarray:
     return np.asarray(p.lo + p.points[:, 1] * (p.hi - p.lo))
 
 
+def _set_names(ax: Any, p: Partition, axis: str) -> None:
+    """The sets' names at their peaks, on the opposite side of the axis (top or right)."""
+    side = ax.secondary_xaxis("top") if axis == "x" else ax.secondary_yaxis("right")
+    ticks = side.set_xticks if axis == "x" else side.set_yticks
+    ticks(_peaks(p), [literal(n) for n in p.names])
+    side.tick_params(labelsize=7, colors="0.35", length=2)
+
+
 def surface_inputs(
     net: FuzzyNetwork, x: str | None, y: str | None, at: Mapping[str, float]
 ) -> tuple[str, str | None, dict[str, float]]:
@@ -100,21 +108,15 @@ def plot_surface(
     if yname is None:
         X = {xname: xs, **{k: np.full_like(xs, v) for k, v in fixed.items()}}
         ax.plot(xs, net.forward(X), color="k", lw=1.2)
-        for peak, name in zip(_peaks(px), px.names, strict=True):
+        for peak in _peaks(px):
             ax.axvline(peak, color="0.6", lw=0.6, ls=":")
-            ax.annotate(
-                literal(name),
-                (peak, 1.0),
-                xycoords=("data", "axes fraction"),
-                ha="center",
-                va="bottom",
-                fontsize=7,
-                color="0.4",
-            )
+        _set_names(ax, px, "x")
         ax.set_xlabel(axis_label(px.name, px.unit))
         ax.set_ylabel(out_label)
         ax.grid(alpha=0.3, axis="y")
     else:
+        from matplotlib.ticker import MaxNLocator
+
         py = parts[yname]
         ys = np.linspace(py.lo, py.hi, GRID_POINTS)
         gx, gy = np.meshgrid(xs, ys)
@@ -125,16 +127,16 @@ def plot_surface(
         filled = ax.contourf(gx, gy, z, levels=levels, cmap="viridis")
         if hi > lo:
             ax.contour(gx, gy, z, levels=levels[::4], colors="k", linewidths=0.4, alpha=0.6)
-        fig.colorbar(filled, ax=ax, label=out_label)
+        fig.colorbar(filled, ax=ax, label=out_label, ticks=MaxNLocator(8), pad=0.1)
         for peak in _peaks(px):
             ax.axvline(peak, color="w", lw=0.5, ls=":", alpha=0.7)
         for peak in _peaks(py):
             ax.axhline(peak, color="w", lw=0.5, ls=":", alpha=0.7)
-        ax.set_xticks(_peaks(px), [literal(n) for n in px.names], minor=True)
-        ax.tick_params(axis="x", which="minor", pad=14, labelsize=7, colors="0.4")
+        _set_names(ax, px, "x")
+        _set_names(ax, py, "y")
         ax.set_xlabel(axis_label(px.name, px.unit))
         ax.set_ylabel(axis_label(py.name, py.unit))
-    ax.set_title(literal(title + (f" ({fixed_text})" if fixed_text else "")), fontsize=9)
+    ax.set_title(literal(title + (f" ({fixed_text})" if fixed_text else "")), fontsize=9, pad=14)
     return fig
 
 
