@@ -30,7 +30,7 @@ app = typer.Typer(
     name="nfgrip",
     help="Neurofuzzy grip control: validate, evaluate, simulate, train and export rule bases.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
 table_app = typer.Typer(help="Rule tables in the chapter's layout.", no_args_is_help=True)

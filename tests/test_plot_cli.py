@@ -90,3 +90,24 @@ def test_bad_plot_options(tmp_path: Path) -> None:
     assert_user_error(run("plot", "sets", "nosuch", "--out", out), "no shipped rulebase")
     assert_user_error(run("plot", "sets", "table-5.3", "--out", tmp_path / "no" / "x.png"), "does not exist")
     assert not out.exists()
+
+
+def test_shell_completion_is_on() -> None:
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    assert "--install-completion" in run("--help").stdout
+    exe = shutil.which("nfgrip", path=str(Path(sys.executable).parent)) or shutil.which("nfgrip")
+    if exe is None:
+        pytest.skip("the nfgrip script is not installed next to this Python")
+    env = {**os.environ, "_TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION": "1"}  # name the shell, not detect it
+    for shell, marker in (
+        ("bash", "_nfgrip_completion"),
+        ("zsh", "#compdef nfgrip"),
+        ("fish", "complete --command nfgrip"),
+    ):
+        done = subprocess.run([exe, "--show-completion", shell], capture_output=True, text=True, env=env, timeout=60)
+        assert done.returncode == 0, done.stderr
+        assert marker in done.stdout, done.stdout
