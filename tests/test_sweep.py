@@ -259,3 +259,10 @@ def test_numeric_core_imports_neither_ray_nor_matplotlib() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_validate_summarises_a_sweep() -> None:
+    result = run("validate", REPO / "sweeps" / "friction-mass.yaml")
+    assert result.exit_code == 0, result.stderr
+    assert "runs: 50 (25 setups x 2 controllers x 1 seeds)" in result.stdout
+    assert "controllers: table-5.1-supervised, table-5.2" in result.stdout

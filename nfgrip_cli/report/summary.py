@@ -8,6 +8,7 @@ from typing import Any
 from ..specs import Loaded
 from ..specs.rulebase import RulebaseSpec
 from ..specs.scenario import ScenarioSpec
+from ..specs.sweep import SweepSpec
 
 Describer = Callable[[Any], dict[str, Any]]
 DESCRIBERS: dict[str, Describer] = {}
@@ -60,4 +61,21 @@ def _scenario(spec: ScenarioSpec) -> dict[str, Any]:
             f"{f.sensor} {f.kind}" + (f" {f.value:g}" if f.value is not None else "") + f" from {f.start_s:g} s"
             for f in spec.faults
         ],
+    }
+
+
+@describer("sweep")
+def _sweep(spec: SweepSpec) -> dict[str, Any]:
+    sizes = [len(p.value_list()) for p in spec.parameters]
+    setups = 1
+    for n in sizes:
+        setups *= n
+    return {
+        "name": spec.name,
+        "scenario": spec.scenario,
+        "controllers": ", ".join(spec.controllers),  # a string: rich reads "[table-..." as markup
+        "parameters": {p.path: f"{n} value(s)" for p, n in zip(spec.parameters, sizes, strict=True)},
+        "runs": f"{setups * len(spec.controllers) * spec.seeds} ({setups} setups x {len(spec.controllers)} "
+        f"controllers x {spec.seeds} seeds)",
+        "metrics": ", ".join(spec.metrics),
     }
