@@ -271,7 +271,8 @@ def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None
             if isinstance(tok, int):
                 if tok >= len(cur):
                     n = len(cur)
-                    return f"the scenario {sc.path} has {n} entr{'y' if n == 1 else 'ies'} in {where}: no [{tok}]"
+                    entries = "1 entry" if n == 1 else f"{n} entries"
+                    return f"the scenario {spec.scenario!r} has {entries} in {where}: no [{tok}]"
                 where += f"[{tok}]"
             else:
                 where += f".{tok}" if where else tok
