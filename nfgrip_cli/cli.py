@@ -515,10 +515,6 @@ def main() -> None:
     app()
 
 
-if __name__ == "__main__":
-    main()
-
-
 # ----------------------------------------------------------------------------- sweep
 def _resolve_sweep(name: str) -> Loaded:
     return load_spec(resolve(name, "sweeps"), expect="sweep")
@@ -677,3 +673,7 @@ def plot_sets_cmd(
     lo = load_rulebase(rulebase)
     fig = plot_sets(network_from_spec(lo.spec), lo.spec.name)
     atomic_write_bytes(out_path, figure_bytes(fig, fmt), protect=(lo.path,))
+
+
+if __name__ == "__main__":
+    main()
