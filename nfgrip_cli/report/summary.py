@@ -9,6 +9,7 @@ from ..specs import Loaded
 from ..specs.mdp import MdpSpec, TimedReward
 from ..specs.rulebase import RulebaseSpec
 from ..specs.scenario import ScenarioSpec
+from ..specs.sweep import SweepSpec
 
 Describer = Callable[[Any], dict[str, Any]]
 DESCRIBERS: dict[str, Describer] = {}
@@ -101,3 +102,20 @@ def _mdp(spec: MdpSpec) -> dict[str, Any]:
         entry = f"{arc.to} (p {shown}, r {reward(arc.reward)})"
         out[node] = f"{out[node]}, {entry}" if node in out else entry
     return out
+
+
+@describer("sweep")
+def _sweep(spec: SweepSpec) -> dict[str, Any]:
+    sizes = [len(p.value_list()) for p in spec.parameters]
+    setups = 1
+    for n in sizes:
+        setups *= n
+    return {
+        "name": spec.name,
+        "scenario": spec.scenario,
+        "controllers": ", ".join(spec.controllers),  # a string: rich reads "[table-..." as markup
+        "parameters": {p.path: f"{n} value(s)" for p, n in zip(spec.parameters, sizes, strict=True)},
+        "runs": f"{setups * len(spec.controllers) * spec.seeds} ({setups} setups x {len(spec.controllers)} "
+        f"controllers x {spec.seeds} seeds)",
+        "metrics": ", ".join(spec.metrics),
+    }

@@ -4,6 +4,7 @@ from .loader import KINDS, Loaded, load_spec, register
 from .mdp import MdpSpec, check_mdp
 from .rulebase import RulebaseSpec, check_rulebase
 from .scenario import ScenarioSpec, check_scenario
+from .sweep import SweepSpec, check_sweep
 from .training import TrainingSpec, check_training
 
 register("rulebase", RulebaseSpec, check_rulebase, "fuzzy sets, output sets and rules with confidences")
@@ -12,5 +13,16 @@ register(
     "scenario", ScenarioSpec, check_scenario, "one closed-loop trial: object, gripper, sensors, disturbances, faults"
 )
 register("mdp", MdpSpec, check_mdp, "the MDP transition graph: states, actions, arcs with probability and reward")
+register("sweep", SweepSpec, check_sweep, "a grid: a base scenario, controllers, parameters to vary, seeds, metrics")
 
-__all__ = ["KINDS", "Loaded", "MdpSpec", "RulebaseSpec", "ScenarioSpec", "TrainingSpec", "load_spec", "register"]
+__all__ = [
+    "KINDS",
+    "Loaded",
+    "MdpSpec",
+    "RulebaseSpec",
+    "ScenarioSpec",
+    "SweepSpec",
+    "TrainingSpec",
+    "load_spec",
+    "register",
+]
