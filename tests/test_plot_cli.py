@@ -42,7 +42,8 @@ def test_formats_follow_the_suffix(tmp_path: Path) -> None:
     assert run("plot", "sets", "table-5.3", "--out", tmp_path / "s.pdf").exit_code == 0
     assert (tmp_path / "s.pdf").read_bytes().startswith(b"%PDF")
     for bad in ("s.jpg", "s", "s.PNG.txt"):
-        assert_user_error(run("plot", "sets", "table-5.3", "--out", tmp_path / bad), "name the format with the suffix: .png, .svg, .pdf")
+        r = run("plot", "sets", "table-5.3", "--out", tmp_path / bad)
+        assert_user_error(r, "name the format with the suffix: .png, .svg, .pdf")
         assert not (tmp_path / bad).exists()
 
 
