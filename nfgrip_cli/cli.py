@@ -673,7 +673,8 @@ def compare(
     if as_json:
         emit_json(cmp.result_dict(results, claim_rows))
     else:
-        print_comparison(out, results, claim_rows, src.description, seed_list)
+        faulty = src.protocol == "sensor-failure" and bool(src.setup.faults)
+        print_comparison(out, results, claim_rows, src.description, seed_list, faulty)
 
 
 # ----------------------------------------------------------------------------- schema

@@ -23,6 +23,7 @@ def print_comparison(
     claims: dict[str, dict[str, Any]],
     scenario: str,
     seeds: list[int],
+    faulty: bool = True,
 ) -> None:
     """Held/seeds per interaction and method (mean failures per seed in brackets), then the claims."""
     n = results[0].held.shape[0] if results else 0
@@ -32,7 +33,7 @@ def print_comparison(
     for r in results:
         t.add_column(r.name, justify="right")
     for i in range(n):
-        label = f"{i + 1}" + (" (sensor fails)" if i == 0 else " (first after)" if i == 1 else "")
+        label = f"{i + 1}" + ((" (sensor fails)" if i == 0 else " (first after)" if i == 1 else "") if faulty else "")
         t.add_row(label, *[f"{_count(r.held[i])} ({np.mean(r.failures[i]):.1f})" for r in results])
     for name in results[0].greedy_held if results else []:
         t.add_row(escape(f"greedy after: {name}"), *[_count(r.greedy_held[name]) for r in results])
