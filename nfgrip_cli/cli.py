@@ -6,6 +6,7 @@ anything else is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -620,6 +621,9 @@ def compare(
         list[str] | None,
         typer.Option(help="No-fault scenarios the final controllers are judged on, greedy (repeat)."),
     ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Draw Figures 5.10-5.12's panels from seed SEED's trials (.png/.svg/.pdf).")
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:
     """Supervised vs reinforcement vs hybrid on the sensor-failure protocol, with the chapter's claims judged."""
@@ -668,8 +672,27 @@ def compare(
     }
     schedule = sensor_failure_schedule(src.setup) if src.protocol == "sensor-failure" else (lambda i: src.setup)
     seed_list = list(range(seed, seed + seeds))
-    results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups)
+    held_out = cmp.held_out_conditions(schedule(1)) if src.setup.faults else {}
+    plot_fmt = None
+    plot_dest = None
+    if plot is not None:
+        from .report.io import check_destination
+        from .report.plots import _pyplot, plot_format
+
+        plot_fmt = plot_format(plot)
+        plot_dest = check_destination(plot, "--plot")
+        _pyplot()  # matplotlib present, before the runs
+    results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups, held_out)
     claim_rows = cmp.claims(results)
+    if plot_dest is not None and plot_fmt is not None:
+        from .report.compare import plot_figures
+        from .report.io import write_bytes
+        from .report.plots import figure_bytes
+        from .sim.controllers import NetworkController
+        from .sim.rollout import rollout
+
+        normal = rollout(dataclasses.replace(src.setup, faults=()), NetworkController(cfg.init, "supervised"))
+        write_bytes(plot_dest, figure_bytes(plot_figures(results, normal), plot_fmt))
     if as_json:
         emit_json(cmp.result_dict(results, claim_rows))
     else:

@@ -55,3 +55,22 @@ def test_the_claim_rules_decide_as_written() -> None:
     assert not claims([sup, slow])["2"]["reproduced"]
     broken = _result("supervised", [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0]], greedy=0.5)
     assert not claims([broken])["1"]["reproduced"]
+
+
+def test_compare_judges_held_out_conditions_and_draws_the_figures(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import pytest
+
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "figs.png"
+    r = runner.invoke(app, ["compare", "--seeds", "2", "--interactions", "6", "--json", "--plot", str(out)])
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    held_out = data["per_method"]["supervised"]["held_out"]
+    assert set(held_out) == {
+        "as trained (fault from the start)", "fault gain 2", "fault gain 4", "125 g can", "210 g can",
+        "pushes 1 s later",
+    }
+    assert held_out["as trained (fault from the start)"] == 0.0  # the frozen controller cannot adapt
+    assert out.read_bytes().startswith(b"\x89PNG") and out.stat().st_size > 20_000
+    bad = runner.invoke(app, ["compare", "--seeds", "2", "--plot", str(tmp_path / "f.jpg")])
+    assert bad.exit_code == 2 and not (tmp_path / "f.jpg").exists()

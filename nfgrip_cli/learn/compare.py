@@ -31,8 +31,35 @@ from ..sim.experiments import run_grid
 from ..sim.rollout import SimSetup
 from .garic import GaricParams, InteractionLog, Schedule, train_garic
 
-Trainer = Callable[[FuzzyNetwork, Schedule, int, Sequence[int]], tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
-"""(start model, schedule, interactions, seeds) -> (each seed's final model, the interaction logs)"""
+Trainer = Callable[..., tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
+"""(start model, schedule, interactions, seeds, recorder) -> (each seed's final model, the interaction logs)"""
+
+
+class TraceRecorder:
+    """What learner 0 saw and did in every interaction: time, measured slip and force, applied voltage.
+
+    A ``recorder`` for :func:`~nfgrip_cli.learn.garic.train_garic` (it may pass every step on to another
+    recorder, the hybrid's); :meth:`close` ends an interaction (call it from the interaction callback).
+    """
+
+    def __init__(self, period_s: float, inner: Callable[..., None] | None = None):
+        self.period_s = period_s
+        self.inner = inner
+        self.interactions: list[dict[str, FloatArray]] = []
+        self._rows: list[tuple[float, float, float, float]] = []
+
+    def record(self, X: FloatArray, applied: FloatArray, signals: Any, restarted: Any) -> None:
+        k = len(self._rows)
+        self._rows.append(
+            (k * self.period_s, float(signals["slip"][0]), float(signals["force"][0]), float(applied[0]))
+        )
+        if self.inner is not None:
+            self.inner(X, applied, signals, restarted)
+
+    def close(self) -> None:
+        a = np.array(self._rows, dtype=float).reshape(-1, 4)
+        self.interactions.append({"t_s": a[:, 0], "slip_mm_s": a[:, 1], "force_mn": a[:, 2], "voltage_v": a[:, 3]})
+        self._rows = []
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,19 +75,25 @@ class MethodResult:
     """per no-fault pattern: (seeds,) held by the final controller, greedy"""
     diverged: FloatArray
     """(seeds,): the learner's critic blew up"""
+    held_out: dict[str, FloatArray] | None = None
+    """per condition not trained on (other fault gains, masses, pulse times): (seeds,) held, greedy"""
+    traces: list[dict[str, FloatArray]] | None = None
+    """learner 0's measured slip, force and applied voltage in every interaction (the figures)"""
 
 
 def supervised_trainer() -> Trainer:
-    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int]) -> Any:
-        res = train_garic(model, schedule, n, GaricParams(), seeds, learn=False)
+    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
+        cb = lambda log, st: rec.close()  # noqa: E731
+        res = train_garic(model, schedule, n, GaricParams(), seeds, learn=False, recorder=rec.record, callback=cb)
         return res.models, res.logs
 
     return run
 
 
 def garic_trainer(params: GaricParams, reward: Callable[[int], Any] | None = None) -> Trainer:
-    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int]) -> Any:
-        res = train_garic(model, schedule, n, params, seeds, reward=reward)
+    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
+        cb = lambda log, st: rec.close()  # noqa: E731
+        res = train_garic(model, schedule, n, params, seeds, reward=reward, recorder=rec.record, callback=cb)
         return res.models, res.logs
 
     return run
@@ -73,17 +106,24 @@ def compare(
     seeds: Sequence[int],
     methods: Mapping[str, Trainer],
     healthy: Mapping[str, SimSetup],
+    held_out: Mapping[str, SimSetup] | None = None,
 ) -> list[MethodResult]:
-    """Every method's trial over ``seeds``, and its final controllers judged greedy on ``healthy``."""
+    """Every method's trial over ``seeds``; its final controllers judged greedy on ``healthy`` (no-fault
+    patterns) and on ``held_out`` (conditions not trained on); learner 0's interactions recorded."""
     out = []
     for name, trainer in methods.items():
-        models, logs = trainer(model, schedule, interactions, seeds)
+        rec = TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
+        models, logs = trainer(model, schedule, interactions, seeds, rec)
         pairs = enumerate(zip(models, seeds, strict=True))
         ctrls = {f"{b}": NetworkController(m, f"{name} seed {s}") for b, (m, s) in pairs}
         greedy: dict[str, FloatArray] = {}
         if healthy:
             grid = run_grid(healthy, ctrls, [0])
             greedy = {h: np.array([bool(grid.metrics[(h, c)].held[0]) for c in ctrls]) for h in healthy}
+        outside: dict[str, FloatArray] | None = None
+        if held_out:
+            grid = run_grid(held_out, ctrls, [0])
+            outside = {h: np.array([bool(grid.metrics[(h, c)].held[0]) for c in ctrls]) for h in held_out}
         out.append(
             MethodResult(
                 name=name,
@@ -92,6 +132,8 @@ def compare(
                 failures=np.array([log.failures for log in logs], dtype=float),
                 greedy_held=greedy,
                 diverged=np.asarray(logs[-1].diverged, dtype=float) if logs else np.zeros(len(seeds)),
+                held_out=outside,
+                traces=rec.interactions,
             )
         )
     return out
@@ -154,9 +196,15 @@ def hybrid_trainer(
     """GARIC with the background SLN (:class:`.hybrid.Hybrid`) over every seed."""
     from .hybrid import Hybrid
 
-    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int]) -> Any:
+    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
         hy = Hybrid(model, hybrid, len(seeds), schedule(0).control_period_s, prelabelled)
-        res = train_garic(model, schedule, n, params, seeds, reward=reward, recorder=hy.record, callback=hy.after)
+        rec.inner = hy.record
+
+        def after(log: InteractionLog, st: Any) -> None:
+            hy.after(log, st)
+            rec.close()
+
+        res = train_garic(model, schedule, n, params, seeds, reward=reward, recorder=rec.record, callback=after)
         return res.models, res.logs
 
     return run
@@ -174,6 +222,7 @@ def result_dict(results: Sequence[MethodResult], claim_rows: dict[str, dict[str,
             "dropped_at_s": [[float(t) for t in r.first_failure_s[i] if not np.isnan(t)] for i in range(n)],
             "failures_mean": [float(np.mean(r.failures[i])) for i in range(n)],
             "greedy_held": {k: float(np.mean(v)) for k, v in r.greedy_held.items()},
+            "held_out": {k: float(np.mean(v)) for k, v in (r.held_out or {}).items()},
             "diverged": float(np.mean(r.diverged)),
         }
     out["claims"] = claim_rows
@@ -189,3 +238,26 @@ def _json_safe(x: Any) -> Any:
     if isinstance(x, float) and x != x:
         return None
     return x
+
+
+def held_out_conditions(failed: SimSetup) -> dict[str, SimSetup]:
+    """Conditions not trained on, all with the sensor already failed: the trained fault's gain halved-ish
+    and raised (x2, x4), other cans (125 g, 210 g) and the manual pushes 1 s later."""
+    import dataclasses
+
+    def gain(g: float) -> SimSetup:
+        faults = tuple(dataclasses.replace(f, value=g) if f.kind == "gain" else f for f in failed.faults)
+        return dataclasses.replace(failed, faults=faults)
+
+    def mass(m: float) -> SimSetup:
+        return dataclasses.replace(failed, obj=dataclasses.replace(failed.obj, mass_kg=m))
+
+    later = tuple(dataclasses.replace(p, start_s=p.start_s + 1.0) for p in failed.pulses)
+    return {
+        "as trained (fault from the start)": failed,
+        "fault gain 2": gain(2.0),
+        "fault gain 4": gain(4.0),
+        "125 g can": mass(0.125),
+        "210 g can": mass(0.21),
+        "pushes 1 s later": dataclasses.replace(failed, pulses=later),
+    }

@@ -37,6 +37,8 @@ def print_comparison(
         t.add_row(label, *[f"{_count(r.held[i])} ({np.mean(r.failures[i]):.1f})" for r in results])
     for name in results[0].greedy_held if results else []:
         t.add_row(escape(f"greedy after: {name}"), *[_count(r.greedy_held[name]) for r in results])
+    for name in (results[0].held_out or {}) if results else []:
+        t.add_row(escape(f"held out: {name}"), *[_count((r.held_out or {})[name]) for r in results])
     if any(r.diverged.any() for r in results):
         t.add_row("critic diverged", *[_count(r.diverged) for r in results])
     console.print(t)
@@ -46,3 +48,54 @@ def print_comparison(
         nums = ", ".join(f"{k} {v:.2f}" if v == v else f"{k} not measured" for k, v in c["numbers"].items())
         console.print(f"claim {key}: {escape(c['claim'])} — {verdict}")
         console.print(f"  rule: {escape(c['rule'])}; measured: {escape(nums)}")
+
+
+def plot_figures(results: Sequence[MethodResult], normal: Any) -> Any:
+    """Figures 5.10-5.12's panels (slip, voltage, force) from learner 0's interactions, one column each.
+
+    5.10: supervised under normal conditions (solid; ``normal``, a trace without the fault) and in the
+    interaction with the failure (dashed); 5.11: reinforcement in the first (solid) and fifth (dashed)
+    interaction after the failure; 5.12: hybrid (solid) and supervised (dashed) in the first after it.
+    Measured slip and force, applied voltage, as the chapter's real gripper recorded them.
+    """
+    from .plots import _pyplot
+
+    plt = _pyplot()
+    by = {r.name: r for r in results}
+    fig, axes = plt.subplots(3, 3, figsize=(14, 8), sharex=True, squeeze=False)
+    keys = (("slip_mm_s", "(a) slip (mm/s)"), ("voltage_v", "(b) voltage (V)"), ("force_mn", "(c) force (mN)"))
+
+    def draw(col: int, curves: list[tuple[dict[str, Any], str, str]], title: str) -> None:
+        for data, style, label in curves:
+            for row, (k, _) in enumerate(keys):
+                axes[row][col].plot(data["t_s"], data[k], style, color="k", lw=1.0, label=label)
+        axes[0][col].set_title(title)
+        axes[0][col].legend(fontsize=8)
+
+    normal_data = {
+        "t_s": normal.t_s,
+        "slip_mm_s": normal.slip_measured_mm_s[0],
+        "force_mn": normal.force_measured_mn[0],
+        "voltage_v": normal.voltage_v[0],
+    }
+    sup = by.get("supervised")
+    if sup is not None and sup.traces:
+        curves = [(normal_data, "-", "normal"), (sup.traces[0], "--", "sensor failure at 5.5 s")]
+        draw(0, curves, "Figure 5.10: supervised")
+    rl = by.get("reinforcement")
+    if rl is not None and rl.traces and len(rl.traces) > 1:
+        curves = [(rl.traces[1], "-", "1st interaction after the failure")]
+        if len(rl.traces) > 5:
+            curves.append((rl.traces[5], "--", "5th interaction after the failure"))
+        draw(1, curves, "Figure 5.11: reinforcement")
+    hy = by.get("hybrid")
+    if hy is not None and hy.traces and len(hy.traces) > 1 and sup is not None and sup.traces and len(sup.traces) > 1:
+        curves = [(hy.traces[1], "-", "hybrid"), (sup.traces[1], "--", "supervised")]
+        draw(2, curves, "Figure 5.12: 1st after the failure")
+    for col in range(3):
+        for row, (_, label) in enumerate(keys):
+            axes[row][col].set_ylabel(label)
+            axes[row][col].grid(alpha=0.3)
+        axes[-1][col].set_xlabel("time in the interaction (s)")
+    fig.tight_layout()
+    return fig
