@@ -146,23 +146,31 @@ def _short(v: Any) -> str:
 
 
 # ----------------------------------------------------------------------------- eval
-def _parse_assignments(values: list[str], names: tuple[str, ...]) -> dict[str, float]:
+def _name_values(
+    values: list[str], option: str, example: str, names: tuple[str, ...] | None = None
+) -> dict[str, float]:
+    """``NAME=VALUE`` options as numbers: each name once, finite values, names among ``names`` if given."""
     got: dict[str, float] = {}
     for item in values:
-        if "=" not in item:
-            raise InputError(f"--input {item!r}: write NAME=VALUE, e.g. --input {names[0]}=12.5")
-        k, _, v = item.partition("=")
+        k, eq, v = item.partition("=")
         k = k.strip()
-        if k not in names:
-            raise InputError(f"--input {item!r}: unknown input {k!r} (inputs: {', '.join(names)})")
+        if not eq or not k:
+            raise InputError(f"{option} {item!r}: write NAME=VALUE, e.g. {option} {example}")
+        if names is not None and k not in names:
+            raise InputError(f"{option} {item!r}: unknown input {k!r} (inputs: {', '.join(names)})")
         if k in got:
-            raise InputError(f"--input {k} given twice")
+            raise InputError(f"{option} {k} given twice")
         try:
             got[k] = float(v)
         except ValueError:
-            raise InputError(f"--input {item!r}: {v!r} is not a number") from None
+            raise InputError(f"{option} {item!r}: {v.strip()!r} is not a number") from None
         if not math.isfinite(got[k]):
-            raise InputError(f"--input {item!r}: give a finite number (values outside the range are clipped)")
+            raise InputError(f"{option} {item!r}: give a finite number (values outside the range are clipped)")
+    return got
+
+
+def _parse_assignments(values: list[str], names: tuple[str, ...]) -> dict[str, float]:
+    got = _name_values(values, "--input", f"{names[0]}=12.5", names)
     missing = [n for n in names if n not in got]
     if missing:
         raise InputError(f"missing --input for {', '.join(missing)}")
@@ -996,24 +1004,6 @@ plot_app = typer.Typer(help="Look at a controller: its output surface and its fu
 app.add_typer(plot_app, name="plot")
 
 
-def _parse_at(values: list[str]) -> dict[str, float]:
-    got: dict[str, float] = {}
-    for item in values:
-        k, eq, v = item.partition("=")
-        k = k.strip()
-        if not eq or not k:
-            raise InputError(f"--at {item!r}: write NAME=VALUE, e.g. --at acceleration=0")
-        if k in got:
-            raise InputError(f"--at {k} given twice")
-        try:
-            got[k] = float(v)
-        except ValueError:
-            raise InputError(f"--at {item!r}: {v.strip()!r} is not a number") from None
-        if not math.isfinite(got[k]):
-            raise InputError(f"--at {item!r}: give a finite number (values outside the range are clipped)")
-    return got
-
-
 @plot_app.command("surface")
 @guarded
 def plot_surface_cmd(
@@ -1034,7 +1024,7 @@ def plot_surface_cmd(
     fmt = plot_format(out_path, "--out")
     lo = load_rulebase(rulebase)
     dest = check_destination(out_path, "--out", protect=(lo.path,))
-    fig = plot_surface(network_from_spec(lo.spec), lo.spec.name, x, y, _parse_at(at or []))
+    fig = plot_surface(network_from_spec(lo.spec), lo.spec.name, x, y, _name_values(at or [], "--at", "acceleration=0"))
     write_bytes(dest, figure_bytes(fig, fmt))
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from test_cli import make_runner
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
@@ -18,14 +18,6 @@ from nfgrip_cli.resources import resolve
 from nfgrip_cli.sim import calibration as C
 from nfgrip_cli.sim.controllers import NetworkController
 from nfgrip_cli.specs import load_spec
-
-
-def make_runner() -> CliRunner:
-    try:
-        return CliRunner(mix_stderr=False)  # type: ignore[call-arg]
-    except TypeError:
-        return CliRunner()
-
 
 runner = make_runner()
 

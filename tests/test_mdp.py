@@ -13,10 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from test_cli import assert_user_error, make_runner, run
 
 from nfgrip_cli.build import mdp_from_spec, network_from_spec, setup_from_scenario
-from nfgrip_cli.cli import app
 from nfgrip_cli.errors import InputError
 from nfgrip_cli.learn.mdp import (
     FIXED,
@@ -40,27 +39,7 @@ SHIPPED = REPO / "mdp" / "mdp-gripper.yaml"
 TEXT = SHIPPED.read_text(encoding="utf-8")
 
 
-def make_runner() -> CliRunner:
-    try:
-        return CliRunner(mix_stderr=False)  # type: ignore[call-arg]
-    except TypeError:
-        return CliRunner()
-
-
 runner = make_runner()
-
-
-def run(*args: str | Path):  # type: ignore[no-untyped-def]
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def assert_user_error(result, *fragments: str) -> None:  # type: ignore[no-untyped-def]
-    """Exit 2, the message on stderr, no traceback anywhere."""
-    assert result.exit_code == 2, (result.exit_code, result.stdout, result.stderr, result.exception)
-    assert isinstance(result.exception, SystemExit), repr(result.exception)
-    assert "Traceback" not in result.output and "Traceback" not in result.stderr
-    for frag in fragments:
-        assert frag in result.stderr, f"{frag!r} not in stderr:\n{result.stderr}"
 
 
 def shipped_mdp() -> MDP:
