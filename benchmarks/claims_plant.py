@@ -66,7 +66,8 @@ def main() -> int:
             extra = f"; dropped at {t.min():.2f}-{t.max():.2f} s" if t.size else ""
         if name == "standard":
             acc = m.phase_slip_mm["acceleration"]
-            extra = f"; slip under acceleration {acc.min():.1f}-{acc.max():.1f} mm (>= 1 mm in {int((acc >= 1).sum())}/{n})"
+            slipped = int((acc >= 1).sum())
+            extra = f"; slip under acceleration {acc.min():.1f}-{acc.max():.1f} mm (>= 1 mm in {slipped}/{n})"
         print(f"  {name:<22} held {held}/{n}, dropped {int(m.dropped.sum())}/{n}, crushed {int(m.crushed.sum())}/{n}"
               f"; total slip {np.mean(m.slip_total_mm):.2f} mm{extra}")
     return 0

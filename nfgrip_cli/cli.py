@@ -13,19 +13,35 @@ import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
-import numpy as np
 import typer
 from rich.console import Console
-from rich.table import Table
 
 from . import __version__
-from .build import network_from_spec
 from .errors import InputError, NfgripError, SpecError
 from .resources import resolve
-from .specs import KINDS, Loaded, load_spec
-from .specs.rulebase import RulebaseSpec
+
+if TYPE_CHECKING:
+    from .fuzzy import FuzzyNetwork
+    from .specs import Loaded
+
+# Start-up: numpy, pydantic and the numeric core are imported by the commands that need them, not here,
+# so `nfgrip --version`, `--help` and shell completion start fast (benchmarks/bench_startup.py).
+
+
+def load_spec(path: str | Path, *, expect: str | None = None, strict: bool = False) -> Loaded:
+    """:func:`nfgrip_cli.specs.load_spec`, imported on first use."""
+    from .specs import load_spec as load
+
+    return load(path, expect=expect, strict=strict)
+
+
+def network_from_spec(spec: Any) -> FuzzyNetwork:
+    """:func:`nfgrip_cli.build.network_from_spec`, imported on first use."""
+    from .build import network_from_spec as build
+
+    return build(spec)
 
 app = typer.Typer(
     name="nfgrip",
@@ -214,6 +230,8 @@ def eval_cmd(
                 f"{len(table.rows) * net.n_cells:,} firing strengths, above the limit of {MAX_EVAL_FIRING:,}; "
                 "split the file"
             )
+        import numpy as np
+
         X = np.stack([table.floats(n) for n in net.input_names], axis=1)
         y = net.forward(X)
         header = table.header + [f"{net.output_name} [{net.output_unit}]" if net.output_unit else net.output_name]
@@ -250,7 +268,7 @@ def table_export(
 
     loaded = [load_rulebase(f) for f in files]
     dest = check_destination(out_path, "--out", protect=[lo.path for lo in loaded], stdout_ok=True)
-    specs: list[RulebaseSpec] = [lo.spec for lo in loaded]
+    specs = [lo.spec for lo in loaded]
     text = rule_table(specs, list(files), rows=rows, columns=columns, digits=digits)
     if dest is None:
         sys.stdout.write(text)
@@ -574,6 +592,8 @@ def _checkpoint_bytes(state: Any, next_index: int, fingerprint: str, pattern: st
     """The learner's state, the next interaction, the configuration's fingerprint and the held pattern (.npz)."""
     import io
 
+    import numpy as np
+
     from .learn.garic import state_arrays
 
     buf = io.BytesIO()
@@ -588,6 +608,8 @@ def _checkpoint_bytes(state: Any, next_index: int, fingerprint: str, pattern: st
 
 
 def _read_checkpoint(path: Path, model: Any, fingerprint: str) -> tuple[Any, int, str]:
+    import numpy as np
+
     from .learn.garic import state_from_arrays
 
     try:
@@ -713,6 +735,10 @@ def compare(
 @guarded
 def schema(kind: Annotated[str | None, typer.Argument(help="File kind; omit to list the kinds.")] = None) -> None:
     """Print the JSON Schema of a file kind, for editors."""
+    from rich.table import Table
+
+    from .specs import KINDS
+
     if kind is None:
         t = Table("kind", "what it declares")
         for k in sorted(KINDS):
@@ -800,6 +826,8 @@ def mdp_solve(
         f"{'converged' if res.converged else 'NOT converged'} in {res.iterations} iteration(s)"
     )
     out.print(f"time-scaled rewards at {t:g} s in the origin state; OK reward at F = {f:g} mN")
+    from rich.table import Table
+
     table = Table("state", "value", "best action", *(escape(f"E[r | {a}]") for a in mdp.actions))
     for r in rows:
         table.add_row(
