@@ -163,7 +163,10 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
     ``Sim.step(voltage)`` per period). A controller called on ``info["signals"]`` (float64, not the float32
     observation) returns the voltage it returns inside ``rollout``; passed as the action unchanged, it gives
     exactly — bit for bit — the trajectory of ``nfgrip simulate --seed s --trace`` (tested for Table 5.1 (i)
-    on ``standard`` and ``sensor-failure``).
+    on ``standard`` and ``sensor-failure``, and for Table 5.3 on ``standard``). The float32 observation is
+    exact for slip and force (multiples of 0.5 mm/s and 2 mN) but not for acceleration (0.01 m/s^2 steps):
+    a policy reading the accelerometer from the observation drifts from ``simulate`` by rounding (Table 5.3:
+    about 1e-8 V on ``standard``).
 
     ## Version History
 

@@ -33,6 +33,7 @@ from nfgrip_cli.specs import load_spec  # noqa: E402
 
 POLICY = NetworkController(network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases")).spec), "5.1 (i)")
 MDP = mdp_from_spec(load_spec(resolve("mdp-gripper", "mdp"), expect="mdp").spec)
+SENSORS = ("slip", "force", "acceleration")  # the observation's order
 SYMMETRIC_BOX = "symmetric and normalized space"  # check_env's advice for actions; ours are volts, -5..5 V
 
 
@@ -198,6 +199,26 @@ def test_unseeded_reset_runs_the_next_seed(tmp_path: Path) -> None:
     # and it is the run `rollout` makes with seed 4's noise stream
     setup = env.setup
     assert_same_as_trace(second, rollout(setup, POLICY, rng=noise_generator(4, setup)))
+
+
+def test_a_policy_of_the_accelerometer_is_exact_through_info_not_through_the_float32_observation() -> None:
+    """Table 5.3 reads acceleration (0.01 m/s^2 steps, not exact in float32): info["signals"] is the way."""
+    policy = NetworkController(network_from_spec(load_spec(resolve("table-5.3", "rulebases")).spec), "5.3")
+    assert "acceleration" in policy.model.input_names
+    env = GripperEnv(scenario="standard")
+    tr = rollout(env.setup, policy, rng=noise_generator(0, env.setup))
+    assert_same_as_trace(run_policy(env, policy, 0), tr)
+
+    def from_observation(obs: Any, info: dict[str, Any]) -> Any:
+        return policy({**info["signals"], **{n: np.array([float(x)]) for n, x in zip(SENSORS, obs, strict=True)}})
+
+    obs, info = env.reset(seed=0)
+    volts = []
+    for _ in range(env.sim.n_steps):
+        obs, _, _, _, info = env.step(from_observation(obs, info))
+        volts.append(info["voltage_v"])
+    assert not np.array_equal(np.array(volts), tr.voltage_v[0])
+    assert np.abs(np.array(volts) - tr.voltage_v[0]).max() < 1e-6  # rounding, not a different controller
 
 
 def test_first_unseeded_reset_draws_its_seed_from_np_random() -> None:
