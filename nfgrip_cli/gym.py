@@ -123,9 +123,9 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
     env = gym.make("nfgrip/Gripper-v0", scenario="standard", mdp="mdp-gripper", render_mode=None)
     ```
 
-    * ``scenario``: a shipped scenario name (``nfgrip validate`` lists them: ``standard``,
-      ``sensor-failure``, ``hold``, ``can-210g``, ...), a path to a ``kind: scenario`` file, or a
-      :class:`~nfgrip_cli.sim.rollout.SimSetup`.
+    * ``scenario``: a shipped scenario name (``nfgrip_cli.resources.shipped_names("scenarios")``:
+      ``standard``, ``sensor-failure``, ``hold``, ``can-210g``, ...), a path to a ``kind: scenario`` file,
+      or a :class:`~nfgrip_cli.sim.rollout.SimSetup` (``scenario_name`` is then ``"setup"``).
     * ``mdp``: a shipped MDP name, a path to a ``kind: mdp`` file, or an :class:`~nfgrip_cli.learn.mdp.MDP`.
     * ``render_mode``: None, or ``"ansi"`` (``render()`` returns one line of text for the current sample).
 

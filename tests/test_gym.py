@@ -143,6 +143,12 @@ def test_registered_ids_make_the_scenarios() -> None:
     assert gym.make("nfgrip_cli.gym:nfgrip/Gripper-SensorFailure-v0").unwrapped.scenario_name == "sensor-failure"
 
 
+def test_a_setup_and_an_mdp_object_stand_for_their_files() -> None:
+    named = run_policy(GripperEnv(scenario="sensor-failure", mdp="mdp-gripper"), POLICY, 1)
+    given = run_policy(GripperEnv(scenario=scenario_setup("sensor-failure"), mdp=MDP), POLICY, 1)
+    assert np.array_equal(np.array(named["obs"]), np.array(given["obs"])) and named["reward"] == given["reward"]
+
+
 def test_spaces_are_the_sensor_ranges_and_the_motor_limit() -> None:
     env = GripperEnv()
     obs_space, act_space = env.observation_space, env.action_space
