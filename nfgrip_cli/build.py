@@ -473,3 +473,66 @@ def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None
         metrics=tuple(columns),
     )
     return plan, tuple(dict.fromkeys(files))
+
+
+def _resolve_controller(name: str, base_dir: Path | None) -> Path:
+    """A controller file: relative to ``base_dir``, or as given, or a shipped rule base, or a shipped
+    controller (hierarchy, limiter)."""
+    from .errors import InputError
+    from .resources import resolve, shipped_names
+
+    if base_dir is not None and (base_dir / name).is_file():
+        return base_dir / name
+    for kind in ("rulebases", "controllers"):
+        try:
+            return resolve(name, kind)
+        except InputError:
+            continue
+    known = ", ".join(shipped_names("rulebases") + shipped_names("controllers"))
+    raise InputError(f"{name}: no such file, and no shipped rule base or controller of that name (shipped: {known})")
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadedController:
+    """A controller file built: its name, the closed-loop controller, its rule model(s), the files read."""
+
+    name: str
+    kind: str
+    controller: Any
+    model: Any
+    """the voltage controller's rule model (a FuzzyNetwork or a Hierarchy)"""
+    files: tuple[Path, ...]
+    limiter: Any = None
+    """a limiter's controller (2) network, else None"""
+
+
+def load_controller(name: str, base_dir: Path | None = None, _depth: int = 0) -> LoadedController:
+    """A ``rulebase``, ``hierarchy`` or ``limiter`` file (path or shipped name) as a closed-loop controller."""
+    from .errors import InputError
+    from .fuzzy.hierarchy import Hierarchy
+    from .sim.controllers import LimiterController, NetworkController
+    from .specs import load_spec
+
+    if _depth > 4:
+        raise InputError(f"{name}: controllers nest too deeply (a limiter of a limiter ...)")
+    path = _resolve_controller(name, base_dir)
+    lo = load_spec(path)
+    label = str(path)
+    if lo.kind == "rulebase":
+        net = network_from_spec(lo.spec)
+        return LoadedController(lo.spec.name, "rulebase", NetworkController(net, label), net, (path,))
+    if lo.kind == "hierarchy":
+        a = load_spec(_resolve_controller(lo.spec.a, path.parent), expect="rulebase")
+        b = load_spec(_resolve_controller(lo.spec.b, path.parent), expect="rulebase")
+        rng = None if lo.spec.output_range is None else (float(lo.spec.output_range[0]), float(lo.spec.output_range[1]))
+        h = Hierarchy(network_from_spec(a.spec), network_from_spec(b.spec), rng)
+        return LoadedController(lo.spec.name, "hierarchy", NetworkController(h, label), h, (path, a.path, b.path))
+    if lo.kind == "limiter":
+        inner = load_controller(lo.spec.controller, path.parent, _depth + 1)
+        if inner.kind == "limiter":
+            raise InputError(f"{path}: controller: {lo.spec.controller!r} is a limiter; give a voltage controller")
+        lim = load_spec(_resolve_controller(lo.spec.limiter, path.parent), expect="rulebase")
+        net = network_from_spec(lim.spec)
+        ctrl = LimiterController(inner.controller, net, str(lim.path))
+        return LoadedController(lo.spec.name, "limiter", ctrl, inner.model, (path, *inner.files, lim.path), net)
+    raise InputError(f"{path}: a {lo.kind} file is not a controller (give a rulebase, hierarchy or limiter file)")

@@ -310,7 +310,10 @@ def simulate(
     rulebase: Annotated[
         list[str] | None,
         typer.Option(
-            "--rulebase", "-r", help=f"Controller rule base (repeat to compare). Default: {DEFAULT_RULEBASE}."
+            "--rulebase",
+            "-r",
+            help="Controller: a rule base, hierarchy or limiter (file or shipped name; repeat). "
+            f"Default: {DEFAULT_RULEBASE}.",
         ),
     ] = None,
     scenario: Annotated[
@@ -328,26 +331,19 @@ def simulate(
     as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
-    from .build import setup_from_scenario
+    from .build import load_controller, setup_from_scenario
     from .report.io import check_destination, write_bytes, write_text
     from .report.plots import plot_format
     from .report.simulation import iter_trace_csv, print_results
-    from .sim.controllers import NetworkController
     from .sim.experiments import run_grid
     from .sim.results import SimResult, result_dict
 
     plot_fmt = plot_format(plot) if plot is not None else "png"
-    rbs = [load_rulebase(r) for r in (rulebase or [DEFAULT_RULEBASE])]
+    rbs = [load_controller(r) for r in (rulebase or [DEFAULT_RULEBASE])]
     scs = [load_spec(resolve(s, "scenarios"), expect="scenario") for s in (scenario or [DEFAULT_SCENARIO])]
-    controllers = dict(
-        zip(
-            _labels([lo.spec.name for lo in rbs]),
-            [NetworkController(network_from_spec(lo.spec), str(lo.path)) for lo in rbs],
-            strict=True,
-        )
-    )
+    controllers = dict(zip(_labels([c.name for c in rbs]), [c.controller for c in rbs], strict=True))
     setups = dict(zip(_labels([sc.spec.name for sc in scs]), [setup_from_scenario(sc.spec) for sc in scs], strict=True))
-    inputs = tuple(lo.path for lo in rbs + scs)
+    inputs = tuple(p for c in rbs for p in c.files) + tuple(sc.path for sc in scs)
     trace_dest = check_destination(trace, "--trace", protect=inputs, stdout_ok=True)
     plot_dest = check_destination(plot, "--plot", protect=inputs)
     steps = sum(setup.n_control_steps for setup in setups.values()) * len(controllers)

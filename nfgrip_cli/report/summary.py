@@ -39,7 +39,9 @@ def _rulebase(spec: RulebaseSpec) -> dict[str, Any]:
 def describe(loaded: Loaded) -> dict[str, Any]:
     fn = DESCRIBERS.get(loaded.kind)
     base: dict[str, Any] = {"file": str(loaded.path), "kind": loaded.kind, "ok": True}
-    if fn is not None:
+    if loaded.kind in ("hierarchy", "limiter"):
+        base.update(_composite(loaded))
+    elif fn is not None:
         base.update(fn(loaded.spec))
     base["warnings"] = loaded.render_warnings()
     return base
@@ -119,3 +121,31 @@ def _sweep(spec: SweepSpec) -> dict[str, Any]:
         f"controllers x {spec.seeds} seeds)",
         "metrics": ", ".join(spec.metrics),
     }
+
+
+def _composite(loaded: Loaded) -> dict[str, Any]:
+    """A hierarchy or a limiter with the rule bases it names loaded: inputs and the rule counts."""
+    from ..build import load_controller
+
+    c = load_controller(str(loaded.path))
+    m = c.model
+    out: dict[str, Any] = {"name": loaded.spec.name, "inputs": ", ".join(m.input_names)}
+    if loaded.kind == "hierarchy":
+        a, b = loaded.spec.a, loaded.spec.b
+        out["subnetworks"] = (
+            f"A {a} ({m.a.n_antecedents} antecedents, {m.a.n_possible_rules} possible rules), "
+            f"B {b} ({m.b.n_antecedents}, {m.b.n_possible_rules})"
+        )
+        out["antecedents"] = m.n_antecedents
+        out["possible_rules"] = m.n_possible_rules
+    else:
+        lim = c.limiter
+        counts = f"{m.n_antecedents} antecedents, {m.n_possible_rules} possible rules"
+        out["controller"] = f"{loaded.spec.controller} ({counts})"
+        out["limiter"] = (
+            f"{loaded.spec.limiter} ({', '.join(lim.input_names)} -> {lim.output_name}; "
+            f"{lim.n_antecedents} antecedents, {lim.n_possible_rules} possible rules)"
+        )
+        out["antecedents"] = m.n_antecedents + lim.n_antecedents
+        out["possible_rules"] = m.n_possible_rules + lim.n_possible_rules
+    return out

@@ -12,6 +12,10 @@
 * ``time_<state>_s``: samples in each grip state times the control period (the trial's periods tile
   ``[0, T * control_period)``).
 * ``control_effort_vs``: ``sum |V| * control_period`` (exact for the zero-order hold), V s.
+* ``path_error_m_s``: the cost of limiting the arm (Section 5.6.4), ``sum |a_d - a| * control_period``
+  over the samples (m/s: the speed the arm did not gain or lose as the path planner asked);
+  ``path_lag_m``: how far behind (+) or ahead of the planned path the arm ends, the double integral of
+  ``a_d - a`` over the samples (m). Both 0 when nothing limits the arm.
 """
 
 from __future__ import annotations
@@ -53,6 +57,8 @@ class Metrics:
     time_crushing_s: FloatArray
     time_ok_s: FloatArray
     control_effort_vs: FloatArray
+    path_error_m_s: FloatArray
+    path_lag_m: FloatArray
 
     def select(self, idx: ArrayLike) -> Metrics:
         """The runs ``idx`` (an index array or slice), in that order."""
@@ -118,6 +124,7 @@ def compute_metrics(trace: Trace, setup: SimSetup, pulse_window_s: float = 0.5) 
     def time_in(code: int) -> FloatArray:
         return np.asarray((gs == code).sum(axis=1) * period, dtype=float)
 
+    gap = trace.accel_desired_m_s2 - trace.accel_m_s2  # m/s^2, 0 unless a limiter commands the arm
     dropped, crushed = trace.dropped, trace.crushed
     outcome = np.where(
         dropped & crushed,
@@ -141,4 +148,6 @@ def compute_metrics(trace: Trace, setup: SimSetup, pulse_window_s: float = 0.5) 
         time_crushing_s=time_in(CRUSHING),
         time_ok_s=time_in(OK),
         control_effort_vs=np.abs(trace.voltage_v).sum(axis=1) * period,
+        path_error_m_s=np.abs(gap).sum(axis=1) * period,
+        path_lag_m=(np.cumsum(gap, axis=1) * period).sum(axis=1) * period,
     )

@@ -4,7 +4,8 @@ Rendering (rich tables, CSV, plots) lives in :mod:`nfgrip_cli.report`; it reads 
 
 Per-run keys (:func:`run_dict`; JSON-ready, NaN becomes None): ``outcome``, ``held``, ``dropped``,
 ``dropped_at_s``, ``crushed``, ``crushed_at_s``, ``slip_total_mm``, ``slip_phase_mm`` (per phase),
-``peak_force_mn``, ``mean_force_mn``, ``time_in_state_s`` (per grip state), ``control_effort_vs``.
+``peak_force_mn``, ``mean_force_mn``, ``time_in_state_s`` (per grip state), ``control_effort_vs``,
+``path_error_m_s`` and ``path_lag_m`` (the cost of limiting the arm).
 :func:`summary_dict` gives, for every numeric key, ``mean``, ``sd`` (sample standard deviation, ``ddof=1``;
 0 for one run), ``min``, ``max`` and ``n`` (runs with a value).
 """
@@ -20,7 +21,7 @@ import numpy as np
 from .metrics import Metrics
 from .rollout import Trace
 
-UNITS = {"_mm": "mm", "_s": "s", "_mn": "mN", "_vs": "V·s"}
+UNITS = {"_mm": "mm", "_m_s": "m/s", "_s": "s", "_mn": "mN", "_vs": "V·s", "_m": "m"}
 """unit of a metric key, by its suffix"""
 
 
@@ -47,6 +48,8 @@ METRIC_KEYS = (
     "peak_force_mn",
     "mean_force_mn",
     "control_effort_vs",
+    "path_error_m_s",
+    "path_lag_m",
 )
 """the scalar keys of :func:`run_dict`"""
 METRIC_GROUPS = {"time_in_state_s": ("not_touching", "slipping", "crushing", "OK")}
@@ -57,7 +60,7 @@ def run_keys(phases: tuple[str, ...]) -> list[str]:
     """The keys of ``flat(run_dict(m, i))`` in order, for metrics with slip phases ``phases``."""
     keys = list(METRIC_KEYS[:7]) + [f"slip_phase_mm.{p}" for p in phases] + list(METRIC_KEYS[7:9])
     keys += [f"time_in_state_s.{s}" for s in METRIC_GROUPS["time_in_state_s"]]
-    return keys + [METRIC_KEYS[9]]
+    return keys + list(METRIC_KEYS[9:])
 
 
 def _num(x: float) -> float | None:
@@ -85,6 +88,8 @@ def run_dict(m: Metrics, i: int) -> dict[str, Any]:
             "OK": float(m.time_ok_s[i]),
         },
         "control_effort_vs": float(m.control_effort_vs[i]),
+        "path_error_m_s": float(m.path_error_m_s[i]),
+        "path_lag_m": float(m.path_lag_m[i]),
     }
 
 
