@@ -64,7 +64,8 @@ class Partition:
         return len(self.names)
 
     def normalise(self, x: FloatArray) -> FloatArray:
-        return (np.clip(x, self.lo, self.hi) - self.lo) / (self.hi - self.lo)
+        # min(max()) is np.clip's arithmetic without its dispatch overhead (called every control step)
+        return (np.minimum(np.maximum(x, self.lo), self.hi) - self.lo) / (self.hi - self.lo)
 
     def grades(self, x: FloatArray) -> FloatArray:
         """Membership grades, shape x.shape + (N,), of physical values x (clipped to the range).
@@ -83,7 +84,8 @@ class Partition:
         right = np.subtract(c, u)
         right /= dc
         np.minimum(mu, right, out=mu)
-        np.clip(mu, 0.0, 1.0, out=mu)
+        np.maximum(mu, 0.0, out=mu)
+        np.minimum(mu, 1.0, out=mu)
         return mu
 
     def _grades_general(self, u: FloatArray) -> FloatArray:

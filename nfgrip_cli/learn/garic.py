@@ -237,7 +237,7 @@ class Critic:
         cols = []
         for name in self.inputs:
             lo, hi = _NORMALISE[name]
-            cols.append((np.clip(signals[name], lo, hi) - lo) / (hi - lo))
+            cols.append((np.minimum(np.maximum(signals[name], lo), hi) - lo) / (hi - lo))
         return np.stack(cols, axis=1)
 
     def value(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -434,14 +434,14 @@ def run_interaction(
             f, grads = actor.forward(X)
             if learn:
                 with np.errstate(over="ignore"):
-                    spread = np.exp(-np.clip(rhat_prev, -p.rhat_clip, p.rhat_clip))
-                sigma = p.sigma0_v * np.clip(spread, p.sigma_min, p.sigma_max)
+                    spread = np.exp(-np.minimum(np.maximum(rhat_prev, -p.rhat_clip), p.rhat_clip))
+                sigma = p.sigma0_v * np.minimum(np.maximum(spread, p.sigma_min), p.sigma_max)
                 sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
                 with np.errstate(over="ignore", invalid="ignore"):
-                    applied = np.clip(f + sigma * z[:, k // hold], -5.0, 5.0)
+                    applied = np.minimum(np.maximum(f + sigma * z[:, k // hold], -5.0), 5.0)
                 s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
             else:
-                applied, s = np.clip(f, -5.0, 5.0), np.zeros(B)
+                applied, s = np.minimum(np.maximum(f, -5.0), 5.0), np.zeros(B)
             res = sim.step(applied)
             now = res.state.slip_path_mm
             slip += now - path
@@ -454,7 +454,7 @@ def run_interaction(
                 if started.any():
                     target = np.where(failed, 0.0, p.gamma * v_now)
                     rhat = np.where(started, sign * r + target - prev["v"], 0.0)
-                    rhat = np.clip(rhat, -p.rhat_clip, p.rhat_clip)
+                    rhat = np.minimum(np.maximum(rhat, -p.rhat_clip), p.rhat_clip)
                     # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
                     state.diverged |= started & ~np.isfinite(rhat)
                     learning = started & ~state.diverged
