@@ -183,11 +183,17 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
     from .resources import resolve
     from .specs import load_spec
 
-    init = load_spec(resolve(spec.init, "rulebases"), expect="rulebase")
-    net = network_from_spec(init.spec)
-    files: list[Path] = [init.path]
     source: DataSource | RecordSource | OnlineSource
     if spec.method in ("reinforcement", "hybrid"):
+        from .errors import InputError
+
+        start = load_controller(spec.init)
+        if start.kind == "limiter" or (spec.method == "hybrid" and start.kind != "rulebase"):
+            what = "a rule base" if spec.method == "hybrid" else "a rule base or a hierarchy"
+            raise InputError(f"--init {spec.init}: {spec.method} learning starts from {what}, not a {start.kind}")
+        net: Any = start.model
+        files: list[Path] = list(start.files)
+        init_name = start.name
         rl = spec.reinforcement
         scen = load_spec(resolve(rl.scenario, "scenarios"), expect="scenario")
         files.append(scen.path)
@@ -221,7 +227,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         config = TrainingConfig(
             method=spec.method,
             init=net,
-            init_name=init.spec.name,
+            init_name=init_name,
             source=source,
             seed=spec.seed,
             from_scratch=False,
@@ -231,6 +237,9 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
             hyperparameters=hyper,
         )
         return config, tuple(files)
+    init = load_spec(resolve(spec.init, "rulebases"), expect="rulebase")
+    net = network_from_spec(init.spec)
+    files = [init.path]
     if spec.data is not None:
         path = Path(spec.data)
         ds = read_dataset(path, net)

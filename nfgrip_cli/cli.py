@@ -516,6 +516,14 @@ def train(
     cfg, files = training_config(tspec)
     protect = tuple(p for p in (*files, config, resume) if p is not None)
     out_dest = check_destination(out_path, "--out", force=force, protect=protect)
+    from .fuzzy.hierarchy import Hierarchy
+
+    learned_hierarchy = isinstance(cfg.init, Hierarchy)
+    sub_dests = []
+    if learned_hierarchy:  # a learned hierarchy is three files: OUT (kind: hierarchy), OUT-a.yaml, OUT-b.yaml
+        for part in ("a", "b"):
+            sub = out_path.with_name(f"{out_path.stem}-{part}.yaml")
+            sub_dests.append((sub, check_destination(sub, "--out", force=force, protect=protect)))
     hist_dest = check_destination(history, "--history", force=force, protect=protect)
     log_dest = check_destination(log, "--log", force=force, protect=protect, stdout_ok=True)
     ckpt_dest = check_destination(checkpoint, "--checkpoint", force=True, protect=protect)
@@ -555,13 +563,20 @@ def train(
 
         res = run_training(cfg, cb, **options)
     wall = time.perf_counter() - t0
-    text = rulebase_text(
-        load_rulebase(tspec.init).spec,
-        out_path.stem,
-        f"nfgrip train --method {cfg.method} ({res.provenance.get('data') or res.provenance.get('scenario')})",
-        rules_from_network(res.network),
-        res.provenance,
-    )
+    source = f"nfgrip train --method {cfg.method} ({res.provenance.get('data') or res.provenance.get('scenario')})"
+    if learned_hierarchy:
+        from .report.rulebase_file import hierarchy_text
+
+        model = res.network
+        for (sub, dest), net, spec_path in zip(sub_dests, (model.a, model.b), files[1:3], strict=True):
+            base = load_spec(spec_path, expect="rulebase").spec
+            write_text(dest, rulebase_text(base, sub.stem, source, rules_from_network(net), res.provenance))
+        names = [sub.name for sub, _ in sub_dests]
+        text = hierarchy_text(out_path.stem, source, names[0], names[1], model.output_range)
+    else:
+        text = rulebase_text(
+            load_rulebase(tspec.init).spec, out_path.stem, source, rules_from_network(res.network), res.provenance
+        )
     write_text(out_dest, text)
     if hist_dest is not None:
         write_text(hist_dest, to_csv(["epoch", "mse [V^2]"], [[i, fmt_float(v)] for i, v in history_rows(res)]))

@@ -166,3 +166,22 @@ def test_reinforcement_through_the_cli_is_reproducible_resumable_and_logged(tmp_
     r = runner.invoke(app, ["train", "--out", str(tmp_path / "y.yaml"), "--log", str(log)])
     assert r.exit_code == 2 and "--log is for --method reinforcement or hybrid" in r.output
     assert not (tmp_path / "x.yaml").exists() and not (tmp_path / "y.yaml").exists()
+
+
+def test_a_hierarchy_trains_on_line_into_three_files_that_run(tmp_path: Path) -> None:
+    repo = Path(__file__).resolve().parents[1]
+    out = tmp_path / "h.yaml"
+    r = runner.invoke(app, ["train", "--config", str(repo / "training" / "hierarchy-standard.yaml"),
+                            "--interactions", "2", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert {p.name for p in tmp_path.iterdir()} == {"h.yaml", "h-a.yaml", "h-b.yaml"}
+    doc = yaml.safe_load(out.read_text())
+    assert doc["kind"] == "hierarchy" and doc["a"] == "h-a.yaml" and doc["b"] == "h-b.yaml"
+    b = yaml.safe_load((tmp_path / "h-b.yaml").read_text())
+    assert b["provenance"]["method"] == "reinforcement" and b["provenance"]["init"] == "hierarchy-5.4-5.5"
+    sim = runner.invoke(app, ["simulate", "-r", str(out), "-s", "hold", "--json"])
+    assert sim.exit_code == 0, sim.output
+    # a limiter is not a start for learning (its controller (2) trains apart, not built yet)
+    bad = runner.invoke(app, ["train", "--method", "reinforcement", "--init", "limiter-5.6", "--out",
+                              str(tmp_path / "x.yaml")])
+    assert bad.exit_code == 2 and "not a limiter" in bad.output and not (tmp_path / "x.yaml").exists()

@@ -26,7 +26,6 @@ import numpy as np
 
 from .. import __version__
 from ..errors import InputError
-from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
 from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
@@ -83,8 +82,8 @@ class TrainingConfig:
     """Everything a training run needs, built from files and flags (see :func:`nfgrip_cli.build.training_config`)."""
 
     method: str
-    init: FuzzyNetwork
-    """the rule base giving the structure (and, unless ``from_scratch``, the start)"""
+    init: Any
+    """the rule model giving the structure and the start: a FuzzyNetwork (a hierarchy for on-line learning)"""
     init_name: str
     source: DataSource | RecordSource | OnlineSource
     seed: int = 0
