@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..specs import Loaded
-from ..specs.mdp import MdpSpec, TimedReward
-from ..specs.rulebase import RulebaseSpec
-from ..specs.scenario import ScenarioSpec
-from ..specs.sweep import SweepSpec
+if TYPE_CHECKING:  # the kinds' models are imported with the files that need them (start-up time)
+    from ..specs import Loaded
+    from ..specs.mdp import MdpSpec
+    from ..specs.rulebase import RulebaseSpec
+    from ..specs.scenario import ScenarioSpec
+    from ..specs.sweep import SweepSpec
 
 Describer = Callable[[Any], dict[str, Any]]
 DESCRIBERS: dict[str, Describer] = {}
@@ -74,6 +75,8 @@ def _mdp(spec: MdpSpec) -> dict[str, Any]:
     p = spec.parameters
 
     def reward(r: Any) -> str:
+        from ..specs.mdp import TimedReward
+
         if isinstance(r, TimedReward):
             return f"{r.timed:g}(1+t)"
         if r == "ok":

@@ -28,18 +28,37 @@ MAX_ALIAS_NODES = 10_000  # nodes reached through aliases (*name), in all
 MAX_DEPTH = 100  # nesting of lists and mappings
 
 
-@dataclass(frozen=True)
 class Kind:
-    model: type[BaseModel]
-    check: Checker | None
-    summary: str
+    """A file kind: its model and cross-field check, imported from ``module`` the first time they are
+    needed (validating a rule base does not import the scenario, MDP or training models: start-up)."""
+
+    def __init__(self, module: str, model: str, check: str | None, summary: str):
+        self.module, self._model, self._check, self.summary = module, model, check, summary
+        self._loaded: tuple[type[BaseModel], Checker | None] | None = None
+
+    def _load(self) -> tuple[type[BaseModel], Checker | None]:
+        if self._loaded is None:
+            import importlib
+
+            mod = importlib.import_module(self.module)
+            self._loaded = (getattr(mod, self._model), None if self._check is None else getattr(mod, self._check))
+        return self._loaded
+
+    @property
+    def model(self) -> type[BaseModel]:
+        return self._load()[0]
+
+    @property
+    def check(self) -> Checker | None:
+        return self._load()[1]
 
 
 KINDS: dict[str, Kind] = {}
 
 
-def register(name: str, model: type[BaseModel], check: Checker | None, summary: str) -> None:
-    KINDS[name] = Kind(model, check, summary)
+def register(name: str, module: str, model: str, check: str | None, summary: str) -> None:
+    """Register a file kind by the module that defines its model (imported on first use)."""
+    KINDS[name] = Kind(module, model, check, summary)
 
 
 @dataclass
