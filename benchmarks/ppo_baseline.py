@@ -2,10 +2,11 @@
 
     pip install torch==2.13.0            # this machine's CPU build (elsewhere: any CPU torch) -- first
     pip install -e '.[ppo]'              # stable-baselines3 + gymnasium; not part of dev, not run in CI
-    python benchmarks/ppo_baseline.py    # from the repo root; prints the table (about 5-9 min on 2 cores)
+    python benchmarks/ppo_baseline.py    # from the repo root; prints the table (about 3 min on 2 cores)
 
 Options: ``--seeds N`` (3), ``--minutes M`` (30, the larger budget), ``--jobs J`` (2 processes),
-``--reward slip|mdp`` (slip), ``--skip-large`` (only GARIC's budget).
+``--reward slip|mdp`` (PPO's reward; slip), ``--skip-large`` (only GARIC's budget), ``--only ppo|garic``,
+``--warm-start`` (PPO from Table 5.1 (i), below).
 
 Every choice, said once:
 
@@ -19,11 +20,11 @@ Every choice, said once:
   (:func:`nfgrip_cli.learn.garic.with_fault_from_start`, the setup of GARIC's interactions 2, 3, ...),
   through ``GripperEnv(scenario=that_setup)``; each episode is one 6 s interaction gripping anew from open
   fingers, and ends early on a drop or a crush (``terminated``), after which the next episode grips anew
-  -- GARIC's re-grip on a failure. Two differences from GARIC's protocol, both in PPO's favour or
-  neutral: PPO never sees the healthy first interaction (all its experience is with the failed sensor),
-  and a held episode is not carried over into the next (every episode grips anew; GARIC's held plant
-  continues). A stateful wrapper reproducing the carry-over would need the simulator's state injected
-  into the environment, which ``GripperEnv`` does not offer.
+  -- GARIC's re-grip on a failure. Two differences from GARIC's protocol: PPO never sees the healthy
+  first interaction (all its experience is with the failed sensor: in its favour), and a held episode is
+  not carried over into the next (every episode is a fresh grip with the failed sensor, the condition it
+  is judged on; GARIC's held plant continues). A wrapper reproducing the carry-over would need the
+  simulator's state injected into the environment, which ``GripperEnv`` does not offer.
 * **Observation and action.** The environment's three readings (slip, force, acceleration) divided by
   their ranges (80 mm/s, 2500 mN, 20 m/s^2 -- GARIC's critic normalises the same way); the action in
   [-1, 1] times 5 V (SB3's recommendation for a Gaussian policy; the environment's box is in volts).
@@ -43,6 +44,17 @@ Every choice, said once:
   independent log-std starting at 0, i.e. sigma = 5 V) except ``n_steps = 353``: one update per 6 s of
   simulated experience, so that GARIC's budget allows 8 updates (SB3's default 2,048 would allow one,
   and collect 4,096 steps, more than the budget). CPU, one torch thread per process.
+* **Warm start** (``--warm-start``, a variant, not the baseline): the closest PPO can come to GARIC's
+  start. Before PPO, the policy's mean is fitted (behaviour cloning: MSE, Adam, 2,000 full-batch steps)
+  to Table 5.1 (i)'s voltages on the states it visits gripping the can for 6 s with the sensor healthy
+  and with it failed from t = 0 (486 samples: 353 healthy, 133 until the drop; not charged to the
+  budget, as GARIC's start was also made off-line), and its sigma is set to GARIC's 0.25 V. The copy is
+  judged before PPO runs (printed): like Table 5.1 (i) it should hold without the fault and drop with it.
+* **GARIC's run.** One trial of the longest budget's interactions per seed (the seeds as one batch, as
+  ``nfgrip compare`` runs them; the slip reward, the eligibility file's constants). A trial is
+  deterministic and does not look ahead, so its first 8 interactions are the 8-interaction trial: its
+  greedy controllers are judged after 8 interactions (budget (a)), after 20, 50, 100, 150, 200, and at
+  the end (budget (b)); the held fraction per 25 interactions is printed too.
 * **Seeds.** 0 .. N-1 for both: PPO's ``seed`` (network init, sampling) and the environment's reset seed;
   GARIC's learner seeds (its critic init and exploration). The scenario has no sensor noise.
 * **Evaluation** (each final policy, deterministic -- PPO's mean action, GARIC greedy -- seed 0, through
@@ -52,8 +64,9 @@ Every choice, said once:
 * **Recovery.** GARIC: the first interaction after the failure (interaction 2 = 1st after) that is held,
   and how many of the last interactions are held (interaction 8 in (a), the last 10 in (b)). PPO: the
   first training episode (6 s, with the failed sensor) that is held, and the held fraction of its last
-  episodes (the stochastic training policy). Both also as simulated seconds with the failed sensor before
-  that first hold.
+  episodes (the stochastic training policy), and per seed the held fraction of the episodes per 150
+  simulated s (25 interactions' worth). Both also as simulated seconds with the failed sensor before that
+  first hold.
 * **Transparency.** GARIC's policy is the rule table (20 rules x <= 8 confidences): the number of cells
   that moved by more than 0.01 and the largest changes (``report.training.rule_changes``). PPO's policy is
   an MLP; its parameter count (policy part, and the value network beside it) is printed.
@@ -62,6 +75,7 @@ Every choice, said once:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import sys
@@ -163,22 +177,72 @@ class PolicyController:
         return np.clip(np.asarray(act, dtype=float).reshape(-1), -1.0, 1.0) * self.vmax
 
 
-def run_ppo(seed: int, steps: int, reward: str) -> dict[str, Any]:
+def demonstrations(cfg: Any, setup: SimSetup) -> tuple[Any, Any]:
+    """(scaled observations, actions in [-1, 1]) of Table 5.1 (i) gripping the can, sensor healthy and
+    failed from t = 0 (6 s each): the warm start's data (GARIC's start, as an MLP can copy it)."""
+    from nfgrip_cli.gym import GripperEnv
+
+    ctrl, vmax = NetworkController(cfg.init, "table 5.1 (i)"), float(setup.gripper.voltage_limit_v)
+    X, Y = [], []
+    for s in (dataclasses.replace(setup, faults=()), with_fault_from_start(setup)):
+        env = GripperEnv(scenario=s)
+        obs, info = env.reset(seed=0)
+        done = False
+        while not done:
+            v = float(np.asarray(ctrl(info["signals"])).reshape(-1)[0])
+            X.append(np.asarray(obs, dtype=np.float64) / SCALE)
+            Y.append([v / vmax])
+            obs, _, term, trunc, info = env.step(np.array([v]))
+            done = term or trunc
+    return np.array(X, dtype=np.float32), np.array(Y, dtype=np.float32)
+
+
+def warm_start(model: Any, cfg: Any, setup: SimSetup) -> float:
+    """Behaviour cloning of Table 5.1 (i) into the policy's mean (Adam, 2,000 full-batch steps, MSE), then
+    the policy's sigma set to GARIC's 0.25 V; returns the final MSE in V^2."""
+    import torch
+
+    X, Y = demonstrations(cfg, setup)
+    obs, target = torch.as_tensor(X), torch.as_tensor(Y)
+    pol = model.policy
+    opt = torch.optim.Adam(pol.parameters(), lr=1e-3)
+    for _ in range(2000):
+        mean = pol.get_distribution(obs).distribution.mean
+        loss = ((mean - target) ** 2).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    vmax = float(setup.gripper.voltage_limit_v)
+    with torch.no_grad():
+        pol.log_std.fill_(float(np.log(0.25 / vmax)))
+    return float(loss.detach()) * vmax**2
+
+
+def judge(ctrl: Any, setup: SimSetup) -> dict[str, bool]:
+    grid = run_grid(eval_setups(setup), {"c": ctrl}, [0])
+    return {name: bool(grid.metrics[(name, "c")].held[0]) for name in eval_setups(setup)}
+
+
+def run_ppo(seed: int, steps: int, reward: str, warm: bool = False) -> dict[str, Any]:
     import torch
     from stable_baselines3 import PPO
 
     torch.set_num_threads(1)
+    torch.manual_seed(seed)
     warnings.filterwarnings("ignore", message=".*mini-batch size.*")
     cfg, setup = garic_config()
     env = make_env(setup, reward)
     t0 = time.perf_counter()
     model = PPO("MlpPolicy", env, n_steps=setup.n_control_steps, batch_size=64, seed=seed, device="cpu", verbose=0)
+    ctrl = PolicyController(model, float(setup.gripper.voltage_limit_v))
+    bc_mse, before = None, None
+    if warm:
+        bc_mse = warm_start(model, cfg, setup)
+        before = judge(ctrl, setup)
     env.reset(seed=seed)
     model.learn(total_timesteps=steps)
     train_s = time.perf_counter() - t0
-    ctrl = PolicyController(model, float(setup.gripper.voltage_limit_v))
-    grid = run_grid(eval_setups(setup), {"ppo": ctrl}, [0])
-    held = {name: bool(grid.metrics[(name, "ppo")].held[0]) for name in eval_setups(setup)}
+    held = judge(ctrl, setup)
     pol = model.policy
     n_value = sum(p.numel() for n, p in pol.named_parameters() if "value" in n or "vf" in n)
     n_all = sum(p.numel() for p in pol.parameters())
@@ -190,6 +254,8 @@ def run_ppo(seed: int, steps: int, reward: str) -> dict[str, Any]:
         "params_policy": n_all - n_value,
         "params_value": n_value,
         "train_s": train_s,
+        "bc_mse": bc_mse,
+        "held_before": before,
     }
 
 
@@ -291,6 +357,7 @@ def main() -> int:
     ap.add_argument("--reward", choices=("slip", "mdp"), default="slip")
     ap.add_argument("--skip-large", action="store_true")
     ap.add_argument("--only", choices=("ppo", "garic"), help="run one learner only")
+    ap.add_argument("--warm-start", action="store_true", help="PPO from Table 5.1 (i) by behaviour cloning")
     args = ap.parse_args()
     _, setup = garic_config()
     per = setup.n_control_steps  # 353 control steps in a 6 s interaction
@@ -306,7 +373,7 @@ def main() -> int:
         ppo_f: dict[str, Any] = {}
         for k in sorted(budgets, reverse=True):  # the long runs first: the shortest makespan on 2 processes
             if args.only != "garic":
-                ppo_f[k] = [pool.submit(run_ppo, s, budgets[k][1], args.reward) for s in seeds]
+                ppo_f[k] = [pool.submit(run_ppo, s, budgets[k][1], args.reward, args.warm_start) for s in seeds]
         garic_f = pool.submit(run_garic, seeds, longest, checkpoints) if args.only != "ppo" else None
         ppo = {k: [f.result() for f in fs] for k, fs in ppo_f.items()}
         trial = garic_f.result() if garic_f is not None else {}
@@ -349,6 +416,19 @@ def main() -> int:
                 f"episodes per seed {[len(r['episodes']) for r in p]}; mean length of the last 10 "
                 f"{[round(float(x), 2) for x in tails]} s; train wall per seed {[round(r['train_s'], 1) for r in p]} s"
             )
+            for r in p:
+                t = np.cumsum([d for _, d in r["episodes"]])
+                ok = np.array([h for h, _ in r["episodes"]], dtype=float)
+                chunks = [ok[(t > a) & (t <= a + 150.0)] for a in np.arange(0.0, t[-1], 150.0)] if len(t) else []
+                if len(chunks) > 1:
+                    fr = " ".join(f"{b.mean():.2f}" if b.size else "-" for b in chunks)
+                    print(f"    seed {r['seed']}: held fraction of the episodes per 150 simulated s: {fr}")
+            if p[0]["bc_mse"] is not None:
+                before = {k: sum(r["held_before"][k] for r in p) for k in p[0]["held_before"]}
+                print(
+                    f"    warm start: behaviour-cloning MSE {[round(r['bc_mse'], 3) for r in p]} V^2; held before "
+                    f"PPO ({FAILED}/{'/'.join(HEALTHY)}): {'/'.join(str(v) for v in before.values())} of {len(p)}"
+                )
     if len(trial) > 2:
         parts = [
             f"{n}: " + "/".join(str(int(np.sum(t["held"][k]))) for k in (FAILED, *HEALTHY)) for n, t in trial.items()
