@@ -10,17 +10,22 @@ import dataclasses
 import functools
 import json
 import math
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
-import typer
-from rich.console import Console
+# Scripts (output not a terminal) get typer's plain help and usage errors, which start in half the time
+# of the rich ones; a terminal gets rich. TYPER_USE_RICH set by the user wins.
+os.environ.setdefault("TYPER_USE_RICH", "1" if sys.stdout.isatty() else "0")
 
-from . import __version__
-from .errors import InputError, NfgripError, SpecError
-from .resources import resolve
+import typer  # noqa: E402
+from rich.console import Console  # noqa: E402
+
+from . import __version__  # noqa: E402
+from .errors import InputError, NfgripError, SpecError  # noqa: E402
+from .resources import resolve  # noqa: E402
 
 if TYPE_CHECKING:
     from .fuzzy import FuzzyNetwork
