@@ -495,7 +495,12 @@ def train(
         raise InputError("give --interactions or --minutes, not both")
     loaded = None if config is None else load_spec(config, expect="training")
     base = None if loaded is None else loaded.spec
-    rl_flags: dict[str, Any] = {"scenario": scenario, "interactions": interactions, "eta": eta, "momentum": momentum}
+    # --eta and --momentum set the learner of the method being run: the delta rule for supervised, the
+    # actor for reinforcement and hybrid (the hybrid's background network keeps the file's supervised block)
+    chosen = method or (base.method if base is not None else "supervised")
+    rates = {"eta": eta, "momentum": momentum}
+    sup_rates, rl_rates = (rates, {}) if chosen == "supervised" else ({}, rates)
+    rl_flags: dict[str, Any] = {"scenario": scenario, "interactions": interactions, **rl_rates}
     tspec = with_overrides(
         base,
         None if config is None else config.parent,
@@ -506,7 +511,7 @@ def train(
             "seed": seed,
             "data": None if data is None else str(data),
         },
-        {"eta": eta, "momentum": momentum, "target_mse": target_mse, "max_epochs": max_epochs, "mode": mode},
+        {**sup_rates, "target_mse": target_mse, "max_epochs": max_epochs, "mode": mode},
         rl_flags,
     )
     if minutes is not None:
@@ -693,18 +698,11 @@ def compare(
     )
     cfg, _ = training_config(tspec)
     src = cfg.source
-    from .learn.garic import SlipReward, sensor_failure_schedule
-    from .learn.mdp import MdpReward
     from .learn.train import OnlineSource
 
     if not isinstance(src, OnlineSource):
         raise InputError("compare runs interactions of a scenario")
-    period = src.setup.control_period_s
-    mdp = src.mdp
-
-    def reward(batch: int) -> Any:
-        return MdpReward(mdp, period) if mdp is not None else SlipReward(period, src.failure_reward)
-
+    reward = src.reward
     trainers: dict[str, Any] = {}
     if "supervised" in chosen:
         trainers["supervised"] = cmp.supervised_trainer()
@@ -716,7 +714,7 @@ def compare(
         h: setup_from_scenario(load_spec(resolve(h, "scenarios"), expect="scenario").spec)
         for h in (healthy or ["section-5.5", "standard"])
     }
-    schedule = sensor_failure_schedule(src.setup) if src.protocol == "sensor-failure" else (lambda i: src.setup)
+    schedule = src.schedule()
     seed_list = list(range(seed, seed + seeds))
     held_out = cmp.held_out_conditions(schedule(1)) if src.setup.faults else {}
     plot_fmt = None

@@ -440,11 +440,15 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
     import subprocess
     import sys
 
+    # every module of the numeric core, found, not listed: a new one is covered without editing this test
     code = (
-        "import sys, nfgrip_cli.plant, nfgrip_cli.sim, nfgrip_cli.sim.experiments, nfgrip_cli.sim.controllers, "
-        "nfgrip_cli.sim.results, nfgrip_cli.fuzzy.hierarchy, nfgrip_cli.learn.train; "
-        "bad = [m for m in ('pydantic', 'yaml', 'rich', 'typer') if m in sys.modules]; "
-        "assert not bad, bad"
+        "import sys, importlib, pkgutil\n"
+        "for sub in ('fuzzy', 'plant', 'sim', 'learn'):\n"
+        "    pkg = importlib.import_module('nfgrip_cli.' + sub)\n"
+        "    for m in pkgutil.iter_modules(pkg.__path__):\n"
+        "        importlib.import_module(f'nfgrip_cli.{sub}.{m.name}')\n"
+        "bad = [m for m in ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray') if m in sys.modules]\n"
+        "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
 

@@ -185,3 +185,12 @@ def test_a_hierarchy_trains_on_line_into_three_files_that_run(tmp_path: Path) ->
     bad = runner.invoke(app, ["train", "--method", "reinforcement", "--init", "limiter-5.6", "--out",
                               str(tmp_path / "x.yaml")])
     assert bad.exit_code == 2 and "not a limiter" in bad.output and not (tmp_path / "x.yaml").exists()
+
+
+def test_eta_sets_the_learner_of_the_method_being_run(tmp_path: Path) -> None:
+    out = tmp_path / "rl.yaml"
+    r = runner.invoke(app, ["train", "--method", "reinforcement", "--interactions", "1", "--eta", "0.3",
+                            "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    hyper = yaml.safe_load(out.read_text())["provenance"]["hyperparameters"]
+    assert hyper["eta"] == 0.3  # the actor's rate, not the supervised block's

@@ -30,7 +30,15 @@ from ..fuzzy.membership import FloatArray
 from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
 from .confidences import Init, from_scratch
-from .garic import GaricParams, GaricState, InteractionLog, SlipReward, sensor_failure_schedule, train_garic
+from .garic import (
+    GaricParams,
+    GaricState,
+    InteractionLog,
+    Schedule,
+    SlipReward,
+    sensor_failure_schedule,
+    train_garic,
+)
 from .hybrid import Hybrid, HybridParams
 from .mdp import MDP, MdpReward
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
@@ -75,6 +83,16 @@ class OnlineSource:
     mdp: MDP | None = None
     """the reward: the MDP's when given, else the slip reward"""
     failure_reward: float = -10.0
+
+    def schedule(self) -> Schedule:
+        """Interaction index -> the setup it runs (see ``protocol``)."""
+        setup = self.setup
+        return sensor_failure_schedule(setup) if self.protocol == "sensor-failure" else (lambda i: setup)
+
+    def reward(self, batch: int) -> MdpReward | SlipReward:
+        """A fresh reward for ``batch`` learners: the MDP's, or the slip reward."""
+        period = self.setup.control_period_s
+        return MdpReward(self.mdp, period) if self.mdp is not None else SlipReward(period, self.failure_reward)
 
 
 @dataclass(frozen=True)
@@ -197,12 +215,7 @@ def _reinforcement(
     src = config.source
     if not isinstance(src, OnlineSource):
         raise InputError("reinforcement learning runs interactions of a scenario (give --scenario)")
-    setup = src.setup
-    schedule = sensor_failure_schedule(setup) if src.protocol == "sensor-failure" else (lambda i: setup)
-    period, mdp, failure = setup.control_period_s, src.mdp, src.failure_reward
-
-    def reward(batch: int) -> MdpReward | SlipReward:
-        return MdpReward(mdp, period) if mdp is not None else SlipReward(period, failure)
+    period, mdp, failure = src.setup.control_period_s, src.mdp, src.failure_reward
 
     state, start, before = (None, 0, "") if resume is None else resume
     if start > src.interactions:
@@ -224,8 +237,8 @@ def _reinforcement(
             on_interaction(log, st)
 
     res = train_garic(
-        config.init, schedule, src.interactions - start, config.garic, [config.seed],
-        state=state, start=start, callback=each, reward=reward,
+        config.init, src.schedule(), src.interactions - start, config.garic, [config.seed],
+        state=state, start=start, callback=each, reward=src.reward,
         recorder=None if hybrid is None else hybrid.record,
     )
     held = [bool(log.held[0]) for log in logs]

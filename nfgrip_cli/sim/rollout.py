@@ -714,11 +714,8 @@ class Sim:
     def _accel_block(self, j0: int) -> tuple[Any, Any]:
         """This period's arm accelerations per physics step and its largest ``|g + a|`` (with the limit)."""
         lim, n = self._limit, self.n_sub
-        if self._scalar or self._shared_profile and np.ndim(lim) == 0:
-            block = self._accel[j0 : j0 + n]
-            if not self._scalar and not isinstance(block, list):
-                block = list(block)
-            limited = [min(max(a, -lim), lim) for a in block]
+        if self._scalar:  # one plant: the limit and the profile are Python floats
+            limited = [min(max(a, -lim), lim) for a in self._accel[j0 : j0 + n]]
             return limited, max(abs(GRAVITY_M_S2 + a) for a in limited)
         block = np.asarray(self._accel[j0 : j0 + n], dtype=float)
         if block.ndim == 1:
