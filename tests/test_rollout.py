@@ -447,7 +447,8 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
         "    pkg = importlib.import_module('nfgrip_cli.' + sub)\n"
         "    for m in pkgutil.iter_modules(pkg.__path__):\n"
         "        importlib.import_module(f'nfgrip_cli.{sub}.{m.name}')\n"
-        "bad = [m for m in ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray') if m in sys.modules]\n"
+        "front = ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray')\n"
+        "bad = [m for m in front if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
