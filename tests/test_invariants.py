@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +107,16 @@ def test_explicit_memberships_lie_in_the_unit_interval(pts: list, shoulders: boo
     part = Partition.explicit("x", 0.0, 100.0, tuple(f"S{i}" for i in range(len(tri))), tri, shoulders)
     mu = part.grades(np.array(x))
     assert np.all(np.isfinite(mu)) and np.all((mu >= 0) & (mu <= 1))
+
+
+def test_a_subnormal_side_gives_the_grades_without_an_overflow() -> None:
+    # found by the property above: a side 5e-324 wide overflowed the fast quotient (the grades were right)
+    pts = np.array([[0.0, 5e-324, 0.5], [0.25, 0.5, 0.5 + 5e-324]])
+    part = Partition("x", 0.0, 1.0, ("A", "B"), pts, shoulders=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mu = part.grades(np.array([0.0, 0.25, 0.5, 0.75]))
+    np.testing.assert_array_equal(mu, [[0.0, 0.0], [0.5, 0.0], [0.0, 1.0], [0.0, 0.0]])
 
 
 # --------------------------------------------------------------------------- network output

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 _SetRow = tuple[int, float, float, float, bool, bool]  # (index, a, b, c, first shoulder, last shoulder)
+_THIN = 1e-300  # a side narrower than this (normalised) could overflow the fast quotient
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,7 @@ class Partition:
     def _grades_general(self, u: FloatArray) -> FloatArray:
         """The definition, case by case (any triangles): u is normalised, shape (..., 1)."""
         a, b, c = self.points[:, 0], self.points[:, 1], self.points[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             left = np.where(b > a, (u - a) / np.where(b > a, b - a, 1.0), (u >= b).astype(float))
             right = np.where(c > b, (c - u) / np.where(c > b, c - b, 1.0), (u <= b).astype(float))
         mu = np.where(u <= b, left, right)
@@ -110,7 +111,8 @@ class Partition:
         last = np.zeros(self.size, dtype=bool)
         if self.shoulders:
             first[0] = last[-1] = True
-        irregular = bool(((da <= 0) & ~first).any() or ((dc <= 0) & ~last).any())
+        # a vertical or near-vertical inner side (not a shoulder) takes the general formula
+        irregular = bool(((da < _THIN) & ~first).any() or ((dc < _THIN) & ~last).any())
         a = np.where(first, -np.inf, a)
         da = np.where(first, 1.0, da)
         c = np.where(last, np.inf, c)
