@@ -109,7 +109,7 @@ FAILED = "failed sensor"
 
 
 def garic_config() -> tuple[Any, SimSetup]:
-    cfg, _ = training_config(load_spec(CONFIG, expect="training").spec)
+    cfg, _, _ = training_config(load_spec(CONFIG, expect="training").spec)
     assert isinstance(cfg.source, OnlineSource)
     return cfg, cfg.source.setup
 

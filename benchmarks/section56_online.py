@@ -63,7 +63,7 @@ def main() -> int:
     std = setup_from_scenario(load_spec(resolve("standard", "scenarios")).spec)
     limiter = load_controller("limiter-5.6").limiter  # Table 5.6 as the limiter file builds it
     for init in ("table-5.2", "table-5.3", "hierarchy-5.4-5.5"):
-        cfg, _ = training_config(with_overrides(base.spec, None, {"init": init}, {}, {"interactions": INTERACTIONS}))
+        cfg, _, _ = training_config(with_overrides(base.spec, None, {"init": init}, {}, {"interactions": INTERACTIONS}))
         setup = cfg.source.setup  # type: ignore[union-attr]
         start = load_controller(init)
         t0 = time.time()

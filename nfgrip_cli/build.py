@@ -176,8 +176,9 @@ def demo_setups(scenarios: Sequence[str], masses: Sequence[float] = ()) -> tuple
     return setups, tuple(lo.path for lo in loaded)
 
 
-def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...]]:
-    """A validated training spec -> the learner's configuration, and every file it read (to protect)."""
+def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
+    """A validated training spec -> the learner's configuration, every file it read (to protect), and the
+    start's rule-base specs (the learned tables are written in their shape: a rule base, or A and B)."""
     from .datasets import read_dataset
     from .learn.train import DataSource, OnlineSource, RecordSource, TrainingConfig
     from .resources import resolve
@@ -236,7 +237,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
             prelabelled=prelabelled,
             hyperparameters=hyper,
         )
-        return config, tuple(files)
+        return config, tuple(files), start.rule_specs
     init = load_spec(resolve(spec.init, "rulebases"), expect="rulebase")
     net = network_from_spec(init.spec)
     files = [init.path]
@@ -263,7 +264,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         supervised=supervised_params_from_spec(sp),
         hyperparameters=sp.model_dump(),
     )
-    return config, tuple(files)
+    return config, tuple(files), (init.spec,)
 
 
 def mdp_from_spec(spec: MdpSpec) -> MDP:
@@ -511,6 +512,8 @@ class LoadedController:
     model: Any
     """the voltage controller's rule model (a FuzzyNetwork or a Hierarchy)"""
     files: tuple[Path, ...]
+    rule_specs: tuple[Any, ...]
+    """the rule-base specs the model was built from (a rule base: one; a hierarchy: A and B)"""
     limiter: Any = None
     """a limiter's controller (2) network, else None"""
 
@@ -529,13 +532,14 @@ def load_controller(name: str, base_dir: Path | None = None, _depth: int = 0) ->
     label = str(path)
     if lo.kind == "rulebase":
         net = network_from_spec(lo.spec)
-        return LoadedController(lo.spec.name, "rulebase", NetworkController(net, label), net, (path,))
+        return LoadedController(lo.spec.name, "rulebase", NetworkController(net, label), net, (path,), (lo.spec,))
     if lo.kind == "hierarchy":
         a = load_spec(_resolve_controller(lo.spec.a, path.parent), expect="rulebase")
         b = load_spec(_resolve_controller(lo.spec.b, path.parent), expect="rulebase")
         rng = None if lo.spec.output_range is None else (float(lo.spec.output_range[0]), float(lo.spec.output_range[1]))
         h = Hierarchy(network_from_spec(a.spec), network_from_spec(b.spec), rng)
-        return LoadedController(lo.spec.name, "hierarchy", NetworkController(h, label), h, (path, a.path, b.path))
+        files: tuple[Path, ...] = (path, a.path, b.path)
+        return LoadedController(lo.spec.name, "hierarchy", NetworkController(h, label), h, files, (a.spec, b.spec))
     if lo.kind == "limiter":
         inner = load_controller(lo.spec.controller, path.parent, _depth + 1)
         if inner.kind == "limiter":
@@ -543,5 +547,6 @@ def load_controller(name: str, base_dir: Path | None = None, _depth: int = 0) ->
         lim = load_spec(_resolve_controller(lo.spec.limiter, path.parent), expect="rulebase")
         net = network_from_spec(lim.spec)
         ctrl = LimiterController(inner.controller, net, str(lim.path))
-        return LoadedController(lo.spec.name, "limiter", ctrl, inner.model, (path, *inner.files, lim.path), net)
+        files = (path, *inner.files, lim.path)
+        return LoadedController(lo.spec.name, "limiter", ctrl, inner.model, files, inner.rule_specs, net)
     raise InputError(f"{path}: a {lo.kind} file is not a controller (give a rulebase, hierarchy or limiter file)")

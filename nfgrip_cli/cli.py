@@ -523,7 +523,7 @@ def train(
             raise InputError(f"{flag} is for --method reinforcement or hybrid")
     if history is not None and online:
         raise InputError("--history is for supervised training (reinforcement writes --log)")
-    cfg, files = training_config(tspec)
+    cfg, files, start_specs = training_config(tspec)
     protect = tuple(p for p in (*files, config, resume) if p is not None)
     out_dest = check_destination(out_path, "--out", force=force, protect=protect)
     from .fuzzy.hierarchy import Hierarchy
@@ -578,15 +578,12 @@ def train(
         from .report.rulebase_file import hierarchy_text
 
         model = res.network
-        for (sub, dest), net, spec_path in zip(sub_dests, (model.a, model.b), files[1:3], strict=True):
-            base = load_spec(spec_path, expect="rulebase").spec
+        for (sub, dest), net, base in zip(sub_dests, (model.a, model.b), start_specs, strict=True):
             write_text(dest, rulebase_text(base, sub.stem, source, rules_from_network(net), res.provenance))
         names = [sub.name for sub, _ in sub_dests]
         text = hierarchy_text(out_path.stem, source, names[0], names[1], model.output_range)
     else:
-        text = rulebase_text(
-            load_rulebase(tspec.init).spec, out_path.stem, source, rules_from_network(res.network), res.provenance
-        )
+        text = rulebase_text(start_specs[0], out_path.stem, source, rules_from_network(res.network), res.provenance)
     write_text(out_dest, text)
     if hist_dest is not None:
         write_text(hist_dest, to_csv(["epoch", "mse [V^2]"], [[i, fmt_float(v)] for i, v in history_rows(res)]))
@@ -696,7 +693,7 @@ def compare(
         {},
         {"scenario": scenario, "interactions": interactions},
     )
-    cfg, _ = training_config(tspec)
+    cfg, _, _ = training_config(tspec)
     src = cfg.source
     from .learn.train import OnlineSource
 
