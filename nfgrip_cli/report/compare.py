@@ -63,14 +63,9 @@ def plot_figures(results: Sequence[MethodResult], normal: Any) -> Any:
     plt = _pyplot()
     by = {r.name: r for r in results}
     fig, axes = plt.subplots(3, 3, figsize=(14, 8), sharex=True, squeeze=False)
-    keys = (("slip_mm_s", "(a) slip (mm/s)"), ("voltage_v", "(b) voltage (V)"), ("force_mn", "(c) force (mN)"))
 
     def draw(col: int, curves: list[tuple[dict[str, Any], str, str]], title: str) -> None:
-        for data, style, label in curves:
-            for row, (k, _) in enumerate(keys):
-                axes[row][col].plot(data["t_s"], data[k], style, color="k", lw=1.0, label=label)
-        axes[0][col].set_title(title)
-        axes[0][col].legend(fontsize=8)
+        trace_panels([axes[row][col] for row in range(3)], curves, title)
 
     normal_data = {
         "t_s": normal.t_s,
@@ -93,9 +88,26 @@ def plot_figures(results: Sequence[MethodResult], normal: Any) -> Any:
         curves = [(hy.traces[1], "-", "hybrid"), (sup.traces[1], "--", "supervised")]
         draw(2, curves, "Figure 5.12: 1st after the failure")
     for col in range(3):
-        for row, (_, label) in enumerate(keys):
-            axes[row][col].set_ylabel(label)
-            axes[row][col].grid(alpha=0.3)
-        axes[-1][col].set_xlabel("time in the interaction (s)")
+        trace_panels([axes[row][col] for row in range(3)], [], None)
     fig.tight_layout()
     return fig
+
+
+TRACE_PANELS = (("slip_mm_s", "(a) slip (mm/s)"), ("voltage_v", "(b) voltage (V)"), ("force_mn", "(c) force (mN)"))
+"""Figures 5.10-5.12's panels: measured slip, applied voltage, measured force"""
+
+
+def trace_panels(axes: Sequence[Any], curves: Sequence[tuple[dict[str, Any], str, str]], title: str | None) -> None:
+    """Draw interaction traces (``t_s`` and the :data:`TRACE_PANELS` keys) as (data, line style, label) on
+    three axes, black lines as the chapter's; label the axes (no curves: labels only)."""
+    for data, style, label in curves:
+        for ax, (k, _) in zip(axes, TRACE_PANELS, strict=True):
+            ax.plot(data["t_s"], data[k], style, color="k", lw=1.0, label=label)
+    if title is not None:
+        axes[0].set_title(title)
+    if curves:
+        axes[0].legend(fontsize=8)
+    for ax, (_, label) in zip(axes, TRACE_PANELS, strict=True):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time in the interaction (s)")

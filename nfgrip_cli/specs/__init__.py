@@ -25,8 +25,11 @@ register("hierarchy", "nfgrip_cli.specs.controllers", "HierarchySpec", "check_hi
          "Section 5.6.3: V = V_A (1 + b_B) from two rule bases")
 register("limiter", "nfgrip_cli.specs.controllers", "LimiterSpec", "check_limiter",
          "Section 5.6.4: a voltage controller and an acceleration limiter")
+register("experiment", "nfgrip_cli.specs.experiment", "ExperimentSpec", "check_experiment",
+         "one figure or table of the chapter: runs to train, conditions to judge, claims, tables")
 
 _MODELS = {
+    "ExperimentSpec": "experiment",
     "HierarchySpec": "controllers",
     "LimiterSpec": "controllers",
     "MdpSpec": "mdp",

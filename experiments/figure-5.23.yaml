@@ -1,0 +1,30 @@
+kind: experiment
+name: figure-5.23
+title: Limiting the arm's acceleration removes the slip that acceleration causes
+reproduces: Figure 5.23
+claims: ["6"]
+quote: >-
+  "As illustrated by the dashed line in Figure 5.23(a), the hierarchical end effector controller was able
+  to eliminate the object slippage due to end effector vertical acceleration." (Section 5.6.4; the
+  chapter trains controller (2), Table 5.6, for 45 minutes after controller (1))
+figure: "5.23"
+seeds: 20
+quick: {seeds: 4, minutes_scale: 0.1}
+runs:
+  - id: hierarchy
+    label: (iii) hierarchy (Tables 5.4 and 5.5 to start)
+    method: reinforcement
+    training: ../training/hierarchy-standard.yaml
+    init: hierarchy-5.4-5.5
+    minutes: 30
+  - id: limiter
+    label: (iv) the learned hierarchy + the printed Table 5.6 limiter
+    method: reinforcement
+    same_as: hierarchy
+    limiter: table-5.6
+conditions:
+  - {name: standard, scenario: standard}
+  - {name: 90 g at +-24 m/s2 (in the slip band), scenario: standard, mass_kg: 0.09, accel_m_s2: 24.0}
+  - {name: 110 g at +-18 m/s2 (in the slip band), scenario: standard, mass_kg: 0.11, accel_m_s2: 18.0}
+  - {name: 80 g at +-22 m/s2 (below the band), scenario: standard, mass_kg: 0.08, accel_m_s2: 22.0}
+  - {name: 120 g at +-18 m/s2 (above the band), scenario: standard, mass_kg: 0.12, accel_m_s2: 18.0}

@@ -1,0 +1,42 @@
+kind: experiment
+name: table-5.1
+title: "Table 5.1: the rule confidences learned by (i) supervised, (ii) reinforcement and (iii) hybrid learning"
+reproduces: Table 5.1
+claims: ["7"]
+quote: >-
+  "For example, if the slip is large and the fingertip force is small, it means that we are in danger
+  of dropping the object and the force must be increased rapidly by making the motor voltage very large.
+  As can be seen in the table, this particular rule has a high confidence for all three learning
+  strategies (0.9, 0.8 and 0.8 for (i), (ii) and (iii) respectively)." (Section 5.5)
+seeds: 20
+runs:
+  - id: supervised-learning
+    label: (i) supervised, from scratch on the simulated operator's demonstrations
+    method: supervised
+  - id: reinforcement
+    label: (ii) reinforcement (GARIC from Table 5.1 (i), the sensor-failure trial)
+    method: reinforcement
+    training: ../training/reinforcement-eligibility.yaml
+    init: table-5.1-supervised
+    scenario: sensor-failure
+    interactions: 8
+  - id: hybrid
+    label: (iii) hybrid (from Table 5.1 (i), the sensor-failure trial)
+    method: hybrid
+    training: ../training/reinforcement-eligibility.yaml
+    init: table-5.1-supervised
+    scenario: sensor-failure
+    interactions: 8
+tables:
+  - title: Table 5.1 (i), supervised
+    printed: table-5.1-supervised
+    run: supervised-learning
+    named_cells: [{slip: L, force: Z, then: VVL}]
+  - title: Table 5.1 (ii), reinforcement
+    printed: table-5.1-reinforcement
+    run: reinforcement
+    named_cells: [{slip: L, force: Z, then: VVL}]
+  - title: Table 5.1 (iii), hybrid
+    printed: table-5.1-hybrid
+    run: hybrid
+    named_cells: [{slip: L, force: Z, then: VVL}]

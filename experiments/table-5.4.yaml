@@ -1,0 +1,22 @@
+kind: experiment
+name: table-5.4
+title: "Table 5.4: the hierarchy's subnetwork A (slip x force -> voltage)"
+reproduces: Table 5.4
+claims: ["7"]
+quote: >-
+  "Rule-base and rule confidences (in brackets) found after reinforcement learning for the neurofuzzy
+  subnetwork A." (Table 5.4; Section 5.6.3: 30 minutes of training)
+seeds: 20
+quick: {seeds: 4, minutes_scale: 0.1}
+runs:
+  - id: hierarchy
+    label: (iii) hierarchy (Tables 5.4 and 5.5 to start)
+    method: reinforcement
+    training: ../training/hierarchy-standard.yaml
+    init: hierarchy-5.4-5.5
+    minutes: 30
+tables:
+  - title: "Table 5.4: the hierarchy's subnetwork A (slip x force -> voltage)"
+    printed: table-5.4
+    run: hierarchy
+    part: a

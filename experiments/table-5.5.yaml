@@ -1,0 +1,22 @@
+kind: experiment
+name: table-5.5
+title: "Table 5.5: the hierarchy's subnetwork B (acceleration -> percentage increase)"
+reproduces: Table 5.5
+claims: ["7"]
+quote: >-
+  "Rule-base and rule confidences (in brackets) found after reinforcement learning for the neurofuzzy
+  subnetwork B." (Table 5.5; Section 5.6.3: 30 minutes of training)
+seeds: 20
+quick: {seeds: 4, minutes_scale: 0.1}
+runs:
+  - id: hierarchy
+    label: (iii) hierarchy (Tables 5.4 and 5.5 to start)
+    method: reinforcement
+    training: ../training/hierarchy-standard.yaml
+    init: hierarchy-5.4-5.5
+    minutes: 30
+tables:
+  - title: "Table 5.5: the hierarchy's subnetwork B (acceleration -> percentage increase)"
+    printed: table-5.5
+    run: hierarchy
+    part: b

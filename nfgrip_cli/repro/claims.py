@@ -1,0 +1,445 @@
+"""The rules that decide the chapter's claims (``../shared/DESIGN.md`` §5) from measured numbers. Numpy only.
+
+Each claim's rule is a list of **conditions**, each a sentence, the number it read and whether it holds.
+A condition is *core* (the chapter's sentence itself) or *region* (the same away from the training point:
+other fault gains, masses, timings, accelerations). The verdict, written next to every claim:
+
+* ``reproduced``: every condition holds;
+* ``not reproduced``: no core condition holds;
+* ``partly``: anything between.
+
+Interactions count from 1 in the sentences: the failure is in interaction 1, interaction 2 is "the
+first after the failure".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..fuzzy.membership import FloatArray
+
+VERDICT_RULE = "reproduced when every condition holds; not reproduced when no core condition holds; partly otherwise"
+
+
+@dataclass(frozen=True)
+class Judged:
+    """A controller set judged greedy on one condition: every field is (seeds,) (the printed start: (1,))."""
+
+    held: FloatArray
+    accel_slip_mm: FloatArray
+    total_slip_mm: FloatArray
+    path_error_m_s: FloatArray
+    path_lag_m: FloatArray
+    faulty: bool
+    """the condition has a sensor fault"""
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What one run of an experiment measured."""
+
+    label: str
+    held: FloatArray | None = None
+    """(interactions, seeds) held through each interaction of the trial; None: no interactions"""
+    diverged: FloatArray | None = None
+    judged: dict[str, Judged] = field(default_factory=dict)
+    printed: dict[str, Judged] = field(default_factory=dict)
+    """the start controller (the chapter's printed tables), judged the same way"""
+    possible_rules: int = 0
+    nonzero_rules: FloatArray | None = None
+    """(seeds,) confidences above 1e-4 after learning"""
+
+
+@dataclass
+class Condition:
+    text: str
+    value: Any
+    holds: bool
+    core: bool = True
+
+
+def _frac(x: FloatArray) -> float:
+    return float(np.mean(x)) if np.size(x) else float("nan")
+
+
+def _pct(x: float) -> str:
+    return "n/a" if x != x else f"{100 * x:.0f} %"
+
+
+def verdict(conditions: Sequence[Condition]) -> str:
+    if conditions and all(c.holds for c in conditions):
+        return "reproduced"
+    if not any(c.holds for c in conditions if c.core):
+        return "not reproduced"
+    return "partly"
+
+
+def _result(claim: str, conditions: list[Condition], numbers: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "claim": claim,
+        "verdict": verdict(conditions),
+        "rule": VERDICT_RULE,
+        "conditions": [
+            {"text": c.text, "value": c.value, "holds": bool(c.holds), "core": bool(c.core)} for c in conditions
+        ],
+        "numbers": numbers,
+    }
+
+
+def _split(judged: Mapping[str, Judged]) -> tuple[dict[str, Judged], dict[str, Judged]]:
+    healthy = {k: v for k, v in judged.items() if not v.faulty}
+    faulty = {k: v for k, v in judged.items() if v.faulty}
+    return healthy, faulty
+
+
+CLAIMS = {
+    "1": "the supervised controller grips under normal conditions and drops the object after a sensor failure",
+    "2": "reinforcement learning drops in the first interaction after the failure and has learned to hold by the fifth",
+    "3": "the hybrid holds in the first interaction after the failure, where supervised fails",
+    "4": "with acceleration feedback the slip under the arm's accelerations drops",
+    "5": "the hierarchical controller needs far fewer rules (188) and does slightly better",
+    "6": "adding the acceleration limiter removes the slip caused by acceleration",
+    "7": "the learned rule tables read like Tables 5.1-5.6",
+}
+
+
+def claim_1(sup: RunOutcome) -> dict[str, Any]:
+    assert sup.held is not None
+    healthy, faulty = _split(sup.judged)
+    h = min((_frac(j.held) for j in healthy.values()), default=float("nan"))
+    dropped = 1.0 - _frac(sup.held[1:])
+    fault_drop = 1.0 - _frac(np.concatenate([j.held for j in faulty.values()])) if faulty else float("nan")
+    conds = [
+        Condition(f"held on every no-fault condition in >= 90 % of seeds (lowest: {_pct(h)})", h, h >= 0.9),
+        Condition(
+            f"a failure in >= 90 % of the seed-interactions after the failure ({_pct(dropped)})",
+            dropped,
+            dropped >= 0.9,
+        ),
+    ]
+    if faulty:
+        conds.append(
+            Condition(
+                f"fails in >= 50 % of (condition, seed) on the other fault conditions, greedy ({_pct(fault_drop)})",
+                fault_drop,
+                fault_drop >= 0.5,
+                core=False,
+            )
+        )
+    numbers = {
+        "healthy_held": {k: _frac(j.held) for k, j in healthy.items()},
+        "failed_after_fault_fraction": dropped,
+        "held_per_interaction": [_frac(r) for r in sup.held],
+        "fault_conditions_held": {k: _frac(j.held) for k, j in faulty.items()},
+    }
+    return _result(CLAIMS["1"], conds, numbers)
+
+
+def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
+    assert rl.held is not None
+    first = 1.0 - _frac(rl.held[1]) if rl.held.shape[0] > 1 else float("nan")
+    idx = by  # interaction index (0-based) of the by-th after the failure
+    later = _frac(rl.held[idx]) if idx < rl.held.shape[0] else float("nan")
+    healthy, faulty = _split(rl.judged)
+    h = min((_frac(j.held) for j in healthy.values()), default=float("nan"))
+    f = _frac(np.concatenate([j.held for j in faulty.values()])) if faulty else float("nan")
+    conds = [
+        Condition(
+            f"a failure in interaction 2 (the first after the failure) in >= 50 % of seeds ({_pct(first)})",
+            first,
+            first >= 0.5,
+        ),
+        Condition(
+            f"held through interaction {idx + 1} (the {by}th after the failure) in >= 80 % of seeds ({_pct(later)})",
+            later,
+            later >= 0.8,
+        ),
+        Condition(
+            f"the final controller, greedy, holds every no-fault condition in >= 90 % of seeds (lowest: {_pct(h)})",
+            h,
+            h >= 0.9,
+            core=False,
+        ),
+    ]
+    if faulty:
+        conds.append(
+            Condition(
+                f"the final controller, greedy, holds the fault conditions not trained on in "
+                f">= 80 % of (condition, seed) ({_pct(f)})",
+                f,
+                f >= 0.8,
+                core=False,
+            )
+        )
+    numbers = {
+        "failed_first_after_fraction": first,
+        f"held_interaction_{idx + 1}_fraction": later,
+        "held_per_interaction": [_frac(r) for r in rl.held],
+        "greedy_held": {k: _frac(j.held) for k, j in rl.judged.items()},
+        "diverged_fraction": _frac(rl.diverged) if rl.diverged is not None else None,
+    }
+    return _result(CLAIMS["2"], conds, numbers)
+
+
+def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome) -> dict[str, Any]:
+    assert sup.held is not None and rl.held is not None and hy.held is not None
+    h, r, s = _frac(hy.held[1]), _frac(rl.held[1]), _frac(sup.held[1])
+    conds = [
+        Condition(f"the hybrid holds through interaction 2 in >= 50 % of seeds ({_pct(h)})", h, h >= 0.5),
+        Condition(f"more often than supervised ({_pct(h)} vs {_pct(s)})", (h, s), h > s),
+        Condition(f"more often than reinforcement alone ({_pct(h)} vs {_pct(r)})", (h, r), h > r),
+    ]
+    numbers = {
+        "hybrid": h,
+        "reinforcement": r,
+        "supervised": s,
+        "hybrid_held_per_interaction": [_frac(x) for x in hy.held],
+    }
+    return _result(CLAIMS["3"], conds, numbers)
+
+
+def _held_slip(j: Judged) -> float:
+    """Mean acceleration-phase slip of the seeds that held (NaN if none held)."""
+    ok = j.held > 0.5
+    return float(np.mean(j.accel_slip_mm[ok])) if ok.any() else float("nan")
+
+
+def _better(a: Judged, b: Judged) -> bool:
+    """``a`` does better than ``b``: holds more often, or as often with less acceleration slip."""
+    ha, hb = _frac(a.held), _frac(b.held)
+    if ha != hb:
+        return ha > hb
+    sa, sb = _held_slip(a), _held_slip(b)
+    return bool(sa == sa and sb == sb and sa < sb)
+
+
+def _at_least_as_good(a: Judged, b: Judged, tol_mm: float = 0.5) -> bool:
+    ha, hb = _frac(a.held), _frac(b.held)
+    if ha != hb:
+        return ha > hb
+    sa, sb = _held_slip(a), _held_slip(b)
+    return bool(sa == sa and sb == sb and sa <= sb + tol_mm)
+
+
+def _conditions_pair(a: RunOutcome, b: RunOutcome) -> tuple[str, list[str]]:
+    names = [k for k in a.judged if k in b.judged]
+    return names[0], names[1:]
+
+
+def _judged_numbers(runs: Mapping[str, RunOutcome]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for rid, r in runs.items():
+        out[rid] = {
+            k: {
+                "held": _frac(j.held),
+                "accel_slip_mm_mean": float(np.mean(j.accel_slip_mm)),
+                "accel_slip_mm_min": float(np.min(j.accel_slip_mm)),
+                "accel_slip_mm_max": float(np.max(j.accel_slip_mm)),
+                "total_slip_mm_mean": float(np.mean(j.total_slip_mm)),
+                "path_error_m_s_mean": float(np.mean(j.path_error_m_s)),
+                "path_lag_m_mean": float(np.mean(j.path_lag_m)),
+            }
+            for k, j in r.judged.items()
+        }
+        out[rid]["printed"] = {
+            k: {"held": _frac(j.held), "accel_slip_mm": float(j.accel_slip_mm[0])} for k, j in r.printed.items()
+        }
+    return out
+
+
+def claim_4(nofb: RunOutcome, fb: RunOutcome) -> dict[str, Any]:
+    main, others = _conditions_pair(nofb, fb)
+    a, b = fb.judged[main], nofb.judged[main]
+    both = min(_frac(a.held), _frac(b.held))
+    paired = (a.held > 0.5) & (b.held > 0.5)
+    less = float(np.mean(a.accel_slip_mm[paired] < b.accel_slip_mm[paired])) if paired.any() else float("nan")
+    wins = [k for k in others if _better(fb.judged[k], nofb.judged[k])]
+    conds = [
+        Condition(
+            f"both hold {main} in >= 90 % of seeds (the grip survives the pulses; lowest {_pct(both)})",
+            both,
+            both >= 0.9,
+        ),
+        Condition(
+            f"with feedback the acceleration-phase slip on {main} is lower, seed by seed, in >= 80 % of "
+            f"the seeds where both held ({_pct(less)}; mean {_held_slip(a):.1f} vs {_held_slip(b):.1f} mm)",
+            less,
+            less >= 0.8,
+        ),
+    ]
+    if others:
+        conds.append(
+            Condition(
+                f"with feedback does better on >= 2/3 of the conditions not trained on "
+                f"({len(wins)} of {len(others)}: {', '.join(wins) or 'none'})",
+                len(wins),
+                3 * len(wins) >= 2 * len(others),
+                core=False,
+            )
+        )
+    return _result(CLAIMS["4"], conds, _judged_numbers({"no-feedback": nofb, "feedback": fb}))
+
+
+def claim_5(fb: RunOutcome, hi: RunOutcome) -> dict[str, Any]:
+    main, others = _conditions_pair(fb, hi)
+    fewer = hi.possible_rules < fb.possible_rules
+    ok = _at_least_as_good(hi.judged[main], fb.judged[main])
+    wins = [k for k in others if _at_least_as_good(hi.judged[k], fb.judged[k])]
+    a, b = hi.judged[main], fb.judged[main]
+    conds = [
+        Condition(
+            f"fewer possible rules ({hi.possible_rules} vs {fb.possible_rules})",
+            (hi.possible_rules, fb.possible_rules),
+            fewer,
+        ),
+        Condition(
+            f"at least as good on {main}: holds as often and its acceleration slip within 0.5 mm "
+            f"(held {_pct(_frac(a.held))} vs {_pct(_frac(b.held))}; slip {_held_slip(a):.1f} vs "
+            f"{_held_slip(b):.1f} mm)",
+            (_held_slip(a), _held_slip(b)),
+            ok,
+        ),
+    ]
+    if others:
+        conds.append(
+            Condition(
+                f"at least as good on >= 2/3 of the conditions not trained on ({len(wins)} of "
+                f"{len(others)}: {', '.join(wins) or 'none'})",
+                len(wins),
+                3 * len(wins) >= 2 * len(others),
+                core=False,
+            )
+        )
+    numbers = _judged_numbers({"feedback": fb, "hierarchy": hi})
+    numbers["possible_rules"] = {"feedback": fb.possible_rules, "hierarchy": hi.possible_rules}
+    return _result(CLAIMS["5"], conds, numbers)
+
+
+def claim_6(hi: RunOutcome, lim: RunOutcome) -> dict[str, Any]:
+    main, others = _conditions_pair(hi, lim)
+    a, b = lim.judged[main], hi.judged[main]
+    sa, sb = float(np.mean(a.accel_slip_mm)), float(np.mean(b.accel_slip_mm))
+    removed = 1.0 - sa / sb if sb > 0 else float("nan")
+    held = _frac(a.held)
+    wins = [
+        k
+        for k in others
+        if _frac(lim.judged[k].held) >= _frac(hi.judged[k].held)
+        and float(np.mean(lim.judged[k].accel_slip_mm)) <= 0.1 * max(float(np.mean(hi.judged[k].accel_slip_mm)), 1e-9)
+    ]
+    conds = [
+        Condition(
+            f"with the limiter the object is held on {main} in >= 90 % of seeds ({_pct(held)})", held, held >= 0.9
+        ),
+        Condition(
+            f"the limiter removes >= 90 % of the acceleration-phase slip on {main} ({_pct(removed)}: "
+            f"{sa:.1f} vs {sb:.1f} mm)",
+            removed,
+            removed == removed and removed >= 0.9,
+        ),
+    ]
+    if others:
+        conds.append(
+            Condition(
+                f"holds as often and removes >= 90 % of the acceleration slip on >= 2/3 of the "
+                f"conditions not trained on ({len(wins)} of {len(others)}: {', '.join(wins) or 'none'})",
+                len(wins),
+                3 * len(wins) >= 2 * len(others),
+                core=False,
+            )
+        )
+    numbers = _judged_numbers({"hierarchy": hi, "limiter": lim})
+    numbers["cost"] = {
+        "path_error_m_s_mean": float(np.mean(a.path_error_m_s)),
+        "path_lag_m_mean": float(np.mean(a.path_lag_m)),
+    }
+    return _result(CLAIMS["6"], conds, numbers)
+
+
+# ----------------------------------------------------------------------------- tables (claim 7)
+def cell_outputs(weights: FloatArray, centres: FloatArray, areas: FloatArray) -> FloatArray:
+    """Each antecedent cell's own output: sum_k w_k a_k z_k / sum_k w_k a_k (NaN where all w are 0)."""
+    w = np.asarray(weights, dtype=float)
+    d = w @ areas
+    n = w @ (areas * centres)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(d > 0, n / np.where(d > 0, d, 1.0), np.nan)
+
+
+def spearman(a: FloatArray, b: FloatArray) -> float:
+    """Rank correlation of two vectors (average ranks for ties); NaN if either is constant."""
+
+    def ranks(x: FloatArray) -> FloatArray:
+        order = np.argsort(x, kind="stable")
+        r = np.empty(len(x))
+        r[order] = np.arange(len(x), dtype=float)
+        for v in np.unique(x):  # ties get their average rank
+            m = x == v
+            if m.sum() > 1:
+                r[m] = r[m].mean()
+        return r
+
+    ra, rb = ranks(np.asarray(a, float)), ranks(np.asarray(b, float))
+    sa, sb = ra.std(), rb.std()
+    if sa == 0 or sb == 0:
+        return float("nan")
+    return float(np.mean((ra - ra.mean()) * (rb - rb.mean())) / (sa * sb))
+
+
+@dataclass(frozen=True)
+class TableComparison:
+    title: str
+    learned: bool
+    rho: FloatArray | None = None
+    """(seeds,) rank correlation of the learned cell outputs with the printed ones"""
+    rho_start: float | None = None
+    """the same for the start of learning (1 when learning started from the printed table)"""
+    mean_abs_diff: FloatArray | None = None
+    """(seeds,) mean |learned - printed| cell output, in the output's unit"""
+    named: list[dict[str, Any]] = field(default_factory=list)
+    """the chapter's named cells: printed and learned confidence of the named consequent, largest or not"""
+    started_from_printed: bool = False
+
+
+def table_condition(t: TableComparison) -> Condition:
+    if not t.learned or t.rho is None:
+        return Condition(f"{t.title}: not learned by nfgrip (no training of this controller is built)", None, False)
+    rho = float(np.median(t.rho))
+    named_ok = all(n["median"] >= 0.5 and n["largest_fraction"] >= 0.5 for n in t.named)
+    named = "; ".join(
+        f"{n['cell']} -> {n['then']}: printed {n['printed']:.2f}, learned median {n['median']:.2f}, "
+        f"the cell's largest in {_pct(n['largest_fraction'])} of seeds"
+        for n in t.named
+    )
+    start = (
+        " (learning started from the printed table)"
+        if t.started_from_printed
+        else (f" (its start: {t.rho_start:.2f})" if t.rho_start is not None and t.rho_start == t.rho_start else "")
+    )
+    text = f"{t.title}: the learned cells rank like the printed ones, median Spearman rho >= 0.8 ({rho:.2f}{start})" + (
+        f", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): {named}"
+        if t.named
+        else ""
+    )
+    return Condition(text, rho, rho >= 0.8 and named_ok)
+
+
+def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
+    conds = [table_condition(t) for t in tables]
+    numbers = {
+        t.title: {
+            "learned": t.learned,
+            "rho_median": float(np.median(t.rho)) if t.rho is not None else None,
+            "rho_min": float(np.min(t.rho)) if t.rho is not None else None,
+            "rho_start": t.rho_start,
+            "mean_abs_diff_median": float(np.median(t.mean_abs_diff)) if t.mean_abs_diff is not None else None,
+            "started_from_printed": t.started_from_printed,
+            "named_cells": t.named,
+        }
+        for t in tables
+    }
+    return _result(CLAIMS["7"], conds, numbers)

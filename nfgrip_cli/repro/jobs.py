@@ -1,0 +1,156 @@
+"""The work of ``nfgrip reproduce``: training jobs and judging jobs, run in worker processes. Numpy only.
+
+A :class:`TrainJob` carries a built :class:`~nfgrip_cli.learn.train.TrainingConfig` and its seeds; it
+returns every seed's learned confidences (and masks), the trial's interaction log (held, failures,
+divergence) and learner 0's traces (Figures 5.10–5.12). A :class:`JudgeJob` rebuilds the learned
+controllers from a training job's payload and runs them greedy (no exploration, no learning) on its
+conditions, with the start controller (the chapter's printed tables) beside them.
+
+A payload is ``(arrays, meta)``: numpy arrays by name and JSON-ready metadata, what the cache stores.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..fuzzy import FuzzyNetwork
+from ..fuzzy.hierarchy import Hierarchy
+from ..learn.train import TrainingConfig
+from ..sim.controllers import LimiterController, NetworkController
+from ..sim.experiments import run_grid
+from ..sim.rollout import SimSetup
+
+Payload = tuple[dict[str, np.ndarray], dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class TrainJob:
+    key: str
+    label: str
+    method: str
+    """frozen, supervised, reinforcement or hybrid"""
+    config: TrainingConfig
+    seeds: tuple[int, ...]
+    interactions: int
+
+
+@dataclass(frozen=True)
+class JudgeJob:
+    key: str
+    label: str
+    train_key: str
+    start: Any
+    """the start model (structure of the learned ones; the printed controller)"""
+    conditions: tuple[tuple[str, SimSetup], ...]
+    limiter: FuzzyNetwork | None
+    limiter_name: str = ""
+
+
+def _blocks(model: Any) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    if isinstance(model, Hierarchy):
+        return ((model.a.weights, model.a.mask), (model.b.weights, model.b.mask))
+    return ((model.weights, model.mask),)
+
+
+def model_from(start: Any, arrays: dict[str, np.ndarray], b: int) -> Any:
+    """Learner ``b``'s model: the start's structure with the stored confidences and masks."""
+
+    def net(n: FuzzyNetwork, k: int) -> FuzzyNetwork:
+        return dataclasses.replace(n, weights=arrays[f"w{k}"][b], mask=arrays[f"m{k}"][b])
+
+    if isinstance(start, Hierarchy):
+        return Hierarchy(net(start.a, 0), net(start.b, 1), start.output_range)
+    return net(start, 0)
+
+
+def learned_models(start: Any, arrays: dict[str, np.ndarray]) -> list[Any]:
+    return [model_from(start, arrays, b) for b in range(arrays["w0"].shape[0])]
+
+
+def run_train(job: TrainJob) -> Payload:
+    from ..learn import compare as cmp
+    from ..learn.train import OnlineSource, prelabelled_pairs, train
+
+    t0 = time.perf_counter()
+    cfg = job.config
+    arrays: dict[str, np.ndarray] = {}
+    meta: dict[str, Any] = {"method": job.method, "seeds": list(job.seeds)}
+    if job.method == "supervised":
+        results = [train(dataclasses.replace(cfg, seed=s)) for s in job.seeds]
+        models = [r.network for r in results]
+        meta["mse_v2"] = [float(r.provenance["final_mse_v2"]) for r in results]
+        meta["epochs"] = [int(r.provenance["epochs"]) for r in results]
+    else:
+        src = cfg.source
+        assert isinstance(src, OnlineSource)
+        if job.method == "frozen":
+            trainer = cmp.supervised_trainer()
+        elif job.method == "reinforcement":
+            trainer = cmp.garic_trainer(cfg.garic, src.reward)
+        else:
+            trainer = cmp.hybrid_trainer(cfg.garic, cfg.hybrid, prelabelled_pairs(cfg), src.reward)
+        schedule = src.schedule()
+        rec = cmp.TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
+        models, logs = trainer(cfg.init, schedule, job.interactions, list(job.seeds), rec)
+        arrays["held"] = np.array([log.held for log in logs], dtype=float)
+        arrays["failed_at_s"] = np.array([log.failed_at_s for log in logs], dtype=float)
+        arrays["failures"] = np.array([log.failures for log in logs], dtype=float)
+        arrays["diverged"] = np.asarray(logs[-1].diverged, dtype=float) if logs else np.zeros(len(job.seeds))
+        for i, tr in enumerate(rec.interactions):
+            for k, v in tr.items():
+                arrays[f"trace{i}_{k}"] = v
+        meta["traces"] = len(rec.interactions)
+    for k, _ in enumerate(_blocks(models[0])):
+        arrays[f"w{k}"] = np.stack([_blocks(m)[k][0] for m in models])
+        arrays[f"m{k}"] = np.stack([_blocks(m)[k][1] for m in models])
+    meta["interactions"] = job.interactions
+    meta["wall_s"] = time.perf_counter() - t0
+    return arrays, meta
+
+
+def _judge_arrays(grid: Any, cond: str, names: list[str], prefix: str) -> dict[str, np.ndarray]:
+    ms = [grid.metrics[(cond, c)] for c in names]
+    acc = [m.phase_slip_mm.get("acceleration", np.array([np.nan]))[0] for m in ms]
+    return {
+        f"{prefix}held": np.array([bool(m.held[0]) for m in ms], dtype=float),
+        f"{prefix}accel_slip_mm": np.array(acc, dtype=float),
+        f"{prefix}total_slip_mm": np.array([m.slip_total_mm[0] for m in ms], dtype=float),
+        f"{prefix}path_error_m_s": np.array([m.path_error_m_s[0] for m in ms], dtype=float),
+        f"{prefix}path_lag_m": np.array([m.path_lag_m[0] for m in ms], dtype=float),
+    }
+
+
+def controllers_of(job: JudgeJob, models: list[Any]) -> dict[str, Any]:
+    def wrap(m: Any, name: str) -> Any:
+        c = NetworkController(m, name)
+        return c if job.limiter is None else LimiterController(c, job.limiter, job.limiter_name)
+
+    return {f"learned {b}": wrap(m, f"learned {b}") for b, m in enumerate(models)}
+
+
+def run_judge(job: JudgeJob, train: Payload) -> Payload:
+    t0 = time.perf_counter()
+    models = learned_models(job.start, train[0])
+    learned = controllers_of(job, models)
+    printed = controllers_of(job, [job.start])
+    setups = dict(job.conditions)
+    arrays: dict[str, np.ndarray] = {}
+    grid = run_grid(setups, learned | {"printed": printed["learned 0"]}, [0])
+    for i, (name, setup) in enumerate(job.conditions):
+        arrays |= _judge_arrays(grid, name, list(learned), f"c{i}_")
+        arrays |= _judge_arrays(grid, name, ["printed"], f"p{i}_")
+        arrays[f"c{i}_faulty"] = np.array([bool(setup.faults)], dtype=float)
+    nonzero = [sum(int((w > 1e-4).sum()) for w, _ in _blocks(m)) for m in models]
+    arrays["nonzero_rules"] = np.array(nonzero, dtype=float)
+    meta = {
+        "conditions": [name for name, _ in job.conditions],
+        "possible_rules": int(job.start.n_possible_rules),
+        "antecedents": int(job.start.n_antecedents),
+        "wall_s": time.perf_counter() - t0,
+    }
+    return arrays, meta

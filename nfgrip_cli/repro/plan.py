@@ -1,0 +1,344 @@
+"""Experiment files -> jobs with content keys, a cache of their results, and running what is missing.
+
+Every job's **key** is a SHA-256 of everything that determines its result: what the run declares
+(method, training file, start, scenario, budget; not its id or label), the bytes of every file the
+training reads (the training file, the rule bases, scenarios, MDP, the operator's scenarios), the
+seeds, and the code (:func:`code_digest`, the bytes of every module of the package). A judging job's
+key adds its conditions (with their scenario files' bytes) and the limiter's bytes to its training
+job's key. Identical runs in several experiment files are one job. A result is stored once, under its
+key (``cache/<key>.npz``, written atomically), and a later run with the same key reads it instead of
+computing it: changing one file recomputes exactly the jobs that read it.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import hashlib
+import io
+import json
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..specs import Loaded, load_spec
+from .jobs import JudgeJob, Payload, TrainJob, run_judge, run_train
+
+_CODE_DIGEST: str | None = None
+
+
+def code_digest() -> str:
+    """SHA-256 over the package's modules (relative path and bytes, in sorted order)."""
+    global _CODE_DIGEST
+    if _CODE_DIGEST is None:
+        root = Path(__file__).resolve().parents[1]
+        h = hashlib.sha256()
+        for p in sorted(root.rglob("*.py")):
+            h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
+        _CODE_DIGEST = h.hexdigest()
+    return _CODE_DIGEST
+
+
+def file_digest(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _key(obj: Any) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _rel(base: Path, name: str | None) -> str | None:
+    """A name in an experiment file: the path relative to the file when it exists, else as given."""
+    if name is None:
+        return None
+    p = base / name
+    return str(p) if p.exists() else name
+
+
+@dataclass
+class RunPlan:
+    id: str
+    label: str
+    method: str
+    train_key: str
+    judge_key: str | None
+    start: Any
+    start_name: str
+    interactions: int
+    minutes: float | None
+    training_file: str | None
+    hyperparameters: dict[str, Any]
+
+
+@dataclass
+class ExperimentPlan:
+    loaded: Loaded
+    seeds: tuple[int, ...]
+    runs: dict[str, RunPlan] = field(default_factory=dict)
+    condition_names: list[str] = field(default_factory=list)
+
+    @property
+    def spec(self) -> Any:
+        return self.loaded.spec
+
+    @property
+    def keys(self) -> list[str]:
+        out = []
+        for r in self.runs.values():
+            out.append(r.train_key)
+            if r.judge_key is not None:
+                out.append(r.judge_key)
+        return out
+
+
+@dataclass
+class Plan:
+    experiments: list[ExperimentPlan]
+    train: dict[str, TrainJob]
+    judge: dict[str, JudgeJob]
+    quick: bool
+
+
+def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
+    """The condition's setup and the digest of its scenario file."""
+    from ..build import setup_from_scenario
+    from ..learn.garic import with_fault_from_start
+    from ..resources import resolve
+    from ..specs.scenario import ScenarioSpec
+
+    lo = load_spec(resolve(_rel(exp_path.parent, cond.scenario) or cond.scenario, "scenarios"), expect="scenario")
+    d = lo.spec.model_dump(by_alias=True, exclude_none=True)
+    if cond.mass_kg is not None:
+        d["object"]["mass_kg"] = cond.mass_kg
+    if cond.duration_s is not None:
+        d["duration_s"] = cond.duration_s
+    dist = d.get("disturbances") or {}
+    if cond.accel_m_s2 is not None:
+        for blk in (dist.get("acceleration") or {}).get("blocks", []):
+            blk["value_m_s2"] = cond.accel_m_s2 if blk["value_m_s2"] > 0 else -cond.accel_m_s2
+    if cond.pulses_shift_s:
+        for p in dist.get("pulses", []):
+            p["start_s"] = p["start_s"] + cond.pulses_shift_s
+    if cond.fault_gain is not None:
+        for f in d.get("faults", []):
+            if f.get("kind") == "gain":
+                f["value"] = cond.fault_gain
+    try:
+        setup = setup_from_scenario(ScenarioSpec.model_validate(d))
+    except Exception as e:  # a variation that makes the scenario invalid
+        raise InputError(f"{exp_path}: conditions[{i}] ({cond.name}): the varied scenario is invalid: {e}") from None
+    if cond.fault_from_start:
+        setup = with_fault_from_start(setup)
+    return setup, file_digest(lo.path)
+
+
+def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = None) -> Plan:
+    """Every experiment's jobs, keyed; identical jobs of several experiments are one job."""
+    from ..build import network_from_spec, training_config
+    from ..resources import resolve
+    from ..specs.training import with_overrides
+
+    code = code_digest()
+    train: dict[str, TrainJob] = {}
+    judge: dict[str, JudgeJob] = {}
+    plans: list[ExperimentPlan] = []
+    for lo in loaded:
+        spec, base = lo.spec, lo.path.parent
+        n = seeds if seeds is not None else (spec.quick.seeds if quick else spec.seeds)
+        seed_list = tuple(range(spec.seed, spec.seed + n))
+        ep = ExperimentPlan(lo, seed_list)
+        conds = [_condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
+        cond_key = [
+            (c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(spec.conditions, conds, strict=True)
+        ]
+        ep.condition_names = [c.name for c in spec.conditions]
+        for r in spec.runs:
+            if r.same_as is not None:
+                src = ep.runs[r.same_as]
+                train_key, start, start_name = src.train_key, src.start, src.start_name
+                interactions, minutes, tfile, hyper = (
+                    src.interactions,
+                    src.minutes,
+                    src.training_file,
+                    src.hyperparameters,
+                )
+            else:
+                tfile = _rel(base, r.training)
+                tlo = None if tfile is None else load_spec(tfile, expect="training")
+                method = "reinforcement" if r.method == "frozen" else r.method
+                top: dict[str, Any] = {"method": method, "init": _rel(base, r.init), "seed": seed_list[0]}
+                rl: dict[str, Any] = {"scenario": _rel(base, r.scenario)}
+                minutes = None if r.minutes is None else r.minutes * (spec.quick.minutes_scale if quick else 1.0)
+                if r.interactions is not None:
+                    rl["interactions"] = r.interactions
+                tspec = with_overrides(
+                    None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl
+                )
+                if minutes is not None:
+                    n_int = max(1, round(minutes * 60.0 / tspec.reinforcement.interaction_s))
+                    tspec = tspec.model_copy(
+                        update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
+                    )
+                cfg, files, _ = training_config(tspec)
+                interactions = getattr(cfg.source, "interactions", 0)
+                start, start_name = cfg.init, cfg.init_name
+                hyper = dict(cfg.hyperparameters)
+                declared = r.model_dump(exclude={"id", "label", "limiter", "same_as", "minutes"})
+                train_key = _key(
+                    {
+                        "job": "train",
+                        "run": declared,
+                        "interactions": interactions,
+                        "training_file": None if tlo is None else file_digest(tlo.path),
+                        "files": [file_digest(f) for f in files],
+                        "seeds": seed_list,
+                        "code": code,
+                    }
+                )
+                if train_key not in train:
+                    train[train_key] = TrainJob(
+                        train_key, f"{spec.name}: {r.label}", r.method, cfg, seed_list, interactions
+                    )
+            judge_key = None
+            if conds:
+                limiter, lim_name, lim_digest = None, "", None
+                if r.limiter is not None:
+                    lim = load_spec(resolve(_rel(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
+                    limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
+                judge_key = _key(
+                    {"job": "judge", "train": train_key, "conditions": cond_key, "limiter": lim_digest, "code": code}
+                )
+                if judge_key not in judge:
+                    judge[judge_key] = JudgeJob(
+                        judge_key,
+                        f"{spec.name}: {r.label} (judged)",
+                        train_key,
+                        start,
+                        tuple((c.name, s) for c, (s, _) in zip(spec.conditions, conds, strict=True)),
+                        limiter,
+                        lim_name,
+                    )
+            ep.runs[r.id] = RunPlan(
+                r.id, r.label, r.method, train_key, judge_key, start, start_name, interactions, minutes, tfile, hyper
+            )
+        plans.append(ep)
+    return Plan(plans, train, judge, quick)
+
+
+# ----------------------------------------------------------------------------- the cache
+def cache_path(cache: Path, key: str) -> Path:
+    return cache / f"{key}.npz"
+
+
+def load_cached(cache: Path, key: str) -> Payload | None:
+    p = cache_path(cache, key)
+    if not p.is_file():
+        return None
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files if k != "__meta__"}
+            meta = json.loads(bytes(z["__meta__"]).decode())
+    except (OSError, ValueError, KeyError, json.JSONDecodeError):
+        return None  # a damaged entry is recomputed (and replaced)
+    return arrays, meta
+
+
+def store(cache: Path, key: str, payload: Payload) -> None:
+    from ..report.io import atomic_write_bytes
+
+    arrays, meta = payload
+    buf = io.BytesIO()
+    meta_bytes = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
+    np.savez(buf, __meta__=meta_bytes, **arrays)
+    cache.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(cache_path(cache, key), buf.getvalue())
+
+
+# ----------------------------------------------------------------------------- running
+@dataclass
+class Outcome:
+    payloads: dict[str, Payload]
+    computed: set[str]
+    """keys computed in this run (the others came from the cache)"""
+
+
+def execute(
+    plan: Plan,
+    cache: Path,
+    jobs: int,
+    on_done: Callable[[str, str, bool], None] | None = None,
+) -> Outcome:
+    """Every job of the plan, from the cache where it is there, else computed (training on ``jobs``
+    processes, then judging) and stored. ``on_done(key, label, cached)`` after each job."""
+    payloads: dict[str, Payload] = {}
+    computed: set[str] = set()
+
+    def done(key: str, label: str, payload: Payload, fresh: bool) -> None:
+        payloads[key] = payload
+        if fresh:
+            store(cache, key, payload)
+            computed.add(key)
+        if on_done is not None:
+            on_done(key, label, not fresh)
+
+    todo_train = []
+    for key, job in plan.train.items():
+        hit = load_cached(cache, key)
+        if hit is not None:
+            done(key, job.label, hit, False)
+        else:
+            todo_train.append(job)
+    todo_judge = []
+    for key, jj in plan.judge.items():
+        hit = load_cached(cache, key)
+        if hit is not None:
+            done(key, jj.label, hit, False)
+        else:
+            todo_judge.append(jj)
+    # the longest jobs first, so two workers finish together
+    todo_train.sort(
+        key=lambda j: -j.interactions * j.config.source.setup.duration_s if hasattr(j.config.source, "setup") else 0.0
+    )
+    if jobs <= 1 or len(todo_train) + len(todo_judge) <= 1:
+        for job in todo_train:
+            done(job.key, job.label, run_train(job), True)
+        for jj in todo_judge:
+            done(jj.key, jj.label, run_judge(jj, payloads[jj.train_key]), True)
+        return Outcome(payloads, computed)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures: dict[concurrent.futures.Future[Payload], tuple[str, str, str]] = {}
+        waiting = list(todo_judge)
+
+        def submit_ready() -> None:
+            for jj in list(waiting):
+                if jj.train_key in payloads:
+                    waiting.remove(jj)
+                    futures[pool.submit(run_judge, jj, payloads[jj.train_key])] = ("judge", jj.key, jj.label)
+
+        for job in todo_train:
+            futures[pool.submit(run_train, job)] = ("train", job.key, job.label)
+        submit_ready()
+        while futures:
+            finished, _ = concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED)
+            for fut in finished:
+                _, key, label = futures.pop(fut)
+                done(key, label, fut.result(), True)
+            submit_ready()
+    return Outcome(payloads, computed)
+
+
+def default_jobs() -> int:
+    return max(1, os.cpu_count() or 1)
+
+
+def experiment_files(names: Sequence[str]) -> list[Path]:
+    """Experiment files by path or shipped name; none given: every shipped one."""
+    from ..resources import resolve, shipped_dir
+
+    if not names:
+        return sorted(shipped_dir("experiments").glob("*.yaml"))
+    return [resolve(n, "experiments") for n in names]

@@ -1,0 +1,152 @@
+"""``kind: experiment`` — one figure or table of the chapter: what to train, where to judge it, which claim.
+
+An experiment names **runs** (each a training: a method, a ``kind: training`` file for the constants, a
+start rule base, a scenario and a budget), the **conditions** where every run's final controllers are
+judged greedy (a scenario, optionally varied: another mass, acceleration height, fault gain, pushes
+moved), the chapter's **claims** it tests (``../shared/DESIGN.md`` §5, "1"–"7"; the rules that decide
+them are code, :mod:`nfgrip_cli.repro.claims`) with the chapter's words quoted, and the **tables** it
+compares cell by cell with the printed ones. ``nfgrip reproduce`` runs it.
+
+Names in the file (training files, rule bases, scenarios) are paths relative to the file, or shipped
+names. What the claim rules need is checked here: claim "4" needs the runs ``no-feedback`` and
+``feedback``, and so on (:data:`CLAIM_RUNS`).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from ..errors import Problem
+from .common import Bool, Int, Real, Strict, Text
+
+ClaimId = Literal["1", "2", "3", "4", "5", "6", "7"]
+MAX_SEEDS = 1000
+MAX_MINUTES = 600.0
+
+CLAIM_RUNS: dict[str, tuple[str, ...]] = {
+    "1": ("supervised",),
+    "2": ("reinforcement",),
+    "3": ("supervised", "reinforcement", "hybrid"),
+    "4": ("no-feedback", "feedback"),
+    "5": ("feedback", "hierarchy"),
+    "6": ("hierarchy", "limiter"),
+    "7": (),
+}
+"""the run ids each claim's rule reads"""
+
+
+class ConditionSpec(Strict):
+    """A scenario, optionally varied, where the final controllers are judged (greedy, no learning)."""
+
+    name: Text = Field(min_length=1, description="label in the report")
+    scenario: Text = Field(description="scenario file (relative to this file) or shipped name")
+    mass_kg: Real | None = Field(default=None, gt=0, le=10, description="another object mass, kg")
+    accel_m_s2: Real | None = Field(
+        default=None, ge=0, le=1000, description="every acceleration block set to +-this height, m/s^2"
+    )
+    fault_gain: Real | None = Field(default=None, ge=0, le=1000, description="every gain fault set to this gain")
+    pulses_shift_s: Real = Field(default=0.0, ge=-60, le=60, description="every pulse moved by this, s")
+    fault_from_start: Bool = Field(default=False, description="the faults act from t = 0 (the sensor already failed)")
+    duration_s: Real | None = Field(default=None, gt=0, le=600, description="another trial length, s")
+
+
+class RunSpec(Strict):
+    """One training, or none: the controller as it starts."""
+
+    id: Text = Field(pattern=r"^[a-z][a-z0-9-]*$", description="name the claims and tables refer to")
+    label: Text = Field(min_length=1, description="how the report names it")
+    method: Literal["frozen", "supervised", "reinforcement", "hybrid"] = Field(
+        description="frozen: the start runs through the interactions without learning; supervised: from the "
+        "simulated operator's demonstrations, from scratch; reinforcement: GARIC on-line; hybrid: GARIC with "
+        "the background supervised network"
+    )
+    training: Text | None = Field(
+        default=None, description="kind: training file for the constants (relative to this file); none: defaults"
+    )
+    init: Text | None = Field(default=None, description="start rule base or hierarchy (overrides the file's)")
+    scenario: Text | None = Field(default=None, description="scenario of the interactions (overrides the file's)")
+    interactions: Int | None = Field(default=None, ge=1, le=100_000, description="interactions to run")
+    minutes: Real | None = Field(
+        default=None, gt=0, le=MAX_MINUTES, description="simulated minutes instead (interactions of the file's length)"
+    )
+    limiter: Text | None = Field(
+        default=None, description="judged with this rule base (force x voltage -> |a_max|) limiting the arm"
+    )
+    same_as: Text | None = Field(
+        default=None, description="no training of its own: the controllers of this run id (with limiter: on top)"
+    )
+
+
+class TableSpec(Strict):
+    """A printed table of the chapter against what a run learned, cell by cell."""
+
+    title: Text = Field(min_length=1)
+    printed: Text = Field(description="the chapter's table as a rule base (relative to this file or shipped)")
+    run: Text | None = Field(default=None, description="the run whose learned rule base is compared; none: not learned")
+    part: Literal["a", "b"] | None = Field(default=None, description="a hierarchy's subnetwork A or B")
+    named_cells: list[dict[str, Text]] = Field(
+        default_factory=list,
+        description="cells the chapter's text singles out: {input: set, ..., then: set}; the learned "
+        "confidence of that consequent is reported and must be the cell's largest",
+    )
+
+
+class QuickSpec(Strict):
+    seeds: Int = Field(default=4, ge=1, le=MAX_SEEDS, description="seeds with --quick")
+    minutes_scale: Real = Field(default=0.1, gt=0, le=1, description="budgets in minutes scaled by this with --quick")
+
+
+class ExperimentSpec(Strict):
+    kind: Literal["experiment"]
+    name: Text = Field(min_length=1)
+    title: Text = Field(min_length=1)
+    reproduces: Text = Field(min_length=1, description="the chapter's figure or table, e.g. 'Figure 5.11'")
+    claims: list[ClaimId] = Field(default_factory=list, description="claims of DESIGN.md §5 this experiment tests")
+    quote: Text = Field(min_length=1, description="the chapter's words")
+    figure: Literal["5.10", "5.11", "5.12", "5.16", "5.20", "5.23"] | None = Field(
+        default=None, description="draw this figure's panels in the report"
+    )
+    seed: Int = Field(default=0, ge=0, lt=2**32, description="first seed")
+    seeds: Int = Field(default=20, ge=1, le=MAX_SEEDS, description="learners: seeds seed, seed+1, ...")
+    quick: QuickSpec = QuickSpec()
+    runs: list[RunSpec] = Field(default_factory=list)
+    conditions: list[ConditionSpec] = Field(default_factory=list, description="where every run is judged, greedy")
+    tables: list[TableSpec] = Field(default_factory=list)
+
+
+def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    errors: list[Problem] = []
+    ids = [r.id for r in spec.runs]
+    for i, r in enumerate(spec.runs):
+        if ids.index(r.id) != i:
+            errors.append(Problem(f"runs[{i}].id", f"run id {r.id!r} is used twice"))
+        if r.same_as is not None:
+            if r.same_as not in ids[:i]:
+                errors.append(Problem(f"runs[{i}].same_as", f"{r.same_as!r} is not the id of an earlier run"))
+            if r.interactions is not None or r.minutes is not None:
+                errors.append(Problem(f"runs[{i}]", "a same_as run does not train: no interactions or minutes"))
+        elif r.interactions is not None and r.minutes is not None:
+            errors.append(Problem(f"runs[{i}]", "give interactions or minutes, not both"))
+    names = [c.name for c in spec.conditions]
+    for i, c in enumerate(spec.conditions):
+        if names.index(c.name) != i:
+            errors.append(Problem(f"conditions[{i}].name", f"condition name {c.name!r} is used twice"))
+    for k, claim in enumerate(spec.claims):
+        missing = [r for r in CLAIM_RUNS[claim] if r not in ids]
+        if missing:
+            errors.append(
+                Problem(f"claims[{k}]", f"claim {claim} is judged from runs {', '.join(missing)}: not declared")
+            )
+        if claim == "7" and not spec.tables:
+            errors.append(Problem(f"claims[{k}]", "claim 7 is judged from tables: declare at least one"))
+        if claim in ("4", "5", "6") and not spec.conditions:
+            errors.append(Problem(f"claims[{k}]", f"claim {claim} is judged on conditions: declare at least one"))
+    for i, t in enumerate(spec.tables):
+        if t.run is not None and t.run not in ids:
+            errors.append(Problem(f"tables[{i}].run", f"{t.run!r} is not a run id of this file"))
+        for j, cell in enumerate(t.named_cells):
+            if "then" not in cell or len(cell) < 2:
+                errors.append(Problem(f"tables[{i}].named_cells[{j}]", "needs inputs and 'then'"))
+    return errors, []
