@@ -82,7 +82,7 @@ def run_train(job: TrainJob) -> Payload:
     meta: dict[str, Any] = {"method": job.method, "seeds": list(job.seeds)}
     if job.method == "supervised":
         results = [train(dataclasses.replace(cfg, seed=s)) for s in job.seeds]
-        models = [r.network for r in results]
+        models: list[Any] = [r.network for r in results]
         meta["mse_v2"] = [float(r.provenance["final_mse_v2"]) for r in results]
         meta["epochs"] = [int(r.provenance["epochs"]) for r in results]
     else:
@@ -96,18 +96,19 @@ def run_train(job: TrainJob) -> Payload:
             trainer = cmp.hybrid_trainer(cfg.garic, cfg.hybrid, prelabelled_pairs(cfg), src.reward)
         schedule = src.schedule()
         rec = cmp.TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
-        models, logs = trainer(cfg.init, schedule, job.interactions, list(job.seeds), rec)
+        trained, logs = trainer(cfg.init, schedule, job.interactions, list(job.seeds), rec)
+        models = list(trained)
         arrays["held"] = np.array([log.held for log in logs], dtype=float)
         arrays["failed_at_s"] = np.array([log.failed_at_s for log in logs], dtype=float)
         arrays["failures"] = np.array([log.failures for log in logs], dtype=float)
         arrays["diverged"] = np.asarray(logs[-1].diverged, dtype=float) if logs else np.zeros(len(job.seeds))
         for i, tr in enumerate(rec.interactions):
-            for k, v in tr.items():
-                arrays[f"trace{i}_{k}"] = v
+            for name, v in tr.items():
+                arrays[f"trace{i}_{name}"] = v
         meta["traces"] = len(rec.interactions)
-    for k, _ in enumerate(_blocks(models[0])):
-        arrays[f"w{k}"] = np.stack([_blocks(m)[k][0] for m in models])
-        arrays[f"m{k}"] = np.stack([_blocks(m)[k][1] for m in models])
+    for b in range(len(_blocks(models[0]))):
+        arrays[f"w{b}"] = np.stack([_blocks(m)[b][0] for m in models])
+        arrays[f"m{b}"] = np.stack([_blocks(m)[b][1] for m in models])
     meta["interactions"] = job.interactions
     meta["wall_s"] = time.perf_counter() - t0
     return arrays, meta

@@ -253,7 +253,7 @@ def store(cache: Path, key: str, payload: Payload) -> None:
     arrays, meta = payload
     buf = io.BytesIO()
     meta_bytes = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
-    np.savez(buf, __meta__=meta_bytes, **arrays)
+    np.savez(buf, **({"__meta__": meta_bytes} | arrays))  # type: ignore[arg-type]
     cache.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(cache_path(cache, key), buf.getvalue())
 
