@@ -786,7 +786,7 @@ def reproduce(
     out_dir.mkdir(exist_ok=True)
     dests = {n: check_destination(out_dir / n, "--out", force=True) for n in ("README.md", "report.json")}
     rows: list[dict[str, Any]] = []
-    total = len(plan.train) + len(plan.judge)
+    total = len(plan.train) + len(plan.judge) + (plan.calibration is not None)
     err = Console(stderr=True, highlight=False)
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -139,51 +139,37 @@ def compare(
     return out
 
 
-def _frac(x: FloatArray) -> float:
-    return float(np.mean(x)) if np.size(x) else float("nan")
+def outcome(r: MethodResult) -> Any:
+    """A method's trial as the claim rules read it (:class:`nfgrip_cli.repro.claims.RunOutcome`): the
+    greedy no-fault patterns and the held-out fault conditions as judged conditions."""
+    from ..repro.claims import Judged, RunOutcome
+
+    def judged(held: FloatArray, faulty: bool) -> Judged:
+        h = np.asarray(held, dtype=float)
+        nan = np.full(h.shape, np.nan)
+        return Judged(h, nan, nan, nan, nan, faulty)
+
+    conds = {k: judged(v, False) for k, v in r.greedy_held.items()}
+    conds |= {k: judged(v, True) for k, v in (r.held_out or {}).items()}
+    return RunOutcome(r.name, held=r.held, diverged=r.diverged, judged=conds)
 
 
-def claims(results: Sequence[MethodResult], after: int = 1, by: int = 5) -> dict[str, dict[str, Any]]:
-    """The chapter's three on-line claims, each with its rule, the numbers it read and a verdict.
+def claims(results: Sequence[MethodResult]) -> dict[str, dict[str, Any]]:
+    """The chapter's three on-line claims, decided by the rules of :mod:`nfgrip_cli.repro.claims` (the
+    same as ``nfgrip reproduce``'s): each with its conditions, the numbers, the verdict and
+    ``reproduced`` (the verdict is "reproduced")."""
+    from ..repro import claims as rules
 
-    ``after`` is the index of the first interaction after the failure (the failure is in index 0),
-    ``by`` the interaction (counted after the failure) by which reinforcement should hold.
-    """
-    res = {r.name: r for r in results}
+    res = {r.name: outcome(r) for r in results}
     out: dict[str, dict[str, Any]] = {}
-    sup = res.get("supervised")
-    if sup is not None:
-        healthy = min((_frac(v) for v in sup.greedy_held.values()), default=float("nan"))
-        dropped = 1.0 - _frac(sup.held[after:])
-        out["1"] = {
-            "claim": "the supervised controller grips under normal conditions and drops after the sensor failure",
-            "rule": "held on every no-fault pattern in >= 90 % of seeds, and a failure in >= 90 % of the "
-            "seed-interactions after the failure",
-            "numbers": {"healthy_held_fraction": healthy, "failed_after_fault_fraction": dropped},
-            "reproduced": bool(healthy >= 0.9 and dropped >= 0.9),
-        }
-    rl = res.get("reinforcement")
-    if rl is not None:
-        first = 1.0 - _frac(rl.held[after])
-        idx = after + by - 1
-        later = _frac(rl.held[idx]) if idx < rl.held.shape[0] else float("nan")
-        out["2"] = {
-            "claim": "reinforcement learning drops in the first interaction after the failure and holds by the fifth",
-            "rule": f"a failure in interaction {after + 1} in >= 50 % of seeds, and held through interaction "
-            f"{idx + 1} (the {by}th after the failure) in >= 80 %",
-            "numbers": {"failed_first_after_fraction": first, f"held_interaction_{idx + 1}_fraction": later},
-            "reproduced": bool(first >= 0.5 and later >= 0.8),
-        }
-    hy = res.get("hybrid")
-    if hy is not None and rl is not None and sup is not None:
-        h, r, s = _frac(hy.held[after]), _frac(rl.held[after]), _frac(sup.held[after])
-        out["3"] = {
-            "claim": "the hybrid holds in the first interaction after the failure, where supervised fails",
-            "rule": f"held through interaction {after + 1} more often than reinforcement and than supervised, "
-            "in >= 50 % of seeds",
-            "numbers": {"hybrid": h, "reinforcement": r, "supervised": s},
-            "reproduced": bool(h > r and h > s and h >= 0.5),
-        }
+    if "supervised" in res:
+        out["1"] = rules.claim_1(res["supervised"])
+    if "reinforcement" in res:
+        out["2"] = rules.claim_2(res["reinforcement"])
+    if {"supervised", "reinforcement", "hybrid"} <= set(res):
+        out["3"] = rules.claim_3(res["supervised"], res["reinforcement"], res["hybrid"])
+    for c in out.values():
+        c["reproduced"] = c["verdict"] == "reproduced"
     return out
 
 

@@ -43,11 +43,13 @@ def print_comparison(
         t.add_row("critic diverged", *[_count(r.diverged) for r in results])
     console.print(t)
     console.print("held/seeds through each interaction; in brackets the mean number of failures (each a re-grip)")
+    colour = {"reproduced": "green", "partly": "yellow", "not reproduced": "red"}
     for key, c in claims.items():
-        verdict = "[green]reproduced[/green]" if c["reproduced"] else "[red]not reproduced[/red]"
-        nums = ", ".join(f"{k} {v:.2f}" if v == v else f"{k} not measured" for k, v in c["numbers"].items())
-        console.print(f"claim {key}: {escape(c['claim'])} — {verdict}")
-        console.print(f"  rule: {escape(c['rule'])}; measured: {escape(nums)}")
+        console.print(f"claim {key}: {escape(c['claim'])} — [{colour[c['verdict']]}]{c['verdict']}[/]")
+        for cond in c["conditions"]:
+            mark = "holds" if cond["holds"] else "does not hold"
+            console.print(f"  [{'core' if cond['core'] else 'region'}] {escape(cond['text'])}: {mark}")
+        console.print(f"  ({escape(c['rule'])})")
 
 
 def plot_figures(results: Sequence[MethodResult], normal: Any) -> Any:

@@ -285,6 +285,7 @@ def report_dict(plan: Plan, payloads: dict[str, Payload]) -> tuple[dict[str, Any
             ],
         }
     report = {
+        "calibration": calibration_dict(plan, payloads),
         "nfgrip_version": __version__,
         "code_sha256": code_digest(),
         "quick": plan.quick,
@@ -293,6 +294,40 @@ def report_dict(plan: Plan, payloads: dict[str, Payload]) -> tuple[dict[str, Any
         "experiments": exps,
     }
     return _json_safe(report), tables
+
+
+def calibration_dict(plan: Plan, payloads: dict[str, Payload]) -> dict[str, Any] | None:
+    """Where every constraint holds along each parameter's sweep, and the shipped point's margins."""
+    if plan.calibration is None or plan.calibration.key not in payloads:
+        return None
+    from ..repro.jobs import calibration_from
+    from ..sim.calibration import summary_rows as cal_rows
+
+    cal = calibration_from(payloads[plan.calibration.key])
+    rows = cal_rows(cal)
+    held = {r["constraint"]: r["holds_at_centre"] for r in rows}
+    return {
+        "levels": cal.levels,
+        "pair_grids": any(sl.j is not None for sl in cal.slices),
+        "runs": cal.runs,
+        "constraints_hold_at_shipped_point": held,
+        "parameters": [
+            {
+                k: r[k]
+                for k in ("parameter", "unit", "centre", "low", "high", "open_low", "open_high", "parameter_margin")
+            }
+            for r in rows
+            if r["constraint"] == "all"
+        ],
+    }
+
+
+def calibration_figure(plan: Plan, payloads: dict[str, Payload]) -> Any:
+    from ..repro.jobs import calibration_from
+    from .calibration import plot_region
+
+    assert plan.calibration is not None
+    return plot_region(calibration_from(payloads[plan.calibration.key]))
 
 
 def report_json(report: dict[str, Any]) -> str:
@@ -405,6 +440,9 @@ def figures(plan: Plan, payloads: dict[str, Payload]) -> dict[str, bytes]:
         else:
             fig = section56_figure(ep, payloads, plan.judge)
         out[f"figure-{fid}.png"] = figure_bytes(fig)
+    cal = calibration_dict(plan, payloads)
+    if cal is not None and cal["pair_grids"]:
+        out["calibration-region.png"] = figure_bytes(calibration_figure(plan, payloads))
     return out
 
 
@@ -522,6 +560,7 @@ def readme(
         for t in tables.get(spec.name, []):
             L += table_markdown(t)
         L.append("")
+    L += calibration_markdown(report.get("calibration"), "calibration-region.png" in figs)
     L += provenance_markdown(provenance)
     return "\n".join(L) + "\n"
 
@@ -567,6 +606,35 @@ def table_markdown(t: TableResult) -> list[str]:
         diff = "–" if med != med else f"{med - p:+.2f}"
         L.append(f"| {cell} | {k} | {p:.2f} | {ours} | {diff} |")
     L.append("")
+    return L
+
+
+def calibration_markdown(cal: dict[str, Any] | None, figure: bool) -> list[str]:
+    if cal is None:
+        return []
+    held = cal["constraints_hold_at_shipped_point"]
+    fails = [k for k, v in held.items() if not v and k != "all"]
+    L = [
+        "## The plant's calibration region",
+        "",
+        f"The chapter's qualitative facts as constraints on the plant's free parameters (`nfgrip calibrate`; "
+        f"{cal['runs']:,} runs, {cal['levels']} levels per sweep"
+        + (", with the pair grids" if cal["pair_grids"] else ", sweeps only")
+        + "). At the shipped "
+        f"point {'every constraint holds' if not fails else 'these fail: ' + ', '.join(fails)}. Along each "
+        "parameter (the others at the shipped point), where all hold:",
+        "",
+        "| parameter | shipped | all hold from | to | margin (fraction of the swept range) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in cal["parameters"]:
+        lo = ("≤ " if r["open_low"] else "") + f"{r['low']:.4g}"
+        hi = ("≥ " if r["open_high"] else "") + f"{r['high']:.4g}"
+        unit = f" ({r['unit']})" if r["unit"] else ""
+        L.append(f"| {r['parameter']}{unit} | {r['centre']:.4g} | {lo} | {hi} | {_f(r['parameter_margin'])} |")
+    L.append("")
+    if figure:
+        L += ["![the calibration region](calibration-region.png)", ""]
     return L
 
 

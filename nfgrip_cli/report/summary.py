@@ -42,6 +42,8 @@ def describe(loaded: Loaded) -> dict[str, Any]:
     base: dict[str, Any] = {"file": str(loaded.path), "kind": loaded.kind, "ok": True}
     if loaded.kind in ("hierarchy", "limiter"):
         base.update(_composite(loaded))
+    elif loaded.kind == "experiment":
+        base.update(_experiment(loaded))
     elif fn is not None:
         base.update(fn(loaded.spec))
     base["warnings"] = loaded.render_warnings()
@@ -152,3 +154,31 @@ def _composite(loaded: Loaded) -> dict[str, Any]:
         out["antecedents"] = m.n_antecedents + lim.n_antecedents
         out["possible_rules"] = m.n_possible_rules + lim.n_possible_rules
     return out
+
+
+def _experiment(loaded: Loaded) -> dict[str, Any]:
+    """An experiment with every file it names read and its jobs built (nothing is run)."""
+    from ..repro.plan import build_plan
+
+    spec = loaded.spec
+    plan = build_plan([loaded], quick=False)
+    ep = plan.experiments[0]
+    runs = {}
+    for r in ep.runs.values():
+        if r.same_as is not None:
+            runs[r.id] = f"the controllers of run {r.same_as}" + (f", limited by {r.limiter}" if r.limiter else "")
+        elif r.method == "supervised":
+            runs[r.id] = f"supervised from scratch ({r.start_name}'s structure) on the operator's recorded trials"
+        else:
+            mins = f" ({r.minutes:g} simulated min)" if r.minutes else ""
+            runs[r.id] = f"{r.method} from {r.start_name}, {r.interactions} interactions{mins}"
+    return {
+        "name": spec.name,
+        "reproduces": spec.reproduces,
+        "claims": ", ".join(spec.claims) or "none",
+        "seeds": f"{spec.seeds} (quick: {spec.quick.seeds})",
+        "runs": runs,
+        "conditions": ", ".join(c.name for c in spec.conditions) or "none",
+        "tables": ", ".join(t.title for t in spec.tables) or "none",
+        "jobs": f"{len(plan.train)} training, {len(plan.judge)} judging",
+    }

@@ -155,3 +155,46 @@ def run_judge(job: JudgeJob, train: Payload) -> Payload:
         "wall_s": time.perf_counter() - t0,
     }
     return arrays, meta
+
+
+@dataclass(frozen=True)
+class CalibrationJob:
+    """The plant's calibration (:mod:`nfgrip_cli.sim.calibration`): one-at-a-time sweeps and, unless quick,
+    the pair grids, around the shipped point."""
+
+    key: str
+    label: str
+    scenarios: dict[str, SimSetup]
+    controllers: dict[str, Any]
+    levels: int
+    pairs: bool
+
+
+def run_calibration(job: CalibrationJob) -> Payload:
+    from ..sim.calibration import calibrate
+
+    t0 = time.perf_counter()
+    cal = calibrate(job.scenarios, job.controllers, levels=job.levels, pairs=job.pairs)
+    arrays = {"centre": cal.centre, "points": cal.points, "ok": cal.ok.astype(float), "margin": cal.margin}
+    return arrays, {"levels": job.levels, "pairs": job.pairs, "runs": cal.runs, "wall_s": time.perf_counter() - t0}
+
+
+def calibration_from(payload: Payload) -> Any:
+    """The :class:`~nfgrip_cli.sim.calibration.Calibration` a payload of :func:`run_calibration` holds."""
+    from ..sim.calibration import CONSTRAINTS, PARAMETERS, Calibration, design
+
+    arrays, meta = payload
+    points, slices = design(PARAMETERS, arrays["centre"], meta["levels"], meta["pairs"])
+    if points.shape != arrays["points"].shape or not np.array_equal(points, arrays["points"]):
+        raise ValueError("the cached calibration does not match this version's design")
+    return Calibration(
+        PARAMETERS,
+        CONSTRAINTS,
+        arrays["centre"],
+        meta["levels"],
+        points,
+        arrays["ok"] > 0.5,
+        arrays["margin"],
+        tuple(slices),
+        int(meta["runs"]),
+    )

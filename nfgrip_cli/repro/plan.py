@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..specs import Loaded, load_spec
-from .jobs import JudgeJob, Payload, TrainJob, run_judge, run_train
+from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, run_calibration, run_judge, run_train
 
 _CODE_DIGEST: str | None = None
 
@@ -72,6 +72,8 @@ class RunPlan:
     minutes: float | None
     training_file: str | None
     hyperparameters: dict[str, Any]
+    same_as: str | None = None
+    limiter: str | None = None
 
 
 @dataclass
@@ -101,6 +103,7 @@ class Plan:
     train: dict[str, TrainJob]
     judge: dict[str, JudgeJob]
     quick: bool
+    calibration: CalibrationJob | None = None
 
 
 def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
@@ -223,10 +226,52 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
                         lim_name,
                     )
             ep.runs[r.id] = RunPlan(
-                r.id, r.label, r.method, train_key, judge_key, start, start_name, interactions, minutes, tfile, hyper
+                r.id,
+                r.label,
+                r.method,
+                train_key,
+                judge_key,
+                start,
+                start_name,
+                interactions,
+                minutes,
+                tfile,
+                hyper,
+                r.same_as,
+                r.limiter,
             )
         plans.append(ep)
-    return Plan(plans, train, judge, quick)
+    return Plan(plans, train, judge, quick, calibration_job(quick, code))
+
+
+def calibration_job(quick: bool, code: str) -> CalibrationJob:
+    """The plant's calibration around the shipped point: sweeps of 3 levels (quick), or 9 levels and the
+    pair grids (``nfgrip calibrate``'s default)."""
+    from ..build import network_from_spec, setup_from_scenario
+    from ..resources import resolve
+    from ..sim import calibration as cal
+    from ..sim.controllers import NetworkController
+
+    scen = {s: load_spec(resolve(s, "scenarios"), expect="scenario") for s in cal.SCENARIOS}
+    rbs = {c: load_spec(resolve(c, "rulebases"), expect="rulebase") for c in cal.CONTROLLERS}
+    levels, pairs = (3, False) if quick else (9, True)
+    key = _key(
+        {
+            "job": "calibration",
+            "levels": levels,
+            "pairs": pairs,
+            "code": code,
+            "files": [file_digest(lo.path) for lo in [*scen.values(), *rbs.values()]],
+        }
+    )
+    return CalibrationJob(
+        key,
+        "the plant's calibration region",
+        {s: setup_from_scenario(lo.spec) for s, lo in scen.items()},
+        {c: NetworkController(network_from_spec(lo.spec), c) for c, lo in rbs.items()},
+        levels,
+        pairs,
+    )
 
 
 # ----------------------------------------------------------------------------- the cache
@@ -285,6 +330,13 @@ def execute(
         if on_done is not None:
             on_done(key, label, not fresh)
 
+    todo_cal = []
+    if plan.calibration is not None:
+        hit = load_cached(cache, plan.calibration.key)
+        if hit is not None:
+            done(plan.calibration.key, plan.calibration.label, hit, False)
+        else:
+            todo_cal.append(plan.calibration)
     todo_train = []
     for key, job in plan.train.items():
         hit = load_cached(cache, key)
@@ -303,7 +355,9 @@ def execute(
     todo_train.sort(
         key=lambda j: -j.interactions * j.config.source.setup.duration_s if hasattr(j.config.source, "setup") else 0.0
     )
-    if jobs <= 1 or len(todo_train) + len(todo_judge) <= 1:
+    if jobs <= 1 or len(todo_train) + len(todo_judge) + len(todo_cal) <= 1:
+        for cj in todo_cal:
+            done(cj.key, cj.label, run_calibration(cj), True)
         for job in todo_train:
             done(job.key, job.label, run_train(job), True)
         for jj in todo_judge:
@@ -321,6 +375,8 @@ def execute(
 
         for job in todo_train:
             futures[pool.submit(run_train, job)] = ("train", job.key, job.label)
+        for cj in todo_cal:
+            futures[pool.submit(run_calibration, cj)] = ("calibration", cj.key, cj.label)
         submit_ready()
         while futures:
             finished, _ = concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED)
