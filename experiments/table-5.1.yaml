@@ -1,6 +1,6 @@
 kind: experiment
 name: table-5.1
-title: "Table 5.1: the rule confidences learned by (i) supervised, (ii) reinforcement and (iii) hybrid learning"
+title: "The rule confidences learned by (i) supervised, (ii) reinforcement and (iii) hybrid learning"
 reproduces: Table 5.1
 claims: ["7"]
 quote: >-

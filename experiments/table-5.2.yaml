@@ -1,6 +1,6 @@
 kind: experiment
 name: table-5.2
-title: "Table 5.2: the controller without acceleration feedback"
+title: "The controller without acceleration feedback"
 reproduces: Table 5.2
 claims: ["7"]
 quote: >-

@@ -1,6 +1,6 @@
 kind: experiment
 name: table-5.3
-title: "Table 5.3: the controller with acceleration feedback (slip x force x acceleration)"
+title: "The controller with acceleration feedback (slip x force x acceleration)"
 reproduces: Table 5.3
 claims: ["7"]
 quote: >-

@@ -1,6 +1,6 @@
 kind: experiment
 name: table-5.4
-title: "Table 5.4: the hierarchy's subnetwork A (slip x force -> voltage)"
+title: "The hierarchy's subnetwork A (slip x force -> voltage)"
 reproduces: Table 5.4
 claims: ["7"]
 quote: >-

@@ -1,6 +1,6 @@
 kind: experiment
 name: table-5.5
-title: "Table 5.5: the hierarchy's subnetwork B (acceleration -> percentage increase)"
+title: "The hierarchy's subnetwork B (acceleration -> percentage increase)"
 reproduces: Table 5.5
 claims: ["7"]
 quote: >-

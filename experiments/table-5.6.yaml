@@ -1,6 +1,6 @@
 kind: experiment
 name: table-5.6
-title: "Table 5.6: the acceleration limiter, controller (2) (force x applied voltage -> |a_max|)"
+title: "The acceleration limiter, controller (2) (force x applied voltage -> |a_max|)"
 reproduces: Table 5.6
 claims: ["7"]
 quote: >-

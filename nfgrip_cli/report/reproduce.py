@@ -127,7 +127,7 @@ def table_result(ep: ExperimentPlan, t: Any, payloads: dict[str, Payload]) -> Ta
     rows = []
     for c in range(pw.shape[0]):
         for k in range(pw.shape[1]):
-            if printed.mask[c, k] or med[c, k] >= 0.05:
+            if printed.mask[c, k] or med[c, k] >= 0.1:
                 rows.append(
                     (
                         labels[c],

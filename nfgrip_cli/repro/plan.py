@@ -189,6 +189,10 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
                 cfg, files, _ = training_config(tspec)
                 interactions = getattr(cfg.source, "interactions", 0)
                 start, start_name = cfg.init, cfg.init_name
+                if r.method == "supervised" and cfg.from_scratch:
+                    from ..learn.confidences import from_scratch
+
+                    start = from_scratch(cfg.init)  # the uniform start over every consequent
                 hyper = dict(cfg.hyperparameters)
                 declared = r.model_dump(exclude={"id", "label", "limiter", "same_as", "minutes"})
                 train_key = _key(
