@@ -759,7 +759,14 @@ def reproduce(
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
     import time
 
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
     from rich.table import Table
 
     from .report.io import check_destination, write_bytes, write_text
@@ -790,9 +797,10 @@ def reproduce(
     err = Console(stderr=True, highlight=False)
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        console=err, transient=True,
+        TextColumn("left"), TimeRemainingColumn(), console=err, transient=True,
     ) as bar:
-        task = bar.add_task(f"{len(loaded)} experiment(s), {total} job(s)", total=total)
+        seeds_text = ", ".join(sorted({f"{len(ep.seeds)} seeds" for ep in plan.experiments}))
+        task = bar.add_task(f"{len(loaded)} experiment(s) ({seeds_text}), {total} job(s)", total=total)
 
         def on_done(key: str, label: str, cached: bool) -> None:
             bar.advance(task)
@@ -813,9 +821,13 @@ def reproduce(
         write_bytes(check_destination(out_dir / name, "--out", force=True), data)
     write_text(dests["report.json"], report_json(report))
     write_text(dests["README.md"], readme(report, tables, plan, list(images), provenance))
-    t = Table("claim", "verdict", "experiments", "conditions", title="nfgrip reproduce" + (" --quick" if quick else ""))
+    from .repro.claims import SHORT
+
+    t = Table("claim", "verdict", "conditions", "experiments", title="nfgrip reproduce" + (" --quick" if quick else ""))
     for k, v, e, n in summary_rows(report):
-        t.add_row(f"{k}: {report['claims'][k]['claim']}", v, e, n)
+        exps = report["claims"][k]["experiments"]
+        shown = e if len(exps) <= 2 else f"{exps[0]} … {exps[-1]} ({len(exps)})"
+        t.add_row(f"{k}: {SHORT[k]}", v, n.replace(" conditions hold", " hold"), shown)
     out.print(t)
     typer.echo(
         f"{total} job(s): {len(outcome.computed)} computed, {total - len(outcome.computed)} from the cache, in "

@@ -107,6 +107,18 @@ CLAIMS = {
 }
 
 
+SHORT = {
+    "1": "supervised drops after the failure",
+    "2": "RL recovers by the 5th interaction",
+    "3": "hybrid holds in the 1st after",
+    "4": "acceleration feedback cuts slip",
+    "5": "hierarchy: 188 rules, as good",
+    "6": "limiter removes the slip",
+    "7": "learned tables read like 5.1-5.6",
+}
+"""the claims in a few words, for the console's summary table"""
+
+
 def claim_1(sup: RunOutcome) -> dict[str, Any]:
     assert sup.held is not None
     healthy, faulty = _split(sup.judged)
