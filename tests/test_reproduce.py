@@ -88,7 +88,7 @@ def test_a_rerun_computes_nothing_and_changing_one_file_reruns_exactly_its_jobs(
     (exp / "mine.yaml").write_text(rb.replace("0.9", "0.85", 1))
     _reproduce(out, *files, seeds=1)
     prov = _provenance(out)
-    assert prov and all(cached == label.startswith("table-5.2") for label, cached in prov.items()), prov
+    assert prov and all(cached == (not label.startswith("figure-5.10")) for label, cached in prov.items()), prov
 
 
 def test_bad_input_exits_2_and_writes_nothing(tmp_path: Path) -> None:
