@@ -1,7 +1,7 @@
 """Experiment files -> jobs with content keys, a cache of their results, and running what is missing.
 
-Every job's **key** is a SHA-256 of everything that determines its result: what the run declares
-(method, training file, start, scenario, budget; not its id or label), the bytes of every file the
+Every job's **key** is a SHA-256 of everything that determines its result: the run's method and number of
+interactions (not its id, label or the names it uses for files), the bytes of every file the
 training reads (the training file, the rule bases, scenarios, MDP, the operator's scenarios), the
 seeds, and the code (:func:`code_digest`, the bytes of every module of the package). A judging job's
 key adds its conditions (with their scenario files' bytes) and the limiter's bytes to its training
@@ -194,11 +194,12 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
 
                     start = from_scratch(cfg.init)  # the uniform start over every consequent
                 hyper = dict(cfg.hyperparameters)
-                declared = r.model_dump(exclude={"id", "label", "limiter", "same_as", "minutes"})
+                # the names in the file do not enter the key, the bytes of the files they name do (two files
+                # naming the same training by other relative paths share one job)
                 train_key = _key(
                     {
                         "job": "train",
-                        "run": declared,
+                        "method": r.method,
                         "interactions": interactions,
                         "training_file": None if tlo is None else file_digest(tlo.path),
                         "files": [file_digest(f) for f in files],
