@@ -754,6 +754,7 @@ def reproduce(
         bool, typer.Option(help="Fewer seeds and shorter budgets (each file's quick block), the same code paths.")
     ] = False,
     seeds: Annotated[int | None, typer.Option(min=1, max=1000, help="Seeds per experiment (overrides files).")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="First seed of every experiment (overrides files).")] = None,
     jobs: Annotated[int, typer.Option(min=0, max=256, help="Worker processes (0: one per core).")] = 0,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
@@ -788,7 +789,8 @@ def reproduce(
     if dup is not None:
         raise InputError(f"experiment {dup!r} is given twice")
     t0 = time.perf_counter()
-    plan = build_plan(loaded, quick=quick, seeds=seeds)  # every file read and checked before anything is written
+    # every file read and checked before anything is written
+    plan = build_plan(loaded, quick=quick, seeds=seeds, seed=seed)
     n_jobs = jobs or default_jobs()
     out_dir.mkdir(exist_ok=True)
     dests = {n: check_destination(out_dir / n, "--out", force=True) for n in ("README.md", "report.json")}

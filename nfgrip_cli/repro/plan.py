@@ -139,8 +139,11 @@ def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
     return setup, file_digest(lo.path)
 
 
-def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = None) -> Plan:
-    """Every experiment's jobs, keyed; identical jobs of several experiments are one job."""
+def build_plan(
+    loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = None, seed: int | None = None
+) -> Plan:
+    """Every experiment's jobs, keyed; identical jobs of several experiments are one job. ``seeds`` and
+    ``seed`` (the first) override the files'."""
     from ..build import network_from_spec, training_config
     from ..resources import resolve
     from ..specs.training import with_overrides
@@ -152,7 +155,8 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
     for lo in loaded:
         spec, base = lo.spec, lo.path.parent
         n = seeds if seeds is not None else (spec.quick.seeds if quick else spec.seeds)
-        seed_list = tuple(range(spec.seed, spec.seed + n))
+        first = spec.seed if seed is None else seed
+        seed_list = tuple(range(first, first + n))
         ep = ExperimentPlan(lo, seed_list)
         conds = [_condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
         cond_key = [
