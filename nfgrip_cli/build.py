@@ -14,6 +14,7 @@ import numpy as np
 from .fuzzy import FuzzyNetwork, Partition
 from .learn.garic import GaricParams
 from .learn.hybrid import HybridParams
+from .learn.limiter import LimiterParams
 from .learn.mdp import ACTION_NAMES, FIXED, MDP, OK_FORM, STATE_NAMES, TIMED, Classifier
 from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
@@ -25,7 +26,7 @@ from .specs.mdp import MdpSpec, TimedReward
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
 from .specs.sweep import RangeSpec, SweepSpec
-from .specs.training import ReinforcementSpec, SupervisedSpec, TrainingSpec
+from .specs.training import LimiterSpec, ReinforcementSpec, SupervisedSpec, TrainingSpec
 
 if TYPE_CHECKING:
     from .learn.train import TrainingConfig
@@ -185,6 +186,8 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
     from .specs import load_spec
 
     source: DataSource | RecordSource | OnlineSource
+    if spec.method == "limiter":
+        return _limiter_config(spec)
     if spec.method in ("reinforcement", "hybrid"):
         from .errors import InputError
 
@@ -265,6 +268,73 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         hyperparameters=sp.model_dump(),
     )
     return config, tuple(files), (init.spec,)
+
+
+def _online_source(rl: ReinforcementSpec) -> tuple[Any, list[Path]]:
+    """The interactions of a training file's ``reinforcement`` block (scenario, protocol, length, reward)."""
+    from .learn.train import OnlineSource
+    from .resources import resolve
+    from .specs import load_spec
+
+    scen = load_spec(resolve(rl.scenario, "scenarios"), expect="scenario")
+    files = [scen.path]
+    setup = dataclasses.replace(setup_from_scenario(scen.spec), duration_s=rl.interaction_s)
+    mdp = None
+    if rl.reward != "slip":
+        mdp_file = load_spec(resolve(rl.reward, "mdp"), expect="mdp")
+        files.append(mdp_file.path)
+        mdp = mdp_from_spec(mdp_file.spec)
+    desc = f"{scen.spec.name} ({rl.protocol}, {rl.interaction_s:g} s interactions)"
+    return OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward), files
+
+
+def limiter_params_from_spec(ls: LimiterSpec, control_period_s: float) -> LimiterParams:
+    """The limiter learner's constants from a training file's ``limiter`` block (``horizon_s`` sets gamma)."""
+    gamma = ls.gamma if ls.horizon_s is None else math.exp(-control_period_s / ls.horizon_s)
+    return LimiterParams(
+        path_cost=ls.path_cost, gamma=gamma, beta1=ls.beta1, beta2=ls.beta2, eta=ls.eta, hidden=ls.hidden,
+        sgn=ls.sgn, sigma0_m_s2=ls.sigma0_m_s2, sigma_min=ls.sigma_min, sigma_max=ls.sigma_max,
+        rhat_clip=ls.rhat_clip, trace_s=ls.trace_s, hold_s=ls.hold_s, critic_init=ls.critic_init,
+        critic_slip=ls.critic_slip, gate=ls.gate,
+    )
+
+
+def _limiter_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
+    """``method: limiter``: controller (1) from the init file's ``controller`` (frozen), controller (2)'s
+    start from its ``limiter`` (as printed, or uniform with ``limiter.start: uniform``)."""
+    from .errors import InputError
+    from .learn.confidences import from_scratch
+    from .learn.train import TrainingConfig
+    from .specs import load_spec
+
+    kind = load_spec(_resolve_controller(spec.init, None)).kind
+    if kind != "limiter":
+        raise InputError(
+            f"--init {spec.init}: limiter learning starts from a kind: limiter file (controller (1) to run frozen, "
+            f"controller (2) to learn), not a {kind}"
+        )
+    start = load_controller(spec.init)
+    source, scen_files = _online_source(spec.reinforcement)
+    lim = start.limiter if spec.limiter.start == "file" else from_scratch(start.limiter, "uniform", consequents="all")
+    hyper = {
+        "limiter": spec.limiter.model_dump(),
+        "reinforcement": {
+            k: v for k, v in spec.reinforcement.model_dump().items()
+            if k in ("scenario", "protocol", "interactions", "interaction_s", "reward", "failure_reward")
+        },
+    }
+    config = TrainingConfig(
+        method="limiter",
+        init=lim,
+        init_name=start.name,
+        source=source,
+        seed=spec.seed,
+        from_scratch=spec.limiter.start == "uniform",
+        limiter=limiter_params_from_spec(spec.limiter, source.setup.control_period_s),
+        controller_1=start.model,
+        hyperparameters=hyper,
+    )
+    return config, (*start.files, *scen_files), (start.limiter_spec,)
 
 
 def mdp_from_spec(spec: MdpSpec) -> MDP:
@@ -516,6 +586,8 @@ class LoadedController:
     """the rule-base specs the model was built from (a rule base: one; a hierarchy: A and B)"""
     limiter: Any = None
     """a limiter's controller (2) network, else None"""
+    limiter_spec: Any = None
+    """the rule-base spec controller (2) was built from (a limiter), else None"""
 
 
 def load_controller(name: str, base_dir: Path | None = None, _depth: int = 0) -> LoadedController:
@@ -548,5 +620,5 @@ def load_controller(name: str, base_dir: Path | None = None, _depth: int = 0) ->
         net = network_from_spec(lim.spec)
         ctrl = LimiterController(inner.controller, net, str(lim.path))
         files = (path, *inner.files, lim.path)
-        return LoadedController(lo.spec.name, "limiter", ctrl, inner.model, files, inner.rule_specs, net)
+        return LoadedController(lo.spec.name, "limiter", ctrl, inner.model, files, inner.rule_specs, net, lim.spec)
     raise InputError(f"{path}: a {lo.kind} file is not a controller (give a rulebase, hierarchy or limiter file)")

@@ -436,7 +436,11 @@ def data_record(
 def train(
     out_path: Annotated[Path, typer.Option("--out", help="Learned rule base (kind: rulebase) to write.")],
     method: Annotated[
-        str | None, typer.Option(help="supervised (default), reinforcement (GARIC, on-line) or hybrid.")
+        str | None,
+        typer.Option(
+            help="supervised (default), reinforcement (GARIC, on-line), hybrid, or limiter (controller (2) of "
+            "Figure 5.21 on-line; --init a kind: limiter file)."
+        ),
     ] = None,
     config: Annotated[Path | None, typer.Option(help="A `kind: training` file; flags override it.")] = None,
     data: Annotated[
@@ -494,12 +498,22 @@ def train(
     if interactions is not None and minutes is not None:
         raise InputError("give --interactions or --minutes, not both")
     loaded = None if config is None else load_spec(config, expect="training")
+    if loaded is None and method == "limiter":  # its interactions are whole standard patterns, not 6 s grips
+        from .resources import resolve
+
+        loaded = load_spec(resolve("limiter-standard", "training"), expect="training")
     base = None if loaded is None else loaded.spec
     # --eta and --momentum set the learner of the method being run: the delta rule for supervised, the
     # actor for reinforcement and hybrid (the hybrid's background network keeps the file's supervised block)
     chosen = method or (base.method if base is not None else "supervised")
     rates = {"eta": eta, "momentum": momentum}
     sup_rates, rl_rates = (rates, {}) if chosen == "supervised" else ({}, rates)
+    lim_flags: dict[str, Any] = {}
+    if chosen == "limiter":  # --eta is the limiter's actor rate; --from-scratch its uniform start
+        if momentum is not None:
+            raise InputError("--momentum: the limiter's actor has no momentum (it learns by an eligibility trace)")
+        lim_flags = {"eta": eta, "start": None if from_scratch is None else ("uniform" if from_scratch else "file")}
+        rl_rates, from_scratch = {}, None
     rl_flags: dict[str, Any] = {"scenario": scenario, "interactions": interactions, **rl_rates}
     tspec = with_overrides(
         base,
@@ -513,14 +527,17 @@ def train(
         },
         {**sup_rates, "target_mse": target_mse, "max_epochs": max_epochs, "mode": mode},
         rl_flags,
+        lim_flags,
     )
     if minutes is not None:
         n = max(1, math.ceil(minutes * 60.0 / tspec.reinforcement.interaction_s - 1e-9))
         tspec = with_overrides(tspec, None, {}, {}, {"interactions": n})
-    online = tspec.method in ("reinforcement", "hybrid")
+    online = tspec.method in ("reinforcement", "hybrid", "limiter")
     for flag, value in (("--log", log), ("--checkpoint", checkpoint), ("--resume", resume)):
         if value is not None and not online:
             raise InputError(f"{flag} is for --method reinforcement or hybrid")
+        if value is not None and tspec.method == "limiter" and flag != "--log":
+            raise InputError(f"{flag} is not supported for --method limiter (its learner is not checkpointed)")
     if history is not None and online:
         raise InputError("--history is for supervised training (reinforcement writes --log)")
     cfg, files, start_specs = training_config(tspec)

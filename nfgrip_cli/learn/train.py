@@ -7,8 +7,9 @@ command line only parses flags, builds a :class:`TrainingConfig` (:func:`nfgrip_
 and renders; the same call trains from Python.
 
 Methods: ``supervised`` (Section 5.4.1, :mod:`.supervised`, from demonstrations — a CSV or recorded with
-the simulated operator, :mod:`.teacher`) and ``reinforcement`` (Section 5.4.2, :mod:`.garic`: on-line
-over a sequence of interactions, from the initial rule base).
+the simulated operator, :mod:`.teacher`), ``reinforcement`` (Section 5.4.2, :mod:`.garic`: on-line
+over a sequence of interactions, from the initial rule base), ``hybrid`` (Section 5.4.3) and
+``limiter`` (Section 5.6.4, :mod:`.limiter`: controller (2) of Figure 5.21 on-line, controller (1) frozen).
 
 Random streams (:func:`nfgrip_cli.seeding.streams` of the configuration's seed): ``operator`` records the
 demonstrations, ``exploration`` draws a random start (``init: random``), ``shuffle`` orders on-line
@@ -40,6 +41,7 @@ from .garic import (
     train_garic,
 )
 from .hybrid import Hybrid, HybridParams
+from .limiter import LimiterParams, LimiterState, train_limiter
 from .mdp import MDP, MdpReward
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
 from .teacher import Demonstrations, OperatorParams, record_demonstrations
@@ -115,6 +117,10 @@ class TrainingConfig:
     """the hybrid's pre-labelled data"""
     hyperparameters: dict[str, Any] = field(default_factory=dict)
     """the hyperparameters as the file states them, recorded in the provenance"""
+    limiter: LimiterParams = field(default_factory=LimiterParams)
+    """``method: limiter``: the limiter learner's constants (``init`` is then controller (2)'s start)"""
+    controller_1: Any = None
+    """``method: limiter``: controller (1), the voltage rule model run frozen and greedy"""
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +137,7 @@ class TrainingResult:
     """the recorded demonstrations, when the source was a recording"""
     interactions: tuple[InteractionLog, ...] = ()
     """on-line learning: what happened in each interaction"""
-    state: GaricState | None = None
+    state: GaricState | LimiterState | None = None
     """on-line learning: the learner's state after the last interaction (for a checkpoint)"""
 
 
@@ -277,8 +283,64 @@ def _reinforcement(
     )
 
 
+def _limiter(config: TrainingConfig, progress: Progress | None) -> TrainingResult:
+    """Controller (2) of Figure 5.21 on-line (:mod:`.limiter`), controller (1) frozen."""
+    src = config.source
+    if not isinstance(src, OnlineSource):
+        raise InputError("limiter learning runs interactions of a scenario (give --scenario)")
+    if config.controller_1 is None:
+        raise InputError("limiter learning needs controller (1): --init a kind: limiter file")
+    logs: list[InteractionLog] = []
+
+    def each(log: InteractionLog, st: LimiterState) -> None:
+        logs.append(log)
+        if progress is not None:
+            progress(log.index + 1, float(log.held[0]))
+
+    p = config.limiter
+    res = train_limiter(
+        [config.controller_1], config.init, src.schedule(), src.interactions, p, [config.seed],
+        reward=src.reward, callback=each,
+    )
+    held = [bool(log.held[0]) for log in logs]
+    pattern = "".join("H" if h else "F" for h in held)
+    path = [float(log.path_error_m_s[0]) for log in res.logs]
+    base = "mdp" if src.mdp is not None else f"slip (failure {src.failure_reward:g})"
+    provenance = {
+        "method": "limiter",
+        "scenario": src.description,
+        "protocol": src.protocol,
+        "interactions": int(src.interactions),
+        "reward": f"{base} - {p.path_cost:g} x path error (m/s)",
+        "init": config.init_name,
+        "start": "uniform" if config.from_scratch else "file",
+        "seed": int(config.seed),
+        "hyperparameters": dict(config.hyperparameters),
+        "held_per_interaction": pattern,
+        "path_error_m_s_last": round(path[-1], 4) if path else None,
+        "diverged": bool(res.state.diverged[0]),
+        "nfgrip_version": __version__,
+    }
+    summary = f"interactions 1-{src.interactions}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)"
+    if path:
+        summary += f"; path error {path[0]:.1f} -> {path[-1]:.1f} m/s (first, last interaction, exploring)"
+    if provenance["diverged"]:
+        summary += "; the critic DIVERGED (non-finite values) and learning stopped there"
+    return TrainingResult(
+        network=res.models[0],
+        history=np.array([float(log.reward[0]) for log in logs]),
+        provenance=provenance,
+        converged=bool(held and held[-1]),
+        summary=summary,
+        interactions=tuple(logs),
+        state=res.state,
+    )
+
+
 Method = Callable[..., TrainingResult]
-METHODS: dict[str, Method] = {"supervised": _supervised, "reinforcement": _reinforcement, "hybrid": _reinforcement}
+METHODS: dict[str, Method] = {
+    "supervised": _supervised, "reinforcement": _reinforcement, "hybrid": _reinforcement, "limiter": _limiter,
+}
 """the learning methods by name: ``fn(config, progress, **options)``"""
 
 

@@ -12,6 +12,7 @@ from pydantic import Field, ValidationError
 
 from ..errors import InputError, Problem
 from ..learn.garic import GaricParams
+from ..learn.limiter import LimiterParams
 from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
 from .common import Bool, Int, Real, Strict, Text
 
@@ -22,6 +23,7 @@ MAX_MSE_V2 = 100.0  # (2 x 5 V)^2: the largest squared error between two voltage
 
 _SP = SupervisedParams()  # the learner's defaults (the chapter's values) are the file's defaults
 _GP = GaricParams()
+_LP = LimiterParams()
 
 
 class SupervisedSpec(Strict):
@@ -114,11 +116,46 @@ class HybridSpec(Strict):
     )
 
 
+class LimiterSpec(Strict):
+    """Controller (2) of Figure 5.21 learned on-line with its own critic (``method: limiter``); the
+    interactions' scenario, protocol, length and base reward come from the ``reinforcement`` block."""
+
+    start: Literal["file", "uniform"] = Field(
+        default="file",
+        description="file: the init file's limiter table as printed; uniform: every output set allowed, "
+        "confidences uniform (from scratch)",
+    )
+    path_cost: Real = Field(
+        default=_LP.path_cost, ge=0, le=1e6,
+        description="reward per m/s of path error (sum |a_d - a| * period): a limit's price against slip (mm)",
+    )
+    horizon_s: Real | None = Field(
+        default=0.5, gt=0, le=1e4, description="gamma = exp(-period / horizon_s); null: use gamma"
+    )
+    gamma: Real = Field(default=_LP.gamma, ge=0, le=1, description="discount per control period (if no horizon_s)")
+    beta1: Real = Field(default=_LP.beta1, ge=0, le=1e3, description="critic hidden-layer rate")
+    beta2: Real = Field(default=_LP.beta2, ge=0, le=1e3, description="critic output-layer rate")
+    eta: Real = Field(default=_LP.eta, ge=0, le=1e3, description="actor rate")
+    hidden: Int = Field(default=_LP.hidden, ge=1, le=1000, description="critic hidden units")
+    sgn: Literal["chapter", "garic"] = Field(default="garic", description="sgn() in the critic update: {0,1} or ±1")
+    sigma0_m_s2: Real = Field(default=_LP.sigma0_m_s2, ge=0, le=1e3, description="exploration scale of |a_max|, m/s^2")
+    sigma_min: Real = Field(default=_LP.sigma_min, ge=0, le=1e6, description="clip of exp(-r̂) from below")
+    sigma_max: Real = Field(default=_LP.sigma_max, ge=0, le=1e6, description="clip of exp(-r̂) from above")
+    rhat_clip: Real = Field(default=_LP.rhat_clip, gt=0, le=1e6, description="|r̂| clipped to this")
+    trace_s: Real = Field(default=_LP.trace_s, gt=0, le=1e4, description="eligibility time constant, s")
+    hold_s: Real = Field(default=_LP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
+    critic_init: Real = Field(default=_LP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
+    critic_slip: Bool = Field(default=_LP.critic_slip, description="the critic also reads the measured slip")
+    gate: Bool = Field(
+        default=_LP.gate, description="credit a perturbation only where the limit acts (min(f, a') < |a_d|)"
+    )
+
+
 class TrainingSpec(Strict):
     kind: Literal["training"]
     name: Text = Field(min_length=1)
     description: Text = ""
-    method: Literal["supervised", "reinforcement", "hybrid"] = "supervised"
+    method: Literal["supervised", "reinforcement", "hybrid", "limiter"] = "supervised"
     init: Text = Field(
         default="table-5.1-supervised",
         description="rule base giving the structure (inputs, sets, output) and, unless from_scratch, the start",
@@ -131,6 +168,7 @@ class TrainingSpec(Strict):
     supervised: SupervisedSpec = SupervisedSpec()
     reinforcement: ReinforcementSpec = ReinforcementSpec()
     hybrid: HybridSpec = HybridSpec()
+    limiter: LimiterSpec = LimiterSpec()
     seed: Int = Field(default=0, ge=0, lt=2**64)
 
 
@@ -149,6 +187,7 @@ def with_overrides(
     top: dict[str, Any],
     supervised: dict[str, Any],
     reinforcement: dict[str, Any] | None = None,
+    limiter: dict[str, Any] | None = None,
 ) -> TrainingSpec:
     """The training file's spec (or the defaults) with command-line overrides, validated.
 
@@ -174,6 +213,7 @@ def with_overrides(
     data |= {k: v for k, v in top.items() if v is not None}
     data["supervised"] |= {k: v for k, v in supervised.items() if v is not None}
     data["reinforcement"] |= {k: v for k, v in (reinforcement or {}).items() if v is not None}
+    data["limiter"] |= {k: v for k, v in (limiter or {}).items() if v is not None}
     try:
         return TrainingSpec.model_validate(data)
     except ValidationError as e:
