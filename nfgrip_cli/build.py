@@ -295,7 +295,8 @@ def limiter_params_from_spec(ls: LimiterSpec, control_period_s: float) -> Limite
         path_cost=ls.path_cost, gamma=gamma, beta1=ls.beta1, beta2=ls.beta2, eta=ls.eta, hidden=ls.hidden,
         sgn=ls.sgn, sigma0_m_s2=ls.sigma0_m_s2, sigma_min=ls.sigma_min, sigma_max=ls.sigma_max,
         rhat_clip=ls.rhat_clip, trace_s=ls.trace_s, hold_s=ls.hold_s, critic_init=ls.critic_init,
-        critic_slip=ls.critic_slip, gate=ls.gate,
+        critic_slip=ls.critic_slip, critic_acceleration=ls.critic_acceleration, critic_demand=ls.critic_demand,
+        gate=ls.gate,
     )
 
 

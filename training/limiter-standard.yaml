@@ -24,7 +24,7 @@ limiter:
   horizon_s: 0.5
   beta1: 0.05
   beta2: 0.05
-  eta: 0.3
+  eta: 0.05
   hidden: 5
   sgn: garic
   sigma0_m_s2: 2.0
@@ -34,5 +34,7 @@ limiter:
   hold_s: 0.1
   critic_init: 0.1
   critic_slip: false
+  critic_acceleration: magnitude
+  critic_demand: false
   gate: true
 seed: 0

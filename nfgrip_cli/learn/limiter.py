@@ -19,17 +19,24 @@ Per learner and control period ``t`` (17 ms):
   :class:`~nfgrip_cli.learn.garic.BatchedActor`);
 * **SAM**: ``a'(t) = clip(f(t) + sigma(t) z, lo, hi)`` with ``[lo, hi]`` the limiter's output range (at
   least 0; the range of its output centres when the file gives none), ``sigma(t) = sigma0_m_s2 *
-  clip(exp(-r̂(t-1)), sigma_min, sigma_max)`` (m/s^2) and ``s(t) = (a'(t) - f(t)) / sigma(t)``; a draw may be
-  held for ``hold_s``. The arm follows ``a = min(a', |a_d|) sgn(a_d)`` over the period;
-* **credit where the limit acts** (``gate``): the perturbation changes what the arm does only when the
-  limit binds, ``min(f, a') < |a_d|`` (``|a_d|`` the larger of the planner's demand at the period's two
-  ends); elsewhere ``s`` is set to 0, so the rules that fire while the arm is still (most of a trial)
-  do not random-walk on the critic's noise;
+  clip(exp(-r̂(t-1)), sigma_min, sigma_max)`` (m/s^2); a draw may be held for ``hold_s``; ``s`` is the
+  draw ``z`` itself (the score of the Gaussian before the clip, zero-mean at the range's ends too). The
+  arm follows ``a = min(a', |a_d|) sgn(a_d)`` over the period;
+* **credit where the limit acts** (``gate``): a perturbation changes what the arm does only where the
+  limit binds; ``s`` is kept where the greedy limit binds, ``f < |a_d|`` (``|a_d|`` the larger of the
+  planner's demand at the period's two ends), and set to 0 elsewhere, so the rules that fire while the
+  arm is still (most of a trial) do not random-walk on the critic's noise. The test is on ``f``, not on
+  ``a'``: gating on ``min(f, a') < |a_d|`` keeps only the negative draws where ``f >= |a_d| > a'`` (the
+  demand's ramps), which, with the critic's systematic TD errors there, drove some learners' limits
+  towards 0 in our runs;
 * **AEN** (critic, Figure 5.22): garic's :class:`~nfgrip_cli.learn.garic.Critic` (``H`` sigmoid hidden
   units and direct input–output weights; the chapter's three update formulas, GARIC's ``±1`` sgn by
   default) on the normalised force (/2500 mN), applied voltage ((V + 5)/10) and the arm's acceleration as
-  the accelerometer reads it after the period ((a + 20)/40) — the limiter's action, as the applied
-  voltage is controller (1)'s — and, with ``critic_slip``, the measured slip (/80 mm/s);
+  the accelerometer reads it after the period — the limiter's action, as the applied voltage is
+  controller (1)'s — by default as its magnitude ``|a|/20`` (the limiter acts on ``|a|``; ``signed``: garic's
+  ``(a + 20)/40``; ``none``: left out); optionally the measured slip (/80 mm/s, ``critic_slip``) and the
+  planner's demand ``|a_d|/20`` (``critic_demand``). Slip is not needed by default: the learner's
+  reward during the acceleration blocks is almost all path cost, as the limit keeps the object still;
 * **reward**: the slip reward of controller (1) (:class:`~nfgrip_cli.learn.garic.SlipReward`: minus the
   measured slip distance over the period, mm, ``failure_reward`` on a drop or crush — or the MDP's reward
   when one is given: "both neurofuzzy controllers share the same Markov decision process") **minus
@@ -78,7 +85,7 @@ from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState, initial_state, merge_states
 from ..sim.controllers import exact_forward
 from ..sim.rollout import Action, Sim, SimSetup
-from .garic import BatchedActor, Critic, GaricParams, InteractionLog, Schedule, SlipReward
+from .garic import _NORMALISE, BatchedActor, Critic, GaricParams, InteractionLog, Schedule, SlipReward
 
 CRITIC_INPUTS = ("force", "voltage", "acceleration")
 """the limiter's critic (Figure 5.22): force, applied voltage and the arm's acceleration"""
@@ -97,8 +104,8 @@ class LimiterParams:
     """critic's hidden-layer rate"""
     beta2: float = 0.05
     """critic's output-layer rate"""
-    eta: float = 0.3
-    """actor's learning rate"""
+    eta: float = 0.05
+    """actor's learning rate (0.3 and 1.0 let single learners wander to a_max near 0 on their noise)"""
     hidden: int = 5
     """critic hidden units (chapter's AEN of controller (1): 5)"""
     sgn: str = "garic"
@@ -119,8 +126,13 @@ class LimiterParams:
     """the critic's weights start uniform in [-critic_init, critic_init]"""
     critic_slip: bool = False
     """the critic also reads the measured slip"""
+    critic_acceleration: str = "magnitude"
+    """the critic reads the arm's acceleration as ``magnitude`` |a| (the limiter acts on |a|), ``signed``,
+    or not at all (``none``)"""
+    critic_demand: bool = False
+    """the critic also reads the planner's demand |a_d| (then it can tell a limit from a ramp)"""
     gate: bool = True
-    """credit a perturbation only where the limit acts (``min(f, a') < |a_d|``)"""
+    """credit a perturbation only where the greedy limit binds (``f < |a_d|``)"""
 
     def __post_init__(self) -> None:
         problems = []
@@ -136,6 +148,10 @@ class LimiterParams:
             problems.append(f"rhat_clip must be > 0, not {self.rhat_clip}")
         if int(self.hidden) != self.hidden or self.hidden < 1:
             problems.append(f"hidden must be a whole number >= 1, not {self.hidden}")
+        if self.critic_acceleration not in ("magnitude", "signed", "none"):
+            problems.append(
+                f'critic_acceleration must be "magnitude", "signed" or "none", not {self.critic_acceleration!r}'
+            )
         if self.sgn not in ("chapter", "garic"):
             problems.append(f'sgn must be "chapter" or "garic", not {self.sgn!r}')
         if problems:
@@ -147,7 +163,11 @@ class LimiterParams:
 
     @property
     def critic_inputs(self) -> tuple[str, ...]:
-        return ("slip", *CRITIC_INPUTS) if self.critic_slip else CRITIC_INPUTS
+        acc = {"signed": ("acceleration",), "magnitude": ("acceleration_magnitude",), "none": ()}
+        names: tuple[str, ...] = ("force", "voltage", *acc[self.critic_acceleration])
+        if self.critic_slip:
+            names = ("slip", *names)
+        return (*names, "demand") if self.critic_demand else names
 
 
 @dataclass(frozen=True, eq=False)
@@ -229,17 +249,24 @@ def new_state(
     if missing:
         raise InputError(f"the limiter reads {missing}: not loop signals (slip, force, acceleration, voltage)")
     actor = BatchedActor(limiter, len(critic_rngs))
-    critic = Critic.new(params.critic_inputs, params.hidden, params.critic_init, critic_rngs)
+    c = Critic.new(params.critic_inputs, params.hidden, params.critic_init, critic_rngs)
+    critic = LimiterCritic(c.inputs, c.a, c.b, c.c)
     return LimiterState(
         Voltage(controllers_1), actor, critic, np.zeros_like(actor.W[0]), diverged=np.zeros(len(critic_rngs), bool)
     )
 
 
-def _norm_scale(name: str) -> float:
-    from .garic import _NORMALISE  # the critic's normalisation (garic's table)
+class LimiterCritic(Critic):
+    """garic's :class:`Critic` (the same network and update) with the limiter's inputs normalised too:
+    garic's ranges for slip, force, voltage and the signed acceleration, and [0, 20] m/s^2 (the
+    accelerometer's range) for the acceleration's magnitude and the planner's demand ``|a_d|``."""
 
-    lo, hi = _NORMALISE[name]
-    return 1.0 / (hi - lo)
+    def features(self, signals: dict[str, FloatArray]) -> FloatArray:
+        cols = []
+        for name in self.inputs:
+            lo, hi = _NORMALISE.get(name, (0.0, 20.0))
+            cols.append((np.minimum(np.maximum(signals[name], lo), hi) - lo) / (hi - lo))
+        return np.stack(cols, axis=1)
 
 
 def run_interaction(
@@ -304,8 +331,12 @@ def run_interaction(
             if learn:
                 spread = np.exp(-np.minimum(np.maximum(rhat_prev, -p.rhat_clip), p.rhat_clip))
                 sigma = p.sigma0_m_s2 * np.minimum(np.maximum(spread, p.sigma_min), p.sigma_max)
-                a_cmd = np.minimum(np.maximum(f + sigma * z[:, k // hold], lo), hi)
-                s = np.where(sigma > 0.0, (a_cmd - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
+                draw = z[:, k // hold]
+                a_cmd = np.minimum(np.maximum(f + sigma * draw, lo), hi)
+                # the score of the draw itself, not of the clipped limit: (a' - f) / sigma after the clip
+                # has a mean away from 0 near the range's ends, which carries the TD error's mean into the
+                # update and made both ends attractors in our runs
+                s = np.where(sigma > 0.0, draw, 0.0)
             else:
                 a_cmd, s = f, np.zeros(B)
             demand_now = np.abs(sig["desired_acceleration"])
@@ -314,7 +345,7 @@ def run_interaction(
             a_arm = np.broadcast_to(np.asarray(res.accel_m_s2, dtype=float), (B,))
             demand = np.maximum(demand_now, np.abs(a_d))
             if p.gate:
-                s = np.where(np.minimum(f, a_cmd) < demand, s, 0.0)
+                s = np.where(f < demand, s, 0.0)
             moving = demand > 0.0
             limit_sum += np.where(moving, a_cmd, 0.0)
             limit_n += moving
@@ -326,7 +357,8 @@ def run_interaction(
             failed = rew.failed.copy()
             if learn:
                 nxt = {n: np.broadcast_to(np.asarray(v, dtype=float), (B,)) for n, v in res.signals.items()}
-                x_now = critic.features({**nxt, "voltage": V})
+                seen = {**nxt, "voltage": V, "acceleration_magnitude": np.abs(nxt["acceleration"]), "demand": demand}
+                x_now = critic.features(seen)
                 v_now, y_now = critic.value(x_now)
                 if started.any():
                     target = np.where(failed, 0.0, p.gamma * v_now)

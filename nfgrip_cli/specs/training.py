@@ -146,8 +146,12 @@ class LimiterSpec(Strict):
     hold_s: Real = Field(default=_LP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
     critic_init: Real = Field(default=_LP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
     critic_slip: Bool = Field(default=_LP.critic_slip, description="the critic also reads the measured slip")
+    critic_acceleration: Literal["magnitude", "signed", "none"] = Field(
+        default="magnitude", description="the critic reads the arm's acceleration as |a|, signed, or not at all"
+    )
+    critic_demand: Bool = Field(default=_LP.critic_demand, description="the critic also reads the demand |a_d|")
     gate: Bool = Field(
-        default=_LP.gate, description="credit a perturbation only where the limit acts (min(f, a') < |a_d|)"
+        default=_LP.gate, description="credit a perturbation only where the greedy limit binds (f < |a_d|)"
     )
 
 
