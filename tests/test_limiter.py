@@ -110,6 +110,12 @@ def test_the_cli_learns_a_limiter_rule_base_that_runs(tmp_path: Path) -> None:
     assert prov["method"] == "limiter" and prov["init"] == "limiter-5.6" and prov["interactions"] == 2
     assert prov["hyperparameters"]["limiter"]["path_cost"] == 0.5
     assert len(log.read_text().splitlines()) == 3
+    # --from-scratch starts controller (2) uniform over every output set; --eta is the limiter's actor rate
+    uni = tmp_path / "uniform.yaml"
+    r = runner.invoke(app, [*args, "--from-scratch", "--eta", "0.2", "--out", str(uni)])
+    assert r.exit_code == 0, r.output
+    prov_u = yaml.safe_load(uni.read_text())["provenance"]
+    assert prov_u["start"] == "uniform" and prov_u["hyperparameters"]["limiter"]["eta"] == 0.2
     # the learned table is controller (2) of a limiter file that runs in closed loop
     ctrl = tmp_path / "ctrl.yaml"
     ctrl.write_text(yaml.safe_dump({"kind": "limiter", "name": "learned", "controller": "hierarchy-5.4-5.5",
