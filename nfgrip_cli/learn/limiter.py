@@ -87,9 +87,6 @@ from ..sim.controllers import exact_forward
 from ..sim.rollout import Action, Sim, SimSetup
 from .garic import _NORMALISE, BatchedActor, Critic, GaricParams, InteractionLog, Schedule, SlipReward
 
-CRITIC_INPUTS = ("force", "voltage", "acceleration")
-"""the limiter's critic (Figure 5.22): force, applied voltage and the arm's acceleration"""
-
 
 @dataclass(frozen=True)
 class LimiterParams:
