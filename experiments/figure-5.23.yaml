@@ -6,7 +6,7 @@ claims: ["6"]
 quote: >-
   "As illustrated by the dashed line in Figure 5.23(a), the hierarchical end effector controller was able
   to eliminate the object slippage due to end effector vertical acceleration." (Section 5.6.4; the
-  chapter trains controller (2), Table 5.6, for 45 minutes after controller (1))
+  chapter trains controller (2), Table 5.6, for 45 minutes after controller (1), which it freezes)
 figure: "5.23"
 seeds: 20
 quick: {seeds: 4, minutes_scale: 0.1}
@@ -18,7 +18,14 @@ runs:
     init: hierarchy-5.4-5.5
     minutes: 30
   - id: limiter
-    label: (iv) the learned hierarchy + the printed Table 5.6 limiter
+    label: (iv) the learned hierarchy + the limiter learned on it (Table 5.6 to start, its own critic)
+    method: limiter
+    training: ../training/limiter-standard.yaml
+    init: limiter-5.6
+    controller_from: hierarchy
+    minutes: 45
+  - id: limiter-printed
+    label: the learned hierarchy + the printed Table 5.6 limiter
     method: reinforcement
     same_as: hierarchy
     limiter: table-5.6

@@ -8,6 +8,21 @@ quote: >-
   reinforcement learning." (Section 5.6.4)
 seeds: 20
 quick: {seeds: 4, minutes_scale: 0.1}
+runs:
+  - id: hierarchy
+    label: (iii) hierarchy (Tables 5.4 and 5.5 to start)
+    method: reinforcement
+    training: ../training/hierarchy-standard.yaml
+    init: hierarchy-5.4-5.5
+    minutes: 30
+  - id: limiter
+    label: (iv) the limiter learned on the learned hierarchy (Table 5.6 to start, its own critic)
+    method: limiter
+    training: ../training/limiter-standard.yaml
+    init: limiter-5.6
+    controller_from: hierarchy
+    minutes: 45
 tables:
   - title: "Table 5.6: the acceleration limiter, controller (2) (force x applied voltage -> |a_max|)"
     printed: table-5.6
+    run: limiter

@@ -404,7 +404,7 @@ def section56_figure(ep: ExperimentPlan, payloads: dict[str, Payload], judges: d
         job = judges[rp.judge_key]
         setup = job.conditions[0][1]
         model = learned_models(rp.start, payloads[rp.train_key][0])[0]
-        ctrl = controllers_of(job, [model])["learned 0"]
+        ctrl = controllers_of(job, [model], payloads[rp.train_key])["learned 0"]
         tr = rollout(setup, ctrl)
         results.append(SimResult(rp.label, ep.condition_names[0], 0, compute_metrics(tr, setup), tr))
     plt = _pyplot()

@@ -37,6 +37,10 @@ class TrainJob:
     config: TrainingConfig
     seeds: tuple[int, ...]
     interactions: int
+    upstream: str | None = None
+    """method limiter: the training job whose learned controllers are controller (1), learner by learner"""
+    upstream_start: Any = None
+    """the start model of that job (the structure of its learned controllers)"""
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,11 @@ class JudgeJob:
     conditions: tuple[tuple[str, SimSetup], ...]
     limiter: FuzzyNetwork | None
     limiter_name: str = ""
+    controller_1: Any = None
+    """a limiter run: the structure of controller (1), whose confidences the payload holds (``c1_w*``);
+    the learned models are then the limiters"""
+    printed: Any = None
+    """the controller judged as printed (default: the start model as a voltage controller)"""
 
 
 def _blocks(model: Any) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
@@ -72,7 +81,17 @@ def learned_models(start: Any, arrays: dict[str, np.ndarray]) -> list[Any]:
     return [model_from(start, arrays, b) for b in range(arrays["w0"].shape[0])]
 
 
-def run_train(job: TrainJob) -> Payload:
+def _log_arrays(logs: Any, batch: int) -> dict[str, np.ndarray]:
+    """A trial's interaction logs: held, first failure time, failures (interactions, seeds), diverged (seeds,)."""
+    return {
+        "held": np.array([log.held for log in logs], dtype=float),
+        "failed_at_s": np.array([log.failed_at_s for log in logs], dtype=float),
+        "failures": np.array([log.failures for log in logs], dtype=float),
+        "diverged": np.asarray(logs[-1].diverged, dtype=float) if logs else np.zeros(batch),
+    }
+
+
+def run_train(job: TrainJob, upstream: Payload | None = None) -> Payload:
     from ..learn import compare as cmp
     from ..learn.train import OnlineSource, prelabelled_pairs, train
 
@@ -80,9 +99,27 @@ def run_train(job: TrainJob) -> Payload:
     cfg = job.config
     arrays: dict[str, np.ndarray] = {}
     meta: dict[str, Any] = {"method": job.method, "seeds": list(job.seeds)}
-    if job.method == "supervised":
+    models: list[Any]
+    if job.method == "limiter":
+        from ..learn.limiter import train_limiter
+
+        src = cfg.source
+        assert isinstance(src, OnlineSource)
+        if upstream is None:
+            c1 = [cfg.controller_1] * len(job.seeds)
+        else:
+            c1 = learned_models(job.upstream_start, upstream[0])
+        res = train_limiter(
+            c1, cfg.init, src.schedule(), job.interactions, cfg.limiter, list(job.seeds), reward=src.reward
+        )
+        models = list(res.models)
+        arrays |= _log_arrays(res.logs, len(job.seeds))
+        for b in range(len(_blocks(c1[0]))):
+            arrays[f"c1_w{b}"] = np.stack([_blocks(m)[b][0] for m in c1])
+            arrays[f"c1_m{b}"] = np.stack([_blocks(m)[b][1] for m in c1])
+    elif job.method == "supervised":
         results = [train(dataclasses.replace(cfg, seed=s)) for s in job.seeds]
-        models: list[Any] = [r.network for r in results]
+        models = [r.network for r in results]
         meta["mse_v2"] = [float(r.provenance["final_mse_v2"]) for r in results]
         meta["epochs"] = [int(r.provenance["epochs"]) for r in results]
     else:
@@ -98,10 +135,7 @@ def run_train(job: TrainJob) -> Payload:
         rec = cmp.TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
         trained, logs = trainer(cfg.init, schedule, job.interactions, list(job.seeds), rec)
         models = list(trained)
-        arrays["held"] = np.array([log.held for log in logs], dtype=float)
-        arrays["failed_at_s"] = np.array([log.failed_at_s for log in logs], dtype=float)
-        arrays["failures"] = np.array([log.failures for log in logs], dtype=float)
-        arrays["diverged"] = np.asarray(logs[-1].diverged, dtype=float) if logs else np.zeros(len(job.seeds))
+        arrays |= _log_arrays(logs, len(job.seeds))
         for i, tr in enumerate(rec.interactions):
             for name, v in tr.items():
                 arrays[f"trace{i}_{name}"] = v
@@ -126,7 +160,20 @@ def _judge_arrays(grid: Any, cond: str, names: list[str], prefix: str) -> dict[s
     }
 
 
-def controllers_of(job: JudgeJob, models: list[Any]) -> dict[str, Any]:
+def controllers_of(job: JudgeJob, models: list[Any], train: Payload | None = None) -> dict[str, Any]:
+    """Learner b's closed-loop controller: its model as the voltage controller (with the job's printed
+    limiter on top if it has one), or, for a limiter run, its learned limiter on its controller (1)."""
+    if job.controller_1 is not None:
+        assert train is not None
+        c1 = [
+            model_from(job.controller_1, {k[3:]: v for k, v in train[0].items() if k.startswith("c1_")}, b)
+            for b in range(len(models))
+        ]
+        return {
+            f"learned {b}": LimiterController(NetworkController(c, f"controller (1) {b}"), m, f"learned {b}")
+            for b, (c, m) in enumerate(zip(c1, models, strict=True))
+        }
+
     def wrap(m: Any, name: str) -> Any:
         c = NetworkController(m, name)
         return c if job.limiter is None else LimiterController(c, job.limiter, job.limiter_name)
@@ -137,11 +184,11 @@ def controllers_of(job: JudgeJob, models: list[Any]) -> dict[str, Any]:
 def run_judge(job: JudgeJob, train: Payload) -> Payload:
     t0 = time.perf_counter()
     models = learned_models(job.start, train[0])
-    learned = controllers_of(job, models)
-    printed = controllers_of(job, [job.start])
+    learned = controllers_of(job, models, train)
+    printed = job.printed if job.printed is not None else controllers_of(job, [job.start])["learned 0"]
     setups = dict(job.conditions)
     arrays: dict[str, np.ndarray] = {}
-    grid = run_grid(setups, learned | {"printed": printed["learned 0"]}, [0])
+    grid = run_grid(setups, learned | {"printed": printed}, [0])
     for i, (name, setup) in enumerate(job.conditions):
         arrays |= _judge_arrays(grid, name, list(learned), f"c{i}_")
         arrays |= _judge_arrays(grid, name, ["printed"], f"p{i}_")

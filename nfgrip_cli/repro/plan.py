@@ -139,12 +139,10 @@ def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
     return setup, file_digest(lo.path)
 
 
-def build_plan(
-    loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = None, seed: int | None = None
-) -> Plan:
+def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = None, seed: int | None = None) -> Plan:
     """Every experiment's jobs, keyed; identical jobs of several experiments are one job. ``seeds`` and
     ``seed`` (the first) override the files'."""
-    from ..build import network_from_spec, training_config
+    from ..build import load_controller, network_from_spec, training_config
     from ..resources import resolve
     from ..specs.training import with_overrides
 
@@ -192,6 +190,7 @@ def build_plan(
                     )
                 cfg, files, _ = training_config(tspec)
                 interactions = getattr(cfg.source, "interactions", 0)
+                up = None if r.controller_from is None else ep.runs[r.controller_from]
                 start, start_name = cfg.init, cfg.init_name
                 if r.method == "supervised" and cfg.from_scratch:
                     from ..learn.confidences import from_scratch
@@ -209,15 +208,28 @@ def build_plan(
                         "files": [file_digest(f) for f in files],
                         "seeds": seed_list,
                         "code": code,
+                        "controller_1": None if up is None else up.train_key,
                     }
                 )
                 if train_key not in train:
                     train[train_key] = TrainJob(
-                        train_key, f"{spec.name}: {r.label}", r.method, cfg, seed_list, interactions
+                        train_key,
+                        f"{spec.name}: {r.label}",
+                        r.method,
+                        cfg,
+                        seed_list,
+                        interactions,
+                        None if up is None else up.train_key,
+                        None if up is None else up.start,
                     )
             judge_key = None
             if conds:
                 limiter, lim_name, lim_digest = None, "", None
+                c1_structure, printed = None, None
+                if r.method == "limiter":  # the learned limiter on controller (1); printed: the init file as it is
+                    job = train[train_key]
+                    c1_structure = job.config.controller_1 if job.upstream_start is None else job.upstream_start
+                    printed = load_controller(_rel(base, r.init) or "limiter-5.6").controller
                 if r.limiter is not None:
                     lim = load_spec(resolve(_rel(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
                     limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
@@ -233,6 +245,8 @@ def build_plan(
                         tuple((c.name, s) for c, (s, _) in zip(spec.conditions, conds, strict=True)),
                         limiter,
                         lim_name,
+                        c1_structure,
+                        printed,
                     )
             ep.runs[r.id] = RunPlan(
                 r.id,
@@ -367,23 +381,31 @@ def execute(
     if jobs <= 1 or len(todo_train) + len(todo_judge) + len(todo_cal) <= 1:
         for cj in todo_cal:
             done(cj.key, cj.label, run_calibration(cj), True)
-        for job in todo_train:
-            done(job.key, job.label, run_train(job), True)
+        # a limiter's training after the training it takes controller (1) from
+        for job in sorted(todo_train, key=lambda j: j.upstream is not None):
+            up = None if job.upstream is None else payloads[job.upstream]
+            done(job.key, job.label, run_train(job, up), True)
         for jj in todo_judge:
             done(jj.key, jj.label, run_judge(jj, payloads[jj.train_key]), True)
         return Outcome(payloads, computed)
     with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
         futures: dict[concurrent.futures.Future[Payload], tuple[str, str, str]] = {}
         waiting = list(todo_judge)
+        waiting_train = [j for j in todo_train if j.upstream is not None]
 
         def submit_ready() -> None:
+            for job in list(waiting_train):
+                if job.upstream in payloads:
+                    waiting_train.remove(job)
+                    futures[pool.submit(run_train, job, payloads[job.upstream])] = ("train", job.key, job.label)
             for jj in list(waiting):
                 if jj.train_key in payloads:
                     waiting.remove(jj)
                     futures[pool.submit(run_judge, jj, payloads[jj.train_key])] = ("judge", jj.key, jj.label)
 
         for job in todo_train:
-            futures[pool.submit(run_train, job)] = ("train", job.key, job.label)
+            if job.upstream is None:
+                futures[pool.submit(run_train, job)] = ("train", job.key, job.label)
         for cj in todo_cal:
             futures[pool.submit(run_calibration, cj)] = ("calibration", cj.key, cj.label)
         submit_ready()

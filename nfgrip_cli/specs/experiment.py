@@ -57,10 +57,11 @@ class RunSpec(Strict):
 
     id: Text = Field(pattern=r"^[a-z][a-z0-9-]*$", description="name the claims and tables refer to")
     label: Text = Field(min_length=1, description="how the report names it")
-    method: Literal["frozen", "supervised", "reinforcement", "hybrid"] = Field(
+    method: Literal["frozen", "supervised", "reinforcement", "hybrid", "limiter"] = Field(
         description="frozen: the start runs through the interactions without learning; supervised: from the "
         "simulated operator's demonstrations, from scratch; reinforcement: GARIC on-line; hybrid: GARIC with "
-        "the background supervised network"
+        "the background supervised network; limiter: controller (2) of Figure 5.21 on-line (init: a kind: "
+        "limiter file), controller (1) frozen"
     )
     training: Text | None = Field(
         default=None, description="kind: training file for the constants (relative to this file); none: defaults"
@@ -76,6 +77,11 @@ class RunSpec(Strict):
     )
     same_as: Text | None = Field(
         default=None, description="no training of its own: the controllers of this run id (with limiter: on top)"
+    )
+    controller_from: Text | None = Field(
+        default=None,
+        description="method limiter: controller (1) of learner k is the learned controller of this run id's "
+        "learner k (default: the init file's controller, as printed)",
     )
 
 
@@ -129,6 +135,17 @@ def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[P
                 errors.append(Problem(f"runs[{i}]", "a same_as run does not train: no interactions or minutes"))
         elif r.interactions is not None and r.minutes is not None:
             errors.append(Problem(f"runs[{i}]", "give interactions or minutes, not both"))
+        if r.controller_from is not None:
+            if r.method != "limiter":
+                errors.append(
+                    Problem(f"runs[{i}].controller_from", "only a limiter run takes controller (1) from a run")
+                )
+            elif r.controller_from not in ids[:i]:
+                errors.append(
+                    Problem(f"runs[{i}].controller_from", f"{r.controller_from!r} is not an earlier run's id")
+                )
+        if r.method == "limiter" and r.same_as is not None:
+            errors.append(Problem(f"runs[{i}]", "a limiter run trains: use controller_from, not same_as"))
     names = [c.name for c in spec.conditions]
     for i, c in enumerate(spec.conditions):
         if names.index(c.name) != i:
