@@ -109,6 +109,8 @@ CONFIGS = {
     "chapter/seed2": lambda: run_flat("reinforcement-chapter.yaml", [2], 8),
     "eligibility/batch0-3": lambda: run_flat("reinforcement-eligibility.yaml", [0, 1, 2, 3], 8),
     "eligibility/seed2": lambda: run_flat("reinforcement-eligibility.yaml", [2], 8),
+    "eligibility/batch0-19": lambda: run_flat("reinforcement-eligibility.yaml", list(range(20)), 4),
+    "chapter/batch0-19": lambda: run_flat("reinforcement-chapter.yaml", list(range(20)), 3),
     "eligibility/greedy-batch0-1": lambda: run_flat("reinforcement-eligibility.yaml", [0, 1], 3, learn=False),
     "mdp/batch0-2": lambda: run_mdp([0, 1, 2], 4),
     "mdp/seed1": lambda: run_mdp([1], 4),
@@ -118,6 +120,10 @@ CONFIGS = {
         f"hierarchy-standard/{init}/{tag}": (lambda init=init, seeds=seeds: run_hierarchy(init, seeds, 3))
         for init in ("table-5.2", "table-5.3", "hierarchy-5.4-5.5")
         for tag, seeds in (("batch0-2", [0, 1, 2]), ("seed1", [1]))
+    },
+    **{
+        f"hierarchy-standard/{init}/batch0-19": (lambda init=init: run_hierarchy(init, list(range(20)), 2))
+        for init in ("table-5.3", "hierarchy-5.4-5.5")
     },
 }
 

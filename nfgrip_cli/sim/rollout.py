@@ -70,6 +70,7 @@ from ..plant.gripper import (
     GripperParams,
     ObjectParams,
     PlantState,
+    StepCoeffs,
     advance,
     advance_period_where,
     grip_code,
@@ -479,6 +480,14 @@ class Sim:
         self._period_s = n_sub * dt
         self._coeffs = prepare(gripper, obj, dt, scalar=self._scalar)
         self._period = prepare(gripper, obj, n_sub * dt, scalar=self._scalar) if macro_steps and n_sub > 1 else None
+        # a batch whose parameters are shared: the physics steps of the few elements the macro step cannot
+        # take are run on Python floats, one element at a time (see :meth:`_substeps_of`)
+        self._one_coeffs: StepCoeffs | None = None
+        if not self._scalar and self._period is not None:
+            try:
+                self._one_coeffs = prepare(gripper, obj, dt, scalar=True)
+            except InputError:  # per-element parameters: the whole batch takes the physics steps
+                self._one_coeffs = None
         # sensors: one channel per distinct fault list (elements that share faults share a channel)
         fault_sets, inv_f = _unique([s.faults for s in setups])
         groups: list[list[tuple[NDArray[np.intp] | None, Channel]]] = [[], [], []]
@@ -756,6 +765,13 @@ class Sim:
             state = nxt
             self.macro_periods += 1
             self.macro_element_periods += self.batch
+        elif (
+            nxt is not None
+            and self._one_coeffs is not None
+            and 0 < (n_bad := self.batch - int(np.count_nonzero(ok))) <= _FEW_PHYSICS_ELEMENTS
+        ):
+            state = self._substeps_of(prev, nxt, ok, v, acc, offset, j0)  # type: ignore[arg-type]
+            self.macro_element_periods += self.batch - n_bad
         else:
             coeffs, lift = self._coeffs, self._liftoff
             ts, fext = self._t, self._fext
@@ -777,6 +793,38 @@ class Sim:
             self._a_now = np.clip(a_d, -self._limit, self._limit)
         self._last = self._observe(prev)
         return self._last
+
+    def _substeps_of(
+        self, prev: PlantState, nxt: PlantState, ok: BoolArray, v: FloatArray, acc: Any, offset: int, j0: int
+    ) -> PlantState:
+        """``nxt`` where ``ok``; elsewhere the period's physics steps, element by element on Python floats.
+
+        Each element's step depends on its own state and inputs only: the batch's ``any``/``all`` tests in
+        :func:`~nfgrip_cli.plant.gripper.advance` only decide whether an operation that leaves the other
+        elements unchanged is applied, and the scalar backend does the array backend's arithmetic (see
+        :mod:`nfgrip_cli.plant.ops`). So this gives the numbers of the whole batch's physics steps, at the
+        cost of one plant per element that needs them instead of ``n_sub`` batched steps (each of which
+        costs several one-plant steps when only a few elements need them).
+        """
+        c = self._one_coeffs
+        assert c is not None
+        names = PlantState.__slots__
+        before = [getattr(prev, f) for f in names]
+        out = [np.array(getattr(nxt, f)) for f in names]  # new arrays: nxt may share prev's
+        ts, fext, lift = self._t, self._fext, self._liftoff
+        shared_f = self._shared_pulses
+        shared_a = type(acc) is list and (not acc or type(acc[0]) is float)
+        for b in np.flatnonzero(~ok).tolist():
+            st = PlantState(*(arr[b].item() for arr in before))
+            vb = float(v[b])
+            lb = lift if type(lift) is float else float(lift[b])
+            for j in range(j0, j0 + self.n_sub):
+                a = acc[j - offset] if shared_a else float(acc[j - offset][b])
+                f = fext[j] if shared_f else float(fext[j][b])
+                st = advance(c, st, vb, a, f, ts[j], liftoff_s=lb)
+            for arr, f in zip(out, names, strict=True):
+                arr[b] = getattr(st, f)
+        return PlantState(*out)
 
     def _observe(self, prev: PlantState | None) -> StepResult:
         o, k, st = self._ops, self._k, self._state
@@ -812,6 +860,9 @@ class Sim:
 
 
 _ROW_FIELDS = tuple(s.attr for s in TRACE_SIGNALS if s.attr != "voltage_v")
+#: up to this many elements of a batch that need the physics steps take them one by one on Python floats
+#: (:meth:`Sim._substeps_of`); more, and the batched steps are cheaper
+_FEW_PHYSICS_ELEMENTS = 6
 
 
 @dataclass(frozen=True, eq=False)
