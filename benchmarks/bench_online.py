@@ -8,7 +8,8 @@ Rows: ``flat``, Table 5.1 (i) learning on the sensor-failure protocol (6 s inter
 constants; ``hierarchy``, the hierarchy of Tables 5.4/5.5 on the standard pattern with
 training/hierarchy-standard.yaml (10.5 s interactions, the eligibility actor; Section 5.6's runs). Each with
 one learner (target: 30 simulated minutes in <= 10 s wall on one core, goal 3 s) and 20 learners as one
-batch (the per-learner cost when `nfgrip compare` or a report runs 20 seeds).
+batch (the per-learner cost when `nfgrip compare` or a report runs 20 seeds). The CPU time is printed too:
+on a shared machine it varies less than the wall time.
 """
 
 from __future__ import annotations
@@ -64,11 +65,11 @@ def main() -> int:
     for row in args.rows:
         model, schedule, n, params = ROWS[row](args.minutes)
         for learners in args.learners:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             train_garic(model, schedule, n, params, list(range(learners)))
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             print(f"  {row:>9}: {learners:>2} learner(s), {args.minutes:g} simulated minutes each ({n} interactions): "
-                  f"{wall:6.2f} s wall, {wall / learners:6.2f} s per learner", flush=True)
+                  f"{wall:6.2f} s wall ({cpu:6.2f} s CPU), {wall / learners:6.2f} s per learner", flush=True)
             if learners == 1:
                 ok = ok and wall <= TARGET_S * args.minutes / 30.0
     print(f"target: one learner, 30 simulated minutes <= {TARGET_S:g} s: {'PASS' if ok else 'FAIL'}")

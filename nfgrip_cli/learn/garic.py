@@ -58,7 +58,7 @@ from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState, initial_state, merge_states
 from ..sim.rollout import Sim, SimSetup
-from .confidences import project, project_simplex
+from .confidences import project
 
 Sign = Literal["chapter", "garic"]
 Actor = Literal["value", "output"]
@@ -132,6 +132,81 @@ class GaricParams:
 # ----------------------------------------------------------------------------- the actor, batched
 
 
+try:  # the ufunc behind np.clip, without np.clip's Python wrapper (the same function, the same numbers)
+    from numpy._core.umath import clip as _clip  # type: ignore[attr-defined,unused-ignore]
+except ImportError:  # numpy < 2
+    from numpy.core.umath import clip as _clip  # type: ignore[attr-defined,no-redef,unused-ignore]
+
+_BIG = np.finfo(float).max / 4
+
+
+def _project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
+    """:func:`~nfgrip_cli.learn.confidences.project_simplex` of rows ``w`` (R, K), operation for operation.
+
+    The same arithmetic in the same order, with two things known in advance: ``valid`` (R, K), which
+    entries of each sorted row are allowed ones (the first ``mask.sum()``: they are finite, being clipped
+    to ``±max / 4`` before the shift), and the rows' indices for picking the threshold out of the cumulative
+    sums (instead of ``take_along_axis``).
+    """
+    R, K = w.shape
+    v = _clip(np.where(np.isnan(w), 0.0, w), -_BIG, _BIG)
+    top = np.max(np.where(m, v, -np.inf), axis=-1, keepdims=True)
+    v -= np.where(np.isfinite(top), top, 0.0)
+    u = np.where(m, -v, np.inf)
+    u.sort(axis=-1)
+    np.negative(u, out=u)
+    css = np.cumsum(np.where(valid, u, 0.0), axis=-1)
+    positive = valid & (u - (css - 1.0) / _STEPS[K] > 0.0)
+    rho = np.maximum(K - 1 - np.argmax(positive[:, ::-1], axis=-1), 0)  # the last True
+    theta = (css[np.arange(R), rho] - 1.0) / (rho + 1.0)
+    out: FloatArray = np.where(m, _clip(v - theta[:, None], 0.0, 1.0), 0.0)
+    return out
+
+
+class _Steps(dict[int, FloatArray]):
+    """``1, 2, ..., K`` as floats, by ``K`` (made once)."""
+
+    def __missing__(self, k: int) -> FloatArray:
+        self[k] = np.arange(1, k + 1)
+        return self[k]
+
+
+_STEPS = _Steps()
+
+
+class _RowProjector:
+    """:func:`~nfgrip_cli.learn.confidences.project_simplex` of ``(B, P, K)`` confidences, by the row.
+
+    The projection of a row depends on that row's entries only (every operation is along the last axis),
+    so a row whose input is bit for bit the previous call's input gets the previous call's output, and
+    only the other rows are projected (gathered, projected, scattered back): the same numbers as
+    projecting everything. An on-line learner's step leaves most rows alone (exactly zero change where
+    a rule has not fired since its trace or momentum vanished), so most of the projection is skipped.
+    The inputs are compared as integers (``-0.0`` differs from ``0.0``, a NaN from itself: recomputed).
+    """
+
+    def __init__(self, mask: BoolArray, batch: int):
+        K = mask.shape[-1]
+        self.mask = np.ascontiguousarray(np.broadcast_to(mask, (batch, *mask.shape)))
+        self.valid = np.arange(K) < self.mask.sum(axis=-1, keepdims=True)
+        self._in: FloatArray | None = None
+        self._out: FloatArray | None = None
+
+    def __call__(self, x: FloatArray) -> FloatArray:
+        """The projection of ``x`` (a new array, which the caller owns)."""
+        last_in, last_out = self._in, self._out
+        if last_in is None or last_out is None:
+            changed = np.ones(x.shape[:-1], dtype=bool)
+            out = np.empty_like(x)
+        else:
+            changed = (x.view(np.int64) != last_in.view(np.int64)).any(axis=-1)
+            out = last_out.copy()
+        if changed.any():
+            out[changed] = _project_rows(x[changed], self.mask[changed], self.valid[changed])
+        self._in, self._out = x, out.copy()
+        return out
+
+
 class BatchedActor:
     """``B`` copies of a rule model, each with its own confidences: output and d output / d confidences.
 
@@ -147,6 +222,7 @@ class BatchedActor:
         # a printed row that does not sum to 1 is rescaled, as the supervised learner does
         self.W = [project(w, np.broadcast_to(m, w.shape)) for w, m in zip(self.W, self.masks, strict=True)]
         self.batch = batch
+        self._projectors = [_RowProjector(m, batch) for m in self.masks]
 
     @property
     def input_names(self) -> tuple[str, ...]:
@@ -185,9 +261,10 @@ class BatchedActor:
 
     def update(self, deltas: Sequence[FloatArray], active: BoolArray) -> None:
         """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
-        for i, (d, m) in enumerate(zip(deltas, self.masks, strict=True)):
-            step = np.where(active[:, None, None], d, 0.0)
-            self.W[i] = project_simplex(self.W[i] + step, np.broadcast_to(m, step.shape))
+        every = bool(active.all())
+        for i, (d, projector) in enumerate(zip(deltas, self._projectors, strict=True)):
+            step = d if every else np.where(active[:, None, None], d, 0.0)
+            self.W[i] = projector(self.W[i] + step)
 
     def model_of(self, b: int) -> FuzzyNetwork | Hierarchy:
         """Learner ``b``'s rule model with its current confidences."""
