@@ -89,6 +89,35 @@ class Partition:
         np.minimum(mu, 1.0, out=mu)
         return mu
 
+    def grades_list(self, x: float) -> list[float] | None:
+        """:meth:`grades` of one Python float as a list of N floats, bit for bit (None: an irregular set).
+
+        The same operations as the array kernel, element by element, with numpy's ``minimum``/``maximum``
+        conventions (on a tie the second argument: ``np.maximum(-0.0, 0.0)`` is ``0.0``); for a learner
+        that evaluates one point per step, where a dozen numpy calls on one-element arrays cost more than
+        the arithmetic.
+        """
+        a, da, c, dc, irregular = self._kernel_lists
+        if irregular:
+            return None
+        lo, hi = self.lo, self.hi
+        x = x if x > lo else lo
+        u = ((x if x < hi else hi) - lo) / (hi - lo)
+        out = []
+        for aj, daj, cj, dcj in zip(a, da, c, dc, strict=True):
+            left = (u - aj) / daj
+            right = (cj - u) / dcj
+            m = left if left < right else right
+            m = m if m > 0.0 else 0.0
+            out.append(m if m < 1.0 else 1.0)
+        return out
+
+    @cached_property
+    def _kernel_lists(self) -> tuple[list[float], list[float], list[float], list[float], bool]:
+        """:attr:`_kernel` as Python lists (for :meth:`grades_list`)."""
+        a, da, c, dc, irregular = self._kernel
+        return a.tolist(), da.tolist(), c.tolist(), dc.tolist(), irregular
+
     def _grades_general(self, u: FloatArray) -> FloatArray:
         """The definition, case by case (any triangles): u is normalised, shape (..., 1)."""
         a, b, c = self.points[:, 0], self.points[:, 1], self.points[:, 2]

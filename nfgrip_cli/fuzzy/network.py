@@ -191,6 +191,32 @@ class FuzzyNetwork:
             F = (F[:, :, None] * mu[:, None, :]).reshape(B, -1)
         return F
 
+    def firing_one(self, values: Sequence[float]) -> FloatArray:
+        """:meth:`firing` of one point (Python floats, in input order) as a (1, P) array, bit for bit.
+
+        The grades come from :meth:`.Partition.grades_list` and the products are formed in the same order
+        (input by input); only the cells where every grade is non-zero are multiplied out (the others
+        are ``0.0`` either way: the grades are never negative, never ``-0.0``). Falls back to
+        :meth:`firing` for a partition with an irregular set.
+        """
+        grades = [p.grades_list(v) for p, v in zip(self.inputs, values, strict=True)]
+        if any(g is None for g in grades):
+            return self.firing(np.array([values], dtype=float))
+        terms: list[tuple[int, float]] = [(0, 1.0)]
+        first = True
+        for g, stride in zip(grades, self._strides, strict=True):
+            assert g is not None
+            nonzero = [(j, m) for j, m in enumerate(g) if m != 0.0]
+            if first:  # the first input's grades are the products so far (no 1.0 * m)
+                terms = [(j * stride, m) for j, m in nonzero]
+                first = False
+            else:
+                terms = [(c + j * stride, f * m) for c, f in terms for j, m in nonzero]
+        F = np.zeros((1, self.n_cells))
+        for c, f in terms:
+            F[0, c] = f
+        return F
+
     @cached_property
     def cell_tables(self) -> tuple[FloatArray, FloatArray]:
         """Per cell: sum_k w a z (numerator) and sum_k w a (denominator) of the defuzzifier, (P,) each."""

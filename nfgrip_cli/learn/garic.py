@@ -43,8 +43,9 @@ there).
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -156,22 +157,17 @@ def _project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
     u.sort(axis=-1)
     np.negative(u, out=u)
     css = np.cumsum(np.where(valid, u, 0.0), axis=-1)
-    positive = valid & (u - (css - 1.0) / _STEPS[K] > 0.0)
+    positive = valid & (u - (css - 1.0) / _steps(K) > 0.0)
     rho = np.maximum(K - 1 - np.argmax(positive[:, ::-1], axis=-1), 0)  # the last True
     theta = (css[np.arange(R), rho] - 1.0) / (rho + 1.0)
     out: FloatArray = np.where(m, _clip(v - theta[:, None], 0.0, 1.0), 0.0)
     return out
 
 
-class _Steps(dict[int, FloatArray]):
-    """``1, 2, ..., K`` as floats, by ``K`` (made once)."""
-
-    def __missing__(self, k: int) -> FloatArray:
-        self[k] = np.arange(1, k + 1)
-        return self[k]
-
-
-_STEPS = _Steps()
+@functools.cache
+def _steps(k: int) -> NDArray[np.int_]:
+    """``1, 2, ..., K`` (the integers project_simplex divides by), made once per ``K``."""
+    return np.arange(1, k + 1)
 
 
 class _RowProjector:
@@ -230,7 +226,7 @@ class BatchedActor:
 
     def _net(self, net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences."""
-        F = net.firing(X)  # (B, P)
+        F = net.firing_one(X[0].tolist()) if X.shape[0] == 1 else net.firing(X)  # (B, P)
         wa = W * net.areas  # (B, P, K)
         num = (F * (wa * net.centres).sum(axis=-1)).sum(axis=-1)
         den = (F * wa.sum(axis=-1)).sum(axis=-1)
@@ -283,6 +279,14 @@ _NORMALISE = {
 }
 
 
+@functools.cache
+def _ranges(inputs: tuple[str, ...]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(lo, hi, hi - lo) of the critic's inputs, ``(n,)`` each."""
+    lo = np.array([_NORMALISE[n][0] for n in inputs])
+    hi = np.array([_NORMALISE[n][1] for n in inputs])
+    return lo, hi, hi - lo
+
+
 def _sigmoid(z: FloatArray) -> FloatArray:
     with np.errstate(over="ignore"):  # exp(-z) overflows to inf for z << 0: the sigmoid is then 0
         return np.asarray(1.0 / (1.0 + np.exp(-z)))
@@ -317,9 +321,23 @@ class Critic:
             cols.append((np.minimum(np.maximum(signals[name], lo), hi) - lo) / (hi - lo))
         return np.stack(cols, axis=1)
 
+    def features_with(self, signals: Mapping[str, FloatArray], voltage: FloatArray) -> FloatArray:
+        """:meth:`features` of ``signals`` with ``voltage`` for its voltage: the columns stacked first, then
+        clipped and normalised together (the same element-wise arithmetic, a few numpy calls instead of
+        three per input)."""
+        lo, hi, span = _ranges(self.inputs)
+        S = np.stack([voltage if name == "voltage" else signals[name] for name in self.inputs], axis=1)
+        x: FloatArray = (np.minimum(np.maximum(S, lo), hi) - lo) / span
+        return x
+
     def value(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(v (B,), hidden outputs y (B, H))."""
         y = _sigmoid((x[:, :, None] * self.a).sum(axis=1))
+        return (self.b * x).sum(axis=-1) + (self.c * y).sum(axis=-1), y
+
+    def value_unchecked(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`value` for a caller that already ignores overflow (no ``errstate`` of its own)."""
+        y = 1.0 / (1.0 + np.exp(-(x[:, :, None] * self.a).sum(axis=1)))
         return (self.b * x).sum(axis=-1) + (self.c * y).sum(axis=-1), y
 
     def dv_du(self, x: FloatArray, y: FloatArray, which: int, scale: float) -> FloatArray:
@@ -498,75 +516,88 @@ def run_interaction(
     sum_rhat = np.zeros(B)
     n_rhat = np.zeros(B)
     slip = np.zeros(B)
-    path = np.array(res.state.slip_path_mm, dtype=float)
+    path = sim.slip_path_mm.copy()
     w_start = [w.copy() for w in actor.W]
     rhat_prev = np.zeros(B)
     momentum = [np.zeros_like(w) for w in actor.W]
-    prev: dict[str, Any] = {}
+    # the previous step's critic inputs, hidden outputs and value, SAM perturbation and actor gradients
+    prev_x = prev_y = prev_v = prev_s = np.zeros(0)
+    prev_grads: list[FloatArray] = []
+    # the loop's constants, looked up once (the arithmetic below is written as before, operation for operation)
+    names = actor.input_names
+    gamma, clip_r, sigma0, sigma_lo, sigma_hi = p.gamma, p.rhat_clip, p.sigma0_v, p.sigma_min, p.sigma_max
+    beyond = np.finfo(float).max
+    value_actor = p.actor == "value"
+    diverged = state.diverged
     # a critic that blows up (the chapter's constants can) is detected and reported per learner, not warned about
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(T):
             sig = res.signals
-            X = np.stack([sig[n] for n in actor.input_names], axis=1)
+            X = np.stack([sig[n] for n in names], axis=1)
             f, grads = actor.forward(X)
             if learn:
-                with np.errstate(over="ignore"):
-                    spread = np.exp(-np.minimum(np.maximum(rhat_prev, -p.rhat_clip), p.rhat_clip))
-                sigma = p.sigma0_v * np.minimum(np.maximum(spread, p.sigma_min), p.sigma_max)
-                sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
-                with np.errstate(over="ignore", invalid="ignore"):
-                    applied = np.minimum(np.maximum(f + sigma * z[:, k // hold], -5.0), 5.0)
-                s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
+                spread = np.exp(-np.minimum(np.maximum(rhat_prev, -clip_r), clip_r))
+                sigma = sigma0 * np.minimum(np.maximum(spread, sigma_lo), sigma_hi)
+                sigma = np.where(np.isfinite(sigma), sigma, beyond)
+                applied = np.minimum(np.maximum(f + sigma * z[:, k // hold], -5.0), 5.0)
+                explores = sigma > 0.0
+                s = np.where(explores, (applied - f) / np.where(explores, sigma, 1.0), 0.0)
             else:
                 applied, s = np.minimum(np.maximum(f, -5.0), 5.0), np.zeros(B)
             res = sim.step(applied)
-            now = res.state.slip_path_mm
-            slip += now - path
+            slip += sim.slip_path_mm - path
             r = np.asarray(res.reward)
             failed = rew.failed.copy()
+            any_failed = bool(failed.any())
             if learn:
                 # the critic's view of the state after the step: the applied voltage is that of the period
-                x_now = critic.features({**res.signals, "voltage": np.asarray(applied)})
-                v_now, y_now = critic.value(x_now)
+                x_now = critic.features_with(res.signals, applied)
+                v_now, y_now = critic.value_unchecked(x_now)
                 if started.any():
-                    target = np.where(failed, 0.0, p.gamma * v_now)
-                    rhat = np.where(started, sign * r + target - prev["v"], 0.0)
-                    rhat = np.minimum(np.maximum(rhat, -p.rhat_clip), p.rhat_clip)
+                    target = np.where(failed, 0.0, gamma * v_now) if any_failed else gamma * v_now
+                    rhat = np.where(started, sign * r + target - prev_v, 0.0)
+                    rhat = np.minimum(np.maximum(rhat, -clip_r), clip_r)
                     # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
-                    state.diverged |= started & ~np.isfinite(rhat)
-                    learning = started & ~state.diverged
+                    diverged |= started & ~np.isfinite(rhat)
+                    learning = started & ~diverged
                     rhat = np.where(learning, rhat, 0.0)
-                    critic.update(rhat, prev["x"], prev["y"], p, learning)
-                    if p.actor == "value":
-                        dvdu = critic.dv_du(prev["x"], prev["y"], which_u, u_scale)
-                        coef = rhat * prev["s"] * dvdu
-                        for i, g in enumerate(prev["grads"]):
-                            momentum[i] = p.momentum * momentum[i] + coef[:, None, None] * g
+                    critic.update(rhat, prev_x, prev_y, p, learning)
+                    if value_actor:
+                        dvdu = critic.dv_du(prev_x, prev_y, which_u, u_scale)
+                        coef = (rhat * prev_s * dvdu)[:, None, None]
+                        for i, g in enumerate(prev_grads):
+                            momentum[i] = p.momentum * momentum[i] + coef * g
                         deltas = [p.eta * mom for mom in momentum]
                     else:
-                        for i, g in enumerate(prev["grads"]):
-                            e = lam * state.trace[i] + (1.0 - lam) * prev["s"][:, None, None] * g
-                            state.trace[i] = np.where(learning[:, None, None], e, state.trace[i])
-                        deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
-                    finite = np.all([np.isfinite(d).reshape(B, -1).all(axis=1) for d in deltas], axis=0)
-                    state.diverged |= learning & ~finite
+                        scaled_s = (1.0 - lam) * prev_s[:, None, None]
+                        every = bool(learning.all())
+                        for i, g in enumerate(prev_grads):
+                            e = lam * state.trace[i] + scaled_s * g
+                            state.trace[i] = e if every else np.where(learning[:, None, None], e, state.trace[i])
+                        step_size = p.eta * rhat[:, None, None]
+                        deltas = [step_size * e for e in state.trace]
+                    finite = np.isfinite(deltas[0]).reshape(B, -1).all(axis=1)
+                    for d in deltas[1:]:
+                        finite &= np.isfinite(d).reshape(B, -1).all(axis=1)
+                    diverged |= learning & ~finite
                     actor.update(deltas, learning & finite)
                 else:
                     rhat = np.zeros(B)
                 total_r += r
                 sum_rhat += np.where(started, rhat, 0.0)
                 n_rhat += started
-                rhat_prev = np.where(failed, 0.0, rhat)
-                prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
+                rhat_prev = np.where(failed, 0.0, rhat) if any_failed else rhat
+                prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
                 started = ~failed
             if recorder is not None:
                 recorder(X, np.asarray(applied), sig, failed)
-            failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
-            failures += failed
-            if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
-                rew.restart(failed)
-                res = sim.regrip(failed, regrip_support)
-            path = np.array(res.state.slip_path_mm, dtype=float)
+            if any_failed:
+                failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
+                failures += failed
+                if not res.truncated:  # the operator hands the object back: grip anew
+                    rew.restart(failed)
+                    res = sim.regrip(failed, regrip_support)
+            path = sim.slip_path_mm.copy()
     st = sim.state
     state.plant = st
     state.regrip = st.dropped | st.crushed

@@ -325,19 +325,14 @@ def observe(
 
 
 def _array_state(st: PlantState) -> PlantState:
-    """A scalar-backend state (Python numbers) as a batch-of-one state of arrays."""
-    return PlantState(
-        x_mm=np.array([st.x_mm]),
-        v_mm_s=np.array([st.v_mm_s]),
-        u_m_s=np.array([st.u_m_s]),
-        s_m=np.array([st.s_m]),
-        slip_path_mm=np.array([st.slip_path_mm]),
-        force_N=np.array([st.force_N]),
-        dropped=np.array([st.dropped], dtype=bool),
-        dropped_at_s=np.array([st.dropped_at_s]),
-        crushed=np.array([st.crushed], dtype=bool),
-        crushed_at_s=np.array([st.crushed_at_s]),
-    )
+    """A scalar-backend state (Python numbers) as a batch-of-one state of arrays.
+
+    The fields are one-element views of two arrays (one of floats, one of flags): two numpy calls instead
+    of ten, for a state built every step for the reward. Like every state, treat it as immutable.
+    """
+    f = np.array((st.x_mm, st.v_mm_s, st.u_m_s, st.s_m, st.slip_path_mm, st.force_N, st.dropped_at_s, st.crushed_at_s))
+    b = np.array((st.dropped, st.crushed), dtype=bool)
+    return PlantState(f[0:1], f[1:2], f[2:3], f[3:4], f[4:5], f[5:6], b[0:1], f[6:7], b[1:2], f[7:8])
 
 
 def _scalar_state(st: PlantState) -> PlantState:
@@ -613,6 +608,11 @@ class Sim:
     def state(self) -> PlantState:
         """True plant state now (fields ``(B,)``)."""
         return _array_state(self._state) if self._scalar else self._state
+
+    @property
+    def slip_path_mm(self) -> FloatArray:
+        """Each plant's accumulated slip distance now (mm, ``(B,)``; do not modify it in place)."""
+        return np.array([self._state.slip_path_mm]) if self._scalar else self._state.slip_path_mm
 
     @property
     def liftoff_s(self) -> FloatArray:
