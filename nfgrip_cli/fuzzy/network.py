@@ -212,7 +212,7 @@ class FuzzyNetwork:
                 first = False
             else:
                 terms = [(c + j * stride, f * m) for c, f in terms for j, m in nonzero]
-        F = np.zeros((1, self.n_cells))
+        F = np.zeros((1, self.weights.shape[0]))
         for c, f in terms:
             F[0, c] = f
         return F

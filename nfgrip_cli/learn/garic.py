@@ -139,6 +139,7 @@ except ImportError:  # numpy < 2
     from numpy.core.umath import clip as _clip  # type: ignore[attr-defined,no-redef,unused-ignore]
 
 _BIG = np.finfo(float).max / 4
+_sum = np.add.reduce  # what ndarray.sum calls, without its Python wrapper
 
 
 def _project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
@@ -151,7 +152,7 @@ def _project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
     """
     R, K = w.shape
     v = _clip(np.where(np.isnan(w), 0.0, w), -_BIG, _BIG)
-    top = np.max(np.where(m, v, -np.inf), axis=-1, keepdims=True)
+    top = np.maximum.reduce(np.where(m, v, -np.inf), axis=-1, keepdims=True)  # np.max
     v -= np.where(np.isfinite(top), top, 0.0)
     u = np.where(m, -v, np.inf)
     u.sort(axis=-1)
@@ -185,22 +186,25 @@ class _RowProjector:
         K = mask.shape[-1]
         self.mask = np.ascontiguousarray(np.broadcast_to(mask, (batch, *mask.shape)))
         self.valid = np.arange(K) < self.mask.sum(axis=-1, keepdims=True)
+        self._rows = (self.mask.reshape(-1, K), self.valid.reshape(-1, K))  # every row at once
         self._in: FloatArray | None = None
         self._out: FloatArray | None = None
 
     def __call__(self, x: FloatArray) -> FloatArray:
         """The projection of ``x`` (a new array, which the caller owns)."""
         last_in, last_out = self._in, self._out
-        if last_in is None or last_out is None:
-            changed = np.ones(x.shape[:-1], dtype=bool)
-            out = np.empty_like(x)
-        else:
+        changed = None
+        if last_in is not None and last_out is not None:
             changed = (x.view(np.int64) != last_in.view(np.int64)).any(axis=-1)
+        if changed is None or changed.all():  # no gathering
+            out = _project_rows(x.reshape(-1, x.shape[-1]), *self._rows).reshape(x.shape)
+        else:
+            assert last_out is not None
             out = last_out.copy()
-        if changed.any():
-            out[changed] = _project_rows(x[changed], self.mask[changed], self.valid[changed])
-        self._in, self._out = x, out.copy()
-        return out
+            if changed.any():
+                out[changed] = _project_rows(x[changed], self.mask[changed], self.valid[changed])
+        self._in, self._out = x, out
+        return out.copy()
 
 
 class BatchedActor:
@@ -226,7 +230,9 @@ class BatchedActor:
 
     def _net(self, net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences."""
-        F = net.firing_one(X[0].tolist()) if X.shape[0] == 1 else net.firing(X)  # (B, P)
+        if X.shape[0] == 1:
+            return self._net_one(net, W, X)
+        F = net.firing(X)  # (B, P)
         wa = W * net.areas  # (B, P, K)
         num = (F * (wa * net.centres).sum(axis=-1)).sum(axis=-1)
         den = (F * wa.sum(axis=-1)).sum(axis=-1)
@@ -235,6 +241,29 @@ class BatchedActor:
         y = np.where(ok, num / safe, net.fallback)
         g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / safe[:, None, None]
         g = np.where(ok[:, None, None] & net.mask, g, 0.0)
+        if net.output_range is not None:
+            y = np.clip(y, *net.output_range)
+        return y, g
+
+    @staticmethod
+    def _net_one(net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`_net` of one learner: the same operations, the test ``den > 0`` made once in Python.
+
+        The firing strengths come from :meth:`FuzzyNetwork.firing_one` (bit for bit those of ``firing``);
+        ``np.add.reduce`` is what ``ndarray.sum`` calls. With ``den > 0`` the ``where``s of :meth:`_net`
+        select ``num / den`` and the masked gradient; without, the fallback and zeros.
+        """
+        F = net.firing_one(X[0].tolist())  # (1, P)
+        wa = W * net.areas  # (1, P, K)
+        num = _sum(F * _sum(wa * net.centres, axis=-1), axis=-1)
+        den = _sum(F * _sum(wa, axis=-1), axis=-1)
+        if den[0] > 0.0:
+            y = num / den
+            g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / den[:, None, None]
+            g = np.where(net.mask, g, 0.0)
+        else:
+            y = np.full(1, net.fallback, dtype=float)
+            g = np.zeros(W.shape)
         if net.output_range is not None:
             y = np.clip(y, *net.output_range)
         return y, g
@@ -388,6 +417,8 @@ class SlipReward:
     def __call__(
         self, state: PlantState, voltage: FloatArray, next_state: PlantState, readings: Any, grip: Any
     ) -> FloatArray:
+        if self.failed.shape == (1,):
+            return self._one(readings, next_state)
         force = np.asarray(readings["force"], dtype=float)
         new = ~self.failed & ((self.touched & (force <= 0.0)) | np.asarray(next_state.crushed))
         r = np.where(new, self.failure_reward, -np.asarray(readings["slip"], dtype=float) * self.control_period_s)
@@ -395,6 +426,16 @@ class SlipReward:
         self.failed = self.failed | new
         self.touched = self.touched | (force > 0.0)
         return np.asarray(r)
+
+    def _one(self, readings: Any, next_state: PlantState) -> FloatArray:
+        """:meth:`__call__` of one learner on Python floats and bools (the same numbers)."""
+        force = float(readings["force"][0])
+        failed, touched = bool(self.failed[0]), bool(self.touched[0])
+        new = not failed and ((touched and force <= 0.0) or bool(next_state.crushed[0]))
+        r = 0.0 if failed else self.failure_reward if new else -float(readings["slip"][0]) * self.control_period_s
+        self.failed = np.array([failed or new])
+        self.touched = np.array([touched or force > 0.0])
+        return np.array([r])
 
 
 # ----------------------------------------------------------------------------- interactions
