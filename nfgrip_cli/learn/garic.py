@@ -172,39 +172,82 @@ def _steps(k: int) -> NDArray[np.int_]:
 
 
 class _RowProjector:
-    """:func:`~nfgrip_cli.learn.confidences.project_simplex` of ``(B, P, K)`` confidences, by the row.
+    """:func:`~nfgrip_cli.learn.confidences.project_simplex` of the blocks' ``(B, P_i, K_i)`` confidences.
 
     The projection of a row depends on that row's entries only (every operation is along the last axis),
-    so a row whose input is bit for bit the previous call's input gets the previous call's output, and
-    only the other rows are projected (gathered, projected, scattered back): the same numbers as
-    projecting everything. An on-line learner's step leaves most rows alone (exactly zero change where
-    a rule has not fired since its trace or momentum vanished), so most of the projection is skipped.
-    The inputs are compared as integers (``-0.0`` differs from ``0.0``, a NaN from itself: recomputed).
+    which allows two things without changing a bit:
+
+    * a row whose input is bit for bit the previous call's input gets the previous call's output, and
+      only the other rows are projected (an on-line learner's step leaves many rows alone: exactly zero
+      change where a rule has not fired since its trace or momentum vanished). The inputs are compared
+      as integers (``-0.0`` differs from ``0.0``, a NaN from itself: recomputed);
+    * the rows of all blocks are projected in one call, the narrower blocks' rows padded to the widest
+      ``K`` with entries outside the mask: such an entry sorts after the allowed ones (``+inf``), is not
+      ``valid``, and is set to 0, so the allowed entries see the operations of their own width (the
+      divisors ``1..K`` are a prefix, the threshold's index the same). Padded rows are cut back after.
     """
 
-    def __init__(self, mask: BoolArray, batch: int):
-        K = mask.shape[-1]
-        self.mask = np.ascontiguousarray(np.broadcast_to(mask, (batch, *mask.shape)))
-        self.valid = np.arange(K) < self.mask.sum(axis=-1, keepdims=True)
-        self._rows = (self.mask.reshape(-1, K), self.valid.reshape(-1, K))  # every row at once
-        self._in: FloatArray | None = None
-        self._out: FloatArray | None = None
+    def __init__(self, masks: Sequence[BoolArray], batch: int):
+        self.K = K = max(m.shape[-1] for m in masks)
+        self.widths = [m.shape[-1] for m in masks]
+        self.masks: list[BoolArray] = []  # (B, P_i, K): padded with False
+        self.valid: list[BoolArray] = []
+        for m in masks:
+            full = np.zeros((batch, m.shape[0], K), dtype=bool)
+            full[:, :, : m.shape[-1]] = m
+            self.masks.append(full)
+            self.valid.append(np.arange(K) < full.sum(axis=-1, keepdims=True))
+        self._in: list[FloatArray | None] = [None] * len(masks)
+        self._out: list[FloatArray | None] = [None] * len(masks)
 
-    def __call__(self, x: FloatArray) -> FloatArray:
-        """The projection of ``x`` (a new array, which the caller owns)."""
-        last_in, last_out = self._in, self._out
-        changed = None
-        if last_in is not None and last_out is not None:
-            changed = (x.view(np.int64) != last_in.view(np.int64)).any(axis=-1)
-        if changed is None or changed.all():  # no gathering
-            out = _project_rows(x.reshape(-1, x.shape[-1]), *self._rows).reshape(x.shape)
-        else:
-            assert last_out is not None
-            out = last_out.copy()
-            if changed.any():
-                out[changed] = _project_rows(x[changed], self.mask[changed], self.valid[changed])
-        self._in, self._out = x, out
-        return out.copy()
+    def __call__(self, xs: Sequence[FloatArray]) -> list[FloatArray]:
+        """The projections of ``xs`` (one per block; new arrays, which the caller owns)."""
+        K = self.K
+        selected: list[Any] = []  # per block: None (every row), or the changed rows' (B, P) mask
+        xr, mr, vr = [], [], []
+        for i, x in enumerate(xs):
+            last = self._in[i]
+            rows: Any = None
+            if last is not None:
+                rows = (x.view(np.int64) != last.view(np.int64)).any(axis=-1)
+                if rows.all():
+                    rows = None
+            selected.append(rows)
+            if rows is None:
+                xr.append(x.reshape(-1, x.shape[-1]))
+                mr.append(self.masks[i].reshape(-1, K))
+                vr.append(self.valid[i].reshape(-1, K))
+            elif rows.any():
+                xr.append(x[rows])
+                mr.append(self.masks[i][rows])
+                vr.append(self.valid[i][rows])
+        projected = np.zeros((0, K))
+        if len(xr) == 1 and xr[0].shape[-1] == K:
+            projected = _project_rows(xr[0], mr[0], vr[0])
+        elif xr:
+            X = np.zeros((sum(len(r) for r in xr), K))
+            at = 0
+            for r in xr:
+                X[at : at + len(r), : r.shape[-1]] = r
+                at += len(r)
+            projected = _project_rows(X, np.concatenate(mr), np.concatenate(vr))
+        outs = []
+        at = 0
+        for i, (x, rows, k) in enumerate(zip(xs, selected, self.widths, strict=True)):
+            if rows is None:
+                n = x.size // k
+                out = projected[at : at + n, :k].reshape(x.shape)
+            else:
+                last_out = self._out[i]
+                assert last_out is not None
+                out = last_out.copy()
+                n = int(np.count_nonzero(rows))
+                if n:
+                    out[rows] = projected[at : at + n, :k]
+            at += n
+            self._in[i], self._out[i] = x, out
+            outs.append(out.copy())
+        return outs
 
 
 class BatchedActor:
@@ -222,7 +265,7 @@ class BatchedActor:
         # a printed row that does not sum to 1 is rescaled, as the supervised learner does
         self.W = [project(w, np.broadcast_to(m, w.shape)) for w, m in zip(self.W, self.masks, strict=True)]
         self.batch = batch
-        self._projectors = [_RowProjector(m, batch) for m in self.masks]
+        self._projector = _RowProjector(self.masks, batch)
 
     @property
     def input_names(self) -> tuple[str, ...]:
@@ -287,9 +330,8 @@ class BatchedActor:
     def update(self, deltas: Sequence[FloatArray], active: BoolArray) -> None:
         """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
         every = bool(active.all())
-        for i, (d, projector) in enumerate(zip(deltas, self._projectors, strict=True)):
-            step = d if every else np.where(active[:, None, None], d, 0.0)
-            self.W[i] = projector(self.W[i] + step)
+        steps = [d if every else np.where(active[:, None, None], d, 0.0) for d in deltas]
+        self.W[:] = self._projector([w + step for w, step in zip(self.W, steps, strict=True)])
 
     def model_of(self, b: int) -> FuzzyNetwork | Hierarchy:
         """Learner ``b``'s rule model with its current confidences."""
