@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -139,7 +139,7 @@ except ImportError:  # numpy < 2
     from numpy.core.umath import clip as _clip  # type: ignore[attr-defined,no-redef,unused-ignore]
 
 _BIG = np.finfo(float).max / 4
-_sum = np.add.reduce  # what ndarray.sum calls, without its Python wrapper
+_add_reduce = np.add.reduce  # what ndarray.sum calls, without its Python wrapper
 
 
 def _project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
@@ -298,8 +298,8 @@ class BatchedActor:
         """
         F = net.firing_one(X[0].tolist())  # (1, P)
         wa = W * net.areas  # (1, P, K)
-        num = _sum(F * _sum(wa * net.centres, axis=-1), axis=-1)
-        den = _sum(F * _sum(wa, axis=-1), axis=-1)
+        num = _add_reduce(F * _add_reduce(wa * net.centres, axis=-1), axis=-1)
+        den = _add_reduce(F * _add_reduce(wa, axis=-1), axis=-1)
         if den[0] > 0.0:
             y = num / den
             g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / den[:, None, None]
@@ -547,6 +547,175 @@ def new_state(
     return GaricState(actor, critic, [np.zeros_like(w) for w in actor.W], diverged=diverged)
 
 
+def _np_max(a: float, b: float) -> float:
+    """``np.maximum`` of two floats: the second on a tie (``-0.0`` vs ``0.0``), NaN if either is."""
+    return a if (a > b or a != a) else b
+
+
+def _np_min(a: float, b: float) -> float:
+    """``np.minimum`` of two floats: the second on a tie, NaN if either is."""
+    return a if (a < b or a != a) else b
+
+
+def _np_sign(x: float) -> float:
+    """``np.sign`` of a float (``0.0`` for either zero, NaN for NaN)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x if x != x else 0.0
+
+
+def _seq_sum(terms: Iterable[float]) -> float:
+    """numpy's sum of fewer than 8 numbers, in a row or down a middle axis: ``0.0`` plus each in turn."""
+    total = 0.0
+    for t in terms:
+        total += t
+    return total
+
+
+def _learn_one(
+    state: GaricState,
+    sim: Sim,
+    rew: Any,
+    res: Any,
+    z: list[float],
+    hold: int,
+    p: GaricParams,
+    lam: float,
+    recorder: Callable[[FloatArray, FloatArray, Any, BoolArray], None] | None,
+    regrip_support: FloatArray,
+) -> tuple[NDArray[np.int64], FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The learning loop of :func:`run_interaction` for one learner, its scalars on Python floats.
+
+    Everything that is one number per learner — the SAM, the critic (a few inputs, fewer than 8 hidden
+    units), r̂, the bookkeeping — is computed on Python floats, and only the actor's ``(P, K)`` arrays stay
+    numpy: the same IEEE operations in the same order as the batched loop, with numpy's conventions where
+    Python's differ (``_np_max``/``_np_min``/``_np_sign``; sums start from ``0.0`` and add in turn, as numpy
+    does below 8 terms; ``exp`` is numpy's, which gives a scalar the bits it gives an array element). So
+    it returns, and leaves in ``state``, what the batched loop does with ``B = 1``, in a fraction of the
+    time (numpy's per-call cost dwarfs arithmetic on one-element arrays). Returns ``(failures, failed_at,
+    slip, total reward, sum of r̂, number of r̂)`` as ``(1,)`` arrays.
+    """
+    actor, critic = state.actor, state.critic
+    names = actor.input_names
+    inputs = critic.inputs
+    norm = [_NORMALISE[n] for n in inputs]
+    span = [hi - lo for lo, hi in norm]
+    which_u = inputs.index("voltage")
+    u_scale = 1.0 / (_NORMALISE["voltage"][1] - _NORMALISE["voltage"][0])
+    ca: list[list[float]] = critic.a[0].tolist()  # (n, H)
+    cb: list[float] = critic.b[0].tolist()
+    cc: list[float] = critic.c[0].tolist()
+    n_in, H = len(ca), len(cc)
+    gamma, clip_r, sigma0, sigma_lo, sigma_hi = p.gamma, p.rhat_clip, p.sigma0_v, p.sigma_min, p.sigma_max
+    sign = -1.0 if p.reinforcement_sign == "chapter" else 1.0
+    chapter_sgn = p.sgn == "chapter"
+    value_actor = p.actor == "value"
+    beta1, beta2, eta, mom_rate = p.beta1, p.beta2, p.eta, p.momentum
+    beyond = float(np.finfo(float).max)
+    exp = np.exp
+    diverged = bool(state.diverged[0])
+    momentum = [np.zeros_like(w) for w in actor.W]
+    started = False
+    failures, failed_at = 0, math.nan
+    total_r = sum_rhat = n_rhat = slip = 0.0
+    rhat_prev = 0.0
+    path = sim.slip_path_mm[0].item()
+    prev_x: list[float] = []
+    prev_y: list[float] = []
+    prev_v = prev_s = 0.0
+    prev_grads: list[FloatArray] = []
+    one_true = np.ones(1, dtype=bool)
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(sim.n_steps):
+            sig = res.signals
+            X = np.stack([sig[n] for n in names], axis=1)
+            f_arr, grads = actor.forward(X)
+            f = f_arr[0].item()
+            # the SAM
+            spread = exp(-_np_min(_np_max(rhat_prev, -clip_r), clip_r)).item()
+            sigma = sigma0 * _np_min(_np_max(spread, sigma_lo), sigma_hi)
+            if not math.isfinite(sigma):
+                sigma = beyond
+            applied = _np_min(_np_max(f + sigma * z[k // hold], -5.0), 5.0)
+            s = (applied - f) / sigma if sigma > 0.0 else 0.0
+            res = sim.step(applied)
+            now = sim.slip_path_mm[0].item()
+            slip += now - path
+            r = np.asarray(res.reward)[0].item()
+            failed = bool(rew.failed[0])
+            # the critic after the step
+            signals = res.signals
+            x_now = []
+            for i, name in enumerate(inputs):
+                lo, hi = norm[i]
+                raw = applied if name == "voltage" else signals[name][0].item()
+                x_now.append((_np_min(_np_max(raw, lo), hi) - lo) / span[i])
+            hid = [_seq_sum(x_now[i] * ca[i][j] for i in range(n_in)) for j in range(H)]
+            e_neg = exp(np.array([-h for h in hid])).tolist()
+            y_now = [1.0 / (1.0 + e) for e in e_neg]
+            v_now = _seq_sum(cb[i] * x_now[i] for i in range(n_in)) + _seq_sum(cc[j] * y_now[j] for j in range(H))
+            if started:
+                target = 0.0 if failed else gamma * v_now
+                rhat = _np_min(_np_max(sign * r + target - prev_v, -clip_r), clip_r)
+                if not math.isfinite(rhat):
+                    diverged = True
+                learning = not diverged
+                if not learning:
+                    rhat = 0.0
+                # the critic's three formulas (rhat is 0 where not learning, as in Critic.update)
+                sg = [(1.0 if c > 0.0 else 0.0) if chapter_sgn else _np_sign(c) for c in cc]
+                hidden = [prev_y[j] * (1.0 - prev_y[j]) * sg[j] for j in range(H)]
+                r1, r2 = beta1 * rhat, beta2 * rhat
+                ca = [[ca[i][j] + r1 * hidden[j] * prev_x[i] for j in range(H)] for i in range(n_in)]
+                cb = [cb[i] + r2 * prev_x[i] for i in range(n_in)]
+                cc = [cc[j] + r2 * prev_y[j] for j in range(H)]
+                if value_actor:
+                    aw = ca[which_u]
+                    slope = _seq_sum(cc[j] * prev_y[j] * (1.0 - prev_y[j]) * aw[j] for j in range(H))
+                    dvdu = (cb[which_u] + slope) * u_scale
+                    coef = rhat * prev_s * dvdu
+                    for i, g in enumerate(prev_grads):
+                        momentum[i] = mom_rate * momentum[i] + coef * g
+                    deltas = [eta * mom for mom in momentum]
+                else:
+                    scaled_s = (1.0 - lam) * prev_s
+                    if learning:
+                        for i, g in enumerate(prev_grads):
+                            state.trace[i] = lam * state.trace[i] + scaled_s * g
+                    step_size = eta * rhat
+                    deltas = [step_size * e for e in state.trace]
+                finite = all(bool(np.isfinite(d).all()) for d in deltas)
+                if learning and not finite:
+                    diverged = True
+                actor.update(deltas, one_true if learning and finite else ~one_true)
+                sum_rhat += rhat
+                n_rhat += 1.0
+            else:
+                rhat = 0.0
+            total_r += r
+            rhat_prev = 0.0 if failed else rhat
+            prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
+            started = not failed
+            if recorder is not None:
+                recorder(X, np.array([applied]), sig, np.array([failed]))
+            if failed:
+                if failed_at != failed_at:
+                    failed_at = res.t_s
+                failures += 1
+                if not res.truncated:  # the operator hands the object back: grip anew
+                    rew.restart(one_true)
+                    res = sim.regrip(one_true, regrip_support)
+            path = sim.slip_path_mm[0].item()
+    critic.a, critic.b, critic.c = np.array([ca]), np.array([cb]), np.array([cc])
+    state.diverged[0] = diverged
+    return (
+        np.array([failures], dtype=np.int64),
+        np.array([failed_at]),
+        np.array([slip]),
+        np.array([total_r]),
+        np.array([sum_rhat]),
+        np.array([n_rhat]),
+    )
+
+
 def run_interaction(
     state: GaricState,
     setups: Sequence[SimSetup],
@@ -612,75 +781,79 @@ def run_interaction(
     beyond = np.finfo(float).max
     value_actor = p.actor == "value"
     diverged = state.diverged
-    # a critic that blows up (the chapter's constants can) is detected and reported per learner, not warned about
-    with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(T):
-            sig = res.signals
-            X = np.stack([sig[n] for n in names], axis=1)
-            f, grads = actor.forward(X)
-            if learn:
-                spread = np.exp(-np.minimum(np.maximum(rhat_prev, -clip_r), clip_r))
-                sigma = sigma0 * np.minimum(np.maximum(spread, sigma_lo), sigma_hi)
-                sigma = np.where(np.isfinite(sigma), sigma, beyond)
-                applied = np.minimum(np.maximum(f + sigma * z[:, k // hold], -5.0), 5.0)
-                explores = sigma > 0.0
-                s = np.where(explores, (applied - f) / np.where(explores, sigma, 1.0), 0.0)
-            else:
-                applied, s = np.minimum(np.maximum(f, -5.0), 5.0), np.zeros(B)
-            res = sim.step(applied)
-            slip += sim.slip_path_mm - path
-            r = np.asarray(res.reward)
-            failed = rew.failed.copy()
-            any_failed = bool(failed.any())
-            if learn:
-                # the critic's view of the state after the step: the applied voltage is that of the period
-                x_now = critic.features_with(res.signals, applied)
-                v_now, y_now = critic.value_unchecked(x_now)
-                if started.any():
-                    target = np.where(failed, 0.0, gamma * v_now) if any_failed else gamma * v_now
-                    rhat = np.where(started, sign * r + target - prev_v, 0.0)
-                    rhat = np.minimum(np.maximum(rhat, -clip_r), clip_r)
-                    # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
-                    diverged |= started & ~np.isfinite(rhat)
-                    learning = started & ~diverged
-                    rhat = np.where(learning, rhat, 0.0)
-                    critic.update(rhat, prev_x, prev_y, p, learning)
-                    if value_actor:
-                        dvdu = critic.dv_du(prev_x, prev_y, which_u, u_scale)
-                        coef = (rhat * prev_s * dvdu)[:, None, None]
-                        for i, g in enumerate(prev_grads):
-                            momentum[i] = p.momentum * momentum[i] + coef * g
-                        deltas = [p.eta * mom for mom in momentum]
-                    else:
-                        scaled_s = (1.0 - lam) * prev_s[:, None, None]
-                        every = bool(learning.all())
-                        for i, g in enumerate(prev_grads):
-                            e = lam * state.trace[i] + scaled_s * g
-                            state.trace[i] = e if every else np.where(learning[:, None, None], e, state.trace[i])
-                        step_size = p.eta * rhat[:, None, None]
-                        deltas = [step_size * e for e in state.trace]
-                    finite = np.isfinite(deltas[0]).reshape(B, -1).all(axis=1)
-                    for d in deltas[1:]:
-                        finite &= np.isfinite(d).reshape(B, -1).all(axis=1)
-                    diverged |= learning & ~finite
-                    actor.update(deltas, learning & finite)
+    if B == 1 and learn and p.hidden < 8 and sim.scalar:
+        one = _learn_one(state, sim, rew, res, z[0].tolist(), hold, p, lam, recorder, regrip_support)
+        failures, failed_at, slip, total_r, sum_rhat, n_rhat = one
+    else:
+        # a critic that blows up (the chapter's constants can) is detected and reported per learner, not warned about
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(T):
+                sig = res.signals
+                X = np.stack([sig[n] for n in names], axis=1)
+                f, grads = actor.forward(X)
+                if learn:
+                    spread = np.exp(-np.minimum(np.maximum(rhat_prev, -clip_r), clip_r))
+                    sigma = sigma0 * np.minimum(np.maximum(spread, sigma_lo), sigma_hi)
+                    sigma = np.where(np.isfinite(sigma), sigma, beyond)
+                    applied = np.minimum(np.maximum(f + sigma * z[:, k // hold], -5.0), 5.0)
+                    explores = sigma > 0.0
+                    s = np.where(explores, (applied - f) / np.where(explores, sigma, 1.0), 0.0)
                 else:
-                    rhat = np.zeros(B)
-                total_r += r
-                sum_rhat += np.where(started, rhat, 0.0)
-                n_rhat += started
-                rhat_prev = np.where(failed, 0.0, rhat) if any_failed else rhat
-                prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
-                started = ~failed
-            if recorder is not None:
-                recorder(X, np.asarray(applied), sig, failed)
-            if any_failed:
-                failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
-                failures += failed
-                if not res.truncated:  # the operator hands the object back: grip anew
-                    rew.restart(failed)
-                    res = sim.regrip(failed, regrip_support)
-            path = sim.slip_path_mm.copy()
+                    applied, s = np.minimum(np.maximum(f, -5.0), 5.0), np.zeros(B)
+                res = sim.step(applied)
+                slip += sim.slip_path_mm - path
+                r = np.asarray(res.reward)
+                failed = rew.failed.copy()
+                any_failed = bool(failed.any())
+                if learn:
+                    # the critic's view of the state after the step: the applied voltage is that of the period
+                    x_now = critic.features_with(res.signals, applied)
+                    v_now, y_now = critic.value_unchecked(x_now)
+                    if started.any():
+                        target = np.where(failed, 0.0, gamma * v_now) if any_failed else gamma * v_now
+                        rhat = np.where(started, sign * r + target - prev_v, 0.0)
+                        rhat = np.minimum(np.maximum(rhat, -clip_r), clip_r)
+                        # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
+                        diverged |= started & ~np.isfinite(rhat)
+                        learning = started & ~diverged
+                        rhat = np.where(learning, rhat, 0.0)
+                        critic.update(rhat, prev_x, prev_y, p, learning)
+                        if value_actor:
+                            dvdu = critic.dv_du(prev_x, prev_y, which_u, u_scale)
+                            coef = (rhat * prev_s * dvdu)[:, None, None]
+                            for i, g in enumerate(prev_grads):
+                                momentum[i] = p.momentum * momentum[i] + coef * g
+                            deltas = [p.eta * mom for mom in momentum]
+                        else:
+                            scaled_s = (1.0 - lam) * prev_s[:, None, None]
+                            every = bool(learning.all())
+                            for i, g in enumerate(prev_grads):
+                                e = lam * state.trace[i] + scaled_s * g
+                                state.trace[i] = e if every else np.where(learning[:, None, None], e, state.trace[i])
+                            step_size = p.eta * rhat[:, None, None]
+                            deltas = [step_size * e for e in state.trace]
+                        finite = np.isfinite(deltas[0]).reshape(B, -1).all(axis=1)
+                        for d in deltas[1:]:
+                            finite &= np.isfinite(d).reshape(B, -1).all(axis=1)
+                        diverged |= learning & ~finite
+                        actor.update(deltas, learning & finite)
+                    else:
+                        rhat = np.zeros(B)
+                    total_r += r
+                    sum_rhat += np.where(started, rhat, 0.0)
+                    n_rhat += started
+                    rhat_prev = np.where(failed, 0.0, rhat) if any_failed else rhat
+                    prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
+                    started = ~failed
+                if recorder is not None:
+                    recorder(X, np.asarray(applied), sig, failed)
+                if any_failed:
+                    failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
+                    failures += failed
+                    if not res.truncated:  # the operator hands the object back: grip anew
+                        rew.restart(failed)
+                        res = sim.regrip(failed, regrip_support)
+                path = sim.slip_path_mm.copy()
     st = sim.state
     state.plant = st
     state.regrip = st.dropped | st.crushed

@@ -610,6 +610,11 @@ class Sim:
         return _array_state(self._state) if self._scalar else self._state
 
     @property
+    def scalar(self) -> bool:
+        """The plant and sensors run on Python floats (one plant), not on arrays."""
+        return self._scalar
+
+    @property
     def slip_path_mm(self) -> FloatArray:
         """Each plant's accumulated slip distance now (mm, ``(B,)``; do not modify it in place)."""
         return np.array([self._state.slip_path_mm]) if self._scalar else self._state.slip_path_mm
