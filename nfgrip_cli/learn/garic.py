@@ -199,20 +199,48 @@ class _RowProjector:
             self.valid.append(np.arange(K) < full.sum(axis=-1, keepdims=True))
         self._in: list[FloatArray | None] = [None] * len(masks)
         self._out: list[FloatArray | None] = [None] * len(masks)
+        # every row of every block at once: the padded input buffer (padding stays 0), masks and valid
+        self._all = (
+            np.zeros((sum(m.size // K for m in self.masks), K)),
+            np.concatenate([m.reshape(-1, K) for m in self.masks]),
+            np.concatenate([v.reshape(-1, K) for v in self.valid]),
+        )
 
     def __call__(self, xs: Sequence[FloatArray]) -> list[FloatArray]:
-        """The projections of ``xs`` (one per block; new arrays, which the caller owns)."""
+        """The projections of ``xs`` (one per block; new arrays, which the caller owns).
+
+        A block in which more than half the rows changed is projected whole (the unchanged rows get
+        their old output again, it being a function of the input): cheaper than gathering them.
+        """
         K = self.K
         selected: list[Any] = []  # per block: None (every row), or the changed rows' (B, P) mask
-        xr, mr, vr = [], [], []
         for i, x in enumerate(xs):
             last = self._in[i]
             rows: Any = None
             if last is not None:
                 rows = (x.view(np.int64) != last.view(np.int64)).any(axis=-1)
-                if rows.all():
+                if 2 * int(np.count_nonzero(rows)) > rows.size:
                     rows = None
             selected.append(rows)
+        if all(rows is None for rows in selected):
+            X, M, V = self._all
+            at = 0
+            for x in xs:
+                n = x.size // x.shape[-1]
+                X[at : at + n, : x.shape[-1]] = x.reshape(n, -1)
+                at += n
+            projected = _project_rows(X, M, V)
+            outs = []
+            at = 0
+            for i, (x, k) in enumerate(zip(xs, self.widths, strict=True)):
+                n = x.size // k
+                out = projected[at : at + n, :k].reshape(x.shape)
+                at += n
+                self._in[i], self._out[i] = x, out
+                outs.append(out.copy())
+            return outs
+        xr, mr, vr = [], [], []
+        for i, (x, rows) in enumerate(zip(xs, selected, strict=True)):
             if rows is None:
                 xr.append(x.reshape(-1, x.shape[-1]))
                 mr.append(self.masks[i].reshape(-1, K))
@@ -240,10 +268,12 @@ class _RowProjector:
             else:
                 last_out = self._out[i]
                 assert last_out is not None
-                out = last_out.copy()
                 n = int(np.count_nonzero(rows))
-                if n:
-                    out[rows] = projected[at : at + n, :k]
+                if not n:  # the same input bits: the same output (kept as it is)
+                    outs.append(last_out.copy())
+                    continue
+                out = last_out.copy()
+                out[rows] = projected[at : at + n, :k]
             at += n
             self._in[i], self._out[i] = x, out
             outs.append(out.copy())
@@ -648,10 +678,19 @@ def _learn_one(
                 lo, hi = norm[i]
                 raw = applied if name == "voltage" else signals[name][0].item()
                 x_now.append((_np_min(_np_max(raw, lo), hi) - lo) / span[i])
-            hid = [_seq_sum(x_now[i] * ca[i][j] for i in range(n_in)) for j in range(H)]
-            e_neg = exp(np.array([-h for h in hid])).tolist()
-            y_now = [1.0 / (1.0 + e) for e in e_neg]
-            v_now = _seq_sum(cb[i] * x_now[i] for i in range(n_in)) + _seq_sum(cc[j] * y_now[j] for j in range(H))
+            neg = []
+            for j in range(H):
+                h = 0.0
+                for i in range(n_in):
+                    h += x_now[i] * ca[i][j]
+                neg.append(-h)
+            y_now = [1.0 / (1.0 + e) for e in exp(np.array(neg)).tolist()]
+            v_b = v_c = 0.0
+            for i in range(n_in):
+                v_b += cb[i] * x_now[i]
+            for j in range(H):
+                v_c += cc[j] * y_now[j]
+            v_now = v_b + v_c
             if started:
                 target = 0.0 if failed else gamma * v_now
                 rhat = _np_min(_np_max(sign * r + target - prev_v, -clip_r), clip_r)

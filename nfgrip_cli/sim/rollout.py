@@ -514,6 +514,8 @@ class Sim:
         self._prev: PlantState | None = None
         self._last_readings: tuple[Any, Any, Any] | None = None
         self._row: tuple[Any, ...] = ()
+        self._reward_states: tuple[PlantState, PlantState] | None = None
+        """the scalar backend's last state after a step and its arrays, handed to the reward"""
 
     def _generators(
         self, rng: np.random.Generator | Sequence[np.random.Generator] | None
@@ -851,7 +853,12 @@ class Sim:
             reward = None
             if self._reward is not None and prev is not None:
                 grip = np.array([code], dtype=np.int8)
-                reward = self._reward(_array_state(prev), self.voltage, _array_state(st), readings, grip)
+                # the state before the step was the state after the last one: its arrays are made once
+                cached = self._reward_states
+                before = cached[1] if cached is not None and cached[0] is prev else _array_state(prev)
+                after = _array_state(st)
+                self._reward_states = (st, after)
+                reward = self._reward(before, self.voltage, after, readings, grip)
             return StepResult(t, readings, signals, None, a, a_d, None, truncated, reward, raw_state=st, raw_grip=code)
         readings = {"slip": r_slip, "force": r_force, "acceleration": r_accel}
         volts = self._v if isinstance(self._v, np.ndarray) else np.full(self.batch, self._v)
