@@ -39,6 +39,12 @@ the update with the failure branch of eq. (2) is made, the gripper grips anew at
 object on its support for the scenario's lift-off time: the operator hands it back) and the next step
 is a start state (r̂ = 0). The encoder's first reading of an interaction is 0 (it starts counting
 there).
+
+Speed, without changing a bit of any result (``benchmarks/garic_golden.py`` holds the hashes of every
+learned array, the critic, the plant state and the logs over flat and hierarchical actors, one learner
+and batches): the confidences are projected only where a row's input changed, all blocks in one call
+(:class:`_RowProjector`); one learner runs :func:`_learn_one`, the same loop with its scalars on Python
+floats; the simulator steps only the plants that need their physics steps (:class:`~nfgrip_cli.sim.rollout.Sim`).
 """
 
 from __future__ import annotations
@@ -348,11 +354,17 @@ class BatchedActor:
             n = h.a.n_inputs
             va, ga = self._net(h.a, self.W[0], X[:, :n])
             yb, gb = self._net(h.b, self.W[1], X[:, n:])
-            factor = 1.0 + h.scale * yb
-            v = va * factor
-            grads = [ga * factor[:, None, None], gb * (va * h.scale)[:, None, None]]
+            if X.shape[0] == 1:  # one learner: the product on Python floats (the same operations)
+                a1, b1 = va[0].item(), yb[0].item()
+                factor1 = 1.0 + h.scale * b1
+                v = np.array([a1 * factor1])
+                grads = [ga * factor1, gb * (a1 * h.scale)]
+            else:
+                factor = 1.0 + h.scale * yb
+                v = va * factor
+                grads = [ga * factor[:, None, None], gb * (va * h.scale)[:, None, None]]
             if h.output_range is not None:
-                v = np.clip(v, *h.output_range)
+                v = _clip(v, *h.output_range)  # np.clip
             return v, grads
         y, g = self._net(self.nets[0], self.W[0], X)
         return y, [g]
@@ -647,7 +659,7 @@ def _learn_one(
     failures, failed_at = 0, math.nan
     total_r = sum_rhat = n_rhat = slip = 0.0
     rhat_prev = 0.0
-    path = sim.slip_path_mm[0].item()
+    path = sim.slip_path_one_mm
     prev_x: list[float] = []
     prev_y: list[float] = []
     prev_v = prev_s = 0.0
@@ -656,7 +668,7 @@ def _learn_one(
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(sim.n_steps):
             sig = res.signals
-            X = np.stack([sig[n] for n in names], axis=1)
+            X = np.array([[sig[n][0] for n in names]])  # (1, n): np.stack's values, one call
             f_arr, grads = actor.forward(X)
             f = f_arr[0].item()
             # the SAM
@@ -667,8 +679,7 @@ def _learn_one(
             applied = _np_min(_np_max(f + sigma * z[k // hold], -5.0), 5.0)
             s = (applied - f) / sigma if sigma > 0.0 else 0.0
             res = sim.step(applied)
-            now = sim.slip_path_mm[0].item()
-            slip += now - path
+            slip += sim.slip_path_one_mm - path
             r = np.asarray(res.reward)[0].item()
             failed = bool(rew.failed[0])
             # the critic after the step
@@ -742,7 +753,7 @@ def _learn_one(
                 if not res.truncated:  # the operator hands the object back: grip anew
                     rew.restart(one_true)
                     res = sim.regrip(one_true, regrip_support)
-            path = sim.slip_path_mm[0].item()
+            path = sim.slip_path_one_mm
     critic.a, critic.b, critic.c = np.array([ca]), np.array([cb]), np.array([cc])
     state.diverged[0] = diverged
     return (

@@ -513,9 +513,19 @@ class Sim:
         self._last: StepResult | None = None
         self._prev: PlantState | None = None
         self._last_readings: tuple[Any, Any, Any] | None = None
-        self._row: tuple[Any, ...] = ()
+        self._row_of: tuple[Any, ...] | None = None
         self._reward_states: tuple[PlantState, PlantState] | None = None
         """the scalar backend's last state after a step and its arrays, handed to the reward"""
+
+    @property
+    def _row(self) -> tuple[Any, ...]:
+        """What rollout records for the current sample (scalar backend), in the order of _ROW_FIELDS."""
+        if self._row_of is None:
+            return ()
+        st, r_slip, r_force, a, r_accel, a_d, code = self._row_of
+        force_true = st.force_N * 1000.0
+        row = (slip_reading(self._ops, st.force_N, st.u_m_s), r_slip, force_true, r_force, a, r_accel, a_d)
+        return row + (st.s_m * 1000.0, st.slip_path_mm, st.x_mm, code)
 
     def _generators(
         self, rng: np.random.Generator | Sequence[np.random.Generator] | None
@@ -620,6 +630,11 @@ class Sim:
     def slip_path_mm(self) -> FloatArray:
         """Each plant's accumulated slip distance now (mm, ``(B,)``; do not modify it in place)."""
         return np.array([self._state.slip_path_mm]) if self._scalar else self._state.slip_path_mm
+
+    @property
+    def slip_path_one_mm(self) -> float:
+        """The first plant's accumulated slip distance now, mm, as a Python float."""
+        return self._state.slip_path_mm if self._scalar else float(self._state.slip_path_mm[0])  # type: ignore[return-value]
 
     @property
     def liftoff_s(self) -> FloatArray:
@@ -811,7 +826,11 @@ class Sim:
         elements unchanged is applied, and the scalar backend does the array backend's arithmetic (see
         :mod:`nfgrip_cli.plant.ops`). So this gives the numbers of the whole batch's physics steps, at the
         cost of one plant per element that needs them instead of ``n_sub`` batched steps (each of which
-        costs several one-plant steps when only a few elements need them).
+        costs several one-plant steps when only a few elements need them). The one thing a batch's branch
+        could change for an element that does not need it is the sign of a zero (a ``where`` writing
+        ``0.0`` over ``-0.0``), which is the same caveat as the scalar backend's and the batch's own
+        ("every element is advanced exactly as it would be alone"); ``benchmarks/garic_golden.py`` holds
+        the learners' numbers, plant state included, bit for bit.
         """
         c = self._one_coeffs
         assert c is not None
@@ -846,10 +865,7 @@ class Sim:
             arr = np.array((r_slip, r_force, r_accel, self._v, a_d))
             readings = {"slip": arr[0:1], "force": arr[1:2], "acceleration": arr[2:3]}
             signals = {**readings, "voltage": arr[3:4], "desired_acceleration": arr[4:5]}
-            # what rollout records for this sample, in the order of _ROW_FIELDS
-            force_true = st.force_N * 1000.0
-            self._row = (slip_reading(o, st.force_N, st.u_m_s), r_slip, force_true, r_force, a, r_accel, a_d)
-            self._row += (st.s_m * 1000.0, st.slip_path_mm, st.x_mm, code)
+            self._row_of = (st, r_slip, r_force, a, r_accel, a_d, code)  # for :attr:`_row`, built if read
             reward = None
             if self._reward is not None and prev is not None:
                 grip = np.array([code], dtype=np.int8)
