@@ -39,12 +39,19 @@ the update with the failure branch of eq. (2) is made, the gripper grips anew at
 object on its support for the scenario's lift-off time: the operator hands it back) and the next step
 is a start state (r̂ = 0). The encoder's first reading of an interaction is 0 (it starts counting
 there).
+
+Speed, without changing a bit of any result (``benchmarks/garic_golden.py`` holds the hashes of every
+learned array, the critic, the plant state and the logs over flat and hierarchical actors, one learner
+and batches): the confidences are projected only where a row's input changed, all blocks in one call
+(:class:`_RowProjector`); one learner runs :func:`_learn_one`, the same loop with its scalars on Python
+floats; the simulator steps only the plants that need their physics steps (:class:`~nfgrip_cli.sim.rollout.Sim`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -58,7 +65,7 @@ from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState, initial_state, merge_states
 from ..sim.rollout import Sim, SimSetup
-from .confidences import project, project_simplex
+from .confidences import project
 
 Sign = Literal["chapter", "garic"]
 Actor = Literal["value", "output"]
@@ -132,6 +139,153 @@ class GaricParams:
 # ----------------------------------------------------------------------------- the actor, batched
 
 
+try:  # the ufunc behind np.clip, without np.clip's Python wrapper (the same function, the same numbers)
+    from numpy._core.umath import clip as _clip  # type: ignore[attr-defined,unused-ignore]
+except ImportError:  # numpy < 2
+    from numpy.core.umath import clip as _clip  # type: ignore[attr-defined,no-redef,unused-ignore]
+
+_BIG = np.finfo(float).max / 4
+_add_reduce = np.add.reduce  # what ndarray.sum calls, without its Python wrapper
+
+
+def _project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
+    """:func:`~nfgrip_cli.learn.confidences.project_simplex` of rows ``w`` (R, K), operation for operation.
+
+    The same arithmetic in the same order, with two things known in advance: ``valid`` (R, K), which
+    entries of each sorted row are allowed ones (the first ``mask.sum()``: they are finite, being clipped
+    to ``±max / 4`` before the shift), and the rows' indices for picking the threshold out of the cumulative
+    sums (instead of ``take_along_axis``).
+    """
+    R, K = w.shape
+    v = _clip(np.where(np.isnan(w), 0.0, w), -_BIG, _BIG)
+    top = np.maximum.reduce(np.where(m, v, -np.inf), axis=-1, keepdims=True)  # np.max
+    v -= np.where(np.isfinite(top), top, 0.0)
+    u = np.where(m, -v, np.inf)
+    u.sort(axis=-1)
+    np.negative(u, out=u)
+    css = np.cumsum(np.where(valid, u, 0.0), axis=-1)
+    positive = valid & (u - (css - 1.0) / _steps(K) > 0.0)
+    rho = np.maximum(K - 1 - np.argmax(positive[:, ::-1], axis=-1), 0)  # the last True
+    theta = (css[np.arange(R), rho] - 1.0) / (rho + 1.0)
+    out: FloatArray = np.where(m, _clip(v - theta[:, None], 0.0, 1.0), 0.0)
+    return out
+
+
+@functools.cache
+def _steps(k: int) -> NDArray[np.int_]:
+    """``1, 2, ..., K`` (the integers project_simplex divides by), made once per ``K``."""
+    return np.arange(1, k + 1)
+
+
+class _RowProjector:
+    """:func:`~nfgrip_cli.learn.confidences.project_simplex` of the blocks' ``(B, P_i, K_i)`` confidences.
+
+    The projection of a row depends on that row's entries only (every operation is along the last axis),
+    which allows two things without changing a bit:
+
+    * a row whose input is bit for bit the previous call's input gets the previous call's output, and
+      only the other rows are projected (an on-line learner's step leaves many rows alone: exactly zero
+      change where a rule has not fired since its trace or momentum vanished). The inputs are compared
+      as integers (``-0.0`` differs from ``0.0``, a NaN from itself: recomputed);
+    * the rows of all blocks are projected in one call, the narrower blocks' rows padded to the widest
+      ``K`` with entries outside the mask: such an entry sorts after the allowed ones (``+inf``), is not
+      ``valid``, and is set to 0, so the allowed entries see the operations of their own width (the
+      divisors ``1..K`` are a prefix, the threshold's index the same). Padded rows are cut back after.
+    """
+
+    def __init__(self, masks: Sequence[BoolArray], batch: int):
+        self.K = K = max(m.shape[-1] for m in masks)
+        self.widths = [m.shape[-1] for m in masks]
+        self.masks: list[BoolArray] = []  # (B, P_i, K): padded with False
+        self.valid: list[BoolArray] = []
+        for m in masks:
+            full = np.zeros((batch, m.shape[0], K), dtype=bool)
+            full[:, :, : m.shape[-1]] = m
+            self.masks.append(full)
+            self.valid.append(np.arange(K) < full.sum(axis=-1, keepdims=True))
+        self._in: list[FloatArray | None] = [None] * len(masks)
+        self._out: list[FloatArray | None] = [None] * len(masks)
+        # every row of every block at once: the padded input buffer (padding stays 0), masks and valid
+        self._all = (
+            np.zeros((sum(m.size // K for m in self.masks), K)),
+            np.concatenate([m.reshape(-1, K) for m in self.masks]),
+            np.concatenate([v.reshape(-1, K) for v in self.valid]),
+        )
+
+    def __call__(self, xs: Sequence[FloatArray]) -> list[FloatArray]:
+        """The projections of ``xs`` (one per block; new arrays, which the caller owns).
+
+        A block in which more than half the rows changed is projected whole (the unchanged rows get
+        their old output again, it being a function of the input): cheaper than gathering them.
+        """
+        K = self.K
+        selected: list[Any] = []  # per block: None (every row), or the changed rows' (B, P) mask
+        for i, x in enumerate(xs):
+            last = self._in[i]
+            rows: Any = None
+            if last is not None:
+                rows = (x.view(np.int64) != last.view(np.int64)).any(axis=-1)
+                if 2 * int(np.count_nonzero(rows)) > rows.size:
+                    rows = None
+            selected.append(rows)
+        if all(rows is None for rows in selected):
+            X, M, V = self._all
+            at = 0
+            for x in xs:
+                n = x.size // x.shape[-1]
+                X[at : at + n, : x.shape[-1]] = x.reshape(n, -1)
+                at += n
+            projected = _project_rows(X, M, V)
+            outs = []
+            at = 0
+            for i, (x, k) in enumerate(zip(xs, self.widths, strict=True)):
+                n = x.size // k
+                out = projected[at : at + n, :k].reshape(x.shape)
+                at += n
+                self._in[i], self._out[i] = x, out
+                outs.append(out.copy())
+            return outs
+        xr, mr, vr = [], [], []
+        for i, (x, rows) in enumerate(zip(xs, selected, strict=True)):
+            if rows is None:
+                xr.append(x.reshape(-1, x.shape[-1]))
+                mr.append(self.masks[i].reshape(-1, K))
+                vr.append(self.valid[i].reshape(-1, K))
+            elif rows.any():
+                xr.append(x[rows])
+                mr.append(self.masks[i][rows])
+                vr.append(self.valid[i][rows])
+        projected = np.zeros((0, K))
+        if len(xr) == 1 and xr[0].shape[-1] == K:
+            projected = _project_rows(xr[0], mr[0], vr[0])
+        elif xr:
+            X = np.zeros((sum(len(r) for r in xr), K))
+            at = 0
+            for r in xr:
+                X[at : at + len(r), : r.shape[-1]] = r
+                at += len(r)
+            projected = _project_rows(X, np.concatenate(mr), np.concatenate(vr))
+        outs = []
+        at = 0
+        for i, (x, rows, k) in enumerate(zip(xs, selected, self.widths, strict=True)):
+            if rows is None:
+                n = x.size // k
+                out = projected[at : at + n, :k].reshape(x.shape)
+            else:
+                last_out = self._out[i]
+                assert last_out is not None
+                n = int(np.count_nonzero(rows))
+                if not n:  # the same input bits: the same output (kept as it is)
+                    outs.append(last_out.copy())
+                    continue
+                out = last_out.copy()
+                out[rows] = projected[at : at + n, :k]
+            at += n
+            self._in[i], self._out[i] = x, out
+            outs.append(out.copy())
+        return outs
+
+
 class BatchedActor:
     """``B`` copies of a rule model, each with its own confidences: output and d output / d confidences.
 
@@ -147,6 +301,7 @@ class BatchedActor:
         # a printed row that does not sum to 1 is rescaled, as the supervised learner does
         self.W = [project(w, np.broadcast_to(m, w.shape)) for w, m in zip(self.W, self.masks, strict=True)]
         self.batch = batch
+        self._projector = _RowProjector(self.masks, batch)
 
     @property
     def input_names(self) -> tuple[str, ...]:
@@ -154,6 +309,8 @@ class BatchedActor:
 
     def _net(self, net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences."""
+        if X.shape[0] == 1:
+            return self._net_one(net, W, X)
         F = net.firing(X)  # (B, P)
         wa = W * net.areas  # (B, P, K)
         num = (F * (wa * net.centres).sum(axis=-1)).sum(axis=-1)
@@ -167,6 +324,29 @@ class BatchedActor:
             y = np.clip(y, *net.output_range)
         return y, g
 
+    @staticmethod
+    def _net_one(net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`_net` of one learner: the same operations, the test ``den > 0`` made once in Python.
+
+        The firing strengths come from :meth:`FuzzyNetwork.firing_one` (bit for bit those of ``firing``);
+        ``np.add.reduce`` is what ``ndarray.sum`` calls. With ``den > 0`` the ``where``s of :meth:`_net`
+        select ``num / den`` and the masked gradient; without, the fallback and zeros.
+        """
+        F = net.firing_one(X[0].tolist())  # (1, P)
+        wa = W * net.areas  # (1, P, K)
+        num = _add_reduce(F * _add_reduce(wa * net.centres, axis=-1), axis=-1)
+        den = _add_reduce(F * _add_reduce(wa, axis=-1), axis=-1)
+        if den[0] > 0.0:
+            y = num / den
+            g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / den[:, None, None]
+            g = np.where(net.mask, g, 0.0)
+        else:
+            y = np.full(1, net.fallback, dtype=float)
+            g = np.zeros(W.shape)
+        if net.output_range is not None:
+            y = np.clip(y, *net.output_range)
+        return y, g
+
     def forward(self, X: FloatArray) -> tuple[FloatArray, list[FloatArray]]:
         """(output (B,), [du/dW per block, each (B, P, K)]) for inputs X (B, n)."""
         if isinstance(self.model, Hierarchy):
@@ -174,20 +354,26 @@ class BatchedActor:
             n = h.a.n_inputs
             va, ga = self._net(h.a, self.W[0], X[:, :n])
             yb, gb = self._net(h.b, self.W[1], X[:, n:])
-            factor = 1.0 + h.scale * yb
-            v = va * factor
-            grads = [ga * factor[:, None, None], gb * (va * h.scale)[:, None, None]]
+            if X.shape[0] == 1:  # one learner: the product on Python floats (the same operations)
+                a1, b1 = va[0].item(), yb[0].item()
+                factor1 = 1.0 + h.scale * b1
+                v = np.array([a1 * factor1])
+                grads = [ga * factor1, gb * (a1 * h.scale)]
+            else:
+                factor = 1.0 + h.scale * yb
+                v = va * factor
+                grads = [ga * factor[:, None, None], gb * (va * h.scale)[:, None, None]]
             if h.output_range is not None:
-                v = np.clip(v, *h.output_range)
+                v = _clip(v, *h.output_range)  # np.clip
             return v, grads
         y, g = self._net(self.nets[0], self.W[0], X)
         return y, [g]
 
     def update(self, deltas: Sequence[FloatArray], active: BoolArray) -> None:
         """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
-        for i, (d, m) in enumerate(zip(deltas, self.masks, strict=True)):
-            step = np.where(active[:, None, None], d, 0.0)
-            self.W[i] = project_simplex(self.W[i] + step, np.broadcast_to(m, step.shape))
+        every = bool(active.all())
+        steps = [d if every else np.where(active[:, None, None], d, 0.0) for d in deltas]
+        self.W[:] = self._projector([w + step for w, step in zip(self.W, steps, strict=True)])
 
     def model_of(self, b: int) -> FuzzyNetwork | Hierarchy:
         """Learner ``b``'s rule model with its current confidences."""
@@ -204,6 +390,14 @@ _NORMALISE = {
     "voltage": (-5.0, 5.0),
     "acceleration": (-20.0, 20.0),
 }
+
+
+@functools.cache
+def _ranges(inputs: tuple[str, ...]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(lo, hi, hi - lo) of the critic's inputs, ``(n,)`` each."""
+    lo = np.array([_NORMALISE[n][0] for n in inputs])
+    hi = np.array([_NORMALISE[n][1] for n in inputs])
+    return lo, hi, hi - lo
 
 
 def _sigmoid(z: FloatArray) -> FloatArray:
@@ -240,9 +434,23 @@ class Critic:
             cols.append((np.minimum(np.maximum(signals[name], lo), hi) - lo) / (hi - lo))
         return np.stack(cols, axis=1)
 
+    def features_with(self, signals: Mapping[str, FloatArray], voltage: FloatArray) -> FloatArray:
+        """:meth:`features` of ``signals`` with ``voltage`` for its voltage: the columns stacked first, then
+        clipped and normalised together (the same element-wise arithmetic, a few numpy calls instead of
+        three per input)."""
+        lo, hi, span = _ranges(self.inputs)
+        S = np.stack([voltage if name == "voltage" else signals[name] for name in self.inputs], axis=1)
+        x: FloatArray = (np.minimum(np.maximum(S, lo), hi) - lo) / span
+        return x
+
     def value(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(v (B,), hidden outputs y (B, H))."""
         y = _sigmoid((x[:, :, None] * self.a).sum(axis=1))
+        return (self.b * x).sum(axis=-1) + (self.c * y).sum(axis=-1), y
+
+    def value_unchecked(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`value` for a caller that already ignores overflow (no ``errstate`` of its own)."""
+        y = 1.0 / (1.0 + np.exp(-(x[:, :, None] * self.a).sum(axis=1)))
         return (self.b * x).sum(axis=-1) + (self.c * y).sum(axis=-1), y
 
     def dv_du(self, x: FloatArray, y: FloatArray, which: int, scale: float) -> FloatArray:
@@ -293,6 +501,8 @@ class SlipReward:
     def __call__(
         self, state: PlantState, voltage: FloatArray, next_state: PlantState, readings: Any, grip: Any
     ) -> FloatArray:
+        if self.failed.shape == (1,):
+            return self._one(readings, next_state)
         force = np.asarray(readings["force"], dtype=float)
         new = ~self.failed & ((self.touched & (force <= 0.0)) | np.asarray(next_state.crushed))
         r = np.where(new, self.failure_reward, -np.asarray(readings["slip"], dtype=float) * self.control_period_s)
@@ -300,6 +510,16 @@ class SlipReward:
         self.failed = self.failed | new
         self.touched = self.touched | (force > 0.0)
         return np.asarray(r)
+
+    def _one(self, readings: Any, next_state: PlantState) -> FloatArray:
+        """:meth:`__call__` of one learner on Python floats and bools (the same numbers)."""
+        force = float(readings["force"][0])
+        failed, touched = bool(self.failed[0]), bool(self.touched[0])
+        new = not failed and ((touched and force <= 0.0) or bool(next_state.crushed[0]))
+        r = 0.0 if failed else self.failure_reward if new else -float(readings["slip"][0]) * self.control_period_s
+        self.failed = np.array([failed or new])
+        self.touched = np.array([touched or force > 0.0])
+        return np.array([r])
 
 
 # ----------------------------------------------------------------------------- interactions
@@ -369,6 +589,183 @@ def new_state(
     return GaricState(actor, critic, [np.zeros_like(w) for w in actor.W], diverged=diverged)
 
 
+def _np_max(a: float, b: float) -> float:
+    """``np.maximum`` of two floats: the second on a tie (``-0.0`` vs ``0.0``), NaN if either is."""
+    return a if (a > b or a != a) else b
+
+
+def _np_min(a: float, b: float) -> float:
+    """``np.minimum`` of two floats: the second on a tie, NaN if either is."""
+    return a if (a < b or a != a) else b
+
+
+def _np_sign(x: float) -> float:
+    """``np.sign`` of a float (``0.0`` for either zero, NaN for NaN)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x if x != x else 0.0
+
+
+def _seq_sum(terms: Iterable[float]) -> float:
+    """numpy's sum of fewer than 8 numbers, in a row or down a middle axis: ``0.0`` plus each in turn."""
+    total = 0.0
+    for t in terms:
+        total += t
+    return total
+
+
+def _learn_one(
+    state: GaricState,
+    sim: Sim,
+    rew: Any,
+    res: Any,
+    z: list[float],
+    hold: int,
+    p: GaricParams,
+    lam: float,
+    recorder: Callable[[FloatArray, FloatArray, Any, BoolArray], None] | None,
+    regrip_support: FloatArray,
+) -> tuple[NDArray[np.int64], FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The learning loop of :func:`run_interaction` for one learner, its scalars on Python floats.
+
+    Everything that is one number per learner — the SAM, the critic (a few inputs, fewer than 8 hidden
+    units), r̂, the bookkeeping — is computed on Python floats, and only the actor's ``(P, K)`` arrays stay
+    numpy: the same IEEE operations in the same order as the batched loop, with numpy's conventions where
+    Python's differ (``_np_max``/``_np_min``/``_np_sign``; sums start from ``0.0`` and add in turn, as numpy
+    does below 8 terms; ``exp`` is numpy's, which gives a scalar the bits it gives an array element). So
+    it returns, and leaves in ``state``, what the batched loop does with ``B = 1``, in a fraction of the
+    time (numpy's per-call cost dwarfs arithmetic on one-element arrays). Returns ``(failures, failed_at,
+    slip, total reward, sum of r̂, number of r̂)`` as ``(1,)`` arrays.
+    """
+    actor, critic = state.actor, state.critic
+    names = actor.input_names
+    inputs = critic.inputs
+    norm = [_NORMALISE[n] for n in inputs]
+    span = [hi - lo for lo, hi in norm]
+    which_u = inputs.index("voltage")
+    u_scale = 1.0 / (_NORMALISE["voltage"][1] - _NORMALISE["voltage"][0])
+    ca: list[list[float]] = critic.a[0].tolist()  # (n, H)
+    cb: list[float] = critic.b[0].tolist()
+    cc: list[float] = critic.c[0].tolist()
+    n_in, H = len(ca), len(cc)
+    gamma, clip_r, sigma0, sigma_lo, sigma_hi = p.gamma, p.rhat_clip, p.sigma0_v, p.sigma_min, p.sigma_max
+    sign = -1.0 if p.reinforcement_sign == "chapter" else 1.0
+    chapter_sgn = p.sgn == "chapter"
+    value_actor = p.actor == "value"
+    beta1, beta2, eta, mom_rate = p.beta1, p.beta2, p.eta, p.momentum
+    beyond = float(np.finfo(float).max)
+    exp = np.exp
+    diverged = bool(state.diverged[0])
+    momentum = [np.zeros_like(w) for w in actor.W]
+    started = False
+    failures, failed_at = 0, math.nan
+    total_r = sum_rhat = n_rhat = slip = 0.0
+    rhat_prev = 0.0
+    path = sim.slip_path_one_mm
+    prev_x: list[float] = []
+    prev_y: list[float] = []
+    prev_v = prev_s = 0.0
+    prev_grads: list[FloatArray] = []
+    one_true = np.ones(1, dtype=bool)
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(sim.n_steps):
+            sig = res.signals
+            X = np.array([[sig[n][0] for n in names]])  # (1, n): np.stack's values, one call
+            f_arr, grads = actor.forward(X)
+            f = f_arr[0].item()
+            # the SAM
+            spread = exp(-_np_min(_np_max(rhat_prev, -clip_r), clip_r)).item()
+            sigma = sigma0 * _np_min(_np_max(spread, sigma_lo), sigma_hi)
+            if not math.isfinite(sigma):
+                sigma = beyond
+            applied = _np_min(_np_max(f + sigma * z[k // hold], -5.0), 5.0)
+            s = (applied - f) / sigma if sigma > 0.0 else 0.0
+            res = sim.step(applied)
+            slip += sim.slip_path_one_mm - path
+            r = np.asarray(res.reward)[0].item()
+            failed = bool(rew.failed[0])
+            # the critic after the step
+            signals = res.signals
+            x_now = []
+            for i, name in enumerate(inputs):
+                lo, hi = norm[i]
+                raw = applied if name == "voltage" else signals[name][0].item()
+                x_now.append((_np_min(_np_max(raw, lo), hi) - lo) / span[i])
+            neg = []
+            for j in range(H):
+                h = 0.0
+                for i in range(n_in):
+                    h += x_now[i] * ca[i][j]
+                neg.append(-h)
+            y_now = [1.0 / (1.0 + e) for e in exp(np.array(neg)).tolist()]
+            v_b = v_c = 0.0
+            for i in range(n_in):
+                v_b += cb[i] * x_now[i]
+            for j in range(H):
+                v_c += cc[j] * y_now[j]
+            v_now = v_b + v_c
+            if started:
+                target = 0.0 if failed else gamma * v_now
+                rhat = _np_min(_np_max(sign * r + target - prev_v, -clip_r), clip_r)
+                if not math.isfinite(rhat):
+                    diverged = True
+                learning = not diverged
+                if not learning:
+                    rhat = 0.0
+                # the critic's three formulas (rhat is 0 where not learning, as in Critic.update)
+                sg = [(1.0 if c > 0.0 else 0.0) if chapter_sgn else _np_sign(c) for c in cc]
+                hidden = [prev_y[j] * (1.0 - prev_y[j]) * sg[j] for j in range(H)]
+                r1, r2 = beta1 * rhat, beta2 * rhat
+                ca = [[ca[i][j] + r1 * hidden[j] * prev_x[i] for j in range(H)] for i in range(n_in)]
+                cb = [cb[i] + r2 * prev_x[i] for i in range(n_in)]
+                cc = [cc[j] + r2 * prev_y[j] for j in range(H)]
+                if value_actor:
+                    aw = ca[which_u]
+                    slope = _seq_sum(cc[j] * prev_y[j] * (1.0 - prev_y[j]) * aw[j] for j in range(H))
+                    dvdu = (cb[which_u] + slope) * u_scale
+                    coef = rhat * prev_s * dvdu
+                    for i, g in enumerate(prev_grads):
+                        momentum[i] = mom_rate * momentum[i] + coef * g
+                    deltas = [eta * mom for mom in momentum]
+                else:
+                    scaled_s = (1.0 - lam) * prev_s
+                    if learning:
+                        for i, g in enumerate(prev_grads):
+                            state.trace[i] = lam * state.trace[i] + scaled_s * g
+                    step_size = eta * rhat
+                    deltas = [step_size * e for e in state.trace]
+                finite = all(bool(np.isfinite(d).all()) for d in deltas)
+                if learning and not finite:
+                    diverged = True
+                actor.update(deltas, one_true if learning and finite else ~one_true)
+                sum_rhat += rhat
+                n_rhat += 1.0
+            else:
+                rhat = 0.0
+            total_r += r
+            rhat_prev = 0.0 if failed else rhat
+            prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
+            started = not failed
+            if recorder is not None:
+                recorder(X, np.array([applied]), sig, np.array([failed]))
+            if failed:
+                if failed_at != failed_at:
+                    failed_at = res.t_s
+                failures += 1
+                if not res.truncated:  # the operator hands the object back: grip anew
+                    rew.restart(one_true)
+                    res = sim.regrip(one_true, regrip_support)
+            path = sim.slip_path_one_mm
+    critic.a, critic.b, critic.c = np.array([ca]), np.array([cb]), np.array([cc])
+    state.diverged[0] = diverged
+    return (
+        np.array([failures], dtype=np.int64),
+        np.array([failed_at]),
+        np.array([slip]),
+        np.array([total_r]),
+        np.array([sum_rhat]),
+        np.array([n_rhat]),
+    )
+
+
 def run_interaction(
     state: GaricState,
     setups: Sequence[SimSetup],
@@ -421,75 +818,92 @@ def run_interaction(
     sum_rhat = np.zeros(B)
     n_rhat = np.zeros(B)
     slip = np.zeros(B)
-    path = np.array(res.state.slip_path_mm, dtype=float)
+    path = sim.slip_path_mm.copy()
     w_start = [w.copy() for w in actor.W]
     rhat_prev = np.zeros(B)
     momentum = [np.zeros_like(w) for w in actor.W]
-    prev: dict[str, Any] = {}
-    # a critic that blows up (the chapter's constants can) is detected and reported per learner, not warned about
-    with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(T):
-            sig = res.signals
-            X = np.stack([sig[n] for n in actor.input_names], axis=1)
-            f, grads = actor.forward(X)
-            if learn:
-                with np.errstate(over="ignore"):
-                    spread = np.exp(-np.minimum(np.maximum(rhat_prev, -p.rhat_clip), p.rhat_clip))
-                sigma = p.sigma0_v * np.minimum(np.maximum(spread, p.sigma_min), p.sigma_max)
-                sigma = np.where(np.isfinite(sigma), sigma, np.finfo(float).max)
-                with np.errstate(over="ignore", invalid="ignore"):
+    # the previous step's critic inputs, hidden outputs and value, SAM perturbation and actor gradients
+    prev_x = prev_y = prev_v = prev_s = np.zeros(0)
+    prev_grads: list[FloatArray] = []
+    # the loop's constants, looked up once (the arithmetic below is written as before, operation for operation)
+    names = actor.input_names
+    gamma, clip_r, sigma0, sigma_lo, sigma_hi = p.gamma, p.rhat_clip, p.sigma0_v, p.sigma_min, p.sigma_max
+    beyond = np.finfo(float).max
+    value_actor = p.actor == "value"
+    diverged = state.diverged
+    if B == 1 and learn and p.hidden < 8 and sim.scalar:
+        one = _learn_one(state, sim, rew, res, z[0].tolist(), hold, p, lam, recorder, regrip_support)
+        failures, failed_at, slip, total_r, sum_rhat, n_rhat = one
+    else:
+        # a critic that blows up (the chapter's constants can) is detected and reported per learner, not warned about
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(T):
+                sig = res.signals
+                X = np.stack([sig[n] for n in names], axis=1)
+                f, grads = actor.forward(X)
+                if learn:
+                    spread = np.exp(-np.minimum(np.maximum(rhat_prev, -clip_r), clip_r))
+                    sigma = sigma0 * np.minimum(np.maximum(spread, sigma_lo), sigma_hi)
+                    sigma = np.where(np.isfinite(sigma), sigma, beyond)
                     applied = np.minimum(np.maximum(f + sigma * z[:, k // hold], -5.0), 5.0)
-                s = np.where(sigma > 0.0, (applied - f) / np.where(sigma > 0.0, sigma, 1.0), 0.0)
-            else:
-                applied, s = np.minimum(np.maximum(f, -5.0), 5.0), np.zeros(B)
-            res = sim.step(applied)
-            now = res.state.slip_path_mm
-            slip += now - path
-            r = np.asarray(res.reward)
-            failed = rew.failed.copy()
-            if learn:
-                # the critic's view of the state after the step: the applied voltage is that of the period
-                x_now = critic.features({**res.signals, "voltage": np.asarray(applied)})
-                v_now, y_now = critic.value(x_now)
-                if started.any():
-                    target = np.where(failed, 0.0, p.gamma * v_now)
-                    rhat = np.where(started, sign * r + target - prev["v"], 0.0)
-                    rhat = np.minimum(np.maximum(rhat, -p.rhat_clip), p.rhat_clip)
-                    # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
-                    state.diverged |= started & ~np.isfinite(rhat)
-                    learning = started & ~state.diverged
-                    rhat = np.where(learning, rhat, 0.0)
-                    critic.update(rhat, prev["x"], prev["y"], p, learning)
-                    if p.actor == "value":
-                        dvdu = critic.dv_du(prev["x"], prev["y"], which_u, u_scale)
-                        coef = rhat * prev["s"] * dvdu
-                        for i, g in enumerate(prev["grads"]):
-                            momentum[i] = p.momentum * momentum[i] + coef[:, None, None] * g
-                        deltas = [p.eta * mom for mom in momentum]
-                    else:
-                        for i, g in enumerate(prev["grads"]):
-                            e = lam * state.trace[i] + (1.0 - lam) * prev["s"][:, None, None] * g
-                            state.trace[i] = np.where(learning[:, None, None], e, state.trace[i])
-                        deltas = [p.eta * rhat[:, None, None] * e for e in state.trace]
-                    finite = np.all([np.isfinite(d).reshape(B, -1).all(axis=1) for d in deltas], axis=0)
-                    state.diverged |= learning & ~finite
-                    actor.update(deltas, learning & finite)
+                    explores = sigma > 0.0
+                    s = np.where(explores, (applied - f) / np.where(explores, sigma, 1.0), 0.0)
                 else:
-                    rhat = np.zeros(B)
-                total_r += r
-                sum_rhat += np.where(started, rhat, 0.0)
-                n_rhat += started
-                rhat_prev = np.where(failed, 0.0, rhat)
-                prev = {"x": x_now, "y": y_now, "v": v_now, "s": s, "grads": grads}
-                started = ~failed
-            if recorder is not None:
-                recorder(X, np.asarray(applied), sig, failed)
-            failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
-            failures += failed
-            if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
-                rew.restart(failed)
-                res = sim.regrip(failed, regrip_support)
-            path = np.array(res.state.slip_path_mm, dtype=float)
+                    applied, s = np.minimum(np.maximum(f, -5.0), 5.0), np.zeros(B)
+                res = sim.step(applied)
+                slip += sim.slip_path_mm - path
+                r = np.asarray(res.reward)
+                failed = rew.failed.copy()
+                any_failed = bool(failed.any())
+                if learn:
+                    # the critic's view of the state after the step: the applied voltage is that of the period
+                    x_now = critic.features_with(res.signals, applied)
+                    v_now, y_now = critic.value_unchecked(x_now)
+                    if started.any():
+                        target = np.where(failed, 0.0, gamma * v_now) if any_failed else gamma * v_now
+                        rhat = np.where(started, sign * r + target - prev_v, 0.0)
+                        rhat = np.minimum(np.maximum(rhat, -clip_r), clip_r)
+                        # a learner whose critic has blown up (non-finite values) stops learning: reported, not hidden
+                        diverged |= started & ~np.isfinite(rhat)
+                        learning = started & ~diverged
+                        rhat = np.where(learning, rhat, 0.0)
+                        critic.update(rhat, prev_x, prev_y, p, learning)
+                        if value_actor:
+                            dvdu = critic.dv_du(prev_x, prev_y, which_u, u_scale)
+                            coef = (rhat * prev_s * dvdu)[:, None, None]
+                            for i, g in enumerate(prev_grads):
+                                momentum[i] = p.momentum * momentum[i] + coef * g
+                            deltas = [p.eta * mom for mom in momentum]
+                        else:
+                            scaled_s = (1.0 - lam) * prev_s[:, None, None]
+                            every = bool(learning.all())
+                            for i, g in enumerate(prev_grads):
+                                e = lam * state.trace[i] + scaled_s * g
+                                state.trace[i] = e if every else np.where(learning[:, None, None], e, state.trace[i])
+                            step_size = p.eta * rhat[:, None, None]
+                            deltas = [step_size * e for e in state.trace]
+                        finite = np.isfinite(deltas[0]).reshape(B, -1).all(axis=1)
+                        for d in deltas[1:]:
+                            finite &= np.isfinite(d).reshape(B, -1).all(axis=1)
+                        diverged |= learning & ~finite
+                        actor.update(deltas, learning & finite)
+                    else:
+                        rhat = np.zeros(B)
+                    total_r += r
+                    sum_rhat += np.where(started, rhat, 0.0)
+                    n_rhat += started
+                    rhat_prev = np.where(failed, 0.0, rhat) if any_failed else rhat
+                    prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
+                    started = ~failed
+                if recorder is not None:
+                    recorder(X, np.asarray(applied), sig, failed)
+                if any_failed:
+                    failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
+                    failures += failed
+                    if not res.truncated:  # the operator hands the object back: grip anew
+                        rew.restart(failed)
+                        res = sim.regrip(failed, regrip_support)
+                path = sim.slip_path_mm.copy()
     st = sim.state
     state.plant = st
     state.regrip = st.dropped | st.crushed

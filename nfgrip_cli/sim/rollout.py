@@ -70,6 +70,7 @@ from ..plant.gripper import (
     GripperParams,
     ObjectParams,
     PlantState,
+    StepCoeffs,
     advance,
     advance_period_where,
     grip_code,
@@ -324,19 +325,14 @@ def observe(
 
 
 def _array_state(st: PlantState) -> PlantState:
-    """A scalar-backend state (Python numbers) as a batch-of-one state of arrays."""
-    return PlantState(
-        x_mm=np.array([st.x_mm]),
-        v_mm_s=np.array([st.v_mm_s]),
-        u_m_s=np.array([st.u_m_s]),
-        s_m=np.array([st.s_m]),
-        slip_path_mm=np.array([st.slip_path_mm]),
-        force_N=np.array([st.force_N]),
-        dropped=np.array([st.dropped], dtype=bool),
-        dropped_at_s=np.array([st.dropped_at_s]),
-        crushed=np.array([st.crushed], dtype=bool),
-        crushed_at_s=np.array([st.crushed_at_s]),
-    )
+    """A scalar-backend state (Python numbers) as a batch-of-one state of arrays.
+
+    The fields are one-element views of two arrays (one of floats, one of flags): two numpy calls instead
+    of ten, for a state built every step for the reward. Like every state, treat it as immutable.
+    """
+    f = np.array((st.x_mm, st.v_mm_s, st.u_m_s, st.s_m, st.slip_path_mm, st.force_N, st.dropped_at_s, st.crushed_at_s))
+    b = np.array((st.dropped, st.crushed), dtype=bool)
+    return PlantState(f[0:1], f[1:2], f[2:3], f[3:4], f[4:5], f[5:6], b[0:1], f[6:7], b[1:2], f[7:8])
 
 
 def _scalar_state(st: PlantState) -> PlantState:
@@ -479,6 +475,14 @@ class Sim:
         self._period_s = n_sub * dt
         self._coeffs = prepare(gripper, obj, dt, scalar=self._scalar)
         self._period = prepare(gripper, obj, n_sub * dt, scalar=self._scalar) if macro_steps and n_sub > 1 else None
+        # a batch whose parameters are shared: the physics steps of the few elements the macro step cannot
+        # take are run on Python floats, one element at a time (see :meth:`_substeps_of`)
+        self._one_coeffs: StepCoeffs | None = None
+        if not self._scalar and self._period is not None:
+            try:
+                self._one_coeffs = prepare(gripper, obj, dt, scalar=True)
+            except InputError:  # per-element parameters: the whole batch takes the physics steps
+                self._one_coeffs = None
         # sensors: one channel per distinct fault list (elements that share faults share a channel)
         fault_sets, inv_f = _unique([s.faults for s in setups])
         groups: list[list[tuple[NDArray[np.intp] | None, Channel]]] = [[], [], []]
@@ -509,7 +513,19 @@ class Sim:
         self._last: StepResult | None = None
         self._prev: PlantState | None = None
         self._last_readings: tuple[Any, Any, Any] | None = None
-        self._row: tuple[Any, ...] = ()
+        self._row_of: tuple[Any, ...] | None = None
+        self._reward_states: tuple[PlantState, PlantState] | None = None
+        """the scalar backend's last state after a step and its arrays, handed to the reward"""
+
+    @property
+    def _row(self) -> tuple[Any, ...]:
+        """What rollout records for the current sample (scalar backend), in the order of _ROW_FIELDS."""
+        if self._row_of is None:
+            return ()
+        st, r_slip, r_force, a, r_accel, a_d, code = self._row_of
+        force_true = st.force_N * 1000.0
+        row = (slip_reading(self._ops, st.force_N, st.u_m_s), r_slip, force_true, r_force, a, r_accel, a_d)
+        return row + (st.s_m * 1000.0, st.slip_path_mm, st.x_mm, code)
 
     def _generators(
         self, rng: np.random.Generator | Sequence[np.random.Generator] | None
@@ -604,6 +620,21 @@ class Sim:
     def state(self) -> PlantState:
         """True plant state now (fields ``(B,)``)."""
         return _array_state(self._state) if self._scalar else self._state
+
+    @property
+    def scalar(self) -> bool:
+        """The plant and sensors run on Python floats (one plant), not on arrays."""
+        return self._scalar
+
+    @property
+    def slip_path_mm(self) -> FloatArray:
+        """Each plant's accumulated slip distance now (mm, ``(B,)``; do not modify it in place)."""
+        return np.array([self._state.slip_path_mm]) if self._scalar else self._state.slip_path_mm
+
+    @property
+    def slip_path_one_mm(self) -> float:
+        """The first plant's accumulated slip distance now, mm, as a Python float."""
+        return self._state.slip_path_mm if self._scalar else float(self._state.slip_path_mm[0])  # type: ignore[return-value]
 
     @property
     def liftoff_s(self) -> FloatArray:
@@ -756,6 +787,13 @@ class Sim:
             state = nxt
             self.macro_periods += 1
             self.macro_element_periods += self.batch
+        elif (
+            nxt is not None
+            and self._one_coeffs is not None
+            and 0 < (n_bad := self.batch - int(np.count_nonzero(ok))) <= _FEW_PHYSICS_ELEMENTS
+        ):
+            state = self._substeps_of(prev, nxt, ok, v, acc, offset, j0)  # type: ignore[arg-type]
+            self.macro_element_periods += self.batch - n_bad
         else:
             coeffs, lift = self._coeffs, self._liftoff
             ts, fext = self._t, self._fext
@@ -778,6 +816,42 @@ class Sim:
         self._last = self._observe(prev)
         return self._last
 
+    def _substeps_of(
+        self, prev: PlantState, nxt: PlantState, ok: BoolArray, v: FloatArray, acc: Any, offset: int, j0: int
+    ) -> PlantState:
+        """``nxt`` where ``ok``; elsewhere the period's physics steps, element by element on Python floats.
+
+        Each element's step depends on its own state and inputs only: the batch's ``any``/``all`` tests in
+        :func:`~nfgrip_cli.plant.gripper.advance` only decide whether an operation that leaves the other
+        elements unchanged is applied, and the scalar backend does the array backend's arithmetic (see
+        :mod:`nfgrip_cli.plant.ops`). So this gives the numbers of the whole batch's physics steps, at the
+        cost of one plant per element that needs them instead of ``n_sub`` batched steps (each of which
+        costs several one-plant steps when only a few elements need them). The one thing a batch's branch
+        could change for an element that does not need it is the sign of a zero (a ``where`` writing
+        ``0.0`` over ``-0.0``), which is the same caveat as the scalar backend's and the batch's own
+        ("every element is advanced exactly as it would be alone"); ``benchmarks/garic_golden.py`` holds
+        the learners' numbers, plant state included, bit for bit.
+        """
+        c = self._one_coeffs
+        assert c is not None
+        names = PlantState.__slots__
+        before = [getattr(prev, f) for f in names]
+        out = [np.array(getattr(nxt, f)) for f in names]  # new arrays: nxt may share prev's
+        ts, fext, lift = self._t, self._fext, self._liftoff
+        shared_f = self._shared_pulses
+        shared_a = type(acc) is list and (not acc or type(acc[0]) is float)
+        for b in np.flatnonzero(~ok).tolist():
+            st = PlantState(*(arr[b].item() for arr in before))
+            vb = float(v[b])
+            lb = lift if type(lift) is float else float(lift[b])
+            for j in range(j0, j0 + self.n_sub):
+                a = acc[j - offset] if shared_a else float(acc[j - offset][b])
+                f = fext[j] if shared_f else float(fext[j][b])
+                st = advance(c, st, vb, a, f, ts[j], liftoff_s=lb)
+            for arr, f in zip(out, names, strict=True):
+                arr[b] = getattr(st, f)
+        return PlantState(*out)
+
     def _observe(self, prev: PlantState | None) -> StepResult:
         o, k, st = self._ops, self._k, self._state
         t, a, a_d = self._t_sample[k], self._a_now, self._a_sample[k]
@@ -791,14 +865,16 @@ class Sim:
             arr = np.array((r_slip, r_force, r_accel, self._v, a_d))
             readings = {"slip": arr[0:1], "force": arr[1:2], "acceleration": arr[2:3]}
             signals = {**readings, "voltage": arr[3:4], "desired_acceleration": arr[4:5]}
-            # what rollout records for this sample, in the order of _ROW_FIELDS
-            force_true = st.force_N * 1000.0
-            self._row = (slip_reading(o, st.force_N, st.u_m_s), r_slip, force_true, r_force, a, r_accel, a_d)
-            self._row += (st.s_m * 1000.0, st.slip_path_mm, st.x_mm, code)
+            self._row_of = (st, r_slip, r_force, a, r_accel, a_d, code)  # for :attr:`_row`, built if read
             reward = None
             if self._reward is not None and prev is not None:
                 grip = np.array([code], dtype=np.int8)
-                reward = self._reward(_array_state(prev), self.voltage, _array_state(st), readings, grip)
+                # the state before the step was the state after the last one: its arrays are made once
+                cached = self._reward_states
+                before = cached[1] if cached is not None and cached[0] is prev else _array_state(prev)
+                after = _array_state(st)
+                self._reward_states = (st, after)
+                reward = self._reward(before, self.voltage, after, readings, grip)
             return StepResult(t, readings, signals, None, a, a_d, None, truncated, reward, raw_state=st, raw_grip=code)
         readings = {"slip": r_slip, "force": r_force, "acceleration": r_accel}
         volts = self._v if isinstance(self._v, np.ndarray) else np.full(self.batch, self._v)
@@ -812,6 +888,9 @@ class Sim:
 
 
 _ROW_FIELDS = tuple(s.attr for s in TRACE_SIGNALS if s.attr != "voltage_v")
+#: up to this many elements of a batch that need the physics steps take them one by one on Python floats
+#: (:meth:`Sim._substeps_of`); more, and the batched steps are cheaper
+_FEW_PHYSICS_ELEMENTS = 6
 
 
 @dataclass(frozen=True, eq=False)
