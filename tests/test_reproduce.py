@@ -176,3 +176,19 @@ def test_spearman_against_hand_values() -> None:
     want = np.mean((ra - ra.mean()) * (rb - rb.mean())) / (ra.std() * rb.std())
     assert cl.spearman(np.array([1.0, 2, 2, 5]), np.array([1.0, 2, 3, 4])) == pytest.approx(want)
     assert np.isnan(cl.spearman(np.ones(3), np.arange(3.0)))
+
+
+def test_the_limiter_learns_on_each_learners_own_hierarchy(tmp_path: Path) -> None:
+    """Figure 5.21 as the chapter trains it: controller (1) first, then controller (2) on it, frozen."""
+    from nfgrip_cli.repro.plan import build_plan, execute
+    from nfgrip_cli.specs import load_spec
+
+    plan = build_plan([load_spec(ROOT / "experiments" / "table-5.6.yaml")], quick=True, seeds=2)
+    out = execute(plan, tmp_path / "cache", 1)
+    runs = plan.experiments[0].runs
+    hier, lim = out.payloads[runs["hierarchy"].train_key][0], out.payloads[runs["limiter"].train_key][0]
+    for b in (0, 1):  # the limiter's controller (1) is the hierarchy its learner learned
+        assert np.array_equal(lim["c1_w0"][b], hier["w0"][b]) and np.array_equal(lim["c1_w1"][b], hier["w1"][b])
+    assert lim["w0"].shape == (2, 32, 4)  # Table 5.6: force (4 sets) x voltage (8 sets) cells, |a_max| Z..L
+    assert not np.array_equal(lim["w0"][0], lim["w0"][1])  # each learner its own
+    assert lim["held"].shape == (runs["limiter"].interactions, 2)
