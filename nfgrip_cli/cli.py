@@ -855,16 +855,19 @@ def reproduce(
     )
 
 
-def _changed_constants(plan: Any, with_overrides: Any) -> dict[str, dict[str, Any]]:
+def _changed_constants(plan: Any, with_overrides: Any) -> dict[str, Any]:
     """Per training file used: the GARIC options it sets away from the chapter's defaults."""
     defaults = with_overrides(None, None, {}, {}, {}).reinforcement.model_dump()
-    seen: dict[str, dict[str, Any]] = {}
+    seen: dict[str, Any] = {}
     for ep in plan.experiments:
         for rp in ep.runs.values():
             if rp.training_file is None or rp.method == "supervised":
                 continue
             name = Path(rp.training_file).name
             if name in seen:
+                continue
+            if rp.method == "limiter":
+                seen[name] = "controller (2)'s learner: every constant is nfgrip's (the chapter gives none)"
                 continue
             own = load_spec(rp.training_file, expect="training").spec.reinforcement.model_dump()
             skip = ("scenario", "protocol", "interactions", "interaction_s")

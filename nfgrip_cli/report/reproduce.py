@@ -654,8 +654,8 @@ def provenance_markdown(p: dict[str, Any]) -> list[str]:
     L.append("")
     if p.get("changed"):
         L += ["What changed from the chapter's constants (each a named option of the training files):", ""]
-        L += [
-            f"- `{name}`: {', '.join(f'{k} = {v}' for k, v in diffs.items())}" for name, diffs in p["changed"].items()
-        ]
+        for name, diffs in p["changed"].items():
+            what = diffs if isinstance(diffs, str) else ", ".join(f"{k} = {v}" for k, v in diffs.items())
+            L.append(f"- `{name}`: {what or 'nothing: the chapter constants'}")
         L.append("")
     return L

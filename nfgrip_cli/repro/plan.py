@@ -3,7 +3,7 @@
 Every job's **key** is a SHA-256 of everything that determines its result: the run's method and number of
 interactions (not its id, label or the names it uses for files), the bytes of every file the
 training reads (the training file, the rule bases, scenarios, MDP, the operator's scenarios), the
-seeds, and the code (:func:`code_digest`, the bytes of every module of the package). A judging job's
+seeds, and the code (:func:`code_digest`: the bytes of every module that computes results). A judging job's
 key adds its conditions (with their scenario files' bytes) and the limiter's bytes to its training
 job's key. Identical runs in several experiment files are one job. A result is stored once, under its
 key (``cache/<key>.npz``, written atomically), and a later run with the same key reads it instead of
@@ -31,13 +31,22 @@ from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, run_calibration, 
 _CODE_DIGEST: str | None = None
 
 
+NOT_RESULTS = ("cli.py", "__main__.py", "gym.py", "report/", "repro/claims.py")
+"""modules that cannot change a job's result (the command line, rendering, the claim rules, which run
+on every report): editing them keeps the cache"""
+
+
 def code_digest() -> str:
-    """SHA-256 over the package's modules (relative path and bytes, in sorted order)."""
+    """SHA-256 over the modules that compute results (relative path and bytes, in sorted order): every
+    module of the package but :data:`NOT_RESULTS`."""
     global _CODE_DIGEST
     if _CODE_DIGEST is None:
         root = Path(__file__).resolve().parents[1]
         h = hashlib.sha256()
         for p in sorted(root.rglob("*.py")):
+            rel = p.relative_to(root).as_posix()
+            if any(rel == x or (x.endswith("/") and rel.startswith(x)) for x in NOT_RESULTS):
+                continue
             h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
         _CODE_DIGEST = h.hexdigest()
     return _CODE_DIGEST
