@@ -574,7 +574,7 @@ def table_markdown(t: TableResult) -> list[str]:
     L = [f"### {c.title}", ""]
     if not c.learned:
         L += [
-            "Not learned: nfgrip does not train this controller (the limiter's training is not built). The "
+            "Not learned: the experiment names no run that learns this table. The "
             "printed confidences, for reference:",
             "",
         ]

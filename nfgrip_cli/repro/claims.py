@@ -419,7 +419,7 @@ class TableComparison:
 
 def table_condition(t: TableComparison) -> Condition:
     if not t.learned or t.rho is None:
-        return Condition(f"{t.title}: not learned by nfgrip (no training of this controller is built)", None, False)
+        return Condition(f"{t.title}: not learned (the experiment names no run that learns it)", None, False)
     rho = float(np.median(t.rho))
     named_ok = all(n["median"] >= 0.5 and n["largest_fraction"] >= 0.5 for n in t.named)
     named = "; ".join(
