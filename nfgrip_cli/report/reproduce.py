@@ -18,7 +18,7 @@ import numpy as np
 from .. import __version__
 from ..repro import claims as cl
 from ..repro.jobs import Payload, learned_models
-from ..repro.plan import ExperimentPlan, Plan, code_digest
+from ..repro.plan import ExperimentPlan, Plan, code_digest, relative_name
 
 
 # ----------------------------------------------------------------------------- numbers
@@ -74,7 +74,11 @@ def table_result(ep: ExperimentPlan, t: Any, payloads: dict[str, Payload]) -> Ta
     from ..resources import resolve
     from ..specs import load_spec
 
-    printed = network_from_spec(load_spec(resolve(_resolve_rel(ep, t.printed), "rulebases"), expect="rulebase").spec)
+    printed = network_from_spec(
+        load_spec(
+            resolve(relative_name(ep.loaded.path.parent, t.printed) or t.printed, "rulebases"), expect="rulebase"
+        ).spec
+    )
     pw = printed.weights
     labels = [
         ", ".join(f"{n} {s}" for n, s in zip(printed.input_names, cell, strict=True)) for cell in printed.cell_labels()
@@ -147,11 +151,6 @@ def table_result(ep: ExperimentPlan, t: Any, payloads: dict[str, Payload]) -> Ta
     ]
     comp = cl.TableComparison(t.title, True, np.array(rho), rho_start, np.array(diff), named, from_printed)
     return TableResult(comp, rows, changes, printed.output_name)
-
-
-def _resolve_rel(ep: ExperimentPlan, name: str) -> str:
-    p = ep.loaded.path.parent / name
-    return str(p) if p.exists() else name
 
 
 def experiment_claims(ep: ExperimentPlan, payloads: dict[str, Payload]) -> tuple[dict[str, Any], list[TableResult]]:
@@ -574,8 +573,7 @@ def table_markdown(t: TableResult) -> list[str]:
     L = [f"### {c.title}", ""]
     if not c.learned:
         L += [
-            "Not learned: the experiment names no run that learns this table. The "
-            "printed confidences, for reference:",
+            "Not learned: the experiment names no run that learns this table. The printed confidences, for reference:",
             "",
         ]
     else:

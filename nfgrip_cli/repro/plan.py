@@ -60,7 +60,7 @@ def _key(obj: Any) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def _rel(base: Path, name: str | None) -> str | None:
+def relative_name(base: Path, name: str | None) -> str | None:
     """A name in an experiment file: the path relative to the file when it exists, else as given."""
     if name is None:
         return None
@@ -122,7 +122,9 @@ def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
     from ..resources import resolve
     from ..specs.scenario import ScenarioSpec
 
-    lo = load_spec(resolve(_rel(exp_path.parent, cond.scenario) or cond.scenario, "scenarios"), expect="scenario")
+    lo = load_spec(
+        resolve(relative_name(exp_path.parent, cond.scenario) or cond.scenario, "scenarios"), expect="scenario"
+    )
     d = lo.spec.model_dump(by_alias=True, exclude_none=True)
     if cond.mass_kg is not None:
         d["object"]["mass_kg"] = cond.mass_kg
@@ -181,11 +183,11 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
                     src.hyperparameters,
                 )
             else:
-                tfile = _rel(base, r.training)
+                tfile = relative_name(base, r.training)
                 tlo = None if tfile is None else load_spec(tfile, expect="training")
                 method = "reinforcement" if r.method == "frozen" else r.method
-                top: dict[str, Any] = {"method": method, "init": _rel(base, r.init), "seed": seed_list[0]}
-                rl: dict[str, Any] = {"scenario": _rel(base, r.scenario)}
+                top: dict[str, Any] = {"method": method, "init": relative_name(base, r.init), "seed": seed_list[0]}
+                rl: dict[str, Any] = {"scenario": relative_name(base, r.scenario)}
                 minutes = None if r.minutes is None else r.minutes * (spec.quick.minutes_scale if quick else 1.0)
                 if r.interactions is not None:
                     rl["interactions"] = r.interactions
@@ -238,9 +240,11 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
                 if r.method == "limiter":  # the learned limiter on controller (1); printed: the init file as it is
                     job = train[train_key]
                     c1_structure = job.config.controller_1 if job.upstream_start is None else job.upstream_start
-                    printed = load_controller(_rel(base, r.init) or "limiter-5.6").controller
+                    printed = load_controller(relative_name(base, r.init) or "limiter-5.6").controller
                 if r.limiter is not None:
-                    lim = load_spec(resolve(_rel(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
+                    lim = load_spec(
+                        resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase"
+                    )
                     limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
                 judge_key = _key(
                     {"job": "judge", "train": train_key, "conditions": cond_key, "limiter": lim_digest, "code": code}
