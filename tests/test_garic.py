@@ -6,6 +6,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
@@ -127,3 +129,28 @@ def test_a_resumed_trial_equals_an_uninterrupted_one() -> None:
     rest = train_garic(model, sched, 1, FEASIBLE, [5, 6], state=first.state, start=2)
     for a, b in zip(whole.models, rest.models, strict=True):
         np.testing.assert_array_equal(a.weights, b.weights)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 3), st.integers(1, 6), st.integers(2, 8), st.integers(0, 2**31 - 1))
+def test_the_row_projector_is_project_simplex_bit_for_bit(batch: int, rows: int, width: int, seed: int) -> None:
+    """garic's projector repeats project_simplex's arithmetic (and skips unchanged rows): pinned here, over
+    two blocks of different widths, a sequence of calls that change some rows, and awkward values."""
+    from nfgrip_cli.learn.confidences import project_simplex
+    from nfgrip_cli.learn.garic import _RowProjector
+
+    rng = np.random.default_rng(seed)
+    masks = [rng.random((rows, width)) < 0.7, rng.random((rows + 1, max(2, width // 2))) < 0.7]
+    proj = _RowProjector(masks, batch)
+    xs = [rng.normal(size=(batch, *m.shape)) for m in masks]
+    special = np.array([0.0, -0.0, 1e300, -1e300, np.inf, -np.inf, np.nan, 1e-300])
+    for step in range(4):
+        if step:
+            for x in xs:  # change a few entries (some rows stay bit for bit the same)
+                idx = rng.random(x.shape) < 0.15
+                x[idx] = rng.choice(special, size=int(idx.sum())) if step == 3 else rng.normal(size=int(idx.sum()))
+        with np.errstate(invalid="ignore", over="ignore"):  # inf - inf and 1e300 sums, in both alike
+            got = proj([x.copy() for x in xs])
+            wants = [project_simplex(x, np.broadcast_to(m, x.shape)) for x, m in zip(xs, masks, strict=True)]
+        for g, want in zip(got, wants, strict=True):
+            assert g.shape == want.shape and g.tobytes() == want.tobytes()
