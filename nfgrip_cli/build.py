@@ -29,7 +29,7 @@ from .specs.sweep import RangeSpec, SweepSpec
 from .specs.training import LimiterSpec, ReinforcementSpec, SupervisedSpec, TrainingSpec
 
 if TYPE_CHECKING:
-    from .learn.train import TrainingConfig
+    from .learn.train import OnlineSource, TrainingConfig
     from .sim.sweep import SweepPlan
 
 
@@ -181,7 +181,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
     """A validated training spec -> the learner's configuration, every file it read (to protect), and the
     start's rule-base specs (the learned tables are written in their shape: a rule base, or A and B)."""
     from .datasets import read_dataset
-    from .learn.train import DataSource, OnlineSource, RecordSource, TrainingConfig
+    from .learn.train import DataSource, RecordSource, TrainingConfig
     from .resources import resolve
     from .specs import load_spec
 
@@ -199,16 +199,9 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         files: list[Path] = list(start.files)
         init_name = start.name
         rl = spec.reinforcement
-        scen = load_spec(resolve(rl.scenario, "scenarios"), expect="scenario")
-        files.append(scen.path)
-        setup = dataclasses.replace(setup_from_scenario(scen.spec), duration_s=rl.interaction_s)
-        mdp = None
-        if rl.reward != "slip":
-            mdp_file = load_spec(resolve(rl.reward, "mdp"), expect="mdp")
-            files.append(mdp_file.path)
-            mdp = mdp_from_spec(mdp_file.spec)
-        desc = f"{scen.spec.name} ({rl.protocol}, {rl.interaction_s:g} s interactions)"
-        source = OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward)
+        online, source_files = _online_source(rl)
+        source = online
+        files += source_files
         hybrid: HybridParams | None = None
         prelabelled: DataSource | RecordSource | None = None
         hyper = rl.model_dump()
@@ -235,7 +228,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
             source=source,
             seed=spec.seed,
             from_scratch=False,
-            garic=garic_params_from_spec(rl, setup.control_period_s),
+            garic=garic_params_from_spec(rl, online.setup.control_period_s),
             hybrid=hybrid,
             prelabelled=prelabelled,
             hyperparameters=hyper,
@@ -270,7 +263,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
     return config, tuple(files), (init.spec,)
 
 
-def _online_source(rl: ReinforcementSpec) -> tuple[Any, list[Path]]:
+def _online_source(rl: ReinforcementSpec) -> tuple[OnlineSource, list[Path]]:
     """The interactions of a training file's ``reinforcement`` block (scenario, protocol, length, reward)."""
     from .learn.train import OnlineSource
     from .resources import resolve
