@@ -237,6 +237,16 @@ def _at_least_as_good(a: Judged, b: Judged, tol_mm: float = 0.5) -> bool:
     return bool(sa == sa and sb == sb and sa <= sb + tol_mm)
 
 
+def _region(what: str, wins: Sequence[str], others: Sequence[str]) -> list[Condition]:
+    """The region condition of claims 4-6: ``what`` on >= 2/3 of the conditions not trained on (none: no
+    condition)."""
+    if not others:
+        return []
+    text = f"{what} on >= 2/3 of the conditions not trained on ({len(wins)} of {len(others)}: "
+    text += f"{', '.join(wins) or 'none'})"
+    return [Condition(text, len(wins), 3 * len(wins) >= 2 * len(others), core=False)]
+
+
 def _conditions_pair(a: RunOutcome, b: RunOutcome) -> tuple[str, list[str]]:
     names = [k for k in a.judged if k in b.judged]
     return names[0], names[1:]
@@ -283,16 +293,7 @@ def claim_4(nofb: RunOutcome, fb: RunOutcome) -> dict[str, Any]:
             less >= 0.8,
         ),
     ]
-    if others:
-        conds.append(
-            Condition(
-                f"with feedback does better on >= 2/3 of the conditions not trained on "
-                f"({len(wins)} of {len(others)}: {', '.join(wins) or 'none'})",
-                len(wins),
-                3 * len(wins) >= 2 * len(others),
-                core=False,
-            )
-        )
+    conds += _region("with feedback does better", wins, others)
     return _result(CLAIMS["4"], conds, _judged_numbers({"no-feedback": nofb, "feedback": fb}))
 
 
@@ -316,16 +317,7 @@ def claim_5(fb: RunOutcome, hi: RunOutcome) -> dict[str, Any]:
             ok,
         ),
     ]
-    if others:
-        conds.append(
-            Condition(
-                f"at least as good on >= 2/3 of the conditions not trained on ({len(wins)} of "
-                f"{len(others)}: {', '.join(wins) or 'none'})",
-                len(wins),
-                3 * len(wins) >= 2 * len(others),
-                core=False,
-            )
-        )
+    conds += _region("at least as good", wins, others)
     numbers = _judged_numbers({"feedback": fb, "hierarchy": hi})
     numbers["possible_rules"] = {"feedback": fb.possible_rules, "hierarchy": hi.possible_rules}
     return _result(CLAIMS["5"], conds, numbers)
@@ -354,16 +346,7 @@ def claim_6(hi: RunOutcome, lim: RunOutcome) -> dict[str, Any]:
             removed == removed and removed >= 0.9,
         ),
     ]
-    if others:
-        conds.append(
-            Condition(
-                f"holds as often and removes >= 90 % of the acceleration slip on >= 2/3 of the "
-                f"conditions not trained on ({len(wins)} of {len(others)}: {', '.join(wins) or 'none'})",
-                len(wins),
-                3 * len(wins) >= 2 * len(others),
-                core=False,
-            )
-        )
+    conds += _region("holds as often and removes >= 90 % of the acceleration slip", wins, others)
     numbers = _judged_numbers({"hierarchy": hi, "limiter": lim})
     numbers["cost"] = {
         "path_error_m_s_mean": float(np.mean(a.path_error_m_s)),
