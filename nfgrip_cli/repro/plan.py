@@ -240,7 +240,7 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
                 if r.method == "limiter":  # the learned limiter on controller (1); printed: the init file as it is
                     job = train[train_key]
                     c1_structure = job.config.controller_1 if job.upstream_start is None else job.upstream_start
-                    printed = load_controller(relative_name(base, r.init) or "limiter-5.6").controller
+                    printed = load_controller(tspec.init).controller
                 if r.limiter is not None:
                     lim = load_spec(
                         resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase"
