@@ -64,7 +64,7 @@ from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState, initial_state, merge_states
-from ..sim.rollout import Sim, SimSetup
+from ..sim.rollout import SIGNAL_ROW, Sim, SimSetup
 from .confidences import project
 
 Sign = Literal["chapter", "garic"]
@@ -369,6 +369,11 @@ class BatchedActor:
         y, g = self._net(self.nets[0], self.W[0], X)
         return y, [g]
 
+    def forward_one(self, values: list[float]) -> tuple[float, list[FloatArray]]:
+        """:meth:`forward` of one learner (``B = 1``) at inputs ``values`` (Python floats, in input order)."""
+        f, grads = self.forward(np.array([values]))
+        return f[0].item(), grads
+
     def update(self, deltas: Sequence[FloatArray], active: BoolArray) -> None:
         """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
         every = bool(active.all())
@@ -512,14 +517,23 @@ class SlipReward:
         return np.asarray(r)
 
     def _one(self, readings: Any, next_state: PlantState) -> FloatArray:
-        """:meth:`__call__` of one learner on Python floats and bools (the same numbers)."""
-        force = float(readings["force"][0])
+        """:meth:`__call__` of one learner (the same numbers)."""
+        crushed = bool(next_state.crushed[0])
+        return np.array([self._scalar(crushed, float(readings["slip"][0]), float(readings["force"][0]))])
+
+    def scalar(self, next_state: PlantState, slip_mm_s: float, force_mn: float) -> float:
+        """The reward of one learner from Python numbers (see :class:`~nfgrip_cli.sim.rollout.Reward`)."""
+        return self._scalar(bool(next_state.crushed), slip_mm_s, force_mn)
+
+    def _scalar(self, crushed: bool, slip: float, force: float) -> float:
         failed, touched = bool(self.failed[0]), bool(self.touched[0])
-        new = not failed and ((touched and force <= 0.0) or bool(next_state.crushed[0]))
-        r = 0.0 if failed else self.failure_reward if new else -float(readings["slip"][0]) * self.control_period_s
-        self.failed = np.array([failed or new])
-        self.touched = np.array([touched or force > 0.0])
-        return np.array([r])
+        new = not failed and ((touched and force <= 0.0) or crushed)
+        r = 0.0 if failed else self.failure_reward if new else -slip * self.control_period_s
+        if new:  # the flags change rarely: new arrays only then
+            self.failed = np.array([True])
+        if not touched and force > 0.0:
+            self.touched = np.array([True])
+        return r
 
 
 # ----------------------------------------------------------------------------- interactions
@@ -636,16 +650,18 @@ def _learn_one(
     slip, total reward, sum of r̂, number of r̂)`` as ``(1,)`` arrays.
     """
     actor, critic = state.actor, state.critic
-    names = actor.input_names
     inputs = critic.inputs
-    norm = [_NORMALISE[n] for n in inputs]
-    span = [hi - lo for lo, hi in norm]
+    # where each actor and critic input is in ``sim.signal_row`` (the critic's voltage: the applied one, -1)
+    actor_at = [SIGNAL_ROW.index(n) for n in actor.input_names]
+    critic_at = [-1 if n == "voltage" else SIGNAL_ROW.index(n) for n in inputs]
+    norm = [(lo, hi, hi - lo) for lo, hi in (_NORMALISE[n] for n in inputs)]
     which_u = inputs.index("voltage")
     u_scale = 1.0 / (_NORMALISE["voltage"][1] - _NORMALISE["voltage"][0])
-    ca: list[list[float]] = critic.a[0].tolist()  # (n, H)
+    # the critic on Python floats: ``caT[j][i]`` is a[i, j] (a hidden unit's input weights in a row)
+    caT: list[list[float]] = critic.a[0].T.tolist()  # (H, n)
     cb: list[float] = critic.b[0].tolist()
     cc: list[float] = critic.c[0].tolist()
-    n_in, H = len(ca), len(cc)
+    H = len(cc)
     gamma, clip_r, sigma0, sigma_lo, sigma_hi = p.gamma, p.rhat_clip, p.sigma0_v, p.sigma_min, p.sigma_max
     sign = -1.0 if p.reinforcement_sign == "chapter" else 1.0
     chapter_sgn = p.sgn == "chapter"
@@ -662,15 +678,16 @@ def _learn_one(
     path = sim.slip_path_one_mm
     prev_x: list[float] = []
     prev_y: list[float] = []
+    prev_dy: list[float] = []
     prev_v = prev_s = 0.0
     prev_grads: list[FloatArray] = []
     one_true = np.ones(1, dtype=bool)
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(sim.n_steps):
-            sig = res.signals
-            X = np.array([[sig[n][0] for n in names]])  # (1, n): np.stack's values, one call
-            f_arr, grads = actor.forward(X)
-            f = f_arr[0].item()
+            sig_before = res.signals if recorder is not None else None
+            row = sim.signal_row
+            values = [row[i] for i in actor_at]
+            f, grads = actor.forward_one(values)
             # the SAM
             spread = exp(-_np_min(_np_max(rhat_prev, -clip_r), clip_r)).item()
             sigma = sigma0 * _np_min(_np_max(spread, sigma_lo), sigma_hi)
@@ -680,27 +697,26 @@ def _learn_one(
             s = (applied - f) / sigma if sigma > 0.0 else 0.0
             res = sim.step(applied)
             slip += sim.slip_path_one_mm - path
-            r = np.asarray(res.reward)[0].item()
+            r = res.reward[0].item()
             failed = bool(rew.failed[0])
-            # the critic after the step
-            signals = res.signals
+            # the critic after the step (its inputs clipped and scaled to [0, 1], as Critic.features_with)
+            row = sim.signal_row
             x_now = []
-            for i, name in enumerate(inputs):
-                lo, hi = norm[i]
-                raw = applied if name == "voltage" else signals[name][0].item()
-                x_now.append((_np_min(_np_max(raw, lo), hi) - lo) / span[i])
+            for i, (lo, hi, span) in zip(critic_at, norm, strict=True):
+                raw = applied if i < 0 else row[i]
+                x_now.append((_np_min(_np_max(raw, lo), hi) - lo) / span)
             neg = []
-            for j in range(H):
+            for col in caT:
                 h = 0.0
-                for i in range(n_in):
-                    h += x_now[i] * ca[i][j]
+                for xi, a in zip(x_now, col, strict=True):
+                    h += xi * a
                 neg.append(-h)
-            y_now = [1.0 / (1.0 + e) for e in exp(np.array(neg)).tolist()]
+            y_now = [1.0 / (1.0 + e) for e in exp(neg).tolist()]
             v_b = v_c = 0.0
-            for i in range(n_in):
-                v_b += cb[i] * x_now[i]
-            for j in range(H):
-                v_c += cc[j] * y_now[j]
+            for bi, xi in zip(cb, x_now, strict=True):
+                v_b += bi * xi
+            for ci, yi in zip(cc, y_now, strict=True):
+                v_c += ci * yi
             v_now = v_b + v_c
             if started:
                 target = 0.0 if failed else gamma * v_now
@@ -711,15 +727,17 @@ def _learn_one(
                 if not learning:
                     rhat = 0.0
                 # the critic's three formulas (rhat is 0 where not learning, as in Critic.update)
-                sg = [(1.0 if c > 0.0 else 0.0) if chapter_sgn else _np_sign(c) for c in cc]
-                hidden = [prev_y[j] * (1.0 - prev_y[j]) * sg[j] for j in range(H)]
+                if chapter_sgn:
+                    hidden = [dy if c > 0.0 else dy * 0.0 for dy, c in zip(prev_dy, cc, strict=True)]
+                else:
+                    hidden = [dy * _np_sign(c) for dy, c in zip(prev_dy, cc, strict=True)]
                 r1, r2 = beta1 * rhat, beta2 * rhat
-                ca = [[ca[i][j] + r1 * hidden[j] * prev_x[i] for j in range(H)] for i in range(n_in)]
-                cb = [cb[i] + r2 * prev_x[i] for i in range(n_in)]
-                cc = [cc[j] + r2 * prev_y[j] for j in range(H)]
+                rows = zip(caT, [r1 * h for h in hidden], strict=True)
+                caT = [[a + rh * xi for a, xi in zip(col, prev_x, strict=True)] for col, rh in rows]
+                cb = [bi + r2 * xi for bi, xi in zip(cb, prev_x, strict=True)]
+                cc = [ci + r2 * yi for ci, yi in zip(cc, prev_y, strict=True)]
                 if value_actor:
-                    aw = ca[which_u]
-                    slope = _seq_sum(cc[j] * prev_y[j] * (1.0 - prev_y[j]) * aw[j] for j in range(H))
+                    slope = _seq_sum(cc[j] * prev_y[j] * (1.0 - prev_y[j]) * caT[j][which_u] for j in range(H))
                     dvdu = (cb[which_u] + slope) * u_scale
                     coef = rhat * prev_s * dvdu
                     for i, g in enumerate(prev_grads):
@@ -743,9 +761,10 @@ def _learn_one(
             total_r += r
             rhat_prev = 0.0 if failed else rhat
             prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
+            prev_dy = [y * (1.0 - y) for y in y_now]
             started = not failed
             if recorder is not None:
-                recorder(X, np.array([applied]), sig, np.array([failed]))
+                recorder(np.array([values]), np.array([applied]), sig_before, np.array([failed]))
             if failed:
                 if failed_at != failed_at:
                     failed_at = res.t_s
@@ -754,7 +773,7 @@ def _learn_one(
                     rew.restart(one_true)
                     res = sim.regrip(one_true, regrip_support)
             path = sim.slip_path_one_mm
-    critic.a, critic.b, critic.c = np.array([ca]), np.array([cb]), np.array([cc])
+    critic.a, critic.b, critic.c = np.array([caT]).transpose(0, 2, 1).copy(), np.array([cb]), np.array([cc])
     state.diverged[0] = diverged
     return (
         np.array([failures], dtype=np.int64),

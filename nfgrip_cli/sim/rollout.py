@@ -110,6 +110,10 @@ class Reward(Protocol):
     ``reset(batch)`` is called by :meth:`Sim.reset` (a reward may keep a memory, e.g. time in a state);
     ``__call__`` after every step with the true states before and after, the voltage applied, the readings
     after the step and the grip-state codes after it; it returns a ``(B,)`` array.
+
+    A reward may also define ``scalar(next_state, slip_mm_s, force_mn) -> float``: the same value for a
+    batch of one, from the state after the step (Python numbers) and the slip and force readings. The
+    scalar backend calls it instead of ``__call__`` when it exists (no arrays are built for the step).
     """
 
     def reset(self, batch: int) -> None: ...
@@ -179,8 +183,9 @@ class StepResult:
 
     __slots__ = (
         "t_s",
-        "readings",
-        "signals",
+        "_readings",
+        "_signals",
+        "_values",
         "accel_m_s2",
         "accel_desired_m_s2",
         "truncated",
@@ -193,10 +198,6 @@ class StepResult:
 
     t_s: float
     """time of this sample, s"""
-    readings: dict[str, FloatArray]
-    """measured ``slip`` (mm/s), ``force`` (mN), ``acceleration`` (m/s^2), each ``(B,)``"""
-    signals: dict[str, FloatArray]
-    """what a controller may read: the readings plus ``voltage`` and ``desired_acceleration`` (``(B,)``)"""
     accel_m_s2: float | FloatArray
     """true end-effector acceleration at ``t_s`` (a float when every element shares it, else ``(B,)``)"""
     accel_desired_m_s2: float | FloatArray
@@ -209,8 +210,8 @@ class StepResult:
     def __init__(
         self,
         t_s: float,
-        readings: dict[str, FloatArray],
-        signals: dict[str, FloatArray],
+        readings: dict[str, FloatArray] | None,
+        signals: dict[str, FloatArray] | None,
         grip_state: NDArray[np.int8] | None,
         accel_m_s2: float | FloatArray,
         accel_desired_m_s2: float | FloatArray,
@@ -220,10 +221,12 @@ class StepResult:
         *,
         raw_state: PlantState | None = None,
         raw_grip: int = 0,
+        values: tuple[float, ...] | None = None,
     ):
         self.t_s = t_s
-        self.readings = readings
-        self.signals = signals
+        self._readings = readings
+        self._signals = signals
+        self._values = values
         self.accel_m_s2 = accel_m_s2
         self.accel_desired_m_s2 = accel_desired_m_s2
         self.truncated = truncated
@@ -232,6 +235,29 @@ class StepResult:
         self._grip = grip_state
         self._raw = raw_state
         self._raw_grip = raw_grip
+
+    @property
+    def readings(self) -> dict[str, FloatArray]:
+        """measured ``slip`` (mm/s), ``force`` (mN), ``acceleration`` (m/s^2), each ``(B,)``"""
+        if self._readings is None:
+            self._build_signals()
+        assert self._readings is not None
+        return self._readings
+
+    @property
+    def signals(self) -> dict[str, FloatArray]:
+        """what a controller may read: the readings plus ``voltage`` and ``desired_acceleration`` (``(B,)``)"""
+        if self._signals is None:
+            self._build_signals()
+        assert self._signals is not None
+        return self._signals
+
+    def _build_signals(self) -> None:
+        """The dictionaries of a one-plant sample from its :data:`SIGNAL_ROW` values (on first access)."""
+        assert self._values is not None
+        arr = np.array(self._values)
+        self._readings = {"slip": arr[0:1], "force": arr[1:2], "acceleration": arr[2:3]}
+        self._signals = {**self._readings, "voltage": arr[3:4], "desired_acceleration": arr[4:5]}
 
     @property
     def done(self) -> bool:
@@ -500,6 +526,7 @@ class Sim:
         self._slip_threshold = thr
         self._crush_warning = warn
         self._reward = reward
+        self._reward_scalar = getattr(reward, "scalar", None) if self._scalar else None
         self.macro_periods = 0
         """control periods in which every element was advanced by the exact macro step, since ``reset``"""
         self.macro_element_periods = 0
@@ -516,6 +543,7 @@ class Sim:
         self._row_of: tuple[Any, ...] | None = None
         self._reward_states: tuple[PlantState, PlantState] | None = None
         """the scalar backend's last state after a step and its arrays, handed to the reward"""
+        self._values: tuple[float, ...] = ()
 
     @property
     def _row(self) -> tuple[Any, ...]:
@@ -630,6 +658,16 @@ class Sim:
     def slip_path_mm(self) -> FloatArray:
         """Each plant's accumulated slip distance now (mm, ``(B,)``; do not modify it in place)."""
         return np.array([self._state.slip_path_mm]) if self._scalar else self._state.slip_path_mm
+
+    @property
+    def signal_row(self) -> tuple[float, ...]:
+        """The scalar backend's signals now as Python floats, in :data:`SIGNAL_ROW` order (one plant).
+
+        What ``signals`` holds, without building its arrays: for a loop that reads a few numbers a step.
+        """
+        if not self._scalar:
+            raise RuntimeError("signal_row is the scalar backend's (one plant)")
+        return self._values
 
     @property
     def slip_path_one_mm(self) -> float:
@@ -862,20 +900,23 @@ class Sim:
         code = grip_code(o, st.force_N, st.u_m_s, st.dropped, self._slip_threshold, self._crush_warning)
         truncated = k >= self.n_steps
         if self._scalar:
-            arr = np.array((r_slip, r_force, r_accel, self._v, a_d))
-            readings = {"slip": arr[0:1], "force": arr[1:2], "acceleration": arr[2:3]}
-            signals = {**readings, "voltage": arr[3:4], "desired_acceleration": arr[4:5]}
+            values = self._values = (r_slip, r_force, r_accel, self._v, a_d)  # in SIGNAL_ROW order
             self._row_of = (st, r_slip, r_force, a, r_accel, a_d, code)  # for :attr:`_row`, built if read
-            reward = None
+            out = StepResult(
+                t, None, None, None, a, a_d, None, truncated, None, raw_state=st, raw_grip=code, values=values
+            )
             if self._reward is not None and prev is not None:
-                grip = np.array([code], dtype=np.int8)
-                # the state before the step was the state after the last one: its arrays are made once
-                cached = self._reward_states
-                before = cached[1] if cached is not None and cached[0] is prev else _array_state(prev)
-                after = _array_state(st)
-                self._reward_states = (st, after)
-                reward = self._reward(before, self.voltage, after, readings, grip)
-            return StepResult(t, readings, signals, None, a, a_d, None, truncated, reward, raw_state=st, raw_grip=code)
+                if self._reward_scalar is not None:
+                    out.reward = np.array([self._reward_scalar(st, r_slip, r_force)])
+                else:
+                    grip = np.array([code], dtype=np.int8)
+                    # the state before the step was the state after the last one: its arrays are made once
+                    cached = self._reward_states
+                    before = cached[1] if cached is not None and cached[0] is prev else _array_state(prev)
+                    after = _array_state(st)
+                    self._reward_states = (st, after)
+                    out.reward = self._reward(before, self.voltage, after, out.readings, grip)
+            return out
         readings = {"slip": r_slip, "force": r_force, "acceleration": r_accel}
         volts = self._v if isinstance(self._v, np.ndarray) else np.full(self.batch, self._v)
         desired = np.broadcast_to(np.asarray(a_d, dtype=float), (self.batch,))
@@ -887,6 +928,8 @@ class Sim:
         return StepResult(t, readings, signals, grip, a, a_d, st, truncated, reward)
 
 
+SIGNAL_ROW = ("slip", "force", "acceleration", "voltage", "desired_acceleration")
+"""the order of :attr:`Sim.signal_row`"""
 _ROW_FIELDS = tuple(s.attr for s in TRACE_SIGNALS if s.attr != "voltage_v")
 #: up to this many elements of a batch that need the physics steps take them one by one on Python floats
 #: (:meth:`Sim._substeps_of`); more, and the batched steps are cheaper
