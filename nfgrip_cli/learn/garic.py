@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
@@ -302,6 +303,7 @@ class BatchedActor:
         self.W = [project(w, np.broadcast_to(m, w.shape)) for w, m in zip(self.W, self.masks, strict=True)]
         self.batch = batch
         self._projector = _RowProjector(self.masks, batch)
+        self._layout: Any = None  # the compiled kernels' constants (see _CompiledOneActor), made on first use
 
     @property
     def input_names(self) -> tuple[str, ...]:
@@ -626,6 +628,167 @@ def _seq_sum(terms: Iterable[float]) -> float:
     return total
 
 
+class _NumpyOneActor:
+    """One learner's actor in :func:`_learn_one`, on :class:`BatchedActor` (numpy): the reference.
+
+    ``forward(values)`` gives the output and keeps its gradient; ``learn(mode, a, b, c, learning)`` updates
+    the confidences from the previous period's gradient (see :func:`.kernels.learn` for the arguments)
+    and says whether the step was finite; ``shift()`` makes this period's gradient the previous one;
+    ``finish()`` leaves the confidences (and the trace) in the actor and the state.
+    """
+
+    def __init__(self, state: GaricState):
+        self.actor, self.state = state.actor, state
+        self.momentum = [np.zeros_like(w) for w in state.actor.W]
+        self.grads: list[FloatArray] = []
+        self.prev: list[FloatArray] = []
+        self._on, self._off = np.ones(1, dtype=bool), np.zeros(1, dtype=bool)
+
+    def forward(self, values: list[float]) -> float:
+        f, self.grads = self.actor.forward_one(values)
+        return f
+
+    def learn(self, mode: int, a: float, b: float, c: float, learning: bool) -> bool:
+        memory = self.momentum if mode == 0 else self.state.trace
+        if mode == 0 or learning:
+            for i, g in enumerate(self.prev):
+                memory[i] = a * memory[i] + b * g
+        deltas = [c * m for m in memory]
+        finite = all(bool(np.isfinite(d).all()) for d in deltas)
+        self.actor.update(deltas, self._on if learning and finite else self._off)
+        return finite
+
+    def shift(self) -> None:
+        self.prev = self.grads
+
+    def finish(self) -> None:
+        pass
+
+
+class _KernelLayout:
+    """The constant arguments of :mod:`.kernels` for one rule model (built once per :class:`BatchedActor`).
+
+    The blocks' ``(P_i, K_i)`` confidences are rows ``rows[i]:rows[i + 1]`` of one ``(R, K)`` array,
+    narrower blocks padded with entries outside the mask; the input partitions' sets are rows of
+    ``(n, N)`` arrays.
+    """
+
+    def __init__(self, actor: BatchedActor):
+        nets = actor.nets
+        widths = [n.weights.shape[1] for n in nets]
+        self.K = K = max(widths)
+        self.rows = rows = np.cumsum([0] + [n.weights.shape[0] for n in nets])
+        self.widths = np.array(widths)
+        self.mask = np.zeros((int(rows[-1]), K), dtype=bool)
+        nb = len(nets)
+        self.areas, self.centres = np.zeros((nb, K)), np.zeros((nb, K))
+        for b, net in enumerate(nets):
+            self.mask[rows[b] : rows[b + 1], : widths[b]] = net.mask
+            self.areas[b, : widths[b]] = net.areas
+            self.centres[b, : widths[b]] = net.centres
+        self.n_valid = self.mask.sum(axis=1)
+        ranges = [n.output_range for n in nets]
+        parts = [p for n in nets for p in n.inputs]
+        N = max(p.size for p in parts)
+        sets = [np.ones((len(parts), N)) for _ in range(4)]  # a, b - a, c, c - b (padding unused)
+        for i, part in enumerate(parts):
+            for arr, col in zip(sets, part._kernel[:4], strict=True):
+                arr[i, : part.size] = col
+        model = actor.model
+        h_range = model.output_range if isinstance(model, Hierarchy) else None
+        # the arguments of kernels.forward after ``values`` and before ``W`` / after ``W`` and before ``g``
+        self.before_w = (
+            np.cumsum([0] + [n.n_inputs for n in nets])[:-1],
+            np.array([n.n_inputs for n in nets]),
+            *sets,
+            np.array([p.size for p in parts]),
+            np.array([p.lo for p in parts], dtype=float),
+            np.array([p.hi for p in parts], dtype=float),
+        )
+        self.after_w = (
+            self.rows,
+            self.widths,
+            self.mask,
+            self.areas,
+            self.centres,
+            np.array([n.fallback for n in nets], dtype=float),
+            np.array([r is not None for r in ranges]),
+            np.array([r[0] if r is not None else 0.0 for r in ranges], dtype=float),
+            np.array([r[1] if r is not None else 0.0 for r in ranges], dtype=float),
+            isinstance(model, Hierarchy),
+            float(model.scale) if isinstance(model, Hierarchy) else 0.0,
+            h_range is not None,
+            float(h_range[0]) if h_range is not None else 0.0,
+            float(h_range[1]) if h_range is not None else 0.0,
+        )
+        self.P = max(n.weights.shape[0] for n in nets)
+
+
+class _CompiledOneActor:
+    """:class:`_NumpyOneActor` on the compiled kernels of :mod:`.kernels` (the same numbers).
+
+    The blocks' confidences (and the trace) are stacked as :class:`_KernelLayout` says for the
+    interaction, and written back by :meth:`finish`.
+    """
+
+    def __init__(self, state: GaricState, kernels: Any, value_actor: bool):
+        actor = state.actor
+        if actor._layout is None:
+            actor._layout = _KernelLayout(actor)
+        lay = self.lay = actor._layout
+        self.actor, self.state = actor, state
+        self.momentum_mode = value_actor  # memory: the interaction's momentum (from 0), else the trace
+        R, K, rows, widths = int(lay.rows[-1]), lay.K, lay.rows, lay.widths
+        self.W = np.zeros((R, K))
+        self.memory = np.zeros((R, K))
+        for b, (w, e) in enumerate(zip(actor.W, state.trace, strict=True)):
+            self.W[rows[b] : rows[b + 1], : widths[b]] = w[0]
+            if not value_actor:
+                self.memory[rows[b] : rows[b + 1], : widths[b]] = e[0]
+        self.grads, self.prev = np.zeros((R, K)), np.zeros((R, K))
+        work = (np.zeros(lay.P), np.zeros(K + 2 * lay.P))  # F and tmp of kernels.forward
+        self._args = (lay.before_w, lay.after_w, work)
+        self._learn = kernels.learn
+        self._learn_args = (lay.mask, lay.n_valid)
+        self._work = (np.zeros(K), np.zeros(2 * K))
+        self._fw = kernels.forward
+
+    def forward(self, values: list[float]) -> float:
+        before, after, work = self._args
+        return float(self._fw(np.array(values), *before, self.W, *after, self.grads, *work))
+
+    def learn(self, mode: int, a: float, b: float, c: float, learning: bool) -> bool:
+        mask, n_valid = self._learn_args
+        out, u = self._work
+        return bool(self._learn(self.W, mask, n_valid, self.prev, self.memory, mode, a, b, c, learning, out, u))
+
+    def shift(self) -> None:
+        self.grads, self.prev = self.prev, self.grads
+
+    def finish(self) -> None:
+        rows, widths = self.lay.rows, self.lay.widths
+        for b in range(len(self.actor.W)):
+            self.actor.W[b] = self.W[rows[b] : rows[b + 1], : widths[b]][None].copy()
+            if not self.momentum_mode:
+                self.state.trace[b] = self.memory[rows[b] : rows[b + 1], : widths[b]][None].copy()
+
+
+def _one_actor(state: GaricState, value_actor: bool) -> _NumpyOneActor | _CompiledOneActor:
+    """The compiled actor when numba is there and every input partition is regular, else the numpy one.
+
+    ``NFGRIP_NO_JIT=1`` in the environment chooses the numpy one (the same numbers, slower).
+    """
+    if os.environ.get("NFGRIP_NO_JIT", "") not in ("", "0"):
+        return _NumpyOneActor(state)
+    if any(p._kernel[4] for n in state.actor.nets for p in n.inputs):  # an irregular set: numpy only
+        return _NumpyOneActor(state)
+    try:
+        from . import kernels
+    except ImportError:  # numba is missing: the numpy code gives the same numbers
+        return _NumpyOneActor(state)
+    return _CompiledOneActor(state, kernels, value_actor)
+
+
 def _learn_one(
     state: GaricState,
     sim: Sim,
@@ -670,7 +833,7 @@ def _learn_one(
     beyond = float(np.finfo(float).max)
     exp = np.exp
     diverged = bool(state.diverged[0])
-    momentum = [np.zeros_like(w) for w in actor.W]
+    one = _one_actor(state, value_actor)
     started = False
     failures, failed_at = 0, math.nan
     total_r = sum_rhat = n_rhat = slip = 0.0
@@ -680,14 +843,13 @@ def _learn_one(
     prev_y: list[float] = []
     prev_dy: list[float] = []
     prev_v = prev_s = 0.0
-    prev_grads: list[FloatArray] = []
     one_true = np.ones(1, dtype=bool)
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(sim.n_steps):
             sig_before = res.signals if recorder is not None else None
             row = sim.signal_row
             values = [row[i] for i in actor_at]
-            f, grads = actor.forward_one(values)
+            f = one.forward(values)
             # the SAM
             spread = exp(-_np_min(_np_max(rhat_prev, -clip_r), clip_r)).item()
             sigma = sigma0 * _np_min(_np_max(spread, sigma_lo), sigma_hi)
@@ -739,28 +901,19 @@ def _learn_one(
                 if value_actor:
                     slope = _seq_sum(cc[j] * prev_y[j] * (1.0 - prev_y[j]) * caT[j][which_u] for j in range(H))
                     dvdu = (cb[which_u] + slope) * u_scale
-                    coef = rhat * prev_s * dvdu
-                    for i, g in enumerate(prev_grads):
-                        momentum[i] = mom_rate * momentum[i] + coef * g
-                    deltas = [eta * mom for mom in momentum]
+                    finite = one.learn(0, mom_rate, rhat * prev_s * dvdu, eta, learning)
                 else:
-                    scaled_s = (1.0 - lam) * prev_s
-                    if learning:
-                        for i, g in enumerate(prev_grads):
-                            state.trace[i] = lam * state.trace[i] + scaled_s * g
-                    step_size = eta * rhat
-                    deltas = [step_size * e for e in state.trace]
-                finite = all(bool(np.isfinite(d).all()) for d in deltas)
+                    finite = one.learn(1, lam, (1.0 - lam) * prev_s, eta * rhat, learning)
                 if learning and not finite:
                     diverged = True
-                actor.update(deltas, one_true if learning and finite else ~one_true)
                 sum_rhat += rhat
                 n_rhat += 1.0
             else:
                 rhat = 0.0
             total_r += r
             rhat_prev = 0.0 if failed else rhat
-            prev_x, prev_y, prev_v, prev_s, prev_grads = x_now, y_now, v_now, s, grads
+            prev_x, prev_y, prev_v, prev_s = x_now, y_now, v_now, s
+            one.shift()
             prev_dy = [y * (1.0 - y) for y in y_now]
             started = not failed
             if recorder is not None:
@@ -773,6 +926,7 @@ def _learn_one(
                     rew.restart(one_true)
                     res = sim.regrip(one_true, regrip_support)
             path = sim.slip_path_one_mm
+    one.finish()
     critic.a, critic.b, critic.c = np.array([caT]).transpose(0, 2, 1).copy(), np.array([cb]), np.array([cc])
     state.diverged[0] = diverged
     return (

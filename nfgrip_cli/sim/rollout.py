@@ -221,7 +221,7 @@ class StepResult:
         *,
         raw_state: PlantState | None = None,
         raw_grip: int = 0,
-        values: tuple[float, ...] | None = None,
+        values: tuple[Any, ...] | None = None,
     ):
         self.t_s = t_s
         self._readings = readings
@@ -543,7 +543,7 @@ class Sim:
         self._row_of: tuple[Any, ...] | None = None
         self._reward_states: tuple[PlantState, PlantState] | None = None
         """the scalar backend's last state after a step and its arrays, handed to the reward"""
-        self._values: tuple[float, ...] = ()
+        self._values: tuple[Any, ...] = ()
 
     @property
     def _row(self) -> tuple[Any, ...]:
@@ -660,7 +660,7 @@ class Sim:
         return np.array([self._state.slip_path_mm]) if self._scalar else self._state.slip_path_mm
 
     @property
-    def signal_row(self) -> tuple[float, ...]:
+    def signal_row(self) -> tuple[Any, ...]:
         """The scalar backend's signals now as Python floats, in :data:`SIGNAL_ROW` order (one plant).
 
         What ``signals`` holds, without building its arrays: for a loop that reads a few numbers a step.
