@@ -9,7 +9,8 @@ constants; ``hierarchy``, the hierarchy of Tables 5.4/5.5 on the standard patter
 training/hierarchy-standard.yaml (10.5 s interactions, the eligibility actor; Section 5.6's runs). Each with
 one learner (target: 30 simulated minutes in <= 10 s wall on one core, goal 3 s) and 20 learners as one
 batch (the per-learner cost when `nfgrip compare` or a report runs 20 seeds). The CPU time is printed too:
-on a shared machine it varies less than the wall time.
+on a shared machine it varies less than the wall time. One learner runs its actor on the compiled kernels
+of nfgrip_cli/learn/kernels.py (NFGRIP_NO_JIT=1: on numpy, the same numbers, about 2-4x slower).
 """
 
 from __future__ import annotations
@@ -64,6 +65,11 @@ def main() -> int:
     ok = True
     for row in args.rows:
         model, schedule, n, params = ROWS[row](args.minutes)
+        # one interaction first: numba compiles the one-learner kernels once per install (about 4 s) and
+        # loads them from its cache in every later process (about 0.3 s, with numba's import): not timed
+        t0 = time.perf_counter()
+        train_garic(model, schedule, 1, params, [0])
+        print(f"  {row:>9}: warm-up (one interaction, kernels compiled or loaded): {time.perf_counter() - t0:.2f} s")
         for learners in args.learners:
             t0, c0 = time.perf_counter(), time.process_time()
             train_garic(model, schedule, n, params, list(range(learners)))

@@ -1,0 +1,138 @@
+"""The compiled actor kernels (learn/kernels.py) against the numpy code they stand in for, bit for bit."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from nfgrip_cli.build import network_from_spec, setup_from_scenario
+from nfgrip_cli.fuzzy.hierarchy import Hierarchy
+from nfgrip_cli.learn import garic
+from nfgrip_cli.learn.garic import BatchedActor, GaricParams, new_state, sensor_failure_schedule, train_garic
+from nfgrip_cli.resources import resolve
+from nfgrip_cli.seeding import streams
+from nfgrip_cli.specs import load_spec
+
+kernels = pytest.importorskip("nfgrip_cli.learn.kernels")
+
+
+def net(name: str):  # type: ignore[no-untyped-def]
+    return network_from_spec(load_spec(resolve(name, "rulebases"), expect="rulebase").spec)
+
+
+def scenario(name: str):  # type: ignore[no-untyped-def]
+    return setup_from_scenario(load_spec(resolve(name, "scenarios"), expect="scenario").spec)
+
+
+ELIGIBILITY = GaricParams(
+    reinforcement_sign="garic", sgn="garic", gamma=float(np.exp(-0.017 / 0.5)), beta1=0.05, beta2=0.05,
+    eta=0.1, actor="output", trace_s=0.3, sigma0_v=0.25, sigma_max=2.0, rhat_clip=2.0, hold_s=0.1,
+)
+SPECIAL = [0.0, -0.0, 1e300, -1e300, np.inf, -np.inf, np.nan, 1e-300, 5e-324]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.one_of(st.floats(allow_nan=False, allow_infinity=False, width=64), st.sampled_from(SPECIAL)),
+                max_size=700))
+def test_pairwise_sum_is_numpys_add_reduce(values: list[float]) -> None:
+    a = np.array(values, dtype=float)
+    with np.errstate(invalid="ignore", over="ignore"):
+        want = np.add.reduce(a)
+    got = kernels.pairwise_sum(a)
+    assert np.array([got]).tobytes() == np.array([want]).tobytes()
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(2, 8), st.integers(0, 2**31 - 1), st.booleans())
+def test_project_row_is_the_numpy_projection(width: int, seed: int, awkward: bool) -> None:
+    """One padded row, as garic's projector projects it (``_project_rows``), including NaN, inf, huge."""
+    rng = np.random.default_rng(seed)
+    m = rng.random(width) < 0.7
+    m[rng.integers(width)] = True
+    x = rng.normal(size=width) * 10.0 ** rng.integers(-3, 3, width)
+    if awkward:
+        pick = rng.random(width) < 0.3
+        x[pick] = rng.choice(np.array(SPECIAL), size=int(pick.sum()))
+    valid = np.arange(width) < m.sum()
+    with np.errstate(invalid="ignore", over="ignore"):
+        want = garic._project_rows(x[None].copy(), m[None], valid[None])[0]
+    out, u = np.zeros(width), np.zeros(width)
+    kernels.project_row(x.copy(), m, int(m.sum()), out, u)
+    assert out.tobytes() == want.tobytes()
+
+
+def _models():  # type: ignore[no-untyped-def]
+    return [net("table-5.1-supervised"), net("table-5.3"), Hierarchy(net("table-5.4"), net("table-5.5"))]
+
+
+@pytest.mark.parametrize("which", [0, 1, 2])
+def test_the_compiled_forward_and_update_are_the_numpy_ones(which: int) -> None:
+    """Random confidences on the simplices, random inputs (in and beyond the ranges), both actor rules."""
+    model = _models()[which]
+    rng = np.random.default_rng(which)
+    for mode in (0, 1):
+        ref_state = new_state(model, ELIGIBILITY, [np.random.default_rng(0)])
+        for i, w in enumerate(ref_state.actor.W):
+            w = w * rng.uniform(0.2, 1.8, w.shape)
+            ref_state.actor.W[i] = garic.project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
+        jit_state = garic.GaricState(
+            BatchedActor(model, 1), ref_state.critic, [e.copy() for e in ref_state.trace]
+        )
+        jit_state.actor.W = [w.copy() for w in ref_state.actor.W]
+        ref = garic._NumpyOneActor(ref_state)
+        jit = garic._CompiledOneActor(jit_state, kernels, value_actor=mode == 0)
+        lo = np.array([-10.0, -300.0, -40.0])
+        hi = np.array([90.0, 2800.0, 40.0])
+        n = len(model.input_names)
+        for step in range(40):
+            values = rng.uniform(lo[:n], hi[:n]).tolist()
+            f_ref, f_jit = ref.forward(values), jit.forward(values)
+            assert np.float64(f_ref).tobytes() == np.float64(f_jit).tobytes()
+            if step:
+                a, b, c = (0.75, float(rng.normal()), 0.75) if mode == 0 else (0.945, float(rng.normal()), 0.2)
+                learning = bool(rng.random() < 0.9)
+                assert ref.learn(mode, a, b, c, learning) == jit.learn(mode, a, b, c, learning)
+            ref.shift()
+            jit.shift()
+        jit.finish()
+        for w_ref, w_jit in zip(ref_state.actor.W, jit_state.actor.W, strict=True):
+            assert w_ref.tobytes() == w_jit.tobytes()
+        if mode == 1:
+            for e_ref, e_jit in zip(ref_state.trace, jit_state.trace, strict=True):
+                assert e_ref.tobytes() == e_jit.tobytes()
+
+
+def _trial_bytes(model, params, monkeypatch, jit: bool) -> list[bytes]:  # type: ignore[no-untyped-def]
+    monkeypatch.setenv("NFGRIP_NO_JIT", "0" if jit else "1")
+    fail = dataclasses.replace(scenario("sensor-failure"), duration_s=3.0)
+    res = train_garic(model, sensor_failure_schedule(fail), 3, params, [4])
+    out = [w.tobytes() for m in res.models for w in m.weight_blocks]
+    out += [v.tobytes() for v in garic.state_arrays(res.state).values()]
+    for log in res.logs:
+        out += [np.asarray(getattr(log, f.name)).tobytes() for f in dataclasses.fields(log) if f.name != "weights"]
+    return out
+
+
+@pytest.mark.parametrize("params", [GaricParams(), ELIGIBILITY], ids=["chapter", "eligibility"])
+def test_one_learner_learns_the_same_with_and_without_the_compiled_kernels(params, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    for model in (net("table-5.1-supervised"), Hierarchy(net("table-5.4"), net("table-5.5"))):
+        assert _trial_bytes(model, params, monkeypatch, jit=True) == _trial_bytes(model, params, monkeypatch, jit=False)
+
+
+def test_without_numba_the_numpy_actor_is_used(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.delenv("NFGRIP_NO_JIT", raising=False)
+    state = new_state(net("table-5.1-supervised"), GaricParams(), [streams(0)["exploration"]])
+    assert isinstance(garic._one_actor(state, True), garic._CompiledOneActor)
+    import nfgrip_cli.learn as package
+
+    with monkeypatch.context() as m:  # the import fails, as it does without numba
+        m.delattr(package, "kernels")
+        m.setitem(sys.modules, "nfgrip_cli.learn.kernels", None)
+        assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
+    monkeypatch.setenv("NFGRIP_NO_JIT", "1")
+    assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
