@@ -440,18 +440,30 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
     import subprocess
     import sys
 
-    # every module of the numeric core, found, not listed: a new one is covered without editing this test
+    # every module of the numeric core, found, not listed: a new one is covered without editing this test.
+    # learn.kernels is numba's, which itself imports yaml (for its own configuration file): it is held to
+    # importing math, numpy and numba only, read from its source
     code = (
         "import sys, importlib, pkgutil\n"
         "for sub in ('fuzzy', 'plant', 'sim', 'learn'):\n"
         "    pkg = importlib.import_module('nfgrip_cli.' + sub)\n"
         "    for m in pkgutil.iter_modules(pkg.__path__):\n"
-        "        importlib.import_module(f'nfgrip_cli.{sub}.{m.name}')\n"
-        "front = ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray')\n"
+        "        if (sub, m.name) != ('learn', 'kernels'):\n"
+        "            importlib.import_module(f'nfgrip_cli.{sub}.{m.name}')\n"
+        "front = ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray', 'numba')\n"
         "bad = [m for m in front if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+    import ast
+    from pathlib import Path
+
+    import nfgrip_cli.learn
+
+    tree = ast.parse((Path(nfgrip_cli.learn.__file__).parent / "kernels.py").read_text())
+    names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    names |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    assert names <= {"__future__", "math", "numpy", "numba"}, names
 
 
 # ---------------------------------------------------------------- the step contract
