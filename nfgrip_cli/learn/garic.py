@@ -784,7 +784,7 @@ def _one_actor(state: GaricState, value_actor: bool) -> _NumpyOneActor | _Compil
         return _NumpyOneActor(state)
     try:
         from . import kernels
-    except ImportError:  # numba is missing: the numpy code gives the same numbers
+    except Exception:  # numba is missing, or cannot cache here (no writable place): the numpy code, same numbers
         return _NumpyOneActor(state)
     return _CompiledOneActor(state, kernels, value_actor)
 
