@@ -10,7 +10,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from nfgrip_cli.build import load_controller, setup_from_scenario
+from nfgrip_cli.build import load_controller, network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
 from nfgrip_cli.learn.confidences import from_scratch
 from nfgrip_cli.learn.garic import BatchedActor
@@ -135,3 +135,37 @@ def test_the_cli_refuses_a_start_that_is_not_a_limiter(tmp_path: Path) -> None:
     r = runner.invoke(app, ["train", "--method", "limiter", "--resume", str(out), "--out", str(out)])
     assert r.exit_code == 2 and "not supported for --method limiter" in r.output
     assert not out.exists()
+
+
+@pytest.mark.parametrize("which", ["flat", "hierarchy"])
+def test_stacked_evaluation_of_many_models_is_each_model_alone_bit_for_bit(which: str) -> None:
+    """Controllers (1) of one structure, each with its own confidences, evaluated as one batch
+    (StackedForward, as the limiter's Voltage does) give what exact_forward gives each alone."""
+    from nfgrip_cli.fuzzy.hierarchy import Hierarchy
+    from nfgrip_cli.learn.limiter import Voltage
+    from nfgrip_cli.sim.controllers import StackedForward, exact_forward
+
+    def net(name: str):  # type: ignore[no-untyped-def]
+        return network_from_spec(load_spec(resolve(name, "rulebases"), expect="rulebase").spec)
+
+    base = net("table-5.3") if which == "flat" else Hierarchy(net("table-5.4"), net("table-5.5"))
+    rng = np.random.default_rng(3)
+    models = []
+    for _ in range(5):
+        blocks = [w * rng.uniform(0.0, 2.0, w.shape) for w in base.weight_blocks]
+        models.append(base.with_weight_blocks(blocks))
+    X = np.stack([rng.uniform(-5, 90, 5), rng.uniform(-100, 2700, 5), rng.uniform(-25, 25, 5)], axis=1)
+    got = StackedForward(models)(X)
+    for b, m in enumerate(models):
+        assert got[b].tobytes() == exact_forward(m, X[b : b + 1])[0].tobytes()
+    # two structures in one Voltage: each learner still gets its own model's bits
+    other = net("table-5.3") if which == "hierarchy" else Hierarchy(net("table-5.4"), net("table-5.5"))
+    assert tuple(other.input_names) == tuple(base.input_names)
+    mixed = [models[0], other, models[1]]
+    signals = {n: X[:3, i] for i, n in enumerate(base.input_names)}
+    v = Voltage(mixed)(signals)
+    assert len(Voltage(mixed).groups) == 2
+    for b, m in enumerate(mixed):
+        assert v[b].tobytes() == exact_forward(m, X[b : b + 1])[0].tobytes()
+    with pytest.raises(Exception, match="differ in more than their confidences"):
+        StackedForward([models[0], other])

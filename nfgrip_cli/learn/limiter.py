@@ -83,7 +83,7 @@ from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState, initial_state, merge_states
-from ..sim.controllers import exact_forward
+from ..sim.controllers import StackedForward, structure_key
 from ..sim.rollout import Action, Sim, SimSetup
 from .garic import _NORMALISE, BatchedActor, Critic, GaricParams, InteractionLog, Schedule, SlipReward
 
@@ -180,27 +180,29 @@ class LimiterLog(InteractionLog):
 class Voltage:
     """Controllers (1), frozen and greedy: learner ``b``'s voltage is ``models[b]``'s output, computed as
     :class:`~nfgrip_cli.sim.controllers.LimiterController` does (:func:`exact_forward`, bit for bit the
-    scalar path, independent of the batch); learners that share a model object are evaluated together."""
+    scalar path, independent of the batch); learners whose models share a structure (each learner's own
+    learned hierarchy, say) are evaluated together (:class:`StackedForward`, the same bits)."""
 
     def __init__(self, models: Sequence[FuzzyNetwork | Hierarchy]):
         self.models = tuple(models)
-        groups: dict[int, list[int]] = {}
-        for b, m in enumerate(self.models):
-            groups.setdefault(id(m), []).append(b)
-        self.groups = [(self.models[rows[0]], np.array(rows)) for rows in groups.values()]
         names = {tuple(m.input_names) for m in self.models}
         if len(names) > 1:
             raise InputError(f"controllers (1) read different inputs: {sorted(names)}")
+        groups: dict[tuple[Any, ...], list[int]] = {}
+        for b, m in enumerate(self.models):
+            groups.setdefault(structure_key(m), []).append(b)
+        self.groups = [
+            (StackedForward([self.models[b] for b in rows]), np.array(rows)) for rows in groups.values()
+        ]
+        self.names = tuple(self.models[0].input_names)
 
     def __call__(self, signals: dict[str, FloatArray]) -> FloatArray:
-        B = len(self.models)
+        X = np.stack([np.asarray(signals[n], dtype=float) for n in self.names], axis=1)
         if len(self.groups) == 1:
-            m = self.groups[0][0]
-            return exact_forward(m, np.stack([np.asarray(signals[n], dtype=float) for n in m.input_names], axis=1))
-        out = np.empty(B)
-        for m, rows in self.groups:
-            X = np.stack([np.asarray(signals[n], dtype=float)[rows] for n in m.input_names], axis=1)
-            out[rows] = exact_forward(m, X)
+            return self.groups[0][0](X)
+        out = np.empty(len(self.models))
+        for forward, rows in self.groups:
+            out[rows] = forward(X[rows])
         return out
 
 

@@ -22,7 +22,7 @@ depends on the batch size).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,6 +80,49 @@ def exact_forward(model: Any, X: FloatArray) -> FloatArray:
     # (a reduction such as sum() would add pairwise)
     sums = np.add.accumulate(F[:, :, None] * np.stack([num_c, den_c], axis=1)[None, :, :], axis=1)[:, -1, :]
     return model.defuzzifier.finish(np.ascontiguousarray(sums[:, 0]), np.ascontiguousarray(sums[:, 1]))
+
+
+def structure_key(model: Any) -> tuple[Any, ...]:
+    """What a rule model's output depends on besides its confidences: models with equal keys differ only in
+    their confidences (see :class:`StackedForward`)."""
+    if isinstance(model, Hierarchy):
+        return ("hierarchy", structure_key(model.a), structure_key(model.b), model.scale, model.output_range)
+    if not isinstance(model, FuzzyNetwork):
+        raise InputError(f"cannot evaluate a {type(model).__name__} in the loop")
+    parts = tuple((p.name, p.lo, p.hi, p.names, p.points.tobytes(), p.shoulders) for p in model.inputs)
+    arrays = tuple(np.ascontiguousarray(a).tobytes() for a in (model.centres, model.areas, model.mask))
+    return ("network", parts, arrays, model.output_range, model.fallback)
+
+
+class StackedForward:
+    """:func:`exact_forward` of ``B`` rule models of one structure (:func:`structure_key`), model ``b`` on row
+    ``b`` of ``X``, in one batched evaluation: the per-cell tables of every model are stacked once, and the
+    running sums run per row as in :func:`exact_forward`, so row ``b`` gets the bits ``exact_forward`` gives
+    model ``b`` alone (the models being frozen: their tables are read here once)."""
+
+    def __init__(self, models: Sequence[Any]):
+        first = models[0]
+        if any(structure_key(m) != structure_key(first) for m in models[1:]):
+            raise InputError("StackedForward: the rule models differ in more than their confidences")
+        self.model = first
+        if isinstance(first, Hierarchy):
+            self.parts: tuple[StackedForward, StackedForward] | None = (
+                StackedForward([m.a for m in models]),
+                StackedForward([m.b for m in models]),
+            )
+        else:
+            self.parts = None
+            self.tables = np.stack([np.stack(m.cell_tables, axis=1) for m in models])  # (B, P, 2)
+
+    def __call__(self, X: FloatArray) -> FloatArray:
+        m = self.model
+        if self.parts is not None:
+            n = m.a.n_inputs
+            v = self.parts[0](X[:, :n]) * (1.0 + m.scale * self.parts[1](X[:, n:]))
+            return v if m.output_range is None else np.clip(v, *m.output_range)
+        F = m.firing(X)
+        sums = np.add.accumulate(F[:, :, None] * self.tables, axis=1)[:, -1, :]
+        return m.defuzzifier.finish(np.ascontiguousarray(sums[:, 0]), np.ascontiguousarray(sums[:, 1]))
 
 
 def _evaluate(model: Any, signals: Mapping[str, FloatArray], names: tuple[str, ...]) -> FloatArray:
