@@ -52,7 +52,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -107,9 +107,23 @@ class GaricParams:
     """an exploration draw is held this long, s (0: a new draw every period)"""
     critic_init: float = 0.1
     """the critic's weights start uniform in [-critic_init, critic_init]"""
+    decay_interactions: float = math.inf
+    """across interactions: in interaction ``i`` (from 0) eta, beta1 and beta2 are scaled by
+    ``1 / (1 + i / decay_interactions)`` (inf: no decay, the chapter)"""
+    exploration_decay_interactions: float = math.inf
+    """the same schedule for the SAM's sigma0 (inf: no decay)"""
+    stop_after_held: int = 0
+    """the stop rule: a learner that has held this many interactions in a row is deployed (greedy, not
+    learning) until its next failure, after which it learns again (0: never stop)"""
 
     def __post_init__(self) -> None:
         problems = []
+        for name in ("decay_interactions", "exploration_decay_interactions"):
+            v = getattr(self, name)
+            if not v > 0.0:
+                problems.append(f"{name} must be > 0 (inf: no decay), not {v}")
+        if int(self.stop_after_held) != self.stop_after_held or self.stop_after_held < 0:
+            problems.append(f"stop_after_held must be a whole number >= 0 (0: never), not {self.stop_after_held}")
         for name in ("gamma",):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1.0):
@@ -564,6 +578,9 @@ class GaricState:
     """how long each continuing plant's object stays on its support at the next interaction's start, s"""
     diverged: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     """learners whose critic produced non-finite values: they stopped learning there"""
+    held_run: NDArray[np.int64] | None = None
+    """the stop rule's counter (``(B,)``): interactions held in a row so far; a learner whose count has
+    reached ``stop_after_held`` is deployed (None: no stop rule)"""
 
 
 @dataclass(frozen=True, eq=False)
@@ -941,6 +958,120 @@ def sensor_failure_schedule(setup: SimSetup) -> Schedule:
     return lambda i: setup if i == 0 else failed
 
 
+def rate_factor(i: int, interactions: float) -> float:
+    """The decay schedule: ``1 / (1 + i / interactions)`` in interaction ``i`` (1 with no decay, ``inf``)."""
+    return 1.0 if math.isinf(interactions) else 1.0 / (1.0 + i / interactions)
+
+
+def params_at(params: GaricParams, i: int) -> GaricParams:
+    """The constants interaction ``i`` runs with: ``params`` itself without a decay, else its rates (and,
+    with ``exploration_decay_interactions``, its sigma0) scaled by :func:`rate_factor`."""
+    out = params
+    if not math.isinf(params.decay_interactions):
+        f = rate_factor(i, params.decay_interactions)
+        out = replace(out, eta=params.eta * f, beta1=params.beta1 * f, beta2=params.beta2 * f)
+    if not math.isinf(params.exploration_decay_interactions):
+        out = replace(out, sigma0_v=params.sigma0_v * rate_factor(i, params.exploration_decay_interactions))
+    return out
+
+
+def deployed(state: GaricState, params: GaricParams) -> BoolArray:
+    """Which learners the stop rule deploys in the next interaction (greedy and frozen): ``(B,)``."""
+    B = state.actor.batch
+    if params.stop_after_held <= 0 or state.held_run is None:
+        return np.zeros(B, dtype=bool)
+    return np.asarray(state.held_run >= params.stop_after_held)
+
+
+def _take(state: GaricState, idx: NDArray[np.intp]) -> GaricState:
+    """The learners ``idx`` of ``state`` as a state of their own (copies)."""
+    actor = BatchedActor(state.actor.model, len(idx))
+    actor.W = [w[idx].copy() for w in state.actor.W]
+    c = state.critic
+    sub = GaricState(
+        actor,
+        Critic(c.inputs, c.a[idx].copy(), c.b[idx].copy(), c.c[idx].copy()),
+        [e[idx].copy() for e in state.trace],
+        diverged=state.diverged[idx].copy(),
+    )
+    if state.plant is not None and state.regrip is not None and state.support_s is not None:
+        sub.plant = PlantState(*(np.asarray(getattr(state.plant, f))[idx].copy() for f in PlantState.__slots__))
+        sub.regrip = state.regrip[idx].copy()
+        sub.support_s = state.support_s[idx].copy()
+    return sub
+
+
+def _scatter(parts: Sequence[tuple[NDArray[np.intp], Any]], B: int) -> Any:
+    """One ``(B, ...)`` array from per-group arrays: ``parts`` = [(indices, values)], covering ``0..B-1``."""
+    first = np.asarray(parts[0][1])
+    out = np.empty((B, *first.shape[1:]), dtype=first.dtype)
+    for idx, v in parts:
+        out[idx] = v
+    return out
+
+
+def _run_split(
+    state: GaricState,
+    frozen: BoolArray,
+    setup: SimSetup,
+    params: GaricParams,
+    exploration: Sequence[np.random.Generator],
+    noise: Sequence[np.random.Generator],
+    index: int,
+    reward: Callable[[int], Any] | None,
+    recorder: Callable[[FloatArray, FloatArray, Any, BoolArray], None] | None,
+) -> InteractionLog:
+    """One interaction with the learners ``~frozen`` learning and the ``frozen`` ones greedy
+    (``learn=False``): each group runs :func:`run_interaction` as a batch of its own, and the results are put
+    back in place. A learner's numbers do not depend on the learners beside it, so this is what one batch
+    with a per-learner ``learn`` would give. The recorder sees every step of the whole batch, in order."""
+    B = len(frozen)
+    groups = [(np.flatnonzero(~frozen), True), (np.flatnonzero(frozen), False)]
+    subs, logs, steps = [], [], []
+    for idx, learn in groups:
+        sub = _take(state, idx)
+        rows: list[tuple[FloatArray, FloatArray, dict[str, FloatArray], BoolArray]] = []
+
+        def keep(X: FloatArray, applied: FloatArray, sig: Any, restarted: BoolArray, rows: Any = rows) -> None:
+            rows.append((np.array(X), np.array(applied), {k: np.array(v) for k, v in sig.items()}, np.array(restarted)))
+
+        log = run_interaction(
+            sub, [setup] * len(idx), params, [exploration[b] for b in idx.tolist()], [noise[b] for b in idx.tolist()],
+            index=index, learn=learn, reward=None if reward is None else reward(len(idx)),
+            recorder=None if recorder is None else keep,
+        )
+        subs.append(sub)
+        logs.append(log)
+        steps.append(rows)
+    where = [idx for idx, _ in groups]
+
+    def merge(arrays: Sequence[Any]) -> Any:
+        return _scatter(list(zip(where, arrays, strict=True)), B)
+
+    state.actor.W = [merge([s.actor.W[i] for s in subs]) for i in range(len(state.actor.W))]
+    state.critic.a = merge([s.critic.a for s in subs])
+    state.critic.b = merge([s.critic.b for s in subs])
+    state.critic.c = merge([s.critic.c for s in subs])
+    state.trace = [merge([s.trace[i] for s in subs]) for i in range(len(state.trace))]
+    state.diverged = merge([s.diverged for s in subs])
+    state.plant = PlantState(*(merge([getattr(s.plant, f) for s in subs]) for f in PlantState.__slots__))
+    state.regrip = merge([s.regrip for s in subs])
+    state.support_s = merge([s.support_s for s in subs])
+    if recorder is not None:
+        for k in range(len(steps[0])):
+            at = [rows[k] for rows in steps]
+            sig = {n: merge([r[2][n] for r in at]) for n in at[0][2]}
+            recorder(merge([r[0] for r in at]), merge([r[1] for r in at]), sig, merge([r[3] for r in at]))
+
+    def log_field(name: str) -> Any:
+        return _scatter([(idx, getattr(lg, name)) for idx, lg in zip(where, logs, strict=True)], B)
+
+    names = [f.name for f in fields(InteractionLog) if f.name not in ("index", "weights")]
+    return InteractionLog(
+        index=index, **{n: log_field(n) for n in names}, weights=tuple(w.copy() for w in state.actor.W)
+    )
+
+
 def train_garic(
     model: FuzzyNetwork | Hierarchy,
     schedule: Schedule,
@@ -966,6 +1097,13 @@ def train_garic(
     ``state``/``start`` resume a trial
     (the exploration streams are then re-derived by skipping the
     draws of the interactions already run, so a resumed trial equals an uninterrupted one).
+
+    Across interactions (both off by default): interaction ``i`` runs with :func:`params_at` (the decaying
+    rates of ``decay_interactions`` / ``exploration_decay_interactions``), and with ``stop_after_held = K``
+    the stop rule: a learner that has held ``K`` interactions in a row runs greedy and frozen (as
+    ``learn=False``) until an interaction with a failure, then learns again with its count at 0. Its
+    count is ``state.held_run`` (in the checkpoint); a deployed learner still draws its exploration
+    numbers (unused), so the streams and a resume are as without the rule.
     """
     from ..seeding import streams
 
@@ -982,14 +1120,26 @@ def train_garic(
             hold = max(1, int(round(params.hold_s / setup.control_period_s))) if params.hold_s > 0 else 1
             for g in explore:
                 g.standard_normal(n // hold + 1)
+    stop = learn and params.stop_after_held > 0
+    if stop and st.held_run is None:
+        st.held_run = np.zeros(len(seeds), dtype=np.int64)
     logs = []
     for i in range(start, start + interactions):
         setup = schedule(i)
         noise = [streams(s, setup.seed, i)["sensor_noise"] for s in seeds]
-        rew = None if reward is None else reward(len(seeds))
-        log = run_interaction(
-            st, [setup] * len(seeds), params, explore, noise, index=i, learn=learn, reward=rew, recorder=recorder
-        )
+        p_i = params_at(params, i)
+        frozen = deployed(st, params) if stop else np.zeros(len(seeds), dtype=bool)
+        if frozen.any() and not frozen.all():
+            log = _run_split(st, frozen, setup, p_i, explore, noise, i, reward, recorder)
+        else:
+            rew = None if reward is None else reward(len(seeds))
+            log = run_interaction(
+                st, [setup] * len(seeds), p_i, explore, noise, index=i, learn=learn and not frozen.any(), reward=rew,
+                recorder=recorder,
+            )
+        if stop:
+            assert st.held_run is not None
+            st.held_run = np.where(log.held, st.held_run + 1, 0).astype(np.int64)
         logs.append(log)
         if callback is not None:
             callback(log, st)
@@ -1004,6 +1154,8 @@ def state_arrays(state: GaricState) -> dict[str, np.ndarray]:
         out[f"actor_trace{i}"] = e
     out |= {"critic_a": state.critic.a, "critic_b": state.critic.b, "critic_c": state.critic.c}
     out["diverged"] = state.diverged
+    if state.held_run is not None:
+        out["held_run"] = state.held_run
     if state.plant is not None and state.regrip is not None and state.support_s is not None:
         for f in PlantState.__slots__:
             out[f"plant_{f}"] = np.asarray(getattr(state.plant, f))
@@ -1027,6 +1179,8 @@ def state_from_arrays(model: FuzzyNetwork | Hierarchy, arrays: dict[str, np.ndar
         a, b, c = (np.asarray(arrays[k], dtype=float) for k in ("critic_a", "critic_b", "critic_c"))
         critic = Critic(critic_inputs(model), a, b, c)
         st = GaricState(actor, critic, trace, diverged=np.asarray(arrays["diverged"], dtype=bool))
+        if "held_run" in arrays:
+            st.held_run = np.asarray(arrays["held_run"], dtype=np.int64)
         if "regrip" in arrays:
             st.plant = PlantState(*(np.asarray(arrays[f"plant_{f}"]) for f in PlantState.__slots__))
             st.regrip = np.asarray(arrays["regrip"], dtype=bool)
