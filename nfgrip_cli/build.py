@@ -26,7 +26,7 @@ from .specs.mdp import MdpSpec, TimedReward
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
 from .specs.sweep import RangeSpec, SweepSpec
-from .specs.training import LimiterSpec, ReinforcementSpec, SupervisedSpec, TrainingSpec
+from .specs.training import LimiterSpec, ReinforcementSpec, SupervisedSpec, TrainingSpec, reinforcement_dump
 
 if TYPE_CHECKING:
     from .learn.train import OnlineSource, TrainingConfig
@@ -204,7 +204,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         files += source_files
         hybrid: HybridParams | None = None
         prelabelled: DataSource | RecordSource | None = None
-        hyper = rl.model_dump()
+        hyper = reinforcement_dump(rl)
         if spec.method == "hybrid":
             hy = spec.hybrid
             sln = supervised_params_from_spec(spec.supervised)
@@ -393,6 +393,11 @@ def garic_params_from_spec(rl: ReinforcementSpec, control_period_s: float) -> Ga
         trace_s=rl.trace_s,
         hold_s=rl.hold_s,
         critic_init=rl.critic_init,
+        decay_interactions=math.inf if rl.decay_interactions is None else rl.decay_interactions,
+        exploration_decay_interactions=(
+            math.inf if rl.exploration_decay_interactions is None else rl.exploration_decay_interactions
+        ),
+        stop_after_held=0 if rl.stop_after_held is None else rl.stop_after_held,
     )
 
 

@@ -615,7 +615,10 @@ def _training_fingerprint(tspec: Any, files: tuple[Path, ...]) -> str:
     """SHA-256 of what determines a trial (the spec without its interaction count, the files' bytes)."""
     import hashlib
 
+    from .specs.training import reinforcement_dump
+
     spec = tspec.model_dump()
+    spec["reinforcement"] = reinforcement_dump(tspec.reinforcement)  # unset new options: as before they existed
     spec["reinforcement"].pop("interactions", None)
     h = hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode())
     for f in files:

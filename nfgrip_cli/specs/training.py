@@ -99,6 +99,30 @@ class ReinforcementSpec(Strict):
     trace_s: Real = Field(default=_GP.trace_s, gt=0, le=1e4, description="eligibility time constant, s")
     hold_s: Real = Field(default=_GP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
     critic_init: Real = Field(default=_GP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
+    decay_interactions: Real | None = Field(
+        default=None, gt=0, le=1e6,
+        description="decaying rates: in interaction i (from 0) eta, beta1 and beta2 are scaled by 1 / (1 + i / this) "
+        "(null: constant rates, the chapter)",
+    )
+    exploration_decay_interactions: Real | None = Field(
+        default=None, gt=0, le=1e6,
+        description="the same schedule for the exploration scale sigma0_v (null: constant)",
+    )
+    stop_after_held: Int | None = Field(
+        default=None, ge=1, le=100_000,
+        description="stop rule: after this many held interactions in a row the learner is deployed (greedy, not "
+        "learning) until its next failure (a drop or crush), then learns again (null: never stops)",
+    )
+
+
+#: the options across interactions (decay, stop rule): left out of a dump where not set, so that a file
+#: without them keeps its provenance and checkpoint fingerprint as before they existed
+ACROSS_INTERACTIONS = ("decay_interactions", "exploration_decay_interactions", "stop_after_held")
+
+
+def reinforcement_dump(rl: ReinforcementSpec) -> dict[str, Any]:
+    """``rl.model_dump()`` without the options of :data:`ACROSS_INTERACTIONS` that are not set."""
+    return {k: v for k, v in rl.model_dump().items() if not (k in ACROSS_INTERACTIONS and v is None)}
 
 
 class HybridSpec(Strict):
