@@ -40,6 +40,14 @@ object on its support for the scenario's lift-off time: the operator hands it ba
 is a start state (r̂ = 0). The encoder's first reading of an interaction is 0 (it starts counting
 there).
 
+Across interactions (issue 9, "GARIC drift"; both off by default): the rates may decay
+(``decay_interactions``: interaction ``i`` runs with eta, beta1, beta2 times ``1 / (1 + i / N)``;
+``exploration_decay_interactions``: sigma0 likewise; :func:`params_at`), and a stop rule may deploy a
+learner (``stop_after_held = K``: after ``K`` held interactions in a row it runs greedy and frozen, as
+``learn=False``, until an interaction with a failure — what the chapter's system sees — then learns
+again). Both live in :func:`train_garic`; the step loop receives the constants of the interaction
+unchanged, and a batch with deployed and learning learners runs as two sub-batches (:func:`_run_split`).
+
 Speed, without changing a bit of any result (``benchmarks/garic_golden.py`` holds the hashes of every
 learned array, the critic, the plant state and the logs over flat and hierarchical actors, one learner
 and batches): the confidences are projected only where a row's input changed, all blocks in one call
