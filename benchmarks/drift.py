@@ -1,6 +1,6 @@
 """Issue 9, GARIC drift: today's constant-rate learner against the stop rule and decaying rates, many seeds.
 
-    python benchmarks/drift.py                                  # 20 seeds, every setting, both studies
+    python benchmarks/drift.py                                  # 20 seeds, every setting, both studies (~22 CPU min)
     python benchmarks/drift.py --seeds 5 --interactions 60      # a quick look
     python benchmarks/drift.py --only a --settings today,stop-10 --json out.json
 
@@ -50,7 +50,7 @@ from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_SETTINGS = "today,stop-3,stop-10,stop-25,decay-25,decay-100,rates-100"
+DEFAULT_SETTINGS = "today,stop-3,stop-10,stop-25,rates-100,decay-100,decay-50,decay-25,decay-10,stop-10+decay-100"
 STUDIES = {"a": ("reinforcement-eligibility.yaml", 300), "b": ("hierarchy-standard.yaml", 171)}
 UNSEEN_B = ((0.09, 24.0), (0.11, 18.0), (0.08, 22.0), (0.12, 18.0))  # benchmarks/section56_online.py's
 
