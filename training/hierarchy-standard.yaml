@@ -6,7 +6,9 @@ description: >
   whole pattern per interaction; the chapter trained it for 30 minutes (about 171 interactions of 10.5 s).
   One critic with slip, force, voltage and acceleration (Figure 5.14's inputs) scores both subnetworks
   (the chapter gives B its own critic, Figure 5.19). The eligibility alternatives of
-  reinforcement-eligibility.yaml; the reward is minus the measured slip distance.
+  reinforcement-eligibility.yaml, with its decay of the rates and the exploration across interactions
+  (1 / (1 + i / 25); without it the hierarchy drifts: 23.2 mm of slip under acceleration after 30
+  minutes against 4.4 mm with it, benchmarks/drift.py); the reward is minus the measured slip distance.
 method: reinforcement
 init: hierarchy-5.4-5.5
 reinforcement:
@@ -27,4 +29,6 @@ reinforcement:
   sigma_max: 2.0
   rhat_clip: 2.0
   hold_s: 0.1
+  decay_interactions: 25
+  exploration_decay_interactions: 25
 seed: 0
