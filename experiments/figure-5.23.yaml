@@ -35,3 +35,5 @@ conditions:
   - {name: 110 g at +-18 m/s2 (in the slip band), scenario: standard, mass_kg: 0.11, accel_m_s2: 18.0}
   - {name: 80 g at +-22 m/s2 (below the band), scenario: standard, mass_kg: 0.08, accel_m_s2: 22.0}
   - {name: 120 g at +-18 m/s2 (above the band), scenario: standard, mass_kg: 0.12, accel_m_s2: 18.0}
+  - {name: mu_s 0.88 (less friction), scenario: standard, mu_static: 0.88}
+  - {name: mu_s 0.94 (more friction), scenario: standard, mu_static: 0.94}

@@ -128,6 +128,10 @@ def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
     d = lo.spec.model_dump(by_alias=True, exclude_none=True)
     if cond.mass_kg is not None:
         d["object"]["mass_kg"] = cond.mass_kg
+    if cond.mu_static is not None:
+        obj = d["object"]
+        obj["mu_kinetic"] = cond.mu_static * (obj["mu_kinetic"] / obj["mu_static"])
+        obj["mu_static"] = cond.mu_static
     if cond.duration_s is not None:
         d["duration_s"] = cond.duration_s
     dist = d.get("disturbances") or {}

@@ -47,6 +47,9 @@ class ConditionSpec(Strict):
         default=None, ge=0, le=1000, description="every acceleration block set to +-this height, m/s^2"
     )
     fault_gain: Real | None = Field(default=None, ge=0, le=1000, description="every gain fault set to this gain")
+    mu_static: Real | None = Field(
+        default=None, gt=0, le=5, description="another static friction coefficient (mu_k / mu_s kept as it is)"
+    )
     pulses_shift_s: Real = Field(default=0.0, ge=-60, le=60, description="every pulse moved by this, s")
     fault_from_start: Bool = Field(default=False, description="the faults act from t = 0 (the sensor already failed)")
     duration_s: Real | None = Field(default=None, gt=0, le=600, description="another trial length, s")
