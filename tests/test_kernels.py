@@ -9,30 +9,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_garic import FEASIBLE, net, scenario
 
-from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
 from nfgrip_cli.learn import garic
 from nfgrip_cli.learn.garic import BatchedActor, GaricParams, new_state, sensor_failure_schedule, train_garic
-from nfgrip_cli.resources import resolve
 from nfgrip_cli.seeding import streams
-from nfgrip_cli.specs import load_spec
 
 kernels = pytest.importorskip("nfgrip_cli.learn.kernels")
 
 
-def net(name: str):  # type: ignore[no-untyped-def]
-    return network_from_spec(load_spec(resolve(name, "rulebases"), expect="rulebase").spec)
-
-
-def scenario(name: str):  # type: ignore[no-untyped-def]
-    return setup_from_scenario(load_spec(resolve(name, "scenarios"), expect="scenario").spec)
-
-
-ELIGIBILITY = GaricParams(
-    reinforcement_sign="garic", sgn="garic", gamma=float(np.exp(-0.017 / 0.5)), beta1=0.05, beta2=0.05,
-    eta=0.1, actor="output", trace_s=0.3, sigma0_v=0.25, sigma_max=2.0, rhat_clip=2.0, hold_s=0.1,
-)
+ELIGIBILITY = FEASIBLE  # the eligibility alternatives (training/reinforcement-eligibility.yaml)
 SPECIAL = [0.0, -0.0, 1e300, -1e300, np.inf, -np.inf, np.nan, 1e-300, 5e-324]
 
 
