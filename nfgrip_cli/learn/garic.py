@@ -52,7 +52,9 @@ Speed, without changing a bit of any result (``benchmarks/garic_golden.py`` hold
 learned array, the critic, the plant state and the logs over flat and hierarchical actors, one learner
 and batches): the confidences are projected only where a row's input changed, all blocks in one call
 (:class:`_RowProjector`); one learner runs :func:`_learn_one`, the same loop with its scalars on Python
-floats; the simulator steps only the plants that need their physics steps (:class:`~nfgrip_cli.sim.rollout.Sim`).
+floats and its actor on the compiled kernels of :mod:`.kernels` (numba; ``NFGRIP_NO_JIT=1`` or no numba:
+numpy, the same numbers); the simulator steps only the plants that need their physics steps
+(:class:`~nfgrip_cli.sim.rollout.Sim`).
 """
 
 from __future__ import annotations
@@ -829,13 +831,14 @@ def _learn_one(
     """The learning loop of :func:`run_interaction` for one learner, its scalars on Python floats.
 
     Everything that is one number per learner — the SAM, the critic (a few inputs, fewer than 8 hidden
-    units), r̂, the bookkeeping — is computed on Python floats, and only the actor's ``(P, K)`` arrays stay
-    numpy: the same IEEE operations in the same order as the batched loop, with numpy's conventions where
-    Python's differ (``_np_max``/``_np_min``/``_np_sign``; sums start from ``0.0`` and add in turn, as numpy
-    does below 8 terms; ``exp`` is numpy's, which gives a scalar the bits it gives an array element). So
-    it returns, and leaves in ``state``, what the batched loop does with ``B = 1``, in a fraction of the
-    time (numpy's per-call cost dwarfs arithmetic on one-element arrays). Returns ``(failures, failed_at,
-    slip, total reward, sum of r̂, number of r̂)`` as ``(1,)`` arrays.
+    units), r̂, the bookkeeping — is computed on Python floats, the plant's signals read as floats
+    (``sim.signal_row``), and the actor's ``(P, K)`` arrays are worked by :func:`_one_actor` (the compiled
+    kernels, or numpy): the same IEEE operations in the same order as the batched loop, with numpy's
+    conventions where Python's differ (``_np_max``/``_np_min``/``_np_sign``; sums start from ``0.0`` and
+    add in turn, as numpy does below 8 terms; ``exp`` is numpy's, which gives a scalar the bits it gives
+    an array element). So it returns, and leaves in ``state``, what the batched loop does with ``B = 1``,
+    in a fraction of the time (numpy's per-call cost dwarfs arithmetic on one-element arrays). Returns
+    ``(failures, failed_at, slip, total reward, sum of r̂, number of r̂)`` as ``(1,)`` arrays.
     """
     actor, critic = state.actor, state.critic
     inputs = critic.inputs
