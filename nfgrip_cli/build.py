@@ -398,6 +398,7 @@ def garic_params_from_spec(rl: ReinforcementSpec, control_period_s: float) -> Ga
             math.inf if rl.exploration_decay_interactions is None else rl.exploration_decay_interactions
         ),
         stop_after_held=0 if rl.stop_after_held is None else rl.stop_after_held,
+        pairing=rl.pairing or "previous",
     )
 
 

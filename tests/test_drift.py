@@ -164,11 +164,13 @@ def test_the_options_through_a_training_file_resume_and_bad_values(tmp_path: Pat
     r = runner.invoke(app, ["train", "--config", str(_file(tmp_path)), "--interactions", "1", "--out", str(plain)])
     assert r.exit_code == 0, r.output
     assert "stop_after_held" not in yaml.safe_load(plain.read_text())["provenance"]["hyperparameters"]
+    assert "pairing" not in yaml.safe_load(plain.read_text())["provenance"]["hyperparameters"]
     # bad values: exit 2 with the file, the place and what is wrong; nothing written
     for option, value, what in (
         ("stop_after_held", 0, "greater than or equal to 1"),
         ("decay_interactions", -1.0, "greater than 0"),
         ("exploration_decay_interactions", "soon", "number"),
+        ("pairing", "next", "'previous' or 'current'"),
     ):
         bad = _file(tmp_path, **{option: value})
         out = tmp_path / "never.yaml"

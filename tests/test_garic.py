@@ -101,7 +101,11 @@ def test_the_critic_update_is_the_chapters_three_formulas() -> None:
     assert c.dv_du(x, c.value(x)[1], 2, 0.1)[0] == pytest.approx(fd, rel=1e-6)
 
 
-@pytest.mark.parametrize("params", [GaricParams(), FEASIBLE], ids=["chapter", "feasible"])
+@pytest.mark.parametrize(
+    "params",
+    [GaricParams(), FEASIBLE, dataclasses.replace(FEASIBLE, pairing="current"), GaricParams(pairing="current")],
+    ids=["chapter", "feasible", "feasible-current", "chapter-current"],
+)
 def test_learning_keeps_every_rule_on_its_simplex_and_is_reproducible(params: GaricParams) -> None:
     model = net("table-5.1-supervised")
     fail = dataclasses.replace(scenario("sensor-failure"), duration_s=6.0)
@@ -154,3 +158,15 @@ def test_the_row_projector_is_project_simplex_bit_for_bit(batch: int, rows: int,
             wants = [project_simplex(x, np.broadcast_to(m, x.shape)) for x, m in zip(xs, masks, strict=True)]
         for g, want in zip(got, wants, strict=True):
             assert g.shape == want.shape and g.tobytes() == want.tobytes()
+
+
+def test_current_pairing_credits_this_periods_perturbation() -> None:
+    """With ``pairing: current`` the first update of a trial already moves the rows that fired in the
+    period the TD error scores; with ``previous`` the update of the same period uses the period before."""
+    model = net("table-5.1-supervised")
+    fail = dataclasses.replace(scenario("sensor-failure"), duration_s=0.1)
+    prev = train_garic(model, sensor_failure_schedule(fail), 1, FEASIBLE, [3])
+    cur = train_garic(model, sensor_failure_schedule(fail), 1, dataclasses.replace(FEASIBLE, pairing="current"), [3])
+    assert not np.array_equal(prev.state.trace[0], cur.state.trace[0])
+    with pytest.raises(Exception, match="pairing"):
+        GaricParams(pairing="next")  # type: ignore[arg-type]

@@ -108,7 +108,11 @@ def _trial_bytes(model, params, monkeypatch, jit: bool) -> list[bytes]:  # type:
     return out
 
 
-@pytest.mark.parametrize("params", [GaricParams(), ELIGIBILITY], ids=["chapter", "eligibility"])
+@pytest.mark.parametrize(
+    "params",
+    [GaricParams(), ELIGIBILITY, dataclasses.replace(ELIGIBILITY, pairing="current")],
+    ids=["chapter", "eligibility", "eligibility-current"],
+)
 def test_one_learner_learns_the_same_with_and_without_the_compiled_kernels(params, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     for model in (net("table-5.1-supervised"), Hierarchy(net("table-5.4"), net("table-5.5"))):
         assert _trial_bytes(model, params, monkeypatch, jit=True) == _trial_bytes(model, params, monkeypatch, jit=False)

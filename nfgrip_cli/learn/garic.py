@@ -85,6 +85,7 @@ from .confidences import project
 
 Sign = Literal["chapter", "garic"]
 Actor = Literal["value", "output"]
+Pairing = Literal["previous", "current"]
 
 
 @dataclass(frozen=True)
@@ -121,6 +122,9 @@ class GaricParams:
     """eligibility time constant of ``actor: output``, s"""
     hold_s: float = 0.0
     """an exploration draw is held this long, s (0: a new draw every period)"""
+    pairing: Pairing = "previous"
+    """the actor's update after period k's step (the TD error of period k's action) uses the SAM's s and
+    du/dw of period k - 1 (``previous``, as nfgrip has always done) or of period k (``current``)"""
     critic_init: float = 0.1
     """the critic's weights start uniform in [-critic_init, critic_init]"""
     decay_interactions: float = math.inf
@@ -160,6 +164,8 @@ class GaricParams:
             problems.append(f"hidden must be a whole number >= 1, not {self.hidden}")
         if self.reinforcement_sign not in ("chapter", "garic") or self.sgn not in ("chapter", "garic"):
             problems.append('reinforcement_sign and sgn are "chapter" or "garic"')
+        if self.pairing not in ("previous", "current"):
+            problems.append(f'pairing must be "previous" or "current", not {self.pairing!r}')
         if self.actor not in ("value", "output"):
             problems.append(f'actor must be "value" or "output", not {self.actor!r}')
         if problems:
@@ -663,10 +669,11 @@ def _seq_sum(terms: Iterable[float]) -> float:
 class _NumpyOneActor:
     """One learner's actor in :func:`_learn_one`, on :class:`BatchedActor` (numpy): the reference.
 
-    ``forward(values)`` gives the output and keeps its gradient; ``learn(mode, a, b, c, learning)`` updates
-    the confidences from the previous period's gradient (see :func:`.kernels.learn` for the arguments)
-    and says whether the step was finite; ``shift()`` makes this period's gradient the previous one;
-    ``finish()`` leaves the confidences (and the trace) in the actor and the state.
+    ``forward(values)`` gives the output and keeps its gradient; ``learn(mode, a, b, c, learning, current)``
+    updates the confidences from the previous period's gradient, or this period's with ``current`` (see
+    :func:`.kernels.learn` for the arguments) and says whether the step was finite; ``shift()`` makes
+    this period's gradient the previous one; ``finish()`` leaves the confidences (and the trace) in the
+    actor and the state.
     """
 
     def __init__(self, state: GaricState):
@@ -680,10 +687,10 @@ class _NumpyOneActor:
         f, self.grads = self.actor.forward_one(values)
         return f
 
-    def learn(self, mode: int, a: float, b: float, c: float, learning: bool) -> bool:
+    def learn(self, mode: int, a: float, b: float, c: float, learning: bool, current: bool = False) -> bool:
         memory = self.momentum if mode == 0 else self.state.trace
         if mode == 0 or learning:
-            for i, g in enumerate(self.prev):
+            for i, g in enumerate(self.grads if current else self.prev):
                 memory[i] = a * memory[i] + b * g
         deltas = [c * m for m in memory]
         finite = all(bool(np.isfinite(d).all()) for d in deltas)
@@ -789,10 +796,11 @@ class _CompiledOneActor:
         before, after, work = self._args
         return float(self._fw(np.array(values), *before, self.W, *after, self.grads, *work))
 
-    def learn(self, mode: int, a: float, b: float, c: float, learning: bool) -> bool:
+    def learn(self, mode: int, a: float, b: float, c: float, learning: bool, current: bool = False) -> bool:
         mask, n_valid = self._learn_args
         out, u = self._work
-        return bool(self._learn(self.W, mask, n_valid, self.prev, self.memory, mode, a, b, c, learning, out, u))
+        g = self.grads if current else self.prev
+        return bool(self._learn(self.W, mask, n_valid, g, self.memory, mode, a, b, c, learning, out, u))
 
     def shift(self) -> None:
         self.grads, self.prev = self.prev, self.grads
@@ -862,6 +870,7 @@ def _learn_one(
     sign = -1.0 if p.reinforcement_sign == "chapter" else 1.0
     chapter_sgn = p.sgn == "chapter"
     value_actor = p.actor == "value"
+    current = p.pairing == "current"
     beta1, beta2, eta, mom_rate = p.beta1, p.beta2, p.eta, p.momentum
     beyond = float(np.finfo(float).max)
     exp = np.exp
@@ -927,6 +936,7 @@ def _learn_one(
                 else:
                     hidden = [dy * _np_sign(c) for dy, c in zip(prev_dy, cc, strict=True)]
                 r1, r2 = beta1 * rhat, beta2 * rhat
+                s_paired = s if current else prev_s
                 rows = zip(caT, [r1 * h for h in hidden], strict=True)
                 caT = [[a + rh * xi for a, xi in zip(col, prev_x, strict=True)] for col, rh in rows]
                 cb = [bi + r2 * xi for bi, xi in zip(cb, prev_x, strict=True)]
@@ -934,9 +944,9 @@ def _learn_one(
                 if value_actor:
                     slope = _seq_sum(cc[j] * prev_y[j] * (1.0 - prev_y[j]) * caT[j][which_u] for j in range(H))
                     dvdu = (cb[which_u] + slope) * u_scale
-                    finite = one.learn(0, mom_rate, rhat * prev_s * dvdu, eta, learning)
+                    finite = one.learn(0, mom_rate, rhat * s_paired * dvdu, eta, learning, current)
                 else:
-                    finite = one.learn(1, lam, (1.0 - lam) * prev_s, eta * rhat, learning)
+                    finite = one.learn(1, lam, (1.0 - lam) * s_paired, eta * rhat, learning, current)
                 if learning and not finite:
                     diverged = True
                 sum_rhat += rhat
@@ -1074,16 +1084,17 @@ def run_interaction(
                         learning = started & ~diverged
                         rhat = np.where(learning, rhat, 0.0)
                         critic.update(rhat, prev_x, prev_y, p, learning)
+                        s_paired, g_paired = (s, grads) if p.pairing == "current" else (prev_s, prev_grads)
                         if value_actor:
                             dvdu = critic.dv_du(prev_x, prev_y, which_u, u_scale)
-                            coef = (rhat * prev_s * dvdu)[:, None, None]
-                            for i, g in enumerate(prev_grads):
+                            coef = (rhat * s_paired * dvdu)[:, None, None]
+                            for i, g in enumerate(g_paired):
                                 momentum[i] = p.momentum * momentum[i] + coef * g
                             deltas = [p.eta * mom for mom in momentum]
                         else:
-                            scaled_s = (1.0 - lam) * prev_s[:, None, None]
+                            scaled_s = (1.0 - lam) * s_paired[:, None, None]
                             every = bool(learning.all())
-                            for i, g in enumerate(prev_grads):
+                            for i, g in enumerate(g_paired):
                                 e = lam * state.trace[i] + scaled_s * g
                                 state.trace[i] = e if every else np.where(learning[:, None, None], e, state.trace[i])
                             step_size = p.eta * rhat[:, None, None]

@@ -113,16 +113,21 @@ class ReinforcementSpec(Strict):
         description="stop rule: after this many held interactions in a row the learner is deployed (greedy, not "
         "learning) until its next failure (a drop or crush), then learns again (null: never stops)",
     )
+    pairing: Literal["previous", "current"] | None = Field(
+        default=None,
+        description="the actor's update after period k's step uses the s and du/dw of period k - 1 (previous) "
+        "or of period k, the action the TD error scores (current) (null: previous)",
+    )
 
 
-#: the options across interactions (decay, stop rule): left out of a dump where not set, so that a file
-#: without them keeps its provenance and checkpoint fingerprint as before they existed
-ACROSS_INTERACTIONS = ("decay_interactions", "exploration_decay_interactions", "stop_after_held")
+#: options added after files were written (the decay, the stop rule, the pairing): left out of a dump where
+#: not set, so that a file without them keeps its provenance and checkpoint fingerprint as before they existed
+ADDED_OPTIONS = ("decay_interactions", "exploration_decay_interactions", "stop_after_held", "pairing")
 
 
 def reinforcement_dump(rl: ReinforcementSpec) -> dict[str, Any]:
-    """``rl.model_dump()`` without the options of :data:`ACROSS_INTERACTIONS` that are not set."""
-    return {k: v for k, v in rl.model_dump().items() if not (k in ACROSS_INTERACTIONS and v is None)}
+    """``rl.model_dump()`` without the options of :data:`ADDED_OPTIONS` that are not set."""
+    return {k: v for k, v in rl.model_dump().items() if not (k in ADDED_OPTIONS and v is None)}
 
 
 class HybridSpec(Strict):
