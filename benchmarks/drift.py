@@ -20,9 +20,12 @@ conditions not trained on of ``nfgrip compare`` (fault gain 2 and 4, the 125 g a
 mass / block-height conditions of ``benchmarks/section56_online.py``. Held as a fraction of the seeds;
 slip in mm, the mean over the seeds that held (``-`` where none held).
 
-Settings (``--settings``, names below): ``today`` (no option), ``stop-K`` (``stop_after_held: K``),
-``decay-N`` (``decay_interactions: N`` and ``exploration_decay_interactions: N``), ``rates-N`` (only the
-rates decay, ``decay_interactions: N``), ``stop-K+decay-N`` (both).
+Settings (``--settings``, names below), each from constant rates (the decay options removed, as the
+shipped files were before they set ``decay-25``) unless it names ``shipped`` (the file as it is):
+``today`` or ``constant`` (nothing else), ``stop-K`` (``stop_after_held: K``), ``decay-N``
+(``decay_interactions: N`` and ``exploration_decay_interactions: N``), ``rates-N`` (only the rates decay,
+``decay_interactions: N``), ``current`` (``pairing: current``), joined by ``+`` (``stop-10+decay-100``,
+``shipped+current``).
 """
 
 from __future__ import annotations
@@ -50,20 +53,30 @@ from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_SETTINGS = "today,stop-3,stop-10,stop-25,rates-100,decay-100,decay-50,decay-25,decay-10,stop-10+decay-100"
+DEFAULT_SETTINGS = (
+    "today,stop-3,stop-10,stop-25,rates-100,decay-100,decay-50,decay-25,decay-10,stop-10+decay-100"
+)
 STUDIES = {"a": ("reinforcement-eligibility.yaml", 300), "b": ("hierarchy-standard.yaml", 171)}
 UNSEEN_B = ((0.09, 24.0), (0.11, 18.0), (0.08, 22.0), (0.12, 18.0))  # benchmarks/section56_online.py's
 
 
 def options(setting: str) -> dict[str, Any]:
-    """A setting's name -> the ``reinforcement:`` options it sets."""
+    """A setting's name -> the ``reinforcement:`` options it sets (None: the option removed)."""
+    parts = setting.split("+")
     out: dict[str, Any] = {}
-    for part in setting.split("+"):
-        if part == "today":
+    if "shipped" not in parts:  # from constant rates (the shipped files before they set the decay)
+        out |= {"decay_interactions": None, "exploration_decay_interactions": None}
+    for part in parts:
+        if part in ("shipped", "constant", "today"):
+            continue
+        if part == "current":
+            out["pairing"] = "current"
             continue
         m = re.fullmatch(r"(stop|decay|rates)-(\d+(?:\.\d+)?)", part)
         if m is None:
-            raise SystemExit(f"unknown setting {part!r} (today, stop-K, decay-N, rates-N, joined by +)")
+            raise SystemExit(
+                f"unknown setting {part!r} (shipped, constant, current, stop-K, decay-N, rates-N, joined by +)"
+            )
         kind, v = m.group(1), float(m.group(2))
         if kind == "stop":
             out["stop_after_held"] = int(v)
@@ -104,7 +117,12 @@ def study(which: str, setting: str, seeds: list[int], interactions: int | None) 
     file, n_default = STUDIES[which]
     n = interactions or n_default
     spec = load_spec(ROOT / "training" / file, expect="training").spec
-    cfg, _, _ = training_config(with_overrides(spec, None, {}, {}, {"interactions": n, **options(setting)}))
+    opts = options(setting)
+    removed = {k: None for k, v in opts.items() if v is None}
+    if removed:  # with_overrides ignores None: clear these on the spec itself
+        spec = spec.model_copy(update={"reinforcement": spec.reinforcement.model_copy(update=removed)})
+    opts = {k: v for k, v in opts.items() if v is not None}
+    cfg, _, _ = training_config(with_overrides(spec, None, {}, {}, {"interactions": n, **opts}))
     src = cfg.source
     schedule = src.schedule()  # type: ignore[union-attr]
     flags: list[np.ndarray] = [np.zeros(len(seeds), dtype=bool)]
