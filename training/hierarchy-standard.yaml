@@ -8,7 +8,8 @@ description: >
   (the chapter gives B its own critic, Figure 5.19). The eligibility alternatives of
   reinforcement-eligibility.yaml, with its decay of the rates and the exploration across interactions
   (1 / (1 + i / 25); without it the hierarchy drifts: 23.2 mm of slip under acceleration after 30
-  minutes against 4.4 mm with it, benchmarks/drift.py); the reward is minus the measured slip distance.
+  minutes against 4.4 mm with it, benchmarks/drift.py) and its pairing of the TD error with the period
+  whose action it scores; the reward is minus the measured slip distance.
 method: reinforcement
 init: hierarchy-5.4-5.5
 reinforcement:
@@ -31,4 +32,5 @@ reinforcement:
   hold_s: 0.1
   decay_interactions: 25
   exploration_decay_interactions: 25
+  pairing: current
 seed: 0

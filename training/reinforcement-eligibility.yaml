@@ -8,7 +8,9 @@ description: >
   held for 0.1 s; r̂ clipped to ±2. Across interactions the rates (eta, beta1, beta2) and the
   exploration scale decay as 1 / (1 + i / 25) in interaction i: with constant rates the table drifts
   over the chapter's 30 minutes (benchmarks/drift.py, 20 seeds: the hold rate falls from 0.65 to 0.01
-  per 25 interactions; with the decay, N from 10 to 100, it ends at 0.87-0.96).
+  per 25 interactions; with the decay, N from 10 to 100, it ends at 0.87-0.96). The actor's update pairs
+  the TD error with the s and du/dW of the period whose action it scores (pairing: current; nfgrip's
+  default pairs it with the period before).
 method: reinforcement
 init: table-5.1-supervised
 reinforcement:
@@ -31,4 +33,5 @@ reinforcement:
   hold_s: 0.1
   decay_interactions: 25
   exploration_decay_interactions: 25
+  pairing: current
 seed: 0
