@@ -27,13 +27,12 @@ The parts, per learner and control period ``t`` (17 ms):
   ``Δw = eta r̂ e``, ``e = lambda e + s du/dw`` with ``lambda = exp(-period / trace_s)``: credit goes to
   the perturbation actually taken, not to the critic's opinion of the voltage.
 
-Credit assignment, as the code does it: the TD error computed after period ``k``'s step,
-``r(k) + gamma v(x(k+1)) - v(x(k))``, scores the action of period ``k``; the actor's update made then uses
-the ``s`` and ``du/dw`` of period ``k - 1`` (the previous step's, kept with the critic's previous inputs),
-one period before the action scored — the trace rule's 0.3 s spreads the credit over earlier periods
-anyway. The chapter's eq. (1) pairs ``r̂(k)`` with ``s(k)``; the limiter's learner pairs the TD error with
-period ``k``'s own draw. Pairing GARIC's with period ``k``'s would move every on-line result and has not
-been studied.
+Credit assignment: the TD error computed after period ``k``'s step, ``r(k) + gamma v(x(k+1)) - v(x(k))``,
+scores the action of period ``k``. With ``pairing: current`` the actor's update made then uses that
+action's ``s`` and ``du/dw``; with ``previous`` (the default, as nfgrip always did) those of period
+``k - 1``, one period before the action scored — the trace rule's 0.3 s spreads the credit over earlier
+periods anyway. The chapter's eq. (1) pairs ``r̂(k)`` with ``s(k)``; the limiter's learner pairs the TD
+error with period ``k``'s own draw.
 
 A **trial** is a sequence of interactions (Section 5.5: about 6 s each, each with the experimenter's
 disturbances); the weights carry over and so does the plant: a learner that still holds its object
