@@ -67,6 +67,7 @@ def test_the_compiled_forward_and_update_are_the_numpy_ones(which: int) -> None:
     rng = np.random.default_rng(which)
     for mode in (0, 1):
         ref_state = new_state(model, ELIGIBILITY, [np.random.default_rng(0)])
+        ref_state.actor.compiled = False  # the reference: numpy
         for i, w in enumerate(ref_state.actor.W):
             w = w * rng.uniform(0.2, 1.8, w.shape)
             ref_state.actor.W[i] = garic.project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
@@ -97,10 +98,10 @@ def test_the_compiled_forward_and_update_are_the_numpy_ones(which: int) -> None:
                 assert e_ref.tobytes() == e_jit.tobytes()
 
 
-def _trial_bytes(model, params, monkeypatch, jit: bool) -> list[bytes]:  # type: ignore[no-untyped-def]
+def _trial_bytes(model, params, monkeypatch, jit: bool, seeds=(4,)) -> list[bytes]:  # type: ignore[no-untyped-def]
     monkeypatch.setenv("NFGRIP_NO_JIT", "0" if jit else "1")
     fail = dataclasses.replace(scenario("sensor-failure"), duration_s=3.0)
-    res = train_garic(model, sensor_failure_schedule(fail), 3, params, [4])
+    res = train_garic(model, sensor_failure_schedule(fail), 3, params, list(seeds))
     out = [w.tobytes() for m in res.models for w in m.weight_blocks]
     out += [v.tobytes() for v in garic.state_arrays(res.state).values()]
     for log in res.logs:
@@ -115,7 +116,9 @@ def _trial_bytes(model, params, monkeypatch, jit: bool) -> list[bytes]:  # type:
 )
 def test_one_learner_learns_the_same_with_and_without_the_compiled_kernels(params, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     for model in (net("table-5.1-supervised"), Hierarchy(net("table-5.4"), net("table-5.5"))):
-        assert _trial_bytes(model, params, monkeypatch, jit=True) == _trial_bytes(model, params, monkeypatch, jit=False)
+        for seeds in ((4,), (4, 5, 6)):  # one learner (_learn_one) and a batch (BatchedActor on the kernels)
+            jit = _trial_bytes(model, params, monkeypatch, True, seeds)
+            assert jit == _trial_bytes(model, params, monkeypatch, False, seeds)
 
 
 def test_without_numba_the_numpy_actor_is_used(monkeypatch) -> None:  # type: ignore[no-untyped-def]
@@ -130,3 +133,28 @@ def test_without_numba_the_numpy_actor_is_used(monkeypatch) -> None:  # type: ig
         assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
     monkeypatch.setenv("NFGRIP_NO_JIT", "1")
     assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
+
+
+@pytest.mark.parametrize("which", [0, 2])
+def test_a_batch_on_the_kernels_is_the_numpy_batch(which: int) -> None:
+    """BatchedActor.forward and update for B = 4 on the kernels against the numpy code, some learners inactive."""
+    model = _models()[which]
+    rng = np.random.default_rng(10 + which)
+    ref, jit = BatchedActor(model, 4), BatchedActor(model, 4)
+    ref.compiled, jit.compiled = False, True
+    for i, w in enumerate(ref.W):
+        w = garic.project(w * rng.uniform(0.2, 1.8, w.shape), np.broadcast_to(ref.masks[i], w.shape))
+        ref.W[i], jit.W[i] = w, w.copy()
+    n = len(model.input_names)
+    for _ in range(20):
+        X = rng.uniform([-10.0, -300.0, -40.0][:n], [90.0, 2800.0, 40.0][:n], size=(4, n))
+        (f_ref, g_ref), (f_jit, g_jit) = ref.forward(X), jit.forward(X)
+        assert f_ref.tobytes() == f_jit.tobytes()
+        for a, b in zip(g_ref, g_jit, strict=True):
+            assert a.shape == b.shape and np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(b).tobytes()
+        deltas = [0.3 * rng.normal(size=w.shape) for w in ref.W]
+        active = rng.random(4) < 0.75
+        ref.update(deltas, active)
+        jit.update(deltas, active)
+        for a, b in zip(ref.W, jit.W, strict=True):
+            assert a.tobytes() == b.tobytes()

@@ -338,6 +338,8 @@ class BatchedActor:
         self.batch = batch
         self._projector = _RowProjector(self.masks, batch)
         self._layout: Any = None  # the compiled kernels' constants (see _CompiledOneActor), made on first use
+        self.compiled: bool | None = None
+        """run forward and update on the compiled kernels (None: when they are there, see _compiled_kernels)"""
 
     @property
     def input_names(self) -> tuple[str, ...]:
@@ -383,8 +385,41 @@ class BatchedActor:
             y = np.clip(y, *net.output_range)
         return y, g
 
+    def _kernels(self) -> Any:
+        """The compiled kernels for this actor (:func:`_compiled_kernels`), or None: the numpy code."""
+        if self.compiled is None:
+            self.compiled = _compiled_kernels(self) is not None
+        if not self.compiled:
+            return None
+        kernels = _compiled_kernels(self)
+        if kernels is not None and self._layout is None:
+            self._layout = _KernelLayout(self)
+        return kernels
+
+    def _padded(self, blocks: Sequence[FloatArray]) -> FloatArray:
+        """The blocks' ``(B, P_i, K_i)`` arrays stacked as :class:`_KernelLayout` says, ``(B, R, K)``."""
+        lay = self._layout
+        out = np.zeros((self.batch, int(lay.rows[-1]), lay.K))
+        for i, x in enumerate(blocks):
+            out[:, lay.rows[i] : lay.rows[i + 1], : lay.widths[i]] = x
+        return out
+
+    def _blocks(self, padded: FloatArray, copy: bool) -> list[FloatArray]:
+        lay = self._layout
+        views = [padded[:, lay.rows[i] : lay.rows[i + 1], : lay.widths[i]] for i in range(len(self.nets))]
+        return [v.copy() for v in views] if copy else views
+
     def forward(self, X: FloatArray) -> tuple[FloatArray, list[FloatArray]]:
         """(output (B,), [du/dW per block, each (B, P, K)]) for inputs X (B, n)."""
+        kernels = self._kernels()
+        if kernels is not None:  # the compiled kernels: the numbers of the numpy code below
+            lay = self._layout
+            g = np.zeros((self.batch, int(lay.rows[-1]), lay.K))
+            f = kernels.forward_batch(
+                np.ascontiguousarray(X, dtype=float), *lay.before_w, self._padded(self.W), *lay.after_w, g,
+                np.zeros(lay.P), np.zeros(lay.K + 2 * lay.P),
+            )
+            return f, self._blocks(g, copy=False)
         if isinstance(self.model, Hierarchy):
             h = self.model
             n = h.a.n_inputs
@@ -412,6 +447,16 @@ class BatchedActor:
 
     def update(self, deltas: Sequence[FloatArray], active: BoolArray) -> None:
         """Add ``deltas`` (one per block) where ``active`` (B,) is set, then project onto the simplices."""
+        kernels = self._kernels()
+        if kernels is not None:
+            lay = self._layout
+            W = self._padded(self.W)
+            kernels.update_batch(
+                W, self._padded(deltas), np.asarray(active, dtype=bool), lay.mask, lay.n_valid, np.zeros(lay.K),
+                np.zeros(2 * lay.K),
+            )
+            self.W[:] = self._blocks(W, copy=True)
+            return
         every = bool(active.all())
         steps = [d if every else np.where(active[:, None, None], d, 0.0) for d in deltas]
         self.W[:] = self._projector([w + step for w, step in zip(self.W, steps, strict=True)])
@@ -812,18 +857,27 @@ class _CompiledOneActor:
                 self.state.trace[b] = self.memory[rows[b] : rows[b + 1], : widths[b]][None].copy()
 
 
-def _one_actor(state: GaricState, value_actor: bool) -> _NumpyOneActor | _CompiledOneActor:
-    """The compiled actor when numba is there and every input partition is regular, else the numpy one.
+def _compiled_kernels(actor: BatchedActor) -> Any:
+    """:mod:`.kernels` when numba is there and every input partition of ``actor`` is regular, else None.
 
-    ``NFGRIP_NO_JIT=1`` in the environment chooses the numpy one (the same numbers, slower).
+    ``NFGRIP_NO_JIT=1`` in the environment chooses the numpy code (the same numbers, slower).
     """
     if os.environ.get("NFGRIP_NO_JIT", "") not in ("", "0"):
-        return _NumpyOneActor(state)
-    if any(p._kernel[4] for n in state.actor.nets for p in n.inputs):  # an irregular set: numpy only
-        return _NumpyOneActor(state)
+        return None
+    if any(p._kernel[4] for n in actor.nets for p in n.inputs):  # an irregular set: numpy only
+        return None
     try:
         from . import kernels
     except Exception:  # numba is missing, or cannot cache here (no writable place): the numpy code, same numbers
+        return None
+    return kernels
+
+
+def _one_actor(state: GaricState, value_actor: bool) -> _NumpyOneActor | _CompiledOneActor:
+    """The compiled actor when :func:`_compiled_kernels` has the kernels (and the actor may use them),
+    else the numpy one."""
+    kernels = _compiled_kernels(state.actor) if state.actor.compiled is not False else None
+    if kernels is None:
         return _NumpyOneActor(state)
     return _CompiledOneActor(state, kernels, value_actor)
 

@@ -308,3 +308,36 @@ def learn(W, mask, n_valid, g, memory, mode, a, b, c, learning, out, u):
         for k in range(K):
             W[r, k] = out[k]
     return finite
+
+
+@njit(cache=True, nogil=True)
+def forward_batch(
+    values, block_input, block_n_inputs, set_a, set_da, set_c, set_dc, n_sets, in_lo, in_hi,
+    W, rows, widths, mask, areas, centres, fallback, has_clip, clip_lo, clip_hi,
+    hierarchy, scale, h_clip, h_lo, h_hi, g, F, tmp,
+):
+    """:func:`forward` of ``B`` learners: row ``b`` of ``values`` (B, n) with ``W[b]``, gradients into
+    ``g[b]`` (``BatchedActor.forward``; a learner's numbers do not depend on the others)."""
+    B = values.shape[0]
+    out = np.empty(B)
+    for b in range(B):
+        out[b] = forward(
+            values[b], block_input, block_n_inputs, set_a, set_da, set_c, set_dc, n_sets, in_lo, in_hi,
+            W[b], rows, widths, mask, areas, centres, fallback, has_clip, clip_lo, clip_hi,
+            hierarchy, scale, h_clip, h_lo, h_hi, g[b], F, tmp,
+        )
+    return out
+
+
+@njit(cache=True, nogil=True)
+def update_batch(W, D, active, mask, n_valid, out, u):
+    """``BatchedActor.update``: learner ``b``'s confidences ``W[b]`` plus ``D[b]`` where ``active[b]`` (else
+    plus 0), projected row by row onto the rules' simplices. ``out`` (K,) and ``u`` (2 K,) are work buffers."""
+    B, R, K = W.shape
+    for b in range(B):
+        for r in range(R):
+            for k in range(K):
+                u[k] = W[b, r, k] + (D[b, r, k] if active[b] else 0.0)
+            project_row(u[:K], mask[r], n_valid[r], out, u[K:])
+            for k in range(K):
+                W[b, r, k] = out[k]
