@@ -339,7 +339,9 @@ class BatchedActor:
         self._projector = _RowProjector(self.masks, batch)
         self._layout: Any = None  # the compiled kernels' constants (see _CompiledOneActor), made on first use
         self.compiled: bool | None = None
-        """run forward and update on the compiled kernels (None: when they are there, see _compiled_kernels)"""
+        """run forward and update on the compiled kernels (None: when they are there, see _compiled_kernels);
+        set it before the actor is first used"""
+        self._kern: Any = None  # the kernels module, False for the numpy code, None: not looked up yet
 
     @property
     def input_names(self) -> tuple[str, ...]:
@@ -387,14 +389,13 @@ class BatchedActor:
 
     def _kernels(self) -> Any:
         """The compiled kernels for this actor (:func:`_compiled_kernels`), or None: the numpy code."""
-        if self.compiled is None:
-            self.compiled = _compiled_kernels(self) is not None
-        if not self.compiled:
-            return None
-        kernels = _compiled_kernels(self)
-        if kernels is not None and self._layout is None:
-            self._layout = _KernelLayout(self)
-        return kernels
+        if self._kern is None:  # looked up on first use (set ``compiled`` before that)
+            kernels = _compiled_kernels(self) if self.compiled is not False else None
+            self.compiled = kernels is not None
+            self._kern = kernels if kernels is not None else False
+            if kernels is not None and self._layout is None:
+                self._layout = _KernelLayout(self)
+        return self._kern if self._kern is not False else None
 
     def _padded(self, blocks: Sequence[FloatArray]) -> FloatArray:
         """The blocks' ``(B, P_i, K_i)`` arrays stacked as :class:`_KernelLayout` says, ``(B, R, K)``."""
@@ -1035,6 +1036,37 @@ def _learn_one(
     )
 
 
+def start_interaction(
+    state: Any, setups: Sequence[SimSetup], noise: Sequence[np.random.Generator] | None, reward: Any
+) -> tuple[Sim, Any, PlantState | None, FloatArray]:
+    """The simulator of an interaction of ``state``'s learners (a :class:`GaricState`, or any state with
+    ``plant``, ``regrip`` and ``support_s``): ``(sim, reward, start state, the support of a re-grip)``.
+
+    A plant that continues where the last interaction left it keeps what is left of its support (none once
+    its object is lifted); one that re-grips (or starts) gets the scenario's. ``reward`` None: the
+    :class:`SlipReward`. Call ``sim.reset(initial=start_state)`` to begin; :func:`finish_interaction` after.
+    """
+    B = len(setups)
+    if state.plant is None or state.regrip is None or state.support_s is None:
+        start_state = None
+        support = np.array([s.liftoff_s for s in setups])
+    else:
+        start_state = merge_states(state.regrip, initial_state(B), state.plant)
+        support = np.where(state.regrip, [s.liftoff_s for s in setups], state.support_s)
+    per_element = [replace(s, liftoff_s=float(support[b])) for b, s in enumerate(setups)]
+    regrip_support = np.array([s.liftoff_s for s in setups])
+    rew = reward if reward is not None else SlipReward(per_element[0].control_period_s)
+    return Sim(per_element, rng=noise, reward=rew), rew, start_state, regrip_support
+
+
+def finish_interaction(state: Any, sim: Sim) -> None:
+    """Leave in ``state`` where each plant ended (and which re-grip, and what is left of their support)."""
+    st = sim.state
+    state.plant = st
+    state.regrip = st.dropped | st.crushed
+    state.support_s = np.maximum(sim.liftoff_s - sim.t_s, 0.0)
+
+
 def run_interaction(
     state: GaricState,
     setups: Sequence[SimSetup],
@@ -1056,20 +1088,7 @@ def run_interaction(
     inputs came from and which learners re-gripped after the step (the hybrid collects good windows).
     """
     B = len(setups)
-    if state.plant is None or state.regrip is None or state.support_s is None:
-        regrip = np.ones(B, dtype=bool)
-        start_state = None
-        support = np.array([s.liftoff_s for s in setups])
-    else:
-        regrip = state.regrip
-        start_state = merge_states(regrip, initial_state(B), state.plant)
-        # a plant that continues keeps what is left of its support (none once its object is lifted);
-        # one that re-grips gets the scenario's
-        support = np.where(regrip, [s.liftoff_s for s in setups], state.support_s)
-    per_element = [replace(s, liftoff_s=float(support[b])) for b, s in enumerate(setups)]
-    regrip_support = np.array([s.liftoff_s for s in setups])
-    rew = reward if reward is not None else SlipReward(per_element[0].control_period_s)
-    sim = Sim(per_element, rng=noise, reward=rew)
+    sim, rew, start_state, regrip_support = start_interaction(state, setups, noise, reward)
     T = sim.n_steps
     period = sim.period_s
     actor, critic, p = state.actor, state.critic, params
@@ -1174,10 +1193,7 @@ def run_interaction(
                         rew.restart(failed)
                         res = sim.regrip(failed, regrip_support)
                 path = sim.slip_path_mm.copy()
-    st = sim.state
-    state.plant = st
-    state.regrip = st.dropped | st.crushed
-    state.support_s = np.maximum(sim.liftoff_s - sim.t_s, 0.0)
+    finish_interaction(state, sim)
     change = np.zeros(B)
     for w0, w in zip(w_start, actor.W, strict=True):
         change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))

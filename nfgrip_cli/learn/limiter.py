@@ -72,7 +72,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -82,10 +82,19 @@ from ..fuzzy import FuzzyNetwork
 from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
-from ..plant.gripper import PlantState, initial_state, merge_states
+from ..plant.gripper import PlantState
 from ..sim.controllers import StackedForward, structure_key
-from ..sim.rollout import Action, Sim, SimSetup
-from .garic import _NORMALISE, BatchedActor, Critic, GaricParams, InteractionLog, Schedule, SlipReward
+from ..sim.rollout import Action, SimSetup
+from .garic import (
+    _NORMALISE,
+    BatchedActor,
+    Critic,
+    GaricParams,
+    InteractionLog,
+    Schedule,
+    finish_interaction,
+    start_interaction,
+)
 
 
 @dataclass(frozen=True)
@@ -287,18 +296,7 @@ def run_interaction(
     ``recorder(step)`` sees every period's numbers (``f``, ``a_cmd``, ``s``, ``r``, ``rhat``, ``demand``).
     """
     B = len(setups)
-    if state.plant is None or state.regrip is None or state.support_s is None:
-        regrip = np.ones(B, dtype=bool)
-        start_state = None
-        support = np.array([s.liftoff_s for s in setups])
-    else:
-        regrip = state.regrip
-        start_state = merge_states(regrip, initial_state(B), state.plant)
-        support = np.where(regrip, [s.liftoff_s for s in setups], state.support_s)
-    per_element = [replace(s, liftoff_s=float(support[b])) for b, s in enumerate(setups)]
-    regrip_support = np.array([s.liftoff_s for s in setups])
-    rew = reward if reward is not None else SlipReward(per_element[0].control_period_s)
-    sim = Sim(per_element, rng=noise, reward=rew)
+    sim, rew, start_state, regrip_support = start_interaction(state, setups, noise, reward)
     T, period, p = sim.n_steps, sim.period_s, params
     actor, critic, volt = state.actor, state.critic, state.voltage
     cp = p.critic_params()
@@ -395,10 +393,7 @@ def run_interaction(
                 rew.restart(failed)
                 res = sim.regrip(failed, regrip_support)
             path = np.array(res.state.slip_path_mm, dtype=float)
-    st = sim.state
-    state.plant = st
-    state.regrip = st.dropped | st.crushed
-    state.support_s = np.maximum(sim.liftoff_s - sim.t_s, 0.0)
+    finish_interaction(state, sim)
     change = np.abs(actor.W[0] - w_start).reshape(B, -1).max(axis=1)
     return LimiterLog(
         index=index,

@@ -17,7 +17,7 @@ import hashlib
 import io
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -370,27 +370,21 @@ def execute(
         if on_done is not None:
             on_done(key, label, not fresh)
 
-    todo_cal = []
-    if plan.calibration is not None:
-        hit = load_cached(cache, plan.calibration.key)
-        if hit is not None:
-            done(plan.calibration.key, plan.calibration.label, hit, False)
-        else:
-            todo_cal.append(plan.calibration)
-    todo_train = []
-    for key, job in plan.train.items():
-        hit = load_cached(cache, key)
-        if hit is not None:
-            done(key, job.label, hit, False)
-        else:
-            todo_train.append(job)
-    todo_judge = []
-    for key, jj in plan.judge.items():
-        hit = load_cached(cache, key)
-        if hit is not None:
-            done(key, jj.label, hit, False)
-        else:
-            todo_judge.append(jj)
+    def pending(jobs_by_key: Mapping[str, Any]) -> list[Any]:
+        """The jobs not in the cache (the cached ones are done here)."""
+        todo = []
+        for key, job in jobs_by_key.items():
+            hit = load_cached(cache, key)
+            if hit is not None:
+                done(key, job.label, hit, False)
+            else:
+                todo.append(job)
+        return todo
+
+    cal = plan.calibration
+    todo_cal = pending({cal.key: cal} if cal is not None else {})
+    todo_train = pending(plan.train)
+    todo_judge = pending(plan.judge)
     # the longest jobs first, so two workers finish together
     todo_train.sort(
         key=lambda j: -j.interactions * j.config.source.setup.duration_s if hasattr(j.config.source, "setup") else 0.0
