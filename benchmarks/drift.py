@@ -20,8 +20,8 @@ conditions not trained on of ``nfgrip compare`` (fault gain 2 and 4, the 125 g a
 mass / block-height conditions of ``benchmarks/section56_online.py``. Held as a fraction of the seeds;
 slip in mm, the mean over the seeds that held (``-`` where none held).
 
-Settings (``--settings``, names below), each from constant rates (the decay options removed, as the
-shipped files were before they set ``decay-25``) unless it names ``shipped`` (the file as it is):
+Settings (``--settings``, names below), each from constant rates and ``pairing: previous`` (the shipped
+files before they set ``decay-25`` and ``pairing: current``) unless it names ``shipped`` (the file as it is):
 ``today`` or ``constant`` (nothing else), ``stop-K`` (``stop_after_held: K``), ``decay-N``
 (``decay_interactions: N`` and ``exploration_decay_interactions: N``), ``rates-N`` (only the rates decay,
 ``decay_interactions: N``), ``current`` (``pairing: current``), joined by ``+`` (``stop-10+decay-100``,
@@ -64,8 +64,8 @@ def options(setting: str) -> dict[str, Any]:
     """A setting's name -> the ``reinforcement:`` options it sets (None: the option removed)."""
     parts = setting.split("+")
     out: dict[str, Any] = {}
-    if "shipped" not in parts:  # from constant rates (the shipped files before they set the decay)
-        out |= {"decay_interactions": None, "exploration_decay_interactions": None}
+    if "shipped" not in parts:  # from the shipped files as they were before: constant rates, previous pairing
+        out |= {"decay_interactions": None, "exploration_decay_interactions": None, "pairing": "previous"}
     for part in parts:
         if part in ("shipped", "constant", "today"):
             continue
