@@ -174,9 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         print("pyfuzzylite not installed: run this script with the peer venv (.ci/peer creates it)")
         return 1 if args.check and not ok else 0
 
-    engine: Any = fl.FllImporter().from_string(
-        to_fll(net, name=loaded.spec.name, description=loaded.spec.source)
-    )
+    engine: Any = fl.FllImporter().from_string(to_fll(net, name=loaded.spec.name, description=loaded.spec.source))
     inputs = [engine.input_variable(name) for name in net.input_names]
     output = engine.output_variable(net.output_name)
 

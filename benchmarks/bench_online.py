@@ -74,8 +74,11 @@ def main() -> int:
             t0, c0 = time.perf_counter(), time.process_time()
             train_garic(model, schedule, n, params, list(range(learners)))
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-            print(f"  {row:>9}: {learners:>2} learner(s), {args.minutes:g} simulated minutes each ({n} interactions): "
-                  f"{wall:6.2f} s wall ({cpu:6.2f} s CPU), {wall / learners:6.2f} s per learner", flush=True)
+            print(
+                f"  {row:>9}: {learners:>2} learner(s), {args.minutes:g} simulated minutes each ({n} interactions): "
+                f"{wall:6.2f} s wall ({cpu:6.2f} s CPU), {wall / learners:6.2f} s per learner",
+                flush=True,
+            )
             if learners == 1:
                 ok = ok and wall <= TARGET_S * args.minutes / 30.0
     print(f"target: one learner, 30 simulated minutes <= {TARGET_S:g} s: {'PASS' if ok else 'FAIL'}")

@@ -35,8 +35,11 @@ def main() -> int:
         ("python -c pass", [sys.executable, "-c", "pass"], None),
         ("nfgrip --version", [*base, "--version"], TARGETS["--version"]),
         ("nfgrip --help", [*base, "--help"], TARGETS["--help"]),
-        ("nfgrip validate (one rule base)", [*base, "validate", str(ROOT / "rulebases" / "table-5.1-supervised.yaml")],
-         TARGETS["validate"]),
+        (
+            "nfgrip validate (one rule base)",
+            [*base, "validate", str(ROOT / "rulebases" / "table-5.1-supervised.yaml")],
+            TARGETS["validate"],
+        ),
     ]
     for label, cmd, target in rows:
         t = timed(cmd)

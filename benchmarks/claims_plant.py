@@ -68,8 +68,10 @@ def main() -> int:
             acc = m.phase_slip_mm["acceleration"]
             slipped = int((acc >= 1).sum())
             extra = f"; slip under acceleration {acc.min():.1f}-{acc.max():.1f} mm (>= 1 mm in {slipped}/{n})"
-        print(f"  {name:<22} held {held}/{n}, dropped {int(m.dropped.sum())}/{n}, crushed {int(m.crushed.sum())}/{n}"
-              f"; total slip {np.mean(m.slip_total_mm):.2f} mm{extra}")
+        print(
+            f"  {name:<22} held {held}/{n}, dropped {int(m.dropped.sum())}/{n}, crushed {int(m.crushed.sum())}/{n}"
+            f"; total slip {np.mean(m.slip_total_mm):.2f} mm{extra}"
+        )
     return 0
 
 

@@ -53,9 +53,7 @@ from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_SETTINGS = (
-    "today,stop-3,stop-10,stop-25,rates-100,decay-100,decay-50,decay-25,decay-10,stop-10+decay-100"
-)
+DEFAULT_SETTINGS = "today,stop-3,stop-10,stop-25,rates-100,decay-100,decay-50,decay-25,decay-10,stop-10+decay-100"
 STUDIES = {"a": ("reinforcement-eligibility.yaml", 300), "b": ("hierarchy-standard.yaml", 171)}
 UNSEEN_B = ((0.09, 24.0), (0.11, 18.0), (0.08, 22.0), (0.12, 18.0))  # benchmarks/section56_online.py's
 
@@ -175,13 +173,18 @@ def print_tables(results: list[dict[str, Any]]) -> None:
         print("| setting | held per 25 interactions (deployed) | last 25 | diverged | train CPU s |")
         print("|---|---|---|---|---|")
         for r in rs:
-            per = " ".join(f"{h:.2f}" + (f"({d:.2f})" if d else "") for h, d in zip(
-                r["held_per_25"], r["deployed_per_25"], strict=True))
+            per = " ".join(
+                f"{h:.2f}" + (f"({d:.2f})" if d else "")
+                for h, d in zip(r["held_per_25"], r["deployed_per_25"], strict=True)
+            )
             print(f"| {r['setting']} | {per} | {r['held_last_25']:.2f} | {r['diverged']} | {r['train_cpu_s']:.0f} |")
         for part in ("greedy", "unseen"):
             names = list(rs[0][part])
-            print(f"\n{part} (held fraction; slip mm over the held" + (", acceleration slip mm" if which == "b" else "")
-                  + ")\n")
+            print(
+                f"\n{part} (held fraction; slip mm over the held"
+                + (", acceleration slip mm" if which == "b" else "")
+                + ")\n"
+            )
             print("| setting | " + " | ".join(names) + " |")
             print("|---|" + "---|" * len(names))
             for r in rs:
@@ -206,8 +209,11 @@ def main() -> int:
     for which in ("a", "b") if args.only is None else (args.only,):
         for setting in args.settings.split(","):
             r = study(which, setting, seeds, args.interactions)
-            print(f"({which}) {setting}: trained in {r['train_cpu_s']:.0f} CPU s; held per 25: {r['held_per_25']}",
-                  file=sys.stderr, flush=True)
+            print(
+                f"({which}) {setting}: trained in {r['train_cpu_s']:.0f} CPU s; held per 25: {r['held_per_25']}",
+                file=sys.stderr,
+                flush=True,
+            )
             results.append(r)
             if args.json is not None:
                 args.json.write_text(json.dumps(results, indent=1))

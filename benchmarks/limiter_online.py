@@ -51,8 +51,11 @@ def show(label: str, r) -> None:  # type: ignore[no-untyped-def]
     def span(a):  # type: ignore[no-untyped-def]
         return f"{a.mean():.2f} ({a.min():.2f}-{a.max():.2f})" if a.size > 1 else f"{a[0]:.2f}"
 
-    print(f"    {label:<22} held {int(r['held'].sum())}/{r['held'].size}, acceleration slip {span(r['acc'])} mm, "
-          f"path error {span(r['path'])} m/s, lag {span(r['lag'])} m", flush=True)
+    print(
+        f"    {label:<22} held {int(r['held'].sum())}/{r['held'].size}, acceleration slip {span(r['acc'])} mm, "
+        f"path error {span(r['path'])} m/s, lag {span(r['lag'])} m",
+        flush=True,
+    )
 
 
 def main() -> int:
@@ -74,8 +77,11 @@ def main() -> int:
         wall = time.time() - t0
         learned[name] = {str(b): LimiterController(h, m, f"learned {b}") for b, m in enumerate(res.models)}
         late = np.array([log.held for log in res.logs[-20:]]).mean()
-        print(f"start {name}: {n} interactions x {len(SEEDS)} seeds in {wall:.0f} s; held during the last 20 "
-              f"(exploring) {late:.2f}; diverged {int(res.state.diverged.sum())}", flush=True)
+        print(
+            f"start {name}: {n} interactions x {len(SEEDS)} seeds in {wall:.0f} s; held during the last 20 "
+            f"(exploring) {late:.2f}; diverged {int(res.state.diverged.sum())}",
+            flush=True,
+        )
         if name == "uniform":
             lim0 = {"x": LimiterController(h, start, "uniform start")}
             refs["uniform start (untrained)"] = lim0
@@ -90,8 +96,11 @@ def main() -> int:
         t0 = time.time()
         train_limiter([lc.model] * B, lc.limiter, lambda i: setup, k, cfg.limiter, list(range(B)))
         wall = time.time() - t0
-        print(f"speed B={B}: {wall / (k * setup.duration_s / 60):.2f} s per simulated minute "
-              f"({wall / (k * setup.duration_s / 60) / B:.3f} per learner)", flush=True)
+        print(
+            f"speed B={B}: {wall / (k * setup.duration_s / 60):.2f} s per simulated minute "
+            f"({wall / (k * setup.duration_s / 60) / B:.3f} per learner)",
+            flush=True,
+        )
     return 0
 
 

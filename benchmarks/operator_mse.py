@@ -108,8 +108,16 @@ def one_run(
     cells = _cell_voltages(res.network) - _cell_voltages(start)
     moved = float(np.abs(cells.reshape(5, 4)[1:]).max())
     return Run(
-        seed, demos.attempts, demos.n_rows, res.final_mse, res.epochs, res.converged, best.final_mse,
-        _holds(res.network, checks), _holds(best.network, checks), moved,
+        seed,
+        demos.attempts,
+        demos.n_rows,
+        res.final_mse,
+        res.epochs,
+        res.converged,
+        best.final_mse,
+        _holds(res.network, checks),
+        _holds(best.network, checks),
+        moved,
     )
 
 
@@ -169,8 +177,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         "learner: from scratch, eta = m = 0.5, stop at 0.2 V² or 5,000 epochs\n"
     )
 
-    header = ["delay (s)", "noise", "MSE (V²), mean (range)", "epochs, median (range)", "reached 0.2", "floor",
-              "holds all 5", "holds all 5 at the floor"]
+    header = [
+        "delay (s)",
+        "noise",
+        "MSE (V²), mean (range)",
+        "epochs, median (range)",
+        "reached 0.2",
+        "floor",
+        "holds all 5",
+        "holds all 5 at the floor",
+    ]
     rows = []
     for delay in DELAYS_S:
         for noise in NOISE_FACTORS:
@@ -182,18 +198,28 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     runs = [one_run(base, s, cans, net0, checks) for s in range(args.default_seeds)]
     n = len(runs)
-    print(f"\nDefault operator (delay {base.reaction_delay_s:g} ± {base.reaction_jitter_s:g} s, noise 1×), "
-          f"seeds 0–{n - 1}:\n")
+    print(
+        f"\nDefault operator (delay {base.reaction_delay_s:g} ± {base.reaction_jitter_s:g} s, noise 1×), "
+        f"seeds 0–{n - 1}:\n"
+    )
     print(_table(header[2:], [_summary(runs)]))
     print()
-    print(_table(["scenario", "learned controller holds"],
-                 [[name, f"{sum(r.holds[name] for r in runs)}/{n} seeds"] for name in HOLD_SCENARIOS]))
+    print(
+        _table(
+            ["scenario", "learned controller holds"],
+            [[name, f"{sum(r.holds[name] for r in runs)}/{n} seeds"] for name in HOLD_SCENARIOS],
+        )
+    )
     moved = [r.moved_v for r in runs]
     uniform = _cell_voltages(from_scratch(net0))[0]
-    print(f"\nlargest change of a slip VS..L cell from the uniform start ({uniform:.2f} V): "
-          f"{min(moved):.2f}–{max(moved):.2f} V")
-    print(f"sensor-failure (not a training condition; the chapter's supervised controller drops): held in "
-          f"{sum(r.holds[EXTRA_SCENARIO] for r in runs)}/{n} seeds")
+    print(
+        f"\nlargest change of a slip VS..L cell from the uniform start ({uniform:.2f} V): "
+        f"{min(moved):.2f}–{max(moved):.2f} V"
+    )
+    print(
+        f"sensor-failure (not a training condition; the chapter's supervised controller drops): held in "
+        f"{sum(r.holds[EXTRA_SCENARIO] for r in runs)}/{n} seeds"
+    )
     att = [r.attempts for r in runs]
     rws = [r.rows for r in runs]
     print(f"\nattempts for {TRIALS} kept trials: {min(att)}–{max(att)}; rows: {min(rws)}–{max(rws)}")
@@ -208,8 +234,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         ("default", base, runs[:k]),
         ("also looks at the gap: 5 V while it looks > 3 mm", dataclasses.replace(base, far_gap_mm=3.0), None),
         ("slip gain 0.05 V per mm/s", dataclasses.replace(base, slip_gain_v_per_mm_s=0.05), None),
-        ("slip gain 0.05 V per mm/s, delay 0", operator(0.0, 1.0, dataclasses.replace(base, slip_gain_v_per_mm_s=0.05)),
-         None),
+        (
+            "slip gain 0.05 V per mm/s, delay 0",
+            operator(0.0, 1.0, dataclasses.replace(base, slip_gain_v_per_mm_s=0.05)),
+            None,
+        ),
         ("approach 5 V, 2 V/N", dataclasses.replace(base, approach_v=5.0, gain_v_per_n=2.0), None),
     ]
     vrows = []

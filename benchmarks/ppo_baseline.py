@@ -380,10 +380,14 @@ def main() -> int:
         garic = {k: trial[n] for k, (n, _) in budgets.items() if n in trial}
     wall = time.perf_counter() - t0
     cols = ("recovered", "first", "tail", FAILED, *HEALTHY)
-    print(f"PPO (SB3 defaults, n_steps {per}) vs GARIC (eligibility constants), sensor-failure protocol, "
-          f"seeds {seeds[0]}-{seeds[-1]}, reward {args.reward} (GARIC: slip)")
-    print("| budget | method | recovered | first held after the failure (median) | held at the end | "
-          f"greedy: {FAILED} | {HEALTHY[0]} | {HEALTHY[1]} |")
+    print(
+        f"PPO (SB3 defaults, n_steps {per}) vs GARIC (eligibility constants), sensor-failure protocol, "
+        f"seeds {seeds[0]}-{seeds[-1]}, reward {args.reward} (GARIC: slip)"
+    )
+    print(
+        "| budget | method | recovered | first held after the failure (median) | held at the end | "
+        f"greedy: {FAILED} | {HEALTHY[0]} | {HEALTHY[1]} |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for k, (n, steps) in budgets.items():
         label = f"({k}) {n * 6.0:g} s = {steps:,} steps"

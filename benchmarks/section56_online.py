@@ -91,9 +91,12 @@ def main() -> int:
         for name, s in unseen.items():
             held, acc, _, _ = judge(s, learned)
             p_held, p_acc, _, _ = judge(s, {"printed": start.controller})
-            print(f"  unseen ({name}): printed {'held' if p_held[0] else 'dropped'}, acceleration slip "
-                  f"{p_acc[0]:.1f} mm; learned held {int(held.sum())}/{held.size}, acceleration slip "
-                  f"{acc.mean():.1f} mm ({acc.min():.1f}-{acc.max():.1f})", flush=True)
+            print(
+                f"  unseen ({name}): printed {'held' if p_held[0] else 'dropped'}, acceleration slip "
+                f"{p_acc[0]:.1f} mm; learned held {int(held.sum())}/{held.size}, acceleration slip "
+                f"{acc.mean():.1f} mm ({acc.min():.1f}-{acc.max():.1f})",
+                flush=True,
+            )
         late = np.array([log.held for log in res.logs[-20:]]).mean()
         print(f"  held during the last 20 interactions (exploring): {late:.2f}", flush=True)
         if init.startswith("hierarchy"):
@@ -103,8 +106,11 @@ def main() -> int:
             row("hierarchy + Table 5.6 limiter", 0.0, lim_printed, *judge(std, limited), rules)
             for name, s in unseen.items():
                 held, acc, _, path = judge(s, limited)
-                print(f"  unseen ({name}): learned + limiter held {int(held.sum())}/{held.size}, acceleration "
-                      f"slip {acc.mean():.1f} mm, path error {path.mean():.1f} m/s", flush=True)
+                print(
+                    f"  unseen ({name}): learned + limiter held {int(held.sum())}/{held.size}, acceleration "
+                    f"slip {acc.mean():.1f} mm, path error {path.mean():.1f} m/s",
+                    flush=True,
+                )
     return 0
 
 

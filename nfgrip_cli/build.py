@@ -285,10 +285,23 @@ def limiter_params_from_spec(ls: LimiterSpec, control_period_s: float) -> Limite
     """The limiter learner's constants from a training file's ``limiter`` block (``horizon_s`` sets gamma)."""
     gamma = ls.gamma if ls.horizon_s is None else math.exp(-control_period_s / ls.horizon_s)
     return LimiterParams(
-        path_cost=ls.path_cost, gamma=gamma, beta1=ls.beta1, beta2=ls.beta2, eta=ls.eta, hidden=ls.hidden,
-        sgn=ls.sgn, sigma0_m_s2=ls.sigma0_m_s2, sigma_min=ls.sigma_min, sigma_max=ls.sigma_max,
-        rhat_clip=ls.rhat_clip, trace_s=ls.trace_s, hold_s=ls.hold_s, critic_init=ls.critic_init,
-        critic_slip=ls.critic_slip, critic_acceleration=ls.critic_acceleration, critic_demand=ls.critic_demand,
+        path_cost=ls.path_cost,
+        gamma=gamma,
+        beta1=ls.beta1,
+        beta2=ls.beta2,
+        eta=ls.eta,
+        hidden=ls.hidden,
+        sgn=ls.sgn,
+        sigma0_m_s2=ls.sigma0_m_s2,
+        sigma_min=ls.sigma_min,
+        sigma_max=ls.sigma_max,
+        rhat_clip=ls.rhat_clip,
+        trace_s=ls.trace_s,
+        hold_s=ls.hold_s,
+        critic_init=ls.critic_init,
+        critic_slip=ls.critic_slip,
+        critic_acceleration=ls.critic_acceleration,
+        critic_demand=ls.critic_demand,
         gate=ls.gate,
     )
 
@@ -313,7 +326,8 @@ def _limiter_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
     hyper = {
         "limiter": spec.limiter.model_dump(),
         "reinforcement": {
-            k: v for k, v in spec.reinforcement.model_dump().items()
+            k: v
+            for k, v in spec.reinforcement.model_dump().items()
             if k in ("scenario", "protocol", "interactions", "interaction_s", "reward", "failure_reward")
         },
     }

@@ -48,6 +48,7 @@ def network_from_spec(spec: Any) -> FuzzyNetwork:
 
     return build(spec)
 
+
 app = typer.Typer(
     name="nfgrip",
     help="Neurofuzzy grip control: validate, evaluate, simulate, train and export rule bases.",
@@ -575,8 +576,11 @@ def train(
         )
     t0 = time.perf_counter()
     if online:
-        columns = (TextColumn("interaction {task.completed:>4.0f}/{task.total:.0f}"), BarColumn(),
-                   TextColumn("last: {task.fields[last]}"))
+        columns = (
+            TextColumn("interaction {task.completed:>4.0f}/{task.total:.0f}"),
+            BarColumn(),
+            TextColumn("last: {task.fields[last]}"),
+        )
         total = tspec.reinforcement.interactions
     else:
         columns = (TextColumn("epoch {task.completed:>5.0f}"), BarColumn(), TextColumn("MSE {task.fields[last]} V²"))
@@ -818,8 +822,14 @@ def reproduce(
     total = len(plan.train) + len(plan.judge) + (plan.calibration is not None)
     err = Console(stderr=True, highlight=False)
     with Progress(
-        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        TextColumn("left"), TimeRemainingColumn(), console=err, transient=True,
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
     ) as bar:
         seeds_text = ", ".join(sorted({f"{len(ep.seeds)} seeds" for ep in plan.experiments}))
         task = bar.add_task(f"{len(loaded)} experiment(s) ({seeds_text}), {total} job(s)", total=total)
@@ -836,8 +846,13 @@ def reproduce(
     images = figures(plan, outcome.payloads)
     changed = _changed_constants(plan, with_overrides)
     provenance = {
-        "computed": len(outcome.computed), "cached": total - len(outcome.computed), "cache": str(out_dir / "cache"),
-        "jobs": n_jobs, "wall_s": time.perf_counter() - t0, "rows": rows, "changed": changed,
+        "computed": len(outcome.computed),
+        "cached": total - len(outcome.computed),
+        "cache": str(out_dir / "cache"),
+        "jobs": n_jobs,
+        "wall_s": time.perf_counter() - t0,
+        "rows": rows,
+        "changed": changed,
     }
     for name, data in images.items():
         write_bytes(check_destination(out_dir / name, "--out", force=True), data)
@@ -987,6 +1002,8 @@ def mdp_solve(
     out.print(table)
     for w in loaded.render_warnings():
         out.print(f"[yellow]warning[/yellow]: {escape(w)}")
+
+
 # ----------------------------------------------------------------------------- calibrate
 @app.command()
 @guarded
@@ -1030,9 +1047,7 @@ def calibrate(
     scen = {
         s: setup_from_scenario(load_spec(resolve(s, "scenarios"), expect="scenario").spec) for s in cal_mod.SCENARIOS
     }
-    ctrls = {
-        c: NetworkController(network_from_spec(load_rulebase(c).spec), c) for c in cal_mod.CONTROLLERS
-    }
+    ctrls = {c: NetworkController(network_from_spec(load_rulebase(c).spec), c) for c in cal_mod.CONTROLLERS}
     point = cal_mod.point_of(scen["standard"], params)
     names = [p.name for p in params]
     for item in centre or []:

@@ -178,8 +178,7 @@ def test_eval_point_text() -> None:
     assert f"voltage = {want:.6g} V" in result.stdout
     # the strongest rule (slip VS, force S: 0.65 * 0.84) is listed before the weaker ones
     order = [
-        result.stdout.index(s)
-        for s in ("slip is VS, force is S", "slip is Z, force is S", "slip is Z, force is Z")
+        result.stdout.index(s) for s in ("slip is VS, force is S", "slip is Z, force is S", "slip is Z, force is Z")
     ]
     assert order == sorted(order)
 
@@ -229,9 +228,7 @@ def test_eval_point_errors(args: list[str], message: str) -> None:
 
 def test_eval_unknown_rule_base(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    assert_user_error(
-        run("eval", "table-9.9", "-i", "x=1"), "no shipped rulebase of that name", "table-5.1-supervised"
-    )
+    assert_user_error(run("eval", "table-9.9", "-i", "x=1"), "no shipped rulebase of that name", "table-5.1-supervised")
 
 
 def test_eval_malformed_rule_base() -> None:
@@ -315,18 +312,14 @@ def test_eval_csv_errors(tmp_path: Path, content: str, fragments: list[str]) -> 
 
 def test_eval_csv_missing_file(tmp_path: Path) -> None:
     out = tmp_path / "out.csv"
-    assert_user_error(
-        run("eval", "table-5.1-supervised", "--csv", tmp_path / "nope.csv", "--out", out), "no such file"
-    )
+    assert_user_error(run("eval", "table-5.1-supervised", "--csv", tmp_path / "nope.csv", "--out", out), "no such file")
     assert not out.exists()
 
 
 def test_eval_out_refuses_to_overwrite_the_input(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     text = "slip,force\n13,700\n"
     src = write_csv(tmp_path / "in.csv", text)
-    assert_user_error(
-        run("eval", "table-5.1-supervised", "--csv", src, "--out", src), "refusing to overwrite"
-    )
+    assert_user_error(run("eval", "table-5.1-supervised", "--csv", src, "--out", src), "refusing to overwrite")
     monkeypatch.chdir(tmp_path)  # the same file under another spelling
     assert_user_error(
         run("eval", "table-5.1-supervised", "--csv", "in.csv", "--out", "./in.csv"), "refusing to overwrite"
@@ -336,9 +329,7 @@ def test_eval_out_refuses_to_overwrite_the_input(tmp_path: Path, monkeypatch: py
 
 def test_eval_csv_and_input_together(tmp_path: Path) -> None:
     src = write_csv(tmp_path / "in.csv", "slip,force\n1,2\n")
-    assert_user_error(
-        run("eval", "table-5.1-supervised", "--csv", src, "-i", "slip=1"), "either --input or --csv"
-    )
+    assert_user_error(run("eval", "table-5.1-supervised", "--csv", src, "-i", "slip=1"), "either --input or --csv")
     assert_user_error(
         run("eval", "table-5.1-supervised", "-i", "slip=1", "-i", "force=2", "--out", tmp_path / "o.csv"),
         "--out is for --csv",
@@ -441,9 +432,7 @@ def test_schema_unknown_kind() -> None:
 
 
 # --------------------------------------------------------------------------- shipped names
-def test_shipped_names_resolve_from_another_directory(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_shipped_names_resolve_from_another_directory(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     result = run("eval", "table-5.1-supervised", "-i", "slip=0", "-i", "force=0", "--json")
     assert result.exit_code == 0, result.stderr

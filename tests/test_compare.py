@@ -67,7 +67,11 @@ def test_compare_judges_held_out_conditions_and_draws_the_figures(tmp_path) -> N
     data = json.loads(r.stdout)
     held_out = data["per_method"]["supervised"]["held_out"]
     assert set(held_out) == {
-        "as trained (fault from the start)", "fault gain 2", "fault gain 4", "125 g can", "210 g can",
+        "as trained (fault from the start)",
+        "fault gain 2",
+        "fault gain 4",
+        "125 g can",
+        "210 g can",
         "pushes 1 s later",
     }
     assert held_out["as trained (fault from the start)"] == 0.0  # the frozen controller cannot adapt

@@ -28,8 +28,13 @@ def test_the_shipped_composites_build_the_chapters_structures() -> None:
     assert isinstance(h.model, Hierarchy) and h.model.input_names == ("slip", "force", "acceleration")
     lim = load_controller("limiter-5.6")
     assert isinstance(lim.controller, LimiterController) and lim.limiter.input_names == ("force", "voltage")
-    assert [p.name for p in lim.files] == ["limiter-5.6.yaml", "hierarchy-5.4-5.5.yaml", "table-5.4.yaml",
-                                           "table-5.5.yaml", "table-5.6.yaml"]
+    assert [p.name for p in lim.files] == [
+        "limiter-5.6.yaml",
+        "hierarchy-5.4-5.5.yaml",
+        "table-5.4.yaml",
+        "table-5.5.yaml",
+        "table-5.6.yaml",
+    ]
 
 
 def test_the_limiter_removes_the_slip_under_acceleration_at_a_cost_in_path_following() -> None:

@@ -39,8 +39,18 @@ SHORT = dataclasses.replace(
     setup_from_scenario(load_spec(resolve("sensor-failure", "scenarios"), expect="scenario").spec), duration_s=2.0
 )
 FEASIBLE = GaricParams(
-    reinforcement_sign="garic", sgn="garic", gamma=float(np.exp(-0.017 / 0.5)), beta1=0.05, beta2=0.05,
-    eta=0.1, actor="output", trace_s=0.3, sigma0_v=0.25, sigma_max=2.0, rhat_clip=2.0, hold_s=0.1,
+    reinforcement_sign="garic",
+    sgn="garic",
+    gamma=float(np.exp(-0.017 / 0.5)),
+    beta1=0.05,
+    beta2=0.05,
+    eta=0.1,
+    actor="output",
+    trace_s=0.3,
+    sigma0_v=0.25,
+    sigma_max=2.0,
+    rhat_clip=2.0,
+    hold_s=0.1,
 )
 
 
@@ -128,10 +138,23 @@ def test_the_stop_rule_counts_resume_from_a_checkpoint() -> None:
 
 def _file(tmp: Path, **options: object) -> Path:
     text = {
-        "kind": "training", "name": "drift-test", "method": "reinforcement", "init": "table-5.1-supervised",
-        "reinforcement": {"scenario": "sensor-failure", "interactions": 3, "interaction_s": 2.0, "eta": 0.1,
-                          "actor": "output", "sgn": "garic", "reinforcement_sign": "garic", "sigma0_v": 0.25,
-                          "hold_s": 0.1, "rhat_clip": 2.0, **options},
+        "kind": "training",
+        "name": "drift-test",
+        "method": "reinforcement",
+        "init": "table-5.1-supervised",
+        "reinforcement": {
+            "scenario": "sensor-failure",
+            "interactions": 3,
+            "interaction_s": 2.0,
+            "eta": 0.1,
+            "actor": "output",
+            "sgn": "garic",
+            "reinforcement_sign": "garic",
+            "sigma0_v": 0.25,
+            "hold_s": 0.1,
+            "rhat_clip": 2.0,
+            **options,
+        },
         "seed": 3,
     }
     path = tmp / "train.yaml"
@@ -149,7 +172,9 @@ def test_the_options_through_a_training_file_resume_and_bad_values(tmp_path: Pat
     prov = yaml.safe_load(full.read_text())["provenance"]
     hyper = prov["hyperparameters"]
     assert (hyper["stop_after_held"], hyper["decay_interactions"], hyper["exploration_decay_interactions"]) == (
-        1, 2.0, 4.0,
+        1,
+        2.0,
+        4.0,
     )
     r = runner.invoke(app, [*args, "--interactions", "2", "--out", str(part), "--checkpoint", str(ckpt)])
     assert r.exit_code == 0, r.output

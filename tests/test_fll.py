@@ -174,9 +174,7 @@ def test_weights_above_one_are_scaled_down_together() -> None:
     net = network_from_spec(load_spec(RULEBASES / "table-5.5.yaml", expect="rulebase").spec)
     w = np.where(net.mask, net.weights * 3.0, 0.0)  # the ratio of the defuzzifier does not change
     text = to_fll(net.with_weights(w), name="scaled")
-    weights = [
-        float(line.rsplit(" ", 1)[1]) for line in text.splitlines() if line.strip().startswith("rule:")
-    ]
+    weights = [float(line.rsplit(" ", 1)[1]) for line in text.splitlines() if line.strip().startswith("rule:")]
     assert max(weights) == 1.0 and min(weights) > 0.0
     top = float(w.max())
     listed = sorted(float(v) / top for v in w[w > 0])

@@ -73,9 +73,7 @@ def sample_points(net: FuzzyNetwork, seed: int) -> np.ndarray:
     col = rng.integers(0, net.n_inputs, half)
     beyond[:half] = inside[:half]
     beyond[one, col] = np.where(rng.random(half) < 0.5, [net.inputs[j].lo - 1.0 for j in col], 1e9)
-    axes = [
-        np.unique(np.concatenate([p.lo + p.points[:, 1] * (p.hi - p.lo), [p.lo, p.hi]])) for p in net.inputs
-    ]
+    axes = [np.unique(np.concatenate([p.lo + p.points[:, 1] * (p.hi - p.lo), [p.lo, p.hi]])) for p in net.inputs]
     grid = np.stack([g.reshape(-1) for g in np.meshgrid(*axes, indexing="ij")], axis=1)
     return np.concatenate([inside, beyond, grid])
 

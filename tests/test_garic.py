@@ -31,8 +31,18 @@ def scenario(name: str):  # type: ignore[no-untyped-def]
 
 
 FEASIBLE = GaricParams(
-    reinforcement_sign="garic", sgn="garic", gamma=float(np.exp(-0.017 / 0.5)), beta1=0.05, beta2=0.05,
-    eta=0.1, actor="output", trace_s=0.3, sigma0_v=0.25, sigma_max=2.0, rhat_clip=2.0, hold_s=0.1,
+    reinforcement_sign="garic",
+    sgn="garic",
+    gamma=float(np.exp(-0.017 / 0.5)),
+    beta1=0.05,
+    beta2=0.05,
+    eta=0.1,
+    actor="output",
+    trace_s=0.3,
+    sigma0_v=0.25,
+    sigma_max=2.0,
+    rhat_clip=2.0,
+    hold_s=0.1,
 )
 
 

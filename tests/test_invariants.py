@@ -45,9 +45,42 @@ def _sources() -> list[str]:
 
 SOURCES = _sources()
 SNIPPETS = [
-    "&a", "*a", "[", "]", "{", "}", ":", "- ", "\n", "  ", "'", '"', "!!python/object:os.system", "!!binary",
-    ".inf", "-.nan", "1e999", "-0.0", "true", "~", "0x1F", "2020-02-30", "9" * 5000, "<<: *a", "? ", "|", ">",
-    "\t", "\x00", "\ufeff", "%YAML 1.1\n---\n", "...\n", "---\n", "&a [*a]", "[" * 200, "{a: " * 150,
+    "&a",
+    "*a",
+    "[",
+    "]",
+    "{",
+    "}",
+    ":",
+    "- ",
+    "\n",
+    "  ",
+    "'",
+    '"',
+    "!!python/object:os.system",
+    "!!binary",
+    ".inf",
+    "-.nan",
+    "1e999",
+    "-0.0",
+    "true",
+    "~",
+    "0x1F",
+    "2020-02-30",
+    "9" * 5000,
+    "<<: *a",
+    "? ",
+    "|",
+    ">",
+    "\t",
+    "\x00",
+    "\ufeff",
+    "%YAML 1.1\n---\n",
+    "...\n",
+    "---\n",
+    "&a [*a]",
+    "[" * 200,
+    "{a: " * 150,
 ]
 
 
@@ -71,8 +104,9 @@ def mutated(draw: st.DrawFn) -> str:
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(text=mutated())
-def test_loader_on_mutated_files_raises_only_spec_errors_within_budget(tmp_path_factory: pytest.TempPathFactory,
-                                                                      text: str) -> None:
+def test_loader_on_mutated_files_raises_only_spec_errors_within_budget(
+    tmp_path_factory: pytest.TempPathFactory, text: str
+) -> None:
     f = tmp_path_factory.mktemp("fuzz") / "f.yaml"
     f.write_bytes(text.encode("utf-8", errors="surrogatepass"))
     t0 = time.perf_counter()
@@ -127,8 +161,15 @@ def _network(seed: int, n_sets: tuple[int, ...], centres: list[float]) -> FuzzyN
     K = len(centres)
     P = int(np.prod(n_sets))
     net = FuzzyNetwork(
-        parts, "y", tuple(f"O{k}" for k in range(K)), np.array(centres), np.ones(K), np.zeros((P, K)),
-        np.ones((P, K), dtype=bool), None, base.output_unit,
+        parts,
+        "y",
+        tuple(f"O{k}" for k in range(K)),
+        np.array(centres),
+        np.ones(K),
+        np.zeros((P, K)),
+        np.ones((P, K), dtype=bool),
+        None,
+        base.output_unit,
     )
     return from_scratch(net, "random", np.random.default_rng(seed))
 
@@ -170,7 +211,12 @@ def test_confidences_stay_on_each_rules_simplex(
     X = rng.uniform(-1, 11, size=(40, 2))
     y = rng.uniform(-5, 8, size=40)
     params = SupervisedParams(
-        eta=eta, momentum=momentum, target_mse=0.0, max_epochs=epochs, mode=mode, projection=projection  # type: ignore[arg-type]
+        eta=eta,
+        momentum=momentum,
+        target_mse=0.0,
+        max_epochs=epochs,
+        mode=mode,
+        projection=projection,  # type: ignore[arg-type]
     )
     W = train_supervised(net, X, y, params, np.random.default_rng(seed)).network.weights
     assert np.all(W >= 0) and np.all(W <= 1)
@@ -186,8 +232,10 @@ def _scenario(mass: float, pulse: float, noise: bool) -> ScenarioSpec:
         "duration_s": 1.6,
         "liftoff_s": 0.3,
         "object": {"mass_kg": mass},
-        "disturbances": {"pulses": [{"start_s": 0.8, "width_s": 0.004, "force_n": pulse}],
-                         "acceleration": {"points": [[1.0, 0.0], [1.2, 15.0], [1.4, -15.0], [1.5, 0.0]]}},
+        "disturbances": {
+            "pulses": [{"start_s": 0.8, "width_s": 0.004, "force_n": pulse}],
+            "acceleration": {"points": [[1.0, 0.0], [1.2, 15.0], [1.4, -15.0], [1.5, 0.0]]},
+        },
     }
     if noise:
         data["faults"] = [{"sensor": "force", "kind": "noise", "value": 50.0}]

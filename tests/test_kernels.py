@@ -24,8 +24,11 @@ SPECIAL = [0.0, -0.0, 1e300, -1e300, np.inf, -np.inf, np.nan, 1e-300, 5e-324]
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.one_of(st.floats(allow_nan=False, allow_infinity=False, width=64), st.sampled_from(SPECIAL)),
-                max_size=700))
+@given(
+    st.lists(
+        st.one_of(st.floats(allow_nan=False, allow_infinity=False, width=64), st.sampled_from(SPECIAL)), max_size=700
+    )
+)
 def test_pairwise_sum_is_numpys_add_reduce(values: list[float]) -> None:
     a = np.array(values, dtype=float)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -71,9 +74,7 @@ def test_the_compiled_forward_and_update_are_the_numpy_ones(which: int) -> None:
         for i, w in enumerate(ref_state.actor.W):
             w = w * rng.uniform(0.2, 1.8, w.shape)
             ref_state.actor.W[i] = garic.project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
-        jit_state = garic.GaricState(
-            BatchedActor(model, 1), ref_state.critic, [e.copy() for e in ref_state.trace]
-        )
+        jit_state = garic.GaricState(BatchedActor(model, 1), ref_state.critic, [e.copy() for e in ref_state.trace])
         jit_state.actor.W = [w.copy() for w in ref_state.actor.W]
         ref = garic._NumpyOneActor(ref_state)
         jit = garic._CompiledOneActor(jit_state, kernels, value_actor=mode == 0)

@@ -118,8 +118,11 @@ def test_the_cli_learns_a_limiter_rule_base_that_runs(tmp_path: Path) -> None:
     assert prov_u["start"] == "uniform" and prov_u["hyperparameters"]["limiter"]["eta"] == 0.2
     # the learned table is controller (2) of a limiter file that runs in closed loop
     ctrl = tmp_path / "ctrl.yaml"
-    ctrl.write_text(yaml.safe_dump({"kind": "limiter", "name": "learned", "controller": "hierarchy-5.4-5.5",
-                                    "limiter": "learned.yaml"}))
+    ctrl.write_text(
+        yaml.safe_dump(
+            {"kind": "limiter", "name": "learned", "controller": "hierarchy-5.4-5.5", "limiter": "learned.yaml"}
+        )
+    )
     sim = runner.invoke(app, ["simulate", "-r", str(ctrl), "-s", "standard", "--json"])
     assert sim.exit_code == 0, sim.output
 
@@ -127,8 +130,9 @@ def test_the_cli_learns_a_limiter_rule_base_that_runs(tmp_path: Path) -> None:
 def test_the_cli_refuses_a_start_that_is_not_a_limiter(tmp_path: Path) -> None:
     out = tmp_path / "x.yaml"
     for init, what in (("table-5.6", "not a rulebase"), ("hierarchy-5.4-5.5", "not a hierarchy")):
-        r = runner.invoke(app, ["train", "--method", "limiter", "--init", init, "--interactions", "1",
-                                "--out", str(out)])
+        r = runner.invoke(
+            app, ["train", "--method", "limiter", "--init", init, "--interactions", "1", "--out", str(out)]
+        )
         assert r.exit_code == 2 and "kind: limiter file" in r.output and what in r.output, r.output
     r = runner.invoke(app, ["train", "--method", "limiter", "--momentum", "0.5", "--out", str(out)])
     assert r.exit_code == 2 and "--momentum" in r.output

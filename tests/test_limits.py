@@ -212,8 +212,19 @@ def test_seed_cap_counts_every_scenario_and_rule_base() -> None:
 
     # 3000 x 618 is allowed for one pair; two rule bases x two scenarios is four times that
     assert_user_error(
-        run("simulate", "--seeds", "3000", "-r", "table-5.1-supervised", "-r", "table-5.2", "-s", "standard",
-            "-s", "sensor-failure"),
+        run(
+            "simulate",
+            "--seeds",
+            "3000",
+            "-r",
+            "table-5.1-supervised",
+            "-r",
+            "table-5.2",
+            "-s",
+            "standard",
+            "-s",
+            "sensor-failure",
+        ),
         "3,000 runs x 2,178 control steps",  # (618 + 471) x 2: standard 10.5 s, sensor-failure 8 s
     )
 
@@ -283,14 +294,14 @@ def test_csv_header_check_is_linear_in_the_columns(tmp_path: Path) -> None:
     ("body", "fragment"),
     [
         ("slip\n" + "1\n" * 1_002, "more than 1,000 data rows, the limit"),
-        ("slip,force," + ",".join(f"c{i}" for i in range(998)) + "\n" + ("1," * 1000)[:-1] + "\n" * 1,
-         None),
+        ("slip,force," + ",".join(f"c{i}" for i in range(998)) + "\n" + ("1," * 1000)[:-1] + "\n" * 1, None),
         ("slip,force,c\n" + "1,2,3\n" * 700, "more than 2,000 cells, the limit"),
     ],
     ids=["rows", "columns-at-the-limit", "cells"],
 )
-def test_csv_row_and_cell_limits(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, body: str,
-                                 fragment: str | None) -> None:
+def test_csv_row_and_cell_limits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, body: str, fragment: str | None
+) -> None:
     import nfgrip_cli.tabular as tabular
     from nfgrip_cli.errors import DataError
     from nfgrip_cli.tabular import read_csv
@@ -331,8 +342,10 @@ def test_record_trial_counts_are_bounded(tmp_path: Path) -> None:
 def test_sets_and_inputs_per_rule_base_are_bounded(tmp_path: Path) -> None:
     f = tmp_path / "rb.yaml"
     sets = ", ".join(f"S{i}" for i in range(1001))
-    f.write_text(f"kind: rulebase\nname: s\ninputs:\n  - {{name: x, range: [0, 1], sets: [{sets}]}}\n"
-                 "output: {name: v, sets: {Z: 0}}\n")
+    f.write_text(
+        f"kind: rulebase\nname: s\ninputs:\n  - {{name: x, range: [0, 1], sets: [{sets}]}}\n"
+        "output: {name: v, sets: {Z: 0}}\n"
+    )
     assert "inputs[0].sets: List should have at most 1000 items" in str(load_error(f))
     inputs = "".join(f"  - {{name: x{i}, range: [0, 1], sets: [A]}}\n" for i in range(17))
     f.write_text(f"kind: rulebase\nname: s\ninputs:\n{inputs}output: {{name: v, sets: {{Z: 0}}}}\n")
@@ -342,8 +355,10 @@ def test_sets_and_inputs_per_rule_base_are_bounded(tmp_path: Path) -> None:
 def test_simulate_with_a_thousand_sets_finishes(tmp_path: Path) -> None:
     sets = ", ".join(f"S{i}" for i in range(1000))
     f = tmp_path / "rb.yaml"
-    f.write_text(f"kind: rulebase\nname: s\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
-                 "output: {name: voltage, unit: V, sets: {Z: 0, L: 5}}\n")
+    f.write_text(
+        f"kind: rulebase\nname: s\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
+        "output: {name: voltage, unit: V, sets: {Z: 0, L: 5}}\n"
+    )
     r = run_capped("simulate", "-r", f, "-s", "hold")
     assert r.returncode == 0, r.stderr
 

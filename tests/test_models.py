@@ -82,9 +82,7 @@ def peaks(inp: Any) -> list[float]:
 def points() -> np.ndarray:
     """~260 rows (slip, force, acceleration): seeded draws beyond the ranges, set peaks, +-inf."""
     rng = np.random.default_rng(20261215)
-    drawn = np.stack(
-        [rng.uniform(-10, 90, 100), rng.uniform(-300, 2800, 100), rng.uniform(-26, 26, 100)], axis=1
-    )
+    drawn = np.stack([rng.uniform(-10, 90, 100), rng.uniform(-300, 2800, 100), rng.uniform(-26, 26, 100)], axis=1)
     slip, force = A_SPEC.inputs
     (acc,) = B_SPEC.inputs
     at_peaks = np.array(

@@ -70,8 +70,7 @@ def ref_grade(inp: Any, set_name: str, x: float) -> float:
 def reference(spec: RulebaseSpec, point: dict[str, float]) -> float:
     centres = {k: (v.centre if isinstance(v, OutputSet) else float(v)) for k, v in spec.output.sets.items()}
     areas = {
-        k: (v.width if isinstance(v, OutputSet) and v.width is not None else 1.0)
-        for k, v in spec.output.sets.items()
+        k: (v.width if isinstance(v, OutputSet) and v.width is not None else 1.0) for k, v in spec.output.sets.items()
     }
     num = den = 0.0
     for rule in spec.rules:
@@ -162,9 +161,7 @@ def random_points(spec: RulebaseSpec, n: int, seed: int) -> np.ndarray:
             peaks.append([s.points[1] for s in inp.sets])
         else:
             peaks.append([lo + j * (hi - lo) / max(k - 1, 1) for j in range(k)])
-    grid = np.array(
-        [[peaks[i][(r * (i + 1)) % len(peaks[i])] for i in range(len(spec.inputs))] for r in range(12)]
-    )
+    grid = np.array([[peaks[i][(r * (i + 1)) % len(peaks[i])] for i in range(len(spec.inputs))] for r in range(12)])
     return np.concatenate([X, grid])
 
 
@@ -313,10 +310,7 @@ def test_out_of_range_equals_clipped(name: str) -> None:
         assert net.evaluate(*Xf[0].tolist()) == pytest.approx(net.evaluate(*Xc[0].tolist()), abs=1e-12)
 
 
-NETS = {
-    n: network_from_spec(SPECS[n])
-    for n in ["table-5.1-supervised", "table-5.1-hybrid", "table-5.3", "table-5.6"]
-}
+NETS = {n: network_from_spec(SPECS[n]) for n in ["table-5.1-supervised", "table-5.1-hybrid", "table-5.3", "table-5.6"]}
 
 
 @settings(max_examples=200, deadline=None)

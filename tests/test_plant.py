@@ -343,9 +343,10 @@ def test_scalar_backend_steps_exactly_like_the_array_backend() -> None:
                 got, want = getattr(one, f), np.asarray(getattr(batched, f))[i]
                 assert type(got) in (float, bool), f  # Python numbers throughout
                 np.testing.assert_array_equal(got, want, err_msg=f)
-            assert grip_code(SCALAR, one.force_N, one.u_m_s, one.dropped, 1.0, 3.6) == grip_state(
-                GripperParams(), ObjectParams(), batched
-            )[i]
+            assert (
+                grip_code(SCALAR, one.force_N, one.u_m_s, one.dropped, 1.0, 3.6)
+                == grip_state(GripperParams(), ObjectParams(), batched)[i]
+            )
             assert slip_reading(SCALAR, one.force_N, one.u_m_s) == true_slip(batched)[i]
 
 

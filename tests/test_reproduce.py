@@ -48,8 +48,18 @@ def test_quick_report_structure_and_its_numbers_equal_the_same_runs_made_directl
     assert (tmp_path / "r" / "README.md").read_text().startswith("# nfgrip reproduce")
     run = report["experiments"]["figure-5.10"]["runs"]["supervised"]
     # the same trial through `nfgrip compare` (its supervised method is the frozen Table 5.1 (i))
-    args = ["compare", "-m", "supervised", "--seeds", "2", "--interactions", "8", "--json",
-            "--config", str(ROOT / "training" / "reinforcement-eligibility.yaml")]
+    args = [
+        "compare",
+        "-m",
+        "supervised",
+        "--seeds",
+        "2",
+        "--interactions",
+        "8",
+        "--json",
+        "--config",
+        str(ROOT / "training" / "reinforcement-eligibility.yaml"),
+    ]
     r = runner.invoke(app, args)
     assert r.exit_code == 0, r.output
     direct = json.loads(r.stdout)["per_method"]["supervised"]

@@ -220,9 +220,7 @@ def test_stepwise_api_matches_rollout() -> None:
 def test_acceleration_loads_the_grip() -> None:
     # an object held at rest (m g = 0.5 of the static capacity) that 15 m/s^2 up overloads (1.26x)
     mass = 0.5 * 2 * float(ObjectParams().mu_static) * hold_force_n() / 9.81
-    up = SimSetup(
-        duration_s=3.0, accel_points=tuple(accel_blocks([(2.0, 2.5, 15.0)])), obj=ObjectParams(mass_kg=mass)
-    )
+    up = SimSetup(duration_s=3.0, accel_points=tuple(accel_blocks([(2.0, 2.5, 15.0)])), obj=ObjectParams(mass_kg=mass))
     tr = rollout(up, grip_then_hold)
     m = compute_metrics(tr, up)
     assert m.phase_slip_mm["acceleration"][0] > 0  # m (g + 15) > 2 mu_s F

@@ -164,10 +164,7 @@ def table55_rules() -> list[Rule]:
     grid = grid_of("5.5", A_MAX, ACC7)  # output rows Z, S, M, L
     for _, cells in grid:
         assert all(NUMBER_RE.match(c.strip()) for c in cells), cells
-    return [
-        ([("acceleration", acc)], [(out, float(cells[a])) for out, cells in grid])
-        for a, acc in enumerate(ACC7)
-    ]
+    return [([("acceleration", acc)], [(out, float(cells[a])) for out, cells in grid]) for a, acc in enumerate(ACC7)]
 
 
 def expected_rules(name: str) -> list[Rule]:

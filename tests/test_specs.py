@@ -63,9 +63,7 @@ def test_malformed_file_reports_file_field_and_line(path: Path) -> None:
     for line in message.splitlines():
         assert line.startswith(str(path)), line  # every line of the message names the file
     for exp in expectations(path):
-        matches = [
-            p for p in err.problems if p.loc == exp.loc and p.line == exp.line and exp.text in p.message
-        ]
+        matches = [p for p in err.problems if p.loc == exp.loc and p.line == exp.line and exp.text in p.message]
         assert matches, f"no problem {exp} in:\n{message}"
         rendered = matches[0].render(str(path))
         where = f"{path}:{exp.line}" if exp.line is not None else str(path)
@@ -78,8 +76,7 @@ def test_malformed_file_reports_file_field_and_line(path: Path) -> None:
 def test_confidence_above_one_message_is_exact() -> None:
     err = load_error(MALFORMED / "confidence-above-one.yaml")
     assert (
-        str(err)
-        == f"{MALFORMED / 'confidence-above-one.yaml'}:20: rules[3].then.VL: confidence 1.4 is outside [0, 1]"
+        str(err) == f"{MALFORMED / 'confidence-above-one.yaml'}:20: rules[3].then.VL: confidence 1.4 is outside [0, 1]"
     )
 
 

@@ -239,9 +239,7 @@ def test_renormalise_projection_can_stall() -> None:
     start = from_scratch(teacher, consequents="listed")
     p = SupervisedParams(target_mse=1e-4, max_epochs=3000)
     simplex = train_supervised(start, X, y, p)
-    renorm = train_supervised(
-        start, X, y, SupervisedParams(target_mse=1e-4, max_epochs=3000, projection="renormalise")
-    )
+    renorm = train_supervised(start, X, y, SupervisedParams(target_mse=1e-4, max_epochs=3000, projection="renormalise"))
     assert simplex.converged
     assert not renorm.converged and renorm.final_mse > 10 * simplex.final_mse
 
@@ -296,9 +294,7 @@ def test_online_minibatches_cover_every_sample_once_per_epoch() -> None:
     net = small_net(rng)
     X, y = small_data(rng, 50)
     full = train_supervised(net, X, y, SupervisedParams(target_mse=0.0, max_epochs=4))
-    mb = train_supervised(
-        net, X, y, SupervisedParams(mode="online", batch_size=50, target_mse=0.0, max_epochs=4), rng
-    )
+    mb = train_supervised(net, X, y, SupervisedParams(mode="online", batch_size=50, target_mse=0.0, max_epochs=4), rng)
     np.testing.assert_allclose(mb.network.weights, full.network.weights, rtol=0, atol=1e-12)
 
 
@@ -307,14 +303,20 @@ def test_not_converged_and_callback() -> None:
     X, y = teacher_dataset(teacher, np.random.default_rng(3), n=500)
     seen: list[tuple[int, float]] = []
     res = train_supervised(
-        from_scratch(teacher), X, y, SupervisedParams(target_mse=0.0, max_epochs=1),
+        from_scratch(teacher),
+        X,
+        y,
+        SupervisedParams(target_mse=0.0, max_epochs=1),
         callback=lambda e, m: seen.append((e, m)),
     )
     assert res.converged is False and res.epochs == 1 and res.history.shape == (1,)
     assert seen == [(1, res.final_mse)]
     seen.clear()
     res = train_supervised(
-        from_scratch(teacher), X, y, SupervisedParams(max_epochs=50),
+        from_scratch(teacher),
+        X,
+        y,
+        SupervisedParams(max_epochs=50),
         callback=lambda e, m: seen.append((e, m)),
     )
     assert res.converged and [e for e, _ in seen] == list(range(1, res.epochs + 1))
@@ -352,8 +354,15 @@ def test_inputs_are_not_modified_and_mask_is_kept(mode: str) -> None:
 
 def test_bad_parameters_and_data() -> None:
     for bad in (
-        {"eta": 0.0}, {"eta": float("nan")}, {"momentum": 1.0}, {"momentum": -0.1}, {"target_mse": -1.0},
-        {"max_epochs": -1}, {"max_epochs": 1.5}, {"mode": "stochastic"}, {"batch_size": 0},
+        {"eta": 0.0},
+        {"eta": float("nan")},
+        {"momentum": 1.0},
+        {"momentum": -0.1},
+        {"target_mse": -1.0},
+        {"max_epochs": -1},
+        {"max_epochs": 1.5},
+        {"mode": "stochastic"},
+        {"batch_size": 0},
         {"projection": "l1"},
     ):
         with pytest.raises(InputError):

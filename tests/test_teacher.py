@@ -262,6 +262,7 @@ def test_demonstration_error_lives_in_the_error_module() -> None:
 
 def test_intention_is_the_table_of_the_docstring() -> None:
     p = OperatorParams()
+
     def seen(slip: float, force: float, touching: bool = True, gap: float = 0.0) -> float:
         return intended_voltage(p, Perception(slip, force, touching, gap))
 
@@ -289,8 +290,13 @@ def test_keys_follow_from_the_readings_alone_whatever_the_mass(cans: list[SimSet
     from the can's guessed weight and from its slip history, so equal readings could give other keys.)
     """
     p = OperatorParams(
-        reaction_delay_s=0.0, reaction_jitter_s=0.0, slip_noise_rel=0.0, force_noise_rel=0.0,
-        force_noise_mn=0.0, gap_noise_mm=0.0, pause_prob=0.0,
+        reaction_delay_s=0.0,
+        reaction_jitter_s=0.0,
+        slip_noise_rel=0.0,
+        force_noise_rel=0.0,
+        force_noise_mn=0.0,
+        gap_noise_mm=0.0,
+        pause_prob=0.0,
     )
     d = record_demonstrations(cans, 3, p, seq(11), max_attempts=30)
     assert sorted(d.trial_mass_kg.tolist()) == [0.05, 0.125, 0.21]

@@ -53,8 +53,12 @@ def test_record_then_train_is_reproducible_and_usable(tmp_path: Path) -> None:
     hist = (tmp_path / "a" / "h.csv").read_text().splitlines()
     assert hist[0] == "epoch,mse [V^2]" and len(hist) - 1 == prov["epochs"]
     # the learned file works with every other command
-    for args in (["validate", str(outs[0])], ["table", "export", str(outs[0]), "table-5.1-supervised"],
-                 ["eval", str(outs[0]), "-i", "slip=80", "-i", "force=0"], ["export", "fll", str(outs[0])]):
+    for args in (
+        ["validate", str(outs[0])],
+        ["table", "export", str(outs[0]), "table-5.1-supervised"],
+        ["eval", str(outs[0]), "-i", "slip=80", "-i", "force=0"],
+        ["export", "fll", str(outs[0])],
+    ):
         r = runner.invoke(app, args)
         assert r.exit_code == 0, (args, r.output)
     r = runner.invoke(app, ["simulate", "-r", str(outs[0]), "-s", "hold", "--json"])
@@ -138,8 +142,17 @@ def test_bad_hyperparameter_flags_exit_2_and_write_nothing(tmp_path: Path) -> No
 
 
 def test_reinforcement_through_the_cli_is_reproducible_resumable_and_logged(tmp_path: Path) -> None:
-    args = ["train", "--method", "reinforcement", "--init", "table-5.1-supervised", "--scenario", "sensor-failure",
-            "--seed", "2"]
+    args = [
+        "train",
+        "--method",
+        "reinforcement",
+        "--init",
+        "table-5.1-supervised",
+        "--scenario",
+        "sensor-failure",
+        "--seed",
+        "2",
+    ]
     full, again, part, rest = (tmp_path / n for n in ("full.yaml", "again.yaml", "part.yaml", "rest.yaml"))
     log, ckpt = tmp_path / "log.csv", tmp_path / "ckpt.npz"
     r = runner.invoke(app, [*args, "--interactions", "3", "--out", str(full), "--log", str(log)])
@@ -160,8 +173,9 @@ def test_reinforcement_through_the_cli_is_reproducible_resumable_and_logged(tmp_
     assert prov["method"] == "reinforcement" and prov["interactions"] == 3 and len(prov["held_per_interaction"]) == 3
     assert prov["hyperparameters"]["gamma"] == 0.47  # the chapter's constants are the defaults
     # a checkpoint of another configuration is refused, and so are flags of the other method
-    r = runner.invoke(app, [*args, "--seed", "3", "--interactions", "3", "--out", str(tmp_path / "x.yaml"),
-                            "--resume", str(ckpt)])
+    r = runner.invoke(
+        app, [*args, "--seed", "3", "--interactions", "3", "--out", str(tmp_path / "x.yaml"), "--resume", str(ckpt)]
+    )
     assert r.exit_code == 2 and "another configuration" in r.output
     r = runner.invoke(app, ["train", "--out", str(tmp_path / "y.yaml"), "--log", str(log)])
     assert r.exit_code == 2 and "--log is for --method reinforcement or hybrid" in r.output
@@ -171,8 +185,18 @@ def test_reinforcement_through_the_cli_is_reproducible_resumable_and_logged(tmp_
 def test_a_hierarchy_trains_on_line_into_three_files_that_run(tmp_path: Path) -> None:
     repo = Path(__file__).resolve().parents[1]
     out = tmp_path / "h.yaml"
-    r = runner.invoke(app, ["train", "--config", str(repo / "training" / "hierarchy-standard.yaml"),
-                            "--interactions", "2", "--out", str(out)])
+    r = runner.invoke(
+        app,
+        [
+            "train",
+            "--config",
+            str(repo / "training" / "hierarchy-standard.yaml"),
+            "--interactions",
+            "2",
+            "--out",
+            str(out),
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert {p.name for p in tmp_path.iterdir()} == {"h.yaml", "h-a.yaml", "h-b.yaml"}
     doc = yaml.safe_load(out.read_text())
@@ -182,15 +206,17 @@ def test_a_hierarchy_trains_on_line_into_three_files_that_run(tmp_path: Path) ->
     sim = runner.invoke(app, ["simulate", "-r", str(out), "-s", "hold", "--json"])
     assert sim.exit_code == 0, sim.output
     # a limiter is not a start for learning (its controller (2) trains apart, not built yet)
-    bad = runner.invoke(app, ["train", "--method", "reinforcement", "--init", "limiter-5.6", "--out",
-                              str(tmp_path / "x.yaml")])
+    bad = runner.invoke(
+        app, ["train", "--method", "reinforcement", "--init", "limiter-5.6", "--out", str(tmp_path / "x.yaml")]
+    )
     assert bad.exit_code == 2 and "not a limiter" in bad.output and not (tmp_path / "x.yaml").exists()
 
 
 def test_eta_sets_the_learner_of_the_method_being_run(tmp_path: Path) -> None:
     out = tmp_path / "rl.yaml"
-    r = runner.invoke(app, ["train", "--method", "reinforcement", "--interactions", "1", "--eta", "0.3",
-                            "--out", str(out)])
+    r = runner.invoke(
+        app, ["train", "--method", "reinforcement", "--interactions", "1", "--eta", "0.3", "--out", str(out)]
+    )
     assert r.exit_code == 0, r.output
     hyper = yaml.safe_load(out.read_text())["provenance"]["hyperparameters"]
     assert hyper["eta"] == 0.3  # the actor's rate, not the supervised block's

@@ -50,9 +50,7 @@ class TraceRecorder:
 
     def record(self, X: FloatArray, applied: FloatArray, signals: Any, restarted: Any) -> None:
         k = len(self._rows)
-        self._rows.append(
-            (k * self.period_s, float(signals["slip"][0]), float(signals["force"][0]), float(applied[0]))
-        )
+        self._rows.append((k * self.period_s, float(signals["slip"][0]), float(signals["force"][0]), float(applied[0])))
         if self.inner is not None:
             self.inner(X, applied, signals, restarted)
 

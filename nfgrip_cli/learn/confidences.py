@@ -117,6 +117,14 @@ def from_scratch(
     else:
         raise ValueError(f'init must be "uniform" or "random", not {init!r}')
     return FuzzyNetwork(
-        net.inputs, net.output_name, net.output_names, net.centres, net.areas, w, mask,
-        net.output_range, net.output_unit, net.fallback,
+        net.inputs,
+        net.output_name,
+        net.output_names,
+        net.centres,
+        net.areas,
+        w,
+        mask,
+        net.output_range,
+        net.output_unit,
+        net.fallback,
     )

@@ -417,8 +417,13 @@ class BatchedActor:
             lay = self._layout
             g = np.zeros((self.batch, int(lay.rows[-1]), lay.K))
             f = kernels.forward_batch(
-                np.ascontiguousarray(X, dtype=float), *lay.before_w, self._padded(self.W), *lay.after_w, g,
-                np.zeros(lay.P), np.zeros(lay.K + 2 * lay.P),
+                np.ascontiguousarray(X, dtype=float),
+                *lay.before_w,
+                self._padded(self.W),
+                *lay.after_w,
+                g,
+                np.zeros(lay.P),
+                np.zeros(lay.K + 2 * lay.P),
             )
             return f, self._blocks(g, copy=False)
         if isinstance(self.model, Hierarchy):
@@ -453,7 +458,12 @@ class BatchedActor:
             lay = self._layout
             W = self._padded(self.W)
             kernels.update_batch(
-                W, self._padded(deltas), np.asarray(active, dtype=bool), lay.mask, lay.n_valid, np.zeros(lay.K),
+                W,
+                self._padded(deltas),
+                np.asarray(active, dtype=bool),
+                lay.mask,
+                lay.n_valid,
+                np.zeros(lay.K),
                 np.zeros(2 * lay.K),
             )
             self.W[:] = self._blocks(W, copy=True)
@@ -1305,8 +1315,14 @@ def _run_split(
             rows.append((np.array(X), np.array(applied), {k: np.array(v) for k, v in sig.items()}, np.array(restarted)))
 
         log = run_interaction(
-            sub, [setup] * len(idx), params, [exploration[b] for b in idx.tolist()], [noise[b] for b in idx.tolist()],
-            index=index, learn=learn, reward=None if reward is None else reward(len(idx)),
+            sub,
+            [setup] * len(idx),
+            params,
+            [exploration[b] for b in idx.tolist()],
+            [noise[b] for b in idx.tolist()],
+            index=index,
+            learn=learn,
+            reward=None if reward is None else reward(len(idx)),
             recorder=None if recorder is None else keep,
         )
         subs.append(sub)
@@ -1403,7 +1419,14 @@ def train_garic(
         else:
             rew = None if reward is None else reward(len(seeds))
             log = run_interaction(
-                st, [setup] * len(seeds), p_i, explore, noise, index=i, learn=learn and not frozen.any(), reward=rew,
+                st,
+                [setup] * len(seeds),
+                p_i,
+                explore,
+                noise,
+                index=i,
+                learn=learn and not frozen.any(),
+                reward=rew,
                 recorder=recorder,
             )
         if stop:

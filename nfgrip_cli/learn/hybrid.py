@@ -132,8 +132,10 @@ class Hybrid:
             sln = train_supervised(self.model.with_weights(W[b]), X, y, p.supervised)
             w_sln, w_asn = sln.network.weights, W[b]
             lo, hi = (1.0 - p.threshold) * w_sln, (1.0 + p.threshold) * w_sln
-            agree = mask & (w_asn > lo) & (w_asn < hi) if p.transfer == "chapter" else mask & (
-                np.abs(w_asn - w_sln) <= p.threshold * np.abs(w_sln)
+            agree = (
+                mask & (w_asn > lo) & (w_asn < hi)
+                if p.transfer == "chapter"
+                else mask & (np.abs(w_asn - w_sln) <= p.threshold * np.abs(w_sln))
             )
             new = np.where(agree, 0.95 * w_sln if p.transfer == "chapter" else w_sln, w_asn)
             W[b] = project_simplex(new, mask)

@@ -200,9 +200,7 @@ class Voltage:
         groups: dict[tuple[Any, ...], list[int]] = {}
         for b, m in enumerate(self.models):
             groups.setdefault(structure_key(m), []).append(b)
-        self.groups = [
-            (StackedForward([self.models[b] for b in rows]), np.array(rows)) for rows in groups.values()
-        ]
+        self.groups = [(StackedForward([self.models[b] for b in rows]), np.array(rows)) for rows in groups.values()]
         self.names = tuple(self.models[0].input_names)
 
     def __call__(self, signals: dict[str, FloatArray]) -> FloatArray:
@@ -385,8 +383,17 @@ def run_interaction(
             else:
                 total_r += r
             if recorder is not None:
-                recorder({"f": f, "a_cmd": a_cmd, "s": s, "r": r, "rhat": rhat if learn else np.zeros(B),
-                          "demand": demand, "failed": failed})
+                recorder(
+                    {
+                        "f": f,
+                        "a_cmd": a_cmd,
+                        "s": s,
+                        "r": r,
+                        "rhat": rhat if learn else np.zeros(B),
+                        "demand": demand,
+                        "failed": failed,
+                    }
+                )
             failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
             failures += failed
             if failed.any() and not res.truncated:  # the operator hands the object back: grip anew

@@ -153,9 +153,7 @@ MAX_INTENDED_V = 5.0
 """the largest voltage the operator intends in contact, V (the motor's limit)"""
 
 
-def _finite(
-    name: str, value: float, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False
-) -> None:
+def _finite(name: str, value: float, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False) -> None:
     ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
     if not ok:
         bound = f"> {lo}" if lo_open else f">= {lo}"

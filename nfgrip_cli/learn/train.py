@@ -243,8 +243,15 @@ def _reinforcement(
             on_interaction(log, st)
 
     res = train_garic(
-        config.init, src.schedule(), src.interactions - start, config.garic, [config.seed],
-        state=state, start=start, callback=each, reward=src.reward,
+        config.init,
+        src.schedule(),
+        src.interactions - start,
+        config.garic,
+        [config.seed],
+        state=state,
+        start=start,
+        callback=each,
+        reward=src.reward,
         recorder=None if hybrid is None else hybrid.record,
     )
     held = [bool(log.held[0]) for log in logs]
@@ -299,8 +306,14 @@ def _limiter(config: TrainingConfig, progress: Progress | None) -> TrainingResul
 
     p = config.limiter
     res = train_limiter(
-        [config.controller_1], config.init, src.schedule(), src.interactions, p, [config.seed],
-        reward=src.reward, callback=each,
+        [config.controller_1],
+        config.init,
+        src.schedule(),
+        src.interactions,
+        p,
+        [config.seed],
+        reward=src.reward,
+        callback=each,
     )
     held = [bool(log.held[0]) for log in logs]
     pattern = "".join("H" if h else "F" for h in held)
@@ -339,7 +352,10 @@ def _limiter(config: TrainingConfig, progress: Progress | None) -> TrainingResul
 
 Method = Callable[..., TrainingResult]
 METHODS: dict[str, Method] = {
-    "supervised": _supervised, "reinforcement": _reinforcement, "hybrid": _reinforcement, "limiter": _limiter,
+    "supervised": _supervised,
+    "reinforcement": _reinforcement,
+    "hybrid": _reinforcement,
+    "limiter": _limiter,
 }
 """the learning methods by name: ``fn(config, progress, **options)``"""
 

@@ -81,9 +81,7 @@ def accel_at(points: AccelPoints, t: ArrayLike) -> FloatArray:
     return np.asarray(np.interp(tt, xp, fp, left=0.0, right=0.0))
 
 
-def accel_blocks(
-    blocks: Sequence[tuple[float, float, float]], ramp_s: float = 0.05
-) -> list[tuple[float, float]]:
+def accel_blocks(blocks: Sequence[tuple[float, float, float]], ramp_s: float = 0.05) -> list[tuple[float, float]]:
     """Points for rectangular acceleration blocks ``(start_s, end_s, a_m_s2)`` with linear ramps.
 
     Each block ramps from 0 at ``start_s`` to ``a`` at ``start_s + ramp_s``, holds, and ramps back to 0
@@ -96,9 +94,7 @@ def accel_blocks(
     last_end = -np.inf
     for start, end, a in blocks:
         if end - start < 2 * ramp_s or end <= start:
-            raise InputError(
-                f"acceleration block ({start}, {end}): must be longer than 2 * ramp_s = {2 * ramp_s}"
-            )
+            raise InputError(f"acceleration block ({start}, {end}): must be longer than 2 * ramp_s = {2 * ramp_s}")
         if start < last_end:
             raise InputError(f"acceleration block ({start}, {end}): overlaps the previous block")
         points += [(start, 0.0), (start + ramp_s, a), (end - ramp_s, a), (end, 0.0)]

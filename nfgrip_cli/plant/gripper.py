@@ -587,9 +587,7 @@ def merge_states(ok: BoolArray, a: PlantState, b: PlantState) -> PlantState:
     return PlantState(*(np.where(ok, getattr(a, f), getattr(b, f)) for f in PlantState.__slots__))
 
 
-def grip_code(
-    o: Ops, force: Any, u: Any, dropped: Any, slip_threshold_mm_s: Any, crush_warning_n: Any
-) -> Any:
+def grip_code(o: Ops, force: Any, u: Any, dropped: Any, slip_threshold_mm_s: Any, crush_warning_n: Any) -> Any:
     """The grip-state code (see the module table) on either backend.
 
     ``crush_warning_n`` is ``crush_warning_fraction * crush_force_n`` (N).

@@ -177,8 +177,10 @@ def plot_region(cal: Calibration, axes: Sequence[Sequence[Any]] | None = None) -
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles: list[Any] = [Line2D([], [], color=COLOURS[k % len(COLOURS)], lw=1.5, label=f"edge of {c.name}")
-               for k, c in enumerate(cal.constraints)]
+    handles: list[Any] = [
+        Line2D([], [], color=COLOURS[k % len(COLOURS)], lw=1.5, label=f"edge of {c.name}")
+        for k, c in enumerate(cal.constraints)
+    ]
     handles += [
         Patch(facecolor=(0.55, 0.85, 0.55), label="all constraints hold"),
         Patch(facecolor=(0.55, 0.55, 0.55), label="darker: more constraints hold"),

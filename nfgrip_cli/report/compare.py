@@ -27,8 +27,9 @@ def print_comparison(
 ) -> None:
     """Held/seeds per interaction and method (mean failures per seed in brackets), then the claims."""
     n = results[0].held.shape[0] if results else 0
-    t = Table(title=escape(f"{scenario}: held through each interaction (seeds {seeds[0]}-{seeds[-1]})"),
-              title_justify="left")
+    t = Table(
+        title=escape(f"{scenario}: held through each interaction (seeds {seeds[0]}-{seeds[-1]})"), title_justify="left"
+    )
     t.add_column("interaction")
     for r in results:
         t.add_column(r.name, justify="right")

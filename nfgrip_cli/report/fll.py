@@ -77,9 +77,7 @@ def _check_names(net: FuzzyNetwork) -> None:
         if not _IDENT.match(v) or v.lower() in _RESERVED:
             bad.append(f"variable {v!r}")
     for part in net.inputs:
-        bad += [
-            f"set {s!r} of {part.name}" for s in part.names if not _IDENT.match(s) or s.lower() in _RESERVED
-        ]
+        bad += [f"set {s!r} of {part.name}" for s in part.names if not _IDENT.match(s) or s.lower() in _RESERVED]
     bad += [f"output set {s!r}" for s in net.output_names if not _IDENT.match(s) or s.lower() in _RESERVED]
     if bad:
         raise InputError(
@@ -191,7 +189,5 @@ def to_fll(net: FuzzyNetwork, name: str, description: str = "") -> str:
             w = float(weights[cell, k])
             if w == 0.0:
                 continue
-            lines.append(
-                f"  rule: if {antecedent} then {net.output_name} is {net.output_names[k]} with {_num(w)}"
-            )
+            lines.append(f"  rule: if {antecedent} then {net.output_name} is {net.output_names[k]} with {_num(w)}")
     return "\n".join(lines) + "\n"

@@ -101,6 +101,13 @@ def hierarchy_text(name: str, source: str, a_file: str, b_file: str, output_rang
     """A ``kind: hierarchy`` file naming its two subnetwork files (relative to it)."""
     rng = "null" if output_range is None else f"[{_num(output_range[0])}, {_num(output_range[1])}]"
     return "\n".join(
-        ["kind: hierarchy", f"name: {_q(name)}", f"source: {_q(source)}", f"a: {_q(a_file)}", f"b: {_q(b_file)}",
-         f"output_range: {rng}", ""]
+        [
+            "kind: hierarchy",
+            f"name: {_q(name)}",
+            f"source: {_q(source)}",
+            f"a: {_q(a_file)}",
+            f"b: {_q(b_file)}",
+            f"output_range: {rng}",
+            "",
+        ]
     )

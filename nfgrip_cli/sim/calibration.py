@@ -370,9 +370,9 @@ class Slice:
     """``(levels,)`` for a sweep; ``(levels_i, levels_j)`` for a grid"""
 
 
-def design(params: Sequence[Parameter], centre: Sequence[float] | FloatArray, levels: int, pairs: bool = True) -> tuple[
-    FloatArray, list[Slice]
-]:
+def design(
+    params: Sequence[Parameter], centre: Sequence[float] | FloatArray, levels: int, pairs: bool = True
+) -> tuple[FloatArray, list[Slice]]:
     """Unique parameter points ``(P, n)`` of the one-at-a-time sweeps (+ pair grids) and the slices."""
     if levels < 3:
         raise InputError(f"levels must be >= 3, got {levels}")
@@ -498,6 +498,7 @@ def evaluate(
         total_runs += len(unique) * len(ctrl_names)
     done_before = 0
     for _fam, setups, per_scen, scen_names, ctrl_names in plan:
+
         def report(n: int, base: int = done_before) -> None:
             if progress is not None:
                 progress(base + n, total_runs)
@@ -512,9 +513,7 @@ def evaluate(
                 m = concat_metrics(ms).select(np.array([pos[n] for n in names], dtype=np.intp))
                 runs[(s, c)] = _runs_of(m, sts)
     if "operator" in needed:
-        cans = [
-            tuple(apply_point(scenarios[c], params, p, pattern=False) for c in CANS) for p in points
-        ]
+        cans = [tuple(apply_point(scenarios[c], params, p, pattern=False) for c in CANS) for p in points]
         unique_cans = list(dict.fromkeys(cans))
         size = max(1, math.ceil(len(unique_cans) / 64))
         batches = [tuple(unique_cans[i : i + size]) for i in range(0, len(unique_cans), size)]
@@ -597,9 +596,7 @@ def _interval(p: Parameter, values: FloatArray, ok: np.ndarray, centre: float) -
     uhi = 1.0 if hi == len(ok) - 1 else float(u[hi] + u[hi + 1]) / 2
     ulo, uhi = min(ulo, float(u[lo])), max(uhi, float(u[hi]))
     margin = min(uc - ulo, uhi - uc) if inside else -float(np.min(np.abs(u[ok] - uc)))
-    return Interval(
-        float(p.from_unit(ulo)), float(p.from_unit(uhi)), lo == 0, hi == len(ok) - 1, float(margin), flags
-    )
+    return Interval(float(p.from_unit(ulo)), float(p.from_unit(uhi)), lo == 0, hi == len(ok) - 1, float(margin), flags)
 
 
 def parameter_margins(cal: Calibration) -> dict[str, list[Interval]]:

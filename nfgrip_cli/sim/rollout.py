@@ -152,9 +152,7 @@ class SimSetup:
         if not self.dt_s > 0:
             raise InputError(f"simulation: dt_s must be > 0, got {self.dt_s}")
         if not self.control_period_s >= self.dt_s:
-            raise InputError(
-                f"simulation: control_period_s ({self.control_period_s}) must be >= dt_s ({self.dt_s})"
-            )
+            raise InputError(f"simulation: control_period_s ({self.control_period_s}) must be >= dt_s ({self.dt_s})")
         ratio = self.control_period_s / self.dt_s
         if abs(ratio - round(ratio)) > 1e-6 * ratio:
             raise InputError(
@@ -975,9 +973,7 @@ class Trace:
     def select(self, idx: ArrayLike) -> Trace:
         """The trace of the elements ``idx`` (an index array or slice), in that order."""
         changes = {
-            f.name: getattr(self, f.name)[idx]
-            for f in dataclasses.fields(self)
-            if f.name not in ("t_s", "end_s")
+            f.name: getattr(self, f.name)[idx] for f in dataclasses.fields(self) if f.name not in ("t_s", "end_s")
         }
         return dataclasses.replace(self, **changes)
 

@@ -100,16 +100,22 @@ class ReinforcementSpec(Strict):
     hold_s: Real = Field(default=_GP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
     critic_init: Real = Field(default=_GP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
     decay_interactions: Real | None = Field(
-        default=None, gt=0, le=1e6,
+        default=None,
+        gt=0,
+        le=1e6,
         description="decaying rates: in interaction i (from 0) eta, beta1 and beta2 are scaled by 1 / (1 + i / this) "
         "(null: constant rates, the chapter)",
     )
     exploration_decay_interactions: Real | None = Field(
-        default=None, gt=0, le=1e6,
+        default=None,
+        gt=0,
+        le=1e6,
         description="the same schedule for the exploration scale sigma0_v (null: constant)",
     )
     stop_after_held: Int | None = Field(
-        default=None, ge=1, le=100_000,
+        default=None,
+        ge=1,
+        le=100_000,
         description="stop rule: after this many held interactions in a row the learner is deployed (greedy, not "
         "learning) until its next failure (a drop or crush), then learns again (null: never stops)",
     )
@@ -155,7 +161,9 @@ class LimiterSpec(Strict):
         "confidences uniform (from scratch)",
     )
     path_cost: Real = Field(
-        default=_LP.path_cost, ge=0, le=1e6,
+        default=_LP.path_cost,
+        ge=0,
+        le=1e6,
         description="reward per m/s of path error (sum |a_d - a| * period): a limit's price against slip (mm)",
     )
     horizon_s: Real | None = Field(
