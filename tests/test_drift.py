@@ -1,6 +1,6 @@
 """Issue 9, GARIC drift: the options across interactions (decaying rates, the stop rule).
 
-Off by default (the golden hashes of ``benchmarks/garic_golden.py`` hold that bit for bit); on, the
+Off by default (the golden hashes of ``tests/golden_online.py`` hold that bit for bit); on, the
 rates really are scaled, a deployed learner really does not change, a mixed batch is each learner
 alone, a resumed trial is the uninterrupted one, and the options go through a training file.
 """

@@ -52,7 +52,7 @@ learner (``stop_after_held = K``: after ``K`` held interactions in a row it runs
 again). Both live in :func:`train_garic`; the step loop receives the constants of the interaction
 unchanged, and a batch with deployed and learning learners runs as two sub-batches (:func:`_run_split`).
 
-Speed, without changing a bit of any result (``benchmarks/garic_golden.py`` holds the hashes of every
+Speed, without changing a bit of any result (``tests/golden_online.py`` holds the hashes of every
 learned array, the critic, the plant state and the logs over flat and hierarchical actors, one learner
 and batches): the confidences are projected only where a row's input changed, all blocks in one call
 (:class:`_RowProjector`); one learner runs :func:`_learn_one`, the same loop with its scalars on Python

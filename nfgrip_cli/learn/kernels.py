@@ -14,7 +14,7 @@ same arithmetic in the same order as :class:`~nfgrip_cli.learn.garic.BatchedActo
 
 The layout is :class:`ActorLayout`: the blocks' confidences stacked row-wise in one ``(R, K)`` array,
 narrower blocks padded with entries outside the mask (as ``_RowProjector`` pads them). Everything is
-checked against the numpy code by ``tests/test_kernels.py`` and ``benchmarks/garic_golden.py``.
+checked against the numpy code by ``tests/test_kernels.py`` and ``tests/golden_online.py``.
 
 Importing this module imports numba (and compiles or loads the cached kernels on first call): import it
 only where a learner runs.

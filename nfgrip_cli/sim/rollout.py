@@ -865,7 +865,7 @@ class Sim:
         costs several one-plant steps when only a few elements need them). The one thing a batch's branch
         could change for an element that does not need it is the sign of a zero (a ``where`` writing
         ``0.0`` over ``-0.0``), which is the same caveat as the scalar backend's and the batch's own
-        ("every element is advanced exactly as it would be alone"); ``benchmarks/garic_golden.py`` holds
+        ("every element is advanced exactly as it would be alone"); ``tests/golden_online.py`` holds
         the learners' numbers, plant state included, bit for bit.
         """
         c = self._one_coeffs

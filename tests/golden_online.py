@@ -1,15 +1,21 @@
-"""Golden hashes of on-line learning: a change meant only for speed must leave every one of them unchanged.
+"""Golden hashes of on-line learning: a change meant only for structure or speed leaves every one unchanged.
 
-    python benchmarks/garic_golden.py                  # print one sha256 per configuration and array
-    python benchmarks/garic_golden.py --save FILE      # ... and write them as JSON
-    python benchmarks/garic_golden.py --check FILE     # exit 1 when any hash differs from FILE
+    python tests/golden_online.py                      # print one sha256 per configuration
+    python tests/golden_online.py --check              # exit 1 when any hash differs from tests/golden/online.json
+    python tests/golden_online.py --save               # (re)write tests/golden/online.json: only for a change
+                                                       # meant to change the numbers, said in its commit
+
+``tests/test_golden_online.py`` checks every configuration on every CI run, with the compiled kernels and
+with ``NFGRIP_NO_JIT=1`` (the numpy reference).
 
 Each configuration trains a few interactions and hashes (``ndarray.tobytes()``, with dtype and shape) every
 learned confidence array, the critic, the eligibility traces, the plant state carried over and every field
 of every interaction log, plus, for the hybrid, its transfer history. The configurations cover both
 simulator backends (one learner: Python floats; a batch: arrays), both actor rules (chapter: ``value``,
-eligibility: ``output``), a critic that diverges (the chapter's constants), the flat network and the
-hierarchy, the slip and the MDP reward, the greedy frozen trial (``learn=False``) and the hybrid.
+eligibility: ``output``), both pairings, the decay and constant rates, the stop rule (a batch split into
+deployed and learning learners), a critic that diverges (the chapter's constants), the flat network and
+the hierarchy, the slip and the MDP reward, the greedy frozen trial (``learn=False``), the hybrid and the
+limiter's controller (2).
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "golden" / "online.json"
 
 
 def _digest(a: Any) -> str:
@@ -44,9 +51,9 @@ def _digest(a: Any) -> str:
     return h.hexdigest()
 
 
-def _config(file: str, top: dict[str, Any], interactions: int) -> Any:
+def _config(file: str, top: dict[str, Any], interactions: int, rl: dict[str, Any] | None = None) -> Any:
     spec = load_spec(ROOT / "training" / file, expect="training").spec
-    cfg, _, _ = training_config(with_overrides(spec, None, top, {}, {"interactions": interactions}))
+    cfg, _, _ = training_config(with_overrides(spec, None, top, {}, {"interactions": interactions, **(rl or {})}))
     return cfg
 
 
@@ -68,8 +75,8 @@ def _hashes(res: Any, extra: dict[str, Any] | None = None) -> dict[str, str]:
     return out
 
 
-def run_flat(file: str, seeds: list[int], n: int, **kw: Any) -> dict[str, str]:
-    cfg = _config(file, {}, n)
+def run_flat(file: str, seeds: list[int], n: int, rl: dict[str, Any] | None = None, **kw: Any) -> dict[str, str]:
+    cfg = _config(file, {}, n, rl)
     src = cfg.source
     res = train_garic(cfg.init, src.schedule(), n, cfg.garic, seeds, reward=src.reward, **kw)
     return _hashes(res)
@@ -97,6 +104,38 @@ def run_hybrid(seeds: list[int], n: int) -> dict[str, str]:
     return _hashes(res, extra)
 
 
+def _limiter_hashes(res: Any) -> dict[str, str]:
+    st = res.state
+    arrays = {"actor_w0": st.actor.W[0], "actor_trace0": st.trace, "diverged": st.diverged}
+    arrays |= {f"critic_{k}": getattr(st.critic, k) for k in ("a", "b", "c")}
+    if st.plant is not None:
+        arrays |= {f"plant_{f}": getattr(st.plant, f) for f in st.plant.__slots__}
+        arrays |= {"regrip": st.regrip, "support_s": st.support_s}
+    out = {f"state.{k}": _digest(v) for k, v in arrays.items()}
+    for b, m in enumerate(res.models):
+        for i, w in enumerate(m.weight_blocks):
+            out[f"model{b}.w{i}"] = _digest(w)
+    for log in res.logs:
+        for f in dataclasses.fields(log):
+            v = getattr(log, f.name)
+            if f.name == "weights":
+                for i, w in enumerate(v):
+                    out[f"log{log.index}.weights{i}"] = _digest(w)
+            else:
+                out[f"log{log.index}.{f.name}"] = _digest(v)
+    return out
+
+
+def run_limiter(seeds: list[int], n: int, learn: bool = True) -> dict[str, str]:
+    from nfgrip_cli.learn.limiter import train_limiter
+
+    cfg = _config("limiter-standard.yaml", {}, n)
+    src = cfg.source
+    c1 = [cfg.controller_1] * len(seeds)
+    res = train_limiter(c1, cfg.init, src.schedule(), n, cfg.limiter, seeds, reward=src.reward, learn=learn)
+    return _limiter_hashes(res)
+
+
 def run_hierarchy(init: str, seeds: list[int], n: int) -> dict[str, str]:
     cfg = _config("hierarchy-standard.yaml", {"init": init}, n)
     setup = cfg.source.setup
@@ -111,6 +150,15 @@ CONFIGS = {
     "eligibility/seed2": lambda: run_flat("reinforcement-eligibility.yaml", [2], 8),
     "eligibility/batch0-19": lambda: run_flat("reinforcement-eligibility.yaml", list(range(20)), 4),
     "chapter/batch0-19": lambda: run_flat("reinforcement-chapter.yaml", list(range(20)), 3),
+    "eligibility/stop1-batch0-3": lambda: run_flat(
+        "reinforcement-eligibility.yaml", [0, 1, 2, 3], 6, {"stop_after_held": 1}
+    ),
+    "eligibility/previous-constant-seed2": lambda: run_flat(
+        "reinforcement-eligibility.yaml",
+        [2],
+        6,
+        {"pairing": "previous", "decay_interactions": None, "exploration_decay_interactions": None},
+    ),
     "eligibility/greedy-batch0-1": lambda: run_flat("reinforcement-eligibility.yaml", [0, 1], 3, learn=False),
     "mdp/batch0-2": lambda: run_mdp([0, 1, 2], 4),
     "mdp/seed1": lambda: run_mdp([1], 4),
@@ -121,6 +169,9 @@ CONFIGS = {
         for init in ("table-5.2", "table-5.3", "hierarchy-5.4-5.5")
         for tag, seeds in (("batch0-2", [0, 1, 2]), ("seed1", [1]))
     },
+    "limiter/batch0-2": lambda: run_limiter([0, 1, 2], 3),
+    "limiter/seed1": lambda: run_limiter([1], 3),
+    "limiter/greedy-seed0": lambda: run_limiter([0], 1, learn=False),
     **{
         f"hierarchy-standard/{init}/batch0-19": (lambda init=init: run_hierarchy(init, list(range(20)), 2))
         for init in ("table-5.3", "hierarchy-5.4-5.5")
@@ -128,10 +179,15 @@ CONFIGS = {
 }
 
 
+def differences(name: str, got: dict[str, str], want: dict[str, str]) -> list[str]:
+    """The keys of configuration ``name`` whose hash differs (or is missing on either side)."""
+    return [f"{name} {k}" for k in sorted(set(got) | set(want)) if got.get(k) != want.get(k)]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--save", type=Path)
-    ap.add_argument("--check", type=Path)
+    ap.add_argument("--save", action="store_true", help=f"write the hashes to {GOLDEN.relative_to(ROOT)}")
+    ap.add_argument("--check", action="store_true", help=f"compare with {GOLDEN.relative_to(ROOT)}")
     ap.add_argument("--only", help="run only the configurations whose name contains this")
     args = ap.parse_args()
     got: dict[str, dict[str, str]] = {}
@@ -142,17 +198,13 @@ def main() -> int:
         whole = hashlib.sha256(json.dumps(got[name], sort_keys=True).encode()).hexdigest()
         print(f"{name}: {len(got[name])} arrays, {whole}", flush=True)
     if args.save:
-        args.save.write_text(json.dumps(got, indent=1, sort_keys=True))
+        old = json.loads(GOLDEN.read_text()) if GOLDEN.exists() else {}
+        GOLDEN.write_text(json.dumps(old | got, indent=1, sort_keys=True) + "\n")
     if args.check:
-        want = json.loads(args.check.read_text())
-        bad = [
-            (name, key)
-            for name, hashes in got.items()
-            for key in sorted(set(hashes) | set(want.get(name, {})))
-            if hashes.get(key) != want.get(name, {}).get(key)
-        ]
-        for name, key in bad[:20]:
-            print(f"DIFFERS: {name} {key}")
+        want = json.loads(GOLDEN.read_text())
+        bad = [d for name, hashes in got.items() for d in differences(name, hashes, want.get(name, {}))]
+        for d in bad[:20]:
+            print(f"DIFFERS: {d}")
         print("golden: all unchanged" if not bad else f"golden: {len(bad)} hash(es) differ")
         return 1 if bad else 0
     return 0
