@@ -45,7 +45,8 @@ import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import setup_from_scenario, training_config  # noqa: E402
 from nfgrip_cli.learn.compare import held_out_conditions  # noqa: E402
-from nfgrip_cli.learn.garic import deployed, train_garic  # noqa: E402
+from nfgrip_cli.learn.garic import loop_constants, train_garic  # noqa: E402
+from nfgrip_cli.learn.online.loop import deployed  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import NetworkController  # noqa: E402
 from nfgrip_cli.sim.experiments import run_grid  # noqa: E402
@@ -126,7 +127,12 @@ def study(which: str, setting: str, seeds: list[int], interactions: int | None) 
     flags: list[np.ndarray] = [np.zeros(len(seeds), dtype=bool)]
     t0 = time.process_time()
     res = train_garic(
-        cfg.init, schedule, n, cfg.garic, seeds, callback=lambda log, st: flags.append(deployed(st, cfg.garic))
+        cfg.init,
+        schedule,
+        n,
+        cfg.garic,
+        seeds,
+        callback=lambda log, st: flags.append(deployed(st, loop_constants(cfg.garic))),
     )
     cpu = time.process_time() - t0
     held = np.array([log.held for log in res.logs], dtype=float)  # (n, seeds)

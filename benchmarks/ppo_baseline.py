@@ -17,7 +17,7 @@ Every choice, said once:
   learning"): scenario ``sensor-failure`` cut to 6 s interactions (150 g can, lift-off at 1 s, pushes at
   3 s and 4.5 s, the force sensor reading 3x the true force).
 * **PPO's episodes.** The condition after the failure: the fault active from t = 0
-  (:func:`nfgrip_cli.learn.garic.with_fault_from_start`, the setup of GARIC's interactions 2, 3, ...),
+  (:func:`nfgrip_cli.learn.online.schedule.with_fault_from_start`, the setup of GARIC's interactions 2, 3, ...),
   through ``GripperEnv(scenario=that_setup)``; each episode is one 6 s interaction gripping anew from open
   fingers, and ends early on a drop or a crush (``terminated``), after which the next episode grips anew
   -- GARIC's re-grip on a failure. Two differences from GARIC's protocol: PPO never sees the healthy
@@ -91,7 +91,8 @@ if __package__ in (None, ""):
 import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import setup_from_scenario, training_config  # noqa: E402
-from nfgrip_cli.learn.garic import SlipReward, sensor_failure_schedule, with_fault_from_start  # noqa: E402
+from nfgrip_cli.learn.online.reward import SlipReward  # noqa: E402
+from nfgrip_cli.learn.online.schedule import sensor_failure_schedule, with_fault_from_start  # noqa: E402
 from nfgrip_cli.learn.train import OnlineSource  # noqa: E402
 from nfgrip_cli.report.training import rule_changes  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
@@ -268,7 +269,8 @@ def run_garic(seeds: list[int], interactions: int, checkpoints: list[int]) -> di
 
     A trial is deterministic and does not look ahead, so its first 8 interactions are the 8-interaction
     trial of ``nfgrip compare --interactions 8``: one long trial gives both budgets."""
-    from nfgrip_cli.learn.garic import InteractionLog, train_garic
+    from nfgrip_cli.learn.garic import train_garic
+    from nfgrip_cli.learn.online.loop import InteractionLog
 
     cfg, setup = garic_config()
     period = setup.control_period_s

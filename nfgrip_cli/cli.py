@@ -536,9 +536,7 @@ def train(
     online = tspec.method in ("reinforcement", "hybrid", "limiter")
     for flag, value in (("--log", log), ("--checkpoint", checkpoint), ("--resume", resume)):
         if value is not None and not online:
-            raise InputError(f"{flag} is for --method reinforcement or hybrid")
-        if value is not None and tspec.method == "limiter" and flag != "--log":
-            raise InputError(f"{flag} is not supported for --method limiter (its learner is not checkpointed)")
+            raise InputError(f"{flag} is for the on-line methods (reinforcement, hybrid, limiter)")
     if history is not None and online:
         raise InputError("--history is for supervised training (reinforcement writes --log)")
     cfg, files, start_specs = training_config(tspec)
@@ -559,7 +557,9 @@ def train(
     options: dict[str, Any] = {}
     pattern = [""]  # H/F per interaction so far: a checkpoint keeps it for the provenance of the whole trial
     if resume is not None:
-        options["resume"] = _read_checkpoint(resume, cfg.init, fingerprint)
+        from .learn.train import learner_of
+
+        options["resume"] = _read_checkpoint(resume, learner_of(cfg), fingerprint)
         pattern[0] = options["resume"][2]
     if checkpoint is not None:
 
@@ -636,7 +636,7 @@ def _checkpoint_bytes(state: Any, next_index: int, fingerprint: str, pattern: st
 
     import numpy as np
 
-    from .learn.garic import state_arrays
+    from .learn.online.checkpoint import state_arrays
 
     buf = io.BytesIO()
     arrays = {
@@ -649,10 +649,10 @@ def _checkpoint_bytes(state: Any, next_index: int, fingerprint: str, pattern: st
     return buf.getvalue()
 
 
-def _read_checkpoint(path: Path, model: Any, fingerprint: str) -> tuple[Any, int, str]:
+def _read_checkpoint(path: Path, learner: Any, fingerprint: str) -> tuple[Any, int, str]:
     import numpy as np
 
-    from .learn.garic import state_from_arrays
+    from .learn.online.checkpoint import state_from_arrays
 
     try:
         with np.load(path, allow_pickle=False) as z:
@@ -668,7 +668,7 @@ def _read_checkpoint(path: Path, model: Any, fingerprint: str) -> tuple[Any, int
         pattern = str(arrays.pop("held_pattern"))
     except KeyError as e:
         raise InputError(f"--resume {path}: not a checkpoint nfgrip wrote (no {e.args[0]})") from None
-    return state_from_arrays(model, arrays), index, pattern
+    return state_from_arrays(learner, arrays), index, pattern
 
 
 # ----------------------------------------------------------------------------- compare

@@ -34,8 +34,9 @@ if __package__ in (None, ""):
 import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import training_config  # noqa: E402
-from nfgrip_cli.learn.garic import state_arrays, train_garic  # noqa: E402
+from nfgrip_cli.learn.garic import train_garic  # noqa: E402
 from nfgrip_cli.learn.hybrid import Hybrid, HybridParams  # noqa: E402
+from nfgrip_cli.learn.online.checkpoint import state_arrays  # noqa: E402
 from nfgrip_cli.learn.train import prelabelled_pairs  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402
@@ -104,28 +105,6 @@ def run_hybrid(seeds: list[int], n: int) -> dict[str, str]:
     return _hashes(res, extra)
 
 
-def _limiter_hashes(res: Any) -> dict[str, str]:
-    st = res.state
-    arrays = {"actor_w0": st.actor.W[0], "actor_trace0": st.trace, "diverged": st.diverged}
-    arrays |= {f"critic_{k}": getattr(st.critic, k) for k in ("a", "b", "c")}
-    if st.plant is not None:
-        arrays |= {f"plant_{f}": getattr(st.plant, f) for f in st.plant.__slots__}
-        arrays |= {"regrip": st.regrip, "support_s": st.support_s}
-    out = {f"state.{k}": _digest(v) for k, v in arrays.items()}
-    for b, m in enumerate(res.models):
-        for i, w in enumerate(m.weight_blocks):
-            out[f"model{b}.w{i}"] = _digest(w)
-    for log in res.logs:
-        for f in dataclasses.fields(log):
-            v = getattr(log, f.name)
-            if f.name == "weights":
-                for i, w in enumerate(v):
-                    out[f"log{log.index}.weights{i}"] = _digest(w)
-            else:
-                out[f"log{log.index}.{f.name}"] = _digest(v)
-    return out
-
-
 def run_limiter(seeds: list[int], n: int, learn: bool = True) -> dict[str, str]:
     from nfgrip_cli.learn.limiter import train_limiter
 
@@ -133,7 +112,7 @@ def run_limiter(seeds: list[int], n: int, learn: bool = True) -> dict[str, str]:
     src = cfg.source
     c1 = [cfg.controller_1] * len(seeds)
     res = train_limiter(c1, cfg.init, src.schedule(), n, cfg.limiter, seeds, reward=src.reward, learn=learn)
-    return _limiter_hashes(res)
+    return _hashes(res)
 
 
 def run_hierarchy(init: str, seeds: list[int], n: int) -> dict[str, str]:

@@ -20,15 +20,10 @@ from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
 from nfgrip_cli.errors import InputError
 from nfgrip_cli.learn.compare import TraceRecorder
-from nfgrip_cli.learn.garic import (
-    GaricParams,
-    params_at,
-    rate_factor,
-    sensor_failure_schedule,
-    state_arrays,
-    state_from_arrays,
-    train_garic,
-)
+from nfgrip_cli.learn.garic import Garic, GaricParams, loop_constants, train_garic
+from nfgrip_cli.learn.online.checkpoint import state_arrays, state_from_arrays
+from nfgrip_cli.learn.online.loop import constants_at, rate_factor
+from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 
@@ -55,14 +50,15 @@ FEASIBLE = GaricParams(
 
 
 def test_the_schedule_scales_the_rates_and_nothing_without_it() -> None:
-    assert params_at(FEASIBLE, 7) is FEASIBLE  # no decay: the very same constants
-    p = dataclasses.replace(FEASIBLE, decay_interactions=10.0)
-    assert params_at(p, 0) == p
-    at = params_at(p, 30)
+    c = loop_constants(FEASIBLE)
+    assert constants_at(c, 7) is c  # no decay: the very same constants
+    p = loop_constants(dataclasses.replace(FEASIBLE, decay_interactions=10.0))
+    assert constants_at(p, 0) == p
+    at = constants_at(p, 30)
     assert rate_factor(30, 10.0) == 0.25
-    assert (at.eta, at.beta1, at.beta2, at.sigma0_v) == (0.1 * 0.25, 0.05 * 0.25, 0.05 * 0.25, 0.25)
-    q = dataclasses.replace(FEASIBLE, exploration_decay_interactions=5.0)
-    assert params_at(q, 5).sigma0_v == 0.25 * 0.5 and params_at(q, 5).eta == 0.1
+    assert (at.eta, at.critic.beta1, at.critic.beta2, at.sigma0) == (0.1 * 0.25, 0.05 * 0.25, 0.05 * 0.25, 0.25)
+    q = loop_constants(dataclasses.replace(FEASIBLE, exploration_decay_interactions=5.0))
+    assert constants_at(q, 5).sigma0 == 0.25 * 0.5 and constants_at(q, 5).eta == 0.1
     with pytest.raises(InputError, match="stop_after_held"):
         GaricParams(stop_after_held=-1)
     with pytest.raises(InputError, match="decay_interactions"):
@@ -126,7 +122,7 @@ def test_the_stop_rule_counts_resume_from_a_checkpoint() -> None:
     sched = sensor_failure_schedule(SHORT)
     whole = train_garic(NET, sched, 4, p, [1, 2])
     first = train_garic(NET, sched, 1, p, [1, 2])  # held: deployed for interaction 2
-    saved = state_from_arrays(NET, state_arrays(first.state))
+    saved = state_from_arrays(Garic(NET, p), state_arrays(first.state))
     assert saved.held_run is not None and saved.held_run.tolist() == [1, 1]
     rest = train_garic(NET, sched, 3, p, [1, 2], state=saved, start=1)
     assert rest.logs[0].largest_change.tolist() == [0.0, 0.0]  # deployed: nothing learned

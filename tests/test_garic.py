@@ -11,13 +11,10 @@ from hypothesis import strategies as st
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
-from nfgrip_cli.learn.garic import (
-    BatchedActor,
-    Critic,
-    GaricParams,
-    sensor_failure_schedule,
-    train_garic,
-)
+from nfgrip_cli.learn.garic import GaricParams, loop_constants, train_garic
+from nfgrip_cli.learn.online.actor import BatchedActor
+from nfgrip_cli.learn.online.critic import Critic
+from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 
@@ -94,7 +91,7 @@ def test_the_critic_update_is_the_chapters_three_formulas() -> None:
     a0, b0, c0 = c.a.copy(), c.b.copy(), c.c.copy()
     for sgn in ("chapter", "garic"):
         c.a, c.b, c.c = a0.copy(), b0.copy(), c0.copy()
-        p = dataclasses.replace(GaricParams(), sgn=sgn)
+        p = loop_constants(dataclasses.replace(GaricParams(), sgn=sgn)).critic
         c.update(np.array([0.3]), x, y, p, np.array([True]))
         s = (c0[0] > 0).astype(float) if sgn == "chapter" else np.sign(c0[0])
         for i in range(3):
@@ -108,7 +105,7 @@ def test_the_critic_update_is_the_chapters_three_formulas() -> None:
     xp[0, 2] += 1e-6
     xm[0, 2] -= 1e-6
     fd = (c.value(xp)[0][0] - c.value(xm)[0][0]) / 2e-6 / 10.0
-    assert c.dv_du(x, c.value(x)[1], 2, 0.1)[0] == pytest.approx(fd, rel=1e-6)
+    assert c.dv_du(x, c.value(x)[1], 2)[0] == pytest.approx(fd, rel=1e-6)
 
 
 @pytest.mark.parametrize(
@@ -151,7 +148,7 @@ def test_the_row_projector_is_project_simplex_bit_for_bit(batch: int, rows: int,
     """garic's projector repeats project_simplex's arithmetic (and skips unchanged rows): pinned here, over
     two blocks of different widths, a sequence of calls that change some rows, and awkward values."""
     from nfgrip_cli.learn.confidences import project_simplex
-    from nfgrip_cli.learn.garic import _RowProjector
+    from nfgrip_cli.learn.online.actor import _RowProjector
 
     rng = np.random.default_rng(seed)
     masks = [rng.random((rows, width)) < 0.7, rng.random((rows + 1, max(2, width // 2))) < 0.7]

@@ -12,8 +12,12 @@ from hypothesis import strategies as st
 from test_garic import FEASIBLE, net, scenario
 
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
-from nfgrip_cli.learn import garic
-from nfgrip_cli.learn.garic import BatchedActor, GaricParams, new_state, sensor_failure_schedule, train_garic
+from nfgrip_cli.learn.garic import Garic, GaricParams, train_garic
+from nfgrip_cli.learn.online import actor as garic
+from nfgrip_cli.learn.online.actor import BatchedActor
+from nfgrip_cli.learn.online.checkpoint import state_arrays
+from nfgrip_cli.learn.online.loop import OnlineState, new_state
+from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.seeding import streams
 
 kernels = pytest.importorskip("nfgrip_cli.learn.kernels")
@@ -69,12 +73,12 @@ def test_the_compiled_forward_and_update_are_the_numpy_ones(which: int) -> None:
     model = _models()[which]
     rng = np.random.default_rng(which)
     for mode in (0, 1):
-        ref_state = new_state(model, ELIGIBILITY, [np.random.default_rng(0)])
+        ref_state = new_state(Garic(model, ELIGIBILITY), [np.random.default_rng(0)])
         ref_state.actor.compiled = False  # the reference: numpy
         for i, w in enumerate(ref_state.actor.W):
             w = w * rng.uniform(0.2, 1.8, w.shape)
             ref_state.actor.W[i] = garic.project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
-        jit_state = garic.GaricState(BatchedActor(model, 1), ref_state.critic, [e.copy() for e in ref_state.trace])
+        jit_state = OnlineState(BatchedActor(model, 1), ref_state.critic, [e.copy() for e in ref_state.trace])
         jit_state.actor.W = [w.copy() for w in ref_state.actor.W]
         ref = garic._NumpyOneActor(ref_state)
         jit = garic._CompiledOneActor(jit_state, kernels, value_actor=mode == 0)
@@ -104,7 +108,7 @@ def _trial_bytes(model, params, monkeypatch, jit: bool, seeds=(4,)) -> list[byte
     fail = dataclasses.replace(scenario("sensor-failure"), duration_s=3.0)
     res = train_garic(model, sensor_failure_schedule(fail), 3, params, list(seeds))
     out = [w.tobytes() for m in res.models for w in m.weight_blocks]
-    out += [v.tobytes() for v in garic.state_arrays(res.state).values()]
+    out += [v.tobytes() for v in state_arrays(res.state).values()]
     for log in res.logs:
         out += [np.asarray(getattr(log, f.name)).tobytes() for f in dataclasses.fields(log) if f.name != "weights"]
     return out
@@ -124,16 +128,16 @@ def test_one_learner_learns_the_same_with_and_without_the_compiled_kernels(param
 
 def test_without_numba_the_numpy_actor_is_used(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.delenv("NFGRIP_NO_JIT", raising=False)
-    state = new_state(net("table-5.1-supervised"), GaricParams(), [streams(0)["exploration"]])
-    assert isinstance(garic._one_actor(state, True), garic._CompiledOneActor)
+    state = new_state(Garic(net("table-5.1-supervised"), GaricParams()), [streams(0)["exploration"]])
+    assert isinstance(garic.one_actor(state, True), garic._CompiledOneActor)
     import nfgrip_cli.learn as package
 
     with monkeypatch.context() as m:  # the import fails, as it does without numba
         m.delattr(package, "kernels")
         m.setitem(sys.modules, "nfgrip_cli.learn.kernels", None)
-        assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
+        assert isinstance(garic.one_actor(state, True), garic._NumpyOneActor)
     monkeypatch.setenv("NFGRIP_NO_JIT", "1")
-    assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
+    assert isinstance(garic.one_actor(state, True), garic._NumpyOneActor)
 
 
 @pytest.mark.parametrize("which", [0, 2])

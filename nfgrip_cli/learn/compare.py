@@ -1,7 +1,7 @@
 """Comparing the learning methods on the sensor-failure protocol (Section 5.5, Figures 5.10–5.12).
 
 Numpy only. Every method starts from the same rule base (Table 5.1 (i), the supervised controller) and
-runs the same interactions (:func:`~nfgrip_cli.learn.garic.sensor_failure_schedule`: the force sensor
+runs the same interactions (:func:`~nfgrip_cli.learn.online.schedule.sensor_failure_schedule`: the force sensor
 fails during interaction 1, stays failed after), one learner per seed, all seeds as one batch:
 
 * ``supervised``: the rule base as it is, frozen (it cannot adapt without new data);
@@ -29,7 +29,9 @@ from ..fuzzy.membership import FloatArray
 from ..sim.controllers import NetworkController
 from ..sim.experiments import run_grid
 from ..sim.rollout import SimSetup
-from .garic import GaricParams, InteractionLog, Schedule, train_garic
+from .garic import GaricParams, train_garic
+from .online.loop import InteractionLog
+from .online.schedule import Schedule
 
 Trainer = Callable[..., tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
 """(start model, schedule, interactions, seeds, recorder) -> (each seed's final model, the interaction logs)"""

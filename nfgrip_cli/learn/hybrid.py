@@ -33,7 +33,7 @@ from ..fuzzy import FuzzyNetwork
 from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.membership import FloatArray
 from .confidences import project_simplex
-from .garic import GaricState, InteractionLog
+from .online.loop import InteractionLog, OnlineState
 from .supervised import SupervisedParams, train_supervised
 
 Transfer = Literal["chapter", "replace"]
@@ -114,7 +114,7 @@ class Hybrid:
             self.grew |= full
             self._ok = np.where(full, 0, self._ok)
 
-    def after(self, log: InteractionLog, state: GaricState) -> None:
+    def after(self, log: InteractionLog, state: OnlineState) -> None:
         """Background training where the labelled set grew, and the transfer of eq. (3), into ``state``."""
         p = self.params
         rows, epochs, mses, moved = [], [], [], []

@@ -2,8 +2,8 @@
 
 One learner (``B = 1``) evaluates its rule model and updates its confidences every control period, on
 arrays of a few dozen numbers, where numpy's per-call cost is most of the time. These kernels do the
-same arithmetic in the same order as :class:`~nfgrip_cli.learn.garic.BatchedActor` and
-:func:`~nfgrip_cli.learn.garic._project_rows`:
+same arithmetic in the same order as :class:`~nfgrip_cli.learn.online.actor.BatchedActor` and
+:func:`~nfgrip_cli.learn.online.actor._project_rows`:
 
 * sums as numpy's ``add.reduce`` does them along a contiguous axis: ``0.0`` plus the pairwise sum
   (in turn below 8 terms; eight running sums, combined as a tree, then the rest in turn, up to 128;

@@ -15,8 +15,8 @@ Per learner and control period ``t`` (17 ms):
   :class:`~nfgrip_cli.sim.controllers.LimiterController` does;
 * **ASN** (controller (2)): ``f(t) = |a_max|`` from the measured force and ``V(t)``; its confidences are the
   learned parameters, kept on each rule's simplex of listed consequents after every update
-  (:func:`~nfgrip_cli.learn.confidences.project_simplex`, through garic's
-  :class:`~nfgrip_cli.learn.garic.BatchedActor`);
+  (:func:`~nfgrip_cli.learn.confidences.project_simplex`, through
+  :class:`~nfgrip_cli.learn.online.actor.BatchedActor`);
 * **SAM**: ``a'(t) = clip(f(t) + sigma(t) z, lo, hi)`` with ``[lo, hi]`` the limiter's output range (at
   least 0; the range of its output centres when the file gives none), ``sigma(t) = sigma0_m_s2 *
   clip(exp(-r̂(t-1)), sigma_min, sigma_max)`` (m/s^2); a draw may be held for ``hold_s``; ``s`` is the
@@ -29,7 +29,7 @@ Per learner and control period ``t`` (17 ms):
   ``a'``: gating on ``min(f, a') < |a_d|`` keeps only the negative draws where ``f >= |a_d| > a'`` (the
   demand's ramps), which, with the critic's systematic TD errors there, drove some learners' limits
   towards 0 in our runs;
-* **AEN** (critic, Figure 5.22): garic's :class:`~nfgrip_cli.learn.garic.Critic` (``H`` sigmoid hidden
+* **AEN** (critic, Figure 5.22): the loop's :class:`~nfgrip_cli.learn.online.critic.Critic` (``H`` sigmoid hidden
   units and direct input–output weights; the chapter's three update formulas, GARIC's ``±1`` sgn by
   default) on the normalised force (/2500 mN), applied voltage ((V + 5)/10) and the arm's acceleration as
   the accelerometer reads it after the period — the limiter's action, as the applied voltage is
@@ -37,7 +37,7 @@ Per learner and control period ``t`` (17 ms):
   ``(a + 20)/40``; ``none``: left out); optionally the measured slip (/80 mm/s, ``critic_slip``) and the
   planner's demand ``|a_d|/20`` (``critic_demand``). Slip is not needed by default: the learner's
   reward during the acceleration blocks is almost all path cost, as the limit keeps the object still;
-* **reward**: the slip reward of controller (1) (:class:`~nfgrip_cli.learn.garic.SlipReward`: minus the
+* **reward**: the slip reward of controller (1) (:class:`~nfgrip_cli.learn.online.reward.SlipReward`: minus the
   measured slip distance over the period, mm, ``failure_reward`` on a drop or crush — or the MDP's reward
   when one is given: "both neurofuzzy controllers share the same Markov decision process") **minus
   the path cost** ``path_cost * |a_d - a| * period`` (``a_d`` and ``a`` sampled at the period's end; summed
@@ -58,11 +58,13 @@ Per learner and control period ``t`` (17 ms):
 Credit assignment: the TD error computed after period ``t``'s step, ``r(t) + gamma v(x(t+1)) - v(x(t))``,
 is that of the transition period ``t``'s action caused (its path cost is read at the period's end, and
 the critic's ``x(t+1)`` holds the arm's acceleration it produced), so it is paired with period ``t``'s
-``s`` and gradient, which enter the trace first. (Pairing it with period ``t - 1``'s, as garic's loop
-does, anti-correlates the update with the perturbation at every change of a held draw once the critic
-values the arm's acceleration: in our runs the learner then lowered the limit.)
+``s`` and gradient, which enter the trace first (the loop's ``pairing: current``). (Pairing it with period
+``t - 1``'s anti-correlates the update with the perturbation at every change of a held draw once the
+critic values the arm's acceleration: in our runs the learner then lowered the limit.)
 
-Failures and the carry-over between interactions are garic's: on a failure the update takes the failure
+The limiter is a learner (:class:`Limiter`) on the one interaction loop of :mod:`.online.loop`, which owns
+the SAM, the critic, r̂, the trace rule, re-grips, logs, checkpoints and the stop/decay rules (off for the
+limiter). Failures and the carry-over between interactions are the loop's: on a failure the update takes the failure
 branch, the gripper grips anew at once (fingers open, the object on its support for the scenario's lift-
 off time) and the next step is a start state; a plant that still holds its object at the end of an
 interaction goes on holding it in the next, one that failed starts with open fingers.
@@ -76,25 +78,17 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
-from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
-from ..plant.gripper import PlantState
 from ..sim.controllers import StackedForward, structure_key
-from ..sim.rollout import Action, SimSetup
-from .garic import (
-    _NORMALISE,
-    BatchedActor,
-    Critic,
-    GaricParams,
-    InteractionLog,
-    Schedule,
-    finish_interaction,
-    start_interaction,
-)
+from ..sim.rollout import Action
+from .online.critic import CriticRates
+from .online.loop import InteractionLog, LoopConstants, OnlineResult, OnlineState, train
+from .online.schedule import Schedule
 
 
 @dataclass(frozen=True)
@@ -163,10 +157,6 @@ class LimiterParams:
         if problems:
             raise InputError("; ".join(problems))
 
-    def critic_params(self) -> GaricParams:
-        """What :meth:`Critic.update` reads (its rates and sgn), as garic's parameters."""
-        return GaricParams(beta1=self.beta1, beta2=self.beta2, sgn=self.sgn)  # type: ignore[arg-type]
-
     @property
     def critic_inputs(self) -> tuple[str, ...]:
         acc = {"signed": ("acceleration",), "magnitude": ("acceleration_magnitude",), "none": ()}
@@ -178,7 +168,7 @@ class LimiterParams:
 
 @dataclass(frozen=True, eq=False)
 class LimiterLog(InteractionLog):
-    """garic's :class:`~nfgrip_cli.learn.garic.InteractionLog` with the cost of limiting the arm."""
+    """The loop's :class:`~nfgrip_cli.learn.online.loop.InteractionLog` with the cost of limiting the arm."""
 
     path_error_m_s: FloatArray = field(default_factory=lambda: np.zeros(0))
     """``sum |a_d - a| * period`` over the interaction, m/s"""
@@ -219,203 +209,93 @@ def output_bounds(net: FuzzyNetwork) -> tuple[float, float]:
     return max(0.0, float(lo)), max(0.0, float(hi))
 
 
-@dataclass(eq=False)
-class LimiterState:
-    """What carries over from one interaction to the next: the learners and their plants."""
+class Limiter:
+    """Controller (2) on the interaction loop: learner ``b``'s action is ``|a_max|`` from its limiter's
+    inputs (the measured force and controller (1)'s voltage ``controllers_1[b]``), in the limiter's output
+    range; the arm follows ``min(a', |a_d|) sgn(a_d)``."""
 
-    voltage: Voltage
-    actor: BatchedActor
-    critic: Critic
-    trace: FloatArray
-    plant: PlantState | None = None
-    regrip: BoolArray | None = None
-    support_s: FloatArray | None = None
-    diverged: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    score_is_draw = True
+    scalar_path = False
 
+    def __init__(self, controllers_1: Sequence[FuzzyNetwork | Hierarchy], limiter: FuzzyNetwork, params: LimiterParams):
+        if not isinstance(limiter, FuzzyNetwork):
+            raise InputError(f"the limiter must be a flat rule base, not a {type(limiter).__name__}")
+        missing = [n for n in limiter.input_names if n not in ("slip", "force", "acceleration", "voltage")]
+        if missing:
+            raise InputError(f"the limiter reads {missing}: not loop signals (slip, force, acceleration, voltage)")
+        self.controllers_1, self.model, self.params = tuple(controllers_1), limiter, params
+        self.voltage = Voltage(self.controllers_1)
+        self.bounds = output_bounds(limiter)
+        self.critic_inputs = params.critic_inputs
+        self.names = tuple(limiter.input_names)
 
-@dataclass(frozen=True, eq=False)
-class LimiterResult:
-    models: tuple[FuzzyNetwork, ...]
-    """each learner's controller (2) with its learned confidences"""
-    logs: tuple[LimiterLog, ...]
-    state: LimiterState = field(repr=False)
+    def constants(self) -> LoopConstants:
+        p = self.params
+        return LoopConstants(
+            gamma=p.gamma,
+            sign=1.0,
+            critic=CriticRates(p.beta1, p.beta2, p.sgn == "chapter"),
+            eta=p.eta,
+            momentum=0.0,
+            value_rule=False,
+            current=True,
+            sigma0=p.sigma0_m_s2,
+            sigma_min=p.sigma_min,
+            sigma_max=p.sigma_max,
+            rhat_clip=p.rhat_clip,
+            trace_s=p.trace_s,
+            hold_s=p.hold_s,
+            hidden=int(p.hidden),
+            critic_init=p.critic_init,
+        )
 
+    def subset(self, idx: NDArray[np.intp]) -> Limiter:
+        return Limiter([self.controllers_1[b] for b in idx.tolist()], self.model, self.params)
 
-def new_state(
-    controllers_1: Sequence[FuzzyNetwork | Hierarchy],
-    limiter: FuzzyNetwork,
-    params: LimiterParams,
-    critic_rngs: Sequence[np.random.Generator],
-) -> LimiterState:
-    if len(controllers_1) != len(critic_rngs):
-        raise InputError(f"{len(controllers_1)} controllers (1) for {len(critic_rngs)} learners")
-    if not isinstance(limiter, FuzzyNetwork):
-        raise InputError(f"the limiter must be a flat rule base, not a {type(limiter).__name__}")
-    missing = [n for n in limiter.input_names if n not in ("slip", "force", "acceleration", "voltage")]
-    if missing:
-        raise InputError(f"the limiter reads {missing}: not loop signals (slip, force, acceleration, voltage)")
-    actor = BatchedActor(limiter, len(critic_rngs))
-    c = Critic.new(params.critic_inputs, params.hidden, params.critic_init, critic_rngs)
-    critic = LimiterCritic(c.inputs, c.a, c.b, c.c)
-    return LimiterState(
-        Voltage(controllers_1), actor, critic, np.zeros_like(actor.W[0]), diverged=np.zeros(len(critic_rngs), bool)
-    )
+    def begin(self, batch: int, period_s: float) -> None:
+        self.period_s = period_s
+        self.path_err, self.limit_sum, self.limit_n = np.zeros(batch), np.zeros(batch), np.zeros(batch)
 
+    def propose(
+        self, actor: Any, signals: dict[str, FloatArray]
+    ) -> tuple[FloatArray, list[FloatArray], FloatArray, Any]:
+        B = actor.batch
+        sig = {n: np.broadcast_to(np.asarray(v, dtype=float), (B,)) for n, v in signals.items()}
+        V = self.voltage(sig)
+        X = np.stack([V if n == "voltage" else sig[n] for n in self.names], axis=1)
+        y, (g,) = actor.forward(X)
+        f = np.abs(y)  # the limiter's output is used as |a_max| (LimiterController)
+        g = g * np.where(y < 0.0, -1.0, 1.0)[:, None, None]
+        return f, [g], X, (V, np.abs(sig["desired_acceleration"]))
 
-class LimiterCritic(Critic):
-    """garic's :class:`Critic` (the same network and update) with the limiter's inputs normalised too:
-    garic's ranges for slip, force, voltage and the signed acceleration, and [0, 20] m/s^2 (the
-    accelerometer's range) for the acceleration's magnitude and the planner's demand ``|a_d|``."""
+    def command(self, applied: FloatArray, context: Any) -> Action:
+        return Action(context[0], applied)
 
-    def features(self, signals: dict[str, FloatArray]) -> FloatArray:
-        cols = []
-        for name in self.inputs:
-            lo, hi = _NORMALISE.get(name, (0.0, 20.0))
-            cols.append((np.minimum(np.maximum(signals[name], lo), hi) - lo) / (hi - lo))
-        return np.stack(cols, axis=1)
+    def observe(
+        self, res: Any, applied: FloatArray, s: FloatArray, f: FloatArray, reward: FloatArray, context: Any
+    ) -> tuple[FloatArray, FloatArray, dict[str, FloatArray]]:
+        V, demand_now = context
+        B, p = len(V), self.params
+        a_d = np.broadcast_to(np.asarray(res.accel_desired_m_s2, dtype=float), (B,))
+        a_arm = np.broadcast_to(np.asarray(res.accel_m_s2, dtype=float), (B,))
+        demand = np.maximum(demand_now, np.abs(a_d))
+        if p.gate:
+            s = np.where(f < demand, s, 0.0)
+        moving = demand > 0.0
+        self.limit_sum += np.where(moving, applied, 0.0)
+        self.limit_n += moving
+        gap = np.abs(a_d - a_arm) * self.period_s
+        self.path_err += gap
+        nxt = {n: np.broadcast_to(np.asarray(v, dtype=float), (B,)) for n, v in res.signals.items()}
+        seen = {**nxt, "voltage": V, "acceleration_magnitude": np.abs(nxt["acceleration"]), "demand": demand}
+        return reward - p.path_cost * gap, s, seen
 
-
-def run_interaction(
-    state: LimiterState,
-    setups: Sequence[SimSetup],
-    params: LimiterParams,
-    exploration: Sequence[np.random.Generator],
-    noise: Sequence[np.random.Generator] | None,
-    index: int = 0,
-    learn: bool = True,
-    reward: Any = None,
-    recorder: Callable[[dict[str, FloatArray]], None] | None = None,
-) -> LimiterLog:
-    """One interaction of every learner (learner ``b`` on ``setups[b]``); updates ``state`` in place.
-
-    ``exploration[b]`` drives learner ``b``'s SAM, ``noise`` the sensor noise; ``reward`` is the base
-    reward (a simulator reward with ``failed`` and ``restart(mask)``: :class:`SlipReward`, the default, or
-    an MDP's) to which the path cost is added. ``learn=False``: greedy and frozen (no SAM, no update).
-    ``recorder(step)`` sees every period's numbers (``f``, ``a_cmd``, ``s``, ``r``, ``rhat``, ``demand``).
-    """
-    B = len(setups)
-    sim, rew, start_state, regrip_support = start_interaction(state, setups, noise, reward)
-    T, period, p = sim.n_steps, sim.period_s, params
-    actor, critic, volt = state.actor, state.critic, state.voltage
-    cp = p.critic_params()
-    net = actor.nets[0]
-    lo, hi = output_bounds(net)
-    lim_inputs = tuple(net.input_names)
-    hold = max(1, int(round(p.hold_s / period))) if p.hold_s > 0 else 1
-    z = np.stack([g.standard_normal(T // hold + 1) for g in exploration])  # (B, draws)
-    lam = math.exp(-period / p.trace_s) if p.trace_s > 0 else 0.0
-    res = sim.reset(initial=start_state)
-    started = np.zeros(B, dtype=bool)
-    failures = np.zeros(B, dtype=np.int64)
-    failed_at = np.full(B, np.nan)
-    total_r, sum_rhat, n_rhat = np.zeros(B), np.zeros(B), np.zeros(B)
-    slip, path_err = np.zeros(B), np.zeros(B)
-    limit_sum, limit_n = np.zeros(B), np.zeros(B)
-    path = np.array(res.state.slip_path_mm, dtype=float)
-    w_start = actor.W[0].copy()
-    rhat_prev = np.zeros(B)
-    prev: dict[str, Any] = {}
-    with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(T):
-            sig = {n: np.broadcast_to(np.asarray(v, dtype=float), (B,)) for n, v in res.signals.items()}
-            V = volt(sig)
-            X = np.stack([V if n == "voltage" else sig[n] for n in lim_inputs], axis=1)
-            y, (g,) = actor.forward(X)
-            f = np.abs(y)  # the limiter's output is used as |a_max| (LimiterController)
-            g = g * np.where(y < 0.0, -1.0, 1.0)[:, None, None]
-            if learn:
-                spread = np.exp(-np.minimum(np.maximum(rhat_prev, -p.rhat_clip), p.rhat_clip))
-                sigma = p.sigma0_m_s2 * np.minimum(np.maximum(spread, p.sigma_min), p.sigma_max)
-                draw = z[:, k // hold]
-                a_cmd = np.minimum(np.maximum(f + sigma * draw, lo), hi)
-                # the score of the draw itself, not of the clipped limit: (a' - f) / sigma after the clip
-                # has a mean away from 0 near the range's ends, which carries the TD error's mean into the
-                # update and made both ends attractors in our runs
-                s = np.where(sigma > 0.0, draw, 0.0)
-            else:
-                a_cmd, s = f, np.zeros(B)
-            demand_now = np.abs(sig["desired_acceleration"])
-            res = sim.step(Action(V, a_cmd))
-            a_d = np.broadcast_to(np.asarray(res.accel_desired_m_s2, dtype=float), (B,))
-            a_arm = np.broadcast_to(np.asarray(res.accel_m_s2, dtype=float), (B,))
-            demand = np.maximum(demand_now, np.abs(a_d))
-            if p.gate:
-                s = np.where(f < demand, s, 0.0)
-            moving = demand > 0.0
-            limit_sum += np.where(moving, a_cmd, 0.0)
-            limit_n += moving
-            gap = np.abs(a_d - a_arm) * period
-            path_err += gap
-            now = res.state.slip_path_mm
-            slip += now - path
-            r = np.asarray(res.reward, dtype=float) - p.path_cost * gap
-            failed = rew.failed.copy()
-            if learn:
-                nxt = {n: np.broadcast_to(np.asarray(v, dtype=float), (B,)) for n, v in res.signals.items()}
-                seen = {**nxt, "voltage": V, "acceleration_magnitude": np.abs(nxt["acceleration"]), "demand": demand}
-                x_now = critic.features(seen)
-                v_now, y_now = critic.value(x_now)
-                if started.any():
-                    target = np.where(failed, 0.0, p.gamma * v_now)
-                    rhat = np.where(started, r + target - prev["v"], 0.0)
-                    rhat = np.minimum(np.maximum(rhat, -p.rhat_clip), p.rhat_clip)
-                    state.diverged |= started & ~np.isfinite(rhat)
-                    learning = started & ~state.diverged
-                    rhat = np.where(learning, rhat, 0.0)
-                    critic.update(rhat, prev["x"], prev["y"], cp, learning)
-                    # r̂ here is the TD error of this period's transition, caused by this period's action:
-                    # it scores this period's perturbation (the arm's acceleration after the period, a
-                    # critic input, already carries it)
-                    e = lam * state.trace + (1.0 - lam) * s[:, None, None] * g
-                    state.trace = np.where(learning[:, None, None], e, state.trace)
-                    delta = p.eta * rhat[:, None, None] * state.trace
-                    finite = np.isfinite(delta).reshape(B, -1).all(axis=1)
-                    state.diverged |= learning & ~finite
-                    actor.update([delta], learning & finite)
-                else:
-                    rhat = np.zeros(B)
-                total_r += r
-                sum_rhat += np.where(started, rhat, 0.0)
-                n_rhat += started
-                rhat_prev = np.where(failed, 0.0, rhat)
-                prev = {"x": x_now, "y": y_now, "v": v_now}
-                started = ~failed
-            else:
-                total_r += r
-            if recorder is not None:
-                recorder(
-                    {
-                        "f": f,
-                        "a_cmd": a_cmd,
-                        "s": s,
-                        "r": r,
-                        "rhat": rhat if learn else np.zeros(B),
-                        "demand": demand,
-                        "failed": failed,
-                    }
-                )
-            failed_at = np.where(failed & np.isnan(failed_at), res.t_s, failed_at)
-            failures += failed
-            if failed.any() and not res.truncated:  # the operator hands the object back: grip anew
-                rew.restart(failed)
-                res = sim.regrip(failed, regrip_support)
-            path = np.array(res.state.slip_path_mm, dtype=float)
-    finish_interaction(state, sim)
-    change = np.abs(actor.W[0] - w_start).reshape(B, -1).max(axis=1)
-    return LimiterLog(
-        index=index,
-        held=failures == 0,
-        failures=failures,
-        failed_at_s=failed_at,
-        slip_mm=slip,
-        reward=total_r,
-        mean_rhat=np.where(n_rhat > 0, sum_rhat / np.maximum(n_rhat, 1), 0.0),
-        largest_change=change,
-        diverged=state.diverged.copy(),
-        weights=(actor.W[0].copy(),),
-        path_error_m_s=path_err,
-        mean_limit_m_s2=np.where(limit_n > 0, limit_sum / np.maximum(limit_n, 1), np.nan),
-    )
+    def log(self, **base: Any) -> LimiterLog:
+        return LimiterLog(
+            **base,
+            path_error_m_s=self.path_err,
+            mean_limit_m_s2=np.where(self.limit_n > 0, self.limit_sum / np.maximum(self.limit_n, 1), np.nan),
+        )
 
 
 def train_limiter(
@@ -426,35 +306,23 @@ def train_limiter(
     params: LimiterParams,
     seeds: Sequence[int],
     *,
+    state: OnlineState | None = None,
+    start: int = 0,
     reward: Callable[[int], Any] | None = None,
     learn: bool = True,
-    callback: Callable[[LimiterLog, LimiterState], None] | None = None,
-) -> LimiterResult:
+    callback: Callable[[LimiterLog, OnlineState], None] | None = None,
+) -> OnlineResult:
     """Learn controller (2) on-line over ``interactions`` interactions, one learner per seed.
 
     Learner ``b`` runs ``controllers_1[b]`` (frozen, greedy) as its voltage controller and starts its
-    limiter from ``limiter_start``; it draws its critic's start and its exploration from
-    ``streams(seeds[b])["exploration"]`` and interaction ``i``'s sensor noise from
-    ``streams(seeds[b], setup.seed, i)["sensor_noise"]`` (garic's streams). ``reward(batch)`` makes the
-    base reward (default :class:`SlipReward`); the path cost is added to it. ``callback(log, state)``
-    runs after each interaction. ``learn=False`` runs the same interactions greedy and frozen.
+    limiter from ``limiter_start``; the streams, ``reward`` (the base reward, default
+    :class:`~.online.reward.SlipReward`; the path cost is added to it), ``callback``, ``learn`` and a resume
+    from ``state``/``start`` are the loop's (:func:`.online.loop.train`).
     """
-    from ..seeding import streams
-
-    if interactions < 0:
-        raise InputError(f"interactions must be >= 0, not {interactions}")
-    seeds = [int(s) for s in seeds]
     if len(controllers_1) != len(seeds):
         raise InputError(f"{len(controllers_1)} controllers (1) for {len(seeds)} seeds")
-    explore = [streams(s)["exploration"] for s in seeds]
-    st = new_state(controllers_1, limiter_start, params, explore)
-    logs = []
-    for i in range(interactions):
-        setup = schedule(i)
-        noise = [streams(s, setup.seed, i)["sensor_noise"] for s in seeds]
-        rew = None if reward is None else reward(len(seeds))
-        log = run_interaction(st, [setup] * len(seeds), params, explore, noise, index=i, learn=learn, reward=rew)
-        logs.append(log)
-        if callback is not None:
-            callback(log, st)
-    return LimiterResult(tuple(st.actor.model_of(b) for b in range(len(seeds))), tuple(logs), st)  # type: ignore[misc]
+    learner = Limiter(controllers_1, limiter_start, params)
+    return train(
+        learner, schedule, interactions, seeds, state=state, start=start, callback=callback, reward=reward,
+        learn=learn,
+    )  # fmt: skip

@@ -31,18 +31,14 @@ from ..fuzzy.membership import FloatArray
 from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
 from .confidences import Init, from_scratch
-from .garic import (
-    GaricParams,
-    GaricState,
-    InteractionLog,
-    Schedule,
-    SlipReward,
-    sensor_failure_schedule,
-    train_garic,
-)
+from .garic import Garic, GaricParams
 from .hybrid import Hybrid, HybridParams
-from .limiter import LimiterParams, LimiterState, train_limiter
+from .limiter import Limiter, LimiterParams
 from .mdp import MDP, MdpReward
+from .online import loop
+from .online.loop import InteractionLog, OnlineState
+from .online.reward import SlipReward
+from .online.schedule import Schedule, sensor_failure_schedule
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
 from .teacher import Demonstrations, OperatorParams, record_demonstrations
 
@@ -137,7 +133,7 @@ class TrainingResult:
     """the recorded demonstrations, when the source was a recording"""
     interactions: tuple[InteractionLog, ...] = ()
     """on-line learning: what happened in each interaction"""
-    state: GaricState | LimiterState | None = None
+    state: OnlineState | None = None
     """on-line learning: the learner's state after the last interaction (for a checkpoint)"""
 
 
@@ -209,20 +205,28 @@ def _supervised(config: TrainingConfig, progress: Progress | None) -> TrainingRe
     return TrainingResult(res.network, res.history, provenance, res.converged, summary, demos)
 
 
-def _reinforcement(
+def learner_of(config: TrainingConfig) -> Any:
+    """The on-line learner of a ``reinforcement``, ``hybrid`` or ``limiter`` configuration (one seed)."""
+    if config.method == "limiter":
+        if config.controller_1 is None:
+            raise InputError("limiter learning needs controller (1): --init a kind: limiter file")
+        return Limiter([config.controller_1], config.init, config.limiter)
+    return Garic(config.init, config.garic)
+
+
+def _online(
     config: TrainingConfig,
     progress: Progress | None,
-    resume: tuple[GaricState, int, str] | None = None,
-    on_interaction: Callable[[InteractionLog, GaricState], None] | None = None,
+    resume: tuple[OnlineState, int, str] | None = None,
+    on_interaction: Callable[[InteractionLog, OnlineState], None] | None = None,
 ) -> TrainingResult:
-    """GARIC over the source's interactions; ``resume`` = (state, next interaction, the held pattern so
-    far: ``H``/``F`` per interaction) continues a trial; ``on_interaction(log, state)`` is called after
-    each (a checkpoint)."""
+    """An on-line learner (GARIC, the hybrid, the limiter's controller (2)) over the source's interactions;
+    ``resume`` = (state, next interaction, the held pattern so far: ``H``/``F`` per interaction) continues a
+    trial; ``on_interaction(log, state)`` is called after each (a checkpoint)."""
     src = config.source
     if not isinstance(src, OnlineSource):
-        raise InputError("reinforcement learning runs interactions of a scenario (give --scenario)")
-    period, mdp, failure = src.setup.control_period_s, src.mdp, src.failure_reward
-
+        raise InputError(f"{config.method} learning runs interactions of a scenario (give --scenario)")
+    learner = learner_of(config)
     state, start, before = (None, 0, "") if resume is None else resume
     if start > src.interactions:
         raise InputError(f"the checkpoint is at interaction {start}, beyond the {src.interactions} asked for")
@@ -231,9 +235,10 @@ def _reinforcement(
     if config.method == "hybrid":
         if resume is not None:
             raise InputError("--resume is not supported for the hybrid (its labelled windows are not checkpointed)")
+        period = src.setup.control_period_s
         hybrid = Hybrid(config.init, config.hybrid or HybridParams(), 1, period, prelabelled_pairs(config))
 
-    def each(log: InteractionLog, st: GaricState) -> None:
+    def each(log: InteractionLog, st: OnlineState) -> None:
         if hybrid is not None:
             hybrid.after(log, st)
         logs.append(log)
@@ -242,11 +247,10 @@ def _reinforcement(
         if on_interaction is not None:
             on_interaction(log, st)
 
-    res = train_garic(
-        config.init,
+    res = loop.train(
+        learner,
         src.schedule(),
         src.interactions - start,
-        config.garic,
         [config.seed],
         state=state,
         start=start,
@@ -256,89 +260,29 @@ def _reinforcement(
     )
     held = [bool(log.held[0]) for log in logs]
     pattern = before + "".join("H" if h else "F" for h in held)
-    provenance = {
+    limiter = _limiter_notes(config, logs) if config.method == "limiter" else {}
+    base = "mdp" if src.mdp is not None else f"slip (failure {src.failure_reward:g})"
+    provenance: dict[str, Any] = {
         "method": config.method,
         "scenario": src.description,
         "protocol": src.protocol,
         "interactions": int(src.interactions),
-        "reward": "mdp" if mdp is not None else f"slip (failure {failure:g})",
+        "reward": base + limiter.get("reward", ""),
         "init": config.init_name,
+        **({"start": limiter["start"]} if limiter else {}),
         "seed": int(config.seed),
         "hyperparameters": dict(config.hyperparameters),
         "held_per_interaction": pattern,
+        **({"path_error_m_s_last": limiter["path_error_m_s_last"]} if limiter else {}),
         "diverged": bool(res.state.diverged[0]),
         "nfgrip_version": __version__,
     }
     span = f"interactions {start + 1}-{src.interactions}"
-    summary = f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)"
+    summary = f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)" + limiter.get("summary", "")
     if provenance["diverged"]:
         summary += "; the critic DIVERGED (non-finite values) and learning stopped there"
     if hybrid is not None:
-        moved = [h.transferred[0] for h in hybrid.history]
-        provenance["hybrid_transferred_per_interaction"] = moved
-        provenance["hybrid_labelled_rows"] = hybrid.history[-1].rows[0] if hybrid.history else 0
-        summary += f"; hybrid: {sum(moved)} confidence transfer(s), {provenance['hybrid_labelled_rows']} labelled rows"
-    history = np.array([float(log.reward[0]) for log in logs])
-    return TrainingResult(
-        network=res.models[0],
-        history=history,
-        provenance=provenance,
-        converged=bool(held and held[-1]),
-        summary=summary,
-        interactions=tuple(logs),
-        state=res.state,
-    )
-
-
-def _limiter(config: TrainingConfig, progress: Progress | None) -> TrainingResult:
-    """Controller (2) of Figure 5.21 on-line (:mod:`.limiter`), controller (1) frozen."""
-    src = config.source
-    if not isinstance(src, OnlineSource):
-        raise InputError("limiter learning runs interactions of a scenario (give --scenario)")
-    if config.controller_1 is None:
-        raise InputError("limiter learning needs controller (1): --init a kind: limiter file")
-    logs: list[InteractionLog] = []
-
-    def each(log: InteractionLog, st: LimiterState) -> None:
-        logs.append(log)
-        if progress is not None:
-            progress(log.index + 1, float(log.held[0]))
-
-    p = config.limiter
-    res = train_limiter(
-        [config.controller_1],
-        config.init,
-        src.schedule(),
-        src.interactions,
-        p,
-        [config.seed],
-        reward=src.reward,
-        callback=each,
-    )
-    held = [bool(log.held[0]) for log in logs]
-    pattern = "".join("H" if h else "F" for h in held)
-    path = [float(log.path_error_m_s[0]) for log in res.logs]
-    base = "mdp" if src.mdp is not None else f"slip (failure {src.failure_reward:g})"
-    provenance = {
-        "method": "limiter",
-        "scenario": src.description,
-        "protocol": src.protocol,
-        "interactions": int(src.interactions),
-        "reward": f"{base} - {p.path_cost:g} x path error (m/s)",
-        "init": config.init_name,
-        "start": "uniform" if config.from_scratch else "file",
-        "seed": int(config.seed),
-        "hyperparameters": dict(config.hyperparameters),
-        "held_per_interaction": pattern,
-        "path_error_m_s_last": round(path[-1], 4) if path else None,
-        "diverged": bool(res.state.diverged[0]),
-        "nfgrip_version": __version__,
-    }
-    summary = f"interactions 1-{src.interactions}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)"
-    if path:
-        summary += f"; path error {path[0]:.1f} -> {path[-1]:.1f} m/s (first, last interaction, exploring)"
-    if provenance["diverged"]:
-        summary += "; the critic DIVERGED (non-finite values) and learning stopped there"
+        summary += _hybrid_notes(hybrid, provenance)
     return TrainingResult(
         network=res.models[0],
         history=np.array([float(log.reward[0]) for log in logs]),
@@ -350,12 +294,33 @@ def _limiter(config: TrainingConfig, progress: Progress | None) -> TrainingResul
     )
 
 
+def _limiter_notes(config: TrainingConfig, logs: Sequence[Any]) -> dict[str, Any]:
+    """The limiter's additions: to the reward's name, its start, the last path error, and to the summary."""
+    path = [float(log.path_error_m_s[0]) for log in logs]
+    return {
+        "reward": f" - {config.limiter.path_cost:g} x path error (m/s)",
+        "start": "uniform" if config.from_scratch else "file",
+        "path_error_m_s_last": round(path[-1], 4) if path else None,
+        "summary": f"; path error {path[0]:.1f} -> {path[-1]:.1f} m/s (first, last interaction, exploring)"
+        if path
+        else "",
+    }
+
+
+def _hybrid_notes(hybrid: Hybrid, provenance: dict[str, Any]) -> str:
+    """The hybrid's provenance entries (transfers, labelled rows), and its summary's addition."""
+    moved = [h.transferred[0] for h in hybrid.history]
+    provenance["hybrid_transferred_per_interaction"] = moved
+    provenance["hybrid_labelled_rows"] = hybrid.history[-1].rows[0] if hybrid.history else 0
+    return f"; hybrid: {sum(moved)} confidence transfer(s), {provenance['hybrid_labelled_rows']} labelled rows"
+
+
 Method = Callable[..., TrainingResult]
 METHODS: dict[str, Method] = {
     "supervised": _supervised,
-    "reinforcement": _reinforcement,
-    "hybrid": _reinforcement,
-    "limiter": _limiter,
+    "reinforcement": _online,
+    "hybrid": _online,
+    "limiter": _online,
 }
 """the learning methods by name: ``fn(config, progress, **options)``"""
 

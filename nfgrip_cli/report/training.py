@@ -1,6 +1,6 @@
 """Rendering of on-line training: the per-interaction log as CSV.
 
-The data is :class:`~nfgrip_cli.learn.garic.InteractionLog`.
+The data is :class:`~nfgrip_cli.learn.online.loop.InteractionLog`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ..learn.garic import InteractionLog
+from ..learn.online.loop import InteractionLog
 from ..tabular import fmt_float, to_csv
 
 LOG_COLUMNS = (

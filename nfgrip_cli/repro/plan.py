@@ -118,7 +118,7 @@ class Plan:
 def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
     """The condition's setup and the digest of its scenario file."""
     from ..build import setup_from_scenario
-    from ..learn.garic import with_fault_from_start
+    from ..learn.online.schedule import with_fault_from_start
     from ..resources import resolve
     from ..specs.scenario import ScenarioSpec
 
