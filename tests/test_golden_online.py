@@ -1,8 +1,9 @@
 """The on-line learners' numbers, bit for bit: every configuration of ``tests/golden_online.py`` against the
 committed hashes in ``tests/golden/online.json``, on the compiled kernels and on the numpy reference
 (``NFGRIP_NO_JIT=1``); the one-learner configurations also on the batched loop (``NFGRIP_BATCHED_ONE=1``),
-so the float copy of the loop (``learn/online/scalar.py``) is held to the loop itself. A change meant to change the numbers rewrites the file (``python
-tests/golden_online.py --save``) and says so; any other change leaves it as it is."""
+so the float copy of the loop (``learn/online/scalar.py``) is held to the loop itself. A change meant to
+change the numbers rewrites the file (``python tests/golden_online.py --save``) and says so; any other
+change leaves it as it is."""
 
 from __future__ import annotations
 
