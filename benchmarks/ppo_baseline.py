@@ -97,7 +97,7 @@ from nfgrip_cli.report.training import rule_changes  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import NetworkController  # noqa: E402
 from nfgrip_cli.sim.experiments import run_grid  # noqa: E402
-from nfgrip_cli.sim.rollout import SimSetup  # noqa: E402
+from nfgrip_cli.sim.setup import SimSetup  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

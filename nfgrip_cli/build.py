@@ -20,7 +20,7 @@ from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
 from .plant.gripper import GripperParams, ObjectParams
 from .plant.sensors import Fault, SensorParams
-from .sim.rollout import SimSetup
+from .sim.setup import SimSetup
 from .specs.loader import Loaded
 from .specs.mdp import MdpSpec, TimedReward
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet

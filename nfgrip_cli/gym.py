@@ -35,7 +35,9 @@ from .plant.gripper import GRIP_STATE_NAMES
 from .plant.sensors import SENSOR_NAMES
 from .resources import resolve
 from .seeding import streams
-from .sim.rollout import Sim, SimSetup, StepResult
+from .sim.observation import StepResult
+from .sim.rollout import Sim
+from .sim.setup import SimSetup
 from .specs import load_spec
 
 __all__ = ["ENV_IDS", "GripperEnv", "register_envs"]
@@ -125,7 +127,7 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
 
     * ``scenario``: a shipped scenario name (``nfgrip_cli.resources.shipped_names("scenarios")``:
       ``standard``, ``sensor-failure``, ``hold``, ``can-210g``, ...), a path to a ``kind: scenario`` file,
-      or a :class:`~nfgrip_cli.sim.rollout.SimSetup` (``scenario_name`` is then ``"setup"``).
+      or a :class:`~nfgrip_cli.sim.setup.SimSetup` (``scenario_name`` is then ``"setup"``).
     * ``mdp``: a shipped MDP name, a path to a ``kind: mdp`` file, or an :class:`~nfgrip_cli.learn.mdp.MDP`.
     * ``render_mode``: None, or ``"ansi"`` (``render()`` returns one line of text for the current sample).
 

@@ -28,7 +28,8 @@ from nfgrip_cli.plant.gripper import GRIP_STATE_NAMES  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import NetworkController  # noqa: E402
 from nfgrip_cli.sim.experiments import noise_generator  # noqa: E402
-from nfgrip_cli.sim.rollout import Sim, Trace, rollout  # noqa: E402
+from nfgrip_cli.sim.rollout import Sim, rollout  # noqa: E402
+from nfgrip_cli.sim.trace import Trace  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 
 POLICY = NetworkController(network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases")).spec), "5.1 (i)")

@@ -484,7 +484,7 @@ def test_terminated_is_drop_or_crush_and_truncated_is_time() -> None:
 
 
 def test_an_acceleration_limit_clips_the_desired_profile_and_the_accelerometer_sees_it() -> None:
-    from nfgrip_cli.sim.rollout import Action
+    from nfgrip_cli.sim.setup import Action
 
     setup = SimSetup(duration_s=3.0, accel_points=tuple(accel_blocks([(1.5, 2.5, 8.0)], ramp_s=0.05)))
 

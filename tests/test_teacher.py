@@ -31,7 +31,9 @@ from nfgrip_cli.learn.teacher import (
 )
 from nfgrip_cli.plant.gripper import GRAVITY_M_S2, OK, ObjectParams
 from nfgrip_cli.resources import resolve
-from nfgrip_cli.sim.rollout import Sim, SimSetup, Trace, rollout
+from nfgrip_cli.sim.rollout import Sim, rollout
+from nfgrip_cli.sim.setup import SimSetup
+from nfgrip_cli.sim.trace import Trace
 from nfgrip_cli.specs.loader import load_spec
 
 ROW_ARRAYS = ("trial", "t_s", "slip_mm_s", "force_mn", "accel_m_s2", "voltage_v")

@@ -28,7 +28,7 @@ from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
 from ..sim.controllers import NetworkController
 from ..sim.experiments import run_grid
-from ..sim.rollout import SimSetup
+from ..sim.setup import SimSetup
 from .garic import GaricParams, InteractionLog, Schedule, train_garic
 
 Trainer = Callable[..., tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]

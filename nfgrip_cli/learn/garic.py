@@ -79,7 +79,9 @@ from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState, initial_state, merge_states
-from ..sim.rollout import SIGNAL_ROW, Sim, SimSetup
+from ..sim.observation import SIGNAL_ROW
+from ..sim.rollout import Sim
+from ..sim.setup import SimSetup
 from .confidences import project
 
 Sign = Literal["chapter", "garic"]
@@ -572,7 +574,7 @@ class Critic:
 class SlipReward:
     """``r = -(measured slip distance over the period, mm)`` each step; ``failure_reward`` on a failure.
 
-    A :class:`~nfgrip_cli.sim.rollout.Reward` that knows only what the chapter's system could know: the
+    A :class:`~nfgrip_cli.sim.setup.Reward` that knows only what the chapter's system could know: the
     slip sensor's reading times the period, and a drop seen as the measured force falling to zero after
     contact; a crush is the operator's flag (the true crush stands in for it). Like
     :class:`~nfgrip_cli.learn.mdp.MdpReward` it exposes ``failed`` (``(B,)``, latched: afterwards the element
@@ -614,7 +616,7 @@ class SlipReward:
         return np.array([self._scalar(crushed, float(readings["slip"][0]), float(readings["force"][0]))])
 
     def scalar(self, next_state: PlantState, slip_mm_s: float, force_mn: float) -> float:
-        """The reward of one learner from Python numbers (see :class:`~nfgrip_cli.sim.rollout.Reward`)."""
+        """The reward of one learner from Python numbers (see :class:`~nfgrip_cli.sim.setup.Reward`)."""
         return self._scalar(bool(next_state.crushed), slip_mm_s, force_mn)
 
     def _scalar(self, crushed: bool, slip: float, force: float) -> float:
@@ -1091,7 +1093,7 @@ def run_interaction(
     """One interaction of every learner (learner ``b`` on ``setups[b]``); updates ``state`` in place.
 
     ``exploration[b]`` drives learner ``b``'s SAM; ``noise`` the sensor noise. ``reward``: a simulator
-    :class:`~nfgrip_cli.sim.rollout.Reward` with ``failed`` and ``restart(mask)`` (:class:`SlipReward`, the
+    :class:`~nfgrip_cli.sim.setup.Reward` with ``failed`` and ``restart(mask)`` (:class:`SlipReward`, the
     default, or :class:`~nfgrip_cli.learn.mdp.MdpReward`). With ``learn=False`` the controller is greedy
     (no SAM noise, no update): the learned controller as it would be deployed. ``recorder(X, applied,
     signals, restarted)`` sees every step: the actor's inputs, the voltage applied, the loop signals the

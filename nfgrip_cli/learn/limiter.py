@@ -84,7 +84,7 @@ from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState
 from ..sim.controllers import StackedForward, structure_key
-from ..sim.rollout import Action, SimSetup
+from ..sim.setup import Action, SimSetup
 from .garic import (
     _NORMALISE,
     BatchedActor,

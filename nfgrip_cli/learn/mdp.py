@@ -230,7 +230,7 @@ def value_iteration(
 
 
 class MdpReward:
-    """The MDP's reward as the simulator's :class:`~nfgrip_cli.sim.rollout.Reward` (one value per element).
+    """The MDP's reward as the simulator's :class:`~nfgrip_cli.sim.setup.Reward` (one value per element).
 
     What the chapter's system could know: the state is classified from the *measured* readings (the force
     sensor's drop to zero means not touching); crushing, which the chapter has the operator flag, is taken

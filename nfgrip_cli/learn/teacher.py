@@ -116,7 +116,8 @@ from numpy.typing import NDArray
 from ..errors import DemonstrationError, InputError
 from ..plant.disturbances import Pulse
 from ..plant.gripper import GRAVITY_M_S2, OK, FloatArray, param_float
-from ..sim.rollout import Sim, SimSetup
+from ..sim.rollout import Sim
+from ..sim.setup import SimSetup
 
 __all__ = [
     "ATTEMPT_STREAMS",

@@ -29,7 +29,7 @@ from .. import __version__
 from ..errors import InputError
 from ..fuzzy.membership import FloatArray
 from ..seeding import sequences, streams
-from ..sim.rollout import SimSetup
+from ..sim.setup import SimSetup
 from .confidences import Init, from_scratch
 from .garic import (
     GaricParams,

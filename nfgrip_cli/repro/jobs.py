@@ -23,7 +23,7 @@ from ..fuzzy.hierarchy import Hierarchy
 from ..learn.train import TrainingConfig
 from ..sim.controllers import LimiterController, NetworkController
 from ..sim.experiments import run_grid
-from ..sim.rollout import SimSetup
+from ..sim.setup import SimSetup
 
 Payload = tuple[dict[str, np.ndarray], dict[str, Any]]
 

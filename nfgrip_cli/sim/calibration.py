@@ -99,7 +99,7 @@ from ..plant.disturbances import Pulse
 from ..plant.gripper import GRAVITY_M_S2, FloatArray, param_float
 from .experiments import Executor, run_grid
 from .metrics import Metrics, concat_metrics
-from .rollout import Controller, SimSetup
+from .setup import Controller, SimSetup
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 A controller is called once per control period with the loop signals (``(B,)`` arrays keyed as in
 :data:`~nfgrip_cli.sim.signals.LOOP_SIGNALS`) and returns a voltage or an
-:class:`~nfgrip_cli.sim.rollout.Action`. These are plain data (a closure cannot go to a process pool or
+:class:`~nfgrip_cli.sim.setup.Action`. These are plain data (a closure cannot go to a process pool or
 a Ray worker), so a grid of runs can be shipped to other processes.
 
 * :class:`NetworkController` — the voltage is a rule model's output on the signals its inputs name
@@ -32,7 +32,7 @@ from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
-from .rollout import Action
+from .setup import Action
 from .signals import LOOP_SIGNALS, canonical_unit
 
 SENSORS = ("slip", "force", "acceleration")

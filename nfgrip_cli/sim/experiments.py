@@ -29,7 +29,9 @@ import numpy as np
 from ..errors import InputError
 from ..seeding import streams
 from .metrics import Metrics, compute_metrics, concat_metrics
-from .rollout import Action, Controller, SimSetup, Trace, rollout
+from .rollout import rollout
+from .setup import Action, Controller, SimSetup
+from .trace import Trace
 
 Key = tuple[str, str]
 """(setup name, controller name)"""

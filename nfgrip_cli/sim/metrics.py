@@ -1,4 +1,4 @@
-"""Per-element figures of merit of a :class:`~nfgrip_cli.sim.rollout.Trace` (every field ``(B,)``).
+"""Per-element figures of merit of a :class:`~nfgrip_cli.sim.trace.Trace` (every field ``(B,)``).
 
 * ``outcome``: ``"held"``, ``"dropped"``, ``"crushed"`` or ``"crushed_and_dropped"``.
 * ``slip_total_mm``: total slip distance ``sum |ds|`` over the trial, exact (accumulated at the physics step).
@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..plant.gripper import CRUSHING, NOT_TOUCHING, OK, SLIPPING, BoolArray, FloatArray
-from .rollout import SimSetup, Trace
+from .setup import SimSetup
+from .trace import Trace
 
 
 @dataclass(frozen=True, eq=False)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .metrics import Metrics
-from .rollout import Trace
+from .trace import Trace
 
 UNITS = {"_mm": "mm", "_m_s": "m/s", "_s": "s", "_mn": "mN", "_vs": "V·s", "_m": "m"}
 """unit of a metric key, by its suffix"""

@@ -1,4 +1,10 @@
-"""Closed-loop simulation: the step contract (:class:`Sim`), :func:`rollout` looping over it into a :class:`Trace`.
+"""Closed-loop simulation: the step contract (:class:`Sim`), :func:`rollout` looping over it into a
+:class:`~nfgrip_cli.sim.trace.Trace`.
+
+What a trial is made of (:class:`~nfgrip_cli.sim.setup.SimSetup`, :class:`~nfgrip_cli.sim.setup.Action`,
+the :class:`~nfgrip_cli.sim.setup.Reward` protocol) is in :mod:`nfgrip_cli.sim.setup`; what a step returns
+(:class:`~nfgrip_cli.sim.observation.StepResult`) and the pure functions below in
+:mod:`nfgrip_cli.sim.observation`; the precomputed time grid and inputs in :mod:`nfgrip_cli.sim.inputs`.
 
 The step contract
 -----------------
@@ -11,12 +17,14 @@ The scenario supplies ``a_d``; a controller passes it on or limits it.
 What follows a step is computed by separate pure functions of (state, action, next state), in the
 manner of Gymnasium's ``phys2d`` environments, so that every reader uses the same definitions:
 
-* :func:`observe` — the sensor readings (through faults, range and resolution, see
+* :func:`~nfgrip_cli.sim.observation.observe` — the sensor readings (through faults, range and resolution, see
   :mod:`nfgrip_cli.plant.sensors`);
 * :func:`nfgrip_cli.plant.gripper.grip_code` — the MDP grip state;
-* :func:`terminated` — the object is dropped or crushed (the episode is over for that element; in a
-  batch the plant keeps running, the outcome is latched); ``truncated`` — the scenario's time is up;
-* a reward (:class:`Reward`, optional): any function of (state, action, next state) and the readings.
+* :func:`~nfgrip_cli.sim.observation.terminated` — the object is dropped or crushed (the episode is over
+  for that element; in a batch the plant keeps running, the outcome is latched); ``truncated`` — the
+  scenario's time is up;
+* a reward (:class:`~nfgrip_cli.sim.setup.Reward`, optional): any function of (state, action, next
+  state) and the readings.
 
 Timing. The controller acts every ``control_period_s`` (default 17 ms, the chapter's sampling period);
 the plant runs at ``dt_s`` (default 1 ms) inside it, so the control period must be a whole number of
@@ -52,23 +60,18 @@ be finite) or an :class:`Action`. Picklable controllers (frozen dataclasses) liv
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import Any, Protocol
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
-from ..plant.disturbances import Pulse, accel_at, check_accel_points, pulse_force_interval
 from ..plant.gripper import (
     GRAVITY_M_S2,
     BoolArray,
     FloatArray,
-    GripperParams,
-    ObjectParams,
     PlantState,
     StepCoeffs,
     advance,
@@ -80,331 +83,16 @@ from ..plant.gripper import (
     prepare,
     slip_reading,
 )
-from ..plant.ops import ARRAY, SCALAR, Ops
-from ..plant.sensors import SENSOR_NAMES, Channel, Fault, SensorParams, channel, n_noise, read_channel
+from ..plant.ops import ARRAY, SCALAR
+from ..plant.sensors import SENSOR_NAMES, n_noise
+from .inputs import trial_inputs, unique
+from .observation import StepResult, array_state, observe, scalar_state, sensor_groups, true_slip
+from .setup import Action, Controller, Reward, SimSetup, combine_setups
 from .signals import TRACE_SIGNALS
+from .trace import Trace
 
-Readings = Mapping[str, FloatArray]
-Signals = Mapping[str, FloatArray]
-
-
-@dataclass(frozen=True, slots=True)
-class Action:
-    """What a controller commands for one control period.
-
-    ``voltage_v``: motor voltage, V (float or ``(B,)``), clipped to the motor limit.
-    ``accel_limit_m_s2``: the arm command, ``|a_max|`` in m/s^2 (float or ``(B,)``, >= 0): the arm
-    follows ``a = min(|a_max|, |a_d|) sgn(a_d)`` during the period; ``None`` (or inf) passes ``a_d`` on.
-    """
-
-    voltage_v: ArrayLike
-    accel_limit_m_s2: ArrayLike | None = None
-
-
-Controller = Callable[[Signals], "Action | ArrayLike"]
-
-
-class Reward(Protocol):
-    """A reward: a function of (state, action, next state) and what the sensors read, one value per element.
-
-    ``reset(batch)`` is called by :meth:`Sim.reset` (a reward may keep a memory, e.g. time in a state);
-    ``__call__`` after every step with the true states before and after, the voltage applied, the readings
-    after the step and the grip-state codes after it; it returns a ``(B,)`` array.
-
-    A reward may also define ``scalar(next_state, slip_mm_s, force_mn) -> float``: the same value for a
-    batch of one, from the state after the step (Python numbers) and the slip and force readings. The
-    scalar backend calls it instead of ``__call__`` when it exists (no arrays are built for the step).
-    """
-
-    def reset(self, batch: int) -> None: ...
-
-    def __call__(
-        self, state: PlantState, voltage: FloatArray, next_state: PlantState, readings: Readings, grip: NDArray[np.int8]
-    ) -> FloatArray: ...
-
-
-@dataclass(frozen=True)
-class SimSetup:
-    """Everything numeric a trial needs (times in s)."""
-
-    duration_s: float = 10.0
-    control_period_s: float = 0.017
-    dt_s: float = 0.001
-    gripper: GripperParams = field(default_factory=GripperParams)
-    obj: ObjectParams = field(default_factory=ObjectParams)
-    sensors: SensorParams = field(default_factory=SensorParams)
-    faults: tuple[Fault, ...] = ()
-    pulses: tuple[Pulse, ...] = ()
-    accel_points: tuple[tuple[float, float], ...] = ()
-    """piecewise-linear end-effector acceleration ``(t_s, a_m_s2)``, 0 outside (see plant.disturbances)"""
-    liftoff_s: float = 1.0
-    """the object rests on its support (cannot slip) until this time"""
-    seed: int = 0
-    """the scenario's own seed: a run's random streams are keyed by (run seed, this seed)"""
-
-    def __post_init__(self) -> None:
-        # accept lists for the sequence fields, store tuples (keeps the setup immutable)
-        object.__setattr__(self, "faults", tuple(self.faults))
-        object.__setattr__(self, "pulses", tuple(self.pulses))
-        object.__setattr__(self, "accel_points", tuple((float(t), float(a)) for t, a in self.accel_points))
-        if not self.duration_s > 0:
-            raise InputError(f"simulation: duration_s must be > 0, got {self.duration_s}")
-        if not self.dt_s > 0:
-            raise InputError(f"simulation: dt_s must be > 0, got {self.dt_s}")
-        if not self.control_period_s >= self.dt_s:
-            raise InputError(f"simulation: control_period_s ({self.control_period_s}) must be >= dt_s ({self.dt_s})")
-        ratio = self.control_period_s / self.dt_s
-        if abs(ratio - round(ratio)) > 1e-6 * ratio:
-            raise InputError(
-                f"simulation: control_period_s ({self.control_period_s}) must be a whole number of "
-                f"physics steps dt_s ({self.dt_s})"
-            )
-        check_accel_points(self.accel_points)
-
-    @property
-    def substeps(self) -> int:
-        """Physics steps per control period."""
-        return round(self.control_period_s / self.dt_s)
-
-    @property
-    def n_control_steps(self) -> int:
-        """Control periods in a trial: ``ceil(duration / control_period)``."""
-        return max(1, math.ceil(self.duration_s / self.control_period_s - 1e-9))
-
-
-class StepResult:
-    """What the loop sees at the start of a control period (after ``reset`` or a ``step``).
-
-    ``state``, ``grip_state`` and ``terminated`` are built on first access when the simulator runs on
-    Python floats (one plant): most loops never look at them.
-    """
-
-    __slots__ = (
-        "t_s",
-        "_readings",
-        "_signals",
-        "_values",
-        "accel_m_s2",
-        "accel_desired_m_s2",
-        "truncated",
-        "reward",
-        "_state",
-        "_grip",
-        "_raw",
-        "_raw_grip",
-    )
-
-    t_s: float
-    """time of this sample, s"""
-    accel_m_s2: float | FloatArray
-    """true end-effector acceleration at ``t_s`` (a float when every element shares it, else ``(B,)``)"""
-    accel_desired_m_s2: float | FloatArray
-    """the desired acceleration a_d at ``t_s`` (float or ``(B,)``)"""
-    truncated: bool
-    """the trial's last control period has been simulated (time is up; no further ``step``)"""
-    reward: FloatArray | None
-    """the reward of the step that led here (``(B,)``), or None (after ``reset``, or without a reward)"""
-
-    def __init__(
-        self,
-        t_s: float,
-        readings: dict[str, FloatArray] | None,
-        signals: dict[str, FloatArray] | None,
-        grip_state: NDArray[np.int8] | None,
-        accel_m_s2: float | FloatArray,
-        accel_desired_m_s2: float | FloatArray,
-        state: PlantState | None,
-        truncated: bool,
-        reward: FloatArray | None = None,
-        *,
-        raw_state: PlantState | None = None,
-        raw_grip: int = 0,
-        values: tuple[Any, ...] | None = None,
-    ):
-        self.t_s = t_s
-        self._readings = readings
-        self._signals = signals
-        self._values = values
-        self.accel_m_s2 = accel_m_s2
-        self.accel_desired_m_s2 = accel_desired_m_s2
-        self.truncated = truncated
-        self.reward = reward
-        self._state = state
-        self._grip = grip_state
-        self._raw = raw_state
-        self._raw_grip = raw_grip
-
-    @property
-    def readings(self) -> dict[str, FloatArray]:
-        """measured ``slip`` (mm/s), ``force`` (mN), ``acceleration`` (m/s^2), each ``(B,)``"""
-        if self._readings is None:
-            self._build_signals()
-        assert self._readings is not None
-        return self._readings
-
-    @property
-    def signals(self) -> dict[str, FloatArray]:
-        """what a controller may read: the readings plus ``voltage`` and ``desired_acceleration`` (``(B,)``)"""
-        if self._signals is None:
-            self._build_signals()
-        assert self._signals is not None
-        return self._signals
-
-    def _build_signals(self) -> None:
-        """The dictionaries of a one-plant sample from its :data:`SIGNAL_ROW` values (on first access)."""
-        assert self._values is not None
-        arr = np.array(self._values)
-        self._readings = {"slip": arr[0:1], "force": arr[1:2], "acceleration": arr[2:3]}
-        self._signals = {**self._readings, "voltage": arr[3:4], "desired_acceleration": arr[4:5]}
-
-    @property
-    def done(self) -> bool:
-        """Same as :attr:`truncated`: time is up (kept for loops written against the first contract)."""
-        return self.truncated
-
-    @property
-    def state(self) -> PlantState:
-        """True plant state at ``t_s`` (fields ``(B,)``)."""
-        if self._state is None:
-            assert self._raw is not None
-            self._state = _array_state(self._raw)
-        return self._state
-
-    @property
-    def grip_state(self) -> NDArray[np.int8]:
-        """True MDP grip state per element (0 not_touching, 1 slipping, 2 crushing, 3 OK)."""
-        if self._grip is None:
-            self._grip = np.array([self._raw_grip], dtype=np.int8)
-        return self._grip
-
-    @property
-    def terminated(self) -> BoolArray:
-        """Per element: the object has been dropped or crushed (see :func:`terminated`)."""
-        return terminated(self.state)
-
-
-# ----------------------------------------------------------------------------- pure functions
-
-
-def terminated(state: PlantState) -> Any:
-    """The episode is over for an element: its object was dropped or crushed (latched outcomes)."""
-    return state.dropped | state.crushed
-
-
-SensorGroups = tuple[tuple[NDArray[np.intp] | None, Channel], ...]
-"""one sensor's channels: ``(element indices or None for all, channel with those elements' faults)``"""
-
-
-def observe_sensor(o: Ops, groups: SensorGroups, x: Any, t: float, noise: Sequence[Any], last: Any) -> Any:
-    """One sensor's reading of the true values ``x`` at ``t`` for every element (its own faults each).
-
-    ``noise[g]`` is group ``g``'s pre-drawn noise for this reading (rows: the channel's noise faults), or
-    None when the group has none; ``last`` is the previous reading (for ``stuck`` faults).
-    """
-    if len(groups) == 1 and groups[0][0] is None:
-        return read_channel(o, groups[0][1], x, t, noise[0], last)
-    out = np.empty(np.shape(x))
-    for (idx, ch), z in zip(groups, noise, strict=True):
-        out[idx] = read_channel(ARRAY, ch, x[idx], t, z, None if last is None else last[idx])
-    return out
-
-
-def true_slip(o: Ops, mode: str, state: PlantState | None, next_state: PlantState, period_s: float) -> Any:
-    """What the slip sensor measures before faults, range and resolution (mm/s).
-
-    ``encoder``: the slip distance over the period, ``(path' - path) / period`` (0 for the first sample);
-    ``instant``: ``|u|`` of the state after the step (0 without contact).
-    """
-    if mode == "instant":
-        return slip_reading(o, next_state.force_N, next_state.u_m_s)
-    if state is None:
-        return o.full_like(next_state.slip_path_mm, 0.0)
-    return (next_state.slip_path_mm - state.slip_path_mm) / period_s
-
-
-def observe(
-    o: Ops,
-    sensors: tuple[SensorGroups, SensorGroups, SensorGroups],
-    slip_mm_s: Any,
-    next_state: PlantState,
-    accel_m_s2: Any,
-    t: float,
-    noise: tuple[Sequence[Any], Sequence[Any], Sequence[Any]],
-    last: tuple[Any, Any, Any] | None,
-) -> tuple[Any, Any, Any]:
-    """Sensor readings (slip mm/s, force mN, acceleration m/s^2) after a step, at ``t``.
-
-    ``slip_mm_s`` is what the slip sensor measures (:func:`true_slip`), the force sensor reads the finger
-    normal force of ``next_state``, the accelerometer the arm's acceleration ``accel_m_s2``.
-    """
-    prev = (None, None, None) if last is None else last
-    return (
-        observe_sensor(o, sensors[0], slip_mm_s, t, noise[0], prev[0]),
-        observe_sensor(o, sensors[1], next_state.force_N * 1000.0, t, noise[1], prev[1]),
-        observe_sensor(o, sensors[2], accel_m_s2, t, noise[2], prev[2]),
-    )
-
-
-# ----------------------------------------------------------------------------- batch assembly
-
-
-def _array_state(st: PlantState) -> PlantState:
-    """A scalar-backend state (Python numbers) as a batch-of-one state of arrays.
-
-    The fields are one-element views of two arrays (one of floats, one of flags): two numpy calls instead
-    of ten, for a state built every step for the reward. Like every state, treat it as immutable.
-    """
-    f = np.array((st.x_mm, st.v_mm_s, st.u_m_s, st.s_m, st.slip_path_mm, st.force_N, st.dropped_at_s, st.crushed_at_s))
-    b = np.array((st.dropped, st.crushed), dtype=bool)
-    return PlantState(f[0:1], f[1:2], f[2:3], f[3:4], f[4:5], f[5:6], b[0:1], f[6:7], b[1:2], f[7:8])
-
-
-def _scalar_state(st: PlantState) -> PlantState:
-    """A batch-of-one state of arrays as Python numbers (the scalar backend's state)."""
-    return PlantState(*(getattr(st, f).item() for f in PlantState.__slots__))
-
-
-def _check_batch(setup: SimSetup, batch: int) -> None:
-    """Per-element parameter arrays must broadcast to ``(batch,)``."""
-    for part in (setup.gripper, setup.obj):
-        for f in dataclasses.fields(part):
-            shape = np.shape(getattr(part, f.name))
-            if shape not in ((), (1,), (batch,)):
-                raise InputError(
-                    f"{type(part).__name__}.{f.name} has shape {shape}; per-element parameters need "
-                    f"shape ({batch},) for batch size {batch}"
-                )
-
-
-_SHARED = ("duration_s", "control_period_s", "dt_s", "sensors")
-
-
-def _stack_params(parts: Sequence[Any]) -> Any:
-    """One parameter dataclass from one per element: a field equal for all stays a float, else ``(B,)``."""
-    changes: dict[str, Any] = {}
-    for f in dataclasses.fields(parts[0]):
-        values = [getattr(p, f.name) for p in parts]
-        if any(np.ndim(v) != 0 for v in values):
-            raise InputError(
-                f"{type(parts[0]).__name__}.{f.name}: with one setup per element, every parameter must be one number"
-            )
-        if any(v != values[0] for v in values):
-            if f.name == "voltage_limit_v":
-                raise InputError("setups in one batch must share gripper.voltage_limit_v")
-            changes[f.name] = np.array(values, dtype=float)
-    return dataclasses.replace(parts[0], **changes) if changes else parts[0]
-
-
-def _unique(keys: Sequence[Any]) -> tuple[list[Any], NDArray[np.intp]]:
-    """The distinct keys in first-seen order and each element's index into them."""
-    index: dict[Any, int] = {}
-    inv = np.array([index.setdefault(k, len(index)) for k in keys], dtype=np.intp)
-    return list(index), inv
-
-
-def _per_element(columns: list[FloatArray], inv: NDArray[np.intp]) -> FloatArray:
-    """Per-unique columns (each ``(n,)``) as an ``(n, B)`` array of the elements' values."""
-    return np.ascontiguousarray(np.stack(columns, axis=1)[:, inv])
+_ROW_FIELDS = tuple(s.attr for s in TRACE_SIGNALS if s.attr != "voltage_v")
+"""what :func:`rollout` records from a sample besides the voltage, in the order of :attr:`Sim._row`"""
 
 
 class Sim:
@@ -434,29 +122,8 @@ class Sim:
         macro_steps: bool = True,
         scalar: bool | None = None,
     ):
-        setups = (setup,) if isinstance(setup, SimSetup) else tuple(setup)
-        if not setups:
-            raise InputError("Sim needs at least one setup")
-        if batch is None:
-            batch = len(setups)
-        if batch < 1:
-            raise InputError(f"batch size must be >= 1, got {batch}")
-        if len(setups) > 1 and batch != len(setups):
-            raise InputError(f"{len(setups)} setups given for a batch of {batch}: give one per element")
+        setups, batch, gripper, obj = combine_setups((setup,) if isinstance(setup, SimSetup) else tuple(setup), batch)
         shared = setups[0]
-        for s in setups[1:]:
-            for name in _SHARED:
-                if getattr(s, name) != getattr(shared, name):
-                    raise InputError(
-                        f"setups in one batch must share {name} ({getattr(shared, name)!r} != {getattr(s, name)!r})"
-                    )
-        if len(setups) == 1:
-            _check_batch(shared, batch)
-            gripper, obj = shared.gripper, shared.obj
-            setups = setups * batch
-        else:
-            gripper = _stack_params([s.gripper for s in setups])
-            obj = _stack_params([s.obj for s in setups])
         self._scalar = batch == 1 if scalar is None else bool(scalar)
         if self._scalar and batch != 1:
             raise InputError(f"the scalar backend simulates one plant, not {batch}")
@@ -467,62 +134,13 @@ class Sim:
         """one setup per element"""
         self.batch = batch
         self.gripper, self.obj = gripper, obj
-        n_sub = self.n_sub = shared.substeps
-        n_steps = self.n_steps = shared.n_control_steps
-        dt = shared.dt_s
-        n_phys = n_steps * n_sub
-        t0 = np.arange(n_phys + 1) * dt
-        mid = t0[:-1] + 0.5 * dt
-        self._t: list[float] = t0.tolist()
-        self._t_sample: list[float] = t0[::n_sub].tolist()
-        self._last_starts = t0[n_sub - 1 : n_phys : n_sub]
-        self._lift_setup = np.array([s.liftoff_s for s in setups])
-        self._liftoff: Any = None
-        self._supported: Any = None
-        self._set_liftoff(self._lift_setup)
-        # per physics step inputs, precomputed once per distinct pulse train / profile
-        # (exact tiling: step j covers [t0[j], t0[j+1]])
-        pulses, inv_p = _unique([s.pulses for s in setups])
-        profiles, inv_a = _unique([s.accel_points for s in setups])
-        fext_u = [pulse_force_interval(p, t0[:-1], t0[1:]) for p in pulses]
-        acc_u = [accel_at(pts, mid) for pts in profiles]
-        samp_u = [accel_at(pts, t0[::n_sub]) for pts in profiles]
-        gmax_u = [np.abs(GRAVITY_M_S2 + a).reshape(n_steps, n_sub).max(axis=1) for a in acc_u]
-        fmax_u = [np.abs(f).reshape(n_steps, n_sub).max(axis=1) for f in fext_u]
-        self._shared_pulses = len(pulses) == 1
-        self._shared_profile = len(profiles) == 1
-        self._fext: Any = fext_u[0].tolist() if self._shared_pulses else _per_element(fext_u, inv_p)
-        self._f_max: Any = fmax_u[0].tolist() if self._shared_pulses else _per_element(fmax_u, inv_p)
-        self._accel: Any = acc_u[0].tolist() if self._shared_profile else _per_element(acc_u, inv_a)
-        self._g_max: Any = gmax_u[0].tolist() if self._shared_profile else _per_element(gmax_u, inv_a)
-        self._a_sample: Any = samp_u[0].tolist() if self._shared_profile else _per_element(samp_u, inv_a)
-        self._period_s = n_sub * dt
-        self._coeffs = prepare(gripper, obj, dt, scalar=self._scalar)
-        self._period = prepare(gripper, obj, n_sub * dt, scalar=self._scalar) if macro_steps and n_sub > 1 else None
-        # a batch whose parameters are shared: the physics steps of the few elements the macro step cannot
-        # take are run on Python floats, one element at a time (see :meth:`_substeps_of`)
-        self._one_coeffs: StepCoeffs | None = None
-        if not self._scalar and self._period is not None:
-            try:
-                self._one_coeffs = prepare(gripper, obj, dt, scalar=True)
-            except InputError:  # per-element parameters: the whole batch takes the physics steps
-                self._one_coeffs = None
-        # sensors: one channel per distinct fault list (elements that share faults share a channel)
-        fault_sets, inv_f = _unique([s.faults for s in setups])
-        groups: list[list[tuple[NDArray[np.intp] | None, Channel]]] = [[], [], []]
-        for u, faults in enumerate(fault_sets):
-            idx = None if len(fault_sets) == 1 else np.nonzero(inv_f == u)[0]
-            for i, name in enumerate(SENSOR_NAMES):
-                groups[i].append((idx, channel(shared.sensors, faults, name)))
-        self._sensors = (tuple(groups[0]), tuple(groups[1]), tuple(groups[2]))
-        self._fault_sets, self._fault_idx = fault_sets, inv_f
-        self._needs_noise = any(f.kind == "noise" for fs in fault_sets for f in fs)
-        self._rngs = self._generators(rng)
-        thr, warn = gripper.slip_threshold_mm_s, obj.crush_force_n * gripper.crush_warning_fraction
-        if self._scalar:
-            thr, warn = param_float(thr, "slip_threshold_mm_s"), param_float(warn, "crush warning")
-        self._slip_threshold = thr
-        self._crush_warning = warn
+        self.n_sub = shared.substeps
+        self.n_steps = shared.n_control_steps
+        self._set_inputs()
+        self._period_s = self.n_sub * shared.dt_s
+        self._set_coeffs(macro_steps)
+        self._set_sensors(rng)
+        self._set_grip_thresholds()
         self._reward = reward
         self._reward_scalar = getattr(reward, "scalar", None) if self._scalar else None
         self.macro_periods = 0
@@ -542,6 +160,56 @@ class Sim:
         self._reward_states: tuple[PlantState, PlantState] | None = None
         """the scalar backend's last state after a step and its arrays, handed to the reward"""
         self._values: tuple[Any, ...] = ()
+
+    def _set_inputs(self) -> None:
+        """The time grid, the lift-off times and the per physics step inputs (see :mod:`.inputs`)."""
+        inp = trial_inputs(self.setups, self.n_steps, self.n_sub, self.setup.dt_s)
+        self._t: list[float] = inp.t
+        self._t_sample: list[float] = inp.t_sample
+        self._last_starts = inp.last_starts
+        self._lift_setup = np.array([s.liftoff_s for s in self.setups])
+        self._liftoff: Any = None
+        self._supported: Any = None
+        self._set_liftoff(self._lift_setup)
+        self._shared_pulses = inp.shared_pulses
+        self._shared_profile = inp.shared_profile
+        self._fext: Any = inp.fext
+        self._f_max: Any = inp.f_max
+        self._accel: Any = inp.accel
+        self._g_max: Any = inp.g_max
+        self._a_sample: Any = inp.a_sample
+
+    def _set_coeffs(self, macro_steps: bool) -> None:
+        """The plant's step coefficients: a physics step's, a control period's (the macro step) and,
+        for a batch, one element's."""
+        gripper, obj, dt, n_sub = self.gripper, self.obj, self.setup.dt_s, self.n_sub
+        self._coeffs = prepare(gripper, obj, dt, scalar=self._scalar)
+        self._period = prepare(gripper, obj, n_sub * dt, scalar=self._scalar) if macro_steps and n_sub > 1 else None
+        # a batch whose parameters are shared: the physics steps of the few elements the macro step cannot
+        # take are run on Python floats, one element at a time (see :meth:`_substeps_of`)
+        self._one_coeffs: StepCoeffs | None = None
+        if not self._scalar and self._period is not None:
+            try:
+                self._one_coeffs = prepare(gripper, obj, dt, scalar=True)
+            except InputError:  # per-element parameters: the whole batch takes the physics steps
+                self._one_coeffs = None
+
+    def _set_sensors(self, rng: np.random.Generator | Sequence[np.random.Generator] | None) -> None:
+        """The sensors: one channel per distinct fault list (elements that share faults share a channel)."""
+        fault_sets, inv_f = unique([s.faults for s in self.setups])
+        self._sensors = sensor_groups(self.setup.sensors, fault_sets, inv_f)
+        self._fault_sets, self._fault_idx = fault_sets, inv_f
+        self._needs_noise = any(f.kind == "noise" for fs in fault_sets for f in fs)
+        self._rngs = self._generators(rng)
+
+    def _set_grip_thresholds(self) -> None:
+        """The grip-state thresholds: the slip threshold (mm/s) and the crush warning force (N)."""
+        thr = self.gripper.slip_threshold_mm_s
+        warn = self.obj.crush_force_n * self.gripper.crush_warning_fraction
+        if self._scalar:
+            thr, warn = param_float(thr, "slip_threshold_mm_s"), param_float(warn, "crush warning")
+        self._slip_threshold = thr
+        self._crush_warning = warn
 
     @property
     def _row(self) -> tuple[Any, ...]:
@@ -628,7 +296,7 @@ class Sim:
         self._set_liftoff(lift)
         fresh = initial_state(self.batch)
         if self._scalar:
-            self._state = self._prev = _scalar_state(fresh)
+            self._state = self._prev = scalar_state(fresh)
             self._v = 0.0
         else:
             self._state = merge_states(m, fresh, self._state)
@@ -639,13 +307,13 @@ class Sim:
 
     def _initial(self) -> PlantState:
         st = initial_state(self.batch)
-        return _scalar_state(st) if self._scalar else st
+        return scalar_state(st) if self._scalar else st
 
     # --- read-only views
     @property
     def state(self) -> PlantState:
         """True plant state now (fields ``(B,)``)."""
-        return _array_state(self._state) if self._scalar else self._state
+        return array_state(self._state) if self._scalar else self._state
 
     @property
     def scalar(self) -> bool:
@@ -737,7 +405,7 @@ class Sim:
             if initial.batch != self.batch:
                 raise InputError(f"initial state of {initial.batch} plants for a batch of {self.batch}")
             st = PlantState(*(np.array(getattr(initial, f), copy=True) for f in PlantState.__slots__))
-            self._state = _scalar_state(st) if self._scalar else st
+            self._state = scalar_state(st) if self._scalar else st
         self._v = 0.0 if self._scalar else np.zeros(self.batch)
         self._limit = None
         self._draw_noise()
@@ -910,8 +578,8 @@ class Sim:
                     grip = np.array([code], dtype=np.int8)
                     # the state before the step was the state after the last one: its arrays are made once
                     cached = self._reward_states
-                    before = cached[1] if cached is not None and cached[0] is prev else _array_state(prev)
-                    after = _array_state(st)
+                    before = cached[1] if cached is not None and cached[0] is prev else array_state(prev)
+                    after = array_state(st)
                     self._reward_states = (st, after)
                     out.reward = self._reward(before, self.voltage, after, out.readings, grip)
             return out
@@ -926,56 +594,9 @@ class Sim:
         return StepResult(t, readings, signals, grip, a, a_d, st, truncated, reward)
 
 
-SIGNAL_ROW = ("slip", "force", "acceleration", "voltage", "desired_acceleration")
-"""the order of :attr:`Sim.signal_row`"""
-_ROW_FIELDS = tuple(s.attr for s in TRACE_SIGNALS if s.attr != "voltage_v")
 #: up to this many elements of a batch that need the physics steps take them one by one on Python floats
 #: (:meth:`Sim._substeps_of`); more, and the batched steps are cheaper
 _FEW_PHYSICS_ELEMENTS = 6
-
-
-@dataclass(frozen=True, eq=False)
-class Trace:
-    """A recorded trial: ``t_s`` has shape ``(T,)`` (control samples), signals ``(B, T)``, outcomes ``(B,)``.
-
-    Column ``k`` holds the plant and sensors at ``t_s[k]`` and the voltage held over
-    ``[t_s[k], t_s[k] + control_period_s)``. The signals are those of
-    :data:`~nfgrip_cli.sim.signals.TRACE_SIGNALS` (names, units, meanings).
-    """
-
-    t_s: FloatArray
-    slip_true_mm_s: FloatArray
-    slip_measured_mm_s: FloatArray
-    force_true_mn: FloatArray
-    force_measured_mn: FloatArray
-    voltage_v: FloatArray
-    accel_m_s2: FloatArray
-    accel_measured_m_s2: FloatArray
-    accel_desired_m_s2: FloatArray
-    grip_state: NDArray[np.int8]
-    slip_position_mm: FloatArray
-    """object displacement relative to the fingers, mm, positive down"""
-    slip_path_mm: FloatArray
-    """accumulated slip distance ``sum |ds|`` up to ``t_s[k]``, mm"""
-    finger_travel_mm: FloatArray
-    # outcomes at the end of the trial (t = T * control period)
-    end_s: float
-    slip_total_mm: FloatArray
-    dropped: BoolArray
-    dropped_at_s: FloatArray
-    crushed: BoolArray
-    crushed_at_s: FloatArray
-
-    @property
-    def batch(self) -> int:
-        return int(self.voltage_v.shape[0])
-
-    def select(self, idx: ArrayLike) -> Trace:
-        """The trace of the elements ``idx`` (an index array or slice), in that order."""
-        changes = {
-            f.name: getattr(self, f.name)[idx] for f in dataclasses.fields(self) if f.name not in ("t_s", "end_s")
-        }
-        return dataclasses.replace(self, **changes)
 
 
 def rollout(

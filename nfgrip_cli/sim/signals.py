@@ -3,7 +3,7 @@
 Every recorded signal is named once here, with its unit and meaning; the simulator records them in
 this order, the trace CSV takes its columns from here, plots and tables take their labels from here.
 
-Trace signals (:class:`~nfgrip_cli.sim.rollout.Trace` attributes, each ``(B, T)``; column ``k`` is the
+Trace signals (:class:`~nfgrip_cli.sim.trace.Trace` attributes, each ``(B, T)``; column ``k`` is the
 sample at ``t_s[k]``, the voltage and arm command are those held over ``[t_s[k], t_s[k] + period)``):
 
 ====================== ======================= ====== =====================================================
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class Signal:
     attr: str
-    """attribute of :class:`~nfgrip_cli.sim.rollout.Trace`"""
+    """attribute of :class:`~nfgrip_cli.sim.trace.Trace`"""
     column: str
     """name in the trace CSV (the unit follows in brackets)"""
     unit: str

@@ -2,7 +2,7 @@
 
 A :class:`SweepPlan` is plain data (built from a ``kind: sweep`` file by
 :func:`nfgrip_cli.build.sweep_plan`): the varied parameters, their combinations in product order (the
-first parameter varies slowest), one :class:`~nfgrip_cli.sim.rollout.SimSetup` per combination, the
+first parameter varies slowest), one :class:`~nfgrip_cli.sim.setup.SimSetup` per combination, the
 controllers, the seeds and the metric columns. :func:`run_sweep` runs it through
 :func:`~nfgrip_cli.sim.experiments.run_grid` on any executor; :func:`sweep_rows` gives one row per run
 (parameters, controller, seed, metrics) in a fixed order: combinations, then controllers, then seeds.
@@ -20,7 +20,7 @@ import numpy as np
 
 from .experiments import DEFAULT_CHUNK, Executor, GridResult, run_grid
 from .results import flat, run_dict
-from .rollout import Controller, SimSetup
+from .setup import Controller, SimSetup
 
 
 @dataclass(frozen=True)
