@@ -14,6 +14,7 @@ live in :func:`check_mdp` so that every problem is reported at once.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from typing import Literal
 
 from pydantic import Field
@@ -151,10 +152,8 @@ def _finite(x: float) -> bool:
     return math.isfinite(x)
 
 
-def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
-    """Cross-field checks; returns (errors, warnings)."""
-    errors: list[Problem] = []
-    warnings: list[Problem] = []
+def _check_settings(spec: MdpSpec, errors: list[Problem], warnings: list[Problem]) -> None:
+    """The parameters, the start state and the states' and actions' thresholds (finite, consistent)."""
     a, b = spec.parameters.alpha, spec.parameters.beta
     if not a + b < 1.0:
         errors.append(
@@ -199,34 +198,53 @@ def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[
     if cr.force_above_mn is not None and not _finite(cr.force_above_mn):
         errors.append(Problem("states.crushing.force_above_mn", f"must be finite (got {cr.force_above_mn})"))
 
-    groups: dict[tuple[str, str], list[int]] = {}
+
+def _check_arc_fields(loc: str, arc: Arc, errors: list[Problem]) -> bool:
+    """One arc's names, probability and reward; False if a name or the probability is wrong."""
+    ok = True
+    for key, name in (("from", arc.from_), ("to", arc.to)):
+        if name not in STATES:
+            errors.append(Problem(f"{loc}.{key}", f"unknown state {name!r} (states: {', '.join(STATES)})"))
+            ok = False
+    if arc.action not in ACTIONS:
+        errors.append(Problem(f"{loc}.action", f"unknown action {arc.action!r} (actions: {', '.join(ACTIONS)})"))
+        ok = False
+    p = arc.probability
+    if isinstance(p, float | int) and not (0.0 <= p <= 1.0):
+        errors.append(Problem(f"{loc}.probability", f"probability {p} is outside [0, 1]"))
+        ok = False
+    r = arc.reward
+    value = r.timed if isinstance(r, TimedReward) else r
+    if isinstance(value, float | int) and not _finite(value):
+        where = f"{loc}.reward.timed" if isinstance(r, TimedReward) else f"{loc}.reward"
+        errors.append(Problem(where, f"reward must be finite (got {value})"))
+    return ok
+
+
+@dataclass
+class _ArcGraph:
+    """The arcs as a graph, from :func:`_check_arcs`."""
+
+    groups: dict[tuple[str, str], list[int]] = field(default_factory=dict)
+    """the arcs (indices) of each (origin state, action) node"""
+    edges: dict[str, set[str]] = field(default_factory=lambda: {s: set() for s in STATES})
+    """the states each state leads to with probability > 0"""
+    tainted: set[tuple[str, str]] = field(default_factory=set)
+    """nodes with a broken arc: their probability sum would only repeat that problem"""
+    names_ok: bool = True
+    """every arc names known states and actions (else the graph checks would mislead)"""
+
+
+def _check_arcs(spec: MdpSpec, errors: list[Problem]) -> _ArcGraph:
+    """Every arc's fields and duplicates; the graph of the well-formed ones."""
+    graph = _ArcGraph()
     seen: dict[tuple[str, str, str], int] = {}
-    edges: dict[str, set[str]] = {s: set() for s in STATES}
-    tainted: set[tuple[str, str]] = set()
-    names_ok = True  # the graph checks (arcs per state, reachability) would mislead after a misspelt name
     for i, arc in enumerate(spec.arcs):
         loc = f"arcs[{i}]"
-        ok = True
-        for key, name in (("from", arc.from_), ("to", arc.to)):
-            if name not in STATES:
-                errors.append(Problem(f"{loc}.{key}", f"unknown state {name!r} (states: {', '.join(STATES)})"))
-                ok = False
-        if arc.action not in ACTIONS:
-            errors.append(Problem(f"{loc}.action", f"unknown action {arc.action!r} (actions: {', '.join(ACTIONS)})"))
-            ok = False
-        p = arc.probability
-        if isinstance(p, float | int) and not (0.0 <= p <= 1.0):
-            errors.append(Problem(f"{loc}.probability", f"probability {p} is outside [0, 1]"))
-            ok = False
-        r = arc.reward
-        value = r.timed if isinstance(r, TimedReward) else r
-        if isinstance(value, float | int) and not _finite(value):
-            where = f"{loc}.reward.timed" if isinstance(r, TimedReward) else f"{loc}.reward"
-            errors.append(Problem(where, f"reward must be finite (got {value})"))
-        if not ok:
-            names_ok = names_ok and arc.from_ in STATES and arc.to in STATES and arc.action in ACTIONS
+        if not _check_arc_fields(loc, arc, errors):
+            graph.names_ok = graph.names_ok and arc.from_ in STATES and arc.to in STATES and arc.action in ACTIONS
             if arc.from_ in STATES and arc.action in ACTIONS:
-                tainted.add((arc.from_, arc.action))  # its sum would only repeat this problem
+                graph.tainted.add((arc.from_, arc.action))  # its sum would only repeat this problem
             continue
         key3 = (arc.from_, arc.action, arc.to)
         if key3 in seen:
@@ -235,52 +253,78 @@ def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[
             )
             continue
         seen[key3] = i
-        groups.setdefault((arc.from_, arc.action), []).append(i)
-        if spec.probability(p) > 0:
-            edges[arc.from_].add(arc.to)
-    if a + b < 1.0:
-        for (s, act), idx in groups.items():
-            if (s, act) in tainted:
-                continue
-            total = sum(spec.probability(spec.arcs[i].probability) for i in idx)
-            if abs(total - 1.0) > SUM_TOLERANCE:
-                listed = ", ".join(f"arcs[{i}]" for i in idx)
-                errors.append(
-                    Problem(
-                        f"arcs[{idx[0]}].probability",
-                        f"probabilities of {s} --{act}--> sum to {total:.6g}, not 1 ({listed}; "
-                        f"alpha {a:g}, beta {b:g}, rest {1 - a - b:g})",
-                    )
-                )
-    for s in STATES if names_ok else ():
-        acts = [act for act in ACTIONS if (s, act) in groups]
-        if not acts:
-            errors.append(Problem("arcs", f"state {s!r} has no arcs: give it at least one action"))
-        else:
-            for act in ACTIONS:
-                if act not in acts:
-                    warnings.append(
-                        Problem(
-                            "arcs",
-                            f"state {s!r} has no arcs for {act!r}: every {act} observed there will "
-                            "count as never expected",
-                        )
-                    )
-    if spec.start in STATES and names_ok:
-        reached = {spec.start}
-        frontier = [spec.start]
-        while frontier:
-            for nxt in edges[frontier.pop()]:
-                if nxt not in reached:
-                    reached.add(nxt)
-                    frontier.append(nxt)
-        missing = [s for s in STATES if s not in reached]
-        if missing:
+        graph.groups.setdefault((arc.from_, arc.action), []).append(i)
+        if spec.probability(arc.probability) > 0:
+            graph.edges[arc.from_].add(arc.to)
+    return graph
+
+
+def _check_sums(spec: MdpSpec, graph: _ArcGraph, errors: list[Problem]) -> None:
+    """Each (state, action) node's probabilities sum to 1 (skipped when alpha + beta is already wrong)."""
+    a, b = spec.parameters.alpha, spec.parameters.beta
+    if not a + b < 1.0:
+        return
+    for (s, act), idx in graph.groups.items():
+        if (s, act) in graph.tainted:
+            continue
+        total = sum(spec.probability(spec.arcs[i].probability) for i in idx)
+        if abs(total - 1.0) > SUM_TOLERANCE:
+            listed = ", ".join(f"arcs[{i}]" for i in idx)
             errors.append(
                 Problem(
-                    "arcs",
-                    f"state(s) {', '.join(missing)} cannot be reached from the start state {spec.start!r} "
-                    "(no arc with probability > 0 leads there)",
+                    f"arcs[{idx[0]}].probability",
+                    f"probabilities of {s} --{act}--> sum to {total:.6g}, not 1 ({listed}; "
+                    f"alpha {a:g}, beta {b:g}, rest {1 - a - b:g})",
                 )
             )
+
+
+def _check_coverage(graph: _ArcGraph, errors: list[Problem], warnings: list[Problem]) -> None:
+    """Every state has arcs (an error without any, a warning per action without)."""
+    for s in STATES if graph.names_ok else ():
+        acts = [act for act in ACTIONS if (s, act) in graph.groups]
+        if not acts:
+            errors.append(Problem("arcs", f"state {s!r} has no arcs: give it at least one action"))
+            continue
+        for act in ACTIONS:
+            if act not in acts:
+                warnings.append(
+                    Problem(
+                        "arcs",
+                        f"state {s!r} has no arcs for {act!r}: every {act} observed there will count as never expected",
+                    )
+                )
+
+
+def _check_reachable(spec: MdpSpec, graph: _ArcGraph, errors: list[Problem]) -> None:
+    """Every state is reachable from the start state by arcs of probability > 0."""
+    if spec.start not in STATES or not graph.names_ok:
+        return
+    reached = {spec.start}
+    frontier = [spec.start]
+    while frontier:
+        for nxt in graph.edges[frontier.pop()]:
+            if nxt not in reached:
+                reached.add(nxt)
+                frontier.append(nxt)
+    missing = [s for s in STATES if s not in reached]
+    if missing:
+        errors.append(
+            Problem(
+                "arcs",
+                f"state(s) {', '.join(missing)} cannot be reached from the start state {spec.start!r} "
+                "(no arc with probability > 0 leads there)",
+            )
+        )
+
+
+def check_mdp(spec: MdpSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    """Cross-field checks; returns (errors, warnings)."""
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    _check_settings(spec, errors, warnings)
+    graph = _check_arcs(spec, errors)
+    _check_sums(spec, graph, errors)
+    _check_coverage(graph, errors, warnings)
+    _check_reachable(spec, graph, errors)
     return errors, warnings

@@ -95,36 +95,41 @@ class RulebaseSpec(Strict):
         return sum(len(r.then) for r in self.rules)
 
 
-def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
-    """Cross-field checks; returns (errors, warnings)."""
-    errors: list[Problem] = []
-    warnings: list[Problem] = []
-    names = [i.name for i in spec.inputs]
+def _check_input(k: int, inp: InputVar, errors: list[Problem]) -> None:
+    """One input's range and fuzzy sets (names, one form, triangles well formed and peaked in the range)."""
+    loc = f"inputs[{k}]"
+    lo, hi = inp.range
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
+        errors.append(Problem(f"{loc}.range", f"range [{lo}, {hi}] must be finite with lo < hi"))
+    set_names = inp.set_names()
+    for dup in sorted(n for n, c in Counter(set_names).items() if c > 1):  # linear in the set count
+        errors.append(Problem(f"{loc}.sets", f"duplicate set name {dup!r}"))
+    kinds = {isinstance(s, str) for s in inp.sets}
+    if len(kinds) > 1:
+        errors.append(Problem(f"{loc}.sets", "mix of plain names and explicit triangles; use one form"))
+    for j, s in enumerate(inp.sets):
+        if isinstance(s, TriangleSet):
+            a, b, c = s.points
+            if not all(math.isfinite(v) for v in s.points) or not (a <= b <= c) or a == c:
+                errors.append(
+                    Problem(f"{loc}.sets[{j}].points", f"triangle {list(s.points)} needs left <= peak <= right")
+                )
+            elif lo < hi and (b < lo or b > hi):
+                errors.append(Problem(f"{loc}.sets[{j}].points", f"peak {b} lies outside the range [{lo}, {hi}]"))
+
+
+def _check_inputs(spec: RulebaseSpec, errors: list[Problem]) -> None:
+    """Input names unique, and each input's range and sets."""
     seen_inputs: set[str] = set()
     for k, inp in enumerate(spec.inputs):
-        loc = f"inputs[{k}]"
         if inp.name in seen_inputs:
-            errors.append(Problem(f"{loc}.name", f"duplicate input name {inp.name!r}"))
+            errors.append(Problem(f"inputs[{k}].name", f"duplicate input name {inp.name!r}"))
         seen_inputs.add(inp.name)
-        lo, hi = inp.range
-        if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
-            errors.append(Problem(f"{loc}.range", f"range [{lo}, {hi}] must be finite with lo < hi"))
-        set_names = inp.set_names()
-        for dup in sorted(n for n, c in Counter(set_names).items() if c > 1):  # linear in the set count
-            errors.append(Problem(f"{loc}.sets", f"duplicate set name {dup!r}"))
-        kinds = {isinstance(s, str) for s in inp.sets}
-        if len(kinds) > 1:
-            errors.append(Problem(f"{loc}.sets", "mix of plain names and explicit triangles; use one form"))
-        for j, s in enumerate(inp.sets):
-            if isinstance(s, TriangleSet):
-                a, b, c = s.points
-                if not all(math.isfinite(v) for v in s.points) or not (a <= b <= c) or a == c:
-                    errors.append(
-                        Problem(f"{loc}.sets[{j}].points", f"triangle {list(s.points)} needs left <= peak <= right")
-                    )
-                elif lo < hi and (b < lo or b > hi):
-                    errors.append(Problem(f"{loc}.sets[{j}].points", f"peak {b} lies outside the range [{lo}, {hi}]"))
-    out = spec.output
+        _check_input(k, inp, errors)
+
+
+def _check_output(out: OutputVar, errors: list[Problem]) -> None:
+    """The output's sets (widths for all or none, finite centres) and its range."""
     widths = [v.width if isinstance(v, OutputSet) else None for v in out.sets.values()]
     if any(w is None for w in widths) and any(w is not None for w in widths):
         errors.append(Problem("output.sets", "give a width for every output set or for none"))
@@ -135,31 +140,56 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
     if out.range is not None and not out.range[0] < out.range[1]:
         errors.append(Problem("output.range", f"range {list(out.range)} must have lo < hi"))
 
+
+def _check_antecedent(
+    spec: RulebaseSpec, loc: str, rule: Rule, set_index: dict[str, set[str]], errors: list[Problem]
+) -> bool:
+    """A rule's ``if``: known inputs and sets, every input given; False if any is wrong."""
+    names = [i.name for i in spec.inputs]
+    ok = True
+    for key, val in rule.if_.items():
+        if key not in set_index:
+            errors.append(Problem(f"{loc}.if.{key}", f"unknown input {key!r} (inputs: {', '.join(names)})"))
+            ok = False
+        elif val not in set_index[key]:
+            errors.append(
+                Problem(
+                    f"{loc}.if.{key}",
+                    f"unknown set {val!r} for input {key!r} "
+                    f"(sets: {', '.join(spec.inputs[names.index(key)].set_names())})",
+                )
+            )
+            ok = False
+    missing = [n for n in names if n not in rule.if_]
+    if missing:
+        errors.append(Problem(f"{loc}.if", f"no set given for input(s) {', '.join(missing)}"))
+        ok = False
+    return ok
+
+
+def _check_consequent(out: OutputVar, loc: str, rule: Rule, errors: list[Problem], warnings: list[Problem]) -> None:
+    """A rule's ``then``: known output sets, confidences in [0, 1] (a warning if they do not sum to 1)."""
+    total = 0.0
+    for cname, conf in rule.then.items():
+        if cname not in out.sets:
+            errors.append(Problem(f"{loc}.then.{cname}", f"unknown output set {cname!r} (sets: {', '.join(out.sets)})"))
+        if not (0.0 <= conf <= 1.0):
+            errors.append(Problem(f"{loc}.then.{cname}", f"confidence {conf} is outside [0, 1]"))
+        total += conf
+    if rule.then and abs(total - 1.0) > SUM_TOLERANCE and all(0 <= c <= 1 for c in rule.then.values()):
+        warnings.append(Problem(f"{loc}.then", f"confidences sum to {total:g}, not 1"))
+
+
+def _check_rules(spec: RulebaseSpec, errors: list[Problem], warnings: list[Problem]) -> dict[tuple[str, ...], int]:
+    """Every rule's antecedent and consequent, and no antecedent twice; returns the cells with a rule."""
+    names = [i.name for i in spec.inputs]
     set_index: dict[str, set[str]] = {}
     for inp in spec.inputs:  # first of duplicate names wins, as in the messages (names.index)
         set_index.setdefault(inp.name, set(inp.set_names()))
     seen: dict[tuple[str, ...], int] = {}
     for r, rule in enumerate(spec.rules):
         loc = f"rules[{r}]"
-        ok = True
-        for key, val in rule.if_.items():
-            if key not in set_index:
-                errors.append(Problem(f"{loc}.if.{key}", f"unknown input {key!r} (inputs: {', '.join(names)})"))
-                ok = False
-            elif val not in set_index[key]:
-                errors.append(
-                    Problem(
-                        f"{loc}.if.{key}",
-                        f"unknown set {val!r} for input {key!r} "
-                        f"(sets: {', '.join(spec.inputs[names.index(key)].set_names())})",
-                    )
-                )
-                ok = False
-        missing = [n for n in names if n not in rule.if_]
-        if missing:
-            errors.append(Problem(f"{loc}.if", f"no set given for input(s) {', '.join(missing)}"))
-            ok = False
-        if ok:
+        if _check_antecedent(spec, loc, rule, set_index, errors):
             cell = tuple(rule.if_[n] for n in names)
             if cell in seen:
                 errors.append(
@@ -170,33 +200,49 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
                 )
             else:
                 seen[cell] = r
-        total = 0.0
-        for cname, conf in rule.then.items():
-            if cname not in out.sets:
-                errors.append(
-                    Problem(f"{loc}.then.{cname}", f"unknown output set {cname!r} (sets: {', '.join(out.sets)})")
-                )
-            if not (0.0 <= conf <= 1.0):
-                errors.append(Problem(f"{loc}.then.{cname}", f"confidence {conf} is outside [0, 1]"))
-            total += conf
-        if rule.then and abs(total - 1.0) > SUM_TOLERANCE and all(0 <= c <= 1 for c in rule.then.values()):
-            warnings.append(Problem(f"{loc}.then", f"confidences sum to {total:g}, not 1"))
+        _check_consequent(spec.output, loc, rule, errors, warnings)
+    return seen
+
+
+def _check_size(spec: RulebaseSpec, errors: list[Problem]) -> None:
+    """The grid of possible rules is within :data:`MAX_POSSIBLE_RULES`."""
     n_possible = spec.n_possible_rules()
     if n_possible > MAX_POSSIBLE_RULES:
         counts = " x ".join(str(len(i.sets)) for i in spec.inputs)
         errors.append(
             Problem(
                 "inputs",
-                f"{spec.n_antecedents():,} antecedents ({counts} sets) x {len(out.sets)} output sets = "
+                f"{spec.n_antecedents():,} antecedents ({counts} sets) x {len(spec.output.sets)} output sets = "
                 f"{n_possible:,} possible rules, above the limit of {MAX_POSSIBLE_RULES:,}",
             )
         )
+
+
+def _coverage_problem(spec: RulebaseSpec, seen: dict[tuple[str, ...], int]) -> Problem | None:
+    """The antecedent cells no rule covers (the first 12 named), or None when every cell has a rule."""
+    names = [i.name for i in spec.inputs]
+    all_cells = itertools.product(*(i.set_names() for i in spec.inputs))
+    uncovered = [c for c in all_cells if c not in seen]
+    if not uncovered:
+        return None
+    shown = "; ".join(", ".join(f"{n}={v}" for n, v in zip(names, c, strict=True)) for c in uncovered[:12])
+    more = f" and {len(uncovered) - 12} more" if len(uncovered) > 12 else ""
+    return Problem("rules", f"{len(uncovered)} antecedent cell(s) have no rule: {shown}{more}")
+
+
+def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    """Cross-field checks; returns (errors, warnings).
+
+    Uncovered antecedent cells (checked only when nothing else is wrong) are a warning, an error if ``strict``.
+    """
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    _check_inputs(spec, errors)
+    _check_output(spec.output, errors)
+    seen = _check_rules(spec, errors, warnings)
+    _check_size(spec, errors)
     if not errors:
-        all_cells = itertools.product(*(i.set_names() for i in spec.inputs))
-        uncovered = [c for c in all_cells if c not in seen]
-        if uncovered:
-            shown = "; ".join(", ".join(f"{n}={v}" for n, v in zip(names, c, strict=True)) for c in uncovered[:12])
-            more = f" and {len(uncovered) - 12} more" if len(uncovered) > 12 else ""
-            msg = f"{len(uncovered)} antecedent cell(s) have no rule: {shown}{more}"
-            (errors if strict else warnings).append(Problem("rules", msg))
+        uncovered = _coverage_problem(spec, seen)
+        if uncovered is not None:
+            (errors if strict else warnings).append(uncovered)
     return errors, warnings

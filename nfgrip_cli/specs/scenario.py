@@ -167,9 +167,8 @@ class ScenarioSpec(Strict):
     faults: list[FaultSpec] = Field(default_factory=list)
 
 
-def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
-    errors: list[Problem] = []
-    warnings: list[Problem] = []
+def _check_timing(spec: ScenarioSpec, errors: list[Problem]) -> None:
+    """The trial's length in physics and control steps (within the limits), the period a whole number of steps."""
     T = spec.duration_s
     n_phys = T / spec.physics_step_s
     if n_phys > MAX_PHYSICS_STEPS:
@@ -198,6 +197,11 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
                 f"({spec.physics_step_s} s)",
             )
         )
+
+
+def _check_plant(spec: ScenarioSpec, errors: list[Problem]) -> None:
+    """The object, gripper and sensors consistent; lift-off before the end."""
+    T = spec.duration_s
     if spec.object.mu_kinetic > spec.object.mu_static:
         errors.append(Problem("object.mu_kinetic", "kinetic friction must not exceed static friction"))
     if spec.gripper.opening_mm <= spec.object.width_mm:
@@ -214,6 +218,11 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
             errors.append(Problem(f"sensors.{name}.range", f"range {list(r)} must have lo < hi"))
     if spec.liftoff_s >= T:
         errors.append(Problem("liftoff_s", f"lift-off at {spec.liftoff_s} s is not before the end ({T} s)"))
+
+
+def _check_disturbances(spec: ScenarioSpec, errors: list[Problem], warnings: list[Problem]) -> None:
+    """The pulses (a warning if one starts after the end) and the acceleration profile."""
+    T = spec.duration_s
     for i, p in enumerate(spec.disturbances.pulses):
         if p.start_s >= T:
             warnings.append(Problem(f"disturbances.pulses[{i}].start_s", f"starts after the end ({T} s)"))
@@ -236,6 +245,11 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
             )
         if i and b.start_s < acc.blocks[i - 1].end_s:
             errors.append(Problem(f"disturbances.acceleration.blocks[{i}].start_s", "overlaps the previous block"))
+
+
+def _check_faults(spec: ScenarioSpec, errors: list[Problem], warnings: list[Problem]) -> None:
+    """Each sensor fault's times and value for its kind."""
+    T = spec.duration_s
     for i, f in enumerate(spec.faults):
         loc = f"faults[{i}]"
         if f.end_s is not None and f.end_s <= f.start_s:
@@ -248,4 +262,14 @@ def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Probl
             warnings.append(Problem(f"{loc}.value", "a dead sensor reads 0; the value is ignored"))
         if f.start_s >= T:
             warnings.append(Problem(f"{loc}.start_s", f"starts after the end ({T} s)"))
+
+
+def check_scenario(spec: ScenarioSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    """Cross-field checks; returns (errors, warnings)."""
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    _check_timing(spec, errors)
+    _check_plant(spec, errors)
+    _check_disturbances(spec, errors, warnings)
+    _check_faults(spec, errors, warnings)
     return errors, warnings
