@@ -154,133 +154,188 @@ def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
     return setup, file_digest(lo.path)
 
 
+@dataclass
+class _Training:
+    """A run's training job as :func:`build_plan` plans it (what its :class:`RunPlan` records)."""
+
+    train_key: str
+    start: Any
+    start_name: str
+    interactions: int
+    minutes: float | None
+    training_file: str | None
+    hyperparameters: dict[str, Any]
+    init: Any = None
+    """the training's init rule base (a limiter's judge prints it); None for a ``same_as`` run"""
+
+
+def _same_as_training(src: RunPlan) -> _Training:
+    """A ``same_as`` run: the earlier run's training job, as it is."""
+    return _Training(
+        src.train_key,
+        src.start,
+        src.start_name,
+        src.interactions,
+        src.minutes,
+        src.training_file,
+        src.hyperparameters,
+    )
+
+
+def _new_training(
+    r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
+) -> _Training:
+    """A run's training job (added to ``train`` unless an identical one is there) from its training file
+    and the experiment's overrides (method, init, seeds, scenario, interactions or minutes)."""
+    from ..build import training_config
+    from ..specs.training import with_overrides
+
+    seed_list = ep.seeds
+    tfile = relative_name(base, r.training)
+    tlo = None if tfile is None else load_spec(tfile, expect="training")
+    method = "reinforcement" if r.method == "frozen" else r.method
+    top: dict[str, Any] = {"method": method, "init": relative_name(base, r.init), "seed": seed_list[0]}
+    rl: dict[str, Any] = {"scenario": relative_name(base, r.scenario)}
+    minutes = None if r.minutes is None else r.minutes * (spec.quick.minutes_scale if quick else 1.0)
+    if r.interactions is not None:
+        rl["interactions"] = r.interactions
+    tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
+    if minutes is not None:
+        n_int = max(1, round(minutes * 60.0 / tspec.reinforcement.interaction_s))
+        tspec = tspec.model_copy(
+            update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
+        )
+    cfg, files, _ = training_config(tspec)
+    interactions = getattr(cfg.source, "interactions", 0)
+    up = None if r.controller_from is None else ep.runs[r.controller_from]
+    start, start_name = cfg.init, cfg.init_name
+    if r.method == "supervised" and cfg.from_scratch:
+        from ..learn.confidences import from_scratch
+
+        start = from_scratch(cfg.init)  # the uniform start over every consequent
+    hyper = dict(cfg.hyperparameters)
+    # the names in the file do not enter the key, the bytes of the files they name do (two files
+    # naming the same training by other relative paths share one job)
+    train_key = _key(
+        {
+            "job": "train",
+            "method": r.method,
+            "interactions": interactions,
+            "training_file": None if tlo is None else file_digest(tlo.path),
+            "files": [file_digest(f) for f in files],
+            "seeds": seed_list,
+            "code": code,
+            "controller_1": None if up is None else up.train_key,
+        }
+    )
+    if train_key not in train:
+        train[train_key] = TrainJob(
+            train_key,
+            f"{spec.name}: {r.label}",
+            r.method,
+            cfg,
+            seed_list,
+            interactions,
+            None if up is None else up.train_key,
+            None if up is None else up.start,
+        )
+    return _Training(train_key, start, start_name, interactions, minutes, tfile, hyper, tspec.init)
+
+
+def _judge_job(
+    r: Any,
+    spec: Any,
+    base: Path,
+    tr: _Training,
+    conds: list[tuple[Any, str]],
+    cond_key: list[Any],
+    code: str,
+    train: dict[str, TrainJob],
+    judge: dict[str, JudgeJob],
+) -> str:
+    """A run's judging job under the experiment's conditions (added to ``judge`` unless an identical one
+    is there), with its limiter if it names one; returns its key."""
+    from ..build import load_controller, network_from_spec
+    from ..resources import resolve
+
+    limiter, lim_name, lim_digest = None, "", None
+    c1_structure, printed = None, None
+    if r.method == "limiter":  # the learned limiter on controller (1); printed: the init file as it is
+        job = train[tr.train_key]
+        c1_structure = job.config.controller_1 if job.upstream_start is None else job.upstream_start
+        printed = load_controller(tr.init).controller
+    if r.limiter is not None:
+        lim = load_spec(resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
+        limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
+    judge_key = _key(
+        {"job": "judge", "train": tr.train_key, "conditions": cond_key, "limiter": lim_digest, "code": code}
+    )
+    if judge_key not in judge:
+        judge[judge_key] = JudgeJob(
+            judge_key,
+            f"{spec.name}: {r.label} (judged)",
+            tr.train_key,
+            tr.start,
+            tuple((c.name, s) for c, (s, _) in zip(spec.conditions, conds, strict=True)),
+            limiter,
+            lim_name,
+            c1_structure,
+            printed,
+        )
+    return judge_key
+
+
+def _experiment_plan(
+    lo: Loaded,
+    *,
+    quick: bool,
+    seeds: int | None,
+    seed: int | None,
+    code: str,
+    train: dict[str, TrainJob],
+    judge: dict[str, JudgeJob],
+) -> ExperimentPlan:
+    """One experiment file's runs: their training and judging jobs, added to ``train`` and ``judge``."""
+    spec, base = lo.spec, lo.path.parent
+    n = seeds if seeds is not None else (spec.quick.seeds if quick else spec.seeds)
+    first = spec.seed if seed is None else seed
+    ep = ExperimentPlan(lo, tuple(range(first, first + n)))
+    conds = [_condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
+    cond_key = [(c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(spec.conditions, conds, strict=True)]
+    ep.condition_names = [c.name for c in spec.conditions]
+    for r in spec.runs:
+        if r.same_as is not None:
+            tr = _same_as_training(ep.runs[r.same_as])
+        else:
+            tr = _new_training(r, spec, base, ep, quick, code, train)
+        judge_key = _judge_job(r, spec, base, tr, conds, cond_key, code, train, judge) if conds else None
+        ep.runs[r.id] = RunPlan(
+            r.id,
+            r.label,
+            r.method,
+            tr.train_key,
+            judge_key,
+            tr.start,
+            tr.start_name,
+            tr.interactions,
+            tr.minutes,
+            tr.training_file,
+            tr.hyperparameters,
+            r.same_as,
+            r.limiter,
+        )
+    return ep
+
+
 def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = None, seed: int | None = None) -> Plan:
     """Every experiment's jobs, keyed; identical jobs of several experiments are one job. ``seeds`` and
     ``seed`` (the first) override the files'."""
-    from ..build import load_controller, network_from_spec, training_config
-    from ..resources import resolve
-    from ..specs.training import with_overrides
-
     code = code_digest()
     train: dict[str, TrainJob] = {}
     judge: dict[str, JudgeJob] = {}
-    plans: list[ExperimentPlan] = []
-    for lo in loaded:
-        spec, base = lo.spec, lo.path.parent
-        n = seeds if seeds is not None else (spec.quick.seeds if quick else spec.seeds)
-        first = spec.seed if seed is None else seed
-        seed_list = tuple(range(first, first + n))
-        ep = ExperimentPlan(lo, seed_list)
-        conds = [_condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
-        cond_key = [
-            (c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(spec.conditions, conds, strict=True)
-        ]
-        ep.condition_names = [c.name for c in spec.conditions]
-        for r in spec.runs:
-            if r.same_as is not None:
-                src = ep.runs[r.same_as]
-                train_key, start, start_name = src.train_key, src.start, src.start_name
-                interactions, minutes, tfile, hyper = (
-                    src.interactions,
-                    src.minutes,
-                    src.training_file,
-                    src.hyperparameters,
-                )
-            else:
-                tfile = relative_name(base, r.training)
-                tlo = None if tfile is None else load_spec(tfile, expect="training")
-                method = "reinforcement" if r.method == "frozen" else r.method
-                top: dict[str, Any] = {"method": method, "init": relative_name(base, r.init), "seed": seed_list[0]}
-                rl: dict[str, Any] = {"scenario": relative_name(base, r.scenario)}
-                minutes = None if r.minutes is None else r.minutes * (spec.quick.minutes_scale if quick else 1.0)
-                if r.interactions is not None:
-                    rl["interactions"] = r.interactions
-                tspec = with_overrides(
-                    None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl
-                )
-                if minutes is not None:
-                    n_int = max(1, round(minutes * 60.0 / tspec.reinforcement.interaction_s))
-                    tspec = tspec.model_copy(
-                        update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
-                    )
-                cfg, files, _ = training_config(tspec)
-                interactions = getattr(cfg.source, "interactions", 0)
-                up = None if r.controller_from is None else ep.runs[r.controller_from]
-                start, start_name = cfg.init, cfg.init_name
-                if r.method == "supervised" and cfg.from_scratch:
-                    from ..learn.confidences import from_scratch
-
-                    start = from_scratch(cfg.init)  # the uniform start over every consequent
-                hyper = dict(cfg.hyperparameters)
-                # the names in the file do not enter the key, the bytes of the files they name do (two files
-                # naming the same training by other relative paths share one job)
-                train_key = _key(
-                    {
-                        "job": "train",
-                        "method": r.method,
-                        "interactions": interactions,
-                        "training_file": None if tlo is None else file_digest(tlo.path),
-                        "files": [file_digest(f) for f in files],
-                        "seeds": seed_list,
-                        "code": code,
-                        "controller_1": None if up is None else up.train_key,
-                    }
-                )
-                if train_key not in train:
-                    train[train_key] = TrainJob(
-                        train_key,
-                        f"{spec.name}: {r.label}",
-                        r.method,
-                        cfg,
-                        seed_list,
-                        interactions,
-                        None if up is None else up.train_key,
-                        None if up is None else up.start,
-                    )
-            judge_key = None
-            if conds:
-                limiter, lim_name, lim_digest = None, "", None
-                c1_structure, printed = None, None
-                if r.method == "limiter":  # the learned limiter on controller (1); printed: the init file as it is
-                    job = train[train_key]
-                    c1_structure = job.config.controller_1 if job.upstream_start is None else job.upstream_start
-                    printed = load_controller(tspec.init).controller
-                if r.limiter is not None:
-                    lim = load_spec(
-                        resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase"
-                    )
-                    limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
-                judge_key = _key(
-                    {"job": "judge", "train": train_key, "conditions": cond_key, "limiter": lim_digest, "code": code}
-                )
-                if judge_key not in judge:
-                    judge[judge_key] = JudgeJob(
-                        judge_key,
-                        f"{spec.name}: {r.label} (judged)",
-                        train_key,
-                        start,
-                        tuple((c.name, s) for c, (s, _) in zip(spec.conditions, conds, strict=True)),
-                        limiter,
-                        lim_name,
-                        c1_structure,
-                        printed,
-                    )
-            ep.runs[r.id] = RunPlan(
-                r.id,
-                r.label,
-                r.method,
-                train_key,
-                judge_key,
-                start,
-                start_name,
-                interactions,
-                minutes,
-                tfile,
-                hyper,
-                r.same_as,
-                r.limiter,
-            )
-        plans.append(ep)
+    plans = [
+        _experiment_plan(lo, quick=quick, seeds=seeds, seed=seed, code=code, train=train, judge=judge) for lo in loaded
+    ]
     return Plan(plans, train, judge, quick, calibration_job(quick, code))
 
 
