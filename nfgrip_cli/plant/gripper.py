@@ -389,6 +389,10 @@ def advance(
 
     On the scalar backend the state's fields, ``voltage``, ``accel`` and ``f_ext_avg`` are Python numbers.
     """
+    # Long on purpose (issue 18 allows it with a reason): this is the simulator's innermost loop, run once
+    # per physics step on Python floats, and a function call costs about as much as a block of it. Split
+    # into stick/slip, drop and crush helpers (the natural seams) it took 15-25 % longer per step on the
+    # scalar backend (measured interleaved, 2026-12-21). The blocks are marked ``# ---`` below.
     o = c.ops
     # --- motor + worm drive: exact integration of the first-order lag
     _, v, x = _motor(c, state.x_mm, state.v_mm_s, voltage)
