@@ -85,7 +85,7 @@ from ..fuzzy import FuzzyNetwork
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..sim.controllers import StackedForward, structure_key
-from ..sim.rollout import Action
+from ..sim.setup import Action
 from .online.critic import CriticRates
 from .online.loop import InteractionLog, LoopConstants, OnlineResult, OnlineState, train
 from .online.schedule import Schedule

@@ -54,7 +54,8 @@ from ...errors import InputError
 from ...fuzzy.defuzz import BoolArray
 from ...fuzzy.membership import FloatArray
 from ...plant.gripper import PlantState, initial_state, merge_states
-from ...sim.rollout import Sim, SimSetup
+from ...sim.rollout import Sim
+from ...sim.setup import SimSetup
 from .critic import Critic, CriticRates
 from .schedule import Schedule
 
@@ -345,7 +346,7 @@ def run_interaction(
     """One interaction of every learner (learner ``b`` on ``setups[b]``); updates ``state`` in place.
 
     ``exploration[b]`` drives learner ``b``'s SAM (one draw per held period, drawn at the start); ``noise``
-    the sensor noise. ``reward``: a simulator :class:`~nfgrip_cli.sim.rollout.Reward` with ``failed`` and
+    the sensor noise. ``reward``: a simulator :class:`~nfgrip_cli.sim.setup.Reward` with ``failed`` and
     ``restart(mask)`` (:class:`~.reward.SlipReward`, the default, or :class:`~nfgrip_cli.learn.mdp.MdpReward`).
     With ``learn=False`` the controller is greedy (no SAM noise, no update): the learned controller as it
     would be deployed. ``recorder`` sees every step (:data:`Recorder`).

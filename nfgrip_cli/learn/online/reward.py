@@ -15,7 +15,7 @@ from ...plant.gripper import PlantState
 class SlipReward:
     """``r = -(measured slip distance over the period, mm)`` each step; ``failure_reward`` on a failure.
 
-    A :class:`~nfgrip_cli.sim.rollout.Reward` that knows only what the chapter's system could know: the
+    A :class:`~nfgrip_cli.sim.setup.Reward` that knows only what the chapter's system could know: the
     slip sensor's reading times the period, and a drop seen as the measured force falling to zero after
     contact; a crush is the operator's flag (the true crush stands in for it). Like
     :class:`~nfgrip_cli.learn.mdp.MdpReward` it exposes ``failed`` (``(B,)``, latched: afterwards the element
@@ -57,7 +57,7 @@ class SlipReward:
         return np.array([self._scalar(crushed, float(readings["slip"][0]), float(readings["force"][0]))])
 
     def scalar(self, next_state: PlantState, slip_mm_s: float, force_mn: float) -> float:
-        """The reward of one learner from Python numbers (see :class:`~nfgrip_cli.sim.rollout.Reward`)."""
+        """The reward of one learner from Python numbers (see :class:`~nfgrip_cli.sim.setup.Reward`)."""
         return self._scalar(bool(next_state.crushed), slip_mm_s, force_mn)
 
     def _scalar(self, crushed: bool, slip: float, force: float) -> float:

@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 
 from ...fuzzy.membership import FloatArray
-from ...sim.rollout import SIGNAL_ROW, Sim
+from ...sim.observation import SIGNAL_ROW
+from ...sim.rollout import Sim
 from .actor import one_actor
 from .critic import NORMALISE
 from .loop import LoopConstants, OnlineLearner, OnlineState, Recorder, _Tally

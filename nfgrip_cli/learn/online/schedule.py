@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 
-from ...sim.rollout import SimSetup
+from ...sim.setup import SimSetup
 
 Schedule = Callable[[int], SimSetup]
 """interaction index -> the setup it runs"""
