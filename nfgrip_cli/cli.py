@@ -223,7 +223,7 @@ def eval_cmd(
     if csv_in is not None:
         if inputs:
             raise InputError("give either --input or --csv, not both")
-        from .report.io import check_destination, write_text
+        from .io import check_destination, write_text
 
         dest = check_destination(out_path, "--out", protect=(csv_in, loaded.path), stdout_ok=True)
         units = {p.name: p.unit for p in net.inputs}
@@ -269,7 +269,7 @@ def table_export(
     out_path: Annotated[Path | None, typer.Option("--out", help="Write the Markdown here.")] = None,
 ) -> None:
     """Print rule tables as Markdown in the chapter's layout (Tables 5.1-5.6)."""
-    from .report.io import check_destination, write_text
+    from .io import check_destination, write_text
     from .report.markdown import rule_table
 
     loaded = [load_rulebase(f) for f in files]
@@ -291,8 +291,8 @@ def export_fll(
     out_path: Annotated[Path | None, typer.Option("--out", help="Write the FLL here.")] = None,
 ) -> None:
     """The rule base in the FuzzyLite Language (runs unchanged in fuzzylite C++, Java, Python)."""
+    from .io import check_destination, write_text
     from .report.fll import to_fll
-    from .report.io import check_destination, write_text
 
     loaded = load_rulebase(rulebase)
     dest = check_destination(out_path, "--out", protect=(loaded.path,), stdout_ok=True)
@@ -338,7 +338,7 @@ def simulate(
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
     from .build import load_controller, setup_from_scenario
-    from .report.io import check_destination, write_bytes, write_text
+    from .io import check_destination, write_bytes, write_text
     from .report.plots import plot_format
     from .report.simulation import iter_trace_csv, print_results
     from .sim.experiments import run_grid
@@ -413,8 +413,8 @@ def data_record(
     """Record demonstrations: a simulated operator grips with the chapter's keys; keeps held trials only."""
     from .build import demo_setups
     from .datasets import demonstrations_csv
+    from .io import check_destination, write_text
     from .learn.train import RecordSource, record
-    from .report.io import check_destination, write_text
 
     scen = scenario or list(DEFAULT_DEMO_SCENARIOS)
     setups, inputs = demo_setups(scen, mass or [])
@@ -487,9 +487,9 @@ def train(
     from rich.progress import BarColumn, Progress, TextColumn
 
     from .build import rules_from_network, training_config
+    from .io import check_destination, write_bytes, write_text
     from .learn.train import METHODS, history_rows
     from .learn.train import train as run_training
-    from .report.io import check_destination, write_bytes, write_text
     from .report.rulebase_file import rulebase_text
     from .specs.training import with_overrides
     from .tabular import fmt_float, to_csv
@@ -741,7 +741,7 @@ def compare(
     plot_fmt = None
     plot_dest = None
     if plot is not None:
-        from .report.io import check_destination
+        from .io import check_destination
         from .report.plots import _pyplot, plot_format
 
         plot_fmt = plot_format(plot)
@@ -750,8 +750,8 @@ def compare(
     results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups, held_out)
     claim_rows = cmp.claims(results)
     if plot_dest is not None and plot_fmt is not None:
+        from .io import write_bytes
         from .report.compare import plot_figures
-        from .report.io import write_bytes
         from .report.plots import figure_bytes
         from .sim.controllers import NetworkController
         from .sim.rollout import rollout
@@ -794,7 +794,7 @@ def reproduce(
     )
     from rich.table import Table
 
-    from .report.io import check_destination, write_bytes, write_text
+    from .io import check_destination, write_bytes, write_text
     from .report.reproduce import figures, readme, report_dict, report_json, summary_rows
     from .repro.plan import build_plan, default_jobs, execute, experiment_files
     from .specs.training import with_overrides
@@ -1027,8 +1027,8 @@ def calibrate(
     import time
 
     from .build import setup_from_scenario
+    from .io import check_destination, write_bytes, write_text
     from .report.calibration import margins_csv, print_calibration
-    from .report.io import check_destination, write_bytes, write_text
     from .sim import calibration as cal_mod
     from .sim.controllers import NetworkController
     from .sim.experiments import local_pool
@@ -1136,7 +1136,7 @@ def sweep(
 
     from .build import sweep_plan
     from .executors import EXECUTORS, executor, workers
-    from .report.io import check_destination, write_bytes, write_text
+    from .io import check_destination, write_bytes, write_text
     from .report.plots import FORMATS
     from .report.sweep import plot_sweep_metric, plottable, sweep_csv
     from .sim.sweep import balanced_chunk, run_sweep
@@ -1208,7 +1208,7 @@ def plot_surface_cmd(
     ] = None,
 ) -> None:
     """The output over two inputs, the others fixed (like MATLAB's gensurf); one input gives a curve."""
-    from .report.io import check_destination, write_bytes
+    from .io import check_destination, write_bytes
     from .report.plots import figure_bytes, plot_format
     from .report.rulebase_plots import plot_surface
 
@@ -1226,7 +1226,7 @@ def plot_sets_cmd(
     out_path: Annotated[Path, typer.Option("--out", help="Image file: .png, .svg or .pdf.")],
 ) -> None:
     """Each input's fuzzy sets and the output's sets (stems at their centres, as tall as their widths)."""
-    from .report.io import check_destination, write_bytes
+    from .io import check_destination, write_bytes
     from .report.plots import figure_bytes, plot_format
     from .report.rulebase_plots import plot_sets
 

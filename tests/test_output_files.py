@@ -1,6 +1,6 @@
 """Output files: checked before the work, atomic for regular files, never a special file replaced.
 
-Every command's outputs go through ``nfgrip_cli/report/io.py``; these tests drive it through the CLI.
+Every command's outputs go through ``nfgrip_cli/io.py``; these tests drive it through the CLI.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import pytest
 from test_cli import REPO, RULEBASES, assert_user_error, run
 
 from nfgrip_cli.errors import InputError
-from nfgrip_cli.report.io import check_destination, write_text
+from nfgrip_cli.io import check_destination, write_text
 
 TABLE = ("table", "export", "table-5.5")
 
@@ -205,7 +205,7 @@ def test_read_only_folder_is_refused_before_training() -> None:
 
 def test_unwritable_folder_is_refused_before_any_work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The same check where the test runs as root (who may write anywhere): the folder reports no access."""
-    import nfgrip_cli.report.io as io
+    import nfgrip_cli.io as io
 
     real_access = os.access
     monkeypatch.setattr(io.os, "access", lambda p, m: False if Path(p) == tmp_path else real_access(p, m))

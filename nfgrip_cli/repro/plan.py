@@ -333,7 +333,7 @@ def load_cached(cache: Path, key: str) -> Payload | None:
 
 
 def store(cache: Path, key: str, payload: Payload) -> None:
-    from ..report.io import atomic_write_bytes
+    from ..io import atomic_write_bytes
 
     arrays, meta = payload
     buf = io.BytesIO()
