@@ -49,7 +49,7 @@ from nfgrip_cli.build import network_from_spec, setup_from_scenario  # noqa: E40
 from nfgrip_cli.errors import DemonstrationError  # noqa: E402
 from nfgrip_cli.fuzzy import FuzzyNetwork  # noqa: E402
 from nfgrip_cli.learn import SupervisedParams, from_scratch, train_supervised  # noqa: E402
-from nfgrip_cli.learn.teacher import OperatorParams, record_demonstrations  # noqa: E402
+from nfgrip_cli.plant.operator import OperatorParams, record_demonstrations  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.seeding import sequences  # noqa: E402
 from nfgrip_cli.sim import SimSetup, compute_metrics, rollout  # noqa: E402

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .fuzzy import FuzzyNetwork
-from .learn.teacher import Demonstrations
+from .plant.operator import Demonstrations
 from .tabular import fmt_float, read_csv, to_csv
 
 SIGNALS = {"slip": "mm/s", "force": "mN", "acceleration": "m/s^2", "voltage": "V"}

@@ -4,7 +4,7 @@
 integers (a scenario's own seed, a run index) into one generator per purpose, so adding draws to one
 purpose never shifts another's. ``sequences(seed, *key)`` gives the same children as seed sequences,
 for a consumer that spawns further streams of its own (the operator of ``data record`` spawns one set
-per attempt: see :func:`nfgrip_cli.learn.teacher.attempt_streams`).
+per attempt: see :func:`nfgrip_cli.plant.operator.attempt_streams`).
 """
 
 from __future__ import annotations

@@ -7,8 +7,8 @@ command line only parses flags, builds a :class:`TrainingConfig` (:func:`nfgrip_
 and renders; the same call trains from Python.
 
 Methods: ``supervised`` (Section 5.4.1, :mod:`.supervised`, from demonstrations — a CSV or recorded with
-the simulated operator, :mod:`.teacher`), ``reinforcement`` (Section 5.4.2, :mod:`.garic`: on-line
-over a sequence of interactions, from the initial rule base), ``hybrid`` (Section 5.4.3) and
+the simulated operator, :mod:`nfgrip_cli.plant.operator`), ``reinforcement`` (Section 5.4.2,
+:mod:`.garic`: on-line over a sequence of interactions, from the initial rule base), ``hybrid`` (Section 5.4.3) and
 ``limiter`` (Section 5.6.4, :mod:`.limiter`: controller (2) of Figure 5.21 on-line, controller (1) frozen).
 
 Random streams (:func:`nfgrip_cli.seeding.streams` of the configuration's seed): ``operator`` records the
@@ -28,6 +28,7 @@ import numpy as np
 from .. import __version__
 from ..errors import InputError
 from ..fuzzy.membership import FloatArray
+from ..plant.operator import Demonstrations, OperatorParams, record_demonstrations
 from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
 from .confidences import Init, from_scratch
@@ -44,7 +45,6 @@ from .hybrid import Hybrid, HybridParams
 from .limiter import LimiterParams, LimiterState, train_limiter
 from .mdp import MDP, MdpReward
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
-from .teacher import Demonstrations, OperatorParams, record_demonstrations
 
 Progress = Callable[[int, float], None]
 """``progress(step, value)``: epoch and MSE for supervised learning"""

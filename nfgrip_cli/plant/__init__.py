@@ -1,7 +1,9 @@
-"""Gripper plant: dynamics (:mod:`.gripper`), sensors (:mod:`.sensors`), disturbances (:mod:`.disturbances`).
+"""The world: dynamics (:mod:`.gripper`), sensors (:mod:`.sensors`), disturbances (:mod:`.disturbances`).
 
 Pure numpy, batched over a leading axis; see the docstring of :mod:`nfgrip_cli.plant.gripper` for the
-equations and the table of signals.
+equations and the table of signals. The simulated keyboard operator who records the demonstrations
+(:mod:`.operator`) is part of the world too, not a learner; it drives the closed loop of
+:mod:`nfgrip_cli.sim.rollout`, so it is imported from its module, not from here.
 """
 
 from .disturbances import Pulse, accel_at, accel_blocks, pulse_force_avg, pulse_force_interval

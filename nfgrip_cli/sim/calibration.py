@@ -53,7 +53,7 @@ Constraints (:data:`CONSTRAINTS`; thresholds are choices, stated here once)
 
 ``operator``
     Section 5.5's demonstrations: the cans could be gripped by an operator at the keyboard, so the
-    simulated operator (:mod:`nfgrip_cli.learn.teacher`, default :class:`OperatorParams` and random
+    simulated operator (:mod:`nfgrip_cli.plant.operator`, default :class:`OperatorParams` and random
     knocks) keeps at least 2/3 of its attempts on the three cans: 9 attempts (3 per can, one seeded
     stream shared by every point, so points differ only by the plant). Margin: the kept fraction
     minus 2/3. The operator is a scalar loop, not a :func:`run_grid` batch (about 0.2 s per point); it
@@ -299,7 +299,7 @@ def _operator(runs: Mapping[tuple[str, str], Runs]) -> tuple[np.ndarray, FloatAr
 
 def operator_kept_fraction(cans: tuple[SimSetup, ...]) -> float:
     """Fraction of :data:`OPERATOR_ATTEMPTS` operator trials (the cans in turn) that are kept."""
-    from ..learn.teacher import DisturbanceParams, OperatorParams, attempt_streams, randomise_disturbances, run_trial
+    from ..plant.operator import DisturbanceParams, OperatorParams, attempt_streams, randomise_disturbances, run_trial
 
     seq = np.random.SeedSequence(OPERATOR_SEED)
     op, dist = OperatorParams(), DisturbanceParams()

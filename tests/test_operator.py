@@ -1,4 +1,4 @@
-"""The simulated keyboard operator of Section 5.4.1 (nfgrip_cli.learn.teacher)."""
+"""The simulated keyboard operator of Section 5.4.1 (nfgrip_cli.plant.operator)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,9 @@ import pytest
 from nfgrip_cli import errors
 from nfgrip_cli.build import setup_from_scenario
 from nfgrip_cli.errors import InputError
-from nfgrip_cli.learn import teacher
-from nfgrip_cli.learn.teacher import (
+from nfgrip_cli.plant import operator
+from nfgrip_cli.plant.gripper import GRAVITY_M_S2, OK, ObjectParams
+from nfgrip_cli.plant.operator import (
     ATTEMPT_STREAMS,
     FIXED_KEYS_V,
     STEP_KEYS_V,
@@ -29,7 +30,6 @@ from nfgrip_cli.learn.teacher import (
     randomise_disturbances,
     record_demonstrations,
 )
-from nfgrip_cli.plant.gripper import GRAVITY_M_S2, OK, ObjectParams
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.sim.rollout import Sim, SimSetup, Trace, rollout
 from nfgrip_cli.specs.loader import load_spec
@@ -71,7 +71,7 @@ def replay(setup: SimSetup, t_rows: np.ndarray, v_rows: np.ndarray) -> Trace:
 
 def test_numeric_core_imports_no_front_end_libraries() -> None:
     code = (
-        "import sys, nfgrip_cli.learn.teacher\n"
+        "import sys, nfgrip_cli.plant.operator\n"
         "bad = [m for m in ('pydantic', 'yaml', 'rich', 'typer') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
@@ -352,13 +352,13 @@ def test_each_attempt_has_its_own_streams_by_purpose(cans: list[SimSetup]) -> No
 
 def test_the_sensor_noise_stream_reaches_the_simulator(cans: list[SimSetup], monkeypatch) -> None:
     seen: list[object] = []
-    real_sim = teacher.Sim
+    real_sim = operator.Sim
 
     def spy(setup: SimSetup, batch: int, rng: object) -> object:
         seen.append(rng)
         return real_sim(setup, batch, rng)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(teacher, "Sim", spy)
+    monkeypatch.setattr(operator, "Sim", spy)
     record_demonstrations(cans[:1], 1, OperatorParams(), seq(8), max_attempts=5)
     expected = attempt_streams(seq(8), 0, 0)["sensor_noise"]
     assert len(seen) == 1 and isinstance(seen[0], np.random.Generator)

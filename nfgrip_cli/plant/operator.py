@@ -114,9 +114,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DemonstrationError, InputError
-from ..plant.disturbances import Pulse
-from ..plant.gripper import GRAVITY_M_S2, OK, FloatArray, param_float
 from ..sim.rollout import Sim, SimSetup
+from .disturbances import Pulse
+from .gripper import GRAVITY_M_S2, OK, FloatArray, param_float
 
 __all__ = [
     "ATTEMPT_STREAMS",
