@@ -27,11 +27,11 @@ if __package__ in (None, ""):  # run as a script: make the repo's package import
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from nfgrip_cli.build import sweep_plan  # noqa: E402
+from nfgrip_cli.experiments.grid import local_pool  # noqa: E402
+from nfgrip_cli.experiments.sweep import SweepPlan, balanced_chunk, combo_label, run_sweep  # noqa: E402
 from nfgrip_cli.plant.sensors import Fault  # noqa: E402
 from nfgrip_cli.report.sweep import sweep_csv  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
-from nfgrip_cli.sim.experiments import local_pool  # noqa: E402
-from nfgrip_cli.sim.sweep import SweepPlan, balanced_chunk, combo_label, run_sweep  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 
 TARGET_S = 60.0
@@ -86,7 +86,7 @@ def main() -> int:
     assert got == ref, "the pool's CSV differs from the in-process one"
 
     if args.ray:
-        from nfgrip_cli.executors import RayExecutor
+        from nfgrip_cli.experiments.executors import RayExecutor
 
         t = time.perf_counter()
         ex = RayExecutor(jobs=jobs)

@@ -23,10 +23,10 @@ if __package__ in (None, ""):
 import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario  # noqa: E402
+from nfgrip_cli.experiments.grid import local_pool, run_grid  # noqa: E402
 from nfgrip_cli.plant import Fault  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import NetworkController  # noqa: E402
-from nfgrip_cli.sim.experiments import local_pool, run_grid  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 
 NOISE = (Fault("force", "noise", 4.0), Fault("slip", "noise", 0.5))

@@ -44,11 +44,11 @@ if __package__ in (None, ""):
 import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import setup_from_scenario, training_config  # noqa: E402
-from nfgrip_cli.learn.compare import held_out_conditions  # noqa: E402
+from nfgrip_cli.experiments.compare import held_out_conditions  # noqa: E402
+from nfgrip_cli.experiments.grid import run_grid  # noqa: E402
 from nfgrip_cli.learn.garic import deployed, train_garic  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import NetworkController  # noqa: E402
-from nfgrip_cli.sim.experiments import run_grid  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402
 

@@ -25,11 +25,11 @@ import numpy as np  # noqa: E402
 from section56_online import unseen_setup  # noqa: E402
 
 from nfgrip_cli.build import load_controller, setup_from_scenario, training_config  # noqa: E402
+from nfgrip_cli.experiments.grid import run_grid  # noqa: E402
 from nfgrip_cli.learn.confidences import from_scratch  # noqa: E402
 from nfgrip_cli.learn.limiter import train_limiter  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import LimiterController  # noqa: E402
-from nfgrip_cli.sim.experiments import run_grid  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 
 SEEDS = list(range(5))

@@ -91,12 +91,12 @@ if __package__ in (None, ""):
 import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import setup_from_scenario, training_config  # noqa: E402
+from nfgrip_cli.experiments.grid import run_grid  # noqa: E402
 from nfgrip_cli.learn.garic import SlipReward, sensor_failure_schedule, with_fault_from_start  # noqa: E402
 from nfgrip_cli.learn.train import OnlineSource  # noqa: E402
 from nfgrip_cli.report.training import rule_changes  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import NetworkController  # noqa: E402
-from nfgrip_cli.sim.experiments import run_grid  # noqa: E402
 from nfgrip_cli.sim.rollout import SimSetup  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 

@@ -23,10 +23,10 @@ if __package__ in (None, ""):
 import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import load_controller, setup_from_scenario, training_config  # noqa: E402
+from nfgrip_cli.experiments.grid import run_grid  # noqa: E402
 from nfgrip_cli.learn.garic import train_garic  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import LimiterController, NetworkController  # noqa: E402
-from nfgrip_cli.sim.experiments import run_grid  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402
 

@@ -29,8 +29,8 @@ from .specs.sweep import RangeSpec, SweepSpec
 from .specs.training import LimiterSpec, ReinforcementSpec, SupervisedSpec, TrainingSpec, reinforcement_dump
 
 if TYPE_CHECKING:
+    from .experiments.sweep import SweepPlan
     from .learn.train import OnlineSource, TrainingConfig
-    from .sim.sweep import SweepPlan
 
 
 def partition_from_spec(inp: InputVar) -> Partition:
@@ -430,9 +430,9 @@ def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None
     from pydantic import ValidationError
 
     from .errors import InputError, NfgripError, Problem
+    from .experiments.sweep import SweepPlan, combo_label
     from .resources import resolve
     from .sim.controllers import NetworkController
-    from .sim.sweep import SweepPlan, combo_label
     from .specs import load_spec
     from .specs.loader import locate
     from .specs.scenario import check_scenario

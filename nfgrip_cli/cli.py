@@ -338,10 +338,10 @@ def simulate(
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
     from .build import load_controller, setup_from_scenario
+    from .experiments.grid import run_grid
     from .io import check_destination, write_bytes, write_text
     from .report.plots import plot_format
     from .report.simulation import iter_trace_csv, print_results
-    from .sim.experiments import run_grid
     from .sim.results import SimResult, result_dict
 
     plot_fmt = plot_format(plot) if plot is not None else "png"
@@ -700,7 +700,7 @@ def compare(
 ) -> None:
     """Supervised vs reinforcement vs hybrid on the sensor-failure protocol, with the chapter's claims judged."""
     from .build import setup_from_scenario, training_config
-    from .learn import compare as cmp
+    from .experiments import compare as cmp
     from .learn.train import prelabelled_pairs
     from .report.compare import print_comparison
     from .specs.training import with_overrides
@@ -1027,11 +1027,11 @@ def calibrate(
     import time
 
     from .build import setup_from_scenario
+    from .experiments import calibration as cal_mod
+    from .experiments.grid import local_pool
     from .io import check_destination, write_bytes, write_text
     from .report.calibration import margins_csv, print_calibration
-    from .sim import calibration as cal_mod
     from .sim.controllers import NetworkController
-    from .sim.experiments import local_pool
 
     if quick:
         levels, plot = 3, False
@@ -1135,11 +1135,11 @@ def sweep(
     import time
 
     from .build import sweep_plan
-    from .executors import EXECUTORS, executor, workers
+    from .experiments.executors import EXECUTORS, executor, workers
+    from .experiments.sweep import balanced_chunk, run_sweep
     from .io import check_destination, write_bytes, write_text
     from .report.plots import FORMATS
     from .report.sweep import plot_sweep_metric, plottable, sweep_csv
-    from .sim.sweep import balanced_chunk, run_sweep
 
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")

@@ -1,4 +1,4 @@
-"""Calibration (nfgrip_cli.sim.calibration, ``nfgrip calibrate``): the chapter's qualitative constraints
+"""Calibration (nfgrip_cli.experiments.calibration, ``nfgrip calibrate``): the chapter's qualitative constraints
 over the plant's free parameters, and the shipped defaults inside every constraint's region."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from test_cli import make_runner
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
 from nfgrip_cli.errors import InputError
+from nfgrip_cli.experiments import calibration as C
 from nfgrip_cli.resources import resolve
-from nfgrip_cli.sim import calibration as C
 from nfgrip_cli.sim.controllers import NetworkController
 from nfgrip_cli.specs import load_spec
 

@@ -8,7 +8,7 @@ import numpy as np
 from typer.testing import CliRunner
 
 from nfgrip_cli.cli import app
-from nfgrip_cli.learn.compare import MethodResult, claims
+from nfgrip_cli.experiments.compare import MethodResult, claims
 
 runner = CliRunner()
 

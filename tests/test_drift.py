@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
 from nfgrip_cli.errors import InputError
-from nfgrip_cli.learn.compare import TraceRecorder
+from nfgrip_cli.experiments.compare import TraceRecorder
 from nfgrip_cli.learn.garic import (
     GaricParams,
     params_at,

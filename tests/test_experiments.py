@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
+from nfgrip_cli.experiments.grid import GroupedController, local_pool, noise_generator, run_grid
 from nfgrip_cli.plant import Fault
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.sim import SimSetup, Trace, compute_metrics, rollout
 from nfgrip_cli.sim.controllers import LimiterController, NetworkController
-from nfgrip_cli.sim.experiments import GroupedController, local_pool, noise_generator, run_grid
 from nfgrip_cli.sim.metrics import Metrics
 from nfgrip_cli.specs import load_spec
 

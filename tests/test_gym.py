@@ -22,12 +22,12 @@ from typer.testing import CliRunner  # noqa: E402
 from nfgrip_cli.build import mdp_from_spec, network_from_spec, setup_from_scenario  # noqa: E402
 from nfgrip_cli.cli import app  # noqa: E402
 from nfgrip_cli.errors import InputError  # noqa: E402
+from nfgrip_cli.experiments.grid import noise_generator  # noqa: E402
 from nfgrip_cli.gym import ENV_IDS, GripperEnv  # noqa: E402
 from nfgrip_cli.learn.mdp import MdpReward  # noqa: E402
 from nfgrip_cli.plant.gripper import GRIP_STATE_NAMES  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.sim.controllers import NetworkController  # noqa: E402
-from nfgrip_cli.sim.experiments import noise_generator  # noqa: E402
 from nfgrip_cli.sim.rollout import Sim, Trace, rollout  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 
@@ -320,7 +320,7 @@ def test_random_agent_runs_an_episode() -> None:
 
 def test_only_the_adapter_imports_gymnasium() -> None:
     code = (
-        "import sys, nfgrip_cli.cli, nfgrip_cli.sim.experiments, nfgrip_cli.learn.train, nfgrip_cli.build; "
+        "import sys, nfgrip_cli.cli, nfgrip_cli.experiments.grid, nfgrip_cli.learn.train, nfgrip_cli.build; "
         "assert 'gymnasium' not in sys.modules; import nfgrip_cli.gym; assert 'gymnasium' in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

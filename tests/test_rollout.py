@@ -443,7 +443,7 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
     # importing math, numpy and numba only, read from its source
     code = (
         "import sys, importlib, pkgutil\n"
-        "for sub in ('fuzzy', 'plant', 'sim', 'learn'):\n"
+        "for sub in ('fuzzy', 'plant', 'sim', 'learn', 'experiments'):\n"
         "    pkg = importlib.import_module('nfgrip_cli.' + sub)\n"
         "    for m in pkgutil.iter_modules(pkg.__path__):\n"
         "        if (sub, m.name) != ('learn', 'kernels'):\n"

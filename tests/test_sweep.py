@@ -12,12 +12,12 @@ import pytest
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario, sweep_plan
 from nfgrip_cli.errors import SpecError
+from nfgrip_cli.experiments.grid import local_pool, run_grid
+from nfgrip_cli.experiments.sweep import balanced_chunk, run_sweep
 from nfgrip_cli.report.sweep import sweep_csv
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.sim.controllers import NetworkController
-from nfgrip_cli.sim.experiments import local_pool, run_grid
 from nfgrip_cli.sim.results import flat, run_dict, run_keys
-from nfgrip_cli.sim.sweep import balanced_chunk, run_sweep
 from nfgrip_cli.specs import load_spec
 from tests.test_cli import assert_user_error, run
 
@@ -252,8 +252,8 @@ def test_numeric_core_imports_neither_ray_nor_matplotlib() -> None:
     import sys
 
     code = (
-        "import sys; import nfgrip_cli.sim.sweep, nfgrip_cli.sim.experiments, nfgrip_cli.fuzzy, nfgrip_cli.plant, "
-        "nfgrip_cli.learn; "
+        "import sys; import nfgrip_cli.experiments.sweep, nfgrip_cli.experiments.grid, nfgrip_cli.fuzzy, "
+        "nfgrip_cli.plant, nfgrip_cli.learn; "
         "bad = [m for m in ('pydantic', 'yaml', 'rich', 'typer', 'ray', 'matplotlib') if m in sys.modules]; "
         "print(bad); sys.exit(1 if bad else 0)"
     )

@@ -99,7 +99,7 @@ Inputs of :func:`step`: ``voltage`` (V, clipped to ``[-V_lim, V_lim]`` = [-5, 5]
 Defaults: Kv 3.5 mm/s/V, tau 35 ms, gap 5 mm, max squeeze 20 mm, k_c 1 N/mm, finger length 30 mm;
 object 0.1 kg, mu_s 0.91, mu_k 0.87, crush force 4 N (friction, drive gain and lag and stiffness are
 the centre of the region where the chapter's qualitative facts hold: ``nfgrip calibrate``,
-:mod:`nfgrip_cli.sim.calibration`). A 0.1 kg object at rest needs
+:mod:`nfgrip_cli.experiments.calibration`). A 0.1 kg object at rest needs
 ``F >= m g / (2 mu_s) = 0.539 N`` (539 mN) to be held. Note that the force sensor saturates at
 2500 mN, below the crush warning (3.6 N) and the crush force (4 N): a controller cannot see crushing
 coming through the force reading alone.

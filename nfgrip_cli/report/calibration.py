@@ -1,4 +1,4 @@
-"""Rendering a calibration (:mod:`nfgrip_cli.sim.calibration`): console tables, CSV, the region figure."""
+"""Rendering a calibration (:mod:`nfgrip_cli.experiments.calibration`): console tables, CSV, the region figure."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import InputError
-from ..sim.calibration import Calibration, Interval, Parameter, parameter_margins, suggest_centre, summary_rows
+from ..experiments.calibration import Calibration, Interval, Parameter, parameter_margins, suggest_centre, summary_rows
 from ..tabular import fmt_float, to_csv
 from .plots import _pyplot
 

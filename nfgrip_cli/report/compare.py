@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from ..learn.compare import MethodResult
+from ..experiments.compare import MethodResult
 
 
 def _count(x: np.ndarray) -> str:

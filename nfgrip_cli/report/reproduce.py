@@ -299,8 +299,8 @@ def calibration_dict(plan: Plan, payloads: dict[str, Payload]) -> dict[str, Any]
     """Where every constraint holds along each parameter's sweep, and the shipped point's margins."""
     if plan.calibration is None or plan.calibration.key not in payloads:
         return None
+    from ..experiments.calibration import summary_rows as cal_rows
     from ..repro.jobs import calibration_from
-    from ..sim.calibration import summary_rows as cal_rows
 
     cal = calibration_from(payloads[plan.calibration.key])
     rows = cal_rows(cal)

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ..experiments.sweep import SweepResult, metric_means, sweep_header, sweep_rows
 from ..sim.results import metric_label
-from ..sim.sweep import SweepResult, metric_means, sweep_header, sweep_rows
 from ..tabular import fmt_float, to_csv
 
 

@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from ..experiments.grid import run_grid
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.hierarchy import Hierarchy
 from ..learn.train import TrainingConfig
 from ..sim.controllers import LimiterController, NetworkController
-from ..sim.experiments import run_grid
 from ..sim.rollout import SimSetup
 
 Payload = tuple[dict[str, np.ndarray], dict[str, Any]]
@@ -92,7 +92,7 @@ def _log_arrays(logs: Any, batch: int) -> dict[str, np.ndarray]:
 
 
 def run_train(job: TrainJob, upstream: Payload | None = None) -> Payload:
-    from ..learn import compare as cmp
+    from ..experiments import compare as cmp
     from ..learn.train import OnlineSource, prelabelled_pairs, train
 
     t0 = time.perf_counter()
@@ -206,7 +206,7 @@ def run_judge(job: JudgeJob, train: Payload) -> Payload:
 
 @dataclass(frozen=True)
 class CalibrationJob:
-    """The plant's calibration (:mod:`nfgrip_cli.sim.calibration`): one-at-a-time sweeps and, unless quick,
+    """The plant's calibration (:mod:`nfgrip_cli.experiments.calibration`): one-at-a-time sweeps and, unless quick,
     the pair grids, around the shipped point."""
 
     key: str
@@ -218,7 +218,7 @@ class CalibrationJob:
 
 
 def run_calibration(job: CalibrationJob) -> Payload:
-    from ..sim.calibration import calibrate
+    from ..experiments.calibration import calibrate
 
     t0 = time.perf_counter()
     cal = calibrate(job.scenarios, job.controllers, levels=job.levels, pairs=job.pairs)
@@ -227,8 +227,8 @@ def run_calibration(job: CalibrationJob) -> Payload:
 
 
 def calibration_from(payload: Payload) -> Any:
-    """The :class:`~nfgrip_cli.sim.calibration.Calibration` a payload of :func:`run_calibration` holds."""
-    from ..sim.calibration import CONSTRAINTS, PARAMETERS, Calibration, design
+    """The :class:`~nfgrip_cli.experiments.calibration.Calibration` a payload of :func:`run_calibration` holds."""
+    from ..experiments.calibration import CONSTRAINTS, PARAMETERS, Calibration, design
 
     arrays, meta = payload
     points, slices = design(PARAMETERS, arrays["centre"], meta["levels"], meta["pairs"])

@@ -31,9 +31,9 @@ from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, run_calibration, 
 _CODE_DIGEST: str | None = None
 
 
-NOT_RESULTS = ("cli.py", "__main__.py", "gym.py", "report/", "repro/claims.py")
-"""modules that cannot change a job's result (the command line, rendering, the claim rules, which run
-on every report): editing them keeps the cache"""
+NOT_RESULTS = ("cli.py", "__main__.py", "gym.py", "io.py", "report/", "repro/claims.py")
+"""modules that cannot change a job's result (the command line, writing files, rendering, the claim
+rules, which run on every report): editing them keeps the cache"""
 
 
 def code_digest() -> str:
@@ -288,8 +288,8 @@ def calibration_job(quick: bool, code: str) -> CalibrationJob:
     """The plant's calibration around the shipped point: sweeps of 3 levels (quick), or 9 levels and the
     pair grids (``nfgrip calibrate``'s default)."""
     from ..build import network_from_spec, setup_from_scenario
+    from ..experiments import calibration as cal
     from ..resources import resolve
-    from ..sim import calibration as cal
     from ..sim.controllers import NetworkController
 
     scen = {s: load_spec(resolve(s, "scenarios"), expect="scenario") for s in cal.SCENARIOS}

@@ -5,8 +5,9 @@ runs the same interactions (:func:`~nfgrip_cli.learn.garic.sensor_failure_schedu
 fails during interaction 1, stays failed after), one learner per seed, all seeds as one batch:
 
 * ``supervised``: the rule base as it is, frozen (it cannot adapt without new data);
-* ``reinforcement``: GARIC on-line (:mod:`.garic`);
-* ``hybrid``: GARIC with the background supervised network of Section 5.4.3 (:mod:`.hybrid`), when given.
+* ``reinforcement``: GARIC on-line (:mod:`nfgrip_cli.learn.garic`);
+* ``hybrid``: GARIC with the background supervised network of Section 5.4.3
+  (:mod:`nfgrip_cli.learn.hybrid`), when given.
 
 Each method is also judged greedy (no exploration, no learning) after its trial on the no-fault
 patterns (the healthy controller must not have been broken by learning under the fault).
@@ -26,10 +27,10 @@ import numpy as np
 
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
+from ..learn.garic import GaricParams, InteractionLog, Schedule, train_garic
 from ..sim.controllers import NetworkController
-from ..sim.experiments import run_grid
 from ..sim.rollout import SimSetup
-from .garic import GaricParams, InteractionLog, Schedule, train_garic
+from .grid import run_grid
 
 Trainer = Callable[..., tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
 """(start model, schedule, interactions, seeds, recorder) -> (each seed's final model, the interaction logs)"""
@@ -177,8 +178,8 @@ def hybrid_trainer(
     prelabelled: tuple[FloatArray, FloatArray] | None,
     reward: Callable[[int], Any] | None = None,
 ) -> Trainer:
-    """GARIC with the background SLN (:class:`.hybrid.Hybrid`) over every seed."""
-    from .hybrid import Hybrid
+    """GARIC with the background SLN (:class:`nfgrip_cli.learn.hybrid.Hybrid`) over every seed."""
+    from ..learn.hybrid import Hybrid
 
     def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
         hy = Hybrid(model, hybrid, len(seeds), schedule(0).control_period_s, prelabelled)

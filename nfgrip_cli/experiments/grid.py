@@ -28,8 +28,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..seeding import streams
-from .metrics import Metrics, compute_metrics, concat_metrics
-from .rollout import Action, Controller, SimSetup, Trace, rollout
+from ..sim.metrics import Metrics, compute_metrics, concat_metrics
+from ..sim.rollout import Action, Controller, SimSetup, Trace, rollout
 
 Key = tuple[str, str]
 """(setup name, controller name)"""

@@ -1,4 +1,4 @@
-"""Executors for :func:`nfgrip_cli.sim.experiments.run_grid`: a local process pool, or Ray.
+"""Executors for :func:`nfgrip_cli.experiments.grid.run_grid`: a local process pool, or Ray.
 
 An executor is anything with ``map(fn, iterable)`` returning results in input order. Ray is an
 optional extra (``pip install 'nfgrip[ray]'``) and is imported only here, only when asked for; the
@@ -13,7 +13,7 @@ import os
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from .errors import InputError
+from ..errors import InputError
 
 EXECUTORS = ("local", "ray")
 
@@ -69,7 +69,7 @@ def executor(name: str, jobs: int | None = None, ray_address: str | None = None)
         if jobs == 1:
             yield None
             return
-        from .sim.experiments import local_pool
+        from .grid import local_pool
 
         with local_pool(jobs) as pool:
             yield pool

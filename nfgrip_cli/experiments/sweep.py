@@ -4,9 +4,9 @@ A :class:`SweepPlan` is plain data (built from a ``kind: sweep`` file by
 :func:`nfgrip_cli.build.sweep_plan`): the varied parameters, their combinations in product order (the
 first parameter varies slowest), one :class:`~nfgrip_cli.sim.rollout.SimSetup` per combination, the
 controllers, the seeds and the metric columns. :func:`run_sweep` runs it through
-:func:`~nfgrip_cli.sim.experiments.run_grid` on any executor; :func:`sweep_rows` gives one row per run
+:func:`~nfgrip_cli.experiments.grid.run_grid` on any executor; :func:`sweep_rows` gives one row per run
 (parameters, controller, seed, metrics) in a fixed order: combinations, then controllers, then seeds.
-A run's numbers do not depend on the executor or the chunking (see :mod:`nfgrip_cli.sim.experiments`).
+A run's numbers do not depend on the executor or the chunking (see :mod:`nfgrip_cli.experiments.grid`).
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from .experiments import DEFAULT_CHUNK, Executor, GridResult, run_grid
-from .results import flat, run_dict
-from .rollout import Controller, SimSetup
+from ..sim.results import flat, run_dict
+from ..sim.rollout import Controller, SimSetup
+from .grid import DEFAULT_CHUNK, Executor, GridResult, run_grid
 
 
 @dataclass(frozen=True)

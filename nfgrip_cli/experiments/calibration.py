@@ -68,7 +68,7 @@ Design (:func:`design`)
 Around a centre (the shipped defaults): a one-at-a-time sweep of every parameter (``levels`` values,
 the others at the centre) and a ``levels x levels`` grid for every pair of parameters (the others at
 the centre), for the figure. Duplicate points are run once, and so are duplicate simulator setups (a
-can does not depend on the pulse width), so the work is three :func:`~.experiments.run_grid` calls,
+can does not depend on the pulse width), so the work is three :func:`~.grid.run_grid` calls,
 one per scenario family: the cans (Table 5.1 x 3 cans), the standard pattern (Table 5.2), the Section
 5.5 pair (Table 5.1 (i)); and the operator's trials, mapped over the same executor.
 
@@ -97,9 +97,9 @@ import numpy as np
 from ..errors import InputError
 from ..plant.disturbances import Pulse
 from ..plant.gripper import GRAVITY_M_S2, FloatArray, param_float
-from .experiments import Executor, run_grid
-from .metrics import Metrics, concat_metrics
-from .rollout import Controller, SimSetup
+from ..sim.metrics import Metrics, concat_metrics
+from ..sim.rollout import Controller, SimSetup
+from .grid import Executor, run_grid
 
 
 @dataclass(frozen=True)
