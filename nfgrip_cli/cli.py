@@ -795,8 +795,9 @@ def reproduce(
     from rich.table import Table
 
     from .io import check_destination, write_bytes, write_text
-    from .report.reproduce import figures, readme, report_dict, report_json, summary_rows
+    from .report.reproduce import figures, readme, summary_rows
     from .repro.plan import build_plan, default_jobs, execute, experiment_files
+    from .repro.results import report_dict, report_json
     from .specs.training import with_overrides
 
     if out_dir.exists() and not out_dir.is_dir():

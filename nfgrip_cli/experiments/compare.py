@@ -12,8 +12,8 @@ fails during interaction 1, stays failed after), one learner per seed, all seeds
 Each method is also judged greedy (no exploration, no learning) after its trial on the no-fault
 patterns (the healthy controller must not have been broken by learning under the fault).
 
-The chapter's claims are checked by rules written here, each with the numbers it read
-(:func:`claims`); interaction numbers in the report count from 1, so interaction 2 is "the first
+The chapter's on-line claims (1-3) are decided by the rules of :mod:`nfgrip_cli.repro.claims`, each with
+the numbers it read (:func:`claims`); interaction numbers in the report count from 1, so interaction 2 is "the first
 interaction after the failure".
 """
 
@@ -160,13 +160,7 @@ def claims(results: Sequence[MethodResult]) -> dict[str, dict[str, Any]]:
     from ..repro import claims as rules
 
     res = {r.name: outcome(r) for r in results}
-    out: dict[str, dict[str, Any]] = {}
-    if "supervised" in res:
-        out["1"] = rules.claim_1(res["supervised"])
-    if "reinforcement" in res:
-        out["2"] = rules.claim_2(res["reinforcement"])
-    if {"supervised", "reinforcement", "hybrid"} <= set(res):
-        out["3"] = rules.claim_3(res["supervised"], res["reinforcement"], res["hybrid"])
+    out = {c: rules.decide(c, res) for c in ("1", "2", "3") if rules.decidable(c, res)}
     for c in out.values():
         c["reproduced"] = c["verdict"] == "reproduced"
     return out

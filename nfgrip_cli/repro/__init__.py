@@ -2,5 +2,6 @@
 
 :mod:`.plan` turns experiment files into keyed jobs and runs what the cache does not hold; :mod:`.jobs`
 is the work (training, judging; numpy only); :mod:`.claims` the rules that decide each claim (numpy
-only). The report is written by :mod:`nfgrip_cli.report.reproduce`.
+only); :mod:`.results` the report's numbers from the jobs' payloads (``report.json``, the tables, what
+the figures draw). The report is rendered by :mod:`nfgrip_cli.report.reproduce`.
 """

@@ -14,7 +14,7 @@ first after the failure".
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -438,3 +438,56 @@ def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
         for t in tables
     }
     return _result(CLAIMS["7"], conds, numbers)
+
+
+# ----------------------------------------------------------------------------- dispatch
+CLAIM_RUNS: dict[str, tuple[str, ...]] = {
+    "1": ("supervised",),
+    "2": ("reinforcement",),
+    "3": ("supervised", "reinforcement", "hybrid"),
+    "4": ("no-feedback", "feedback"),
+    "5": ("feedback", "hierarchy"),
+    "6": ("hierarchy", "limiter"),
+    "7": (),
+}
+"""the run ids each claim's rule reads, in the order of its arguments (claim 7 reads the tables)"""
+
+RULES: dict[str, Callable[..., dict[str, Any]]] = {
+    "1": claim_1,
+    "2": claim_2,
+    "3": claim_3,
+    "4": claim_4,
+    "5": claim_5,
+    "6": claim_6,
+}
+
+
+def decidable(claim: str, runs: Mapping[str, RunOutcome]) -> bool:
+    """``runs`` (by run id) hold every run ``claim``'s rule reads."""
+    return all(r in runs for r in CLAIM_RUNS[claim])
+
+
+def decide(claim: str, runs: Mapping[str, RunOutcome], tables: Sequence[TableComparison] = ()) -> dict[str, Any]:
+    """Claim ``claim`` decided by its rule from the runs it reads (by run id, :data:`CLAIM_RUNS`) or,
+    claim 7, from ``tables``."""
+    if claim == "7":
+        return claim_7(tables)
+    return RULES[claim](*(runs[r] for r in CLAIM_RUNS[claim]))
+
+
+def combine(per_experiment: Mapping[str, Mapping[str, Any]], seeds: Mapping[str, Sequence[int]]) -> dict[str, Any]:
+    """One entry per claim: the conditions of every experiment that tests it (``per_experiment``: each
+    experiment's :func:`decide` results by claim), one verdict over all, the experiments and their seeds."""
+    out: dict[str, Any] = {}
+    for claim in sorted({c for d in per_experiment.values() for c in d}, key=int):
+        conds, numbers, exps = [], {}, []
+        for name, d in per_experiment.items():
+            if claim in d:
+                exps.append(name)
+                conds += [Condition(c["text"], c["value"], c["holds"], c["core"]) for c in d[claim]["conditions"]]
+                numbers[name] = d[claim]["numbers"]
+        res = _result(CLAIMS[claim], conds, numbers)
+        res["experiments"] = exps
+        res["seeds"] = sorted({s for e in exps for s in seeds[e]})
+        out[claim] = res
+    return out

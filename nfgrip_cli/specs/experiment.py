@@ -9,7 +9,7 @@ compares cell by cell with the printed ones. ``nfgrip reproduce`` runs it.
 
 Names in the file (training files, rule bases, scenarios) are paths relative to the file, or shipped
 names. What the claim rules need is checked here: claim "4" needs the runs ``no-feedback`` and
-``feedback``, and so on (:data:`CLAIM_RUNS`).
+``feedback``, and so on (:data:`nfgrip_cli.repro.claims.CLAIM_RUNS`, next to the rules).
 """
 
 from __future__ import annotations
@@ -24,17 +24,6 @@ from .common import Bool, Int, Real, Strict, Text
 ClaimId = Literal["1", "2", "3", "4", "5", "6", "7"]
 MAX_SEEDS = 1000
 MAX_MINUTES = 600.0
-
-CLAIM_RUNS: dict[str, tuple[str, ...]] = {
-    "1": ("supervised",),
-    "2": ("reinforcement",),
-    "3": ("supervised", "reinforcement", "hybrid"),
-    "4": ("no-feedback", "feedback"),
-    "5": ("feedback", "hierarchy"),
-    "6": ("hierarchy", "limiter"),
-    "7": (),
-}
-"""the run ids each claim's rule reads"""
 
 
 class ConditionSpec(Strict):
@@ -153,6 +142,8 @@ def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[P
     for i, c in enumerate(spec.conditions):
         if names.index(c.name) != i:
             errors.append(Problem(f"conditions[{i}].name", f"condition name {c.name!r} is used twice"))
+    from ..repro.claims import CLAIM_RUNS  # the rules own what they read (numpy: imported only here)
+
     for k, claim in enumerate(spec.claims):
         missing = [r for r in CLAIM_RUNS[claim] if r not in ids]
         if missing:
