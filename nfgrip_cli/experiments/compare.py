@@ -5,14 +5,15 @@ runs the same interactions (:func:`~nfgrip_cli.learn.online.schedule.sensor_fail
 fails during interaction 1, stays failed after), one learner per seed, all seeds as one batch:
 
 * ``supervised``: the rule base as it is, frozen (it cannot adapt without new data);
-* ``reinforcement``: GARIC on-line (:mod:`.garic`);
-* ``hybrid``: GARIC with the background supervised network of Section 5.4.3 (:mod:`.hybrid`), when given.
+* ``reinforcement``: GARIC on-line (:mod:`nfgrip_cli.learn.garic`);
+* ``hybrid``: GARIC with the background supervised network of Section 5.4.3
+  (:mod:`nfgrip_cli.learn.hybrid`), when given.
 
 Each method is also judged greedy (no exploration, no learning) after its trial on the no-fault
 patterns (the healthy controller must not have been broken by learning under the fault).
 
-The chapter's claims are checked by rules written here, each with the numbers it read
-(:func:`claims`); interaction numbers in the report count from 1, so interaction 2 is "the first
+The chapter's on-line claims (1-3) are decided by the rules of :mod:`nfgrip_cli.repro.claims`, each with
+the numbers it read (:func:`claims`); interaction numbers in the report count from 1, so interaction 2 is "the first
 interaction after the failure".
 """
 
@@ -26,12 +27,12 @@ import numpy as np
 
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
+from ..learn.garic import GaricParams, train_garic
+from ..learn.online.loop import InteractionLog
+from ..learn.online.schedule import Schedule
 from ..sim.controllers import NetworkController
-from ..sim.experiments import run_grid
 from ..sim.setup import SimSetup
-from .garic import GaricParams, train_garic
-from .online.loop import InteractionLog
-from .online.schedule import Schedule
+from .grid import run_grid
 
 Trainer = Callable[..., tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
 """(start model, schedule, interactions, seeds, recorder) -> (each seed's final model, the interaction logs)"""
@@ -161,13 +162,7 @@ def claims(results: Sequence[MethodResult]) -> dict[str, dict[str, Any]]:
     from ..repro import claims as rules
 
     res = {r.name: outcome(r) for r in results}
-    out: dict[str, dict[str, Any]] = {}
-    if "supervised" in res:
-        out["1"] = rules.claim_1(res["supervised"])
-    if "reinforcement" in res:
-        out["2"] = rules.claim_2(res["reinforcement"])
-    if {"supervised", "reinforcement", "hybrid"} <= set(res):
-        out["3"] = rules.claim_3(res["supervised"], res["reinforcement"], res["hybrid"])
+    out = {c: rules.decide(c, res) for c in ("1", "2", "3") if rules.decidable(c, res)}
     for c in out.values():
         c["reproduced"] = c["verdict"] == "reproduced"
     return out
@@ -179,8 +174,8 @@ def hybrid_trainer(
     prelabelled: tuple[FloatArray, FloatArray] | None,
     reward: Callable[[int], Any] | None = None,
 ) -> Trainer:
-    """GARIC with the background SLN (:class:`.hybrid.Hybrid`) over every seed."""
-    from .hybrid import Hybrid
+    """GARIC with the background SLN (:class:`nfgrip_cli.learn.hybrid.Hybrid`) over every seed."""
+    from ..learn.hybrid import Hybrid
 
     def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
         hy = Hybrid(model, hybrid, len(seeds), schedule(0).control_period_s, prelabelled)

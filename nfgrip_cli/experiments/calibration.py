@@ -53,7 +53,7 @@ Constraints (:data:`CONSTRAINTS`; thresholds are choices, stated here once)
 
 ``operator``
     Section 5.5's demonstrations: the cans could be gripped by an operator at the keyboard, so the
-    simulated operator (:mod:`nfgrip_cli.learn.teacher`, default :class:`OperatorParams` and random
+    simulated operator (:mod:`nfgrip_cli.plant.operator`, default :class:`OperatorParams` and random
     knocks) keeps at least 2/3 of its attempts on the three cans: 9 attempts (3 per can, one seeded
     stream shared by every point, so points differ only by the plant). Margin: the kept fraction
     minus 2/3. The operator is a scalar loop, not a :func:`run_grid` batch (about 0.2 s per point); it
@@ -68,7 +68,7 @@ Design (:func:`design`)
 Around a centre (the shipped defaults): a one-at-a-time sweep of every parameter (``levels`` values,
 the others at the centre) and a ``levels x levels`` grid for every pair of parameters (the others at
 the centre), for the figure. Duplicate points are run once, and so are duplicate simulator setups (a
-can does not depend on the pulse width), so the work is three :func:`~.experiments.run_grid` calls,
+can does not depend on the pulse width), so the work is three :func:`~.grid.run_grid` calls,
 one per scenario family: the cans (Table 5.1 x 3 cans), the standard pattern (Table 5.2), the Section
 5.5 pair (Table 5.1 (i)); and the operator's trials, mapped over the same executor.
 
@@ -97,9 +97,9 @@ import numpy as np
 from ..errors import InputError
 from ..plant.disturbances import Pulse
 from ..plant.gripper import GRAVITY_M_S2, FloatArray, param_float
-from .experiments import Executor, run_grid
-from .metrics import Metrics, concat_metrics
-from .setup import Controller, SimSetup
+from ..sim.metrics import Metrics, concat_metrics
+from ..sim.setup import Controller, SimSetup
+from .grid import Executor, run_grid
 
 
 @dataclass(frozen=True)
@@ -299,7 +299,7 @@ def _operator(runs: Mapping[tuple[str, str], Runs]) -> tuple[np.ndarray, FloatAr
 
 def operator_kept_fraction(cans: tuple[SimSetup, ...]) -> float:
     """Fraction of :data:`OPERATOR_ATTEMPTS` operator trials (the cans in turn) that are kept."""
-    from ..learn.teacher import DisturbanceParams, OperatorParams, attempt_streams, randomise_disturbances, run_trial
+    from ..plant.operator import DisturbanceParams, OperatorParams, attempt_streams, randomise_disturbances, run_trial
 
     seq = np.random.SeedSequence(OPERATOR_SEED)
     op, dist = OperatorParams(), DisturbanceParams()

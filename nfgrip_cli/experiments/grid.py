@@ -28,10 +28,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..seeding import streams
-from .metrics import Metrics, compute_metrics, concat_metrics
-from .rollout import rollout
-from .setup import Action, Controller, SimSetup
-from .trace import Trace
+from ..sim.metrics import Metrics, compute_metrics, concat_metrics
+from ..sim.rollout import rollout
+from ..sim.setup import Action, Controller, SimSetup
+from ..sim.trace import Trace
 
 Key = tuple[str, str]
 """(setup name, controller name)"""
