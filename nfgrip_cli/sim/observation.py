@@ -1,7 +1,7 @@
 """What the closed loop sees after a step: :class:`StepResult`, and the pure functions of (state, action,
 next state) that compute it — :func:`observe` (the sensor readings), :func:`true_slip`, :func:`terminated`
-(see the step contract in :mod:`nfgrip_cli.sim.rollout`) — plus the scalar backend's state conversions
-(:func:`array_state`, :func:`scalar_state`).
+(see the step contract in :mod:`nfgrip_cli.sim.rollout`) — the sensors' channels of a batch
+(:func:`sensor_groups`), and the scalar backend's state conversions (:func:`array_state`, :func:`scalar_state`).
 """
 
 from __future__ import annotations
