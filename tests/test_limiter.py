@@ -45,6 +45,23 @@ def test_the_limit_gradient_matches_finite_differences() -> None:
             assert g[(b, *idx)] == pytest.approx((up - down) / (2 * h), abs=1e-6)
 
 
+def test_a_resumed_limiter_trial_is_the_uninterrupted_one() -> None:
+    """The limiter runs on the loop GARIC runs on: its state round-trips through a checkpoint's arrays and a
+    resumed trial equals an uninterrupted one, bit for bit."""
+    from nfgrip_cli.learn.limiter import Limiter
+    from nfgrip_cli.learn.online.checkpoint import state_arrays, state_from_arrays
+
+    p = LimiterParams()
+    sched = lambda i: SHORT  # noqa: E731
+    whole = train_limiter([LIM.model] * 2, LIM.limiter, sched, 3, p, [3, 4])
+    first = train_limiter([LIM.model] * 2, LIM.limiter, sched, 1, p, [3, 4])
+    saved = state_from_arrays(Limiter([LIM.model] * 2, LIM.limiter, p), state_arrays(first.state))
+    rest = train_limiter([LIM.model] * 2, LIM.limiter, sched, 2, p, [3, 4], state=saved, start=1)
+    for k, v in state_arrays(whole.state).items():
+        np.testing.assert_array_equal(v, state_arrays(rest.state)[k], err_msg=k)
+    assert [lg.path_error_m_s.tolist() for lg in whole.logs[1:]] == [lg.path_error_m_s.tolist() for lg in rest.logs]
+
+
 def test_learners_are_reproducible_on_their_simplices_and_independent_of_the_batch() -> None:
     p = LimiterParams()
     sched = lambda i: SHORT  # noqa: E731
