@@ -26,7 +26,8 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario, training_config  # noqa: E402
-from nfgrip_cli.learn.garic import GaricParams, sensor_failure_schedule, train_garic  # noqa: E402
+from nfgrip_cli.learn.garic import sensor_failure_schedule, train_garic  # noqa: E402
+from nfgrip_cli.learn.online.params import GaricParams  # noqa: E402
 from nfgrip_cli.resources import resolve  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402

@@ -7,15 +7,14 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
-from .learn.garic import GaricParams
 from .learn.hybrid import HybridParams
-from .learn.limiter import LimiterParams
 from .learn.mdp import ACTION_NAMES, FIXED, MDP, OK_FORM, STATE_NAMES, TIMED, Classifier
+from .learn.online.params import Declared, GaricParams, LimiterParams, declared
 from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
 from .plant.gripper import GripperParams, ObjectParams
@@ -26,7 +25,9 @@ from .specs.mdp import MdpSpec, TimedReward
 from .specs.rulebase import InputVar, OutputSet, RulebaseSpec, TriangleSet
 from .specs.scenario import ScenarioSpec
 from .specs.sweep import RangeSpec, SweepSpec
-from .specs.training import LimiterSpec, ReinforcementSpec, SupervisedSpec, TrainingSpec, reinforcement_dump
+from .specs.training import ReinforcementSpec, SupervisedSpec, TrainingSpec, reinforcement_dump
+
+P = TypeVar("P", bound=Declared)
 
 if TYPE_CHECKING:
     from .learn.train import OnlineSource, TrainingConfig
@@ -228,7 +229,7 @@ def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
             source=source,
             seed=spec.seed,
             from_scratch=False,
-            garic=garic_params_from_spec(rl, online.setup.control_period_s),
+            garic=params_from_block(GaricParams, rl, online.setup.control_period_s),
             hybrid=hybrid,
             prelabelled=prelabelled,
             hyperparameters=hyper,
@@ -281,31 +282,6 @@ def _online_source(rl: ReinforcementSpec) -> tuple[OnlineSource, list[Path]]:
     return OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward), files
 
 
-def limiter_params_from_spec(ls: LimiterSpec, control_period_s: float) -> LimiterParams:
-    """The limiter learner's constants from a training file's ``limiter`` block (``horizon_s`` sets gamma)."""
-    gamma = ls.gamma if ls.horizon_s is None else math.exp(-control_period_s / ls.horizon_s)
-    return LimiterParams(
-        path_cost=ls.path_cost,
-        gamma=gamma,
-        beta1=ls.beta1,
-        beta2=ls.beta2,
-        eta=ls.eta,
-        hidden=ls.hidden,
-        sgn=ls.sgn,
-        sigma0_m_s2=ls.sigma0_m_s2,
-        sigma_min=ls.sigma_min,
-        sigma_max=ls.sigma_max,
-        rhat_clip=ls.rhat_clip,
-        trace_s=ls.trace_s,
-        hold_s=ls.hold_s,
-        critic_init=ls.critic_init,
-        critic_slip=ls.critic_slip,
-        critic_acceleration=ls.critic_acceleration,
-        critic_demand=ls.critic_demand,
-        gate=ls.gate,
-    )
-
-
 def _limiter_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
     """``method: limiter``: controller (1) from the init file's ``controller`` (frozen), controller (2)'s
     start from its ``limiter`` (as printed, or uniform with ``limiter.start: uniform``)."""
@@ -338,7 +314,7 @@ def _limiter_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
         source=source,
         seed=spec.seed,
         from_scratch=spec.limiter.start == "uniform",
-        limiter=limiter_params_from_spec(spec.limiter, source.setup.control_period_s),
+        limiter=params_from_block(LimiterParams, spec.limiter, source.setup.control_period_s),
         controller_1=start.model,
         hyperparameters=hyper,
     )
@@ -387,33 +363,20 @@ def mdp_from_spec(spec: MdpSpec) -> MDP:
     )
 
 
-def garic_params_from_spec(rl: ReinforcementSpec, control_period_s: float) -> GaricParams:
-    """GARIC's constants from a training file's ``reinforcement`` block (``horizon_s`` sets gamma)."""
-    gamma = rl.gamma if rl.horizon_s is None else math.exp(-control_period_s / rl.horizon_s)
-    return GaricParams(
-        gamma=gamma,
-        beta1=rl.beta1,
-        beta2=rl.beta2,
-        eta=rl.eta,
-        momentum=rl.momentum,
-        hidden=rl.hidden,
-        reinforcement_sign=rl.reinforcement_sign,
-        sgn=rl.sgn,
-        sigma0_v=rl.sigma0_v,
-        sigma_min=rl.sigma_min,
-        sigma_max=math.inf if rl.sigma_max is None else rl.sigma_max,
-        rhat_clip=math.inf if rl.rhat_clip is None else rl.rhat_clip,
-        actor=rl.actor,
-        trace_s=rl.trace_s,
-        hold_s=rl.hold_s,
-        critic_init=rl.critic_init,
-        decay_interactions=math.inf if rl.decay_interactions is None else rl.decay_interactions,
-        exploration_decay_interactions=(
-            math.inf if rl.exploration_decay_interactions is None else rl.exploration_decay_interactions
-        ),
-        stop_after_held=0 if rl.stop_after_held is None else rl.stop_after_held,
-        pairing=rl.pairing or "previous",
-    )
+def params_from_block(cls: type[P], block: Any, control_period_s: float) -> P:
+    """A learner's parameters (``GaricParams``, ``LimiterParams``) from its training-file block (the
+    ``reinforcement`` or ``limiter`` block), generic over the declarations: each parameter the block's
+    value, a ``null`` the declared :attr:`~nfgrip_cli.learn.online.params.Param.null` (``inf``: no clip, no
+    decay; ``0``: never stop); then each option that sets a parameter (``horizon_s`` sets gamma) if given."""
+    values = {}
+    for name, (_, _, d) in declared(cls).items():
+        v = getattr(block, name)
+        values[name] = d.null if v is None else v
+    for o in cls.derived:
+        v = getattr(block, o.name)
+        if v is not None:
+            values[o.sets] = o.rule(v, control_period_s)
+    return cls(**values)
 
 
 def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None) -> tuple[SweepPlan, tuple[Path, ...]]:

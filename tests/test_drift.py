@@ -21,7 +21,6 @@ from nfgrip_cli.cli import app
 from nfgrip_cli.errors import InputError
 from nfgrip_cli.learn.compare import TraceRecorder
 from nfgrip_cli.learn.garic import (
-    GaricParams,
     params_at,
     rate_factor,
     sensor_failure_schedule,
@@ -29,6 +28,7 @@ from nfgrip_cli.learn.garic import (
     state_from_arrays,
     train_garic,
 )
+from nfgrip_cli.learn.online.params import GaricParams
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 

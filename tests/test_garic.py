@@ -14,10 +14,10 @@ from nfgrip_cli.fuzzy.hierarchy import Hierarchy
 from nfgrip_cli.learn.garic import (
     BatchedActor,
     Critic,
-    GaricParams,
     sensor_failure_schedule,
     train_garic,
 )
+from nfgrip_cli.learn.online.params import GaricParams
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 

@@ -13,7 +13,8 @@ from test_garic import FEASIBLE, net, scenario
 
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
 from nfgrip_cli.learn import garic
-from nfgrip_cli.learn.garic import BatchedActor, GaricParams, new_state, sensor_failure_schedule, train_garic
+from nfgrip_cli.learn.garic import BatchedActor, new_state, sensor_failure_schedule, train_garic
+from nfgrip_cli.learn.online.params import GaricParams
 from nfgrip_cli.seeding import streams
 
 kernels = pytest.importorskip("nfgrip_cli.learn.kernels")

@@ -14,7 +14,8 @@ from nfgrip_cli.build import load_controller, network_from_spec, setup_from_scen
 from nfgrip_cli.cli import app
 from nfgrip_cli.learn.confidences import from_scratch
 from nfgrip_cli.learn.garic import BatchedActor
-from nfgrip_cli.learn.limiter import LimiterParams, train_limiter
+from nfgrip_cli.learn.limiter import train_limiter
+from nfgrip_cli.learn.online.params import LimiterParams
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 

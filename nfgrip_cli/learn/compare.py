@@ -29,7 +29,8 @@ from ..fuzzy.membership import FloatArray
 from ..sim.controllers import NetworkController
 from ..sim.experiments import run_grid
 from ..sim.rollout import SimSetup
-from .garic import GaricParams, InteractionLog, Schedule, train_garic
+from .garic import InteractionLog, Schedule, train_garic
+from .online.params import GaricParams
 
 Trainer = Callable[..., tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
 """(start model, schedule, interactions, seeds, recorder) -> (each seed's final model, the interaction logs)"""

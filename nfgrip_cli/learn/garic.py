@@ -68,7 +68,7 @@ import math
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -81,95 +81,7 @@ from ..fuzzy.membership import FloatArray
 from ..plant.gripper import PlantState, initial_state, merge_states
 from ..sim.rollout import SIGNAL_ROW, Sim, SimSetup
 from .confidences import project
-
-Sign = Literal["chapter", "garic"]
-Actor = Literal["value", "output"]
-Pairing = Literal["previous", "current"]
-
-
-@dataclass(frozen=True)
-class GaricParams:
-    """GARIC's constants; the defaults are the chapter's where it gives them."""
-
-    gamma: float = 0.47
-    """discount per control period (chapter: 0.47)"""
-    beta1: float = 0.68
-    """critic's hidden-layer rate (chapter)"""
-    beta2: float = 0.45
-    """critic's output-layer rate (chapter)"""
-    eta: float = 0.75
-    """actor's learning rate (chapter)"""
-    momentum: float = 0.75
-    """m of eq. (1) (chapter); used by ``actor: value``"""
-    hidden: int = 5
-    """critic hidden units (chapter: 5)"""
-    reinforcement_sign: Sign = "chapter"
-    """eq. (2) as printed (-r) or GARIC's (+r)"""
-    sgn: Sign = "chapter"
-    """sgn(c) in the critic update: 1 if positive else 0 (chapter) or ±1 (GARIC)"""
-    sigma0_v: float = 1.0
-    """exploration scale, V (the chapter's sigma = exp(-r̂) is in volts: 1)"""
-    sigma_min: float = 0.0
-    """clip of exp(-r̂) from below"""
-    sigma_max: float = math.inf
-    """clip of exp(-r̂) from above"""
-    rhat_clip: float = math.inf
-    """|r̂| is clipped to this before it is used"""
-    actor: Actor = "value"
-    """``value``: eq. (1) with dv/dw (chapter); ``output``: eligibility trace of s du/dw"""
-    trace_s: float = 0.3
-    """eligibility time constant of ``actor: output``, s"""
-    hold_s: float = 0.0
-    """an exploration draw is held this long, s (0: a new draw every period)"""
-    pairing: Pairing = "previous"
-    """the actor's update after period k's step (the TD error of period k's action) uses the SAM's s and
-    du/dw of period k - 1 (``previous``, as nfgrip has always done) or of period k (``current``)"""
-    critic_init: float = 0.1
-    """the critic's weights start uniform in [-critic_init, critic_init]"""
-    decay_interactions: float = math.inf
-    """across interactions: in interaction ``i`` (from 0) eta, beta1 and beta2 are scaled by
-    ``1 / (1 + i / decay_interactions)`` (inf: no decay, the chapter)"""
-    exploration_decay_interactions: float = math.inf
-    """the same schedule for the SAM's sigma0 (inf: no decay)"""
-    stop_after_held: int = 0
-    """the stop rule: a learner that has held this many interactions in a row is deployed (greedy, not
-    learning) until its next failure, after which it learns again (0: never stop)"""
-
-    def __post_init__(self) -> None:
-        problems = []
-        for name in ("decay_interactions", "exploration_decay_interactions"):
-            v = getattr(self, name)
-            if not v > 0.0:
-                problems.append(f"{name} must be > 0 (inf: no decay), not {v}")
-        if int(self.stop_after_held) != self.stop_after_held or self.stop_after_held < 0:
-            problems.append(f"stop_after_held must be a whole number >= 0 (0: never), not {self.stop_after_held}")
-        for name in ("gamma",):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and 0.0 <= v <= 1.0):
-                problems.append(f"{name} must be in [0, 1], not {v}")
-        for name in ("beta1", "beta2", "eta", "sigma0_v", "trace_s", "critic_init"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                problems.append(f"{name} must be a finite number >= 0, not {v}")
-        if not (math.isfinite(self.momentum) and 0.0 <= self.momentum < 1.0):
-            problems.append(f"momentum must be in [0, 1), not {self.momentum}")
-        if not (self.sigma_min >= 0.0 and self.sigma_max >= self.sigma_min):
-            problems.append("sigma_min must be >= 0 and sigma_max >= sigma_min")
-        if not self.rhat_clip > 0.0:
-            problems.append(f"rhat_clip must be > 0, not {self.rhat_clip}")
-        if not (math.isfinite(self.hold_s) and self.hold_s >= 0.0):
-            problems.append(f"hold_s must be >= 0, not {self.hold_s}")
-        if int(self.hidden) != self.hidden or self.hidden < 1:
-            problems.append(f"hidden must be a whole number >= 1, not {self.hidden}")
-        if self.reinforcement_sign not in ("chapter", "garic") or self.sgn not in ("chapter", "garic"):
-            problems.append('reinforcement_sign and sgn are "chapter" or "garic"')
-        if self.pairing not in ("previous", "current"):
-            problems.append(f'pairing must be "previous" or "current", not {self.pairing!r}')
-        if self.actor not in ("value", "output"):
-            problems.append(f'actor must be "value" or "output", not {self.actor!r}')
-        if problems:
-            raise InputError("; ".join(problems))
-
+from .online.params import CriticParams, GaricParams
 
 # ----------------------------------------------------------------------------- the actor, batched
 
@@ -555,7 +467,7 @@ class Critic:
         return (self.b[:, which] + (self.c * y * (1.0 - y) * self.a[:, which, :]).sum(axis=-1)) * scale
 
     def update(
-        self, rhat: FloatArray, x_prev: FloatArray, y_prev: FloatArray, p: GaricParams, active: BoolArray
+        self, rhat: FloatArray, x_prev: FloatArray, y_prev: FloatArray, p: CriticParams, active: BoolArray
     ) -> None:
         """The chapter's three formulas with the previous step's x and y, where ``active``."""
         r = np.where(active, rhat, 0.0)

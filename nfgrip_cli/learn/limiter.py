@@ -89,91 +89,12 @@ from .garic import (
     _NORMALISE,
     BatchedActor,
     Critic,
-    GaricParams,
     InteractionLog,
     Schedule,
     finish_interaction,
     start_interaction,
 )
-
-
-@dataclass(frozen=True)
-class LimiterParams:
-    """The limiter learner's constants (the chapter gives none for controller (2))."""
-
-    path_cost: float = 0.5
-    """reward units (mm of slip) per m/s of path error ``∫|a_d - a| dt``: one second of the arm held still
-    against a full-range demand (20 m/s^2) costs as much as a failure (10)"""
-    gamma: float = math.exp(-0.017 / 0.5)
-    """discount per control period (a 0.5 s horizon at 17 ms, as training/hierarchy-standard.yaml)"""
-    beta1: float = 0.05
-    """critic's hidden-layer rate"""
-    beta2: float = 0.05
-    """critic's output-layer rate"""
-    eta: float = 0.05
-    """actor's learning rate (0.3 and 1.0 let single learners wander to a_max near 0 on their noise)"""
-    hidden: int = 5
-    """critic hidden units (chapter's AEN of controller (1): 5)"""
-    sgn: str = "garic"
-    """sgn(c) in the critic update: ``chapter`` {0, 1} or ``garic`` ±1"""
-    sigma0_m_s2: float = 2.0
-    """exploration scale of |a_max|, m/s^2"""
-    sigma_min: float = 0.0
-    """clip of exp(-r̂) from below"""
-    sigma_max: float = 2.0
-    """clip of exp(-r̂) from above"""
-    rhat_clip: float = 2.0
-    """|r̂| is clipped to this before it is used"""
-    trace_s: float = 0.3
-    """eligibility time constant, s"""
-    hold_s: float = 0.1
-    """an exploration draw is held this long, s (0: a new draw every period)"""
-    critic_init: float = 0.1
-    """the critic's weights start uniform in [-critic_init, critic_init]"""
-    critic_slip: bool = False
-    """the critic also reads the measured slip"""
-    critic_acceleration: str = "magnitude"
-    """the critic reads the arm's acceleration as ``magnitude`` |a| (the limiter acts on |a|), ``signed``,
-    or not at all (``none``)"""
-    critic_demand: bool = False
-    """the critic also reads the planner's demand |a_d| (then it can tell a limit from a ramp)"""
-    gate: bool = True
-    """credit a perturbation only where the greedy limit binds (``f < |a_d|``)"""
-
-    def __post_init__(self) -> None:
-        problems = []
-        if not (math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0):
-            problems.append(f"gamma must be in [0, 1], not {self.gamma}")
-        for name in ("path_cost", "beta1", "beta2", "eta", "sigma0_m_s2", "trace_s", "critic_init", "hold_s"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                problems.append(f"{name} must be a finite number >= 0, not {v}")
-        if not (self.sigma_min >= 0.0 and self.sigma_max >= self.sigma_min):
-            problems.append("sigma_min must be >= 0 and sigma_max >= sigma_min")
-        if not self.rhat_clip > 0.0:
-            problems.append(f"rhat_clip must be > 0, not {self.rhat_clip}")
-        if int(self.hidden) != self.hidden or self.hidden < 1:
-            problems.append(f"hidden must be a whole number >= 1, not {self.hidden}")
-        if self.critic_acceleration not in ("magnitude", "signed", "none"):
-            problems.append(
-                f'critic_acceleration must be "magnitude", "signed" or "none", not {self.critic_acceleration!r}'
-            )
-        if self.sgn not in ("chapter", "garic"):
-            problems.append(f'sgn must be "chapter" or "garic", not {self.sgn!r}')
-        if problems:
-            raise InputError("; ".join(problems))
-
-    def critic_params(self) -> GaricParams:
-        """What :meth:`Critic.update` reads (its rates and sgn), as garic's parameters."""
-        return GaricParams(beta1=self.beta1, beta2=self.beta2, sgn=self.sgn)  # type: ignore[arg-type]
-
-    @property
-    def critic_inputs(self) -> tuple[str, ...]:
-        acc = {"signed": ("acceleration",), "magnitude": ("acceleration_magnitude",), "none": ()}
-        names: tuple[str, ...] = ("force", "voltage", *acc[self.critic_acceleration])
-        if self.critic_slip:
-            names = ("slip", *names)
-        return (*names, "demand") if self.critic_demand else names
+from .online.params import LimiterParams
 
 
 @dataclass(frozen=True, eq=False)
@@ -297,7 +218,6 @@ def run_interaction(
     sim, rew, start_state, regrip_support = start_interaction(state, setups, noise, reward)
     T, period, p = sim.n_steps, sim.period_s, params
     actor, critic, volt = state.actor, state.critic, state.voltage
-    cp = p.critic_params()
     net = actor.nets[0]
     lo, hi = output_bounds(net)
     lim_inputs = tuple(net.input_names)
@@ -362,7 +282,7 @@ def run_interaction(
                     state.diverged |= started & ~np.isfinite(rhat)
                     learning = started & ~state.diverged
                     rhat = np.where(learning, rhat, 0.0)
-                    critic.update(rhat, prev["x"], prev["y"], cp, learning)
+                    critic.update(rhat, prev["x"], prev["y"], p, learning)
                     # r̂ here is the TD error of this period's transition, caused by this period's action:
                     # it scores this period's perturbation (the arm's acceleration after the period, a
                     # critic input, already carries it)

@@ -32,7 +32,6 @@ from ..seeding import sequences, streams
 from ..sim.rollout import SimSetup
 from .confidences import Init, from_scratch
 from .garic import (
-    GaricParams,
     GaricState,
     InteractionLog,
     Schedule,
@@ -41,8 +40,9 @@ from .garic import (
     train_garic,
 )
 from .hybrid import Hybrid, HybridParams
-from .limiter import LimiterParams, LimiterState, train_limiter
+from .limiter import LimiterState, train_limiter
 from .mdp import MDP, MdpReward
+from .online.params import GaricParams, LimiterParams
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
 from .teacher import Demonstrations, OperatorParams, record_demonstrations
 

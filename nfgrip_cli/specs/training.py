@@ -8,11 +8,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, create_model
 
 from ..errors import InputError, Problem
-from ..learn.garic import GaricParams
-from ..learn.limiter import LimiterParams
+from ..learn.online.params import NOT_NULL, Declared, GaricParams, LimiterParams, declared
 from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
 from .common import Bool, Int, Real, Strict, Text
 
@@ -22,8 +21,6 @@ MAX_ATTEMPTS = 100_000
 MAX_MSE_V2 = 100.0  # (2 x 5 V)^2: the largest squared error between two voltages in -5..5 V
 
 _SP = SupervisedParams()  # the learner's defaults (the chapter's values) are the file's defaults
-_GP = GaricParams()
-_LP = LimiterParams()
 
 
 class SupervisedSpec(Strict):
@@ -59,9 +56,24 @@ class RecordSpec(Strict):
     max_attempts: Int = Field(default=200, ge=1, le=MAX_ATTEMPTS, description="give up after this many trials")
 
 
-class ReinforcementSpec(Strict):
-    """GARIC's constants (Section 5.4.2) and the on-line protocol; the defaults are the chapter's."""
+def learner_fields(cls: type[Declared]) -> dict[str, Any]:
+    """A learner's block fields, from its declarations (:mod:`~nfgrip_cli.learn.online.params`): each parameter
+    under its name, with its bounds, its description, and ``null`` where the declaration allows it (the
+    default where that is the learner's default); then the options that set a parameter (``horizon_s``)."""
+    types: dict[type, Any] = {float: Real, int: Int, bool: Bool}
+    out: dict[str, Any] = {}
+    for name, (kind, default, d) in declared(cls).items():
+        t: Any = Literal[d.choices] if d.choices else types[kind]
+        if d.null is not NOT_NULL:
+            t, default = t | None, None if default == d.null else default
+        desc = d.description(cls.chapter_values)
+        out[name] = (t, Field(default=default, ge=d.ge, gt=d.gt, le=d.le, lt=d.lt, description=desc))
+    for o in cls.derived:
+        out[o.name] = (Real | None, Field(default=o.default, gt=o.gt, le=o.le, description=o.doc))
+    return out
 
+
+class _Interactions(Strict):
     scenario: Text = Field(default="sensor-failure", description="scenario file or shipped name of the interactions")
     protocol: Literal["sensor-failure", "repeat"] = Field(
         default="sensor-failure",
@@ -76,59 +88,15 @@ class ReinforcementSpec(Strict):
         "or an mdp file / shipped name (kind: mdp): the MDP's rewards",
     )
     failure_reward: Real = Field(default=-10.0, le=0, ge=-1e6, description="the slip reward's value on a failure")
-    gamma: Real = Field(default=_GP.gamma, ge=0, le=1, description="discount per control period (chapter: 0.47)")
-    horizon_s: Real | None = Field(
-        default=None, gt=0, le=1e4, description="if given, gamma = exp(-period / horizon_s) instead of gamma"
-    )
-    beta1: Real = Field(default=_GP.beta1, ge=0, le=1e3, description="critic hidden-layer rate (chapter: 0.68)")
-    beta2: Real = Field(default=_GP.beta2, ge=0, le=1e3, description="critic output-layer rate (chapter: 0.45)")
-    eta: Real = Field(default=_GP.eta, ge=0, le=1e3, description="actor rate (chapter: 0.75)")
-    momentum: Real = Field(default=_GP.momentum, ge=0, lt=1, description="m of eq. (1) (chapter: 0.75)")
-    hidden: Int = Field(default=_GP.hidden, ge=1, le=1000, description="critic hidden units (chapter: 5)")
-    reinforcement_sign: Literal["chapter", "garic"] = Field(
-        default=_GP.reinforcement_sign, description="eq. (2) as printed (-r) or GARIC's (+r)"
-    )
-    sgn: Literal["chapter", "garic"] = Field(default=_GP.sgn, description="sgn() in the critic update: {0,1} or ±1")
-    sigma0_v: Real = Field(default=_GP.sigma0_v, ge=0, le=100, description="exploration scale, V")
-    sigma_min: Real = Field(default=_GP.sigma_min, ge=0, le=1e6, description="clip of exp(-r̂) from below")
-    sigma_max: Real | None = Field(default=None, ge=0, le=1e6, description="clip of exp(-r̂) from above (null: none)")
-    rhat_clip: Real | None = Field(default=None, gt=0, le=1e6, description="|r̂| clipped to this (null: none)")
-    actor: Literal["value", "output"] = Field(
-        default=_GP.actor, description="value: eq. (1) with dv/dw; output: eligibility trace of s du/dw"
-    )
-    trace_s: Real = Field(default=_GP.trace_s, gt=0, le=1e4, description="eligibility time constant, s")
-    hold_s: Real = Field(default=_GP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
-    critic_init: Real = Field(default=_GP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
-    decay_interactions: Real | None = Field(
-        default=None,
-        gt=0,
-        le=1e6,
-        description="decaying rates: in interaction i (from 0) eta, beta1 and beta2 are scaled by 1 / (1 + i / this) "
-        "(null: constant rates, the chapter)",
-    )
-    exploration_decay_interactions: Real | None = Field(
-        default=None,
-        gt=0,
-        le=1e6,
-        description="the same schedule for the exploration scale sigma0_v (null: constant)",
-    )
-    stop_after_held: Int | None = Field(
-        default=None,
-        ge=1,
-        le=100_000,
-        description="stop rule: after this many held interactions in a row the learner is deployed (greedy, not "
-        "learning) until its next failure (a drop or crush), then learns again (null: never stops)",
-    )
-    pairing: Literal["previous", "current"] | None = Field(
-        default=None,
-        description="the actor's update after period k's step uses the s and du/dw of period k - 1 (previous) "
-        "or of period k, the action the TD error scores (current) (null: previous)",
-    )
+
+
+class ReinforcementSpec(create_model("_Reinforcement", __base__=_Interactions, **learner_fields(GaricParams))):  # type: ignore[misc]
+    """GARIC's constants (Section 5.4.2) and the on-line protocol; the defaults are the chapter's."""
 
 
 #: options added after files were written (the decay, the stop rule, the pairing): left out of a dump where
 #: not set, so that a file without them keeps its provenance and checkpoint fingerprint as before they existed
-ADDED_OPTIONS = ("decay_interactions", "exploration_decay_interactions", "stop_after_held", "pairing")
+ADDED_OPTIONS = tuple(name for name, (_, _, d) in declared(GaricParams).items() if d.added)
 
 
 def reinforcement_dump(rl: ReinforcementSpec) -> dict[str, Any]:
@@ -151,45 +119,17 @@ class HybridSpec(Strict):
     )
 
 
-class LimiterSpec(Strict):
-    """Controller (2) of Figure 5.21 learned on-line with its own critic (``method: limiter``); the
-    interactions' scenario, protocol, length and base reward come from the ``reinforcement`` block."""
-
+class _LimiterStart(Strict):
     start: Literal["file", "uniform"] = Field(
         default="file",
         description="file: the init file's limiter table as printed; uniform: every output set allowed, "
         "confidences uniform (from scratch)",
     )
-    path_cost: Real = Field(
-        default=_LP.path_cost,
-        ge=0,
-        le=1e6,
-        description="reward per m/s of path error (sum |a_d - a| * period): a limit's price against slip (mm)",
-    )
-    horizon_s: Real | None = Field(
-        default=0.5, gt=0, le=1e4, description="gamma = exp(-period / horizon_s); null: use gamma"
-    )
-    gamma: Real = Field(default=_LP.gamma, ge=0, le=1, description="discount per control period (if no horizon_s)")
-    beta1: Real = Field(default=_LP.beta1, ge=0, le=1e3, description="critic hidden-layer rate")
-    beta2: Real = Field(default=_LP.beta2, ge=0, le=1e3, description="critic output-layer rate")
-    eta: Real = Field(default=_LP.eta, ge=0, le=1e3, description="actor rate")
-    hidden: Int = Field(default=_LP.hidden, ge=1, le=1000, description="critic hidden units")
-    sgn: Literal["chapter", "garic"] = Field(default="garic", description="sgn() in the critic update: {0,1} or ±1")
-    sigma0_m_s2: Real = Field(default=_LP.sigma0_m_s2, ge=0, le=1e3, description="exploration scale of |a_max|, m/s^2")
-    sigma_min: Real = Field(default=_LP.sigma_min, ge=0, le=1e6, description="clip of exp(-r̂) from below")
-    sigma_max: Real = Field(default=_LP.sigma_max, ge=0, le=1e6, description="clip of exp(-r̂) from above")
-    rhat_clip: Real = Field(default=_LP.rhat_clip, gt=0, le=1e6, description="|r̂| clipped to this")
-    trace_s: Real = Field(default=_LP.trace_s, gt=0, le=1e4, description="eligibility time constant, s")
-    hold_s: Real = Field(default=_LP.hold_s, ge=0, le=1e4, description="an exploration draw is held this long, s")
-    critic_init: Real = Field(default=_LP.critic_init, ge=0, le=1e3, description="critic weights start in ±this")
-    critic_slip: Bool = Field(default=_LP.critic_slip, description="the critic also reads the measured slip")
-    critic_acceleration: Literal["magnitude", "signed", "none"] = Field(
-        default="magnitude", description="the critic reads the arm's acceleration as |a|, signed, or not at all"
-    )
-    critic_demand: Bool = Field(default=_LP.critic_demand, description="the critic also reads the demand |a_d|")
-    gate: Bool = Field(
-        default=_LP.gate, description="credit a perturbation only where the greedy limit binds (f < |a_d|)"
-    )
+
+
+class LimiterSpec(create_model("_Limiter", __base__=_LimiterStart, **learner_fields(LimiterParams))):  # type: ignore[misc]
+    """Controller (2) of Figure 5.21 learned on-line with its own critic (``method: limiter``); the
+    interactions' scenario, protocol, length and base reward come from the ``reinforcement`` block."""
 
 
 class TrainingSpec(Strict):
