@@ -78,7 +78,7 @@ class Param:
             if value in self.choices:
                 return None
             names = [f'"{c}"' for c in self.choices]
-            return f"{name} must be {', '.join(names[:-1])} or {names[-1]}{null}, not {value!r}"
+            return f"{name} must be {', '.join(names[:-1])} or {names[-1]}, not {value!r}"
         if kind is bool:
             return None if isinstance(value, bool) else f"{name} must be true or false, not {value!r}"
         try:
