@@ -30,7 +30,8 @@ from .specs.training import ReinforcementSpec, SupervisedSpec, TrainingSpec, rei
 P = TypeVar("P", bound=Declared)
 
 if TYPE_CHECKING:
-    from .learn.train import OnlineSource, TrainingConfig
+    from .learn.train import DataSource, OnlineSource, RecordSource, TrainingConfig
+    from .sim.controllers import NetworkController
     from .sim.sweep import SweepPlan
 
 
@@ -181,63 +182,77 @@ def demo_setups(scenarios: Sequence[str], masses: Sequence[float] = ()) -> tuple
 def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
     """A validated training spec -> the learner's configuration, every file it read (to protect), and the
     start's rule-base specs (the learned tables are written in their shape: a rule base, or A and B)."""
+    if spec.method == "limiter":
+        return _limiter_config(spec)
+    if spec.method in ("reinforcement", "hybrid"):
+        return _online_config(spec)
+    return _supervised_config(spec)
+
+
+def _online_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
+    """``method: reinforcement`` or ``hybrid``: GARIC from the init file (a rule base, or a hierarchy for
+    reinforcement), the interactions and constants from the ``reinforcement`` block."""
+    from .errors import InputError
+    from .learn.train import TrainingConfig
+
+    start = load_controller(spec.init)
+    if start.kind == "limiter" or (spec.method == "hybrid" and start.kind != "rulebase"):
+        what = "a rule base" if spec.method == "hybrid" else "a rule base or a hierarchy"
+        raise InputError(f"--init {spec.init}: {spec.method} learning starts from {what}, not a {start.kind}")
+    rl = spec.reinforcement
+    online, source_files = _online_source(rl)
+    files: list[Path] = [*start.files, *source_files]
+    hybrid: HybridParams | None = None
+    prelabelled: DataSource | RecordSource | None = None
+    hyper = reinforcement_dump(rl)
+    if spec.method == "hybrid":
+        hybrid, prelabelled, hybrid_files = _hybrid(spec, start.model)
+        files += hybrid_files
+        hyper |= {"hybrid": spec.hybrid.model_dump(), "supervised": spec.supervised.model_dump()}
+    config = TrainingConfig(
+        method=spec.method,
+        init=start.model,
+        init_name=start.name,
+        source=online,
+        seed=spec.seed,
+        from_scratch=False,
+        garic=params_from_block(GaricParams, rl, online.setup.control_period_s),
+        hybrid=hybrid,
+        prelabelled=prelabelled,
+        hyperparameters=hyper,
+    )
+    return config, tuple(files), start.rule_specs
+
+
+def _hybrid(spec: TrainingSpec, net: FuzzyNetwork) -> tuple[HybridParams, DataSource | RecordSource | None, list[Path]]:
+    """The ``hybrid`` block: the background learner's constants, its pre-labelled data and the files read."""
+    from .datasets import read_dataset
+    from .learn.train import DataSource, RecordSource
+
+    hy = spec.hybrid
+    hybrid = HybridParams(hy.ok_window_s, hy.transfer, hy.threshold, supervised_params_from_spec(spec.supervised))
+    if hy.prelabelled == "record":
+        setups, scenario_files = demo_setups(spec.record.scenarios)
+        source = RecordSource(tuple(setups), spec.record.trials, spec.record.max_attempts, "recorded demonstrations")
+        return hybrid, source, list(scenario_files)
+    if hy.prelabelled == "none":
+        return hybrid, None, []
+    path = Path(hy.prelabelled)
+    ds = read_dataset(path, net)
+    return hybrid, DataSource(ds.X, ds.y, ds.sha256, str(path)), [path]
+
+
+def _supervised_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
+    """``method: supervised``: from a demonstration CSV, or from demonstrations the operator records."""
     from .datasets import read_dataset
     from .learn.train import DataSource, RecordSource, TrainingConfig
     from .resources import resolve
     from .specs import load_spec
 
-    source: DataSource | RecordSource | OnlineSource
-    if spec.method == "limiter":
-        return _limiter_config(spec)
-    if spec.method in ("reinforcement", "hybrid"):
-        from .errors import InputError
-
-        start = load_controller(spec.init)
-        if start.kind == "limiter" or (spec.method == "hybrid" and start.kind != "rulebase"):
-            what = "a rule base" if spec.method == "hybrid" else "a rule base or a hierarchy"
-            raise InputError(f"--init {spec.init}: {spec.method} learning starts from {what}, not a {start.kind}")
-        net: Any = start.model
-        files: list[Path] = list(start.files)
-        init_name = start.name
-        rl = spec.reinforcement
-        online, source_files = _online_source(rl)
-        source = online
-        files += source_files
-        hybrid: HybridParams | None = None
-        prelabelled: DataSource | RecordSource | None = None
-        hyper = reinforcement_dump(rl)
-        if spec.method == "hybrid":
-            hy = spec.hybrid
-            sln = supervised_params_from_spec(spec.supervised)
-            hybrid = HybridParams(hy.ok_window_s, hy.transfer, hy.threshold, sln)
-            hyper |= {"hybrid": hy.model_dump(), "supervised": spec.supervised.model_dump()}
-            if hy.prelabelled == "record":
-                setups, scenario_files = demo_setups(spec.record.scenarios)
-                files += scenario_files
-                prelabelled = RecordSource(
-                    tuple(setups), spec.record.trials, spec.record.max_attempts, "recorded demonstrations"
-                )
-            elif hy.prelabelled != "none":
-                path = Path(hy.prelabelled)
-                ds = read_dataset(path, net)
-                prelabelled = DataSource(ds.X, ds.y, ds.sha256, str(path))
-                files.append(path)
-        config = TrainingConfig(
-            method=spec.method,
-            init=net,
-            init_name=init_name,
-            source=source,
-            seed=spec.seed,
-            from_scratch=False,
-            garic=params_from_block(GaricParams, rl, online.setup.control_period_s),
-            hybrid=hybrid,
-            prelabelled=prelabelled,
-            hyperparameters=hyper,
-        )
-        return config, tuple(files), start.rule_specs
     init = load_spec(resolve(spec.init, "rulebases"), expect="rulebase")
     net = network_from_spec(init.spec)
     files = [init.path]
+    source: DataSource | RecordSource
     if spec.data is not None:
         path = Path(spec.data)
         ds = read_dataset(path, net)
@@ -390,134 +405,32 @@ def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None
     """
     import itertools
 
-    from pydantic import ValidationError
-
-    from .errors import InputError, NfgripError, Problem
+    from .errors import InputError, Problem
     from .resources import resolve
-    from .sim.controllers import NetworkController
-    from .sim.sweep import SweepPlan, combo_label
+    from .sim.sweep import SweepPlan
     from .specs import load_spec
     from .specs.loader import locate
-    from .specs.scenario import check_scenario
-    from .specs.sweep import metric_columns, path_tokens
+    from .specs.sweep import path_tokens
 
     spec: SweepSpec = loaded.spec
-    base_dir = loaded.path.parent
-
-    def rel(name: str) -> str:
-        p = base_dir / name
-        return str(p) if p.exists() else name
-
     problems: list[Problem] = []
     files: list[Path] = [loaded.path]
     try:
-        sc = load_spec(resolve(rel(spec.scenario), "scenarios"), expect="scenario")
+        sc = load_spec(resolve(_relative(loaded.path.parent, spec.scenario), "scenarios"), expect="scenario")
     except InputError as e:
         raise locate(loaded.path, [Problem("scenario", str(e))]) from None
     files.append(sc.path)
     base = sc.spec.model_dump()
-
-    controllers: dict[str, NetworkController] = {}
-    for i, name in enumerate(spec.controllers):
-        try:
-            rb = load_spec(resolve(rel(name), "rulebases"), expect="rulebase")
-        except InputError as e:
-            problems.append(Problem(f"controllers[{i}]", str(e)))
-            continue
-        label = rb.spec.name
-        n = 2
-        while label in controllers:
-            label, n = f"{rb.spec.name}#{n}", n + 1
-        try:
-            controllers[label] = NetworkController(network_from_spec(rb.spec), str(rb.path))
-        except NfgripError as e:
-            problems.append(Problem(f"controllers[{i}]", str(e)))
-        files.append(rb.path)
-
-    def missing_index(toks: tuple[str | int, ...]) -> str | None:
-        """Why the scenario has no such list entry (None: every index exists)."""
-        cur: Any = base
-        where = ""
-        for tok in toks[:-1]:
-            if isinstance(tok, int):
-                if tok >= len(cur):
-                    n = len(cur)
-                    entries = "1 entry" if n == 1 else f"{n} entries"
-                    return f"the scenario {spec.scenario!r} has {entries} in {where}: no [{tok}]"
-                where += f"[{tok}]"
-            else:
-                where += f".{tok}" if where else tok
-            cur = cur[tok]
-        return None
-
-    def set_path(data: dict[str, Any], toks: tuple[str | int, ...], value: float) -> None:
-        cur: Any = data
-        for tok in toks[:-1]:
-            cur = cur[tok]
-        cur[toks[-1]] = value
-
-    def scenario_with(
-        assign: list[tuple[tuple[str | int, ...], float]], cross: bool = True
-    ) -> tuple[ScenarioSpec | None, str | None]:
-        """The scenario with the values assigned; ``cross``: also the checks between fields."""
-        data = copy.deepcopy(base)
-        for toks, v in assign:
-            set_path(data, toks, v)
-        try:
-            s = ScenarioSpec.model_validate(data)
-        except ValidationError as e:
-            err = e.errors()[0]
-            return None, str(err["msg"])
-        if not cross:
-            return s, None
-        errors, _ = check_scenario(s)
-        if errors:
-            return None, errors[0].message
-        return s, None
-
+    controllers = _sweep_controllers(spec, loaded.path.parent, problems, files)
     tokens = [path_tokens(p.path) for p in spec.parameters]
     values = [p.value_list() for p in spec.parameters]
-    for i, (p, toks, vals) in enumerate(zip(spec.parameters, tokens, values, strict=True)):
-        missing = missing_index(toks)
-        if missing is not None:
-            problems.append(Problem(f"parameters[{i}].path", f"{p.path!r}: {missing}"))
-            continue
-        for j, v in enumerate(vals):
-            _, why = scenario_with([(toks, v)], cross=False)  # a field's own bounds; between fields: below
-            if why is not None:
-                where = f"parameters[{i}].values" + ("" if isinstance(p.values, RangeSpec) else f"[{j}]")
-                problems.append(Problem(where, f"{p.path} = {v:g}: {why}"))
-                break
-    phases = tuple(f"pulse_{k}" for k in range(1, len(sc.spec.disturbances.pulses) + 1))
-    acc = sc.spec.disturbances.acceleration
-    if acc.points or acc.blocks:
-        phases += ("acceleration",)
-    columns: list[str] = []
-    for i, m in enumerate(spec.metrics):
-        cols = metric_columns(m, phases)
-        if isinstance(cols, str):
-            problems.append(Problem(f"metrics[{i}]", cols))
-            continue
-        dup = [c for c in cols if c in columns]
-        if dup:
-            problems.append(Problem(f"metrics[{i}]", f"{dup[0]!r} is already collected by an earlier metric"))
-        columns += [c for c in cols if c not in columns]
+    problems += _parameter_problems(spec, base, tokens, values)
+    columns = _sweep_columns(spec, sc.spec, problems)
     if problems:
         raise locate(loaded.path, problems)
-
     names = tuple(p.path for p in spec.parameters)
     combos = tuple(tuple(c) for c in itertools.product(*values))
-    setups: dict[str, SimSetup] = {}
-    bad: list[str] = []
-    for combo in combos:
-        s, why = scenario_with(list(zip(tokens, combo, strict=True)))
-        if s is None:
-            bad.append(f"{combo_label(names, combo)}: {why}")
-            continue
-        setups[combo_label(names, combo)] = setup_from_scenario(s)
-    if bad:
-        more = f" (and {len(bad) - 3} more combinations)" if len(bad) > 3 else ""
-        raise locate(loaded.path, [Problem("parameters", "; ".join(bad[:3]) + more)])
+    setups = _sweep_setups(loaded.path, base, names, tokens, combos)
     first = spec.seed if seed is None else seed
     count = spec.seeds if seeds is None else seeds
     plan = SweepPlan(
@@ -530,6 +443,157 @@ def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None
         metrics=tuple(columns),
     )
     return plan, tuple(dict.fromkeys(files))
+
+
+def _relative(base_dir: Path, name: str) -> str:
+    """``name`` relative to ``base_dir`` when such a file exists there, else as given (a shipped name)."""
+    p = base_dir / name
+    return str(p) if p.exists() else name
+
+
+def _sweep_controllers(
+    spec: SweepSpec, base_dir: Path, problems: list[Any], files: list[Path]
+) -> dict[str, NetworkController]:
+    """The sweep's voltage controllers by label (a repeated name gets ``#2``, ...); a file that does not load
+    or build is a problem at its index; the files read are appended to ``files``."""
+    from .errors import InputError, NfgripError, Problem
+    from .resources import resolve
+    from .sim.controllers import NetworkController
+    from .specs import load_spec
+
+    controllers: dict[str, NetworkController] = {}
+    for i, name in enumerate(spec.controllers):
+        try:
+            rb = load_spec(resolve(_relative(base_dir, name), "rulebases"), expect="rulebase")
+        except InputError as e:
+            problems.append(Problem(f"controllers[{i}]", str(e)))
+            continue
+        label = rb.spec.name
+        n = 2
+        while label in controllers:
+            label, n = f"{rb.spec.name}#{n}", n + 1
+        try:
+            controllers[label] = NetworkController(network_from_spec(rb.spec), str(rb.path))
+        except NfgripError as e:
+            problems.append(Problem(f"controllers[{i}]", str(e)))
+        files.append(rb.path)
+    return controllers
+
+
+def _missing_index(base: dict[str, Any], scenario: str, toks: tuple[str | int, ...]) -> str | None:
+    """Why the scenario (dumped: ``base``) has no such list entry (None: every index exists)."""
+    cur: Any = base
+    where = ""
+    for tok in toks[:-1]:
+        if isinstance(tok, int):
+            if tok >= len(cur):
+                n = len(cur)
+                entries = "1 entry" if n == 1 else f"{n} entries"
+                return f"the scenario {scenario!r} has {entries} in {where}: no [{tok}]"
+            where += f"[{tok}]"
+        else:
+            where += f".{tok}" if where else tok
+        cur = cur[tok]
+    return None
+
+
+def _scenario_with(
+    base: dict[str, Any], assign: list[tuple[tuple[str | int, ...], float]], cross: bool = True
+) -> tuple[ScenarioSpec | None, str | None]:
+    """The scenario (dumped: ``base``) with the values assigned, or why it is invalid; ``cross``: also the
+    checks between fields."""
+    from pydantic import ValidationError
+
+    from .specs.scenario import check_scenario
+
+    data = copy.deepcopy(base)
+    for toks, v in assign:
+        cur: Any = data
+        for tok in toks[:-1]:
+            cur = cur[tok]
+        cur[toks[-1]] = v
+    try:
+        s = ScenarioSpec.model_validate(data)
+    except ValidationError as e:
+        err = e.errors()[0]
+        return None, str(err["msg"])
+    if not cross:
+        return s, None
+    errors, _ = check_scenario(s)
+    if errors:
+        return None, errors[0].message
+    return s, None
+
+
+def _parameter_problems(
+    spec: SweepSpec, base: dict[str, Any], tokens: list[tuple[str | int, ...]], values: list[list[float]]
+) -> list[Any]:
+    """Each varied parameter's path the scenario lacks, and its first value out of the field's own bounds."""
+    from .errors import Problem
+
+    problems = []
+    for i, (p, toks, vals) in enumerate(zip(spec.parameters, tokens, values, strict=True)):
+        missing = _missing_index(base, spec.scenario, toks)
+        if missing is not None:
+            problems.append(Problem(f"parameters[{i}].path", f"{p.path!r}: {missing}"))
+            continue
+        for j, v in enumerate(vals):
+            _, why = _scenario_with(base, [(toks, v)], cross=False)  # a field's own bounds; between fields: later
+            if why is not None:
+                where = f"parameters[{i}].values" + ("" if isinstance(p.values, RangeSpec) else f"[{j}]")
+                problems.append(Problem(where, f"{p.path} = {v:g}: {why}"))
+                break
+    return problems
+
+
+def _sweep_columns(spec: SweepSpec, scenario: ScenarioSpec, problems: list[Any]) -> list[str]:
+    """The metrics' columns over the scenario's phases; a metric naming a phase the scenario lacks, or a
+    column an earlier metric collects, is a problem at its index."""
+    from .errors import Problem
+    from .specs.sweep import metric_columns
+
+    phases = tuple(f"pulse_{k}" for k in range(1, len(scenario.disturbances.pulses) + 1))
+    acc = scenario.disturbances.acceleration
+    if acc.points or acc.blocks:
+        phases += ("acceleration",)
+    columns: list[str] = []
+    for i, m in enumerate(spec.metrics):
+        cols = metric_columns(m, phases)
+        if isinstance(cols, str):
+            problems.append(Problem(f"metrics[{i}]", cols))
+            continue
+        dup = [c for c in cols if c in columns]
+        if dup:
+            problems.append(Problem(f"metrics[{i}]", f"{dup[0]!r} is already collected by an earlier metric"))
+        columns += [c for c in cols if c not in columns]
+    return columns
+
+
+def _sweep_setups(
+    path: Path,
+    base: dict[str, Any],
+    names: tuple[str, ...],
+    tokens: list[tuple[str | int, ...]],
+    combos: tuple[tuple[float, ...], ...],
+) -> dict[str, SimSetup]:
+    """The simulator setup of every combination by label; the first three invalid ones reported at
+    ``parameters`` in the sweep file ``path``."""
+    from .errors import Problem
+    from .sim.sweep import combo_label
+    from .specs.loader import locate
+
+    setups: dict[str, SimSetup] = {}
+    bad: list[str] = []
+    for combo in combos:
+        s, why = _scenario_with(base, list(zip(tokens, combo, strict=True)))
+        if s is None:
+            bad.append(f"{combo_label(names, combo)}: {why}")
+            continue
+        setups[combo_label(names, combo)] = setup_from_scenario(s)
+    if bad:
+        more = f" (and {len(bad) - 3} more combinations)" if len(bad) > 3 else ""
+        raise locate(path, [Problem("parameters", "; ".join(bad[:3]) + more)])
+    return setups
 
 
 def _resolve_controller(name: str, base_dir: Path | None) -> Path:
