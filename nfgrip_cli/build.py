@@ -12,9 +12,8 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
-from .learn.hybrid import HybridParams
 from .learn.mdp import ACTION_NAMES, FIXED, MDP, OK_FORM, STATE_NAMES, TIMED, Classifier
-from .learn.online.params import Declared, GaricParams, LimiterParams, declared
+from .learn.online.params import Declared, GaricParams, HybridParams, LimiterParams, declared
 from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
 from .plant.gripper import GripperParams, ObjectParams
@@ -230,7 +229,7 @@ def _hybrid(spec: TrainingSpec, net: FuzzyNetwork) -> tuple[HybridParams, DataSo
     from .learn.train import DataSource, RecordSource
 
     hy = spec.hybrid
-    hybrid = HybridParams(hy.ok_window_s, hy.transfer, hy.threshold, supervised_params_from_spec(spec.supervised))
+    hybrid = params_from_block(HybridParams, hy, supervised=supervised_params_from_spec(spec.supervised))
     if hy.prelabelled == "record":
         setups, scenario_files = demo_setups(spec.record.scenarios)
         source = RecordSource(tuple(setups), spec.record.trials, spec.record.max_attempts, "recorded demonstrations")
@@ -378,12 +377,13 @@ def mdp_from_spec(spec: MdpSpec) -> MDP:
     )
 
 
-def params_from_block(cls: type[P], block: Any, control_period_s: float) -> P:
-    """A learner's parameters (``GaricParams``, ``LimiterParams``) from its training-file block (the
-    ``reinforcement`` or ``limiter`` block), generic over the declarations: each parameter the block's
-    value, a ``null`` the declared :attr:`~nfgrip_cli.learn.online.params.Param.null` (``inf``: no clip, no
-    decay; ``0``: never stop); then each option that sets a parameter (``horizon_s`` sets gamma) if given."""
-    values = {}
+def params_from_block(cls: type[P], block: Any, control_period_s: float = math.nan, **groups: Any) -> P:
+    """A learner's parameters (``GaricParams``, ``LimiterParams``, ``HybridParams``) from its training-file
+    block (``reinforcement``, ``limiter``, ``hybrid``), generic over the declarations: each parameter the
+    block's value, a ``null`` the declared :attr:`~nfgrip_cli.learn.online.params.Param.null` (``inf``: no
+    clip, no decay; ``0``: never stop); then each option that sets a parameter (``horizon_s`` sets gamma from
+    the control period) if given; ``groups``: the fields holding another learner's parameters, built."""
+    values: dict[str, Any] = dict(groups)
     for name, (_, _, d) in declared(cls).items():
         v = getattr(block, name)
         values[name] = d.null if v is None else v

@@ -35,7 +35,8 @@ import numpy as np  # noqa: E402
 
 from nfgrip_cli.build import training_config  # noqa: E402
 from nfgrip_cli.learn.garic import state_arrays, train_garic  # noqa: E402
-from nfgrip_cli.learn.hybrid import Hybrid, HybridParams  # noqa: E402
+from nfgrip_cli.learn.hybrid import Hybrid  # noqa: E402
+from nfgrip_cli.learn.online.params import HybridParams  # noqa: E402
 from nfgrip_cli.learn.train import prelabelled_pairs  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
 from nfgrip_cli.specs.training import with_overrides  # noqa: E402

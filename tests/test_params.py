@@ -14,8 +14,25 @@ import pytest
 
 from nfgrip_cli.build import params_from_block
 from nfgrip_cli.errors import InputError
-from nfgrip_cli.learn.online.params import NOT_NULL, CriticParams, Declared, GaricParams, LimiterParams, declared
-from nfgrip_cli.specs.training import ADDED_OPTIONS, LimiterSpec, ReinforcementSpec, _Interactions, _LimiterStart
+from nfgrip_cli.learn.online.params import (
+    NOT_NULL,
+    CriticParams,
+    Declared,
+    GaricParams,
+    HybridParams,
+    LimiterParams,
+    declared,
+)
+from nfgrip_cli.learn.supervised import SupervisedParams
+from nfgrip_cli.specs.training import (
+    ADDED_OPTIONS,
+    HybridSpec,
+    LimiterSpec,
+    ReinforcementSpec,
+    _Interactions,
+    _LimiterStart,
+    _Prelabelled,
+)
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 PERIOD = 0.017
@@ -24,6 +41,7 @@ PERIOD = 0.017
 LEARNERS = [
     (GaricParams, ReinforcementSpec, set(_Interactions.model_fields), "reinforcement"),
     (LimiterParams, LimiterSpec, set(_LimiterStart.model_fields), "limiter"),
+    (HybridParams, HybridSpec, set(_Prelabelled.model_fields), "hybrid"),
 ]
 IDS = [c.__name__ for c, *_ in LEARNERS]
 
@@ -34,7 +52,12 @@ def file_names(cls: type[Declared]) -> set[str]:
 
 @pytest.mark.parametrize(("cls", "block", "own", "key"), LEARNERS, ids=IDS)
 def test_every_field_of_the_learner_is_declared(cls: Any, block: Any, own: set[str], key: str) -> None:
-    assert set(declared(cls)) == {f.name for f in fields(cls)}
+    assert set(declared(cls)) == {f.name for f in fields(cls) if "group" not in f.metadata}
+
+
+def test_the_hybrid_takes_its_supervised_learner_built() -> None:
+    sln = SupervisedParams(eta=0.25)
+    assert params_from_block(HybridParams, HybridSpec(), supervised=sln).supervised is sln
 
 
 @pytest.mark.parametrize(("cls", "block", "own", "key"), LEARNERS, ids=IDS)
@@ -76,7 +99,7 @@ def test_the_mapping_carries_every_field(cls: Any, block: Any, own: set[str], ke
     assert {n: getattr(p, n) for n in nulls} == {n: decls[n][2].null for n in nulls}
 
 
-@pytest.mark.parametrize(("cls", "block", "own", "key"), LEARNERS, ids=IDS)
+@pytest.mark.parametrize(("cls", "block", "own", "key"), LEARNERS[:2], ids=IDS[:2])
 def test_horizon_s_sets_gamma(cls: Any, block: Any, own: set[str], key: str) -> None:
     assert params_from_block(cls, block(horizon_s=0.25, gamma=0.1), PERIOD).gamma == math.exp(-PERIOD / 0.25)
     assert params_from_block(cls, block(horizon_s=None, gamma=0.1), PERIOD).gamma == 0.1

@@ -22,9 +22,8 @@ final MSE and the number of confidences transferred, so an inert hybrid shows as
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-from typing import Any, Literal
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -34,29 +33,8 @@ from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.membership import FloatArray
 from .confidences import project_simplex
 from .garic import GaricState, InteractionLog
-from .supervised import SupervisedParams, train_supervised
-
-Transfer = Literal["chapter", "replace"]
-
-
-@dataclass(frozen=True)
-class HybridParams:
-    ok_window_s: float = 3.0
-    """a good window: this long in OK (chapter: 3 s)"""
-    transfer: Transfer = "chapter"
-    """``chapter``: w <- 0.95 w_SLN where within the threshold (eq. 3 as printed); ``replace``: w <- w_SLN"""
-    threshold: float = 0.05
-    """relative agreement needed for a confidence to be transferred (chapter: 5 %)"""
-    supervised: SupervisedParams = field(default_factory=SupervisedParams)
-    """the SLN's learner (the chapter's η = m = 0.5, stop at 0.2 V^2)"""
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.ok_window_s) and self.ok_window_s > 0):
-            raise InputError(f"ok_window_s must be > 0, not {self.ok_window_s}")
-        if not self.threshold >= 0:
-            raise InputError(f"threshold must be >= 0, not {self.threshold}")
-        if self.transfer not in ("chapter", "replace"):
-            raise InputError(f'transfer must be "chapter" or "replace", not {self.transfer!r}')
+from .online.params import HybridParams
+from .supervised import train_supervised
 
 
 @dataclass

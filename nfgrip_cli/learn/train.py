@@ -39,10 +39,10 @@ from .garic import (
     sensor_failure_schedule,
     train_garic,
 )
-from .hybrid import Hybrid, HybridParams
+from .hybrid import Hybrid
 from .limiter import LimiterState, train_limiter
 from .mdp import MDP, MdpReward
-from .online.params import GaricParams, LimiterParams
+from .online.params import GaricParams, HybridParams, LimiterParams
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
 from .teacher import Demonstrations, OperatorParams, record_demonstrations
 

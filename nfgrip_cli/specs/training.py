@@ -11,7 +11,7 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, create_model
 
 from ..errors import InputError, Problem
-from ..learn.online.params import NOT_NULL, Declared, GaricParams, LimiterParams, declared
+from ..learn.online.params import NOT_NULL, Declared, GaricParams, HybridParams, LimiterParams, declared
 from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
 from .common import Bool, Int, Real, Strict, Text
 
@@ -104,19 +104,16 @@ def reinforcement_dump(rl: ReinforcementSpec) -> dict[str, Any]:
     return {k: v for k, v in rl.model_dump().items() if not (k in ADDED_OPTIONS and v is None)}
 
 
-class HybridSpec(Strict):
-    """The background supervised network of Section 5.4.3 (its learner is the ``supervised`` block)."""
-
-    ok_window_s: Real = Field(default=3.0, gt=0, le=600, description="a good window: this long in OK, s (chapter: 3)")
-    transfer: Literal["chapter", "replace"] = Field(
-        default="chapter", description="eq. (3): w <- 0.95 w_SLN where within the threshold (chapter), or w <- w_SLN"
-    )
-    threshold: Real = Field(default=0.05, ge=0, le=1e6, description="relative agreement for a transfer (chapter: 5 %)")
+class _Prelabelled(Strict):
     prelabelled: Text = Field(
         default="record",
         description="the SLN's pre-labelled data: record (the operator's demonstrations, the record block), "
         "none, or a demonstration CSV",
     )
+
+
+class HybridSpec(create_model("_Hybrid", __base__=_Prelabelled, **learner_fields(HybridParams))):  # type: ignore[misc]
+    """The background supervised network of Section 5.4.3 (its learner is the ``supervised`` block)."""
 
 
 class _LimiterStart(Strict):

@@ -1,5 +1,6 @@
 """The on-line learners' parameters, each declared once: :class:`CriticParams` (the critic and SAM constants
-GARIC and the limiter share), :class:`GaricParams` and :class:`LimiterParams`. Pure Python.
+GARIC and the limiter share), :class:`GaricParams`, :class:`LimiterParams` and :class:`HybridParams`. Pure
+Python.
 
 A parameter is a frozen dataclass field made by :func:`param`: its name and type are the field's, its
 default the learner's, and its :class:`Param` (the field's metadata) holds the rest: the bounds, the
@@ -11,7 +12,7 @@ chapter's value (None: not given), the unit, the doc, and how a training file ma
 * the training file's blocks (``specs/training.py`` makes their pydantic fields from :func:`declared`);
 * the file -> parameters mapping (``build.params_from_block``, generic over :func:`declared`), where a
   file's ``null`` becomes :attr:`Param.null` and a :class:`Derived` file option (``horizon_s``) sets the
-  field it names.
+  field it names; a :func:`group` field (the hybrid's supervised learner) is given to it built.
 
 A learner that overrides a shared parameter's default redeclares the field with the new default only; its
 declaration stays the shared one (:func:`declared` looks it up along the class's bases).
@@ -25,11 +26,13 @@ from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar, Literal
 
 from ...errors import InputError
+from ..supervised import SupervisedParams
 
 Sign = Literal["chapter", "garic"]
 Actor = Literal["value", "output"]
 Pairing = Literal["previous", "current"]
 Acceleration = Literal["magnitude", "signed", "none"]
+Transfer = Literal["chapter", "replace"]
 
 
 class _NotNull:
@@ -98,6 +101,11 @@ def param(default: Any, doc: str, **declaration: Any) -> Any:
     return field(default=default, metadata={"param": Param(doc, **declaration)})
 
 
+def group(factory: Callable[[], Any], doc: str) -> Any:
+    """A field holding another learner's parameters (declared there, given to the mapping separately)."""
+    return field(default_factory=factory, metadata={"group": doc})
+
+
 @dataclass(frozen=True)
 class Derived:
     """A training-file option that is not a parameter but sets one: ``name: x`` (not null) sets ``sets`` to
@@ -129,6 +137,8 @@ def declared(cls: type) -> dict[str, tuple[type, Any, Param]]:
     """Every parameter of the learner ``cls``: name -> (type, the learner's default, declaration)."""
     out = {}
     for f in fields(cls):
+        if "group" in f.metadata:
+            continue
         own = (getattr(c, "__dataclass_fields__", {}).get(f.name) for c in cls.__mro__)
         decl = next((g.metadata["param"] for g in own if g is not None and "param" in g.metadata), None)
         if decl is None:
@@ -278,3 +288,17 @@ class LimiterParams(CriticParams):
         if self.critic_slip:
             names = ("slip", *names)
         return (*names, "demand") if self.critic_demand else names
+
+
+@dataclass(frozen=True)
+class HybridParams(Declared):
+    """The background supervised network of Section 5.4.3 (eq. 3); the defaults are the chapter's."""
+
+    ok_window_s: float = param(3.0, "a good window: this long in OK, s", chapter="3", unit="s", gt=0, le=600)
+    transfer: Transfer = param(
+        "chapter",
+        "eq. (3): w <- 0.95 w_SLN where within the threshold (chapter), or w <- w_SLN",
+        choices=("chapter", "replace"),
+    )
+    threshold: float = param(0.05, "relative agreement for a transfer", chapter="5 %", ge=0, le=1e6)
+    supervised: SupervisedParams = group(SupervisedParams, "the SLN's learner (the chapter's eta = m = 0.5)")
