@@ -20,9 +20,10 @@ from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
 from nfgrip_cli.errors import InputError
 from nfgrip_cli.experiments.compare import TraceRecorder
-from nfgrip_cli.learn.garic import Garic, GaricParams, loop_constants, train_garic
+from nfgrip_cli.learn.garic import Garic, loop_constants, train_garic
 from nfgrip_cli.learn.online.checkpoint import state_arrays, state_from_arrays
 from nfgrip_cli.learn.online.loop import constants_at, rate_factor
+from nfgrip_cli.learn.online.params import GaricParams
 from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec

@@ -11,9 +11,10 @@ from hypothesis import strategies as st
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
-from nfgrip_cli.learn.garic import GaricParams, loop_constants, train_garic
+from nfgrip_cli.learn.garic import loop_constants, train_garic
 from nfgrip_cli.learn.online.actor import BatchedActor
 from nfgrip_cli.learn.online.critic import Critic
+from nfgrip_cli.learn.online.params import GaricParams
 from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec

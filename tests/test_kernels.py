@@ -12,11 +12,12 @@ from hypothesis import strategies as st
 from test_garic import FEASIBLE, net, scenario
 
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
-from nfgrip_cli.learn.garic import Garic, GaricParams, train_garic
+from nfgrip_cli.learn.garic import Garic, train_garic
 from nfgrip_cli.learn.online import actor as garic
 from nfgrip_cli.learn.online.actor import BatchedActor
 from nfgrip_cli.learn.online.checkpoint import state_arrays
 from nfgrip_cli.learn.online.loop import OnlineState, new_state
+from nfgrip_cli.learn.online.params import GaricParams
 from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.seeding import streams
 

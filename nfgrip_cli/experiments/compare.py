@@ -27,8 +27,9 @@ import numpy as np
 
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
-from ..learn.garic import GaricParams, train_garic
+from ..learn.garic import train_garic
 from ..learn.online.loop import InteractionLog
+from ..learn.online.params import GaricParams
 from ..learn.online.schedule import Schedule
 from ..sim.controllers import NetworkController
 from ..sim.setup import SimSetup

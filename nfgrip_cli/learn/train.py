@@ -32,12 +32,13 @@ from ..plant.operator import Demonstrations, OperatorParams, record_demonstratio
 from ..seeding import sequences, streams
 from ..sim.setup import SimSetup
 from .confidences import Init, from_scratch
-from .garic import Garic, GaricParams
-from .hybrid import Hybrid, HybridParams
-from .limiter import Limiter, LimiterParams
+from .garic import Garic
+from .hybrid import Hybrid
+from .limiter import Limiter
 from .mdp import MDP, MdpReward
 from .online import loop
 from .online.loop import InteractionLog, OnlineState
+from .online.params import GaricParams, HybridParams, LimiterParams
 from .online.reward import SlipReward
 from .online.schedule import Schedule, sensor_failure_schedule
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
