@@ -155,7 +155,7 @@ def test_the_cli_refuses_a_start_that_is_not_a_limiter(tmp_path: Path) -> None:
     r = runner.invoke(app, ["train", "--method", "limiter", "--momentum", "0.5", "--out", str(out)])
     assert r.exit_code == 2 and "--momentum" in r.output
     r = runner.invoke(app, ["train", "--method", "limiter", "--resume", str(out), "--out", str(out)])
-    assert r.exit_code == 2 and "not supported for --method limiter" in r.output
+    assert r.exit_code == 2 and "no such file" in r.output  # a limiter resumes like any on-line learner
     assert not out.exists()
 
 
