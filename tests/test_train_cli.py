@@ -178,7 +178,7 @@ def test_reinforcement_through_the_cli_is_reproducible_resumable_and_logged(tmp_
     )
     assert r.exit_code == 2 and "another configuration" in r.output
     r = runner.invoke(app, ["train", "--out", str(tmp_path / "y.yaml"), "--log", str(log)])
-    assert r.exit_code == 2 and "--log is for --method reinforcement or hybrid" in r.output
+    assert r.exit_code == 2 and "--log is for the on-line methods" in r.output
     assert not (tmp_path / "x.yaml").exists() and not (tmp_path / "y.yaml").exists()
 
 
