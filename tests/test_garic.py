@@ -12,12 +12,12 @@ from hypothesis import strategies as st
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
 from nfgrip_cli.learn.garic import (
-    BatchedActor,
     Critic,
     GaricParams,
     sensor_failure_schedule,
     train_garic,
 )
+from nfgrip_cli.learn.online.actor import BatchedActor
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 
@@ -148,14 +148,14 @@ def test_a_resumed_trial_equals_an_uninterrupted_one() -> None:
 @settings(max_examples=60, deadline=None)
 @given(st.integers(1, 3), st.integers(1, 6), st.integers(2, 8), st.integers(0, 2**31 - 1))
 def test_the_row_projector_is_project_simplex_bit_for_bit(batch: int, rows: int, width: int, seed: int) -> None:
-    """garic's projector repeats project_simplex's arithmetic (and skips unchanged rows): pinned here, over
+    """The actor's projector repeats project_simplex's arithmetic (and skips unchanged rows): pinned here, over
     two blocks of different widths, a sequence of calls that change some rows, and awkward values."""
     from nfgrip_cli.learn.confidences import project_simplex
-    from nfgrip_cli.learn.garic import _RowProjector
+    from nfgrip_cli.learn.online.actor import RowProjector
 
     rng = np.random.default_rng(seed)
     masks = [rng.random((rows, width)) < 0.7, rng.random((rows + 1, max(2, width // 2))) < 0.7]
-    proj = _RowProjector(masks, batch)
+    proj = RowProjector(masks, batch)
     xs = [rng.normal(size=(batch, *m.shape)) for m in masks]
     special = np.array([0.0, -0.0, 1e300, -1e300, np.inf, -np.inf, np.nan, 1e-300])
     for step in range(4):

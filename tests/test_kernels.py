@@ -13,7 +13,10 @@ from test_garic import FEASIBLE, net, scenario
 
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
 from nfgrip_cli.learn import garic
-from nfgrip_cli.learn.garic import BatchedActor, GaricParams, new_state, sensor_failure_schedule, train_garic
+from nfgrip_cli.learn.confidences import project
+from nfgrip_cli.learn.garic import GaricParams, new_state, sensor_failure_schedule, train_garic
+from nfgrip_cli.learn.online import actor as online_actor
+from nfgrip_cli.learn.online.actor import BatchedActor
 from nfgrip_cli.seeding import streams
 
 kernels = pytest.importorskip("nfgrip_cli.learn.kernels")
@@ -43,7 +46,7 @@ def test_pairwise_sum_is_numpys_add_reduce(values: list[float]) -> None:
 @settings(max_examples=300, deadline=None)
 @given(st.integers(2, 8), st.integers(0, 2**31 - 1), st.booleans())
 def test_project_row_is_the_numpy_projection(width: int, seed: int, awkward: bool) -> None:
-    """One padded row, as garic's projector projects it (``_project_rows``), including NaN, inf, huge."""
+    """One padded row, as the actor's projector projects it (``project_rows``), including NaN, inf, huge."""
     rng = np.random.default_rng(seed)
     m = rng.random(width) < 0.7
     m[rng.integers(width)] = True
@@ -53,7 +56,7 @@ def test_project_row_is_the_numpy_projection(width: int, seed: int, awkward: boo
         x[pick] = rng.choice(np.array(SPECIAL), size=int(pick.sum()))
     valid = np.arange(width) < m.sum()
     with np.errstate(invalid="ignore", over="ignore"):
-        want = garic._project_rows(x[None].copy(), m[None], valid[None])[0]
+        want = online_actor.project_rows(x[None].copy(), m[None], valid[None])[0]
     out, u = np.zeros(width), np.zeros(width)
     kernels.project_row(x.copy(), m, int(m.sum()), out, u)
     assert out.tobytes() == want.tobytes()
@@ -73,11 +76,11 @@ def test_the_compiled_forward_and_update_are_the_numpy_ones(which: int) -> None:
         ref_state.actor.compiled = False  # the reference: numpy
         for i, w in enumerate(ref_state.actor.W):
             w = w * rng.uniform(0.2, 1.8, w.shape)
-            ref_state.actor.W[i] = garic.project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
+            ref_state.actor.W[i] = project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
         jit_state = garic.GaricState(BatchedActor(model, 1), ref_state.critic, [e.copy() for e in ref_state.trace])
         jit_state.actor.W = [w.copy() for w in ref_state.actor.W]
-        ref = garic._NumpyOneActor(ref_state)
-        jit = garic._CompiledOneActor(jit_state, kernels, value_actor=mode == 0)
+        ref = online_actor.NumpyOneActor(ref_state)
+        jit = online_actor.CompiledOneActor(jit_state, kernels, value_actor=mode == 0)
         lo = np.array([-10.0, -300.0, -40.0])
         hi = np.array([90.0, 2800.0, 40.0])
         n = len(model.input_names)
@@ -125,15 +128,15 @@ def test_one_learner_learns_the_same_with_and_without_the_compiled_kernels(param
 def test_without_numba_the_numpy_actor_is_used(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.delenv("NFGRIP_NO_JIT", raising=False)
     state = new_state(net("table-5.1-supervised"), GaricParams(), [streams(0)["exploration"]])
-    assert isinstance(garic._one_actor(state, True), garic._CompiledOneActor)
+    assert isinstance(online_actor.one_actor(state, True), online_actor.CompiledOneActor)
     import nfgrip_cli.learn as package
 
     with monkeypatch.context() as m:  # the import fails, as it does without numba
         m.delattr(package, "kernels")
         m.setitem(sys.modules, "nfgrip_cli.learn.kernels", None)
-        assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
+        assert isinstance(online_actor.one_actor(state, True), online_actor.NumpyOneActor)
     monkeypatch.setenv("NFGRIP_NO_JIT", "1")
-    assert isinstance(garic._one_actor(state, True), garic._NumpyOneActor)
+    assert isinstance(online_actor.one_actor(state, True), online_actor.NumpyOneActor)
 
 
 @pytest.mark.parametrize("which", [0, 2])
@@ -144,7 +147,7 @@ def test_a_batch_on_the_kernels_is_the_numpy_batch(which: int) -> None:
     ref, jit = BatchedActor(model, 4), BatchedActor(model, 4)
     ref.compiled, jit.compiled = False, True
     for i, w in enumerate(ref.W):
-        w = garic.project(w * rng.uniform(0.2, 1.8, w.shape), np.broadcast_to(ref.masks[i], w.shape))
+        w = project(w * rng.uniform(0.2, 1.8, w.shape), np.broadcast_to(ref.masks[i], w.shape))
         ref.W[i], jit.W[i] = w, w.copy()
     n = len(model.input_names)
     for _ in range(20):

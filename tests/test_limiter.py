@@ -13,8 +13,8 @@ from typer.testing import CliRunner
 from nfgrip_cli.build import load_controller, network_from_spec, setup_from_scenario
 from nfgrip_cli.cli import app
 from nfgrip_cli.learn.confidences import from_scratch
-from nfgrip_cli.learn.garic import BatchedActor
 from nfgrip_cli.learn.limiter import LimiterParams, train_limiter
+from nfgrip_cli.learn.online.actor import BatchedActor
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 

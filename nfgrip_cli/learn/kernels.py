@@ -2,8 +2,8 @@
 
 One learner (``B = 1``) evaluates its rule model and updates its confidences every control period, on
 arrays of a few dozen numbers, where numpy's per-call cost is most of the time. These kernels do the
-same arithmetic in the same order as :class:`~nfgrip_cli.learn.garic.BatchedActor` and
-:func:`~nfgrip_cli.learn.garic._project_rows`:
+same arithmetic in the same order as :class:`~nfgrip_cli.learn.online.actor.BatchedActor` and
+:func:`~nfgrip_cli.learn.online.actor.project_rows`:
 
 * sums as numpy's ``add.reduce`` does them along a contiguous axis: ``0.0`` plus the pairwise sum
   (in turn below 8 terms; eight running sums, combined as a tree, then the rest in turn, up to 128;
@@ -12,8 +12,8 @@ same arithmetic in the same order as :class:`~nfgrip_cli.learn.garic.BatchedActo
   a NaN propagates);
 * the simplex projection as the sort-based algorithm of ``project_simplex``, row by row.
 
-The layout is :class:`ActorLayout`: the blocks' confidences stacked row-wise in one ``(R, K)`` array,
-narrower blocks padded with entries outside the mask (as ``_RowProjector`` pads them). Everything is
+The layout is the actor's ``_KernelLayout``: the blocks' confidences stacked row-wise in one ``(R, K)`` array,
+narrower blocks padded with entries outside the mask (as ``RowProjector`` pads them). Everything is
 checked against the numpy code by ``tests/test_kernels.py`` and ``tests/golden_online.py``.
 
 Importing this module imports numba (and compiles or loads the cached kernels on first call): import it
@@ -296,7 +296,7 @@ def forward(
 
 @njit(cache=True, nogil=True)
 def project_row(x, m, n_valid, out, u):
-    """``_project_rows`` of one row ``x`` (K,) with mask ``m``, its first ``n_valid`` sorted entries valid."""
+    """``project_rows`` of one row ``x`` (K,) with mask ``m``, its first ``n_valid`` sorted entries valid."""
     K = x.shape[0]
     for k in range(K):
         v = x[k]

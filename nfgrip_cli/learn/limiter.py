@@ -15,8 +15,8 @@ Per learner and control period ``t`` (17 ms):
   :class:`~nfgrip_cli.sim.controllers.LimiterController` does;
 * **ASN** (controller (2)): ``f(t) = |a_max|`` from the measured force and ``V(t)``; its confidences are the
   learned parameters, kept on each rule's simplex of listed consequents after every update
-  (:func:`~nfgrip_cli.learn.confidences.project_simplex`, through garic's
-  :class:`~nfgrip_cli.learn.garic.BatchedActor`);
+  (:func:`~nfgrip_cli.learn.confidences.project_simplex`, through the
+  :class:`~nfgrip_cli.learn.online.actor.BatchedActor`);
 * **SAM**: ``a'(t) = clip(f(t) + sigma(t) z, lo, hi)`` with ``[lo, hi]`` the limiter's output range (at
   least 0; the range of its output centres when the file gives none), ``sigma(t) = sigma0_m_s2 *
   clip(exp(-r̂(t-1)), sigma_min, sigma_max)`` (m/s^2); a draw may be held for ``hold_s``; ``s`` is the
@@ -87,7 +87,6 @@ from ..sim.controllers import StackedForward, structure_key
 from ..sim.rollout import Action, SimSetup
 from .garic import (
     _NORMALISE,
-    BatchedActor,
     Critic,
     GaricParams,
     InteractionLog,
@@ -95,6 +94,7 @@ from .garic import (
     finish_interaction,
     start_interaction,
 )
+from .online.actor import BatchedActor
 
 
 @dataclass(frozen=True)
