@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_garic import FEASIBLE, net, scenario
 
+from nfgrip_cli.fuzzy.defuzz import Defuzzifier
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
 from nfgrip_cli.learn import garic
 from nfgrip_cli.learn.confidences import project
@@ -162,3 +163,72 @@ def test_a_batch_on_the_kernels_is_the_numpy_batch(which: int) -> None:
         jit.update(deltas, active)
         for a, b in zip(ref.W, jit.W, strict=True):
             assert a.tobytes() == b.tobytes()
+
+
+# ----------------------------------------------------------------------------- each kernel against its owner
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 40), st.integers(1, 8), st.integers(0, 2**31 - 1), st.booleans(), st.booleans())
+def test_output_and_grad_is_the_defuzzifiers(cells: int, width: int, seed: int, clip: bool, dark: bool) -> None:
+    """``kernels.output_and_grad`` against ``Defuzzifier.output_and_grad`` of one point, byte for byte:
+    random firing (some cells dark, or none firing at all), confidences, masks, areas, centres and clip."""
+    rng = np.random.default_rng(seed)
+    mask = rng.random((cells, width)) < 0.7
+    W = np.where(mask, rng.random((cells, width)), 0.0)
+    F = rng.random(cells) * (rng.random(cells) < 0.5)
+    if dark:
+        F[:] = 0.0
+    areas, centres = rng.uniform(0.1, 3.0, width), rng.normal(size=width) * 10.0
+    fallback = float(rng.normal())
+    rng_out = (-1.5, 2.5) if clip else None
+    want_y, want_g = Defuzzifier(centres, areas, fallback, rng_out).output_and_grad(F[None], W[None], mask)
+    g, tmp = np.full((cells, width), np.nan), np.zeros(width + 2 * cells)
+    lo, hi = rng_out if rng_out is not None else (0.0, 0.0)
+    y = kernels.output_and_grad(F, W, 0, cells, width, mask, areas, centres, fallback, clip, lo, hi, g, tmp)
+    assert np.float64(y).tobytes() == want_y.tobytes()
+    assert g.tobytes() == want_g[0].tobytes()
+
+
+@pytest.mark.parametrize("which", [0, 1, 2])
+def test_firing_is_the_networks(which: int) -> None:
+    """``kernels.firing`` of every block against ``FuzzyNetwork.firing``, byte for byte, in and beyond the ranges."""
+    model = _models()[which]
+    actor = BatchedActor(model, 1)
+    lay = online_actor._KernelLayout(actor)
+    first, n_inputs, *sets = lay.before_w
+    rng = np.random.default_rng(which)
+    n = len(model.input_names)
+    for _ in range(200):
+        values = rng.uniform([-10.0, -300.0, -40.0][:n], [90.0, 2800.0, 40.0][:n])
+        for b, (block, cols) in enumerate(zip(actor.nets, actor._columns, strict=True)):
+            F = np.full(lay.P, np.nan)
+            P = kernels.firing(values, first[b], n_inputs[b], *sets, F)
+            assert F[:P].tobytes() == block.firing(values[None, cols])[0].tobytes()
+
+
+SCALARS = st.one_of(st.floats(-1e6, 1e6), st.sampled_from(SPECIAL))
+
+
+@settings(max_examples=300, deadline=None)
+@given(SCALARS, SCALARS, st.booleans(), st.integers(0, 2**31 - 1))
+def test_combine_is_the_hierarchys(va: float, yb: float, clip: bool, seed: int) -> None:
+    """``kernels.combine`` and ``combine_grad`` against ``Hierarchy.combine`` and ``combine_grad`` of one point
+    (and ``combine_one``, the scalar form)."""
+    h = Hierarchy(net("table-5.4"), net("table-5.5"), (-5.0, 5.0) if clip else None)
+    lay = online_actor._KernelLayout(BatchedActor(h, 1))
+    rng = np.random.default_rng(seed)
+    ga, gb = rng.normal(size=(1, *h.a.weights.shape)), rng.normal(size=(1, *h.b.weights.shape))
+    outputs = (np.array([va]), np.array([yb]))
+    with np.errstate(all="ignore"):
+        want_v = h.combine(outputs)
+        want_a, want_b = h.combine_grad(outputs, (ga, gb))
+        v = kernels.combine(va, yb, h.scale, clip, -5.0, 5.0)
+        g = np.zeros((int(lay.rows[-1]), lay.K))
+        g[lay.rows[0] : lay.rows[1], : lay.widths[0]] = ga[0]
+        g[lay.rows[1] : lay.rows[2], : lay.widths[1]] = gb[0]
+        kernels.combine_grad(g, lay.rows, lay.widths, va, yb, h.scale)
+    assert np.float64(v).tobytes() == want_v.tobytes()
+    assert np.ascontiguousarray(g[lay.rows[0] : lay.rows[1], : lay.widths[0]]).tobytes() == want_a[0].tobytes()
+    assert np.ascontiguousarray(g[lay.rows[1] : lay.rows[2], : lay.widths[1]]).tobytes() == want_b[0].tobytes()
+    assert np.float64(h.combine_one(va, yb)).tobytes() == want_v.tobytes()  # the scalar form, evaluate's

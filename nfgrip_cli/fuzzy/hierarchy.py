@@ -25,6 +25,11 @@ and its gradient is the chain rule through the product (clips treated as the ide
 
     dV/dw_A = (1 + s y_B) dV_A/dw_A,        dV/dw_B = V_A s dy_B/dw_B.
 
+The combination is written once, here: ``combine`` (V from (V_A, y_B), batched), ``combine_grad`` (the
+two gradients from the subnetworks') and ``combine_one`` (one point on Python floats, ``evaluate``'s).
+Every user (the controllers' exact batch, the on-line actor) calls them; ``learn/kernels.py`` holds
+their compiled one-point forms, tested against them byte for byte.
+
 Rule counts: ``n_antecedents`` = P_A + P_B and ``n_possible_rules`` = P_A K_A + P_B K_B; with
 Tables 5.4 and 5.5, 20 + 7 = 27 and 20 x 8 + 7 x 4 = 160 + 28 = 188, the chapter's 188.
 """
@@ -116,6 +121,37 @@ class Hierarchy:
     def mask_blocks(self) -> tuple[BoolArray, ...]:
         return (self.a.mask, self.b.mask)
 
+    @property
+    def blocks(self) -> tuple[FuzzyNetwork, ...]:
+        """(A, B): the subnetworks, whose inputs are the hierarchy's in order."""
+        return (self.a, self.b)
+
+    def with_blocks(self, blocks: Sequence[FuzzyNetwork]) -> Hierarchy:
+        """A hierarchy with this one's output clip over the subnetworks ``blocks`` = (A, B)."""
+        a, b = blocks
+        return Hierarchy(a, b, self.output_range)
+
+    def combine(self, outputs: Sequence[FloatArray]) -> FloatArray:
+        """V = V_A (1 + s y_B) (B,), clipped to ``output_range``, from ``outputs`` = (V_A, y_B)."""
+        va, yb = outputs
+        v = va * (1.0 + self.scale * yb)
+        return v if self.output_range is None else np.clip(v, *self.output_range)
+
+    def combine_grad(self, outputs: Sequence[FloatArray], grads: Sequence[FloatArray]) -> tuple[FloatArray, ...]:
+        """(dV/dw_A, dV/dw_B) = ((1 + s y_B) dV_A/dw_A, V_A s dy_B/dw_B) from ``outputs`` = (V_A, y_B) (B,)
+        and ``grads`` = (dV_A/dw_A (B, P_A, K_A), dy_B/dw_B (B, P_B, K_B))."""
+        va, yb = outputs
+        ga, gb = grads
+        return ga * (1.0 + self.scale * yb)[:, None, None], gb * (va * self.scale)[:, None, None]
+
+    def combine_one(self, va: float, yb: float) -> float:
+        """:meth:`combine` of one point on Python floats (the clip as ``FuzzyNetwork.evaluate`` clips)."""
+        v = va * (1.0 + self.scale * yb)
+        if self.output_range is not None:
+            lo, hi = self.output_range
+            v = lo if v < lo else hi if v > hi else v
+        return v
+
     def with_weight_blocks(self, blocks: Sequence[FloatArray]) -> Hierarchy:
         """A new hierarchy with confidences (w_A, w_B); the subnetworks' structure caches are shared."""
         check_block_count(self, blocks)
@@ -139,10 +175,7 @@ class Hierarchy:
         XA, XB = self._split(self.as_matrix(x))
         va = self.a.forward(XA)
         yb = self.b.forward(XB)
-        v = va * (1.0 + self.scale * yb)
-        if self.output_range is not None:
-            v = np.clip(v, *self.output_range)
-        return v, va, yb
+        return self.combine((va, yb)), va, yb
 
     def forward(self, x: InputLike) -> FloatArray:
         """Output V, shape (B,)."""
@@ -156,11 +189,8 @@ class Hierarchy:
     def grad_blocks(self, x: InputLike) -> tuple[FloatArray, ...]:
         """(dV/dw_A (B, P_A, K_A), dV/dw_B (B, P_B, K_B)) by the chain rule; zero outside the masks."""
         XA, XB = self._split(self.as_matrix(x))
-        va = self.a.forward(XA)
-        yb = self.b.forward(XB)
-        ga = self.a.grad_weights(XA) * (1.0 + self.scale * yb)[:, None, None]
-        gb = self.b.grad_weights(XB) * (va * self.scale)[:, None, None]
-        return ga, gb
+        outputs = (self.a.forward(XA), self.b.forward(XB))
+        return self.combine_grad(outputs, (self.a.grad_weights(XA), self.b.grad_weights(XB)))
 
     # ---------------------------------------------------------------- scalar fast path
     def evaluate(self, *values: float) -> float:
@@ -168,8 +198,4 @@ class Hierarchy:
         n = self._n_a
         if len(values) != n + self.b.n_inputs:
             raise InputError(f"expected {self.n_inputs} inputs ({', '.join(self.input_names)}), got {len(values)}")
-        v = self.a.evaluate(*values[:n]) * (1.0 + self.scale * self.b.evaluate(*values[n:]))
-        if self.output_range is not None:
-            lo, hi = self.output_range
-            v = lo if v < lo else hi if v > hi else v
-        return v
+        return self.combine_one(self.a.evaluate(*values[:n]), self.b.evaluate(*values[n:]))

@@ -23,24 +23,35 @@ member                                 meaning (B points, blocks i)
 ``with_weight_blocks(blocks)``         a new model of the same kind with these confidences
                                        (entries outside the masks set to 0); the structure and
                                        its caches are shared, only per-cell tables are redone
+``blocks``                             the blocks as flat networks (:class:`.FuzzyNetwork`);
+                                       their inputs, in order, are the model's
+``with_blocks(nets)``                  the model of the same kind over these flat networks
+``combine(outputs)``                   the output (B,) from the blocks' outputs ((B,), ...)
+``combine_grad(outputs, grads)``       d output / d w_i from the blocks' outputs and their
+                                       own gradients ((B, P_i, K_i), ...)
 ``n_antecedents``, ``n_possible_rules``  sum_i P_i and sum_i P_i K_i (the chapter's rule counts)
 =====================================  =====================================================
 
 Models are immutable: a learner holds a model, computes new blocks from ``weight_blocks``,
 ``mask_blocks`` and ``grad_blocks`` and calls ``with_weight_blocks``; it never needs to know which
-kind of model it updates.
+kind of model it updates; a controller or an actor evaluates each block and combines the outputs
+(``combine``, ``combine_grad``): a flat network's combination is the identity, the hierarchy's the
+product of :mod:`.hierarchy`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Protocol, Self, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, Self, runtime_checkable
 
 import numpy as np
 
 from ..errors import InputError
 from .defuzz import BoolArray
 from .membership import FloatArray
+
+if TYPE_CHECKING:
+    from .network import FuzzyNetwork
 
 InputLike = Mapping[str, FloatArray] | FloatArray | Sequence[Sequence[float]]
 
@@ -75,6 +86,15 @@ class RuleModel(Protocol):
     def grad_blocks(self, x: InputLike) -> tuple[FloatArray, ...]: ...
 
     def with_weight_blocks(self, blocks: Sequence[FloatArray]) -> Self: ...
+
+    @property
+    def blocks(self) -> tuple[FuzzyNetwork, ...]: ...
+
+    def with_blocks(self, blocks: Sequence[FuzzyNetwork]) -> Self: ...
+
+    def combine(self, outputs: Sequence[FloatArray]) -> FloatArray: ...
+
+    def combine_grad(self, outputs: Sequence[FloatArray], grads: Sequence[FloatArray]) -> tuple[FloatArray, ...]: ...
 
 
 def input_matrix(names: tuple[str, ...], x: InputLike) -> FloatArray:

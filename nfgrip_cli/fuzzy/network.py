@@ -174,6 +174,23 @@ class FuzzyNetwork:
     def firing_blocks(self, X: FloatArray) -> tuple[FloatArray, ...]:
         return (self.firing(X),)
 
+    @property
+    def blocks(self) -> tuple[FuzzyNetwork, ...]:
+        return (self,)
+
+    def with_blocks(self, blocks: Sequence[FuzzyNetwork]) -> FuzzyNetwork:
+        """The model of this kind over ``blocks``: the one network itself."""
+        (net,) = blocks
+        return net
+
+    def combine(self, outputs: Sequence[FloatArray]) -> FloatArray:
+        """The output from the blocks' outputs: one block, its output."""
+        return outputs[0]
+
+    def combine_grad(self, outputs: Sequence[FloatArray], grads: Sequence[FloatArray]) -> tuple[FloatArray, ...]:
+        """d output / d w from the blocks' outputs and gradients: one block, its gradient."""
+        return (grads[0],)
+
     def grad_blocks(self, x: InputLike) -> tuple[FloatArray, ...]:
         return (self.grad_weights(x),)
 

@@ -12,9 +12,16 @@ same arithmetic in the same order as :class:`~nfgrip_cli.learn.online.actor.Batc
   a NaN propagates);
 * the simplex projection as the sort-based algorithm of ``project_simplex``, row by row.
 
-The layout is the actor's ``_KernelLayout``: the blocks' confidences stacked row-wise in one ``(R, K)`` array,
-narrower blocks padded with entries outside the mask (as ``RowProjector`` pads them). Everything is
-checked against the numpy code by ``tests/test_kernels.py`` and ``tests/golden_online.py``.
+Each formula has its owner in the numpy code, and its kernel is the owner's compiled one-point form, named
+after it: :func:`firing` (``FuzzyNetwork.firing``), :func:`output_and_grad` (the centre of sums and its
+gradient, ``Defuzzifier.output_and_grad`` of :mod:`nfgrip_cli.fuzzy.defuzz`), :func:`combine` and
+:func:`combine_grad` (the hierarchy's product, ``Hierarchy.combine`` / ``combine_grad``), :func:`project_row`
+(``project_rows``); :func:`forward`, :func:`learn` and the batch forms put them together.
+
+The layout is the actor's ``_KernelLayout``: the blocks' confidences stacked row-wise in one ``(R, K)``
+array, narrower blocks padded with entries outside the mask (as ``RowProjector`` pads them). Every kernel
+is checked against its owner byte for byte by ``tests/test_kernels.py``, and the whole by
+``tests/golden_online.py``.
 
 Importing this module imports numba (and compiles or loads the cached kernels on first call): import it
 only where a learner runs.
@@ -128,35 +135,9 @@ def _clip(x, lo, hi):
 
 
 @njit(cache=True, nogil=True)
-def _block_forward(
-    values,
-    first_input,
-    n_inputs,
-    set_a,
-    set_da,
-    set_c,
-    set_dc,
-    n_sets,
-    in_lo,
-    in_hi,
-    W,
-    r0,
-    r1,
-    width,
-    mask,
-    areas,
-    centres,
-    fallback,
-    has_clip,
-    clip_lo,
-    clip_hi,
-    g,
-    F,
-    tmp,
-):
-    """One flat network's output, its gradient into ``g[r0:r1]`` (``BatchedActor._net`` with ``B = 1``)."""
-    # firing strengths, row-major (the later input varies fastest), as FuzzyNetwork.firing
-    P = r1 - r0
+def firing(values, first_input, n_inputs, set_a, set_da, set_c, set_dc, n_sets, in_lo, in_hi, F):
+    """``FuzzyNetwork.firing`` of one point: the block's inputs ``values[first_input : first_input + n_inputs]``,
+    its firing strengths into ``F[:P]`` row-major (the later input varies fastest); returns P."""
     n = 1
     for i in range(first_input, first_input + n_inputs):
         x = values[i]
@@ -183,6 +164,14 @@ def _block_forward(
                     m = m if m > 0.0 else 0.0
                     F[c * N + j] = fc * (m if m < 1.0 else 1.0)
             n *= N
+    return n
+
+
+@njit(cache=True, nogil=True)
+def output_and_grad(F, W, r0, r1, width, mask, areas, centres, fallback, has_clip, clip_lo, clip_hi, g, tmp):
+    """``Defuzzifier.output_and_grad`` of one point: firing ``F[:P]``, confidences ``W[r0:r1, :width]``
+    (P = r1 - r0); dy/dW into ``g[r0:r1, :width]``; returns y. ``tmp`` (width + 2 P) is a work buffer."""
+    P = r1 - r0
     K = width
     # per cell: sum_k (w a) z and sum_k w a, then the sums over cells weighted by F
     for p in range(P):
@@ -210,6 +199,60 @@ def _block_forward(
     if has_clip:
         y = _clip(y, clip_lo, clip_hi)
     return y
+
+
+@njit(cache=True, nogil=True)
+def combine(va, yb, scale, has_clip, lo, hi):
+    """``Hierarchy.combine`` of one point: ``V = V_A (1 + s y_B)``, clipped to ``[lo, hi]`` if ``has_clip``."""
+    v = va * (1.0 + scale * yb)
+    return _clip(v, lo, hi) if has_clip else v
+
+
+@njit(cache=True, nogil=True)
+def combine_grad(g, rows, widths, va, yb, scale):
+    """``Hierarchy.combine_grad`` of one point, in place: A's rows ``g[rows[0]:rows[1]]`` times ``1 + s y_B``,
+    B's rows ``g[rows[1]:rows[2]]`` times ``V_A s``."""
+    factor = 1.0 + scale * yb
+    for r in range(rows[0], rows[1]):
+        for k in range(widths[0]):
+            g[r, k] = g[r, k] * factor
+    fb = va * scale
+    for r in range(rows[1], rows[2]):
+        for k in range(widths[1]):
+            g[r, k] = g[r, k] * fb
+
+
+@njit(cache=True, nogil=True)
+def _block_forward(
+    values,
+    first_input,
+    n_inputs,
+    set_a,
+    set_da,
+    set_c,
+    set_dc,
+    n_sets,
+    in_lo,
+    in_hi,
+    W,
+    r0,
+    r1,
+    width,
+    mask,
+    areas,
+    centres,
+    fallback,
+    has_clip,
+    clip_lo,
+    clip_hi,
+    g,
+    F,
+    tmp,
+):
+    """One flat network's output, its gradient into ``g[r0:r1]`` (the actor's ``BatchedActor._net`` of one
+    learner): :func:`firing`, then :func:`output_and_grad`."""
+    firing(values, first_input, n_inputs, set_a, set_da, set_c, set_dc, n_sets, in_lo, in_hi, F)
+    return output_and_grad(F, W, r0, r1, width, mask, areas, centres, fallback, has_clip, clip_lo, clip_hi, g, tmp)
 
 
 @njit(cache=True, nogil=True)
@@ -245,7 +288,8 @@ def forward(
 ):
     """The model's output at ``values``; ``g`` receives d output / d confidences (``BatchedActor.forward``).
 
-    One block: a flat network. Two blocks: the hierarchy ``V = V_A (1 + s y_B)``.
+    One block: a flat network. Two blocks: the hierarchy ``V = V_A (1 + s y_B)`` (:func:`combine`,
+    :func:`combine_grad`).
     """
     nb = widths.shape[0]
     ys = np.empty(nb)
@@ -278,20 +322,8 @@ def forward(
         )
     if not hierarchy:
         return ys[0]
-    a1 = ys[0]
-    b1 = ys[1]
-    factor1 = 1.0 + scale * b1
-    v = a1 * factor1
-    fb = a1 * scale
-    for r in range(rows[0], rows[1]):
-        for k in range(widths[0]):
-            g[r, k] = g[r, k] * factor1
-    for r in range(rows[1], rows[2]):
-        for k in range(widths[1]):
-            g[r, k] = g[r, k] * fb
-    if h_clip:
-        v = _clip(v, h_lo, h_hi)
-    return v
+    combine_grad(g, rows, widths, ys[0], ys[1], scale)
+    return combine(ys[0], ys[1], scale, h_clip, h_lo, h_hi)
 
 
 @njit(cache=True, nogil=True)

@@ -39,9 +39,7 @@ SENSORS = ("slip", "force", "acceleration")
 
 
 def _input_units(model: Any) -> list[tuple[str, str]]:
-    if isinstance(model, Hierarchy):
-        return _input_units(model.a) + _input_units(model.b)
-    return [(p.name, p.unit) for p in model.inputs]
+    return [(p.name, p.unit) for block in model.blocks for p in block.inputs]
 
 
 def check_units(model: Any, label: str, output_unit: str, role: str) -> None:
@@ -59,39 +57,38 @@ def check_units(model: Any, label: str, output_unit: str, role: str) -> None:
         raise InputError(f"{label}: cannot be used as {role}: " + "; ".join(problems))
 
 
+def _column_blocks(model: Any) -> list[tuple[FuzzyNetwork, slice]]:
+    """The model's blocks, each with its columns of X (the blocks' inputs, in order, are the model's)."""
+    out, at = [], 0
+    for block in model.blocks:
+        out.append((block, slice(at, at + block.n_inputs)))
+        at += block.n_inputs
+    return out
+
+
 def exact_forward(model: Any, X: FloatArray) -> FloatArray:
     """``model.evaluate`` on every row of ``X`` (B, n), vectorised, bit for bit (independent of B).
 
-    For a :class:`FuzzyNetwork` the scalar path adds each fired cell's ``F_c num_c`` and ``F_c den_c`` in
-    row-major cell order; adding the cells that did not fire (exact zeros) in between changes nothing,
-    so running sums over all cells in the same order give the same sums (a BLAS product would not: its
-    summation order depends on the batch size). A :class:`Hierarchy` combines its
-    subnetworks' exact outputs with the scalar path's formula.
+    Each block's output is its defuzzifier's ``finish_in_order`` (the scalar path's sums, in its order;
+    a BLAS product would add in an order that depends on the batch size), and the model combines them
+    (``combine``: a network's is its one output, the hierarchy's the scalar path's product).
     """
-    if isinstance(model, Hierarchy):
-        n = model.a.n_inputs
-        v = exact_forward(model.a, X[:, :n]) * (1.0 + model.scale * exact_forward(model.b, X[:, n:]))
-        return v if model.output_range is None else np.clip(v, *model.output_range)
-    if not isinstance(model, FuzzyNetwork):
-        raise InputError(f"cannot evaluate a {type(model).__name__} in the loop")
-    F = model.firing(X)
-    num_c, den_c = model.cell_tables
-    # running sums over the cells in order: add.accumulate adds left to right, one term at a time
-    # (a reduction such as sum() would add pairwise)
-    sums = np.add.accumulate(F[:, :, None] * np.stack([num_c, den_c], axis=1)[None, :, :], axis=1)[:, -1, :]
-    return model.defuzzifier.finish(np.ascontiguousarray(sums[:, 0]), np.ascontiguousarray(sums[:, 1]))
+    outputs = []
+    for block, cols in _column_blocks(model):
+        num_c, den_c = block.cell_tables
+        outputs.append(block.defuzzifier.finish_in_order(block.firing(X[:, cols]), np.stack([num_c, den_c], axis=1)))
+    return model.combine(outputs)
 
 
 def structure_key(model: Any) -> tuple[Any, ...]:
     """What a rule model's output depends on besides its confidences: models with equal keys differ only in
     their confidences (see :class:`StackedForward`)."""
-    if isinstance(model, Hierarchy):
-        return ("hierarchy", structure_key(model.a), structure_key(model.b), model.scale, model.output_range)
-    if not isinstance(model, FuzzyNetwork):
-        raise InputError(f"cannot evaluate a {type(model).__name__} in the loop")
-    parts = tuple((p.name, p.lo, p.hi, p.names, p.points.tobytes(), p.shoulders) for p in model.inputs)
-    arrays = tuple(np.ascontiguousarray(a).tobytes() for a in (model.centres, model.areas, model.mask))
-    return ("network", parts, arrays, model.output_range, model.fallback)
+    blocks = []
+    for block in model.blocks:
+        parts = tuple((p.name, p.lo, p.hi, p.names, p.points.tobytes(), p.shoulders) for p in block.inputs)
+        arrays = tuple(np.ascontiguousarray(a).tobytes() for a in (block.centres, block.areas, block.mask))
+        blocks.append((parts, arrays, block.output_range, block.fallback, block.output_unit))
+    return (type(model).__name__, model.output_range, tuple(blocks))
 
 
 class StackedForward:
@@ -105,24 +102,16 @@ class StackedForward:
         if any(structure_key(m) != structure_key(first) for m in models[1:]):
             raise InputError("StackedForward: the rule models differ in more than their confidences")
         self.model = first
-        if isinstance(first, Hierarchy):
-            self.parts: tuple[StackedForward, StackedForward] | None = (
-                StackedForward([m.a for m in models]),
-                StackedForward([m.b for m in models]),
-            )
-        else:
-            self.parts = None
-            self.tables = np.stack([np.stack(m.cell_tables, axis=1) for m in models])  # (B, P, 2)
+        # per block: the block, its columns of X and every model's tables of it, (B, P, 2)
+        self.blocks = [
+            (block, cols, np.stack([np.stack(m.blocks[i].cell_tables, axis=1) for m in models]))
+            for i, (block, cols) in enumerate(_column_blocks(first))
+        ]
 
     def __call__(self, X: FloatArray) -> FloatArray:
-        m = self.model
-        if self.parts is not None:
-            n = m.a.n_inputs
-            v = self.parts[0](X[:, :n]) * (1.0 + m.scale * self.parts[1](X[:, n:]))
-            return v if m.output_range is None else np.clip(v, *m.output_range)
-        F = m.firing(X)
-        sums = np.add.accumulate(F[:, :, None] * self.tables, axis=1)[:, -1, :]
-        return m.defuzzifier.finish(np.ascontiguousarray(sums[:, 0]), np.ascontiguousarray(sums[:, 1]))
+        return self.model.combine(
+            [b.defuzzifier.finish_in_order(b.firing(X[:, cols]), tables) for b, cols, tables in self.blocks]
+        )
 
 
 def _evaluate(model: Any, signals: Mapping[str, FloatArray], names: tuple[str, ...]) -> FloatArray:

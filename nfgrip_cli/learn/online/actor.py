@@ -45,7 +45,6 @@ except ImportError:  # numpy < 2
     from numpy.core.umath import clip as _clip  # type: ignore[attr-defined,no-redef,unused-ignore]
 
 _BIG = np.finfo(float).max / 4
-_add_reduce = np.add.reduce  # what ndarray.sum calls, without its Python wrapper
 
 
 def project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
@@ -195,7 +194,9 @@ class BatchedActor:
 
     def __init__(self, model: FuzzyNetwork | Hierarchy, batch: int):
         self.model = model
-        self.nets: tuple[FuzzyNetwork, ...] = (model.a, model.b) if isinstance(model, Hierarchy) else (model,)
+        self.nets: tuple[FuzzyNetwork, ...] = model.blocks
+        at = np.cumsum([0] + [n.n_inputs for n in self.nets])
+        self._columns = [slice(int(lo), int(hi)) for lo, hi in zip(at[:-1], at[1:], strict=True)]  # block i's X
         self.masks = tuple(n.mask for n in self.nets)
         self.W = [np.broadcast_to(n.weights, (batch, *n.weights.shape)).copy() for n in self.nets]
         # a printed row that does not sum to 1 is rescaled, as the supervised learner does
@@ -212,45 +213,13 @@ class BatchedActor:
     def input_names(self) -> tuple[str, ...]:
         return tuple(self.model.input_names)
 
-    def _net(self, net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences."""
-        if X.shape[0] == 1:
-            return self._net_one(net, W, X)
-        F = net.firing(X)  # (B, P)
-        wa = W * net.areas  # (B, P, K)
-        num = (F * (wa * net.centres).sum(axis=-1)).sum(axis=-1)
-        den = (F * wa.sum(axis=-1)).sum(axis=-1)
-        ok = den > 0.0
-        safe = np.where(ok, den, 1.0)
-        y = np.where(ok, num / safe, net.fallback)
-        g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / safe[:, None, None]
-        g = np.where(ok[:, None, None] & net.mask, g, 0.0)
-        if net.output_range is not None:
-            y = np.clip(y, *net.output_range)
-        return y, g
-
     @staticmethod
-    def _net_one(net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """:meth:`_net` of one learner: the same operations, the test ``den > 0`` made once in Python.
-
-        The firing strengths come from :meth:`FuzzyNetwork.firing_one` (bit for bit those of ``firing``);
-        ``np.add.reduce`` is what ``ndarray.sum`` calls. With ``den > 0`` the ``where``s of :meth:`_net`
-        select ``num / den`` and the masked gradient; without, the fallback and zeros.
-        """
-        F = net.firing_one(X[0].tolist())  # (1, P)
-        wa = W * net.areas  # (1, P, K)
-        num = _add_reduce(F * _add_reduce(wa * net.centres, axis=-1), axis=-1)
-        den = _add_reduce(F * _add_reduce(wa, axis=-1), axis=-1)
-        if den[0] > 0.0:
-            y = num / den
-            g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / den[:, None, None]
-            g = np.where(net.mask, g, 0.0)
-        else:
-            y = np.full(1, net.fallback, dtype=float)
-            g = np.zeros(W.shape)
-        if net.output_range is not None:
-            y = np.clip(y, *net.output_range)
-        return y, g
+    def _net(net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences W (B, P, K):
+        :meth:`~nfgrip_cli.fuzzy.defuzz.Defuzzifier.output_and_grad` of its firing strengths (one learner's
+        from :meth:`FuzzyNetwork.firing_one`, bit for bit those of ``firing``)."""
+        F = net.firing_one(X[0].tolist()) if X.shape[0] == 1 else net.firing(X)  # (B, P)
+        return net.defuzzifier.output_and_grad(F, W, net.mask)
 
     def _kernels(self) -> Any:
         """The compiled kernels for this actor (:func:`_compiled_kernels`), or None: the numpy code."""
@@ -291,25 +260,9 @@ class BatchedActor:
                 np.zeros(lay.K + 2 * lay.P),
             )
             return f, self._blocks(g, copy=False)
-        if isinstance(self.model, Hierarchy):
-            h = self.model
-            n = h.a.n_inputs
-            va, ga = self._net(h.a, self.W[0], X[:, :n])
-            yb, gb = self._net(h.b, self.W[1], X[:, n:])
-            if X.shape[0] == 1:  # one learner: the product on Python floats (the same operations)
-                a1, b1 = va[0].item(), yb[0].item()
-                factor1 = 1.0 + h.scale * b1
-                v = np.array([a1 * factor1])
-                grads = [ga * factor1, gb * (a1 * h.scale)]
-            else:
-                factor = 1.0 + h.scale * yb
-                v = va * factor
-                grads = [ga * factor[:, None, None], gb * (va * h.scale)[:, None, None]]
-            if h.output_range is not None:
-                v = _clip(v, *h.output_range)  # np.clip
-            return v, grads
-        y, g = self._net(self.nets[0], self.W[0], X)
-        return y, [g]
+        parts = [self._net(n, W, X[:, c]) for n, W, c in zip(self.nets, self.W, self._columns, strict=True)]
+        outputs = [y for y, _ in parts]
+        return self.model.combine(outputs), list(self.model.combine_grad(outputs, [g for _, g in parts]))
 
     def forward_one(self, values: list[float]) -> tuple[float, list[FloatArray]]:
         """:meth:`forward` of one learner (``B = 1``) at inputs ``values`` (Python floats, in input order)."""
@@ -339,9 +292,7 @@ class BatchedActor:
 
     def model_of(self, b: int) -> FuzzyNetwork | Hierarchy:
         """Learner ``b``'s rule model with its current confidences."""
-        if isinstance(self.model, Hierarchy):
-            return self.model.with_weight_blocks([self.W[0][b], self.W[1][b]])
-        return self.model.with_weights(self.W[0][b])
+        return self.model.with_weight_blocks([w[b] for w in self.W])
 
 
 class NumpyOneActor:
@@ -412,7 +363,10 @@ class _KernelLayout:
             for arr, col in zip(sets, part._kernel[:4], strict=True):
                 arr[i, : part.size] = col
         model = actor.model
-        h_range = model.output_range if isinstance(model, Hierarchy) else None
+        # the kernels hold the compiled forms of Hierarchy.combine / combine_grad (numba cannot call the
+        # model's own): the one place the actor asks which kind of model it has, to pick them and their constants
+        h = model if isinstance(model, Hierarchy) else None
+        h_range = h.output_range if h is not None else None
         # the arguments of kernels.forward after ``values`` and before ``W`` / after ``W`` and before ``g``
         self.before_w = (
             np.cumsum([0] + [n.n_inputs for n in nets])[:-1],
@@ -432,8 +386,8 @@ class _KernelLayout:
             np.array([r is not None for r in ranges]),
             np.array([r[0] if r is not None else 0.0 for r in ranges], dtype=float),
             np.array([r[1] if r is not None else 0.0 for r in ranges], dtype=float),
-            isinstance(model, Hierarchy),
-            float(model.scale) if isinstance(model, Hierarchy) else 0.0,
+            h is not None,
+            float(h.scale) if h is not None else 0.0,
             h_range is not None,
             float(h_range[0]) if h_range is not None else 0.0,
             float(h_range[1]) if h_range is not None else 0.0,
