@@ -338,10 +338,7 @@ def _pairs(model: RuleModel) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def _partitions(model: RuleModel) -> list[Partition]:
-    if isinstance(model, Hierarchy):
-        return [*model.a.inputs, *model.b.inputs]
-    assert isinstance(model, FuzzyNetwork)
-    return list(model.inputs)
+    return [p for block in model.blocks for p in block.inputs]
 
 
 # --------------------------------------------------------------------------- the limiter network

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from ..fuzzy import FuzzyNetwork
-from ..fuzzy.hierarchy import Hierarchy
 from ..learn.train import TrainingConfig
 from ..sim.controllers import LimiterController, NetworkController
 from ..sim.experiments import run_grid
@@ -61,9 +60,7 @@ class JudgeJob:
 
 
 def _blocks(model: Any) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
-    if isinstance(model, Hierarchy):
-        return ((model.a.weights, model.a.mask), (model.b.weights, model.b.mask))
-    return ((model.weights, model.mask),)
+    return tuple(zip(model.weight_blocks, model.mask_blocks, strict=True))
 
 
 def model_from(start: Any, arrays: dict[str, np.ndarray], b: int) -> Any:
@@ -72,9 +69,7 @@ def model_from(start: Any, arrays: dict[str, np.ndarray], b: int) -> Any:
     def net(n: FuzzyNetwork, k: int) -> FuzzyNetwork:
         return dataclasses.replace(n, weights=arrays[f"w{k}"][b], mask=arrays[f"m{k}"][b])
 
-    if isinstance(start, Hierarchy):
-        return Hierarchy(net(start.a, 0), net(start.b, 1), start.output_range)
-    return net(start, 0)
+    return start.with_blocks([net(n, k) for k, n in enumerate(start.blocks)])
 
 
 def learned_models(start: Any, arrays: dict[str, np.ndarray]) -> list[Any]:
