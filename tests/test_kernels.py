@@ -11,9 +11,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_garic import FEASIBLE, net, scenario
 
+from nfgrip_cli.fuzzy.defuzz import Defuzzifier
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
+from nfgrip_cli.learn.confidences import project
 from nfgrip_cli.learn.garic import Garic, train_garic
-from nfgrip_cli.learn.online import actor as garic
+from nfgrip_cli.learn.online import actor as online_actor
 from nfgrip_cli.learn.online.actor import BatchedActor
 from nfgrip_cli.learn.online.checkpoint import state_arrays
 from nfgrip_cli.learn.online.loop import OnlineState, new_state
@@ -48,7 +50,7 @@ def test_pairwise_sum_is_numpys_add_reduce(values: list[float]) -> None:
 @settings(max_examples=300, deadline=None)
 @given(st.integers(2, 8), st.integers(0, 2**31 - 1), st.booleans())
 def test_project_row_is_the_numpy_projection(width: int, seed: int, awkward: bool) -> None:
-    """One padded row, as garic's projector projects it (``_project_rows``), including NaN, inf, huge."""
+    """One padded row, as the actor's projector projects it (``project_rows``), including NaN, inf, huge."""
     rng = np.random.default_rng(seed)
     m = rng.random(width) < 0.7
     m[rng.integers(width)] = True
@@ -58,7 +60,7 @@ def test_project_row_is_the_numpy_projection(width: int, seed: int, awkward: boo
         x[pick] = rng.choice(np.array(SPECIAL), size=int(pick.sum()))
     valid = np.arange(width) < m.sum()
     with np.errstate(invalid="ignore", over="ignore"):
-        want = garic._project_rows(x[None].copy(), m[None], valid[None])[0]
+        want = online_actor.project_rows(x[None].copy(), m[None], valid[None])[0]
     out, u = np.zeros(width), np.zeros(width)
     kernels.project_row(x.copy(), m, int(m.sum()), out, u)
     assert out.tobytes() == want.tobytes()
@@ -78,11 +80,11 @@ def test_the_compiled_forward_and_update_are_the_numpy_ones(which: int) -> None:
         ref_state.actor.compiled = False  # the reference: numpy
         for i, w in enumerate(ref_state.actor.W):
             w = w * rng.uniform(0.2, 1.8, w.shape)
-            ref_state.actor.W[i] = garic.project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
+            ref_state.actor.W[i] = project(w, np.broadcast_to(ref_state.actor.masks[i], w.shape))
         jit_state = OnlineState(BatchedActor(model, 1), ref_state.critic, [e.copy() for e in ref_state.trace])
         jit_state.actor.W = [w.copy() for w in ref_state.actor.W]
-        ref = garic._NumpyOneActor(ref_state)
-        jit = garic._CompiledOneActor(jit_state, kernels, value_actor=mode == 0)
+        ref = online_actor.NumpyOneActor(ref_state)
+        jit = online_actor.CompiledOneActor(jit_state, kernels, value_actor=mode == 0)
         lo = np.array([-10.0, -300.0, -40.0])
         hi = np.array([90.0, 2800.0, 40.0])
         n = len(model.input_names)
@@ -130,15 +132,15 @@ def test_one_learner_learns_the_same_with_and_without_the_compiled_kernels(param
 def test_without_numba_the_numpy_actor_is_used(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.delenv("NFGRIP_NO_JIT", raising=False)
     state = new_state(Garic(net("table-5.1-supervised"), GaricParams()), [streams(0)["exploration"]])
-    assert isinstance(garic.one_actor(state, True), garic._CompiledOneActor)
+    assert isinstance(online_actor.one_actor(state, True), online_actor.CompiledOneActor)
     import nfgrip_cli.learn as package
 
     with monkeypatch.context() as m:  # the import fails, as it does without numba
         m.delattr(package, "kernels")
         m.setitem(sys.modules, "nfgrip_cli.learn.kernels", None)
-        assert isinstance(garic.one_actor(state, True), garic._NumpyOneActor)
+        assert isinstance(online_actor.one_actor(state, True), online_actor.NumpyOneActor)
     monkeypatch.setenv("NFGRIP_NO_JIT", "1")
-    assert isinstance(garic.one_actor(state, True), garic._NumpyOneActor)
+    assert isinstance(online_actor.one_actor(state, True), online_actor.NumpyOneActor)
 
 
 @pytest.mark.parametrize("which", [0, 2])
@@ -149,7 +151,7 @@ def test_a_batch_on_the_kernels_is_the_numpy_batch(which: int) -> None:
     ref, jit = BatchedActor(model, 4), BatchedActor(model, 4)
     ref.compiled, jit.compiled = False, True
     for i, w in enumerate(ref.W):
-        w = garic.project(w * rng.uniform(0.2, 1.8, w.shape), np.broadcast_to(ref.masks[i], w.shape))
+        w = project(w * rng.uniform(0.2, 1.8, w.shape), np.broadcast_to(ref.masks[i], w.shape))
         ref.W[i], jit.W[i] = w, w.copy()
     n = len(model.input_names)
     for _ in range(20):
@@ -164,3 +166,72 @@ def test_a_batch_on_the_kernels_is_the_numpy_batch(which: int) -> None:
         jit.update(deltas, active)
         for a, b in zip(ref.W, jit.W, strict=True):
             assert a.tobytes() == b.tobytes()
+
+
+# ----------------------------------------------------------------------------- each kernel against its owner
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 40), st.integers(1, 8), st.integers(0, 2**31 - 1), st.booleans(), st.booleans())
+def test_output_and_grad_is_the_defuzzifiers(cells: int, width: int, seed: int, clip: bool, dark: bool) -> None:
+    """``kernels.output_and_grad`` against ``Defuzzifier.output_and_grad`` of one point, byte for byte:
+    random firing (some cells dark, or none firing at all), confidences, masks, areas, centres and clip."""
+    rng = np.random.default_rng(seed)
+    mask = rng.random((cells, width)) < 0.7
+    W = np.where(mask, rng.random((cells, width)), 0.0)
+    F = rng.random(cells) * (rng.random(cells) < 0.5)
+    if dark:
+        F[:] = 0.0
+    areas, centres = rng.uniform(0.1, 3.0, width), rng.normal(size=width) * 10.0
+    fallback = float(rng.normal())
+    rng_out = (-1.5, 2.5) if clip else None
+    want_y, want_g = Defuzzifier(centres, areas, fallback, rng_out).output_and_grad(F[None], W[None], mask)
+    g, tmp = np.full((cells, width), np.nan), np.zeros(width + 2 * cells)
+    lo, hi = rng_out if rng_out is not None else (0.0, 0.0)
+    y = kernels.output_and_grad(F, W, 0, cells, width, mask, areas, centres, fallback, clip, lo, hi, g, tmp)
+    assert np.float64(y).tobytes() == want_y.tobytes()
+    assert g.tobytes() == want_g[0].tobytes()
+
+
+@pytest.mark.parametrize("which", [0, 1, 2])
+def test_firing_is_the_networks(which: int) -> None:
+    """``kernels.firing`` of every block against ``FuzzyNetwork.firing``, byte for byte, in and beyond the ranges."""
+    model = _models()[which]
+    actor = BatchedActor(model, 1)
+    lay = online_actor._KernelLayout(actor)
+    first, n_inputs, *sets = lay.before_w
+    rng = np.random.default_rng(which)
+    n = len(model.input_names)
+    for _ in range(200):
+        values = rng.uniform([-10.0, -300.0, -40.0][:n], [90.0, 2800.0, 40.0][:n])
+        for b, (block, cols) in enumerate(zip(actor.nets, actor._columns, strict=True)):
+            F = np.full(lay.P, np.nan)
+            P = kernels.firing(values, first[b], n_inputs[b], *sets, F)
+            assert F[:P].tobytes() == block.firing(values[None, cols])[0].tobytes()
+
+
+SCALARS = st.one_of(st.floats(-1e6, 1e6), st.sampled_from(SPECIAL))
+
+
+@settings(max_examples=300, deadline=None)
+@given(SCALARS, SCALARS, st.booleans(), st.integers(0, 2**31 - 1))
+def test_combine_is_the_hierarchys(va: float, yb: float, clip: bool, seed: int) -> None:
+    """``kernels.combine`` and ``combine_grad`` against ``Hierarchy.combine`` and ``combine_grad`` of one point
+    (and ``combine_one``, the scalar form)."""
+    h = Hierarchy(net("table-5.4"), net("table-5.5"), (-5.0, 5.0) if clip else None)
+    lay = online_actor._KernelLayout(BatchedActor(h, 1))
+    rng = np.random.default_rng(seed)
+    ga, gb = rng.normal(size=(1, *h.a.weights.shape)), rng.normal(size=(1, *h.b.weights.shape))
+    outputs = (np.array([va]), np.array([yb]))
+    with np.errstate(all="ignore"):
+        want_v = h.combine(outputs)
+        want_a, want_b = h.combine_grad(outputs, (ga, gb))
+        v = kernels.combine(va, yb, h.scale, clip, -5.0, 5.0)
+        g = np.zeros((int(lay.rows[-1]), lay.K))
+        g[lay.rows[0] : lay.rows[1], : lay.widths[0]] = ga[0]
+        g[lay.rows[1] : lay.rows[2], : lay.widths[1]] = gb[0]
+        kernels.combine_grad(g, lay.rows, lay.widths, va, yb, h.scale)
+    assert np.float64(v).tobytes() == want_v.tobytes()
+    assert np.ascontiguousarray(g[lay.rows[0] : lay.rows[1], : lay.widths[0]]).tobytes() == want_a[0].tobytes()
+    assert np.ascontiguousarray(g[lay.rows[1] : lay.rows[2], : lay.widths[1]]).tobytes() == want_b[0].tobytes()
+    assert np.float64(h.combine_one(va, yb)).tobytes() == want_v.tobytes()  # the scalar form, evaluate's

@@ -1,9 +1,18 @@
-"""The learned rule model as the on-line loop's actor: ``B`` copies of its confidences, forward and update.
+"""The on-line learners' actor: ``B`` copies of a rule model, each with its own confidences.
 
-:class:`BatchedActor` runs the rule model (a flat network or a hierarchy) on a batch of learners, each with
-its own confidences, and projects every updated rule back on its simplex of listed consequents;
-:func:`one_actor` is one learner's actor for the float loop (:mod:`.scalar`): the compiled kernels of
-:mod:`..kernels` when they apply, else numpy — the same numbers.
+:class:`BatchedActor` gives the output of every learner's rule model and d output / d confidences
+(``forward``), and adds the learners' steps and projects each rule's confidences back onto its simplex
+of listed consequents (``update``; :func:`~nfgrip_cli.learn.confidences.project_simplex`). Every sum is
+per element, so a learner's numbers do not depend on how many run beside it.
+
+Speed, without changing a bit of any result (``tests/golden_online.py`` holds the learners' hashes):
+
+* the confidences are projected only where a row's input changed, all blocks in one call
+  (:class:`RowProjector`, :func:`project_rows`);
+* one learner (the GARIC loop's ``_learn_one``) works its actor through :func:`one_actor`: the compiled
+  kernels of :mod:`.kernels` (numba; :class:`CompiledOneActor`) or, with
+  ``NFGRIP_NO_JIT=1``, without numba or for an irregular input set, numpy (:class:`NumpyOneActor`):
+  the same numbers; a batch runs :meth:`BatchedActor.forward` and ``update`` on the kernels too.
 """
 
 from __future__ import annotations
@@ -11,7 +20,7 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,7 +31,12 @@ from ...fuzzy.hierarchy import Hierarchy
 from ...fuzzy.membership import FloatArray
 from ..confidences import project
 
-# ----------------------------------------------------------------------------- the actor, batched
+
+class OneLearnerState(Protocol):
+    """What the one-learner actors read and leave: the actor and the eligibility trace (one per block)."""
+
+    actor: BatchedActor
+    trace: list[FloatArray]
 
 
 try:  # the ufunc behind np.clip, without np.clip's Python wrapper (the same function, the same numbers)
@@ -31,10 +45,9 @@ except ImportError:  # numpy < 2
     from numpy.core.umath import clip as _clip  # type: ignore[attr-defined,no-redef,unused-ignore]
 
 _BIG = np.finfo(float).max / 4
-_add_reduce = np.add.reduce  # what ndarray.sum calls, without its Python wrapper
 
 
-def _project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
+def project_rows(w: FloatArray, m: BoolArray, valid: BoolArray) -> FloatArray:
     """:func:`~nfgrip_cli.learn.confidences.project_simplex` of rows ``w`` (R, K), operation for operation.
 
     The same arithmetic in the same order, with two things known in advance: ``valid`` (R, K), which
@@ -63,7 +76,7 @@ def _steps(k: int) -> NDArray[np.int_]:
     return np.arange(1, k + 1)
 
 
-class _RowProjector:
+class RowProjector:
     """:func:`~nfgrip_cli.learn.confidences.project_simplex` of the blocks' ``(B, P_i, K_i)`` confidences.
 
     The projection of a row depends on that row's entries only (every operation is along the last axis),
@@ -121,7 +134,7 @@ class _RowProjector:
                 n = x.size // x.shape[-1]
                 X[at : at + n, : x.shape[-1]] = x.reshape(n, -1)
                 at += n
-            projected = _project_rows(X, M, V)
+            projected = project_rows(X, M, V)
             outs = []
             at = 0
             for i, (x, k) in enumerate(zip(xs, self.widths, strict=True)):
@@ -143,14 +156,14 @@ class _RowProjector:
                 vr.append(self.valid[i][rows])
         projected = np.zeros((0, K))
         if len(xr) == 1 and xr[0].shape[-1] == K:
-            projected = _project_rows(xr[0], mr[0], vr[0])
+            projected = project_rows(xr[0], mr[0], vr[0])
         elif xr:
             X = np.zeros((sum(len(r) for r in xr), K))
             at = 0
             for r in xr:
                 X[at : at + len(r), : r.shape[-1]] = r
                 at += len(r)
-            projected = _project_rows(X, np.concatenate(mr), np.concatenate(vr))
+            projected = project_rows(X, np.concatenate(mr), np.concatenate(vr))
         outs = []
         at = 0
         for i, (x, rows, k) in enumerate(zip(xs, selected, self.widths, strict=True)):
@@ -181,14 +194,16 @@ class BatchedActor:
 
     def __init__(self, model: FuzzyNetwork | Hierarchy, batch: int):
         self.model = model
-        self.nets: tuple[FuzzyNetwork, ...] = (model.a, model.b) if isinstance(model, Hierarchy) else (model,)
+        self.nets: tuple[FuzzyNetwork, ...] = model.blocks
+        at = np.cumsum([0] + [n.n_inputs for n in self.nets])
+        self._columns = [slice(int(lo), int(hi)) for lo, hi in zip(at[:-1], at[1:], strict=True)]  # block i's X
         self.masks = tuple(n.mask for n in self.nets)
         self.W = [np.broadcast_to(n.weights, (batch, *n.weights.shape)).copy() for n in self.nets]
         # a printed row that does not sum to 1 is rescaled, as the supervised learner does
         self.W = [project(w, np.broadcast_to(m, w.shape)) for w, m in zip(self.W, self.masks, strict=True)]
         self.batch = batch
-        self._projector = _RowProjector(self.masks, batch)
-        self._layout: Any = None  # the compiled kernels' constants (see _CompiledOneActor), made on first use
+        self._projector = RowProjector(self.masks, batch)
+        self._layout: Any = None  # the compiled kernels' constants (see CompiledOneActor), made on first use
         self.compiled: bool | None = None
         """run forward and update on the compiled kernels (None: when they are there, see _compiled_kernels);
         set it before the actor is first used"""
@@ -198,45 +213,13 @@ class BatchedActor:
     def input_names(self) -> tuple[str, ...]:
         return tuple(self.model.input_names)
 
-    def _net(self, net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences."""
-        if X.shape[0] == 1:
-            return self._net_one(net, W, X)
-        F = net.firing(X)  # (B, P)
-        wa = W * net.areas  # (B, P, K)
-        num = (F * (wa * net.centres).sum(axis=-1)).sum(axis=-1)
-        den = (F * wa.sum(axis=-1)).sum(axis=-1)
-        ok = den > 0.0
-        safe = np.where(ok, den, 1.0)
-        y = np.where(ok, num / safe, net.fallback)
-        g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / safe[:, None, None]
-        g = np.where(ok[:, None, None] & net.mask, g, 0.0)
-        if net.output_range is not None:
-            y = np.clip(y, *net.output_range)
-        return y, g
-
     @staticmethod
-    def _net_one(net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """:meth:`_net` of one learner: the same operations, the test ``den > 0`` made once in Python.
-
-        The firing strengths come from :meth:`FuzzyNetwork.firing_one` (bit for bit those of ``firing``);
-        ``np.add.reduce`` is what ``ndarray.sum`` calls. With ``den > 0`` the ``where``s of :meth:`_net`
-        select ``num / den`` and the masked gradient; without, the fallback and zeros.
-        """
-        F = net.firing_one(X[0].tolist())  # (1, P)
-        wa = W * net.areas  # (1, P, K)
-        num = _add_reduce(F * _add_reduce(wa * net.centres, axis=-1), axis=-1)
-        den = _add_reduce(F * _add_reduce(wa, axis=-1), axis=-1)
-        if den[0] > 0.0:
-            y = num / den
-            g = F[:, :, None] * (net.areas * (net.centres - y[:, None, None])) / den[:, None, None]
-            g = np.where(net.mask, g, 0.0)
-        else:
-            y = np.full(1, net.fallback, dtype=float)
-            g = np.zeros(W.shape)
-        if net.output_range is not None:
-            y = np.clip(y, *net.output_range)
-        return y, g
+    def _net(net: FuzzyNetwork, W: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(y (B,), dy/dW (B, P, K)) of one flat network with per-element confidences W (B, P, K):
+        :meth:`~nfgrip_cli.fuzzy.defuzz.Defuzzifier.output_and_grad` of its firing strengths (one learner's
+        from :meth:`FuzzyNetwork.firing_one`, bit for bit those of ``firing``)."""
+        F = net.firing_one(X[0].tolist()) if X.shape[0] == 1 else net.firing(X)  # (B, P)
+        return net.defuzzifier.output_and_grad(F, W, net.mask)
 
     def _kernels(self) -> Any:
         """The compiled kernels for this actor (:func:`_compiled_kernels`), or None: the numpy code."""
@@ -277,25 +260,9 @@ class BatchedActor:
                 np.zeros(lay.K + 2 * lay.P),
             )
             return f, self._blocks(g, copy=False)
-        if isinstance(self.model, Hierarchy):
-            h = self.model
-            n = h.a.n_inputs
-            va, ga = self._net(h.a, self.W[0], X[:, :n])
-            yb, gb = self._net(h.b, self.W[1], X[:, n:])
-            if X.shape[0] == 1:  # one learner: the product on Python floats (the same operations)
-                a1, b1 = va[0].item(), yb[0].item()
-                factor1 = 1.0 + h.scale * b1
-                v = np.array([a1 * factor1])
-                grads = [ga * factor1, gb * (a1 * h.scale)]
-            else:
-                factor = 1.0 + h.scale * yb
-                v = va * factor
-                grads = [ga * factor[:, None, None], gb * (va * h.scale)[:, None, None]]
-            if h.output_range is not None:
-                v = _clip(v, *h.output_range)  # np.clip
-            return v, grads
-        y, g = self._net(self.nets[0], self.W[0], X)
-        return y, [g]
+        parts = [self._net(n, W, X[:, c]) for n, W, c in zip(self.nets, self.W, self._columns, strict=True)]
+        outputs = [y for y, _ in parts]
+        return self.model.combine(outputs), list(self.model.combine_grad(outputs, [g for _, g in parts]))
 
     def forward_one(self, values: list[float]) -> tuple[float, list[FloatArray]]:
         """:meth:`forward` of one learner (``B = 1``) at inputs ``values`` (Python floats, in input order)."""
@@ -325,13 +292,11 @@ class BatchedActor:
 
     def model_of(self, b: int) -> FuzzyNetwork | Hierarchy:
         """Learner ``b``'s rule model with its current confidences."""
-        if isinstance(self.model, Hierarchy):
-            return self.model.with_weight_blocks([self.W[0][b], self.W[1][b]])
-        return self.model.with_weights(self.W[0][b])
+        return self.model.with_weight_blocks([w[b] for w in self.W])
 
 
-class _NumpyOneActor:
-    """One learner's actor in :func:`_learn_one`, on :class:`BatchedActor` (numpy): the reference.
+class NumpyOneActor:
+    """One learner's actor in GARIC's ``_learn_one``, on :class:`BatchedActor` (numpy): the reference.
 
     ``forward(values)`` gives the output and keeps its gradient; ``learn(mode, a, b, c, learning, current)``
     updates the confidences from the previous period's gradient, or this period's with ``current`` (see
@@ -340,7 +305,7 @@ class _NumpyOneActor:
     actor and the state.
     """
 
-    def __init__(self, state: Any):
+    def __init__(self, state: OneLearnerState):
         self.actor, self.state = state.actor, state
         self.momentum = [np.zeros_like(w) for w in state.actor.W]
         self.grads: list[FloatArray] = []
@@ -398,7 +363,10 @@ class _KernelLayout:
             for arr, col in zip(sets, part._kernel[:4], strict=True):
                 arr[i, : part.size] = col
         model = actor.model
-        h_range = model.output_range if isinstance(model, Hierarchy) else None
+        # the kernels hold the compiled forms of Hierarchy.combine / combine_grad (numba cannot call the
+        # model's own): the one place the actor asks which kind of model it has, to pick them and their constants
+        h = model if isinstance(model, Hierarchy) else None
+        h_range = h.output_range if h is not None else None
         # the arguments of kernels.forward after ``values`` and before ``W`` / after ``W`` and before ``g``
         self.before_w = (
             np.cumsum([0] + [n.n_inputs for n in nets])[:-1],
@@ -418,8 +386,8 @@ class _KernelLayout:
             np.array([r is not None for r in ranges]),
             np.array([r[0] if r is not None else 0.0 for r in ranges], dtype=float),
             np.array([r[1] if r is not None else 0.0 for r in ranges], dtype=float),
-            isinstance(model, Hierarchy),
-            float(model.scale) if isinstance(model, Hierarchy) else 0.0,
+            h is not None,
+            float(h.scale) if h is not None else 0.0,
             h_range is not None,
             float(h_range[0]) if h_range is not None else 0.0,
             float(h_range[1]) if h_range is not None else 0.0,
@@ -427,14 +395,14 @@ class _KernelLayout:
         self.P = max(n.weights.shape[0] for n in nets)
 
 
-class _CompiledOneActor:
-    """:class:`_NumpyOneActor` on the compiled kernels of :mod:`.kernels` (the same numbers).
+class CompiledOneActor:
+    """:class:`NumpyOneActor` on the compiled kernels of :mod:`.kernels` (the same numbers).
 
     The blocks' confidences (and the trace) are stacked as :class:`_KernelLayout` says for the
     interaction, and written back by :meth:`finish`.
     """
 
-    def __init__(self, state: Any, kernels: Any, value_actor: bool):
+    def __init__(self, state: OneLearnerState, kernels: Any, value_actor: bool):
         actor = state.actor
         if actor._layout is None:
             actor._layout = _KernelLayout(actor)
@@ -493,10 +461,10 @@ def _compiled_kernels(actor: BatchedActor) -> Any:
     return kernels
 
 
-def one_actor(state: Any, value_actor: bool) -> _NumpyOneActor | _CompiledOneActor:
+def one_actor(state: OneLearnerState, value_actor: bool) -> NumpyOneActor | CompiledOneActor:
     """The compiled actor when :func:`_compiled_kernels` has the kernels (and the actor may use them),
     else the numpy one."""
     kernels = _compiled_kernels(state.actor) if state.actor.compiled is not False else None
     if kernels is None:
-        return _NumpyOneActor(state)
-    return _CompiledOneActor(state, kernels, value_actor)
+        return NumpyOneActor(state)
+    return CompiledOneActor(state, kernels, value_actor)
