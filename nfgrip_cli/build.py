@@ -636,3 +636,12 @@ def load_controller(name: str, base_dir: Path | None = None, _depth: int = 0) ->
         files = (path, *inner.files, lim.path)
         return LoadedController(lo.spec.name, "limiter", ctrl, inner.model, files, inner.rule_specs, net, lim.spec)
     raise InputError(f"{path}: a {lo.kind} file is not a controller (give a rulebase, hierarchy or limiter file)")
+
+
+def training_dump(spec: TrainingSpec) -> dict[str, Any]:
+    """The training spec as plain data for a checkpoint's fingerprint
+    (:func:`nfgrip_cli.learn.online.checkpoint.training_fingerprint`): reinforcement options added after
+    checkpoints existed are left out while unset, so older checkpoints still resume."""
+    dump = spec.model_dump()
+    dump["reinforcement"] = reinforcement_dump(spec.reinforcement)
+    return dump

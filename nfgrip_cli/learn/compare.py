@@ -245,3 +245,28 @@ def held_out_conditions(failed: SimSetup) -> dict[str, SimSetup]:
         "210 g can": mass(0.21),
         "pushes 1 s later": dataclasses.replace(failed, pulses=later),
     }
+
+
+COMPARED = ("supervised", "reinforcement", "hybrid")
+"""the methods :func:`trainers` assembles"""
+
+
+def trainers(methods: Sequence[str], config: Any) -> dict[str, Trainer]:
+    """The trainers of ``methods`` (each one of :data:`COMPARED`; in that order) for a training config
+    (:class:`nfgrip_cli.learn.train.TrainingConfig`) whose source is interactions of a scenario: its GARIC
+    and hybrid parameters, its reward, the hybrid's pre-labelled pairs."""
+    from ..errors import InputError
+    from ..learn.train import OnlineSource, prelabelled_pairs
+
+    src = config.source
+    if not isinstance(src, OnlineSource):
+        raise InputError("compare runs interactions of a scenario")
+    reward = src.reward
+    out: dict[str, Trainer] = {}
+    if "supervised" in methods:
+        out["supervised"] = supervised_trainer()
+    if "reinforcement" in methods:
+        out["reinforcement"] = garic_trainer(config.garic, reward)
+    if "hybrid" in methods:
+        out["hybrid"] = hybrid_trainer(config.garic, config.hybrid, prelabelled_pairs(config), reward)
+    return out

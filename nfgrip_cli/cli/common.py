@@ -1,0 +1,119 @@
+"""What the commands share: the error funnel (:func:`guarded`), JSON output, the console, spec loading
+(imported on first use), ``NAME=VALUE`` options and writing a text result to a file or standard output."""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
+
+import typer
+
+from ..errors import InputError, NfgripError, SpecError
+from ..resources import resolve
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from ..fuzzy import FuzzyNetwork
+    from ..report.io import Destination
+    from ..specs import Loaded
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def guarded(fn: F) -> F:
+    """The one error funnel: NfgripError -> message on stderr, exit code 2, nothing written."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except NfgripError as e:
+            typer.echo(f"error: {e}" if not isinstance(e, SpecError) else str(e), err=True)
+            raise typer.Exit(2) from None
+        except OSError as e:  # the file system refused a path the user gave (a bug has no file name)
+            if e.filename is None:
+                raise
+            typer.echo(f"error: {str(e.filename)[:200]}: {e.strerror or e}", err=True)
+            raise typer.Exit(2) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+@functools.cache
+def out() -> Console:
+    """The console of the results on standard output (rich, imported on first use)."""
+    from rich.console import Console
+
+    return Console(highlight=False, soft_wrap=True, emoji=False)  # user text is printed as it is
+
+
+def emit_json(obj: Any) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n")
+
+
+def load_spec(path: str | Path, *, expect: str | None = None, strict: bool = False) -> Loaded:
+    """:func:`nfgrip_cli.specs.load_spec`, imported on first use."""
+    from ..specs import load_spec as load
+
+    return load(path, expect=expect, strict=strict)
+
+
+def network_from_spec(spec: Any) -> FuzzyNetwork:
+    """:func:`nfgrip_cli.build.network_from_spec`, imported on first use."""
+    from ..build import network_from_spec as build
+
+    return build(spec)
+
+
+def load_rulebase(name: str) -> Loaded:
+    return load_spec(resolve(name, "rulebases"), expect="rulebase")
+
+
+def load_scenario(name: str) -> Loaded:
+    return load_spec(resolve(name, "scenarios"), expect="scenario")
+
+
+def name_values(values: list[str], option: str, example: str, names: tuple[str, ...] | None = None) -> dict[str, float]:
+    """``NAME=VALUE`` options as numbers: each name once, finite values, names among ``names`` if given."""
+    got: dict[str, float] = {}
+    for item in values:
+        k, eq, v = item.partition("=")
+        k = k.strip()
+        if not eq or not k:
+            raise InputError(f"{option} {item!r}: write NAME=VALUE, e.g. {option} {example}")
+        if names is not None and k not in names:
+            raise InputError(f"{option} {item!r}: unknown input {k!r} (inputs: {', '.join(names)})")
+        if k in got:
+            raise InputError(f"{option} {k} given twice")
+        try:
+            got[k] = float(v)
+        except ValueError:
+            raise InputError(f"{option} {item!r}: {v.strip()!r} is not a number") from None
+        if not math.isfinite(got[k]):
+            raise InputError(f"{option} {item!r}: give a finite number (values outside the range are clipped)")
+    return got
+
+
+def check_folder(path: Path, option: str) -> None:
+    """``path`` can be made a folder: it is one or does not exist, and its parent does."""
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {path}: exists and is not a folder")
+    if not (path.parent if str(path.parent) else Path(".")).is_dir():
+        raise InputError(f"{option} {path}: folder {path.parent} does not exist")
+
+
+def write_or_print(dest: Destination | None, text: str, note: str) -> None:
+    """``text`` to ``dest`` (then ``note`` on stderr), or to standard output when ``dest`` is None."""
+    from ..report.io import write_text
+
+    if dest is None:
+        sys.stdout.write(text)
+    else:
+        write_text(dest, text)
+        typer.echo(note, err=True)

@@ -1,0 +1,92 @@
+"""``nfgrip compare``: supervised vs reinforcement vs hybrid on the sensor-failure protocol (Section 5.5)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from ..errors import InputError
+from .common import emit_json, guarded, load_scenario, out
+from .root import app
+
+if TYPE_CHECKING:
+    from ..sim.rollout import SimSetup
+
+
+@app.command()
+@guarded
+def compare(
+    config: Annotated[
+        Path | None, typer.Option(help="A `kind: training` file: its reinforcement, hybrid and supervised blocks.")
+    ] = None,
+    init: Annotated[str | None, typer.Option(help="Start rule base of every method. Default: Table 5.1 (i).")] = None,
+    scenario: Annotated[
+        str | None, typer.Option("--scenario", "-s", help="The interactions' scenario. Default: sensor-failure.")
+    ] = None,
+    method: Annotated[
+        list[str] | None,
+        typer.Option("--method", "-m", help="supervised, reinforcement, hybrid (repeat; default all three)."),
+    ] = None,
+    seeds: Annotated[int, typer.Option(min=1, max=1000, help="Learners (seeds SEED, SEED+1, ...).")] = 20,
+    seed: Annotated[int, typer.Option(min=0, help="The first seed.")] = 0,
+    interactions: Annotated[int, typer.Option(min=2, max=1000, help="Interactions per trial.")] = 8,
+    healthy: Annotated[
+        list[str] | None,
+        typer.Option(help="No-fault scenarios the final controllers are judged on, greedy (repeat)."),
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Draw Figures 5.10-5.12's panels from seed SEED's trials (.png/.svg/.pdf).")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+) -> None:
+    """Supervised vs reinforcement vs hybrid on the sensor-failure protocol, with the chapter's claims judged."""
+    from ..build import setup_from_scenario, training_config
+    from ..learn import compare as cmp
+    from ..learn.train import OnlineSource
+    from ..report.compare import print_comparison
+    from ..specs.flags import compare_spec
+
+    chosen = method or list(cmp.COMPARED)
+    bad = [m for m in chosen if m not in cmp.COMPARED]
+    if bad:
+        raise InputError(f"--method {bad[0]!r}: compare knows supervised, reinforcement, hybrid")
+    cfg, _, _ = training_config(compare_spec(config, init, scenario, seed, interactions))
+    trainers = cmp.trainers(chosen, cfg)
+    src = cfg.source
+    assert isinstance(src, OnlineSource)  # cmp.trainers refused any other
+    healthy_setups = {h: setup_from_scenario(load_scenario(h).spec) for h in (healthy or ["section-5.5", "standard"])}
+    schedule = src.schedule()
+    seed_list = list(range(seed, seed + seeds))
+    held_out = cmp.held_out_conditions(schedule(1)) if src.setup.faults else {}
+    plot_fmt = plot_dest = None
+    if plot is not None:
+        from ..report.io import check_destination
+        from ..report.plots import _pyplot, plot_format
+
+        plot_fmt = plot_format(plot)
+        plot_dest = check_destination(plot, "--plot")
+        _pyplot()  # matplotlib present, before the runs
+    results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups, held_out)
+    claim_rows = cmp.claims(results)
+    if plot_dest is not None and plot_fmt is not None:
+        _plot(plot_dest, plot_fmt, results, src.setup, cfg.init)
+    if as_json:
+        emit_json(cmp.result_dict(results, claim_rows))
+    else:
+        faulty = src.protocol == "sensor-failure" and bool(src.setup.faults)
+        print_comparison(out(), results, claim_rows, src.description, seed_list, faulty)
+
+
+def _plot(dest: Any, fmt: str, results: Any, setup: SimSetup, start: Any) -> None:
+    """Figures 5.10-5.12's panels, beside the start controller's trial without the fault."""
+    from ..report.compare import plot_figures
+    from ..report.io import write_bytes
+    from ..report.plots import figure_bytes
+    from ..sim.controllers import NetworkController
+    from ..sim.rollout import rollout
+
+    normal = rollout(dataclasses.replace(setup, faults=()), NetworkController(start, "supervised"))
+    write_bytes(dest, figure_bytes(plot_figures(results, normal), fmt))

@@ -1,0 +1,95 @@
+"""``nfgrip sweep``: a grid of scenario parameters x controllers x seeds, one CSV row per run."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import InputError
+from ..resources import resolve
+from .common import check_folder, guarded, load_spec
+from .root import app
+
+
+@app.command()
+@guarded
+def sweep(
+    file: Annotated[str, typer.Argument(help="A kind: sweep file, or a shipped sweep's name (friction-mass).")],
+    out_path: Annotated[
+        Path | None, typer.Option("--out", help="Write the runs as CSV here (default: standard output).")
+    ] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(help="Folder for one plot per metric (mean over seeds): heat maps over two parameters."),
+    ] = None,
+    plot_format: Annotated[str, typer.Option(help="Format of the --plot files: png, svg or pdf.")] = "png",
+    executor_name: Annotated[
+        str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
+    ] = "local",
+    jobs: Annotated[
+        int | None, typer.Option(min=1, help="Workers (default: all cores; with ray: CPUs of a local instance).")
+    ] = None,
+    ray_address: Annotated[
+        str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="First seed (overrides the file's).")] = None,
+    seeds: Annotated[
+        int | None, typer.Option(min=1, help="Runs per setup and controller (overrides the file's).")
+    ] = None,
+) -> None:
+    """Run a grid of scenario parameters x controllers x seeds and write one CSV row per run."""
+    from ..build import sweep_plan
+    from ..executors import EXECUTORS, executor, workers
+    from ..report.io import check_destination, write_bytes, write_text
+    from ..report.plots import FORMATS
+    from ..report.sweep import plot_sweep_metric, plottable, sweep_csv
+    from ..sim.sweep import balanced_chunk, run_sweep
+
+    if executor_name not in EXECUTORS:
+        raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
+    if plot_format not in FORMATS.values():
+        raise InputError(f"--plot-format {plot_format!r}: one of {', '.join(FORMATS.values())}")
+    if plot is not None:
+        check_folder(plot, "--plot")
+    loaded = load_spec(resolve(file, "sweeps"), expect="sweep")
+    plan, inputs = sweep_plan(loaded, seed=seed, seeds=seeds)
+    out_dest = check_destination(out_path, "--out", protect=inputs, stdout_ok=True)
+    if plot is not None:
+        from ..report.plots import _pyplot
+
+        _pyplot()  # matplotlib present, before the runs
+        if len(plan.parameters) > 2:
+            raise InputError(
+                f"--plot: {loaded.path} varies {len(plan.parameters)} parameters; "
+                "plots show one (curves) or two (heat maps)"
+            )
+    n_workers = 1 if executor_name == "local" and jobs == 1 else workers(executor_name, jobs)
+    chunk = balanced_chunk(plan.n_runs, n_workers)
+    t0 = time.perf_counter()
+    with executor(executor_name, jobs, ray_address) as ex:
+        result = run_sweep(plan, executor=ex, chunk=chunk)
+    wall = time.perf_counter() - t0
+    text = sweep_csv(result)
+    images: dict[Path, bytes] = {}
+    if plot is not None:
+        from ..report.plots import figure_bytes
+
+        for m in plottable(result):
+            images[plot / f"{m}.{plot_format}"] = figure_bytes(plot_sweep_metric(result, m), plot_format)
+    if out_dest is not None:
+        write_text(out_dest, text)
+    else:
+        sys.stdout.write(text)
+    if plot is not None:
+        plot.mkdir(exist_ok=True)
+        for path, data in images.items():
+            write_bytes(check_destination(path, "--plot", protect=inputs), data)
+    runs = f"{len(plan.combos)} setups x {len(plan.controllers)} controllers x {len(plan.seeds)} seeds"
+    where = f"; wrote {out_path}" if out_path is not None else ""
+    if plot is not None:
+        where += f" and {len(images)} plot(s) in {plot}"
+    typer.echo(f"{plan.name}: {plan.n_runs} runs ({runs}) in {wall:.2f} s on {executor_name}{where}", err=True)

@@ -1,0 +1,69 @@
+"""``nfgrip validate``: check files of any kind and print a summary of each."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from ..errors import SpecError
+from .common import emit_json, guarded, load_spec, out
+from .root import app
+
+
+@app.command()
+@guarded
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="YAML files of any kind nfgrip knows.")],
+    strict: Annotated[bool, typer.Option(help="Treat coverage warnings as errors.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON.")] = False,
+) -> None:
+    """Check files and print a summary of each: inputs, sets, antecedents, possible and listed rules."""
+    from ..report.summary import describe
+
+    results: list[dict[str, Any]] = []
+    failed = 0
+    for f in files:
+        try:
+            loaded = load_spec(f, strict=strict)
+        except SpecError as e:
+            failed += 1
+            results.append({"file": str(f), "ok": False, "errors": [p.render(str(f)) for p in e.problems]})
+            typer.echo(str(e), err=True)
+            continue
+        results.append(describe(loaded))
+    if as_json:
+        emit_json(results)
+    else:
+        for r in results:
+            if r["ok"]:
+                _print_summary(r)
+        out().print(f"{len(files) - failed} of {len(files)} file(s) valid")
+    if failed:
+        raise typer.Exit(2)
+
+
+def _print_summary(r: dict[str, Any]) -> None:
+    from rich.markup import escape  # every user string (names, paths, fault texts) is text, not markup
+
+    out().print(f"[bold]{escape(r['file'])}[/bold]: {r['kind']} ok")
+    skip = {"file", "kind", "ok", "warnings"}
+    for k, v in r.items():
+        if k in skip:
+            continue
+        if isinstance(v, dict):
+            inner = "; ".join(f"{kk}: {_short(vv)}" for kk, vv in v.items())
+            out().print(f"  {k}: {escape(inner)}")
+        else:
+            out().print(f"  {k}: {escape(_short(v))}")
+    for w in r["warnings"]:
+        out().print(f"  [yellow]warning[/yellow]: {escape(w)}")
+
+
+def _short(v: Any) -> str:
+    if isinstance(v, dict):
+        return ", ".join(f"{k}={_short(x)}" for k, x in v.items())
+    if isinstance(v, list):
+        return "[" + ", ".join(_short(x) for x in v) + "]"
+    return str(v)
