@@ -26,29 +26,32 @@ if TYPE_CHECKING:
     import typer
 
 
-COMMANDS = (
-    "validate",
-    "evaluate",
-    "table",
-    "simulate",
-    "data",
-    "train",
-    "compare",
-    "reproduce",
-    "schema",
-    "mdp",
-    "calibrate",
-    "sweep",
-    "plot",
-)
-"""the command modules, in the order of ``--help``"""
+COMMANDS = {
+    "validate": "validate",
+    "eval": "evaluate",
+    "table": "table",
+    "export": "table",
+    "simulate": "simulate",
+    "data": "data",
+    "train": "train",
+    "compare": "compare",
+    "reproduce": "reproduce",
+    "schema": "schema",
+    "mdp": "mdp",
+    "calibrate": "calibrate",
+    "sweep": "sweep",
+    "plot": "plot",
+}
+"""command (or sub-application) -> the module that registers it; the modules' order is ``--help``'s"""
 
 
-def _app() -> typer.Typer:
-    """The application with every command registered (importing a command module registers it)."""
+def _app(command: str | None = None) -> typer.Typer:
+    """The application with ``command`` registered, or every command when it is not one of
+    :data:`COMMANDS` (``--help``, completion, a misspelt name); importing a command module registers it."""
     import importlib
 
-    for name in COMMANDS:
+    modules = [COMMANDS[command]] if command in COMMANDS else dict.fromkeys(COMMANDS.values())
+    for name in modules:
         importlib.import_module(f"{__name__}.{name}")
     from .root import app
 
@@ -62,14 +65,17 @@ def __getattr__(name: str) -> Any:
 
 
 def main() -> None:
-    """The ``nfgrip`` script: ``--version`` first answered here (typer's eager option would do the same
-    after importing typer), everything else by the typer application."""
-    if sys.argv[1:2] == ["--version"]:
+    """The ``nfgrip`` script. ``--version`` is answered here, before typer is imported (typer's eager
+    option would print the same); a command named first gets an application with only that command
+    registered (typer inspects every registered command's signature before it parses: start-up); anything
+    else the whole application."""
+    args = sys.argv[1:]
+    if args[:1] == ["--version"]:
         from .. import __version__
 
         sys.stdout.write(f"nfgrip {__version__}\n")
         return
-    _app()()
+    _app(args[0] if args else None)()
 
 
 __all__ = ["main"]

@@ -8,7 +8,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import SpecError
-from .common import emit_json, guarded, load_spec, out
+from .common import emit_json, guarded, load_spec
 from .root import app
 
 
@@ -39,26 +39,26 @@ def validate(
         for r in results:
             if r["ok"]:
                 _print_summary(r)
-        out().print(f"{len(files) - failed} of {len(files)} file(s) valid")
+        typer.echo(f"{len(files) - failed} of {len(files)} file(s) valid")
     if failed:
         raise typer.Exit(2)
 
 
 def _print_summary(r: dict[str, Any]) -> None:
-    from rich.markup import escape  # every user string (names, paths, fault texts) is text, not markup
-
-    out().print(f"[bold]{escape(r['file'])}[/bold]: {r['kind']} ok")
+    """The summary as plain lines; the file name bold and ``warning`` yellow on a terminal (click's styles,
+    which scripts do not see: rich is not imported, start-up)."""
+    typer.echo(f"{typer.style(r['file'], bold=True)}: {r['kind']} ok")
     skip = {"file", "kind", "ok", "warnings"}
     for k, v in r.items():
         if k in skip:
             continue
         if isinstance(v, dict):
             inner = "; ".join(f"{kk}: {_short(vv)}" for kk, vv in v.items())
-            out().print(f"  {k}: {escape(inner)}")
+            typer.echo(f"  {k}: {inner}")
         else:
-            out().print(f"  {k}: {escape(_short(v))}")
+            typer.echo(f"  {k}: {_short(v)}")
     for w in r["warnings"]:
-        out().print(f"  [yellow]warning[/yellow]: {escape(w)}")
+        typer.echo(f"  {typer.style('warning', fg='yellow')}: {w}")
 
 
 def _short(v: Any) -> str:
