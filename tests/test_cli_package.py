@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_garic import FEASIBLE
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario, training_dump
 from nfgrip_cli.errors import InputError
@@ -20,7 +21,6 @@ from nfgrip_cli.learn.online.checkpoint import (
     read_checkpoint,
     training_fingerprint,
 )
-from nfgrip_cli.learn.online.params import GaricParams
 from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
@@ -76,22 +76,6 @@ def test_validate_builds_only_the_model_of_the_kind_it_reads() -> None:
     assert not mods & {"rich", "numpy"}
     commands = {m for m in mods if m.startswith("nfgrip_cli.cli.")}
     assert commands == {"nfgrip_cli.cli.common", "nfgrip_cli.cli.root", "nfgrip_cli.cli.validate"}
-
-
-FEASIBLE = GaricParams(
-    reinforcement_sign="garic",
-    sgn="garic",
-    gamma=float(np.exp(-0.017 / 0.5)),
-    beta1=0.05,
-    beta2=0.05,
-    eta=0.1,
-    actor="output",
-    trace_s=0.3,
-    sigma0_v=0.25,
-    sigma_max=2.0,
-    rhat_clip=2.0,
-    hold_s=0.1,
-)
 
 
 def test_a_checkpoint_round_trips_and_resumes_the_trial(tmp_path: Path) -> None:

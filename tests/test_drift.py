@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from test_garic import FEASIBLE
 from typer.testing import CliRunner
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario
@@ -33,20 +34,6 @@ NET = network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases"), 
 # 2 s interactions: the first healthy and held, the later ones with the failed sensor (the pushes come later)
 SHORT = dataclasses.replace(
     setup_from_scenario(load_spec(resolve("sensor-failure", "scenarios"), expect="scenario").spec), duration_s=2.0
-)
-FEASIBLE = GaricParams(
-    reinforcement_sign="garic",
-    sgn="garic",
-    gamma=float(np.exp(-0.017 / 0.5)),
-    beta1=0.05,
-    beta2=0.05,
-    eta=0.1,
-    actor="output",
-    trace_s=0.3,
-    sigma0_v=0.25,
-    sigma_max=2.0,
-    rhat_clip=2.0,
-    hold_s=0.1,
 )
 
 

@@ -62,15 +62,14 @@ def test_the_batched_actor_is_the_rule_model_with_per_learner_confidences() -> N
     assert u1[0] == u[1] and np.array_equal(g1[0], g[1])
 
 
-def test_the_hierarchy_actor_gradient_matches_finite_differences() -> None:
-    model = Hierarchy(net("table-5.4"), net("table-5.5"))
-    actor = BatchedActor(model, 2)
-    X = np.array([[12.3, 900.0, 4.1], [3.3, 1900.0, -7.7]])
+def assert_gradient_matches_finite_differences(actor: BatchedActor, X: np.ndarray, per_block: int | None) -> None:
+    """``actor.forward``'s d output / d confidences against central differences, for every learner of the
+    batch and the first ``per_block`` listed confidences of each block (None: all)."""
     u, grads = actor.forward(X)
     h = 1e-6
     for i, W in enumerate(actor.W):
-        for idx in [tuple(a) for a in np.argwhere(model.mask_blocks[i])[:6]]:
-            for b in range(2):
+        for idx in [tuple(a) for a in np.argwhere(actor.masks[i])[:per_block]]:
+            for b in range(len(X)):
                 saved = W[(b, *idx)]
                 W[(b, *idx)] = saved + h
                 up = actor.forward(X)[0][b]
@@ -78,7 +77,12 @@ def test_the_hierarchy_actor_gradient_matches_finite_differences() -> None:
                 down = actor.forward(X)[0][b]
                 W[(b, *idx)] = saved
                 assert grads[i][(b, *idx)] == pytest.approx((up - down) / (2 * h), abs=1e-6)
-    assert u.shape == (2,)
+    assert u.shape == (len(X),)
+
+
+def test_the_hierarchy_actor_gradient_matches_finite_differences() -> None:
+    actor = BatchedActor(Hierarchy(net("table-5.4"), net("table-5.5")), 2)
+    assert_gradient_matches_finite_differences(actor, np.array([[12.3, 900.0, 4.1], [3.3, 1900.0, -7.7]]), 6)
 
 
 def test_the_critic_update_is_the_chapters_three_formulas() -> None:

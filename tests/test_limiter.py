@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from test_garic import assert_gradient_matches_finite_differences
 from typer.testing import CliRunner
 
 from nfgrip_cli.build import load_controller, network_from_spec, setup_from_scenario
@@ -31,19 +32,9 @@ def test_the_limit_gradient_matches_finite_differences() -> None:
     net = LIM.limiter
     actor = BatchedActor(net, 2)
     X = np.array([[1500.0, 0.3], [900.0, 2.2]])  # force (mN), applied voltage (V)
-    y, (g,) = actor.forward(X)
+    y, _ = actor.forward(X)
     assert y == pytest.approx([net.evaluate(*X[0]), net.evaluate(*X[1])], abs=1e-12)
-    h = 1e-6
-    W = actor.W[0]
-    for idx in [tuple(a) for a in np.argwhere(net.mask)]:
-        for b in range(2):
-            saved = W[(b, *idx)]
-            W[(b, *idx)] = saved + h
-            up = actor.forward(X)[0][b]
-            W[(b, *idx)] = saved - h
-            down = actor.forward(X)[0][b]
-            W[(b, *idx)] = saved
-            assert g[(b, *idx)] == pytest.approx((up - down) / (2 * h), abs=1e-6)
+    assert_gradient_matches_finite_differences(actor, X, None)
 
 
 def test_a_resumed_limiter_trial_is_the_uninterrupted_one() -> None:

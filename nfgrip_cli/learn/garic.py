@@ -62,7 +62,7 @@ their physics steps (:class:`~nfgrip_cli.sim.rollout.Sim`).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -71,8 +71,7 @@ from numpy.typing import NDArray
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
-from .online.critic import CriticRates
-from .online.loop import InteractionLog, LoopConstants, OnlineResult, OnlineState, Recorder, train
+from .online.loop import InteractionLog, LoopConstants, OnlineResult, train
 from .online.params import GaricParams
 from .online.schedule import Schedule
 
@@ -85,22 +84,13 @@ def critic_inputs(model: FuzzyNetwork | Hierarchy) -> tuple[str, ...]:
 
 def loop_constants(p: GaricParams) -> LoopConstants:
     """GARIC's constants as the loop reads them."""
-    return LoopConstants(
-        gamma=p.gamma,
+    return LoopConstants.of(
+        p,
         sign=-1.0 if p.reinforcement_sign == "chapter" else 1.0,
-        critic=CriticRates(p.beta1, p.beta2, p.sgn == "chapter"),
-        eta=p.eta,
         momentum=p.momentum,
         value_rule=p.actor == "value",
         current=p.pairing == "current",
         sigma0=p.sigma0_v,
-        sigma_min=p.sigma_min,
-        sigma_max=p.sigma_max,
-        rhat_clip=p.rhat_clip,
-        trace_s=p.trace_s,
-        hold_s=p.hold_s,
-        hidden=int(p.hidden),
-        critic_init=p.critic_init,
         decay_interactions=p.decay_interactions,
         exploration_decay_interactions=p.exploration_decay_interactions,
         stop_after_held=int(p.stop_after_held),
@@ -156,18 +146,10 @@ def train_garic(
     interactions: int,
     params: GaricParams,
     seeds: Sequence[int],
-    *,
-    state: OnlineState | None = None,
-    start: int = 0,
-    callback: Callable[[InteractionLog, OnlineState], None] | None = None,
-    reward: Callable[[int], Any] | None = None,
-    learn: bool = True,
-    recorder: Recorder | None = None,
+    **options: Any,
 ) -> OnlineResult:
-    """GARIC over ``interactions`` interactions, one learner per seed (:func:`.online.loop.train`, whose
-    arguments these are). ``learn=False`` runs the same interactions with the initial controller, greedy and
-    frozen (the supervised controller's trial)."""
-    return train(
-        Garic(model, params), schedule, interactions, seeds, state=state, start=start, callback=callback,
-        reward=reward, learn=learn, recorder=recorder,
-    )  # fmt: skip
+    """GARIC over ``interactions`` interactions, one learner per seed: :func:`.online.loop.train` of
+    :class:`Garic`, whose ``options`` (``state``/``start``, ``callback``, ``reward``, ``learn``, ``recorder``)
+    these are. ``learn=False`` runs the same interactions with the initial controller, greedy and frozen
+    (the supervised controller's trial)."""
+    return train(Garic(model, params), schedule, interactions, seeds, **options)

@@ -72,7 +72,7 @@ interaction goes on holding it in the next, one that failed starts with open fin
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -85,8 +85,7 @@ from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
 from ..sim.controllers import StackedForward, structure_key
 from ..sim.setup import Action
-from .online.critic import CriticRates
-from .online.loop import InteractionLog, LoopConstants, OnlineResult, OnlineState, train
+from .online.loop import InteractionLog, LoopConstants, OnlineResult, train
 from .online.params import LimiterParams
 from .online.schedule import Schedule
 
@@ -156,23 +155,7 @@ class Limiter:
 
     def constants(self) -> LoopConstants:
         p = self.params
-        return LoopConstants(
-            gamma=p.gamma,
-            sign=1.0,
-            critic=CriticRates(p.beta1, p.beta2, p.sgn == "chapter"),
-            eta=p.eta,
-            momentum=0.0,
-            value_rule=False,
-            current=True,
-            sigma0=p.sigma0_m_s2,
-            sigma_min=p.sigma_min,
-            sigma_max=p.sigma_max,
-            rhat_clip=p.rhat_clip,
-            trace_s=p.trace_s,
-            hold_s=p.hold_s,
-            hidden=int(p.hidden),
-            critic_init=p.critic_init,
-        )
+        return LoopConstants.of(p, sign=1.0, momentum=0.0, value_rule=False, current=True, sigma0=p.sigma0_m_s2)
 
     def subset(self, idx: NDArray[np.intp]) -> Limiter:
         return Limiter([self.controllers_1[b] for b in idx.tolist()], self.model, self.params)
@@ -230,24 +213,15 @@ def train_limiter(
     interactions: int,
     params: LimiterParams,
     seeds: Sequence[int],
-    *,
-    state: OnlineState | None = None,
-    start: int = 0,
-    reward: Callable[[int], Any] | None = None,
-    learn: bool = True,
-    callback: Callable[[LimiterLog, OnlineState], None] | None = None,
+    **options: Any,
 ) -> OnlineResult:
     """Learn controller (2) on-line over ``interactions`` interactions, one learner per seed.
 
     Learner ``b`` runs ``controllers_1[b]`` (frozen, greedy) as its voltage controller and starts its
-    limiter from ``limiter_start``; the streams, ``reward`` (the base reward, default
-    :class:`~.online.reward.SlipReward`; the path cost is added to it), ``callback``, ``learn`` and a resume
-    from ``state``/``start`` are the loop's (:func:`.online.loop.train`).
+    limiter from ``limiter_start``; the streams and ``options`` (``reward``: the base reward, default
+    :class:`~.online.reward.SlipReward`, to which the path cost is added; ``callback``, ``learn``, a resume
+    from ``state``/``start``) are the loop's (:func:`.online.loop.train`).
     """
     if len(controllers_1) != len(seeds):
         raise InputError(f"{len(controllers_1)} controllers (1) for {len(seeds)} seeds")
-    learner = Limiter(controllers_1, limiter_start, params)
-    return train(
-        learner, schedule, interactions, seeds, state=state, start=start, callback=callback, reward=reward,
-        learn=learn,
-    )  # fmt: skip
+    return train(Limiter(controllers_1, limiter_start, params), schedule, interactions, seeds, **options)

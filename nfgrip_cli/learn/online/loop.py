@@ -57,6 +57,7 @@ from ...plant.gripper import PlantState, initial_state, merge_states
 from ...sim.rollout import Sim
 from ...sim.setup import SimSetup
 from .critic import Critic, CriticRates
+from .params import CriticParams
 from .schedule import Schedule
 
 Recorder = Callable[[FloatArray, FloatArray, Any, BoolArray], None]
@@ -100,6 +101,18 @@ class LoopConstants:
 
     def hold_steps(self, period_s: float) -> int:
         return max(1, int(round(self.hold_s / period_s))) if self.hold_s > 0 else 1
+
+    @staticmethod
+    def of(p: CriticParams, **own: Any) -> LoopConstants:
+        """The constants of a learner from the parameters every learner has (:class:`~.params.CriticParams`:
+        the critic's, the SAM's clips and hold, the actor's rate and trace) and ``own``: the rest (the
+        reward's sign, the actor's rule and pairing, the exploration scale, the schedule across
+        interactions)."""
+        shared = {n: getattr(p, n) for n in ("gamma", "eta", "sigma_min", "sigma_max", "rhat_clip", "trace_s")}
+        critic = CriticRates(p.beta1, p.beta2, p.sgn == "chapter")
+        return LoopConstants(
+            critic=critic, hold_s=p.hold_s, hidden=int(p.hidden), critic_init=p.critic_init, **shared, **own
+        )
 
 
 class OnlineLearner(Protocol):

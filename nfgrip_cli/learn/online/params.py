@@ -198,6 +198,12 @@ class CriticParams(Declared):
         return [] if self.sigma_max >= self.sigma_min else ["sigma_max must be >= sigma_min"]
 
 
+def _decay(doc: str) -> Any:
+    """A decay schedule's length, in interactions (an option added after training files were written;
+    null: no decay)."""
+    return param(math.inf, doc, unit="interactions", gt=0, le=1e6, null=math.inf, added=True)
+
+
 @dataclass(frozen=True)
 class GaricParams(CriticParams):
     """GARIC's constants (Section 5.4.2); the defaults are the chapter's where it gives them."""
@@ -210,24 +216,12 @@ class GaricParams(CriticParams):
     actor: Actor = param(
         "value", "value: eq. (1) with dv/dw; output: eligibility trace of s du/dw", choices=("value", "output")
     )
-    decay_interactions: float = param(
-        math.inf,
+    decay_interactions: float = _decay(
         "decaying rates: in interaction i (from 0) eta, beta1 and beta2 are scaled by 1 / (1 + i / this) "
-        "(null: constant rates, the chapter)",
-        unit="interactions",
-        gt=0,
-        le=1e6,
-        null=math.inf,
-        added=True,
+        "(null: constant rates, the chapter)"
     )
-    exploration_decay_interactions: float = param(
-        math.inf,
-        "the same schedule for the exploration scale sigma0_v (null: constant)",
-        unit="interactions",
-        gt=0,
-        le=1e6,
-        null=math.inf,
-        added=True,
+    exploration_decay_interactions: float = _decay(
+        "the same schedule for the exploration scale sigma0_v (null: constant)"
     )
     stop_after_held: int = param(
         0,
