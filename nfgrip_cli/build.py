@@ -13,6 +13,7 @@ import numpy as np
 
 from .fuzzy import FuzzyNetwork, Partition
 from .learn.mdp import ACTION_NAMES, FIXED, MDP, OK_FORM, STATE_NAMES, TIMED, Classifier
+from .learn.methods import block_of
 from .learn.online.params import Declared, GaricParams, HybridParams, LimiterParams, declared
 from .learn.supervised import SupervisedParams
 from .plant.disturbances import Pulse, accel_blocks
@@ -181,9 +182,9 @@ def demo_setups(scenarios: Sequence[str], masses: Sequence[float] = ()) -> tuple
 def training_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
     """A validated training spec -> the learner's configuration, every file it read (to protect), and the
     start's rule-base specs (the learned tables are written in their shape: a rule base, or A and B)."""
-    if spec.method == "limiter":
+    if block_of(spec.method) == "limiter":
         return _limiter_config(spec)
-    if spec.method in ("reinforcement", "hybrid"):
+    if block_of(spec.method) == "reinforcement":
         return _online_config(spec)
     return _supervised_config(spec)
 

@@ -13,6 +13,7 @@ from nfgrip_cli.build import network_from_spec
 from nfgrip_cli.cli import app
 from nfgrip_cli.learn.confidences import from_scratch
 from nfgrip_cli.learn.supervised import SupervisedParams, train_supervised
+from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 
 runner = CliRunner()
@@ -220,3 +221,28 @@ def test_eta_sets_the_learner_of_the_method_being_run(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     hyper = yaml.safe_load(out.read_text())["provenance"]["hyperparameters"]
     assert hyper["eta"] == 0.3  # the actor's rate, not the supervised block's
+
+
+def test_a_learner_added_by_its_module_and_a_registry_line_trains_checkpoints_and_resumes(tmp_path: Path) -> None:
+    """``critic-only`` (learn/baselines.py, one line in learn/methods.py): GARIC's loop with the actor frozen.
+    The critic learns and the SAM explores, the confidences stay the start's; it checkpoints and resumes
+    like every on-line method, and the file's schema knows it."""
+    from nfgrip_cli.learn.methods import METHODS
+    from nfgrip_cli.specs.training import TrainingSpec
+
+    assert "critic-only" in METHODS and "critic-only" in json.dumps(TrainingSpec.model_json_schema())
+    args = ["train", "--method", "critic-only", "--init", "table-5.1-supervised", "--scenario", "sensor-failure"]
+    whole, part, rest, ckpt = (tmp_path / n for n in ("whole.yaml", "part.yaml", "rest.yaml", "c.npz"))
+    r = runner.invoke(app, [*args, "--interactions", "3", "--seed", "1", "--out", str(whole)])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, [*args, "--interactions", "2", "--seed", "1", "--out", str(part), "--checkpoint", str(ckpt)])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, [*args, "--interactions", "3", "--seed", "1", "--out", str(rest), "--resume", str(ckpt)])
+    assert r.exit_code == 0, r.output
+    strip = lambda p: [ln for ln in p.read_text().splitlines() if "name:" not in ln]  # noqa: E731
+    assert strip(rest) == strip(whole)
+    learned = network_from_spec(load_spec(whole, expect="rulebase").spec)
+    start = network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases"), expect="rulebase").spec)
+    np.testing.assert_array_equal(learned.weights, start.weights)
+    prov = yaml.safe_load(whole.read_text())["provenance"]
+    assert prov["method"] == "critic-only" and len(prov["held_per_interaction"]) == 3

@@ -140,6 +140,11 @@ class Garic:
         return InteractionLog(**base)
 
 
+def from_config(config: Any) -> Garic:
+    """The learner of a ``reinforcement`` or ``hybrid`` training configuration."""
+    return Garic(config.init, config.garic)
+
+
 def train_garic(
     model: FuzzyNetwork | Hierarchy,
     schedule: Schedule,

@@ -206,6 +206,14 @@ class Limiter:
         )
 
 
+def from_config(config: Any) -> Limiter:
+    """The learner of a ``limiter`` training configuration: controller (2) from ``init``, controller (1)
+    frozen."""
+    if config.controller_1 is None:
+        raise InputError("limiter learning needs controller (1): --init a kind: limiter file")
+    return Limiter([config.controller_1], config.init, config.limiter)
+
+
 def train_limiter(
     controllers_1: Sequence[FuzzyNetwork | Hierarchy],
     limiter_start: FuzzyNetwork,

@@ -32,10 +32,9 @@ from ..plant.operator import Demonstrations, OperatorParams, record_demonstratio
 from ..seeding import sequences, streams
 from ..sim.setup import SimSetup
 from .confidences import Init, from_scratch
-from .garic import Garic
 from .hybrid import Hybrid
-from .limiter import Limiter
 from .mdp import MDP, MdpReward
+from .methods import ONLINE
 from .online import loop
 from .online.loop import InteractionLog, OnlineState
 from .online.params import GaricParams, HybridParams, LimiterParams
@@ -207,12 +206,13 @@ def _supervised(config: TrainingConfig, progress: Progress | None) -> TrainingRe
 
 
 def learner_of(config: TrainingConfig) -> Any:
-    """The on-line learner of a ``reinforcement``, ``hybrid`` or ``limiter`` configuration (one seed)."""
-    if config.method == "limiter":
-        if config.controller_1 is None:
-            raise InputError("limiter learning needs controller (1): --init a kind: limiter file")
-        return Limiter([config.controller_1], config.init, config.limiter)
-    return Garic(config.init, config.garic)
+    """The on-line learner of a configuration of an on-line method (:data:`.methods.ONLINE`; one seed)."""
+    import importlib
+
+    if config.method not in ONLINE:
+        raise InputError(f"{config.method!r} is not an on-line method (known: {', '.join(ONLINE)})")
+    module, factory = ONLINE[config.method][1].split(":")
+    return getattr(importlib.import_module(module), factory)(config)
 
 
 def _online(
@@ -317,12 +317,7 @@ def _hybrid_notes(hybrid: Hybrid, provenance: dict[str, Any]) -> str:
 
 
 Method = Callable[..., TrainingResult]
-METHODS: dict[str, Method] = {
-    "supervised": _supervised,
-    "reinforcement": _online,
-    "hybrid": _online,
-    "limiter": _online,
-}
+METHODS: dict[str, Method] = {"supervised": _supervised, **dict.fromkeys(ONLINE, _online)}
 """the learning methods by name: ``fn(config, progress, **options)``"""
 
 

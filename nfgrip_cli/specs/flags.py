@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, get_args
 
 from ..errors import InputError
+from ..learn.methods import ONLINE
 from ..resources import resolve
 from .loader import load_spec
 from .training import TrainingSpec, with_overrides
@@ -96,10 +97,10 @@ def train_spec(flags: TrainFlags) -> TrainingSpec:
 
 
 def _check_outputs(f: TrainFlags, method: str) -> None:
-    online = method in ("reinforcement", "hybrid", "limiter")
+    online = method in ONLINE
     for flag, value in (("--log", f.log), ("--checkpoint", f.checkpoint), ("--resume", f.resume)):
         if value is not None and not online:
-            raise InputError(f"{flag} is for the on-line methods (reinforcement, hybrid, limiter)")
+            raise InputError(f"{flag} is for the on-line methods ({', '.join(ONLINE)})")
     if f.history is not None and online:
         raise InputError("--history is for supervised training (reinforcement writes --log)")
 

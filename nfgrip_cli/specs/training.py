@@ -11,6 +11,7 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, create_model
 
 from ..errors import InputError, Problem
+from ..learn.methods import METHODS
 from ..learn.online.params import NOT_NULL, Declared, GaricParams, HybridParams, LimiterParams, declared
 from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
 from .common import Bool, Int, Real, Strict, Text
@@ -133,7 +134,7 @@ class TrainingSpec(Strict):
     kind: Literal["training"]
     name: Text = Field(min_length=1)
     description: Text = ""
-    method: Literal["supervised", "reinforcement", "hybrid", "limiter"] = "supervised"
+    method: Literal[METHODS] = "supervised"  # type: ignore[valid-type]
     init: Text = Field(
         default="table-5.1-supervised",
         description="rule base giving the structure (inputs, sets, output) and, unless from_scratch, the start",
