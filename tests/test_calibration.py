@@ -40,6 +40,7 @@ def by(rows: list[dict[str, str]], constraint: str, parameter: str) -> dict[str,
 Quick = tuple[str, list[dict[str, str]], Path]
 
 
+@pytest.mark.slow
 def test_quick_run_reports_every_constraint_along_every_parameter(quick: Quick) -> None:
     stdout, rows, out = quick
     names = [c.name for c in C.CONSTRAINTS] + ["all"]
@@ -128,6 +129,7 @@ def test_apply_point_changes_only_what_it_names() -> None:
     assert c.pulses == can.pulses and c.accel_points == can.accel_points and c.obj.mass_kg == can.obj.mass_kg
 
 
+@pytest.mark.slow
 def test_region_figure_has_one_panel_per_pair() -> None:
     pytest.importorskip("matplotlib")
     from nfgrip_cli.report.calibration import plot_region

@@ -125,6 +125,7 @@ def test_validate_json() -> None:
     assert run("validate", "--json", *SHIPPED).stdout == result.stdout  # stable
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", CORPUS, ids=[p.stem for p in CORPUS])
 def test_validate_malformed(path: Path) -> None:
     result = run("validate", path)

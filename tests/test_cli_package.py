@@ -78,6 +78,7 @@ def test_validate_builds_only_the_model_of_the_kind_it_reads() -> None:
     assert commands == {"nfgrip_cli.cli.common", "nfgrip_cli.cli.root", "nfgrip_cli.cli.validate"}
 
 
+@pytest.mark.slow
 def test_a_checkpoint_round_trips_and_resumes_the_trial(tmp_path: Path) -> None:
     model = network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases"), expect="rulebase").spec)
     fail = load_spec(resolve("sensor-failure", "scenarios"), expect="scenario").spec

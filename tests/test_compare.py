@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from nfgrip_cli.cli import app
@@ -13,6 +14,7 @@ from nfgrip_cli.experiments.compare import MethodResult, claims
 runner = CliRunner()
 
 
+@pytest.mark.slow
 def test_compare_json_has_stable_keys_and_is_reproducible() -> None:
     args = ["compare", "--seeds", "3", "--interactions", "3", "--json", "-m", "supervised", "-m", "reinforcement"]
     r = runner.invoke(app, args)
@@ -57,6 +59,7 @@ def test_the_claim_rules_decide_as_written() -> None:
     assert not claims([broken])["1"]["reproduced"]
 
 
+@pytest.mark.slow
 def test_compare_judges_held_out_conditions_and_draws_the_figures(tmp_path) -> None:  # type: ignore[no-untyped-def]
     import pytest
 

@@ -84,6 +84,7 @@ def test_a_grid_in_one_batch_equals_every_run_made_alone(grid) -> None:  # type:
     assert len(outcomes) > 1
 
 
+@pytest.mark.slow
 def test_the_process_pool_and_other_chunk_sizes_give_the_same_numbers(grid) -> None:  # type: ignore[no-untyped-def]
     with local_pool(2) as pool:
         pooled = run_grid(SETUPS, CONTROLLERS, SEEDS, executor=pool, chunk=5)
@@ -145,6 +146,7 @@ def test_the_hierarchy_and_the_limiter_run_in_closed_loop_exactly_in_a_batch() -
     np.testing.assert_array_equal(plain.accel_m_s2, plain.accel_desired_m_s2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name", ["table-5.1-supervised", "table-5.1-hybrid", "table-5.2", "table-5.3", "table-5.6", "table-5.5"]
 )

@@ -113,6 +113,7 @@ def test_the_critic_update_is_the_chapters_three_formulas() -> None:
     assert c.dv_du(x, c.value(x)[1], 2)[0] == pytest.approx(fd, rel=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "params",
     [GaricParams(), FEASIBLE, dataclasses.replace(FEASIBLE, pairing="current"), GaricParams(pairing="current")],
@@ -136,6 +137,7 @@ def test_learning_keeps_every_rule_on_its_simplex_and_is_reproducible(params: Ga
     assert len(a.logs) == 3 and a.logs[0].held.shape == (3,)
 
 
+@pytest.mark.slow
 def test_a_resumed_trial_equals_an_uninterrupted_one() -> None:
     model = net("table-5.1-supervised")
     fail = dataclasses.replace(scenario("sensor-failure"), duration_s=6.0)

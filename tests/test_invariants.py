@@ -102,6 +102,7 @@ def mutated(draw: st.DrawFn) -> str:
     return text
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(text=mutated())
 def test_loader_on_mutated_files_raises_only_spec_errors_within_budget(
@@ -174,6 +175,7 @@ def _network(seed: int, n_sets: tuple[int, ...], centres: list[float]) -> FuzzyN
     return from_scratch(net, "random", np.random.default_rng(seed))
 
 
+@pytest.mark.slow
 @FAST
 @given(
     seed=st.integers(0, 2**32 - 1),
@@ -189,6 +191,7 @@ def test_network_output_lies_in_the_hull_of_the_centres(seed: int, n_sets: tuple
 
 
 # --------------------------------------------------------------------------- learning keeps the simplex
+@pytest.mark.slow
 @FAST
 @given(
     seed=st.integers(0, 2**32 - 1),

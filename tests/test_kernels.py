@@ -117,6 +117,7 @@ def _trial_bytes(model, params, monkeypatch, jit: bool, seeds=(4,)) -> list[byte
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "params",
     [GaricParams(), ELIGIBILITY, dataclasses.replace(ELIGIBILITY, pairing="current")],
@@ -213,6 +214,7 @@ def test_firing_is_the_networks(which: int) -> None:
 SCALARS = st.one_of(st.floats(-1e6, 1e6), st.sampled_from(SPECIAL))
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(SCALARS, SCALARS, st.booleans(), st.integers(0, 2**31 - 1))
 def test_combine_is_the_hierarchys(va: float, yb: float, clip: bool, seed: int) -> None:

@@ -37,6 +37,7 @@ def test_the_limit_gradient_matches_finite_differences() -> None:
     assert_gradient_matches_finite_differences(actor, X, None)
 
 
+@pytest.mark.slow
 def test_a_resumed_limiter_trial_is_the_uninterrupted_one() -> None:
     """The limiter runs on the loop GARIC runs on: its state round-trips through a checkpoint's arrays and a
     resumed trial equals an uninterrupted one, bit for bit."""
@@ -54,6 +55,7 @@ def test_a_resumed_limiter_trial_is_the_uninterrupted_one() -> None:
     assert [lg.path_error_m_s.tolist() for lg in whole.logs[1:]] == [lg.path_error_m_s.tolist() for lg in rest.logs]
 
 
+@pytest.mark.slow
 def test_learners_are_reproducible_on_their_simplices_and_independent_of_the_batch() -> None:
     p = LimiterParams()
     sched = lambda i: SHORT  # noqa: E731
@@ -98,6 +100,7 @@ def test_a_uniform_start_and_bad_parameters() -> None:
         train_limiter([LIM.model], uni, lambda i: SHORT, 1, LimiterParams(), [1, 2])
 
 
+@pytest.mark.slow
 def test_the_cli_learns_a_limiter_rule_base_that_runs(tmp_path: Path) -> None:
     repo = Path(__file__).resolve().parents[1]
     cfg = tmp_path / "lim.yaml"

@@ -50,6 +50,7 @@ def test_a_few_aliases_are_fine(tmp_path: Path) -> None:
     assert spec.inputs[1].set_names() == ["Z", "S", "L"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "shape",
     ["flow-list", "flow-map", "block-map", "block-list"],
@@ -80,6 +81,7 @@ def test_nesting_at_the_limit_is_read(tmp_path: Path) -> None:
     assert "nested deeper" not in str(err) and "unknown key 'x'" in str(err)
 
 
+@pytest.mark.slow
 def test_too_many_nodes(tmp_path: Path) -> None:
     f = tmp_path / "many.yaml"
     f.write_text("kind: rulebase\nx: [" + ",".join(["1"] * (MAX_NODES + 10)) + "]\n")
@@ -140,6 +142,7 @@ def test_values_that_crashed_simulate_are_refused_at_load_time(tmp_path: Path, c
     assert_user_error(run("simulate", "-s", f), f"{f}:3: {message}")
 
 
+@pytest.mark.slow
 def test_grid_limit_refuses_a_small_file_with_a_huge_grid(tmp_path: Path) -> None:
     inputs = "".join(f"  - {{name: x{i}, range: [0, 1], sets: [A, B, C, D, E]}}\n" for i in range(12))
     f = tmp_path / "grid.yaml"
@@ -198,6 +201,7 @@ def test_train_flags_out_of_range(tmp_path: Path, flags: list[str], fragment: st
 
 
 # --------------------------------------------------------------------------- simulate: runs x steps in memory
+@pytest.mark.slow
 @pytest.mark.parametrize("seeds", ["100000", "1000000"])
 def test_many_seeds_are_refused_with_the_numbers(seeds: str) -> None:
     r = run_capped("simulate", "--seeds", seeds)
@@ -257,12 +261,14 @@ def test_training_data_times_antecedents_is_bounded(tmp_path: Path) -> None:
 
 
 # --------------------------------------------------------------------------- CSV input
+@pytest.mark.slow
 def test_eval_csv_from_an_endless_device_is_refused() -> None:
     r = run_capped("eval", "table-5.1-supervised", "--csv", "/dev/zero")
     assert r.returncode == 2, r.stderr
     assert "/dev/zero: larger than 32 MiB, the limit for a CSV file" in r.stderr
 
 
+@pytest.mark.slow
 def test_csv_with_100000_columns_is_refused_quickly(tmp_path: Path) -> None:
     import time
 
@@ -318,6 +324,7 @@ def test_csv_row_and_cell_limits(
 
 
 # --------------------------------------------------------------------------- the whole corpus under the caps
+@pytest.mark.slow
 def test_every_corpus_file_under_one_gib_and_fifteen_seconds() -> None:
     corpus = sorted(MALFORMED.glob("*.yaml"))
     shipped = sorted((HERE.parent / "rulebases").glob("*.yaml")) + sorted((HERE.parent / "scenarios").glob("*.yaml"))
@@ -352,6 +359,7 @@ def test_sets_and_inputs_per_rule_base_are_bounded(tmp_path: Path) -> None:
     assert "inputs: List should have at most 16 items" in str(load_error(f))
 
 
+@pytest.mark.slow
 def test_simulate_with_a_thousand_sets_finishes(tmp_path: Path) -> None:
     sets = ", ".join(f"S{i}" for i in range(1000))
     f = tmp_path / "rb.yaml"

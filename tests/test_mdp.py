@@ -202,6 +202,7 @@ VARIANTS: list[Variant] = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", VARIANTS, ids=[v[0] for v in VARIANTS])
 def test_a_malformed_graph_is_refused_with_file_line_and_exit_2(variant: Variant, tmp_path: Path) -> None:
     name, change, fragment, loc, message = variant

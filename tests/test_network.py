@@ -177,6 +177,7 @@ def test_odd_rule_base_really_is_odd() -> None:
     assert net.output_range == (-1.5, 3.5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(SPECS))
 def test_forward_matches_naive_loop(name: str) -> None:
     spec = SPECS[name]

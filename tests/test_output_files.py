@@ -248,6 +248,7 @@ def test_train_does_not_clobber_a_file_created_while_it_trained(
 
 
 # --------------------------------------------------------------------------- plot formats
+@pytest.mark.slow
 @pytest.mark.parametrize(("suffix", "magic"), [(".png", b"\x89PNG"), (".svg", b"<?xml"), (".pdf", b"%PDF")])
 def test_plot_writes_the_format_its_suffix_names(tmp_path: Path, suffix: str, magic: bytes) -> None:
     pytest.importorskip("matplotlib")

@@ -394,6 +394,7 @@ def aim_a_turn(
     return moved, volts, math.ceil(t_turn / DT) + int(rng.integers(1, 8))
 
 
+@pytest.mark.slow
 def test_macro_step_equals_the_physics_steps_it_replaces() -> None:
     # random single plants around every threshold the macro step tests (travel limits, contact, crush,
     # the static capacity): whenever it takes the period in one update, the result is what the steps give

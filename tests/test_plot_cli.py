@@ -23,6 +23,7 @@ def net(name: str):  # type: ignore[no-untyped-def]
     return network_from_spec(load_spec(resolve(name, "rulebases")).spec)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("what", ["surface", "sets"])
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_every_shipped_rulebase_renders(path: Path, what: str, tmp_path: Path) -> None:
@@ -36,6 +37,7 @@ def test_every_shipped_rulebase_renders(path: Path, what: str, tmp_path: Path) -
     assert img[..., :3].std() > 0.05  # something is drawn, not a blank canvas
 
 
+@pytest.mark.slow
 def test_formats_follow_the_suffix(tmp_path: Path) -> None:
     assert run("plot", "surface", "table-5.3", "--out", tmp_path / "s.svg").exit_code == 0
     assert (tmp_path / "s.svg").read_text().lstrip().startswith("<?xml")
@@ -93,6 +95,7 @@ def test_bad_plot_options(tmp_path: Path) -> None:
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_shell_completion_is_on() -> None:
     import os
     import shutil

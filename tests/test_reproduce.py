@@ -38,6 +38,7 @@ def _provenance(out: Path) -> dict[str, bool]:
     return rows
 
 
+@pytest.mark.slow
 def test_quick_report_structure_and_its_numbers_equal_the_same_runs_made_directly(tmp_path: Path) -> None:
     report, _ = _reproduce(tmp_path / "r", "figure-5.10")
     assert set(report["claims"]) == {"1"}
@@ -78,6 +79,7 @@ def test_quick_report_structure_and_its_numbers_equal_the_same_runs_made_directl
     assert c["numbers"]["figure-5.10"]["held_per_interaction"] == run["held_per_interaction"]
 
 
+@pytest.mark.slow
 def test_a_rerun_computes_nothing_and_changing_one_file_reruns_exactly_its_jobs(tmp_path: Path) -> None:
     exp = tmp_path / "exp"
     exp.mkdir()
@@ -116,6 +118,7 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path: Path) -> None:
     assert r.exit_code == 2 and "not a folder" in r.output and afile.read_text() == "x"
 
 
+@pytest.mark.slow
 def test_the_shipped_experiments_validate() -> None:
     files = sorted(str(p) for p in (ROOT / "experiments").glob("*.yaml"))
     assert len(files) == 12
@@ -188,6 +191,7 @@ def test_spearman_against_hand_values() -> None:
     assert np.isnan(cl.spearman(np.ones(3), np.arange(3.0)))
 
 
+@pytest.mark.slow
 def test_the_limiter_learns_on_each_learners_own_hierarchy(tmp_path: Path) -> None:
     """Figure 5.21 as the chapter trains it: controller (1) first, then controller (2) on it, frozen."""
     from nfgrip_cli.repro.plan import build_plan, execute

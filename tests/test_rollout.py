@@ -380,6 +380,7 @@ def macro_share(setup: SimSetup, make: Callable[[], Controller], batch: int, see
     return sim.macro_periods, sim.n_steps
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("batch, trials", [(1, 60), (4, 8)])
 def test_macro_steps_give_the_physics_steps_results_on_random_trials(batch: int, trials: int) -> None:
     macro = total = 0
@@ -394,6 +395,7 @@ def test_macro_steps_give_the_physics_steps_results_on_random_trials(batch: int,
     assert macro > 0.3 * total  # the macro step did most of the work, so the comparison means something
 
 
+@pytest.mark.slow
 def test_scalar_backend_gives_the_array_backends_numbers_exactly() -> None:
     for seed in range(20):
         rng = np.random.default_rng(seed)

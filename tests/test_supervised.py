@@ -122,6 +122,7 @@ weight_arrays = arrays(np.float64, (5, 4), elements=st.floats(-3.0, 3.0, allow_n
 mask_arrays = arrays(np.bool_, (5, 4))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("proj", [project, project_simplex])
 @settings(max_examples=200, deadline=None)
 @given(w=weight_arrays, mask=mask_arrays)
@@ -230,6 +231,7 @@ def test_all_consequents_recover_the_centroids(seed: int) -> None:
     np.testing.assert_allclose(centroid, teacher.centres[known], atol=0.2)
 
 
+@pytest.mark.slow
 def test_renormalise_projection_can_stall() -> None:
     """Documented behaviour: clip + divide is not a projection for gradient steps; simplex is."""
     rng = np.random.default_rng(0)
@@ -270,6 +272,7 @@ def test_first_step_and_momentum() -> None:
         assert not np.allclose(a.history, b.history)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["batch", "online"])
 def test_same_seed_same_weights(mode: str) -> None:
     teacher = table51()

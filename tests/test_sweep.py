@@ -111,6 +111,7 @@ def test_csv_columns_rows_and_values(small: Path, tmp_path: Path) -> None:
     assert any(got[i]["slip_total_mm"] != got[i + 1]["slip_total_mm"] for i in range(0, len(got), 2))
 
 
+@pytest.mark.slow
 def test_same_numbers_on_every_executor_and_chunk(small: Path) -> None:
     plan, _ = sweep_plan(load_spec(small, expect="sweep"))
     ref = sweep_csv(run_sweep(plan))
@@ -119,6 +120,7 @@ def test_same_numbers_on_every_executor_and_chunk(small: Path) -> None:
         assert sweep_csv(run_sweep(plan, executor=pool, chunk=balanced_chunk(plan.n_runs, 2))) == ref
 
 
+@pytest.mark.slow
 def test_same_file_and_seed_give_the_same_bytes(small: Path, tmp_path: Path) -> None:
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     assert run("sweep", small, "--out", a).exit_code == 0
@@ -129,6 +131,7 @@ def test_same_file_and_seed_give_the_same_bytes(small: Path, tmp_path: Path) -> 
     assert {r["seed"] for r in rows(other.stdout)} == {"10"}
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed (pip install 'nfgrip[ray]')")
 def test_ray_gives_the_same_csv_byte_for_byte(small: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
@@ -140,6 +143,7 @@ def test_ray_gives_the_same_csv_byte_for_byte(small: Path, tmp_path: Path, monke
     assert remote.read_bytes() == local.read_bytes()
 
 
+@pytest.mark.slow
 def test_heat_maps_one_per_numeric_metric(small: Path, tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     import matplotlib.image
@@ -180,6 +184,7 @@ def test_one_parameter_plots_curves_three_are_refused(tmp_path: Path) -> None:
     assert not out.exists() and not (tmp_path / "q").exists()
 
 
+@pytest.mark.slow
 def test_shipped_sweep_runs_by_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     result = run("sweep", "friction-mass", "--seeds", "1", "--jobs", "1")

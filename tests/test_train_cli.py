@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -26,6 +27,7 @@ def _record(tmp: Path, name: str, seed: int = 3, trials: int = 3) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_record_then_train_is_reproducible_and_usable(tmp_path: Path) -> None:
     demos = _record(tmp_path, "demos.csv")
     again = _record(tmp_path, "demos2.csv")
@@ -66,6 +68,7 @@ def test_record_then_train_is_reproducible_and_usable(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
 
 
+@pytest.mark.slow
 def test_fifteen_demonstrations_train_a_controller_that_holds_the_heaviest_can(tmp_path: Path) -> None:
     """The chapter's condition (i) end to end: 15 kept trials, from scratch, 0.2 V^2, then hold 210 g."""
     demos = _record(tmp_path, "demos.csv", trials=15)
@@ -142,6 +145,7 @@ def test_bad_hyperparameter_flags_exit_2_and_write_nothing(tmp_path: Path) -> No
         assert not out.exists()
 
 
+@pytest.mark.slow
 def test_reinforcement_through_the_cli_is_reproducible_resumable_and_logged(tmp_path: Path) -> None:
     args = [
         "train",
