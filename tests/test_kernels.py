@@ -125,7 +125,7 @@ def _trial_bytes(model, params, monkeypatch, jit: bool, seeds=(4,)) -> list[byte
 )
 def test_one_learner_learns_the_same_with_and_without_the_compiled_kernels(params, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     for model in (net("table-5.1-supervised"), Hierarchy(net("table-5.4"), net("table-5.5"))):
-        for seeds in ((4,), (4, 5, 6)):  # one learner (_learn_one) and a batch (BatchedActor on the kernels)
+        for seeds in ((4,), (4, 5, 6)):  # one learner (online/scalar.py) and a batch (BatchedActor on the kernels)
             jit = _trial_bytes(model, params, monkeypatch, True, seeds)
             assert jit == _trial_bytes(model, params, monkeypatch, False, seeds)
 

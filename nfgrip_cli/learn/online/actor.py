@@ -9,8 +9,8 @@ Speed, without changing a bit of any result (``tests/golden_online.py`` holds th
 
 * the confidences are projected only where a row's input changed, all blocks in one call
   (:class:`RowProjector`, :func:`project_rows`);
-* one learner (the GARIC loop's ``_learn_one``) works its actor through :func:`one_actor`: the compiled
-  kernels of :mod:`.kernels` (numba; :class:`CompiledOneActor`) or, with
+* one learner (the loop's float copy, :func:`~.scalar.learn_one`) works its actor through
+  :func:`one_actor`: the compiled kernels of :mod:`.kernels` (numba; :class:`CompiledOneActor`) or, with
   ``NFGRIP_NO_JIT=1``, without numba or for an irregular input set, numpy (:class:`NumpyOneActor`):
   the same numbers; a batch runs :meth:`BatchedActor.forward` and ``update`` on the kernels too.
 """
@@ -296,7 +296,7 @@ class BatchedActor:
 
 
 class NumpyOneActor:
-    """One learner's actor in GARIC's ``_learn_one``, on :class:`BatchedActor` (numpy): the reference.
+    """One learner's actor in :func:`~.scalar.learn_one`, on :class:`BatchedActor` (numpy): the reference.
 
     ``forward(values)`` gives the output and keeps its gradient; ``learn(mode, a, b, c, learning, current)``
     updates the confidences from the previous period's gradient, or this period's with ``current`` (see
