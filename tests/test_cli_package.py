@@ -7,6 +7,7 @@ import dataclasses
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -84,13 +85,13 @@ def test_a_checkpoint_round_trips_and_resumes_the_trial(tmp_path: Path) -> None:
     fail = load_spec(resolve("sensor-failure", "scenarios"), expect="scenario").spec
     sched = sensor_failure_schedule(dataclasses.replace(setup_from_scenario(fail), duration_s=6.0))
     written: list[bytes] = []
-    first = train_garic(model, sched, 2, FEASIBLE, [5, 6], callback=checkpoint_saver(written.append, "abc", "F"))
+    first = train_garic(model, sched, 2, FEASIBLE, [5, 6], callback=checkpoint_saver(written.append, "abc"))
     assert len(written) == 2
     path = tmp_path / "ckpt.npz"
     path.write_bytes(written[-1])
     learner = Garic(model, FEASIBLE)
     state, index, pattern = read_checkpoint(path, learner, "abc")
-    assert index == 2 and pattern == "F" + "".join("H" if log.held[0] else "F" for log in first.logs)
+    assert index == 2 and pattern == "".join("H" if log.held[0] else "F" for log in first.logs)
     again = tmp_path / "again.npz"  # the state read back writes the same arrays
     again.write_bytes(checkpoint_bytes(state, index, "abc", pattern))
     with np.load(path) as za, np.load(again) as zb:
@@ -132,3 +133,51 @@ def test_flags_of_another_method_are_refused() -> None:
     sup = train_spec(TrainFlags(method="supervised", eta=0.3))
     assert rl.reinforcement.eta == 0.3 and rl.supervised.eta != 0.3
     assert sup.supervised.eta == 0.3 and sup.reinforcement.eta != 0.3
+
+
+def test_a_checkpoint_is_checked_before_use(tmp_path: Path) -> None:
+    """What a checkpoint holds is checked against the rule base, the critic and the batch before a trial
+    resumes from it: a wrong value or shape is refused with what is wrong, never used."""
+    from nfgrip_cli.learn.online.checkpoint import state_arrays, state_from_arrays
+
+    model = network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases"), expect="rulebase").spec)
+    fail = load_spec(resolve("sensor-failure", "scenarios"), expect="scenario").spec
+    sched = sensor_failure_schedule(dataclasses.replace(setup_from_scenario(fail), duration_s=2.0))
+    p = dataclasses.replace(FEASIBLE, stop_after_held=2)
+    first = train_garic(model, sched, 1, p, [5, 6])
+    learner = Garic(model, p)
+    good = {k: np.array(v) for k, v in state_arrays(first.state).items()}
+    state_from_arrays(learner, good)  # the arrays as written are accepted
+
+    def spoilt(key: str, change: Any) -> dict[str, np.ndarray]:
+        out = {k: v.copy() for k, v in good.items()}
+        out[key] = change(out[key])
+        return out
+
+    cases = {
+        "NaN confidence": spoilt("actor_w0", lambda a: np.where(a > 0.5, np.nan, a)),
+        "confidence 5": spoilt("actor_w0", lambda a: a * 5.0),
+        "confidence off its rule": spoilt("actor_w0", lambda a: np.where(np.broadcast_to(model.mask, a.shape), a, 0.3)),
+        "rows not summing to 1": spoilt("actor_w0", lambda a: a * 0.5),
+        "trace of another shape": spoilt("actor_trace0", lambda a: a[:, :3]),
+        "infinite trace": spoilt("actor_trace0", lambda a: a + np.inf),
+        "critic of another batch": spoilt("critic_a", lambda a: a[:1]),
+        "NaN critic": spoilt("critic_c", lambda a: a * np.nan),
+        "negative count": spoilt("held_run", lambda a: a - 5),
+        "NaN plant": spoilt("plant_x_mm", lambda a: a * np.nan),
+        "negative support": spoilt("support_s", lambda a: a - 1.0),
+        "float flags": spoilt("regrip", lambda a: a.astype(float)),
+    }
+    for what, arrays in cases.items():
+        with pytest.raises(InputError, match="checkpoint"):
+            state_from_arrays(learner, arrays)
+            raise AssertionError(f"{what}: accepted")
+    # a diverged learner's critic may hold what made it diverge
+    diverged = spoilt("critic_c", lambda a: np.where(np.arange(len(a))[:, None] == 0, np.nan, a))
+    diverged["diverged"] = np.array([True, False])
+    assert state_from_arrays(learner, diverged).diverged.tolist() == [True, False]
+    # the held pattern must be one letter per interaction already run
+    saved = tmp_path / "c.npz"
+    saved.write_bytes(checkpoint_bytes(first.state, 1, "abc", "HH"))
+    with pytest.raises(InputError, match="held pattern"):
+        read_checkpoint(saved, learner, "abc")

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import InputError
-from ...plant.gripper import PlantState
+from ...plant.gripper import PlantState, initial_state
 from .critic import Critic
 from .loop import OnlineLearner, OnlineState
 
@@ -49,29 +49,72 @@ def state_arrays(state: OnlineState) -> dict[str, np.ndarray]:
     return out
 
 
+def _checked(arrays: dict[str, np.ndarray], key: str, shape: tuple[int, ...], kind: str) -> np.ndarray:
+    """``arrays[key]`` if it has ``shape`` and a dtype of ``kind`` (numpy's kind letters), as that kind."""
+    a = np.asarray(arrays[key])
+    if a.shape != shape or a.dtype.kind not in kind:
+        raise InputError(f"checkpoint: {key} is {a.dtype} {a.shape}, the trial needs {kind!r}-kind {shape}")
+    return a.astype({"b": bool, "i": np.int64}.get(kind[0], float))
+
+
 def state_from_arrays(learner: OnlineLearner, arrays: dict[str, np.ndarray]) -> OnlineState:
-    """The learners' state from :func:`state_arrays` for ``learner`` (shapes are checked)."""
+    """The learners' state from :func:`state_arrays` for ``learner``, checked before use: every array's
+    shape and kind against the rule base, the critic and the batch; the confidences finite, in [0, 1], zero
+    outside each rule's listed consequents and summing to 1 over them; the traces and the critic finite for
+    every learner that has not diverged (a diverged learner's critic may hold what made it diverge); the
+    stop rule's counts >= 0, the plant's state finite (its drop and crush times aside) and its support >= 0.
+    Anything else is an :class:`InputError`."""
     from .actor import BatchedActor
 
     try:
-        blocks = len(BatchedActor(learner.model, 1).W)
-        B = arrays["actor_w0"].shape[0]
+        B = int(np.asarray(arrays["actor_w0"]).shape[0]) if np.asarray(arrays["actor_w0"]).ndim else -1
+        if B < 1:
+            raise InputError("checkpoint: actor_w0 holds no learners")
         actor = BatchedActor(learner.model, B)
-        for i in range(blocks):
-            w = np.asarray(arrays[f"actor_w{i}"], dtype=float)
-            if w.shape != actor.W[i].shape:
-                raise InputError(f"checkpoint: confidences of shape {w.shape}, the rule base needs {actor.W[i].shape}")
+        diverged = _checked(arrays, "diverged", (B,), "b")
+        alive = ~diverged
+        trace = []
+        for i, w0 in enumerate(actor.W):
+            w = _checked(arrays, f"actor_w{i}", w0.shape, "f")
+            mask = np.broadcast_to(actor.masks[i], w.shape)
+            listed = mask.any(axis=-1)
+            if not (np.isfinite(w).all() and (w >= 0).all() and (w <= 1).all() and (w[~mask] == 0).all()):
+                raise InputError(f"checkpoint: actor_w{i} holds confidences outside [0, 1] or off the listed ones")
+            if not np.allclose(w.sum(axis=-1)[listed], 1.0, rtol=0.0, atol=1e-9):
+                raise InputError(f"checkpoint: actor_w{i} holds rules whose confidences do not sum to 1")
             actor.W[i] = w
-        trace = [np.asarray(arrays[f"actor_trace{i}"], dtype=float) for i in range(blocks)]
-        a, b, c = (np.asarray(arrays[k], dtype=float) for k in ("critic_a", "critic_b", "critic_c"))
-        critic = Critic(learner.critic_inputs, a, b, c)
-        st = OnlineState(actor, critic, trace, diverged=np.asarray(arrays["diverged"], dtype=bool))
+            e = _checked(arrays, f"actor_trace{i}", w0.shape, "f")
+            if not np.isfinite(e[alive]).all():
+                raise InputError(f"checkpoint: actor_trace{i} is not finite for a learner that has not diverged")
+            trace.append(e)
+        n, H = len(learner.critic_inputs), learner.constants().hidden
+        a = _checked(arrays, "critic_a", (B, n, H), "f")
+        b = _checked(arrays, "critic_b", (B, n), "f")
+        c = _checked(arrays, "critic_c", (B, H), "f")
+        if not all(np.isfinite(x[alive]).all() for x in (a, b, c)):
+            raise InputError("checkpoint: the critic is not finite for a learner that has not diverged")
+        st = OnlineState(actor, Critic(learner.critic_inputs, a, b, c), trace, diverged=diverged)
         if "held_run" in arrays:
-            st.held_run = np.asarray(arrays["held_run"], dtype=np.int64)
+            st.held_run = _checked(arrays, "held_run", (B,), "iu")
+            if (st.held_run < 0).any():
+                raise InputError("checkpoint: held_run holds a negative count")
         if "regrip" in arrays:
-            st.plant = PlantState(*(np.asarray(arrays[f"plant_{f}"]) for f in PlantState.__slots__))
-            st.regrip = np.asarray(arrays["regrip"], dtype=bool)
-            st.support_s = np.asarray(arrays["support_s"], dtype=float)
+            fresh = initial_state(B)
+            st.plant = PlantState(
+                *(
+                    _checked(arrays, f"plant_{f}", (B,), np.asarray(getattr(fresh, f)).dtype.kind)
+                    for f in PlantState.__slots__
+                )
+            )
+            moving = [
+                f for f in PlantState.__slots__ if getattr(fresh, f).dtype.kind == "f" and not f.endswith("_at_s")
+            ]
+            if not all(np.isfinite(getattr(st.plant, f)).all() for f in moving):
+                raise InputError(f"checkpoint: the plant state ({', '.join(moving)}) is not finite")
+            st.regrip = _checked(arrays, "regrip", (B,), "b")
+            st.support_s = _checked(arrays, "support_s", (B,), "f")
+            if not (np.isfinite(st.support_s).all() and (st.support_s >= 0).all()):
+                raise InputError("checkpoint: support_s must be finite and >= 0")
     except KeyError as e:
         raise InputError(f"checkpoint: missing {e.args[0]!r}; not a checkpoint of this trial") from None
     return st
@@ -131,4 +174,6 @@ def read_checkpoint(path: Path, learner: OnlineLearner, fingerprint: str) -> tup
         pattern = str(arrays.pop("held_pattern"))
     except KeyError as e:
         raise InputError(f"--resume {path}: not a checkpoint nfgrip wrote (no {e.args[0]})") from None
+    if index < 0 or len(pattern) != index or set(pattern) - {"H", "F"}:
+        raise InputError(f"--resume {path}: its held pattern does not match its {index} interactions")
     return state_from_arrays(learner, arrays), index, pattern
