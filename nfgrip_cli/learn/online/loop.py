@@ -41,6 +41,7 @@ reads, and the fields it adds to the log. One learner of GARIC may run a float c
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -520,22 +521,19 @@ def take(state: OnlineState, idx: NDArray[np.intp]) -> OnlineState:
     return sub
 
 
-def _scatter(parts: Sequence[tuple[NDArray[np.intp], Any]], B: int) -> Any:
-    """One ``(B, ...)`` array from per-group arrays: ``parts`` = [(indices, values)], covering ``0..B-1``."""
-    first = np.asarray(parts[0][1])
+def _scatter(where: Sequence[NDArray[np.intp]], arrays: Sequence[Any], B: int) -> Any:
+    """One ``(B, ...)`` array from per-group arrays: group ``g``'s ``arrays[g]`` at learners ``where[g]``
+    (together ``0..B-1``)."""
+    first = np.asarray(arrays[0])
     out = np.empty((B, *first.shape[1:]), dtype=first.dtype)
-    for idx, v in parts:
+    for idx, v in zip(where, arrays, strict=True):
         out[idx] = v
     return out
 
 
 def _merge_states(state: OnlineState, where: list[NDArray[np.intp]], subs: list[OnlineState]) -> None:
     """Put the sub-batches ``subs`` (learners ``where``) back into ``state``."""
-    B = state.batch
-
-    def merge(arrays: Sequence[Any]) -> Any:
-        return _scatter(list(zip(where, arrays, strict=True)), B)
-
+    merge = functools.partial(_scatter, where, B=state.batch)
     state.actor.W = [merge([s.actor.W[i] for s in subs]) for i in range(len(state.actor.W))]
     state.critic.a = merge([s.critic.a for s in subs])
     state.critic.b = merge([s.critic.b for s in subs])
@@ -590,23 +588,16 @@ def _run_split(
         steps.append(rows)
     where = [idx for idx, _ in groups]
     _merge_states(state, where, subs)
+    merge = functools.partial(_scatter, where, B=B)
     if recorder is not None:
-
-        def merge(arrays: Sequence[Any]) -> Any:
-            return _scatter(list(zip(where, arrays, strict=True)), B)
-
         for k in range(len(steps[0])):
             at = [rows[k] for rows in steps]
             sig = {n: merge([r[2][n] for r in at]) for n in at[0][2]}
             recorder(merge([r[0] for r in at]), merge([r[1] for r in at]), sig, merge([r[3] for r in at]))
 
-    def log_field(name: str) -> Any:
-        return _scatter([(idx, getattr(lg, name)) for idx, lg in zip(where, logs, strict=True)], B)
-
     names = [f.name for f in fields(logs[0]) if f.name not in ("index", "weights")]
-    return type(logs[0])(
-        index=index, **{n: log_field(n) for n in names}, weights=tuple(w.copy() for w in state.actor.W)
-    )
+    merged = {n: merge([getattr(lg, n) for lg in logs]) for n in names}
+    return type(logs[0])(index=index, **merged, weights=tuple(w.copy() for w in state.actor.W))
 
 
 def _replay(
