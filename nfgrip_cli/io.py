@@ -122,6 +122,27 @@ def _check(
     return Destination(shown, option, target, "replace", stat.S_IMODE(st.st_mode), (st.st_uid, st.st_gid))
 
 
+def check_destinations_in(
+    folder: Path, names: Iterable[str], option: str = "--out", *, protect: Iterable[Path | None] = ()
+) -> dict[str, Destination]:
+    """:func:`check_destination` (``force``) for every file ``names`` of an output folder, before the work.
+
+    A folder that does not exist yet (the command makes it just before writing) has no files in the
+    way: its parent must be a writable folder.
+    """
+    names = list(names)
+    if os.path.lexists(folder) or folder.is_dir():
+        protect = list(protect)
+        out = {n: check_destination(folder / n, option, force=True, protect=protect) for n in names}
+        return {n: d for n, d in out.items() if d is not None}
+    parent = _folder(folder)
+    if not parent.is_dir():
+        raise _err(option, str(folder), f"folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise _err(option, str(folder), f"folder {parent} is not writable")
+    return {n: Destination(str(folder / n), option, folder / n, "replace") for n in names}
+
+
 def write_text(dest: Destination | None, text: str | Iterable[str]) -> None:
     """Write text (UTF-8), or an iterable of text chunks (streamed: the whole text is never held)."""
     if isinstance(text, str):
@@ -134,6 +155,50 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+def write_all(items: Iterable[tuple[Destination | None, bytes]]) -> None:
+    """Several outputs of one command, all or none: nothing takes its name before every one is ready.
+
+    The streams (a FIFO, a device) are opened first, so a named pipe with no reader fails before any
+    file is written; the files are then written to temporaries beside them, and only when all of them
+    are complete does each take its name; the streams and standard output are written last.
+    """
+    todo = [(d, bytes(data)) for d, data in items if d is not None]
+    streams: list[tuple[Destination, int, bytes]] = []
+    staged: list[tuple[Destination, str]] = []
+    ready = False
+    cur: Destination | None = None
+    try:
+        for cur, data in todo:
+            if cur.how == "stream":
+                streams.append((cur, _open_stream(cur), data))
+        for cur, data in todo:
+            if cur.how in ("new", "replace"):
+                staged.append((cur, _stage(cur, (data,))))
+        for cur, tmp in staged:
+            _publish(cur, tmp)
+        ready = True
+    except OSError as e:
+        assert cur is not None
+        raise _err(cur.option, cur.shown, f"cannot write: {e.strerror or e}") from None
+    finally:
+        for _, tmp in staged:
+            if os.path.lexists(tmp):
+                os.unlink(tmp)
+        if not ready:  # the streams are closed unwritten
+            for _, fd, _ in streams:
+                os.close(fd)
+    for i, (d, fd, data) in enumerate(streams):
+        try:
+            _stream_to(fd, (data,))
+        except OSError as e:
+            for _, other, _ in streams[i + 1 :]:
+                os.close(other)
+            raise _err(d.option, d.shown, f"cannot write: {e.strerror or e}") from None
+    for d, data in todo:
+        if d.how == "stdout":
+            write_bytes(d, data)
 
 
 def write_bytes(dest: Destination | None, data: bytes | Iterable[bytes]) -> None:
@@ -162,16 +227,24 @@ def write_bytes(dest: Destination | None, data: bytes | Iterable[bytes]) -> None
 
 
 def _write_stream(dest: Destination, chunks: Iterable[bytes]) -> None:
+    _stream_to(_open_stream(dest), chunks)
+
+
+def _open_stream(dest: Destination) -> int:
     assert dest.target is not None
     flags = os.O_WRONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0)
     if dest.target.is_file():  # /dev/stdout redirected to a file: the shell truncated it (>) or not (>>)
         flags |= os.O_APPEND
     try:
-        fd = os.open(dest.target, flags)  # no O_CREAT, no O_TRUNC: a device or a pipe, never a new file
+        return os.open(dest.target, flags)  # no O_CREAT, no O_TRUNC: a device or a pipe, never a new file
     except OSError as e:
         if e.errno == errno.ENXIO:  # a FIFO without a reader: fail instead of waiting for ever
             raise _err(dest.option, dest.shown, "is a named pipe with no reader") from None
         raise
+
+
+def _stream_to(fd: int, chunks: Iterable[bytes]) -> None:
+    """Write to an open stream, then close it."""
     try:
         os.set_blocking(fd, True)
         for chunk in chunks:
@@ -184,6 +257,16 @@ def _write_stream(dest: Destination, chunks: Iterable[bytes]) -> None:
 
 
 def _write_atomic(dest: Destination, chunks: Iterable[bytes]) -> None:
+    tmp = _stage(dest, chunks)
+    try:
+        _publish(dest, tmp)
+    finally:
+        if os.path.lexists(tmp):
+            os.unlink(tmp)
+
+
+def _stage(dest: Destination, chunks: Iterable[bytes]) -> str:
+    """The data in a temporary file beside the target (its mode and owner set); the temporary's path."""
     target = dest.target
     assert target is not None
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=_folder(target))
@@ -196,13 +279,19 @@ def _write_atomic(dest: Destination, chunks: Iterable[bytes]) -> None:
             if dest.owner is not None and dest.owner != (os.geteuid(), os.getegid()):
                 with contextlib.suppress(PermissionError):  # only root may give a file away
                     os.fchown(fh.fileno(), *dest.owner)
-        if dest.how == "new":
-            _publish_exclusively(dest, tmp)
-        else:
-            os.replace(tmp, target)
-    finally:
-        if os.path.lexists(tmp):
-            os.unlink(tmp)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return tmp
+
+
+def _publish(dest: Destination, tmp: str) -> None:
+    """The staged temporary takes the target's name (``os.replace``, or exclusively for a new file)."""
+    assert dest.target is not None
+    if dest.how == "new":
+        _publish_exclusively(dest, tmp)
+    else:
+        os.replace(tmp, dest.target)
 
 
 def _publish_exclusively(dest: Destination, tmp: str) -> None:

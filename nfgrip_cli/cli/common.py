@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -102,6 +103,8 @@ def name_values(values: list[str], option: str, example: str, names: tuple[str, 
 
 def check_folder(path: Path, option: str) -> None:
     """``path`` can be made a folder: it is one or does not exist, and its parent does."""
+    if path.is_symlink() and not path.exists():
+        raise InputError(f"{option} {path}: is a symbolic link to {os.readlink(path)}, which does not exist")
     if path.exists() and not path.is_dir():
         raise InputError(f"{option} {path}: exists and is not a folder")
     if not (path.parent if str(path.parent) else Path(".")).is_dir():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Annotated
@@ -45,7 +44,7 @@ def sweep(
     from ..build import sweep_plan
     from ..experiments.executors import EXECUTORS, executor, workers
     from ..experiments.sweep import balanced_chunk, run_sweep
-    from ..io import check_destination, write_bytes, write_text
+    from ..io import check_destination, check_destinations_in, write_all
     from ..report.plots import FORMATS
     from ..report.sweep import plot_sweep_metric, plottable, sweep_csv
 
@@ -57,7 +56,8 @@ def sweep(
         check_folder(plot, "--plot")
     loaded = load_spec(resolve(file, "sweeps"), expect="sweep")
     plan, inputs = sweep_plan(loaded, seed=seed, seeds=seeds)
-    out_dest = check_destination(out_path, "--out", protect=inputs, stdout_ok=True)
+    out_dest = check_destination(out_path or "-", "--out", protect=inputs, stdout_ok=True)
+    plot_dests = {}
     if plot is not None:
         from ..report.plots import _pyplot
 
@@ -67,29 +67,24 @@ def sweep(
                 f"--plot: {loaded.path} varies {len(plan.parameters)} parameters; "
                 "plots show one (curves) or two (heat maps)"
             )
+        names = [f"{m}.{plot_format}" for m in plottable(plan)]
+        plot_dests = check_destinations_in(plot, names, "--plot", protect=inputs)  # before the runs
     n_workers = 1 if executor_name == "local" and jobs == 1 else workers(executor_name, jobs)
     chunk = balanced_chunk(plan.n_runs, n_workers)
     t0 = time.perf_counter()
     with executor(executor_name, jobs, ray_address) as ex:
         result = run_sweep(plan, executor=ex, chunk=chunk)
     wall = time.perf_counter() - t0
-    text = sweep_csv(result)
-    images: dict[Path, bytes] = {}
+    files = [(out_dest, sweep_csv(result).encode())]
     if plot is not None:
         from ..report.plots import figure_bytes
 
-        for m in plottable(result):
-            images[plot / f"{m}.{plot_format}"] = figure_bytes(plot_sweep_metric(result, m), plot_format)
-    if out_dest is not None:
-        write_text(out_dest, text)
-    else:
-        sys.stdout.write(text)
-    if plot is not None:
+        for m in plottable(plan):
+            files.append((plot_dests[f"{m}.{plot_format}"], figure_bytes(plot_sweep_metric(result, m), plot_format)))
         plot.mkdir(exist_ok=True)
-        for path, data in images.items():
-            write_bytes(check_destination(path, "--plot", protect=inputs), data)
+    write_all(files)  # the CSV and the plots, all or none
     runs = f"{len(plan.combos)} setups x {len(plan.controllers)} controllers x {len(plan.seeds)} seeds"
     where = f"; wrote {out_path}" if out_path is not None else ""
     if plot is not None:
-        where += f" and {len(images)} plot(s) in {plot}"
+        where += f" and {len(plot_dests)} plot(s) in {plot}"
     typer.echo(f"{plan.name}: {plan.n_runs} runs ({runs}) in {wall:.2f} s on {executor_name}{where}", err=True)

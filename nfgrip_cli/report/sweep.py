@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..experiments.sweep import SweepResult, metric_means, sweep_header, sweep_rows
+from ..experiments.sweep import SweepPlan, SweepResult, metric_means, sweep_header, sweep_rows
 from ..sim.results import metric_label
 from ..tabular import fmt_float, to_csv
 
@@ -36,9 +36,9 @@ def sweep_csv(result: SweepResult) -> str:
     return to_csv(sweep_header(result.plan), [[_cell(v) for v in row] for row in sweep_rows(result)])
 
 
-def plottable(result: SweepResult) -> list[str]:
+def plottable(plan: SweepPlan) -> list[str]:
     """The metrics that have a mean (everything but ``outcome``, a word)."""
-    return [m for m in result.plan.metrics if m != "outcome"]
+    return [m for m in plan.metrics if m != "outcome"]
 
 
 def _value_text(v: float) -> str:
