@@ -29,8 +29,9 @@ def reproduce(
     jobs: Annotated[int, typer.Option(min=0, max=256, help="Worker processes (0: one per core).")] = 0,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
-    from ..io import check_destination, write_bytes, write_text
-    from ..report.reproduce import figures, readme
+    from ..io import check_destination, check_destinations_in, write_all
+    from ..report.reproduce import figure_names, figures, readme
+    from ..repro.cache import check_cache, present
     from ..repro.plan import build_plan, default_jobs, experiment_files
     from ..repro.results import report_dict, report_json
 
@@ -47,10 +48,17 @@ def reproduce(
     # every file read and checked before anything is written
     plan = build_plan(loaded, quick=quick, seeds=seeds, seed=seed)
     n_jobs = jobs or default_jobs()
+    # every output and the cache checked before the work (no input overwritten)
+    dests = check_destinations_in(
+        out_dir, ["README.md", "report.json", *figure_names(plan)], "--out", protect=[lo.path for lo in loaded]
+    )
+    keys = [*plan.train, *plan.judge, *([plan.calibration.key] if plan.calibration is not None else [])]
+    check_cache(out_dir / "cache", keys)
     out_dir.mkdir(exist_ok=True)
-    dests = {n: check_destination(out_dir / n, "--out", force=True) for n in ("README.md", "report.json")}
+    there = present(out_dir / "cache", keys)
     total = len(plan.train) + len(plan.judge) + (plan.calibration is not None)
-    outcome, rows = _execute(plan, out_dir, n_jobs, total, len(loaded))
+    outcome, rows = _execute(plan, out_dir, n_jobs, total, len(loaded), there)
+    damaged = len(outcome.computed & there)
     for row in rows:
         row["wall_s"] = float(outcome.payloads[row["key"]][1].get("wall_s", 0.0))
     report, tables = report_dict(plan, outcome.payloads)
@@ -65,20 +73,24 @@ def reproduce(
         "rows": rows,
         "changed": changed,
     }
-    for name, data in images.items():
-        write_bytes(check_destination(out_dir / name, "--out", force=True), data)
-    write_text(dests["report.json"], report_json(report))
-    write_text(dests["README.md"], readme(report, tables, plan, list(images), provenance))
+    outputs = [(dests.get(n) or check_destination(out_dir / n, "--out"), data) for n, data in images.items()]
+    outputs.append((dests["report.json"], report_json(report).encode()))
+    outputs.append((dests["README.md"], readme(report, tables, plan, list(images), provenance).encode()))
+    write_all(outputs)  # all or none
     _print_summary(report, quick)
+    recomputed = f" ({damaged} damaged cache entr{'y' if damaged == 1 else 'ies'} recomputed)" if damaged else ""
     typer.echo(
-        f"{total} job(s): {len(outcome.computed)} computed, {total - len(outcome.computed)} from the cache, in "
-        f"{time.perf_counter() - t0:.1f} s on {n_jobs} process(es); wrote {out_dir / 'README.md'}",
+        f"{total} job(s): {len(outcome.computed)} computed{recomputed}, {total - len(outcome.computed)} from the "
+        f"cache, in {time.perf_counter() - t0:.1f} s on {n_jobs} process(es); wrote {out_dir / 'README.md'}",
         err=True,
     )
 
 
-def _execute(plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int) -> tuple[Any, list[dict[str, Any]]]:
-    """The plan's jobs behind a progress bar on stderr: the outcome, and a row per job as it finished."""
+def _execute(
+    plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int, there: set[str]
+) -> tuple[Any, list[dict[str, Any]]]:
+    """The plan's jobs behind a progress bar on stderr: the outcome, and a row per job as it finished
+    (``there``: the keys with an entry in the cache before the run; one not served was damaged)."""
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -108,7 +120,8 @@ def _execute(plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int) ->
 
         def on_done(key: str, label: str, cached: bool) -> None:
             bar.advance(task)
-            bar.update(task, description=f"{'cached' if cached else 'done'}: {label[:60]}")
+            how = "cached" if cached else "recomputed: damaged cache entry" if key in there else "done"
+            bar.update(task, description=f"{how}: {label[:60]}")
             rows.append({"key": key, "label": label, "cached": cached})
 
         outcome = execute(plan, out_dir / "cache", n_jobs, on_done)

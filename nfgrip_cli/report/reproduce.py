@@ -45,6 +45,14 @@ def section56_figure(ep: ExperimentPlan, results: Sequence[Any]) -> Any:
     return fig
 
 
+def figure_names(plan: Plan) -> list[str]:
+    """The files :func:`figures` may write (known before the work, so they are checked before it)."""
+    names = [f"figure-{ep.spec.figure}.png" for ep in plan.experiments if ep.spec.figure is not None]
+    if plan.calibration is not None and plan.calibration.pairs:
+        names.append("calibration-region.png")
+    return names
+
+
 def figures(plan: Plan, payloads: dict[str, Any]) -> dict[str, bytes]:
     """The experiments' figures as PNG bytes, by file name (empty without matplotlib)."""
     from ..errors import InputError

@@ -6,7 +6,9 @@ divergence) and learner 0's traces (Figures 5.10–5.12). A :class:`JudgeJob` re
 controllers from a training job's payload and runs them greedy (no exploration, no learning) on its
 conditions, with the start controller (the chapter's printed tables) beside them.
 
-A payload is ``(arrays, meta)``: numpy arrays by name and JSON-ready metadata, what the cache stores.
+A payload is ``(arrays, meta)``: numpy arrays by name and JSON-ready metadata (its ``kind``, ``train``,
+``judge`` or ``calibration``, and its ``seeds`` among them), what the cache stores
+(:mod:`nfgrip_cli.repro.cache`).
 """
 
 from __future__ import annotations
@@ -57,6 +59,8 @@ class JudgeJob:
     the learned models are then the limiters"""
     printed: Any = None
     """the controller judged as printed (default: the start model as a voltage controller)"""
+    seeds: tuple[int, ...] = ()
+    """the training's seeds (one learned controller each)"""
 
 
 def _blocks(model: Any) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
@@ -93,7 +97,7 @@ def run_train(job: TrainJob, upstream: Payload | None = None) -> Payload:
     t0 = time.perf_counter()
     cfg = job.config
     arrays: dict[str, np.ndarray] = {}
-    meta: dict[str, Any] = {"method": job.method, "seeds": list(job.seeds)}
+    meta: dict[str, Any] = {"kind": "train", "method": job.method, "seeds": list(job.seeds)}
     models: list[Any]
     if job.method == "limiter":
         from ..learn.limiter import train_limiter
@@ -191,6 +195,8 @@ def run_judge(job: JudgeJob, train: Payload) -> Payload:
     nonzero = [sum(int((w > 1e-4).sum()) for w, _ in _blocks(m)) for m in models]
     arrays["nonzero_rules"] = np.array(nonzero, dtype=float)
     meta = {
+        "kind": "judge",
+        "seeds": list(job.seeds),
         "conditions": [name for name, _ in job.conditions],
         "possible_rules": int(job.start.n_possible_rules),
         "antecedents": int(job.start.n_antecedents),
@@ -218,7 +224,8 @@ def run_calibration(job: CalibrationJob) -> Payload:
     t0 = time.perf_counter()
     cal = calibrate(job.scenarios, job.controllers, levels=job.levels, pairs=job.pairs)
     arrays = {"centre": cal.centre, "points": cal.points, "ok": cal.ok.astype(float), "margin": cal.margin}
-    return arrays, {"levels": job.levels, "pairs": job.pairs, "runs": cal.runs, "wall_s": time.perf_counter() - t0}
+    meta = {"kind": "calibration", "seeds": [], "levels": job.levels, "pairs": job.pairs, "runs": cal.runs}
+    return arrays, meta | {"wall_s": time.perf_counter() - t0}
 
 
 def calibration_from(payload: Payload) -> Any:

@@ -6,15 +6,15 @@ training reads (the training file, the rule bases, scenarios, MDP, the operator'
 seeds, and the code (:func:`code_digest`: the bytes of every module that computes results). A judging job's
 key adds its conditions (with their scenario files' bytes) and the limiter's bytes to its training
 job's key. Identical runs in several experiment files are one job. A result is stored once, under its
-key (``cache/<key>.npz``, written atomically), and a later run with the same key reads it instead of
-computing it: changing one file recomputes exactly the jobs that read it.
+key (``cache/<key>.npz``, :mod:`.cache`), and a later run with the same key reads it instead of
+computing it, if the entry checks out against the job: changing one file recomputes exactly the jobs
+that read it.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import hashlib
-import io
 import json
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -22,18 +22,27 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..errors import InputError
 from ..specs import Loaded, load_spec
+from .cache import load_cached, store
 from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, run_calibration, run_judge, run_train
 
 _CODE_DIGEST: str | None = None
 
 
-NOT_RESULTS = ("cli/", "__main__.py", "gym.py", "io.py", "report/", "repro/claims.py", "repro/results.py")
-"""modules that cannot change a job's result (the command line, writing files, rendering, the claim
-rules and the report's numbers, which run on every report): editing them keeps the cache"""
+NOT_RESULTS = (
+    "cli/",
+    "__main__.py",
+    "gym.py",
+    "io.py",
+    "report/",
+    "repro/cache.py",
+    "repro/claims.py",
+    "repro/results.py",
+)
+"""modules that cannot change a job's result (the command line, writing files, the cache, which checks
+every entry it serves, rendering, the claim rules and the report's numbers, which run on every report):
+editing them keeps the cache"""
 
 
 def code_digest() -> str:
@@ -281,6 +290,7 @@ def _judge_job(
             lim_name,
             c1_structure,
             printed,
+            train[tr.train_key].seeds,
         )
     return judge_key
 
@@ -369,35 +379,6 @@ def calibration_job(quick: bool, code: str) -> CalibrationJob:
     )
 
 
-# ----------------------------------------------------------------------------- the cache
-def cache_path(cache: Path, key: str) -> Path:
-    return cache / f"{key}.npz"
-
-
-def load_cached(cache: Path, key: str) -> Payload | None:
-    p = cache_path(cache, key)
-    if not p.is_file():
-        return None
-    try:
-        with np.load(p, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files if k != "__meta__"}
-            meta = json.loads(bytes(z["__meta__"]).decode())
-    except (OSError, ValueError, KeyError, json.JSONDecodeError):
-        return None  # a damaged entry is recomputed (and replaced)
-    return arrays, meta
-
-
-def store(cache: Path, key: str, payload: Payload) -> None:
-    from ..io import atomic_write_bytes
-
-    arrays, meta = payload
-    buf = io.BytesIO()
-    meta_bytes = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
-    np.savez(buf, **({"__meta__": meta_bytes} | arrays))  # type: ignore[arg-type]
-    cache.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(cache_path(cache, key), buf.getvalue())
-
-
 # ----------------------------------------------------------------------------- running
 @dataclass
 class Outcome:
@@ -429,7 +410,7 @@ def execute(
         """The jobs not in the cache (the cached ones are done here)."""
         todo = []
         for key, job in jobs_by_key.items():
-            hit = load_cached(cache, key)
+            hit = load_cached(cache, key, job)
             if hit is not None:
                 done(key, job.label, hit, False)
             else:
