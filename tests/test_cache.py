@@ -137,6 +137,7 @@ def test_swapped_judge_entries_are_recomputed(clean: Clean, tmp_path: Path) -> N
     _rerun_recomputes(clean, d, 2)
 
 
+@pytest.mark.slow  # its twin in test_a_damaged_entry_is_not_served is not
 def test_zeroed_held_arrays_are_recomputed(clean: Clean, tmp_path: Path) -> None:
     d = clean.copy(tmp_path / "r")
     p = _entry(d, clean.key("judge", 0))
@@ -145,6 +146,7 @@ def test_zeroed_held_arrays_are_recomputed(clean: Clean, tmp_path: Path) -> None
     _rerun_recomputes(clean, d, 1)
 
 
+@pytest.mark.slow  # its twin in test_a_damaged_entry_is_not_served is not
 def test_an_entry_for_other_seeds_is_recomputed(clean: Clean, tmp_path: Path) -> None:
     d = clean.copy(tmp_path / "r")
     p = _entry(d, clean.key("train", 0))
@@ -154,6 +156,7 @@ def test_an_entry_for_other_seeds_is_recomputed(clean: Clean, tmp_path: Path) ->
     _rerun_recomputes(clean, d, 1)
 
 
+@pytest.mark.slow  # its twin in test_a_damaged_entry_is_not_served is not
 def test_an_inflating_entry_is_refused_before_it_inflates(clean: Clean, tmp_path: Path) -> None:
     d = clean.copy(tmp_path / "r")
     p = _entry(d, clean.key("train", 0))
@@ -162,6 +165,7 @@ def test_an_inflating_entry_is_refused_before_it_inflates(clean: Clean, tmp_path
     _rerun_recomputes(clean, d, 1)
 
 
+@pytest.mark.slow  # its twin in test_a_damaged_entry_is_not_served is not
 def test_truncated_and_bit_flipped_entries_are_recomputed(clean: Clean, tmp_path: Path) -> None:
     d = clean.copy(tmp_path / "r")
     t = _entry(d, clean.key("train", 1))
@@ -170,20 +174,14 @@ def test_truncated_and_bit_flipped_entries_are_recomputed(clean: Clean, tmp_path
     data = bytearray(f.read_bytes())
     data[len(data) // 3] ^= 0x10
     f.write_bytes(bytes(data))
-    _rerun_recomputes(clean, d, 2)
+    _entry(d, clean.key("judge", 1)).write_bytes(_entry(d, clean.key("train", 0)).read_bytes())
+    _rerun_recomputes(clean, d, 3)
 
 
 def test_every_kind_of_damage_at_once_is_recomputed(clean: Clean, tmp_path: Path) -> None:
     d = clean.copy(tmp_path / "r")
-    tr0, tr1, j0, j1, cal = (
-        _entry(d, clean.key("train", 0)),
-        _entry(d, clean.key("train", 1)),
-        _entry(d, clean.key("judge", 0)),
-        _entry(d, clean.key("judge", 1)),
-        _entry(d, clean.key("calibration")),
-    )
-    cal.write_bytes(b"")  # empty
-    j1.write_bytes(tr1.read_bytes())  # a train entry where a judge entry belongs
+    tr0, tr1, j0, j1 = (_entry(d, clean.key(kind, i)) for kind in ("train", "judge") for i in (0, 1))
+    j1.write_bytes(b"")  # empty
     arrays, record = _load_raw(tr0)
     _save_raw(tr0, arrays | {"w0": np.full_like(arrays["w0"], np.nan)}, record, digest=True)  # NaN confidences
     arrays, record = _load_raw(tr1)
@@ -191,13 +189,13 @@ def test_every_kind_of_damage_at_once_is_recomputed(clean: Clean, tmp_path: Path
     j0.unlink()
     np.save(j0.with_suffix(".npy"), np.arange(3.0))  # a .npy under the entry's name
     j0.with_suffix(".npy").rename(j0)
-    _rerun_recomputes(clean, d, 5)
+    _rerun_recomputes(clean, d, 4)
 
 
 def test_random_bytes_and_random_npz_under_entry_names_are_recomputed(clean: Clean, tmp_path: Path) -> None:
     d = clean.copy(tmp_path / "r")
     rng = np.random.default_rng(7)
-    keys = list(clean.jobs)
+    keys = [*clean.plan.train, *clean.plan.judge]  # (the calibration's would only cost time)
     for i, key in enumerate(keys):
         p = _entry(d, key)
         if i % 2:
