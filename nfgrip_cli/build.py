@@ -293,8 +293,10 @@ def _online_source(rl: ReinforcementSpec) -> tuple[OnlineSource, list[Path]]:
         mdp_file = load_spec(resolve(rl.reward, "mdp"), expect="mdp")
         files.append(mdp_file.path)
         mdp = mdp_from_spec(mdp_file.spec)
-    desc = f"{scen.spec.name} ({rl.protocol}, {rl.interaction_s:g} s interactions)"
-    return OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward), files
+    healthy = rl.healthy_interactions or 0
+    first = f"{healthy} healthy, then " if healthy else ""
+    desc = f"{scen.spec.name} ({first}{rl.protocol}, {rl.interaction_s:g} s interactions)"
+    return OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward, healthy), files
 
 
 def _limiter_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:
@@ -320,6 +322,7 @@ def _limiter_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...
             k: v
             for k, v in spec.reinforcement.model_dump().items()
             if k in ("scenario", "protocol", "interactions", "interaction_s", "reward", "failure_reward")
+            or (k == "healthy_interactions" and v is not None)
         },
     }
     config = TrainingConfig(

@@ -36,6 +36,7 @@ COMMANDS = {
     "train": "train",
     "compare": "compare",
     "reproduce": "reproduce",
+    "study": "study",
     "schema": "schema",
     "mdp": "mdp",
     "calibrate": "calibrate",

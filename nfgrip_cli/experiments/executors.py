@@ -53,6 +53,11 @@ class RayExecutor:
         for ref in refs:
             yield self._ray.get(ref)
 
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)`` as a Ray task: a :class:`concurrent.futures.Future` of its result (as a process
+        pool's ``submit``), so the same scheduling code runs on both."""
+        return self._ray.remote(fn).remote(*args).future()
+
     def shutdown(self) -> None:
         if self._started:
             self._ray.shutdown()
@@ -72,6 +77,24 @@ def executor(name: str, jobs: int | None = None, ray_address: str | None = None)
         from .grid import local_pool
 
         with local_pool(jobs) as pool:
+            yield pool
+    elif name == "ray":
+        ex = RayExecutor(ray_address, jobs)
+        try:
+            yield ex
+        finally:
+            ex.shutdown()
+    else:
+        raise InputError(f"--executor {name!r}: one of {', '.join(EXECUTORS)}")
+
+
+@contextlib.contextmanager
+def job_pool(name: str, jobs: int, ray_address: str | None = None) -> Iterator[Any]:
+    """A pool with ``submit(fn, *args) -> Future``: a process pool of ``jobs`` workers (``local``), or Ray."""
+    if name == "local":
+        import concurrent.futures
+
+        with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
             yield pool
     elif name == "ray":
         ex = RayExecutor(ray_address, jobs)

@@ -39,7 +39,7 @@ from .online import loop
 from .online.loop import InteractionLog, OnlineState
 from .online.params import GaricParams, HybridParams, LimiterParams
 from .online.reward import SlipReward
-from .online.schedule import Schedule, sensor_failure_schedule
+from .online.schedule import Schedule, sensor_failure_schedule, with_healthy_phase
 from .supervised import MAX_FIRING_VALUES, SupervisedParams, train_supervised
 
 Progress = Callable[[int, float], None]
@@ -81,11 +81,14 @@ class OnlineSource:
     mdp: MDP | None = None
     """the reward: the MDP's when given, else the slip reward"""
     failure_reward: float = -10.0
+    healthy: int = 0
+    """interactions run first without the setup's faults; the protocol starts after them"""
 
     def schedule(self) -> Schedule:
-        """Interaction index -> the setup it runs (see ``protocol``)."""
+        """Interaction index -> the setup it runs (``healthy`` interactions without faults, then ``protocol``)."""
         setup = self.setup
-        return sensor_failure_schedule(setup) if self.protocol == "sensor-failure" else (lambda i: setup)
+        protocol = sensor_failure_schedule(setup) if self.protocol == "sensor-failure" else (lambda i: setup)
+        return with_healthy_phase(protocol, setup, self.healthy)
 
     def reward(self, batch: int) -> MdpReward | SlipReward:
         """A fresh reward for ``batch`` learners: the MDP's, or the slip reward."""

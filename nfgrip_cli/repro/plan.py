@@ -13,6 +13,7 @@ computing it: changing one file recomputes exactly the jobs that read it.
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import hashlib
 import io
 import json
@@ -115,40 +116,58 @@ class Plan:
     calibration: CalibrationJob | None = None
 
 
-def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
-    """The condition's setup and the digest of its scenario file."""
+def vary_scenario(d: dict[str, Any], v: Mapping[str, Any]) -> None:
+    """Vary a scenario's dump in place: ``mass_kg``, ``mu_static`` (mu_k / mu_s kept), ``duration_s``,
+    ``accel_m_s2`` (every acceleration block set to +-it), ``pulses_shift_s``, ``fault_gain`` (every gain
+    fault), ``fault_onset_s`` (every fault starts then; a fault with an end keeps its length); None: as is."""
+    if v.get("mass_kg") is not None:
+        d["object"]["mass_kg"] = v["mass_kg"]
+    if v.get("mu_static") is not None:
+        obj = d["object"]
+        obj["mu_kinetic"] = v["mu_static"] * (obj["mu_kinetic"] / obj["mu_static"])
+        obj["mu_static"] = v["mu_static"]
+    if v.get("duration_s") is not None:
+        d["duration_s"] = v["duration_s"]
+    dist = d.get("disturbances") or {}
+    if v.get("accel_m_s2") is not None:
+        for blk in (dist.get("acceleration") or {}).get("blocks", []):
+            blk["value_m_s2"] = v["accel_m_s2"] if blk["value_m_s2"] > 0 else -v["accel_m_s2"]
+    if v.get("pulses_shift_s"):
+        for p in dist.get("pulses", []):
+            p["start_s"] = p["start_s"] + v["pulses_shift_s"]
+    for f in d.get("faults", []):
+        if v.get("fault_gain") is not None and f.get("kind") == "gain":
+            f["value"] = v["fault_gain"]
+        if v.get("fault_onset_s") is not None:
+            if f.get("end_s") is not None:
+                f["end_s"] = f["end_s"] + v["fault_onset_s"] - f.get("start_s", 0.0)
+            f["start_s"] = v["fault_onset_s"]
+
+
+def varied_setup(scenario: Loaded, v: Mapping[str, Any], where: str) -> Any:
+    """The scenario's setup with the variation ``v`` (:func:`vary_scenario`); ``where`` names the
+    variation in the message when the varied scenario is invalid."""
     from ..build import setup_from_scenario
+    from ..specs.scenario import ScenarioSpec
+
+    d = scenario.spec.model_dump(by_alias=True, exclude_none=True)
+    vary_scenario(d, v)
+    try:
+        return setup_from_scenario(ScenarioSpec.model_validate(d))
+    except Exception as e:  # a variation that makes the scenario invalid
+        raise InputError(f"{where}: the varied scenario is invalid: {e}") from None
+
+
+def condition_setup(exp_path: Path, i: int, cond: Any, extra: Mapping[str, Any] | None = None) -> tuple[Any, str]:
+    """The condition's setup (with the variation ``extra`` on top) and the digest of its scenario file."""
     from ..learn.online.schedule import with_fault_from_start
     from ..resources import resolve
-    from ..specs.scenario import ScenarioSpec
 
     lo = load_spec(
         resolve(relative_name(exp_path.parent, cond.scenario) or cond.scenario, "scenarios"), expect="scenario"
     )
-    d = lo.spec.model_dump(by_alias=True, exclude_none=True)
-    if cond.mass_kg is not None:
-        d["object"]["mass_kg"] = cond.mass_kg
-    if cond.mu_static is not None:
-        obj = d["object"]
-        obj["mu_kinetic"] = cond.mu_static * (obj["mu_kinetic"] / obj["mu_static"])
-        obj["mu_static"] = cond.mu_static
-    if cond.duration_s is not None:
-        d["duration_s"] = cond.duration_s
-    dist = d.get("disturbances") or {}
-    if cond.accel_m_s2 is not None:
-        for blk in (dist.get("acceleration") or {}).get("blocks", []):
-            blk["value_m_s2"] = cond.accel_m_s2 if blk["value_m_s2"] > 0 else -cond.accel_m_s2
-    if cond.pulses_shift_s:
-        for p in dist.get("pulses", []):
-            p["start_s"] = p["start_s"] + cond.pulses_shift_s
-    if cond.fault_gain is not None:
-        for f in d.get("faults", []):
-            if f.get("kind") == "gain":
-                f["value"] = cond.fault_gain
-    try:
-        setup = setup_from_scenario(ScenarioSpec.model_validate(d))
-    except Exception as e:  # a variation that makes the scenario invalid
-        raise InputError(f"{exp_path}: conditions[{i}] ({cond.name}): the varied scenario is invalid: {e}") from None
+    v = cond.model_dump(exclude={"name", "scenario", "fault_from_start"}) | dict(extra or {})
+    setup = varied_setup(lo, v, f"{exp_path}: conditions[{i}] ({cond.name})")
     if cond.fault_from_start:
         setup = with_fault_from_start(setup)
     return setup, file_digest(lo.path)
@@ -182,21 +201,20 @@ def _same_as_training(src: RunPlan) -> _Training:
     )
 
 
-def _new_training(
-    r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
-) -> _Training:
-    """A run's training job (added to ``train`` unless an identical one is there) from its training file
-    and the experiment's overrides (method, init, seeds, scenario, interactions or minutes)."""
-    from ..build import training_config
+def run_training_spec(
+    r: Any, base: Path, first_seed: int, minutes_scale: float = 1.0
+) -> tuple[Any, Any, str | None, float | None]:
+    """An experiment run's training spec: its training file (relative to ``base``, the experiment's folder)
+    with the run's overrides (method, init, first seed, scenario, interactions or minutes, scaled); also
+    the training file (loaded, and its name) and the minutes."""
     from ..specs.training import with_overrides
 
-    seed_list = ep.seeds
     tfile = relative_name(base, r.training)
     tlo = None if tfile is None else load_spec(tfile, expect="training")
     method = "reinforcement" if r.method == "frozen" else r.method
-    top: dict[str, Any] = {"method": method, "init": relative_name(base, r.init), "seed": seed_list[0]}
+    top: dict[str, Any] = {"method": method, "init": relative_name(base, r.init), "seed": first_seed}
     rl: dict[str, Any] = {"scenario": relative_name(base, r.scenario)}
-    minutes = None if r.minutes is None else r.minutes * (spec.quick.minutes_scale if quick else 1.0)
+    minutes = None if r.minutes is None else r.minutes * minutes_scale
     if r.interactions is not None:
         rl["interactions"] = r.interactions
     tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
@@ -205,11 +223,48 @@ def _new_training(
         tspec = tspec.model_copy(
             update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
         )
-    cfg, files, _ = training_config(tspec)
-    interactions = getattr(cfg.source, "interactions", 0)
+    return tspec, tlo, tfile, minutes
+
+
+def _new_training(
+    r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
+) -> _Training:
+    """A run's training job (added to ``train`` unless an identical one is there) from its training file
+    and the experiment's overrides (method, init, seeds, scenario, interactions or minutes)."""
+    tspec, tlo, tfile, minutes = run_training_spec(r, base, ep.seeds[0], spec.quick.minutes_scale if quick else 1.0)
     up = None if r.controller_from is None else ep.runs[r.controller_from]
+    key = {"training_file": None if tlo is None else file_digest(tlo.path)}
+    tr = train_job(r.method, tspec, ep.seeds, f"{spec.name}: {r.label}", code, train, key, up)
+    return dataclasses.replace(tr, minutes=minutes, training_file=tfile)
+
+
+def train_job(
+    method: str,
+    tspec: Any,
+    seeds: tuple[int, ...],
+    label: str,
+    code: str,
+    train: dict[str, TrainJob],
+    key: Mapping[str, Any],
+    up: RunPlan | None = None,
+    variation: tuple[Loaded, Mapping[str, Any], str] | None = None,
+) -> _Training:
+    """The training job of ``tspec`` run as ``method`` on ``seeds`` (added to ``train`` unless an identical
+    one is there). Its key holds the method, the budget, the bytes of every file the training reads, the
+    seeds, the code, controller (1)'s training and ``key`` (what else determines it). ``variation``: the
+    interactions' scenario (loaded), varied (:func:`vary_scenario`), and where the variation comes from."""
+    from ..build import training_config
+    from ..learn.train import OnlineSource
+
+    cfg, files, _ = training_config(tspec)
+    if variation is not None:
+        assert isinstance(cfg.source, OnlineSource)
+        scen, v, where = variation
+        setup = dataclasses.replace(varied_setup(scen, v, where), duration_s=cfg.source.setup.duration_s)
+        cfg = dataclasses.replace(cfg, source=dataclasses.replace(cfg.source, setup=setup))
+    interactions = getattr(cfg.source, "interactions", 0)
     start, start_name = cfg.init, cfg.init_name
-    if r.method == "supervised" and cfg.from_scratch:
+    if method == "supervised" and cfg.from_scratch:
         from ..learn.confidences import from_scratch
 
         start = from_scratch(cfg.init)  # the uniform start over every consequent
@@ -219,42 +274,43 @@ def _new_training(
     train_key = _key(
         {
             "job": "train",
-            "method": r.method,
+            "method": method,
             "interactions": interactions,
-            "training_file": None if tlo is None else file_digest(tlo.path),
             "files": [file_digest(f) for f in files],
-            "seeds": seed_list,
+            "seeds": seeds,
             "code": code,
             "controller_1": None if up is None else up.train_key,
+            **key,
         }
     )
     if train_key not in train:
         train[train_key] = TrainJob(
             train_key,
-            f"{spec.name}: {r.label}",
-            r.method,
+            label,
+            method,
             cfg,
-            seed_list,
+            seeds,
             interactions,
             None if up is None else up.train_key,
             None if up is None else up.start,
         )
-    return _Training(train_key, start, start_name, interactions, minutes, tfile, hyper, tspec.init)
+    return _Training(train_key, start, start_name, interactions, None, None, hyper, tspec.init)
 
 
-def _judge_job(
+def judge_job(
     r: Any,
-    spec: Any,
+    name: str,
     base: Path,
     tr: _Training,
-    conds: list[tuple[Any, str]],
+    conds: Sequence[tuple[str, Any]],
     cond_key: list[Any],
     code: str,
     train: dict[str, TrainJob],
     judge: dict[str, JudgeJob],
 ) -> str:
-    """A run's judging job under the experiment's conditions (added to ``judge`` unless an identical one
-    is there), with its limiter if it names one; returns its key."""
+    """A run's judging job under the conditions ``conds`` (name, setup; ``cond_key``: what determines them),
+    added to ``judge`` unless an identical one is there, with its limiter (relative to ``base``) if it names
+    one; ``name`` labels it. Returns its key."""
     from ..build import load_controller, network_from_spec
     from ..resources import resolve
 
@@ -273,10 +329,10 @@ def _judge_job(
     if judge_key not in judge:
         judge[judge_key] = JudgeJob(
             judge_key,
-            f"{spec.name}: {r.label} (judged)",
+            f"{name}: {r.label} (judged)",
             tr.train_key,
             tr.start,
-            tuple((c.name, s) for c, (s, _) in zip(spec.conditions, conds, strict=True)),
+            tuple(conds),
             limiter,
             lim_name,
             c1_structure,
@@ -300,7 +356,7 @@ def _experiment_plan(
     n = seeds if seeds is not None else (spec.quick.seeds if quick else spec.seeds)
     first = spec.seed if seed is None else seed
     ep = ExperimentPlan(lo, tuple(range(first, first + n)))
-    conds = [_condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
+    conds = [condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
     cond_key = [(c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(spec.conditions, conds, strict=True)]
     ep.condition_names = [c.name for c in spec.conditions]
     for r in spec.runs:
@@ -308,7 +364,8 @@ def _experiment_plan(
             tr = _same_as_training(ep.runs[r.same_as])
         else:
             tr = _new_training(r, spec, base, ep, quick, code, train)
-        judge_key = _judge_job(r, spec, base, tr, conds, cond_key, code, train, judge) if conds else None
+        named = [(c.name, setup) for c, (setup, _) in zip(spec.conditions, conds, strict=True)]
+        judge_key = judge_job(r, spec.name, base, tr, named, cond_key, code, train, judge) if conds else None
         ep.runs[r.id] = RunPlan(
             r.id,
             r.label,
@@ -411,9 +468,12 @@ def execute(
     cache: Path,
     jobs: int,
     on_done: Callable[[str, str, bool], None] | None = None,
+    executor: str = "local",
+    ray_address: str | None = None,
 ) -> Outcome:
     """Every job of the plan, from the cache where it is there, else computed (training on ``jobs``
-    processes, then judging) and stored. ``on_done(key, label, cached)`` after each job."""
+    processes of ``executor`` (local or ray), then judging) and stored. ``on_done(key, label, cached)``
+    after each job."""
     payloads: dict[str, Payload] = {}
     computed: set[str] = set()
 
@@ -444,7 +504,7 @@ def execute(
     todo_train.sort(
         key=lambda j: -j.interactions * j.config.source.setup.duration_s if hasattr(j.config.source, "setup") else 0.0
     )
-    if jobs <= 1 or len(todo_train) + len(todo_judge) + len(todo_cal) <= 1:
+    if executor == "local" and (jobs <= 1 or len(todo_train) + len(todo_judge) + len(todo_cal) <= 1):
         for cj in todo_cal:
             done(cj.key, cj.label, run_calibration(cj), True)
         # a limiter's training after the training it takes controller (1) from
@@ -454,7 +514,9 @@ def execute(
         for jj in todo_judge:
             done(jj.key, jj.label, run_judge(jj, payloads[jj.train_key]), True)
         return Outcome(payloads, computed)
-    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
+    from ..experiments.executors import job_pool
+
+    with job_pool(executor, jobs, ray_address) as pool:
         futures: dict[concurrent.futures.Future[Payload], tuple[str, str, str]] = {}
         waiting = list(todo_judge)
         waiting_train = [j for j in todo_train if j.upstream is not None]

@@ -68,6 +68,14 @@ register(
     "one figure or table of the chapter: runs to train, conditions to judge, claims, tables",
 )
 
+register(
+    "study",
+    "nfgrip_cli.specs.study",
+    "StudySpec",
+    "check_study",
+    "a training or an experiment's run over a grid of its parameters and the protocol, seeds, a selection rule",
+)
+
 _MODELS = {
     "ExperimentSpec": "experiment",
     "HierarchySpec": "controllers",
@@ -75,6 +83,7 @@ _MODELS = {
     "MdpSpec": "mdp",
     "RulebaseSpec": "rulebase",
     "ScenarioSpec": "scenario",
+    "StudySpec": "study",
     "SweepSpec": "sweep",
     "TrainingSpec": "training",
 }

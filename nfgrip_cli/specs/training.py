@@ -82,6 +82,13 @@ class _Interactions(Strict):
         "and from t = 0 afterwards (the sensor stays failed); repeat: every interaction is the scenario as written",
     )
     interactions: Int = Field(default=10, ge=1, le=100_000, description="interactions to run")
+    healthy_interactions: Int | None = Field(
+        default=None,
+        ge=0,
+        le=100_000,
+        description="interactions run first without the scenario's faults (healthy operation); the protocol "
+        "starts after them (its first interaction is the one with the fault). Counted in interactions; none: 0",
+    )
     interaction_s: Real = Field(default=6.0, gt=0, le=600, description="length of an interaction, s (chapter: ~6 s)")
     reward: Text = Field(
         default="slip",
@@ -97,7 +104,7 @@ class ReinforcementSpec(create_model("_Reinforcement", __base__=_Interactions, *
 
 #: options added after files were written (the decay, the stop rule, the pairing): left out of a dump where
 #: not set, so that a file without them keeps its provenance and checkpoint fingerprint as before they existed
-ADDED_OPTIONS = tuple(name for name, (_, _, d) in declared(GaricParams).items() if d.added)
+ADDED_OPTIONS = (*(name for name, (_, _, d) in declared(GaricParams).items() if d.added), "healthy_interactions")
 
 
 def reinforcement_dump(rl: ReinforcementSpec) -> dict[str, Any]:
@@ -157,6 +164,15 @@ def check_training(spec: TrainingSpec, strict: bool = False) -> tuple[list[Probl
         errors.append(Problem("record.max_attempts", "must be at least the number of trials to keep"))
     if not spec.record.scenarios:
         errors.append(Problem("record.scenarios", "needs at least one scenario"))
+    rl = spec.reinforcement
+    if rl.healthy_interactions is not None and rl.healthy_interactions >= rl.interactions:
+        errors.append(
+            Problem(
+                "reinforcement.healthy_interactions",
+                f"{rl.healthy_interactions} healthy interactions leave none of the {rl.interactions} for the "
+                "protocol (healthy_interactions must be less than interactions)",
+            )
+        )
     return errors, []
 
 

@@ -21,3 +21,11 @@ def sensor_failure_schedule(setup: SimSetup) -> Schedule:
     interaction starts with the sensor already failed (the faults from t = 0)."""
     failed = with_fault_from_start(setup)
     return lambda i: setup if i == 0 else failed
+
+
+def with_healthy_phase(schedule: Schedule, setup: SimSetup, healthy: int) -> Schedule:
+    """``healthy`` interactions of ``setup`` without its faults, then ``schedule`` from its interaction 0."""
+    if healthy <= 0:
+        return schedule
+    well = replace(setup, faults=())
+    return lambda i: well if i < healthy else schedule(i - healthy)

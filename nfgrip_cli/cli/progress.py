@@ -1,0 +1,72 @@
+"""Progress of a run of jobs on stderr: a bar on a terminal, otherwise one line per finished job (with
+the time elapsed and an estimate of the time left), nothing with ``quiet``."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from collections.abc import Callable, Iterator
+
+OnDone = Callable[[str, str, bool], None]
+"""``(key, label, cached)`` after each job"""
+
+
+def _clock(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+@contextlib.contextmanager
+def job_progress(total: int, title: str, quiet: bool = False) -> Iterator[OnDone]:
+    """A callback to call after each of ``total`` jobs, shown as described above."""
+    from rich.markup import escape
+
+    if quiet:
+        yield lambda key, label, cached: None
+        return
+    if not sys.stderr.isatty():
+        t0 = time.perf_counter()
+        done = [0, 0]  # finished, of which computed
+
+        def line(key: str, label: str, cached: bool) -> None:
+            done[0] += 1
+            done[1] += not cached
+            elapsed = time.perf_counter() - t0
+            left = ""
+            if not cached and done[0] < total:
+                left = f", about {_clock(elapsed / done[0] * (total - done[0]))} left"
+            what = "cached" if cached else "done"
+            print(f"[{done[0]}/{total}] {what}: {label} ({_clock(elapsed)} elapsed{left})", file=sys.stderr, flush=True)
+
+        print(f"{title}: {total} job(s)", file=sys.stderr, flush=True)
+        yield line
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    err = Console(stderr=True, highlight=False)
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(escape(title), total=total)
+
+        def advance(key: str, label: str, cached: bool) -> None:
+            bar.advance(task)
+            bar.update(task, description=escape(f"{'cached' if cached else 'done'}: {label[:60]}"))
+
+        yield advance

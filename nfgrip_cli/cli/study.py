@@ -1,0 +1,119 @@
+"""``nfgrip study``: a training over a grid of its parameters and the protocol, seeds, a pre-registered
+selection re-run on fresh seeds; CSVs, a figure and a README in one folder."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import InputError
+from ..resources import resolve
+from .common import check_folder, guarded, load_spec
+from .root import app
+
+MAX_JOBS = 256
+
+
+@app.command()
+@guarded
+def study(
+    file: Annotated[str, typer.Argument(help="A kind: study file, or a shipped study's name (eta-sigma).")],
+    out_dir: Annotated[Path, typer.Option("--out", help="Folder of the results (made if missing).")] = Path("study"),
+    executor_name: Annotated[
+        str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
+    ] = "local",
+    jobs: Annotated[
+        int, typer.Option(min=0, max=MAX_JOBS, help="Workers (0: one per core; with ray: CPUs of a local instance).")
+    ] = 0,
+    ray_address: Annotated[
+        str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
+    ] = None,
+    quiet: Annotated[bool, typer.Option(help="No progress on stderr.")] = False,
+) -> None:
+    """Train every cell of a study's grid on its seeds (cached by content), summarise each cell with
+    bootstrap intervals, apply the file's selection rule and re-run its cell on fresh seeds."""
+    from ..experiments.executors import EXECUTORS
+    from ..io import check_destination, write_bytes, write_text
+    from ..report.study import figure, readme, table_csv
+    from ..repro.plan import default_jobs, execute
+    from ..repro.study import metric_of, plan_study, rows, select, summary
+    from .progress import job_progress
+
+    if executor_name not in EXECUTORS:
+        raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
+    check_folder(out_dir, "--out")
+    loaded = load_spec(resolve(file, "studies"), expect="study")
+    sp = plan_study(loaded)  # every cell checked before any work
+    metric = metric_of(sp)
+    n_jobs = jobs or default_jobs()
+    out_dir.mkdir(exist_ok=True)
+    names = ["study.csv", "summary.csv", "README.md", "figure.png"]
+    if sp.spec.select is not None:
+        names.append("fresh.csv")
+    dests = {n: check_destination(out_dir / n, "--out", force=True, protect=[loaded.path]) for n in names}
+    cache = out_dir / "cache"
+    t0 = time.perf_counter()
+    computed = 0
+
+    def run(blocks: list, title: str) -> dict:
+        nonlocal computed
+        plan = sp.jobs(blocks)
+        total = len(plan.train) + len(plan.judge)
+        with job_progress(total, title, quiet) as on_done:
+            outcome = execute(plan, cache, n_jobs, on_done, executor=executor_name, ray_address=ray_address)
+        computed += len(outcome.computed)
+        return outcome.payloads
+
+    payloads = run(sp.blocks, f"{sp.spec.name}: {len(sp.cells)} cell(s) x {sp.spec.seeds} seeds")
+    grid_rows = rows(sp, payloads)
+    summ = summary(sp, grid_rows)
+    selection = None
+    fresh_rows: list = []
+    if sp.spec.select is not None:
+        cell, scores = select(sp, grid_rows)
+        fresh = sp.add_fresh(cell.index)
+        payloads |= run(fresh, f"{sp.spec.name}: the selected cell on fresh seeds")
+        fresh_rows = rows(sp, payloads, fresh=True)
+        fsum = summary(sp, fresh_rows, "fresh")
+        summ_fresh = fsum[0]
+        selection = {
+            "cell": cell,
+            "score": scores[sp.cells.index(cell)],
+            "fresh": summ_fresh,
+            "grid": summ[sp.cells.index(cell)],
+        }
+        summ_all = summ + fsum
+    else:
+        summ_all = summ
+    picture = figure(sp, summ, metric)
+    total = len(sp.jobs().train) + len(sp.jobs().judge)
+    provenance = {
+        "jobs": total,
+        "computed": computed,
+        "cached": total - computed,
+        "cache": str(cache),
+        "wall_s": time.perf_counter() - t0,
+        "workers": n_jobs,
+        "executor": executor_name,
+    }
+    command = "nfgrip study " + shlex.join([file, "--out", str(out_dir)])
+    write_text(dests["study.csv"], table_csv(grid_rows))
+    write_text(dests["summary.csv"], table_csv(summ_all))
+    if selection is not None:
+        write_text(dests["fresh.csv"], table_csv(fresh_rows))
+    if picture is not None:
+        write_bytes(dests["figure.png"], picture)
+    write_text(
+        dests["README.md"],
+        readme(sp, summ, metric, command, "figure.png" if picture is not None else None, selection, provenance),
+    )
+    print(
+        f"{total} job(s): {computed} computed, {total - computed} from the cache, in "
+        f"{time.perf_counter() - t0:.1f} s on {n_jobs} worker(s); wrote {out_dir / 'README.md'}",
+        file=sys.stderr,
+    )

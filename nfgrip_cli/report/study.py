@@ -1,0 +1,184 @@
+"""Rendering of a study: ``study.csv`` (one row per cell and seed), ``summary.csv`` (per cell, with
+bootstrap intervals), the figure (a heat map over two grid fields, curves with their intervals over one)
+and the study's ``README.md``.
+
+Numbers are written in their shortest round-trip form and a missing value (a cell without that column,
+no held interaction for ``first_held``) as an empty cell, so the same file and seeds give the same bytes
+whatever executor ran the jobs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..repro.study import StudyPlan
+from ..tabular import fmt_float, to_csv
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return "" if math.isnan(v) else fmt_float(v)
+    return str(v)
+
+
+def table_csv(rows: list[dict[str, Any]]) -> str:
+    """Rows of dicts with the same keys as CSV (the first row's key order)."""
+    if not rows:
+        return ""
+    header = list(rows[0])
+    return to_csv(header, [[_cell(r[h]) for h in header] for r in rows])
+
+
+def _grid(sp: StudyPlan, summ: list[dict[str, Any]], metric: str, stat: str = "mean") -> np.ndarray:
+    """The metric's ``stat`` over the first two grid fields (NaN where a cell has no value)."""
+    a, b = (sp.spec.grid[0].value_list(), sp.spec.grid[1].value_list())
+    out = np.full((len(b), len(a)), np.nan)
+    for r in summ:
+        out[b.index(r[sp.fields[1]]), a.index(r[sp.fields[0]])] = r[f"{metric}.{stat}"]
+    return out
+
+
+def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | None:
+    """The metric over the grid: a heat map of its mean (two fields; the cells labelled with the mean and
+    its interval), or its mean with the 95 % interval over one field; None with more than two fields."""
+    from .plots import _pyplot, figure_bytes
+
+    if len(sp.fields) > 2:
+        return None
+    plt = _pyplot()
+    n = sp.spec.seeds
+    if len(sp.fields) == 1:
+        fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        xs = sp.spec.grid[0].value_list()
+        numeric = all(isinstance(x, int | float) for x in xs)
+        pos = xs if numeric else list(range(len(xs)))
+        m = [r[f"{metric}.mean"] for r in summ]
+        lo = [r[f"{metric}.mean_lo"] for r in summ]
+        hi = [r[f"{metric}.mean_hi"] for r in summ]
+        ax.fill_between(pos, lo, hi, alpha=0.25, label="bootstrap 95 % interval")
+        ax.plot(pos, m, "o-", label=f"mean over {n} seeds")
+        if not numeric:
+            ax.set_xticks(pos, [str(x) for x in xs])
+        ax.set_xlabel(sp.fields[0])
+        ax.set_ylabel(metric)
+        ax.legend(loc="best", fontsize=8)
+        ax.grid(alpha=0.3)
+    else:
+        grid = _grid(sp, summ, metric)
+        glo, ghi = _grid(sp, summ, metric, "mean_lo"), _grid(sp, summ, metric, "mean_hi")
+        xs, ys = sp.spec.grid[0].value_list(), sp.spec.grid[1].value_list()
+        fig, ax = plt.subplots(figsize=(1.2 * len(xs) + 2.5, 0.8 * len(ys) + 1.8))
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        fig.colorbar(im, ax=ax, label=f"{metric} (mean over {n} seeds)")
+        ax.set_xticks(range(len(xs)), [str(x) for x in xs])
+        ax.set_yticks(range(len(ys)), [str(y) for y in ys])
+        ax.set_xlabel(sp.fields[0])
+        ax.set_ylabel(sp.fields[1])
+        if grid.size <= 64:
+            span = np.nanmax(grid) - np.nanmin(grid) if np.isfinite(grid).any() else 0.0
+            for yi in range(len(ys)):
+                for xi in range(len(xs)):
+                    v = grid[yi, xi]
+                    if math.isfinite(v):
+                        dark = span > 0 and (v - np.nanmin(grid)) / span > 0.6
+                        ax.text(
+                            xi,
+                            yi,
+                            f"{v:.2f}\n[{glo[yi, xi]:.2f}, {ghi[yi, xi]:.2f}]",
+                            ha="center",
+                            va="center",
+                            fontsize=7,
+                            color="black" if dark else "white",
+                        )
+    ax.set_title(f"{sp.spec.name}: {metric}", fontsize=10)
+    fig.tight_layout()
+    data = figure_bytes(fig)
+    plt.close(fig)
+    return data
+
+
+def _fmt(v: float) -> str:
+    return "–" if not math.isfinite(v) else f"{v:.3g}"
+
+
+def _interval(r: dict[str, Any], metric: str) -> str:
+    return f"{_fmt(r[f'{metric}.mean'])} [{_fmt(r[f'{metric}.mean_lo'])}, {_fmt(r[f'{metric}.mean_hi'])}]"
+
+
+def readme(
+    sp: StudyPlan,
+    summ: list[dict[str, Any]],
+    metric: str,
+    command: str,
+    picture: str | None,
+    selection: dict[str, Any] | None,
+    provenance: dict[str, Any],
+) -> str:
+    """The study's README: what was varied, the metric per cell with its interval, the figure, the
+    pre-registered selection and its fresh-seed result, and how it was made."""
+    spec = sp.spec
+    out = [f"# Study `{spec.name}`", ""]
+    if spec.description:
+        out += [" ".join(spec.description.split()), ""]
+    out += [
+        f"Base: {sp.base_name}. Grid: " + "; ".join(f"`{ax.field}` ∈ {ax.value_list()}" for ax in spec.grid) + ".",
+        f"{len(sp.cells)} cell(s) × {spec.seeds} seeds ({spec.seed}–{spec.seed + spec.seeds - 1}); "
+        f"{len(sp.conditions)} judging condition(s)" + (f": {', '.join(sp.conditions)}" if sp.conditions else "") + ".",
+        "",
+        f"Made with `{command}`. `study.csv` has one row per cell and seed, `summary.csv` one row per cell "
+        "(each column's mean and median with percentile-bootstrap 95 % intervals over the seeds, "
+        f"{spec.bootstrap} resamples).",
+        "",
+        f"## {metric}",
+        "",
+        "| " + " | ".join(sp.fields) + f" | {metric}: mean [95 % interval] | seeds |",
+        "|" + "---|" * (len(sp.fields) + 2),
+    ]
+    for r in summ:
+        out.append("| " + " | ".join(str(r[f]) for f in sp.fields) + f" | {_interval(r, metric)} | {r['n']} |")
+    out.append("")
+    if picture is not None:
+        out += [f"![{metric} over the grid]({picture})", ""]
+    else:
+        out += ["(No figure: more than two grid fields; the table and summary.csv have every cell.)", ""]
+    if selection is not None:
+        rule = spec.select
+        seeds = rule.seeds or spec.seeds
+        cell = selection["cell"]
+        out += [
+            "## Selection (pre-registered)",
+            "",
+            "Rule, written in the study file before it ran: the cell with the highest "
+            if rule.goal == "max"
+            else "Rule, written in the study file before it ran: the cell with the lowest ",
+        ]
+        out[-1] += (
+            f"{rule.statistic} `{rule.metric}` over seeds {spec.seed}–{spec.seed + seeds - 1} (ties: the first "
+            f"in grid order), then run again on fresh seeds {rule.fresh.seed}–{rule.fresh.seed + rule.fresh.seeds - 1}."
+        )
+        picked = ", ".join(f"`{f}` = {v}" for f, v in zip(sp.fields, cell.values, strict=True))
+        out += [
+            "",
+            f"Selected: {picked} ({rule.statistic} {_fmt(selection['score'])} on the selection seeds).",
+            "",
+            f"On the fresh seeds: **{rule.metric} {_interval(selection['fresh'], rule.metric)}** "
+            f"(mean [95 % interval], {selection['fresh']['n']} seeds); on the study's seeds: "
+            f"{_interval(selection['grid'], rule.metric)}.",
+            "",
+        ]
+    out += [
+        "## Provenance",
+        "",
+        f"{provenance['jobs']} job(s): {provenance['computed']} computed, {provenance['cached']} from the cache "
+        f"(`{provenance['cache']}`), in {provenance['wall_s']:.1f} s on {provenance['workers']} worker(s) "
+        f"({provenance['executor']}).",
+        "",
+    ]
+    return "\n".join(out)
