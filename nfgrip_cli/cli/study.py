@@ -7,7 +7,7 @@ import shlex
 import sys
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -41,7 +41,7 @@ def study(
     from ..io import check_destination, write_bytes, write_text
     from ..report.study import figure, readme, table_csv
     from ..repro.plan import default_jobs, execute
-    from ..repro.study import metric_of, plan_study, rows, select, summary
+    from ..repro.study import metric_of, plan_study, run_study
     from .progress import job_progress
 
     if executor_name not in EXECUTORS:
@@ -60,7 +60,7 @@ def study(
     t0 = time.perf_counter()
     computed = 0
 
-    def run(blocks: list, title: str) -> dict:
+    def run(blocks: list[Any], title: str) -> dict[str, Any]:
         nonlocal computed
         plan = sp.jobs(blocks)
         total = len(plan.train) + len(plan.judge)
@@ -69,28 +69,17 @@ def study(
         computed += len(outcome.computed)
         return outcome.payloads
 
-    payloads = run(sp.blocks, f"{sp.spec.name}: {len(sp.cells)} cell(s) x {sp.spec.seeds} seeds")
-    grid_rows = rows(sp, payloads)
-    summ = summary(sp, grid_rows)
-    selection = None
-    fresh_rows: list = []
-    if sp.spec.select is not None:
-        cell, scores = select(sp, grid_rows)
-        fresh = sp.add_fresh(cell.index)
-        payloads |= run(fresh, f"{sp.spec.name}: the selected cell on fresh seeds")
-        fresh_rows = rows(sp, payloads, fresh=True)
-        fsum = summary(sp, fresh_rows, "fresh")
-        summ_fresh = fsum[0]
-        selection = {
-            "cell": cell,
-            "score": scores[sp.cells.index(cell)],
-            "fresh": summ_fresh,
-            "grid": summ[sp.cells.index(cell)],
-        }
-        summ_all = summ + fsum
-    else:
-        summ_all = summ
-    picture = figure(sp, summ, metric)
+    import contextlib
+
+    from ..experiments.executors import executor
+
+    stack = contextlib.ExitStack()
+    if executor_name == "ray":  # one Ray instance for the grid and the fresh seeds
+        stack.enter_context(executor("ray", n_jobs, ray_address))
+    with stack:
+        res = run_study(sp, run)
+
+    picture = figure(sp, res.summary, metric)
     total = len(sp.jobs().train) + len(sp.jobs().judge)
     provenance = {
         "jobs": total,
@@ -102,15 +91,15 @@ def study(
         "executor": executor_name,
     }
     command = "nfgrip study " + shlex.join([file, "--out", str(out_dir)])
-    write_text(dests["study.csv"], table_csv(grid_rows))
-    write_text(dests["summary.csv"], table_csv(summ_all))
-    if selection is not None:
-        write_text(dests["fresh.csv"], table_csv(fresh_rows))
+    write_text(dests["study.csv"], table_csv(res.rows))
+    write_text(dests["summary.csv"], table_csv(res.summary + res.fresh_summary))
+    if res.selection is not None:
+        write_text(dests["fresh.csv"], table_csv(res.fresh_rows))
     if picture is not None:
         write_bytes(dests["figure.png"], picture)
     write_text(
         dests["README.md"],
-        readme(sp, summ, metric, command, "figure.png" if picture is not None else None, selection, provenance),
+        readme(sp, res, metric, command, "figure.png" if picture is not None else None, provenance),
     )
     print(
         f"{total} job(s): {computed} computed, {total - computed} from the cache, in "

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..repro.study import StudyPlan
+from ..repro.study import StudyPlan, StudyResult
 from ..tabular import fmt_float, to_csv
 
 
@@ -113,17 +113,11 @@ def _interval(r: dict[str, Any], metric: str) -> str:
 
 
 def readme(
-    sp: StudyPlan,
-    summ: list[dict[str, Any]],
-    metric: str,
-    command: str,
-    picture: str | None,
-    selection: dict[str, Any] | None,
-    provenance: dict[str, Any],
+    sp: StudyPlan, res: StudyResult, metric: str, command: str, picture: str | None, provenance: dict[str, Any]
 ) -> str:
     """The study's README: what was varied, the metric per cell with its interval, the figure, the
     pre-registered selection and its fresh-seed result, and how it was made."""
-    spec = sp.spec
+    spec, summ, selection = sp.spec, res.summary, res.selection
     out = [f"# Study `{spec.name}`", ""]
     if spec.description:
         out += [" ".join(spec.description.split()), ""]

@@ -32,7 +32,16 @@ from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, run_calibration, 
 _CODE_DIGEST: str | None = None
 
 
-NOT_RESULTS = ("cli/", "__main__.py", "gym.py", "io.py", "report/", "repro/claims.py", "repro/results.py")
+NOT_RESULTS = (
+    "cli/",
+    "__main__.py",
+    "gym.py",
+    "io.py",
+    "report/",
+    "repro/claims.py",
+    "repro/results.py",
+    "repro/study.py",
+)
 """modules that cannot change a job's result (the command line, writing files, rendering, the claim
 rules and the report's numbers, which run on every report): editing them keeps the cache"""
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -219,15 +219,18 @@ def plan_study(lo: Loaded) -> StudyPlan:
     spec, here = lo.spec, lo.path.parent
     base = _base(lo)
     problems: list[Problem] = []
-    axes = []
-    for i, ax in enumerate(spec.grid):
-        sf = scenario_field(ax.field)
-        path = tuple(ax.field.split("."))
+    axes: list[tuple[str | None, tuple[str, ...]]] = []
+    fixed: list[tuple[str | None, tuple[str, ...]]] = []
+    for where, name in [(f"set.{f}", f) for f in spec.set] + [
+        (f"grid[{i}].field", ax.field) for i, ax in enumerate(spec.grid)
+    ]:
+        sf = scenario_field(name)
+        path = tuple(name.split("."))
         if sf is None and path != ("method",):
             why = _training_field(path)
             if why is not None:
-                problems.append(Problem(f"grid[{i}].field", why))
-        axes.append((i, ax, sf, path))
+                problems.append(Problem(where, why))
+        (fixed if where.startswith("set.") else axes).append((sf, path))
     if problems:
         raise locate(lo.path, problems)
     fields = [ax.field for ax in spec.grid]
@@ -241,7 +244,7 @@ def plan_study(lo: Loaded) -> StudyPlan:
         d = base.tspec.model_dump()
         variation: dict[str, Any] = {}
         method = base.method
-        for (_, _, sf, path), v in zip(axes, combo, strict=True):
+        for (sf, path), v in zip(fixed + axes, (*spec.set.values(), *combo), strict=True):
             if sf is not None:
                 variation[sf] = v
             elif path == ("method",):
@@ -420,6 +423,35 @@ def select(sp: StudyPlan, study_rows: list[dict[str, Any]]) -> tuple[Cell, list[
         default=0,
     )
     return sp.cells[best], scores
+
+
+@dataclass
+class StudyResult:
+    rows: list[dict[str, Any]]
+    """one per cell and seed of the grid"""
+    summary: list[dict[str, Any]]
+    """one per cell"""
+    selection: dict[str, Any] | None = None
+    """the selected cell, its score, its summary on the grid's and on the fresh seeds"""
+    fresh_rows: list[dict[str, Any]] = field(default_factory=list)
+    fresh_summary: list[dict[str, Any]] = field(default_factory=list)
+
+
+def run_study(sp: StudyPlan, run: Callable[[list[Block], str], Mapping[str, Payload]]) -> StudyResult:
+    """The grid's blocks through ``run(blocks, title) -> payloads``, the rows and summary; with a selection
+    rule, the selected cell's blocks on the fresh seeds, run after the grid (the choice is made first)."""
+    payloads = dict(run(sp.blocks, f"{sp.spec.name}: {len(sp.cells)} cell(s) x {sp.spec.seeds} seeds"))
+    res = StudyResult(rows(sp, payloads), [])
+    res.summary = summary(sp, res.rows)
+    if sp.spec.select is None:
+        return res
+    cell, scores = select(sp, res.rows)
+    k = sp.cells.index(cell)
+    payloads |= run(sp.add_fresh(cell.index), f"{sp.spec.name}: the selected cell on fresh seeds")
+    res.fresh_rows = rows(sp, payloads, fresh=True)
+    res.fresh_summary = summary(sp, res.fresh_rows, "fresh")
+    res.selection = {"cell": cell, "score": scores[k], "fresh": res.fresh_summary[0], "grid": res.summary[k]}
+    return res
 
 
 def metric_of(sp: StudyPlan) -> str:

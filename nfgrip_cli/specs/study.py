@@ -107,6 +107,10 @@ class StudySpec(Strict):
     name: Text = Field(min_length=1, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
     description: Text = ""
     base: BaseSpec
+    set: dict[Text, GridValue] = Field(
+        default_factory=dict,
+        description="fields set in every cell (as the grid's: training fields, method, scenario variations)",
+    )
     grid: list[GridAxis] = Field(min_length=1, description="the fields to vary; every combination is one cell")
     seed: Int = Field(default=0, ge=0, lt=2**32, description="first seed")
     seeds: Int = Field(default=20, ge=1, le=MAX_SEEDS, description="learners per cell: seeds seed, seed+1, ...")
@@ -142,6 +146,15 @@ def check_study(spec: StudySpec, strict: bool = False) -> tuple[list[Problem], l
     elif b.training is not None and b.run is not None:
         errors.append(Problem("base.run", "run goes with experiment, not with training"))
     seen: dict[str, int] = {}
+    for f in spec.set:
+        sf = scenario_field(f)
+        if sf is not None and sf not in SCENARIO_FIELDS:
+            errors.append(
+                Problem(f"set.{f}", f"unknown scenario variation {sf!r} (one of: {', '.join(SCENARIO_FIELDS)})")
+            )
+    for i, ax in enumerate(spec.grid):
+        if ax.field in spec.set:
+            errors.append(Problem(f"grid[{i}].field", f"{ax.field!r} is also in set: vary it or set it, not both"))
     cells = 1
     for i, ax in enumerate(spec.grid):
         if ax.field in seen:
