@@ -36,69 +36,104 @@ def table_csv(rows: list[dict[str, Any]]) -> str:
     return to_csv(header, [[_cell(r[h]) for h in header] for r in rows])
 
 
-def _grid(sp: StudyPlan, summ: list[dict[str, Any]], metric: str, stat: str = "mean") -> np.ndarray:
-    """The metric's ``stat`` over the first two grid fields (NaN where a cell has no value)."""
+MAX_PANELS = 8
+"""a third grid field is drawn as one heat map per value, up to this many"""
+
+
+def _grid(sp: StudyPlan, summ: list[dict[str, Any]], metric: str, stat: str, third: Any = None) -> np.ndarray:
+    """The metric's ``stat`` over the first two grid fields (at ``third``, the third field's value, if
+    there is one); NaN where a cell has no value."""
     a, b = (sp.spec.grid[0].value_list(), sp.spec.grid[1].value_list())
     out = np.full((len(b), len(a)), np.nan)
     for r in summ:
-        out[b.index(r[sp.fields[1]]), a.index(r[sp.fields[0]])] = r[f"{metric}.{stat}"]
+        if third is None or r[sp.fields[2]] == third:
+            out[b.index(r[sp.fields[1]]), a.index(r[sp.fields[0]])] = r[f"{metric}.{stat}"]
     return out
 
 
+def _curve(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> None:
+    xs = sp.spec.grid[0].value_list()
+    numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in xs)
+    pos = xs if numeric else list(range(len(xs)))
+    m = [r[f"{metric}.mean"] for r in summ]
+    ax.fill_between(
+        pos,
+        [r[f"{metric}.mean_lo"] for r in summ],
+        [r[f"{metric}.mean_hi"] for r in summ],
+        alpha=0.25,
+        label="bootstrap 95 % interval",
+    )
+    ax.plot(pos, m, "o-", label=f"mean over {sp.spec.seeds} seeds")
+    if not numeric:
+        ax.set_xticks(pos, [str(x) for x in xs])
+    ax.set_xlabel(sp.fields[0])
+    ax.set_ylabel(metric)
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _heat(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str, lim: tuple[float, float], third: Any) -> Any:
+    grid = _grid(sp, summ, metric, "mean", third)
+    lo, hi = _grid(sp, summ, metric, "mean_lo", third), _grid(sp, summ, metric, "mean_hi", third)
+    xs, ys = sp.spec.grid[0].value_list(), sp.spec.grid[1].value_list()
+    im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis", vmin=lim[0], vmax=lim[1])
+    ax.set_xticks(range(len(xs)), [str(x) for x in xs])
+    ax.set_yticks(range(len(ys)), [str(y) for y in ys])
+    ax.set_xlabel(sp.fields[0])
+    ax.set_ylabel(sp.fields[1])
+    if grid.size <= 64:
+        for yi in range(len(ys)):
+            for xi in range(len(xs)):
+                v = grid[yi, xi]
+                if math.isfinite(v):
+                    light = lim[1] > lim[0] and (v - lim[0]) / (lim[1] - lim[0]) > 0.6
+                    ax.text(
+                        xi,
+                        yi,
+                        f"{v:.2f}\n[{lo[yi, xi]:.2f}, {hi[yi, xi]:.2f}]",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="black" if light else "white",
+                    )
+    return im
+
+
 def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | None:
-    """The metric over the grid: a heat map of its mean (two fields; the cells labelled with the mean and
-    its interval), or its mean with the 95 % interval over one field; None with more than two fields."""
+    """The metric over the grid: its mean with the 95 % interval over one field; a heat map of its mean
+    over two (cells labelled with the mean and its interval, when there are at most 64); one heat map per
+    value of a third field (one colour scale), up to :data:`MAX_PANELS`. None beyond that."""
     from .plots import _pyplot, figure_bytes
 
-    if len(sp.fields) > 2:
+    thirds: list[Any] = [None]
+    if len(sp.fields) == 3:
+        thirds = sp.spec.grid[2].value_list()
+    if len(sp.fields) > 3 or len(thirds) > MAX_PANELS:
         return None
     plt = _pyplot()
-    n = sp.spec.seeds
     if len(sp.fields) == 1:
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
-        xs = sp.spec.grid[0].value_list()
-        numeric = all(isinstance(x, int | float) for x in xs)
-        pos = xs if numeric else list(range(len(xs)))
-        m = [r[f"{metric}.mean"] for r in summ]
-        lo = [r[f"{metric}.mean_lo"] for r in summ]
-        hi = [r[f"{metric}.mean_hi"] for r in summ]
-        ax.fill_between(pos, lo, hi, alpha=0.25, label="bootstrap 95 % interval")
-        ax.plot(pos, m, "o-", label=f"mean over {n} seeds")
-        if not numeric:
-            ax.set_xticks(pos, [str(x) for x in xs])
-        ax.set_xlabel(sp.fields[0])
-        ax.set_ylabel(metric)
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
+        _curve(ax, sp, summ, metric)
+        ax.set_title(f"{sp.spec.name}: {metric}", fontsize=10)
     else:
-        grid = _grid(sp, summ, metric)
-        glo, ghi = _grid(sp, summ, metric, "mean_lo"), _grid(sp, summ, metric, "mean_hi")
-        xs, ys = sp.spec.grid[0].value_list(), sp.spec.grid[1].value_list()
-        fig, ax = plt.subplots(figsize=(1.2 * len(xs) + 2.5, 0.8 * len(ys) + 1.8))
-        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
-        fig.colorbar(im, ax=ax, label=f"{metric} (mean over {n} seeds)")
-        ax.set_xticks(range(len(xs)), [str(x) for x in xs])
-        ax.set_yticks(range(len(ys)), [str(y) for y in ys])
-        ax.set_xlabel(sp.fields[0])
-        ax.set_ylabel(sp.fields[1])
-        if grid.size <= 64:
-            span = np.nanmax(grid) - np.nanmin(grid) if np.isfinite(grid).any() else 0.0
-            for yi in range(len(ys)):
-                for xi in range(len(xs)):
-                    v = grid[yi, xi]
-                    if math.isfinite(v):
-                        dark = span > 0 and (v - np.nanmin(grid)) / span > 0.6
-                        ax.text(
-                            xi,
-                            yi,
-                            f"{v:.2f}\n[{glo[yi, xi]:.2f}, {ghi[yi, xi]:.2f}]",
-                            ha="center",
-                            va="center",
-                            fontsize=7,
-                            color="black" if dark else "white",
-                        )
-    ax.set_title(f"{sp.spec.name}: {metric}", fontsize=10)
-    fig.tight_layout()
+        vals = np.array([r[f"{metric}.mean"] for r in summ], dtype=float)
+        lim = (float(np.nanmin(vals)), float(np.nanmax(vals))) if np.isfinite(vals).any() else (0.0, 1.0)
+        nx, ny = len(sp.spec.grid[0].value_list()), len(sp.spec.grid[1].value_list())
+        fig, axes = plt.subplots(
+            1,
+            len(thirds),
+            figsize=(len(thirds) * (1.1 * nx + 1.6) + 1.2, 0.75 * ny + 2.0),
+            squeeze=False,
+            layout="constrained",
+        )
+        for ax, third in zip(axes[0], thirds, strict=True):
+            im = _heat(ax, sp, summ, metric, lim, third)
+            ax.set_title(f"{sp.fields[2]} = {third}" if third is not None else f"{sp.spec.name}: {metric}", fontsize=9)
+        fig.colorbar(im, ax=list(axes[0]), label=f"{metric} (mean over {sp.spec.seeds} seeds)")
+        if third is not None:
+            fig.suptitle(f"{sp.spec.name}: {metric}", fontsize=10)
+    if len(sp.fields) == 1:
+        fig.tight_layout()
     data = figure_bytes(fig)
     plt.close(fig)
     return data
@@ -141,7 +176,7 @@ def readme(
     if picture is not None:
         out += [f"![{metric} over the grid]({picture})", ""]
     else:
-        out += ["(No figure: more than two grid fields; the table and summary.csv have every cell.)", ""]
+        out += ["(No figure: more grid fields or values than the figure draws; summary.csv has every cell.)", ""]
     if selection is not None:
         rule = spec.select
         seeds = rule.seeds or spec.seeds

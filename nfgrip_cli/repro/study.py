@@ -146,6 +146,14 @@ def _training_field(path: tuple[str, ...]) -> str | None:
     return None
 
 
+def _blame(spec: Any, loc: str, combo: tuple[Any, ...]) -> str:
+    """Where in the study file a cell's invalid field ``loc`` comes from: the grid value, else ``set``."""
+    for i, ax in enumerate(spec.grid):
+        if ax.field == loc:
+            return f"grid[{i}].values[{ax.value_list().index(combo[i])}]"
+    return "set" if loc in spec.set else "grid"
+
+
 def _set(d: dict[str, Any], path: tuple[str, ...], value: Any) -> None:
     for tok in path[:-1]:
         d = d[tok]
@@ -258,9 +266,10 @@ def plan_study(lo: Loaded) -> StudyPlan:
             continue
         try:
             tspec = TrainingSpec.model_validate(d)
-        except ValidationError as e:  # one line per problem
-            msg = "; ".join(f"{'.'.join(map(str, x['loc']))}: {x['msg']}" for x in e.errors())
-            problems.append(Problem("grid", f"cell {where}: {msg}"))
+        except ValidationError as e:  # one line per problem, at the grid value (or set field) it is about
+            for x in e.errors():
+                loc = ".".join(map(str, x["loc"]))
+                problems.append(Problem(_blame(spec, loc, combo), f"cell {where}: {loc}: {x['msg']}"))
             continue
         bad, _ = check_training(tspec)
         if bad:

@@ -22,7 +22,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Discriminator, Field, Tag
 
 from ..errors import Problem
-from .common import Int, Real, Strict, Text
+from .common import Bool, Int, Real, Strict, Text
 from .experiment import MAX_SEEDS, ConditionSpec
 
 MAX_CELLS = 1000
@@ -63,7 +63,7 @@ class StudyRange(Strict):
         return [float(f"{self.start + (self.to - self.start) * i / n:.12g}") for i in range(self.steps)]
 
 
-GridValue = Annotated[Real | Text, Field(union_mode="left_to_right")]
+GridValue = Annotated[Bool | Int | Real | Text, Field(union_mode="left_to_right")]
 
 
 class GridAxis(Strict):
