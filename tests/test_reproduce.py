@@ -218,3 +218,16 @@ def test_a_condition_varies_friction_keeping_the_kinetic_to_static_ratio() -> No
     assert low.obj.mu_static == 0.88 and base.obj.mu_static != 0.88
     assert low.obj.mu_kinetic / low.obj.mu_static == pytest.approx(base.obj.mu_kinetic / base.obj.mu_static)
     assert low.obj.mass_kg == base.obj.mass_kg
+
+
+@pytest.mark.slow
+def test_reproduce_on_ray_gives_the_same_report_as_the_local_pool(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    base = ["reproduce", "table-5.2", "--quick", "--seeds", "2", "--jobs", "2"]
+    local = runner.invoke(app, [*base, "--out", str(tmp_path / "local")])
+    assert local.exit_code == 0, local.output
+    ray = runner.invoke(app, [*base, "--executor", "ray", "--out", str(tmp_path / "ray")])
+    assert ray.exit_code == 0, ray.output
+    assert (tmp_path / "ray" / "report.json").read_bytes() == (tmp_path / "local" / "report.json").read_bytes()
+    bad = runner.invoke(app, [*base, "--executor", "dask", "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 2 and "--executor 'dask'" in bad.output and not (tmp_path / "x").exists()

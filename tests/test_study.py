@@ -66,10 +66,21 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, str]
 def test_study_writes_rows_summary_figure_and_readme(tiny_run: tuple[Path, Path, str]) -> None:
     _, out, stderr = tiny_run
     rows = _csv(out / "study.csv")
-    assert [(r["reinforcement.eta"], r["seed"]) for r in rows] == [("0.1", "0"), ("0.1", "1"), ("0.3", "0"), ("0.3", "1")]
-    assert {"held_1", "held_2", "held_fraction", "first_held", "diverged", "standard: held", "standard: slip_mm"} <= set(
-        rows[0]
-    )
+    assert [(r["reinforcement.eta"], r["seed"]) for r in rows] == [
+        ("0.1", "0"),
+        ("0.1", "1"),
+        ("0.3", "0"),
+        ("0.3", "1"),
+    ]
+    assert {
+        "held_1",
+        "held_2",
+        "held_fraction",
+        "first_held",
+        "diverged",
+        "standard: held",
+        "standard: slip_mm",
+    } <= set(rows[0])
     for r in rows:
         assert r["held_1"] in ("0.0", "1.0") and r["held_2"] in ("0.0", "1.0")
         assert float(r["held_fraction"]) == (float(r["held_1"]) + float(r["held_2"])) / 2
@@ -101,7 +112,9 @@ def test_rows_are_the_jobs_numbers(tiny_run: tuple[Path, Path, str]) -> None:
         assert float(row["standard: slip_mm"]) == pytest.approx(judged[0]["c0_total_slip_mm"][j], rel=1e-12)
 
 
-def test_rerun_computes_nothing_and_a_changed_cell_reruns_alone(tiny_run: tuple[Path, Path, str], tmp_path: Path) -> None:
+def test_rerun_computes_nothing_and_a_changed_cell_reruns_alone(
+    tiny_run: tuple[Path, Path, str], tmp_path: Path
+) -> None:
     import shutil
 
     f, out, _ = tiny_run
@@ -216,7 +229,12 @@ def test_bad_study_files_are_refused_with_file_and_line(tmp_path: Path, extra: s
         ("field: reinforcement.eta", "field: seed", "grid[0].field", "not a parameter"),
         ("values: [0.1, 0.3]", "values: [0.1, -0.3]", "grid[0].values[1]", "cell reinforcement.eta = -0.3"),
         ("values: [0.1, 0.3]", "values: {from: 0.1, to: 1, steps: 1000}", "grid[0].values.steps", "less than or equal"),
-        ("reinforcement.interactions: 2", "reinforcement.healthy_interactions: 8", "grid", "8 healthy interactions leave none of the 8"),
+        (
+            "reinforcement.interactions: 2",
+            "reinforcement.healthy_interactions: 8",
+            "grid",
+            "8 healthy interactions leave none of the 8",
+        ),
         ("values: [0.1, 0.3]", "values: ['0.1', 0.3]", "grid[0].values[0]", "valid number"),
         ("values: [0.1, 0.3]", "values: [true, 0.3]", "grid[0].values[0]", "valid number"),
     ],

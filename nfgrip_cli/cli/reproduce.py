@@ -27,6 +27,12 @@ def reproduce(
     seeds: Annotated[int | None, typer.Option(min=1, max=1000, help="Seeds per experiment (overrides files).")] = None,
     seed: Annotated[int | None, typer.Option(min=0, help="First seed of every experiment (overrides files).")] = None,
     jobs: Annotated[int, typer.Option(min=0, max=256, help="Worker processes (0: one per core).")] = 0,
+    executor_name: Annotated[
+        str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
+    ] = "local",
+    ray_address: Annotated[
+        str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
+    ] = None,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
     from ..io import check_destination, write_bytes, write_text
@@ -34,6 +40,10 @@ def reproduce(
     from ..repro.plan import build_plan, default_jobs, experiment_files
     from ..repro.results import report_dict, report_json
 
+    from ..experiments.executors import EXECUTORS
+
+    if executor_name not in EXECUTORS:
+        raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
     check_folder(out_dir, "--out")
     files = experiment_files(experiments or [])
     if not files:
@@ -50,7 +60,7 @@ def reproduce(
     out_dir.mkdir(exist_ok=True)
     dests = {n: check_destination(out_dir / n, "--out", force=True) for n in ("README.md", "report.json")}
     total = len(plan.train) + len(plan.judge) + (plan.calibration is not None)
-    outcome, rows = _execute(plan, out_dir, n_jobs, total, len(loaded))
+    outcome, rows = _execute(plan, out_dir, n_jobs, total, len(loaded), executor_name, ray_address)
     for row in rows:
         row["wall_s"] = float(outcome.payloads[row["key"]][1].get("wall_s", 0.0))
     report, tables = report_dict(plan, outcome.payloads)
@@ -77,7 +87,9 @@ def reproduce(
     )
 
 
-def _execute(plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int) -> tuple[Any, list[dict[str, Any]]]:
+def _execute(
+    plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int, executor: str, ray_address: str | None
+) -> tuple[Any, list[dict[str, Any]]]:
     """The plan's jobs behind a progress bar on stderr: the outcome, and a row per job as it finished."""
     from rich.console import Console
     from rich.progress import (
@@ -111,7 +123,7 @@ def _execute(plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int) ->
             bar.update(task, description=f"{'cached' if cached else 'done'}: {label[:60]}")
             rows.append({"key": key, "label": label, "cached": cached})
 
-        outcome = execute(plan, out_dir / "cache", n_jobs, on_done)
+        outcome = execute(plan, out_dir / "cache", n_jobs, on_done, executor=executor, ray_address=ray_address)
     return outcome, rows
 
 
