@@ -35,12 +35,11 @@ def reproduce(
     ] = None,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
+    from ..experiments.executors import EXECUTORS
     from ..io import check_destination, write_bytes, write_text
     from ..report.reproduce import figures, readme
     from ..repro.plan import build_plan, default_jobs, experiment_files
     from ..repro.results import report_dict, report_json
-
-    from ..experiments.executors import EXECUTORS
 
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
