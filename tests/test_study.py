@@ -299,3 +299,11 @@ def test_ray_gives_the_same_files_as_the_local_pool(tiny_run: tuple[Path, Path, 
     assert r.exit_code == 0, r.output
     for n in ("study.csv", "summary.csv"):
         assert (tmp_path / "o" / n).read_bytes() == (out / n).read_bytes()
+
+
+def test_validate_reads_the_base_and_checks_every_cell(tmp_path: Path) -> None:
+    f = _study(tmp_path)
+    r = run("validate", f)
+    assert r.exit_code == 0 and "cells: 2" in r.stdout and "jobs: 2 training, 2 judging" in r.stdout, r.output
+    f.write_text(f.read_text().replace("field: reinforcement.eta", "field: hybrid.nope"))
+    assert_user_error(run("validate", f), f"{f}:", "grid[0].field", "has no field 'nope'")

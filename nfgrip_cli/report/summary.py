@@ -44,6 +44,8 @@ def describe(loaded: Loaded) -> dict[str, Any]:
         base.update(_composite(loaded))
     elif loaded.kind == "experiment":
         base.update(_experiment(loaded))
+    elif loaded.kind == "study":
+        base.update(_study(loaded))
     elif fn is not None:
         base.update(fn(loaded.spec))
     base["warnings"] = loaded.render_warnings()
@@ -181,4 +183,27 @@ def _experiment(loaded: Loaded) -> dict[str, Any]:
         "conditions": ", ".join(c.name for c in spec.conditions) or "none",
         "tables": ", ".join(t.title for t in spec.tables) or "none",
         "jobs": f"{len(plan.train)} training, {len(plan.judge)} judging",
+    }
+
+
+def _study(loaded: Loaded) -> dict[str, Any]:
+    """A study with every file it names read, every cell validated and its jobs built (nothing is run)."""
+    from ..repro.study import metric_of, plan_study
+
+    spec = loaded.spec
+    sp = plan_study(loaded)
+    sel = spec.select
+    return {
+        "name": spec.name,
+        "base": sp.base_name,
+        "grid": {ax.field: ax.value_list() for ax in spec.grid},
+        "cells": len(sp.cells),
+        "seeds": f"{spec.seeds} ({spec.seed}-{spec.seed + spec.seeds - 1}), {spec.seed_block} per job",
+        "conditions": ", ".join(sp.conditions) or "none",
+        "metric": metric_of(sp),
+        "selection": "none"
+        if sel is None
+        else f"{sel.goal} {sel.statistic} {sel.metric}, then fresh seeds {sel.fresh.seed}-"
+        f"{sel.fresh.seed + sel.fresh.seeds - 1}",
+        "jobs": f"{len(sp.train)} training, {len(sp.judge)} judging",
     }
