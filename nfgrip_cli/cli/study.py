@@ -38,8 +38,9 @@ def study(
     """Train every cell of a study's grid on its seeds (cached by content), summarise each cell with
     bootstrap intervals, apply the file's selection rule and re-run its cell on fresh seeds."""
     from ..experiments.executors import EXECUTORS
-    from ..io import check_destination, write_bytes, write_text
+    from ..io import check_destinations_in, write_all
     from ..report.study import figure, readme, table_csv
+    from ..repro.cache import check_cache
     from ..repro.plan import default_jobs, execute
     from ..repro.study import metric_of, plan_study, run_study
     from .progress import job_progress
@@ -51,12 +52,14 @@ def study(
     sp = plan_study(loaded)  # every cell checked before any work
     metric = metric_of(sp)
     n_jobs = jobs or default_jobs()
-    out_dir.mkdir(exist_ok=True)
     names = ["study.csv", "summary.csv", "README.md", "figure.png"]
     if sp.spec.select is not None:
         names.append("fresh.csv")
-    dests = {n: check_destination(out_dir / n, "--out", force=True, protect=[loaded.path]) for n in names}
+    # every output and the cache checked before the work (no input overwritten)
+    dests = check_destinations_in(out_dir, names, "--out", protect=[loaded.path])
     cache = out_dir / "cache"
+    check_cache(cache, [*sp.train, *sp.judge])  # the fresh seeds' jobs are checked when they are planned
+    out_dir.mkdir(exist_ok=True)
     t0 = time.perf_counter()
     computed = 0
 
@@ -91,16 +94,17 @@ def study(
         "executor": executor_name,
     }
     command = "nfgrip study " + shlex.join([file, "--out", str(out_dir)])
-    write_text(dests["study.csv"], table_csv(res.rows))
-    write_text(dests["summary.csv"], table_csv(res.summary + res.fresh_summary))
+    outputs = [
+        (dests["study.csv"], table_csv(res.rows).encode()),
+        (dests["summary.csv"], table_csv(res.summary + res.fresh_summary).encode()),
+    ]
     if res.selection is not None:
-        write_text(dests["fresh.csv"], table_csv(res.fresh_rows))
+        outputs.append((dests["fresh.csv"], table_csv(res.fresh_rows).encode()))
     if picture is not None:
-        write_bytes(dests["figure.png"], picture)
-    write_text(
-        dests["README.md"],
-        readme(sp, res, metric, command, "figure.png" if picture is not None else None, provenance),
-    )
+        outputs.append((dests["figure.png"], picture))
+    text = readme(sp, res, metric, command, "figure.png" if picture is not None else None, provenance)
+    outputs.append((dests["README.md"], text.encode()))
+    write_all(outputs)  # all or none
     print(
         f"{total} job(s): {computed} computed, {total - computed} from the cache, in "
         f"{time.perf_counter() - t0:.1f} s on {n_jobs} worker(s); wrote {out_dir / 'README.md'}",
