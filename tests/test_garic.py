@@ -184,3 +184,29 @@ def test_current_pairing_credits_this_periods_perturbation() -> None:
     assert not np.array_equal(prev.state.trace[0], cur.state.trace[0])
     with pytest.raises(Exception, match="pairing"):
         GaricParams(pairing="next")  # type: ignore[arg-type]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(0, 1), st.floats(0, 1), st.booleans()), min_size=1, max_size=12),
+    st.floats(0, 0.5),
+)
+def test_hybrid_transfer_rules_against_their_definitions(cells: list[tuple[float, float, bool]], thr: float) -> None:
+    from nfgrip_cli.learn.hybrid import transfer
+
+    asn = np.array([c[0] for c in cells])
+    sln = np.array([c[1] for c in cells])
+    mask = np.array([c[2] for c in cells])
+    for rule in ("chapter", "replace", "step"):
+        new, moved = transfer(asn, sln, mask, rule, thr)
+        for k, (a, s, m) in enumerate(cells):  # one confidence at a time
+            if not m:
+                assert new[k] == a and not moved[k]
+            elif rule == "step":
+                want = a + min(max(s - a, -thr), thr)
+                assert new[k] == pytest.approx(want, abs=1e-15) and abs(new[k] - a) <= thr + 1e-15
+                assert moved[k] == (new[k] != a)
+            else:
+                ok = (1 - thr) * s < a < (1 + thr) * s if rule == "chapter" else abs(a - s) <= thr * abs(s)
+                assert moved[k] == ok
+                assert new[k] == ((0.95 * s if rule == "chapter" else s) if ok else a)

@@ -14,7 +14,9 @@ background from a labelled set that grows with the good control the on-line lear
   windows collected so far;
 * **transfer** (eq. 3): each confidence is transferred only where the ASN's and SLN's agree to within
   ``threshold`` (5 %): ``0.95 w_SLN < w_ASN < 1.05 w_SLN``; then ``w_ASN <- 0.95 w_SLN`` (``transfer:
-  chapter``, as printed) or ``w_ASN <- w_SLN`` (``replace``); the rows are put back on their simplices.
+  chapter``, as printed) or ``w_ASN <- w_SLN`` (``replace``); or, not the chapter's, every confidence
+  moves toward the SLN's by at most ``threshold`` (``step``: ``w_ASN <- w_ASN + clip(w_SLN - w_ASN,
+  +-threshold)``, no agreement needed); the rows are put back on their simplices.
 
 :class:`HybridTransfer` records per interaction and learner the rows in the set, the SLN's epochs and
 final MSE and the number of confidences transferred, so an inert hybrid shows as one.
@@ -35,6 +37,25 @@ from .confidences import project_simplex
 from .online.loop import InteractionLog, OnlineState
 from .online.params import HybridParams
 from .supervised import train_supervised
+
+
+def transfer(
+    w_asn: np.ndarray, w_sln: np.ndarray, mask: np.ndarray, rule: str, threshold: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (3): the ASN's confidences after the transfer from the SLN's (before the simplex projection),
+    and where they changed. ``chapter``: ``0.95 w_SLN`` where ``0.95 w_SLN < w_ASN < 1.05 w_SLN`` (the
+    threshold's 5 %); ``replace``: ``w_SLN`` where ``|w_ASN - w_SLN| <= threshold |w_SLN|``; ``step``:
+    every confidence of the mask a step toward ``w_SLN`` of at most ``threshold``."""
+    if rule == "step":
+        new = np.where(mask, w_asn + np.clip(w_sln - w_asn, -threshold, threshold), w_asn)
+        return new, mask & (new != w_asn)
+    lo, hi = (1.0 - threshold) * w_sln, (1.0 + threshold) * w_sln
+    agree = (
+        mask & (w_asn > lo) & (w_asn < hi)
+        if rule == "chapter"
+        else mask & (np.abs(w_asn - w_sln) <= threshold * np.abs(w_sln))
+    )
+    return np.where(agree, 0.95 * w_sln if rule == "chapter" else w_sln, w_asn), agree
 
 
 @dataclass
@@ -108,14 +129,7 @@ class Hybrid:
                 moved.append(0)
                 continue
             sln = train_supervised(self.model.with_weights(W[b]), X, y, p.supervised)
-            w_sln, w_asn = sln.network.weights, W[b]
-            lo, hi = (1.0 - p.threshold) * w_sln, (1.0 + p.threshold) * w_sln
-            agree = (
-                mask & (w_asn > lo) & (w_asn < hi)
-                if p.transfer == "chapter"
-                else mask & (np.abs(w_asn - w_sln) <= p.threshold * np.abs(w_sln))
-            )
-            new = np.where(agree, 0.95 * w_sln if p.transfer == "chapter" else w_sln, w_asn)
+            new, agree = transfer(W[b], sln.network.weights, mask, p.transfer, p.threshold)
             W[b] = project_simplex(new, mask)
             epochs.append(int(sln.epochs))
             mses.append(float(sln.final_mse))

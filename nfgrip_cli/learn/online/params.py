@@ -32,7 +32,7 @@ Sign = Literal["chapter", "garic"]
 Actor = Literal["value", "output"]
 Pairing = Literal["previous", "current"]
 Acceleration = Literal["magnitude", "signed", "none"]
-Transfer = Literal["chapter", "replace"]
+Transfer = Literal["chapter", "replace", "step"]
 
 
 class _NotNull:
@@ -291,8 +291,15 @@ class HybridParams(Declared):
     ok_window_s: float = param(3.0, "a good window: this long in OK, s", chapter="3", unit="s", gt=0, le=600)
     transfer: Transfer = param(
         "chapter",
-        "eq. (3): w <- 0.95 w_SLN where within the threshold (chapter), or w <- w_SLN",
-        choices=("chapter", "replace"),
+        "eq. (3): w <- 0.95 w_SLN where within the threshold (chapter), or w <- w_SLN (replace); or every "
+        "confidence a step toward w_SLN of at most the threshold (step)",
+        choices=("chapter", "replace", "step"),
     )
-    threshold: float = param(0.05, "relative agreement for a transfer", chapter="5 %", ge=0, le=1e6)
+    threshold: float = param(
+        0.05,
+        "relative agreement for a transfer (step: the largest step, confidence units)",
+        chapter="5 %",
+        ge=0,
+        le=1e6,
+    )
     supervised: SupervisedParams = group(SupervisedParams, "the SLN's learner (the chapter's eta = m = 0.5)")
