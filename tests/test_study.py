@@ -92,6 +92,9 @@ def test_study_writes_rows_summary_figure_and_readme(tiny_run: tuple[Path, Path,
     text = (out / "README.md").read_text()
     assert "held_fraction: mean [95 % interval]" in text and "figure.png" in text
     assert _computed(stderr) == 4  # 2 cells x (one training, one judging)
+    # not a terminal: one line per finished job, with the time elapsed
+    lines = [ln for ln in stderr.splitlines() if ln.startswith("[")]
+    assert [ln.split("]")[0] for ln in lines] == ["[1/4", "[2/4", "[3/4", "[4/4"] and "elapsed" in lines[-1]
 
 
 def test_rows_are_the_jobs_numbers(tiny_run: tuple[Path, Path, str]) -> None:
@@ -121,9 +124,9 @@ def test_rerun_computes_nothing_and_a_changed_cell_reruns_alone(
     mine = tmp_path / "out"
     shutil.copytree(out, mine)
     before = {n: (mine / n).read_bytes() for n in ("study.csv", "summary.csv")}
-    r = run("study", f, "--out", mine, "--jobs", "1")
+    r = run("study", f, "--out", mine, "--jobs", "1", "--quiet")
     assert r.exit_code == 0, r.output
-    assert _computed(r.stderr) == 0
+    assert _computed(r.stderr) == 0 and not [ln for ln in r.stderr.splitlines() if ln.startswith("[")]
     assert {n: (mine / n).read_bytes() for n in before} == before
     g = _study(tmp_path, "changed.yaml")
     g.write_text(g.read_text().replace("[0.1, 0.3]", "[0.1, 0.5]"))

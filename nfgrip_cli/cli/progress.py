@@ -17,9 +17,16 @@ def _clock(s: float) -> str:
     return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
 
 
+def _word(key: str, cached: bool) -> str:
+    return "cached" if cached else "done"
+
+
 @contextlib.contextmanager
-def job_progress(total: int, title: str, quiet: bool = False) -> Iterator[OnDone]:
-    """A callback to call after each of ``total`` jobs, shown as described above."""
+def job_progress(
+    total: int, title: str, quiet: bool = False, word: Callable[[str, bool], str] = _word
+) -> Iterator[OnDone]:
+    """A callback to call after each of ``total`` jobs, shown as described above; ``word(key, cached)``
+    says what happened to a job (default: cached or done)."""
     from rich.markup import escape
 
     if quiet:
@@ -36,8 +43,11 @@ def job_progress(total: int, title: str, quiet: bool = False) -> Iterator[OnDone
             left = ""
             if not cached and done[0] < total:
                 left = f", about {_clock(elapsed / done[0] * (total - done[0]))} left"
-            what = "cached" if cached else "done"
-            print(f"[{done[0]}/{total}] {what}: {label} ({_clock(elapsed)} elapsed{left})", file=sys.stderr, flush=True)
+            print(
+                f"[{done[0]}/{total}] {word(key, cached)}: {label} ({_clock(elapsed)} elapsed{left})",
+                file=sys.stderr,
+                flush=True,
+            )
 
         print(f"{title}: {total} job(s)", file=sys.stderr, flush=True)
         yield line
@@ -67,6 +77,6 @@ def job_progress(total: int, title: str, quiet: bool = False) -> Iterator[OnDone
 
         def advance(key: str, label: str, cached: bool) -> None:
             bar.advance(task)
-            bar.update(task, description=escape(f"{'cached' if cached else 'done'}: {label[:60]}"))
+            bar.update(task, description=escape(f"{word(key, cached)}: {label[:60]}"))
 
         yield advance

@@ -33,6 +33,7 @@ def reproduce(
     ray_address: Annotated[
         str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
     ] = None,
+    quiet: Annotated[bool, typer.Option(help="No progress on stderr (the summary and the last line stay).")] = False,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
     from ..experiments.executors import EXECUTORS
@@ -66,7 +67,7 @@ def reproduce(
     out_dir.mkdir(exist_ok=True)
     there = present(out_dir / "cache", keys)
     total = len(plan.train) + len(plan.judge) + (plan.calibration is not None)
-    outcome, rows = _execute(plan, out_dir, n_jobs, total, len(loaded), there, executor_name, ray_address)
+    outcome, rows = _execute(plan, out_dir, n_jobs, total, len(loaded), there, executor_name, ray_address, quiet)
     damaged = len(outcome.computed & there)
     for row in rows:
         row["wall_s"] = float(outcome.payloads[row["key"]][1].get("wall_s", 0.0))
@@ -104,40 +105,24 @@ def _execute(
     there: set[str],
     executor: str,
     ray_address: str | None,
+    quiet: bool,
 ) -> tuple[Any, list[dict[str, Any]]]:
-    """The plan's jobs behind a progress bar on stderr: the outcome, and a row per job as it finished
-    (``there``: the keys with an entry in the cache before the run; one not served was damaged)."""
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
+    """The plan's jobs with their progress on stderr (:func:`.progress.job_progress`): the outcome, and a
+    row per job as it finished (``there``: the keys with an entry in the cache before the run; one not
+    served was damaged)."""
     from ..repro.plan import execute
+    from .progress import job_progress
 
     rows: list[dict[str, Any]] = []
-    err = Console(stderr=True, highlight=False)
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("left"),
-        TimeRemainingColumn(),
-        console=err,
-        transient=True,
-    ) as bar:
-        seeds_text = ", ".join(sorted({f"{len(ep.seeds)} seeds" for ep in plan.experiments}))
-        task = bar.add_task(f"{n_files} experiment(s) ({seeds_text}), {total} job(s)", total=total)
+    seeds_text = ", ".join(sorted({f"{len(ep.seeds)} seeds" for ep in plan.experiments}))
+
+    def word(key: str, cached: bool) -> str:
+        return "cached" if cached else "recomputed: damaged cache entry" if key in there else "done"
+
+    with job_progress(total, f"{n_files} experiment(s) ({seeds_text})", quiet, word) as progress:
 
         def on_done(key: str, label: str, cached: bool) -> None:
-            bar.advance(task)
-            how = "cached" if cached else "recomputed: damaged cache entry" if key in there else "done"
-            bar.update(task, description=f"{how}: {label[:60]}")
+            progress(key, label, cached)
             rows.append({"key": key, "label": label, "cached": cached})
 
         outcome = execute(plan, out_dir / "cache", n_jobs, on_done, executor=executor, ray_address=ray_address)
