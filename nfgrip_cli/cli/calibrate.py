@@ -11,7 +11,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import check_folder, guarded, load_rulebase, load_scenario, network_from_spec, out
+from .common import check_folder, guarded, load_rulebase, load_scenario, network_from_spec, nonempty_path, out
 from .root import app
 
 
@@ -21,7 +21,8 @@ def calibrate(
     levels: Annotated[int, typer.Option(help="Levels per parameter in the sweeps and the pair grids (3-41).")] = 9,
     jobs: Annotated[int, typer.Option(help="Worker processes (0: one per core).")] = 0,
     out_dir: Annotated[
-        Path, typer.Option("--out", help="Folder for region.png and margins.csv (made if missing).")
+        Path,
+        typer.Option("--out", parser=nonempty_path, help="Folder for region.png and margins.csv (made if missing)."),
     ] = Path("calibration"),
     quick: Annotated[
         bool, typer.Option(help="Sweeps only (3 levels, no pair grids, no figure), in process: a smoke test.")

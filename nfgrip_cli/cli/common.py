@@ -26,6 +26,16 @@ if TYPE_CHECKING:
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+def nonempty_path(value: str | Path) -> Path:
+    """The ``parser`` of every path option and argument (``typer.Option(..., parser=nonempty_path)``): a
+    path, not an empty string, which ``Path('')`` would make the current folder."""
+    if isinstance(value, Path):
+        return value
+    if not value:
+        raise typer.BadParameter("an empty path (the current folder is '.')")
+    return Path(value)
+
+
 def guarded(fn: F) -> F:
     """The one error funnel: NfgripError -> message on stderr, exit code 2, nothing written."""
 

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import emit_json, guarded, load_scenario, out
+from .common import emit_json, guarded, load_scenario, nonempty_path, out
 from .root import app
 
 if TYPE_CHECKING:
@@ -20,7 +20,10 @@ if TYPE_CHECKING:
 @guarded
 def compare(
     config: Annotated[
-        Path | None, typer.Option(help="A `kind: training` file: its reinforcement, hybrid and supervised blocks.")
+        Path | None,
+        typer.Option(
+            parser=nonempty_path, help="A `kind: training` file: its reinforcement, hybrid and supervised blocks."
+        ),
     ] = None,
     init: Annotated[str | None, typer.Option(help="Start rule base of every method. Default: Table 5.1 (i).")] = None,
     scenario: Annotated[
@@ -38,7 +41,10 @@ def compare(
         typer.Option(help="No-fault scenarios the final controllers are judged on, greedy (repeat)."),
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Draw Figures 5.10-5.12's panels from seed SEED's trials (.png/.svg/.pdf).")
+        Path | None,
+        typer.Option(
+            parser=nonempty_path, help="Draw Figures 5.10-5.12's panels from seed SEED's trials (.png/.svg/.pdf)."
+        ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from .. import __version__
-from .common import guarded
+from .common import guarded, nonempty_path
 from .root import app
 
 data_app = typer.Typer(help="Demonstration data for supervised learning.", no_args_is_help=True)
@@ -20,7 +20,7 @@ DEFAULT_DEMO_SCENARIOS = ("can-50g", "can-125g", "can-210g")
 @data_app.command("record")
 @guarded
 def data_record(
-    out_path: Annotated[Path, typer.Option("--out", help="Demonstration CSV to write.")],
+    out_path: Annotated[Path, typer.Option("--out", parser=nonempty_path, help="Demonstration CSV to write.")],
     scenario: Annotated[
         list[str] | None, typer.Option("--scenario", "-s", help="Scenarios the operator grips in turn (repeat).")
     ] = None,

@@ -8,7 +8,16 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from ..errors import InputError
-from .common import emit_json, guarded, load_rulebase, name_values, network_from_spec, out, write_or_print
+from .common import (
+    emit_json,
+    guarded,
+    load_rulebase,
+    name_values,
+    network_from_spec,
+    nonempty_path,
+    out,
+    write_or_print,
+)
 from .root import app
 
 if TYPE_CHECKING:
@@ -24,8 +33,12 @@ def eval_cmd(
     inputs: Annotated[
         list[str] | None, typer.Option("--input", "-i", help="NAME=VALUE in the input's unit; once per input.")
     ] = None,
-    csv_in: Annotated[Path | None, typer.Option("--csv", help="Batch: CSV with one column per input.")] = None,
-    out_path: Annotated[Path | None, typer.Option("--out", help="Where to write the batch result CSV.")] = None,
+    csv_in: Annotated[
+        Path | None, typer.Option("--csv", parser=nonempty_path, help="Batch: CSV with one column per input.")
+    ] = None,
+    out_path: Annotated[
+        Path | None, typer.Option("--out", parser=nonempty_path, help="Where to write the batch result CSV.")
+    ] = None,
     top: Annotated[int, typer.Option(help="Show at most this many fired rules.")] = 10,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import guarded, load_rulebase, name_values, network_from_spec
+from .common import guarded, load_rulebase, name_values, network_from_spec, nonempty_path
 from .root import app
 
 plot_app = typer.Typer(help="Look at a controller: its output surface and its fuzzy sets.", no_args_is_help=True)
@@ -18,7 +18,7 @@ app.add_typer(plot_app, name="plot")
 @guarded
 def plot_surface_cmd(
     rulebase: Annotated[str, typer.Argument(help="Rule base file or shipped name.")],
-    out_path: Annotated[Path, typer.Option("--out", help="Image file: .png, .svg or .pdf.")],
+    out_path: Annotated[Path, typer.Option("--out", parser=nonempty_path, help="Image file: .png, .svg or .pdf.")],
     x: Annotated[str | None, typer.Option("--x", help="Input across (default: the first).")] = None,
     y: Annotated[str | None, typer.Option("--y", help="Input up (default: the next one).")] = None,
     at: Annotated[
@@ -42,7 +42,7 @@ def plot_surface_cmd(
 @guarded
 def plot_sets_cmd(
     rulebase: Annotated[str, typer.Argument(help="Rule base file or shipped name.")],
-    out_path: Annotated[Path, typer.Option("--out", help="Image file: .png, .svg or .pdf.")],
+    out_path: Annotated[Path, typer.Option("--out", parser=nonempty_path, help="Image file: .png, .svg or .pdf.")],
 ) -> None:
     """Each input's fuzzy sets and the output's sets (stems at their centres, as tall as their widths)."""
     from ..io import check_destination, write_bytes

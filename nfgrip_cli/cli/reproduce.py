@@ -9,7 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import check_folder, guarded, load_spec, out
+from .common import check_folder, guarded, load_spec, nonempty_path, out
 from .root import app
 
 
@@ -20,7 +20,9 @@ def reproduce(
         list[str] | None,
         typer.Argument(help="Experiment files or shipped names (figure-5.11, table-5.1, ...); none: all of them."),
     ] = None,
-    out_dir: Annotated[Path, typer.Option("--out", help="Folder of the report (made if missing).")] = Path("report"),
+    out_dir: Annotated[
+        Path, typer.Option("--out", parser=nonempty_path, help="Folder of the report (made if missing).")
+    ] = Path("report"),
     quick: Annotated[
         bool, typer.Option(help="Fewer seeds and shorter budgets (each file's quick block), the same code paths.")
     ] = False,

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from ..errors import InputError
-from .common import emit_json, guarded, load_scenario, out
+from .common import emit_json, guarded, load_scenario, nonempty_path, out
 from .root import app
 
 DEFAULT_RULEBASE = "table-5.1-supervised"
@@ -36,9 +36,14 @@ def simulate(
     seeds: Annotated[
         int, typer.Option(min=1, help="Run seeds SEED, SEED+1, ... as vectorised batches; report mean and spread.")
     ] = 1,
-    trace: Annotated[Path | None, typer.Option(help="Write the time series as CSV (units in the header).")] = None,
+    trace: Annotated[
+        Path | None, typer.Option(parser=nonempty_path, help="Write the time series as CSV (units in the header).")
+    ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Draw the four panels (slip, voltage, force, acceleration): .png, .svg or .pdf.")
+        Path | None,
+        typer.Option(
+            parser=nonempty_path, help="Draw the four panels (slip, voltage, force, acceleration): .png, .svg or .pdf."
+        ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
 ) -> None:

@@ -11,7 +11,7 @@ import typer
 
 from ..errors import InputError
 from ..resources import resolve
-from .common import check_folder, guarded, load_spec
+from .common import check_folder, guarded, load_spec, nonempty_path
 from .root import app
 
 
@@ -20,11 +20,15 @@ from .root import app
 def sweep(
     file: Annotated[str, typer.Argument(help="A kind: sweep file, or a shipped sweep's name (friction-mass).")],
     out_path: Annotated[
-        Path | None, typer.Option("--out", help="Write the runs as CSV here (default: standard output).")
+        Path | None,
+        typer.Option("--out", parser=nonempty_path, help="Write the runs as CSV here (default: standard output)."),
     ] = None,
     plot: Annotated[
         Path | None,
-        typer.Option(help="Folder for one plot per metric (mean over seeds): heat maps over two parameters."),
+        typer.Option(
+            parser=nonempty_path,
+            help="Folder for one plot per metric (mean over seeds): heat maps over two parameters.",
+        ),
     ] = None,
     plot_format: Annotated[str, typer.Option(help="Format of the --plot files: png, svg or pdf.")] = "png",
     executor_name: Annotated[

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import guarded, load_rulebase, network_from_spec, write_or_print
+from .common import guarded, load_rulebase, network_from_spec, nonempty_path, write_or_print
 from .root import app
 
 table_app = typer.Typer(help="Rule tables in the chapter's layout.", no_args_is_help=True)
@@ -23,7 +23,9 @@ def table_export(
     rows: Annotated[str | None, typer.Option(help="Input on the rows (default: the first).")] = None,
     columns: Annotated[str | None, typer.Option(help="Input on the columns (default: the second).")] = None,
     digits: Annotated[int, typer.Option(min=0, max=6, help="Decimals of the confidences.")] = 2,
-    out_path: Annotated[Path | None, typer.Option("--out", help="Write the Markdown here.")] = None,
+    out_path: Annotated[
+        Path | None, typer.Option("--out", parser=nonempty_path, help="Write the Markdown here.")
+    ] = None,
 ) -> None:
     """Print rule tables as Markdown in the chapter's layout (Tables 5.1-5.6)."""
     from ..io import check_destination
@@ -40,7 +42,7 @@ def table_export(
 @guarded
 def export_fll(
     rulebase: Annotated[str, typer.Argument(help="Rule-base file, or the name of a shipped one.")],
-    out_path: Annotated[Path | None, typer.Option("--out", help="Write the FLL here.")] = None,
+    out_path: Annotated[Path | None, typer.Option("--out", parser=nonempty_path, help="Write the FLL here.")] = None,
 ) -> None:
     """The rule base in the FuzzyLite Language (runs unchanged in fuzzylite C++, Java, Python)."""
     from ..io import check_destination

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from .common import guarded
+from .common import guarded, nonempty_path
 from .root import app
 
 if TYPE_CHECKING:
@@ -26,7 +26,9 @@ if TYPE_CHECKING:
 @app.command()
 @guarded
 def train(
-    out_path: Annotated[Path, typer.Option("--out", help="Learned rule base (kind: rulebase) to write.")],
+    out_path: Annotated[
+        Path, typer.Option("--out", parser=nonempty_path, help="Learned rule base (kind: rulebase) to write.")
+    ],
     method: Annotated[
         str | None,
         typer.Option(
@@ -34,9 +36,12 @@ def train(
             "Figure 5.21 on-line; --init a kind: limiter file)."
         ),
     ] = None,
-    config: Annotated[Path | None, typer.Option(help="A `kind: training` file; flags override it.")] = None,
+    config: Annotated[
+        Path | None, typer.Option(parser=nonempty_path, help="A `kind: training` file; flags override it.")
+    ] = None,
     data: Annotated[
-        Path | None, typer.Option(help="Demonstration CSV (default: record with the operator model).")
+        Path | None,
+        typer.Option(parser=nonempty_path, help="Demonstration CSV (default: record with the operator model)."),
     ] = None,
     init: Annotated[
         str | None, typer.Option(help="Rule base giving the structure (and the start with --no-from-scratch).")
@@ -55,7 +60,9 @@ def train(
     ] = None,
     max_epochs: Annotated[int | None, typer.Option(min=1, help="Epoch limit (then: not converged).")] = None,
     mode: Annotated[str | None, typer.Option(help="batch or online.")] = None,
-    history: Annotated[Path | None, typer.Option(help="Write the error curve (epoch, MSE) as CSV.")] = None,
+    history: Annotated[
+        Path | None, typer.Option(parser=nonempty_path, help="Write the error curve (epoch, MSE) as CSV.")
+    ] = None,
     scenario: Annotated[
         str | None, typer.Option("--scenario", "-s", help="reinforcement: the scenario of the interactions.")
     ] = None,
@@ -63,12 +70,16 @@ def train(
     minutes: Annotated[
         float | None, typer.Option(min=0.01, help="reinforcement: simulated minutes (instead of --interactions).")
     ] = None,
-    log: Annotated[Path | None, typer.Option(help="reinforcement: per-interaction log as CSV.")] = None,
+    log: Annotated[
+        Path | None, typer.Option(parser=nonempty_path, help="reinforcement: per-interaction log as CSV.")
+    ] = None,
     checkpoint: Annotated[
-        Path | None, typer.Option(help="reinforcement: save the learner after every interaction (.npz).")
+        Path | None,
+        typer.Option(parser=nonempty_path, help="reinforcement: save the learner after every interaction (.npz)."),
     ] = None,
     resume: Annotated[
-        Path | None, typer.Option(help="reinforcement: continue from a checkpoint of the same configuration.")
+        Path | None,
+        typer.Option(parser=nonempty_path, help="reinforcement: continue from a checkpoint of the same configuration."),
     ] = None,
     force: Annotated[bool, typer.Option(help="Allow overwriting an existing output (never an input).")] = False,
 ) -> None:

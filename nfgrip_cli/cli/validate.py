@@ -8,14 +8,14 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import SpecError
-from .common import emit_json, guarded, load_spec
+from .common import emit_json, guarded, load_spec, nonempty_path
 from .root import app
 
 
 @app.command()
 @guarded
 def validate(
-    files: Annotated[list[Path], typer.Argument(help="YAML files of any kind nfgrip knows.")],
+    files: Annotated[list[Path], typer.Argument(parser=nonempty_path, help="YAML files of any kind nfgrip knows.")],
     strict: Annotated[bool, typer.Option(help="Treat coverage warnings as errors.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON.")] = False,
 ) -> None:
