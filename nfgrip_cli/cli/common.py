@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 
-from ..errors import InputError, NfgripError, SpecError
+from ..errors import InputError, NfgripError, SpecError, printable
 from ..resources import resolve
 
 if TYPE_CHECKING:
@@ -37,19 +37,20 @@ def nonempty_path(value: str | Path) -> Path:
 
 
 def guarded(fn: F) -> F:
-    """The one error funnel: NfgripError -> message on stderr, exit code 2, nothing written."""
+    """The one error funnel: NfgripError -> message on stderr, exit code 2, nothing written. The message
+    is :func:`~nfgrip_cli.errors.printable`: a name or path holding ESC or U+202E is shown escaped."""
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return fn(*args, **kwargs)
         except NfgripError as e:
-            typer.echo(f"error: {e}" if not isinstance(e, SpecError) else str(e), err=True)
+            typer.echo(printable(f"error: {e}" if not isinstance(e, SpecError) else str(e)), err=True)
             raise typer.Exit(2) from None
         except OSError as e:  # the file system refused a path the user gave (a bug has no file name)
             if e.filename is None:
                 raise
-            typer.echo(f"error: {str(e.filename)[:200]}: {e.strerror or e}", err=True)
+            typer.echo(printable(f"error: {str(e.filename)[:200]}: {e.strerror or e}"), err=True)
             raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]

@@ -93,24 +93,25 @@ def _state_rows(mdp: Any, res: Any) -> list[dict[str, Any]]:
 
 
 def _print(loaded: Loaded, res: Any, rows: list[dict[str, Any]], actions: Any, gtf: tuple[float, float, float]) -> None:
-    from rich.markup import escape
     from rich.table import Table
+
+    from ..report.console import safe
 
     g, t, f = gtf
     spec = loaded.spec
     out().print(
-        f"[bold]{escape(spec.name)}[/bold] ({escape(str(loaded.path))}): value iteration, gamma {g:g}, "
+        f"[bold]{safe(spec.name)}[/bold] ({safe(str(loaded.path))}): value iteration, gamma {g:g}, "
         f"{'converged' if res.converged else 'NOT converged'} in {res.iterations} iteration(s)"
     )
     out().print(f"time-scaled rewards at {t:g} s in the origin state; OK reward at F = {f:g} mN")
-    table = Table("state", "value", "best action", *(escape(f"E[r | {a}]") for a in actions))
+    table = Table("state", "value", "best action", *(safe(f"E[r | {a}]") for a in actions))
     for r in rows:
         table.add_row(
-            escape(r["state"]),
+            safe(r["state"]),
             f"{r['value']:.4f}",
-            escape(r["best_action"]),
+            safe(r["best_action"]),
             *("-" if v is None else f"{v:.4f}" for v in r["expected_reward"].values()),
         )
     out().print(table)
     for w in loaded.render_warnings():
-        out().print(f"[yellow]warning[/yellow]: {escape(w)}")
+        out().print(f"[yellow]warning[/yellow]: {safe(w)}")

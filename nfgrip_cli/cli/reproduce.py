@@ -91,6 +91,7 @@ def _execute(plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int) ->
         TimeRemainingColumn,
     )
 
+    from ..report.console import safe
     from ..repro.plan import execute
 
     rows: list[dict[str, Any]] = []
@@ -110,7 +111,7 @@ def _execute(plan: Any, out_dir: Path, n_jobs: int, total: int, n_files: int) ->
 
         def on_done(key: str, label: str, cached: bool) -> None:
             bar.advance(task)
-            bar.update(task, description=f"{'cached' if cached else 'done'}: {label[:60]}")
+            bar.update(task, description=f"{'cached' if cached else 'done'}: {safe(label[:60])}")
             rows.append({"key": key, "label": label, "cached": cached})
 
         outcome = execute(plan, out_dir / "cache", n_jobs, on_done)
@@ -121,6 +122,7 @@ def _print_summary(report: dict[str, Any], quick: bool) -> None:
     """One row per claim: its verdict, the conditions that hold, the experiments that decide it."""
     from rich.table import Table
 
+    from ..report.console import safe
     from ..report.reproduce import summary_rows
     from ..repro.claims import SHORT
 
@@ -128,7 +130,7 @@ def _print_summary(report: dict[str, Any], quick: bool) -> None:
     for k, v, e, n in summary_rows(report):
         exps = report["claims"][k]["experiments"]
         shown = e if len(exps) <= 2 else f"{exps[0]} … {exps[-1]} ({len(exps)})"
-        t.add_row(f"{k}: {SHORT[k]}", v, n.replace(" conditions hold", " hold"), shown)
+        t.add_row(f"{k}: {SHORT[k]}", v, n.replace(" conditions hold", " hold"), safe(shown))
     out().print(t)
 
 

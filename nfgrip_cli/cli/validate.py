@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 import typer
 
-from ..errors import SpecError
+from ..errors import SpecError, printable
 from .common import emit_json, guarded, load_spec, nonempty_path
 from .root import app
 
@@ -25,14 +25,12 @@ def validate(
     results: list[dict[str, Any]] = []
     failed = 0
     for f in files:
-        try:
-            loaded = load_spec(f, strict=strict)
+        try:  # an experiment is checked with every file it names, as reproduce plans it (describe)
+            results.append(describe(load_spec(f, strict=strict)))
         except SpecError as e:
             failed += 1
-            results.append({"file": str(f), "ok": False, "errors": [p.render(str(f)) for p in e.problems]})
-            typer.echo(str(e), err=True)
-            continue
-        results.append(describe(loaded))
+            results.append({"file": str(f), "ok": False, "errors": [p.render(e.file) for p in e.problems]})
+            typer.echo(printable(str(e)), err=True)
     if as_json:
         emit_json(results)
     else:
@@ -47,18 +45,18 @@ def validate(
 def _print_summary(r: dict[str, Any]) -> None:
     """The summary as plain lines; the file name bold and ``warning`` yellow on a terminal (click's styles,
     which scripts do not see: rich is not imported, start-up)."""
-    typer.echo(f"{typer.style(r['file'], bold=True)}: {r['kind']} ok")
+    typer.echo(f"{typer.style(printable(r['file']), bold=True)}: {r['kind']} ok")
     skip = {"file", "kind", "ok", "warnings"}
     for k, v in r.items():
         if k in skip:
             continue
         if isinstance(v, dict):
             inner = "; ".join(f"{kk}: {_short(vv)}" for kk, vv in v.items())
-            typer.echo(f"  {k}: {inner}")
+            typer.echo(printable(f"  {k}: {inner}", keep=""))
         else:
-            typer.echo(f"  {k}: {_short(v)}")
+            typer.echo(printable(f"  {k}: {_short(v)}", keep=""))
     for w in r["warnings"]:
-        typer.echo(f"  {typer.style('warning', fg='yellow')}: {w}")
+        typer.echo(f"  {typer.style('warning', fg='yellow')}: {printable(w, keep='')}")
 
 
 def _short(v: Any) -> str:

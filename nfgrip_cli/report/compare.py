@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table
 
 from ..experiments.compare import MethodResult
+from .console import safe
 
 
 def _count(x: np.ndarray) -> str:
@@ -28,7 +28,7 @@ def print_comparison(
     """Held/seeds per interaction and method (mean failures per seed in brackets), then the claims."""
     n = results[0].held.shape[0] if results else 0
     t = Table(
-        title=escape(f"{scenario}: held through each interaction (seeds {seeds[0]}-{seeds[-1]})"), title_justify="left"
+        title=safe(f"{scenario}: held through each interaction (seeds {seeds[0]}-{seeds[-1]})"), title_justify="left"
     )
     t.add_column("interaction")
     for r in results:
@@ -37,20 +37,21 @@ def print_comparison(
         label = f"{i + 1}" + ((" (sensor fails)" if i == 0 else " (first after)" if i == 1 else "") if faulty else "")
         t.add_row(label, *[f"{_count(r.held[i])} ({np.mean(r.failures[i]):.1f})" for r in results])
     for name in results[0].greedy_held if results else []:
-        t.add_row(escape(f"greedy after: {name}"), *[_count(r.greedy_held[name]) for r in results])
+        t.add_row(safe(f"greedy after: {name}"), *[_count(r.greedy_held[name]) for r in results])
     for name in (results[0].held_out or {}) if results else []:
-        t.add_row(escape(f"held out: {name}"), *[_count((r.held_out or {})[name]) for r in results])
+        t.add_row(safe(f"held out: {name}"), *[_count((r.held_out or {})[name]) for r in results])
     if any(r.diverged.any() for r in results):
         t.add_row("critic diverged", *[_count(r.diverged) for r in results])
     console.print(t)
     console.print("held/seeds through each interaction; in brackets the mean number of failures (each a re-grip)")
     colour = {"reproduced": "green", "partly": "yellow", "not reproduced": "red"}
     for key, c in claims.items():
-        console.print(f"claim {key}: {escape(c['claim'])} — [{colour[c['verdict']]}]{c['verdict']}[/]")
+        console.print(f"claim {key}: {safe(c['claim'])} — [{colour[c['verdict']]}]{c['verdict']}[/]")
         for cond in c["conditions"]:
             mark = "holds" if cond["holds"] else "does not hold"
-            console.print(f"  [{'core' if cond['core'] else 'region'}] {escape(cond['text'])}: {mark}")
-        console.print(f"  ({escape(c['rule'])})")
+            kind = "core" if cond["core"] else "region"
+            console.print(f"  {safe(f'[{kind}]')} {safe(cond['text'])}: {mark}")
+        console.print(f"  ({safe(c['rule'])})")
 
 
 def plot_figures(results: Sequence[MethodResult], normal: Any) -> Any:

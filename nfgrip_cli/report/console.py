@@ -9,7 +9,15 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from ..errors import printable
 from ..fuzzy import FuzzyNetwork
+
+
+def safe(text: object) -> str:
+    """``text`` for rich: its markup escaped (``[bold red]`` is shown, not applied; ``[/red]`` cannot
+    fail) and any control or formatting character written as an escape (:func:`~nfgrip_cli.errors.printable`).
+    Every name or label a user gave goes through this before it reaches a console."""
+    return escape(printable(str(text)))
 
 
 def explain_point(net: FuzzyNetwork, values: dict[str, float]) -> dict[str, Any]:
@@ -44,15 +52,13 @@ def explain_point(net: FuzzyNetwork, values: dict[str, float]) -> dict[str, Any]
 
 def print_explanation(console: Console, result: dict[str, Any], top: int) -> None:
     o = result["output"]
-    console.print(f"[bold]{escape(o['name'])} = {o['value']:.6g} {escape(o['unit'])}[/bold]")
+    console.print(f"[bold]{safe(o['name'])} = {o['value']:.6g} {safe(o['unit'])}[/bold]")
     if result["no_rule_fired"]:
         console.print("[yellow]no rule fired: the output is the fallback value[/yellow]")
     t = Table("rule (if)", "firing", "share", "then (confidences)")
     for r in result["fired"][:top]:
-        ante = escape(", ".join(f"{k} is {v}" for k, v in r["if"].items()))
-        then = (
-            escape(" ".join(f"{k} ({v:g})" for k, v in r["then"].items())) or "[yellow]no rule for this cell[/yellow]"
-        )
+        ante = safe(", ".join(f"{k} is {v}" for k, v in r["if"].items()))
+        then = safe(" ".join(f"{k} ({v:g})" for k, v in r["then"].items())) or "[yellow]no rule for this cell[/yellow]"
         t.add_row(ante, f"{r['firing']:.4f}", f"{r['share']:.3f}", then)
     console.print(t)
     if len(result["fired"]) > top:

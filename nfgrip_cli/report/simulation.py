@@ -5,13 +5,13 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table
 
 from ..plant.gripper import GRIP_STATE_NAMES
 from ..sim.results import SimResult, flat, metric_label, outcome_text, run_dict, summary_dict
 from ..sim.signals import TRACE_SIGNALS
 from ..tabular import csv_rows, fmt_float, to_csv
+from .console import safe
 
 _OUTCOME_KEYS = ("outcome", "held", "dropped", "dropped_at_s", "crushed", "crushed_at_s")
 
@@ -24,16 +24,16 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
     for scen, group in by_scenario.items():
         n = len(group[0].metrics.outcome)
         title = f"scenario {scen}" + (f" — {n} seeded runs: mean ± sd [min, max]" if n > 1 else "")
-        t = Table(title=escape(title), title_justify="left")
+        t = Table(title=safe(title), title_justify="left")
         t.add_column("metric")
         for r in group:
-            t.add_column(escape(r.rulebase), justify="right")
+            t.add_column(safe(r.rulebase), justify="right")
         if n == 1:
             rows = [flat(run_dict(r.metrics, 0)) for r in group]
             t.add_row("outcome", *[outcome_text(r.metrics, 0) for r in group])
             for key in rows[0]:
                 if key not in _OUTCOME_KEYS:
-                    t.add_row(escape(metric_label(key)), *[escape(_fmt(row[key])) for row in rows])
+                    t.add_row(safe(metric_label(key)), *[safe(_fmt(row[key])) for row in rows])
         else:
             sums = [summary_dict(r.metrics) for r in group]
             outcomes = []
@@ -45,7 +45,7 @@ def print_results(console: Console, results: Sequence[SimResult]) -> None:
             t.add_row("outcomes", *outcomes)
             for key in sums[0]:
                 if key not in ("held", "dropped", "crushed"):
-                    t.add_row(escape(metric_label(key)), *[escape(_fmt_summary(s[key])) for s in sums])
+                    t.add_row(safe(metric_label(key)), *[safe(_fmt_summary(s[key])) for s in sums])
         console.print(t)
 
 

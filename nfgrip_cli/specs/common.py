@@ -4,14 +4,23 @@ Numbers are strict: ``0.1`` and ``1`` are numbers, ``"0.1"`` and ``true`` are no
 otherwise let a quoted string or a boolean through as a number).  Every float is finite and every
 field says its physical range in its ``Field``, so an impossible value is reported at load time with
 its file and line, never later by the simulator.
+
+Strings are strict too, and hold nothing a terminal would act on: a control character (ESC starts a
+terminal escape sequence), a bidirectional override (U+202E shows text reversed), a zero-width or
+line-separator character is refused with its file and line. Prose (``description``, ``quote``) may
+hold tabs and line breaks; a :data:`Name` (of a file, an input, a set, a run, a condition, a
+table...), printed in summaries and tables one per line, may not.
 """
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import AllowInfNan, BaseModel, ConfigDict
+from pydantic import AfterValidator, AllowInfNan, BaseModel, ConfigDict
 from pydantic import Strict as _StrictType
+from pydantic_core import PydanticCustomError
+
+from ..errors import describe_character, unsafe_character
 
 Real = Annotated[float, _StrictType(), AllowInfNan(False)]
 """A finite number (an integer is accepted: ``1`` means ``1.0``); not a string, not a boolean."""
@@ -19,7 +28,34 @@ Int = Annotated[int, _StrictType()]
 """An integer; not ``1.0``, not a string, not a boolean."""
 Bool = Annotated[bool, _StrictType()]
 """``true`` or ``false``; not ``"yes"``, not ``1``."""
-Text = Annotated[str, _StrictType()]
+
+
+def _safe(allow: str) -> AfterValidator:
+    """Refuse a string holding a character :func:`~nfgrip_cli.errors.unsafe_character` finds (but ``allow``)."""
+
+    def check(value: str) -> str:
+        ch = unsafe_character(value, allow)
+        if ch is not None and not allow and ch in "\t\n\r\v\f\u2028\u2029":
+            raise PydanticCustomError(
+                "unsafe_character",
+                "contains a line break or tab ({char}): a name is one line",
+                {"char": describe_character(ch)},
+            )
+        if ch is not None:
+            raise PydanticCustomError(
+                "unsafe_character",
+                "contains {char}, a control or formatting character (a terminal would act on it)",
+                {"char": describe_character(ch)},
+            )
+        return value
+
+    return AfterValidator(check)
+
+
+Text = Annotated[str, _StrictType(), _safe("\t\n")]
+"""A string (not a number); tabs and line breaks allowed, no other control or formatting character."""
+Name = Annotated[str, _StrictType(), _safe("")]
+"""A one-line string: no line break, tab or other control or formatting character."""
 
 COORD_LIMIT = 1e9
 """Largest magnitude of a range end, set point or centre, in the variable's unit (arithmetic on two

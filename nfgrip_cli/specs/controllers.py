@@ -17,12 +17,12 @@ from typing import Literal
 from pydantic import Field
 
 from ..errors import Problem
-from .common import Real, Strict, Text
+from .common import Name, Real, Strict, Text
 
 
 class HierarchySpec(Strict):
     kind: Literal["hierarchy"]
-    name: Text = Field(min_length=1)
+    name: Name = Field(min_length=1)
     source: Text = ""
     description: Text = ""
     a: Text = Field(min_length=1, description="subnetwork A: a rule base (slip, force -> voltage, V)")
@@ -34,7 +34,7 @@ class HierarchySpec(Strict):
 
 class LimiterSpec(Strict):
     kind: Literal["limiter"]
-    name: Text = Field(min_length=1)
+    name: Name = Field(min_length=1)
     source: Text = ""
     description: Text = ""
     controller: Text = Field(min_length=1, description="controller (1): a rule base or a hierarchy giving the voltage")

@@ -19,7 +19,8 @@ from typing import Literal
 from pydantic import Field
 
 from ..errors import Problem
-from .common import Bool, Int, Real, Strict, Text
+from .common import Bool, Int, Name, Real, Strict, Text
+from .training import MAX_INTERACTIONS
 
 ClaimId = Literal["1", "2", "3", "4", "5", "6", "7"]
 MAX_SEEDS = 1000
@@ -29,7 +30,7 @@ MAX_MINUTES = 600.0
 class ConditionSpec(Strict):
     """A scenario, optionally varied, where the final controllers are judged (greedy, no learning)."""
 
-    name: Text = Field(min_length=1, description="label in the report")
+    name: Name = Field(min_length=1, description="label in the report")
     scenario: Text = Field(description="scenario file (relative to this file) or shipped name")
     mass_kg: Real | None = Field(default=None, gt=0, le=10, description="another object mass, kg")
     accel_m_s2: Real | None = Field(
@@ -48,7 +49,7 @@ class RunSpec(Strict):
     """One training, or none: the controller as it starts."""
 
     id: Text = Field(pattern=r"^[a-z][a-z0-9-]*$", description="name the claims and tables refer to")
-    label: Text = Field(min_length=1, description="how the report names it")
+    label: Name = Field(min_length=1, description="how the report names it")
     method: Literal["frozen", "supervised", "reinforcement", "hybrid", "limiter"] = Field(
         description="frozen: the start runs through the interactions without learning; supervised: from the "
         "simulated operator's demonstrations, from scratch; reinforcement: GARIC on-line; hybrid: GARIC with "
@@ -60,7 +61,7 @@ class RunSpec(Strict):
     )
     init: Text | None = Field(default=None, description="start rule base or hierarchy (overrides the file's)")
     scenario: Text | None = Field(default=None, description="scenario of the interactions (overrides the file's)")
-    interactions: Int | None = Field(default=None, ge=1, le=100_000, description="interactions to run")
+    interactions: Int | None = Field(default=None, ge=1, le=MAX_INTERACTIONS, description="interactions to run")
     minutes: Real | None = Field(
         default=None, gt=0, le=MAX_MINUTES, description="simulated minutes instead (interactions of the file's length)"
     )
@@ -80,11 +81,11 @@ class RunSpec(Strict):
 class TableSpec(Strict):
     """A printed table of the chapter against what a run learned, cell by cell."""
 
-    title: Text = Field(min_length=1)
+    title: Name = Field(min_length=1)
     printed: Text = Field(description="the chapter's table as a rule base (relative to this file or shipped)")
     run: Text | None = Field(default=None, description="the run whose learned rule base is compared; none: not learned")
     part: Literal["a", "b"] | None = Field(default=None, description="a hierarchy's subnetwork A or B")
-    named_cells: list[dict[str, Text]] = Field(
+    named_cells: list[dict[Name, Name]] = Field(
         default_factory=list,
         description="cells the chapter's text singles out: {input: set, ..., then: set}; the learned "
         "confidence of that consequent is reported and must be the cell's largest",
@@ -98,9 +99,9 @@ class QuickSpec(Strict):
 
 class ExperimentSpec(Strict):
     kind: Literal["experiment"]
-    name: Text = Field(min_length=1)
-    title: Text = Field(min_length=1)
-    reproduces: Text = Field(min_length=1, description="the chapter's figure or table, e.g. 'Figure 5.11'")
+    name: Name = Field(min_length=1)
+    title: Name = Field(min_length=1)
+    reproduces: Name = Field(min_length=1, description="the chapter's figure or table, e.g. 'Figure 5.11'")
     claims: list[ClaimId] = Field(default_factory=list, description="claims of DESIGN.md §5 this experiment tests")
     quote: Text = Field(min_length=1, description="the chapter's words")
     figure: Literal["5.10", "5.11", "5.12", "5.16", "5.20", "5.23"] | None = Field(

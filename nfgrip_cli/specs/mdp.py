@@ -20,7 +20,7 @@ from typing import Literal
 from pydantic import Field
 
 from ..errors import Problem
-from .common import Strict
+from .common import Name, Strict, Text
 
 STATES = ("not_touching", "slipping", "crushing", "OK")
 ACTIONS = ("grip", "release")
@@ -126,9 +126,9 @@ class Arc(Strict):
 
 class MdpSpec(Strict):
     kind: Literal["mdp"]
-    name: str = Field(min_length=1)
-    source: str = ""
-    description: str = ""
+    name: Name = Field(min_length=1)
+    source: Text = ""
+    description: Text = ""
     start: str = Field(default="not_touching", description="the state on power-up; every state must be reachable")
     states: StatesSpec = StatesSpec()
     actions: ActionsSpec = ActionsSpec()

@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 
 from ..errors import Problem
-from .common import COORD_LIMIT, Bool, Real, Strict, Text
+from .common import COORD_LIMIT, Bool, Name, Real, Strict, Text
 
 SUM_TOLERANCE = 1e-6
 MAX_POSSIBLE_RULES = 100_000
@@ -31,19 +31,19 @@ Confidence = Real  # [0, 1] is checked in check_rulebase, which reports the valu
 class TriangleSet(Strict):
     """An explicit triangle, in the input's physical unit."""
 
-    name: Text = Field(min_length=1, description="set name, e.g. VS")
+    name: Name = Field(min_length=1, description="set name, e.g. VS")
     points: tuple[Coord, Coord, Coord] = Field(
         description="[left foot, peak, right foot] in the input's unit, left <= peak <= right"
     )
 
 
 class InputVar(Strict):
-    name: Text = Field(min_length=1, description="input name, e.g. slip")
-    unit: Text = Field(default="", description="physical unit, e.g. mm/s")
+    name: Name = Field(min_length=1, description="input name, e.g. slip")
+    unit: Name = Field(default="", description="physical unit, e.g. mm/s")
     range: tuple[Coord, Coord] = Field(
         description=f"[lo, hi] physical range, |value| <= {COORD_LIMIT:g}; values are clipped to it"
     )
-    sets: list[Text | TriangleSet] = Field(
+    sets: list[Name | TriangleSet] = Field(
         min_length=1,
         max_length=MAX_SETS,
         description="names (evenly spaced triangles, a partition of unity) or explicit triangles",
@@ -62,22 +62,22 @@ class OutputSet(Strict):
 
 
 class OutputVar(Strict):
-    name: Text = Field(min_length=1)
-    unit: Text = ""
-    sets: dict[str, Coord | OutputSet] = Field(
+    name: Name = Field(min_length=1)
+    unit: Name = ""
+    sets: dict[Name, Coord | OutputSet] = Field(
         min_length=1, max_length=MAX_SETS, description="set name -> centre (or {centre, width})"
     )
     range: tuple[Coord, Coord] | None = Field(default=None, description="optional [lo, hi]; the output is clipped")
 
 
 class Rule(Strict):
-    if_: dict[str, Text] = Field(alias="if", description="input name -> set name (one per input)")
-    then: dict[str, Confidence] = Field(min_length=1, description="consequent set -> confidence in [0, 1]")
+    if_: dict[Name, Name] = Field(alias="if", description="input name -> set name (one per input)")
+    then: dict[Name, Confidence] = Field(min_length=1, description="consequent set -> confidence in [0, 1]")
 
 
 class RulebaseSpec(Strict):
     kind: Literal["rulebase"]
-    name: Text = Field(min_length=1)
+    name: Name = Field(min_length=1)
     source: Text = ""
     description: Text = ""
     inputs: list[InputVar] = Field(min_length=1, max_length=MAX_INPUTS)

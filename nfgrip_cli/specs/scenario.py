@@ -14,7 +14,7 @@ from pydantic import Field
 from ..errors import Problem
 from ..plant.gripper import GripperParams, ObjectParams
 from ..plant.sensors import SensorParams
-from .common import Int, Real, Strict, Text
+from .common import Int, Name, Real, Strict, Text
 
 # Bounds (README, "Limits"): a trial is at most 10 minutes, a million physics steps and 200,000 control
 # steps, so one rollout is bounded in time and memory whatever the file says; every other field has a
@@ -151,7 +151,7 @@ class FaultSpec(Strict):
 
 class ScenarioSpec(Strict):
     kind: Literal["scenario"]
-    name: Text = Field(min_length=1)
+    name: Name = Field(min_length=1)
     description: Text = ""
     duration_s: Real = Field(default=10.5, gt=0, le=MAX_DURATION_S, description="trial length, s")
     control_period_s: Real = Field(

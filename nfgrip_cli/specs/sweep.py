@@ -25,7 +25,7 @@ from pydantic import BaseModel, Discriminator, Field, Tag
 
 from ..errors import Problem
 from ..sim.results import METRIC_GROUPS, METRIC_KEYS
-from .common import Strict
+from .common import Name, Strict, Text
 from .scenario import ScenarioSpec
 
 _PATH = re.compile(r"^[A-Za-z_]\w*(\[\d+\])*(\.[A-Za-z_]\w*(\[\d+\])*)*$")
@@ -62,12 +62,12 @@ class ParameterSpec(Strict):
 
 class SweepSpec(Strict):
     kind: Literal["sweep"]
-    name: str = Field(min_length=1)
-    description: str = ""
-    scenario: str = Field(
+    name: Name = Field(min_length=1)
+    description: Text = ""
+    scenario: Text = Field(
         default="standard", description="base scenario: a path relative to this file or a shipped name"
     )
-    controllers: list[str] = Field(
+    controllers: list[Text] = Field(
         min_length=1, description="voltage-controller rule bases: paths relative to this file or shipped names"
     )
     parameters: list[ParameterSpec] = Field(

@@ -14,9 +14,10 @@ from ..errors import InputError, Problem
 from ..learn.methods import METHODS
 from ..learn.online.params import NOT_NULL, Declared, GaricParams, HybridParams, LimiterParams, declared
 from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
-from .common import Bool, Int, Real, Strict, Text
+from .common import Bool, Int, Name, Real, Strict, Text
 
 MAX_EPOCHS = 1_000_000
+MAX_INTERACTIONS = 100_000
 MAX_TRIALS = 1000
 MAX_ATTEMPTS = 100_000
 MAX_MSE_V2 = 100.0  # (2 x 5 V)^2: the largest squared error between two voltages in -5..5 V
@@ -81,7 +82,7 @@ class _Interactions(Strict):
         description="sensor-failure: the scenario's faults act from their start times in the first interaction "
         "and from t = 0 afterwards (the sensor stays failed); repeat: every interaction is the scenario as written",
     )
-    interactions: Int = Field(default=10, ge=1, le=100_000, description="interactions to run")
+    interactions: Int = Field(default=10, ge=1, le=MAX_INTERACTIONS, description="interactions to run")
     interaction_s: Real = Field(default=6.0, gt=0, le=600, description="length of an interaction, s (chapter: ~6 s)")
     reward: Text = Field(
         default="slip",
@@ -132,7 +133,7 @@ class LimiterSpec(create_model("_Limiter", __base__=_LimiterStart, **learner_fie
 
 class TrainingSpec(Strict):
     kind: Literal["training"]
-    name: Text = Field(min_length=1)
+    name: Name = Field(min_length=1)
     description: Text = ""
     method: Literal[METHODS] = "supervised"  # type: ignore[valid-type]
     init: Text = Field(
