@@ -27,7 +27,9 @@ def reproduce(
         bool, typer.Option(help="Fewer seeds and shorter budgets (each file's quick block), the same code paths.")
     ] = False,
     seeds: Annotated[int | None, typer.Option(min=1, max=1000, help="Seeds per experiment (overrides files).")] = None,
-    seed: Annotated[int | None, typer.Option(min=0, help="First seed of every experiment (overrides files).")] = None,
+    seed: Annotated[
+        int | None, typer.Option(min=0, max=2**32 - 1, help="First seed of every experiment (overrides files).")
+    ] = None,
     jobs: Annotated[int, typer.Option(min=0, max=256, help="Worker processes (0: one per core).")] = 0,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""

@@ -157,11 +157,13 @@ def _composite(loaded: Loaded) -> dict[str, Any]:
 
 
 def _experiment(loaded: Loaded) -> dict[str, Any]:
-    """An experiment with every file it names read and its jobs built (nothing is run)."""
+    """An experiment with every file it names read and its jobs built (nothing is run), as ``reproduce``
+    and ``reproduce --quick`` plan it: what either would refuse is a problem here."""
     from ..repro.plan import build_plan
 
     spec = loaded.spec
     plan = build_plan([loaded], quick=False)
+    build_plan([loaded], quick=True)  # shorter budgets: a claim may read interactions a quick run lacks
     ep = plan.experiments[0]
     runs = {}
     for r in ep.runs.values():

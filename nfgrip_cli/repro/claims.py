@@ -441,15 +441,39 @@ def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------- dispatch
-CLAIM_RUNS: dict[str, tuple[str, ...]] = {
-    "1": ("supervised",),
-    "2": ("reinforcement",),
-    "3": ("supervised", "reinforcement", "hybrid"),
-    "4": ("no-feedback", "feedback"),
-    "5": ("feedback", "hierarchy"),
-    "6": ("hierarchy", "limiter"),
-    "7": (),
+@dataclass(frozen=True)
+class RunNeed:
+    """What a rule reads of a run: the methods it can be trained with (None: any), whether it is judged
+    with an acceleration limiter (a ``limiter`` run, or ``limiter:``; None: either), and the interactions
+    its trial must have (the rule reads interaction ``interactions``, counted from 1)."""
+
+    methods: tuple[str, ...] | None = None
+    limited: bool | None = False
+    interactions: int = 0
+
+
+ONLINE = ("frozen", "reinforcement", "hybrid")
+"""the methods whose trial is a run of interactions with the learner's traces (not supervised, not limiter)"""
+
+CLAIM_NEEDS: dict[str, dict[str, RunNeed]] = {
+    "1": {"supervised": RunNeed(("frozen",), interactions=2)},
+    "2": {"reinforcement": RunNeed(("reinforcement",), interactions=6)},
+    "3": {
+        "supervised": RunNeed(("frozen",), interactions=2),
+        "reinforcement": RunNeed(("reinforcement",), interactions=2),
+        "hybrid": RunNeed(("hybrid",), interactions=2),
+    },
+    "4": {"no-feedback": RunNeed(), "feedback": RunNeed()},
+    "5": {"feedback": RunNeed(), "hierarchy": RunNeed()},
+    "6": {"hierarchy": RunNeed(), "limiter": RunNeed(limited=True)},
+    "7": {},
 }
+"""the runs each claim's rule reads, by id in the order of its arguments (claim 7 reads the tables), and
+what it reads of them: claim 1 the frozen supervised controller through interaction 2 (the first after
+the failure), claim 2 GARIC through interaction 6 (the fifth after), claim 6 the same controllers with
+and without the limiter, ..."""
+
+CLAIM_RUNS: dict[str, tuple[str, ...]] = {c: tuple(needs) for c, needs in CLAIM_NEEDS.items()}
 """the run ids each claim's rule reads, in the order of its arguments (claim 7 reads the tables)"""
 
 RULES: dict[str, Callable[..., dict[str, Any]]] = {

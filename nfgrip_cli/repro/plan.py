@@ -24,16 +24,27 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import NfgripError, Problem, SpecError
 from ..specs import Loaded, load_spec
+from ..specs.loader import locate
 from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, run_calibration, run_judge, run_train
 
 _CODE_DIGEST: str | None = None
 
 
-NOT_RESULTS = ("cli/", "__main__.py", "gym.py", "io.py", "report/", "repro/claims.py", "repro/results.py")
-"""modules that cannot change a job's result (the command line, writing files, rendering, the claim
-rules and the report's numbers, which run on every report): editing them keeps the cache"""
+NOT_RESULTS = (
+    "cli/",
+    "__main__.py",
+    "gym.py",
+    "io.py",
+    "report/",
+    "repro/checks.py",
+    "repro/claims.py",
+    "repro/results.py",
+)
+"""modules that cannot change a job's result (the command line, writing files, rendering, the checks
+before any work, the claim rules and the report's numbers, which run on every report): editing them
+keeps the cache"""
 
 
 def code_digest() -> str:
@@ -91,6 +102,8 @@ class ExperimentPlan:
     seeds: tuple[int, ...]
     runs: dict[str, RunPlan] = field(default_factory=dict)
     condition_names: list[str] = field(default_factory=list)
+    printed: list[Any] = field(default_factory=list)
+    """each table's printed rule base, built (read with the plan: the report does not read files)"""
 
     @property
     def spec(self) -> Any:
@@ -115,12 +128,42 @@ class Plan:
     calibration: CalibrationJob | None = None
 
 
+class _FieldError(NfgripError):
+    """A field of an experiment file that cannot be planned: where (``loc``) and why."""
+
+    def __init__(self, loc: str, message: str):
+        super().__init__(message)
+        self.problem = Problem(loc, message)
+
+
+def _problem(loc: str, e: NfgripError) -> Problem:
+    """An error met while planning a field of an experiment file (reading a file it names, say), as one
+    problem at that field, on one line."""
+    if isinstance(e, _FieldError):
+        return e.problem
+    text = "; ".join(p.render(e.file) for p in e.problems) if isinstance(e, SpecError) else str(e)
+    return Problem(loc, text)
+
+
+_VARIED = (
+    ("object.mass_kg", "mass_kg"),
+    ("object.mu", "mu_static"),
+    ("duration_s", "duration_s"),
+    ("liftoff_s", "duration_s"),
+    ("disturbances.acceleration", "accel_m_s2"),
+    ("disturbances.pulses", "pulses_shift_s"),
+    ("faults", "fault_gain"),
+)
+"""a place in a scenario -> the condition's field that varies it"""
+
+
 def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
-    """The condition's setup and the digest of its scenario file."""
+    """The condition's setup and the digest of its scenario file. A variation that makes the scenario
+    invalid is a :class:`_FieldError` at the condition's field that varies it."""
     from ..build import setup_from_scenario
     from ..learn.online.schedule import with_fault_from_start
     from ..resources import resolve
-    from ..specs.scenario import ScenarioSpec
+    from ..specs.loader import validate_data
 
     lo = load_spec(
         resolve(relative_name(exp_path.parent, cond.scenario) or cond.scenario, "scenarios"), expect="scenario"
@@ -135,6 +178,23 @@ def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
     if cond.duration_s is not None:
         d["duration_s"] = cond.duration_s
     dist = d.get("disturbances") or {}
+    varies = {  # a variation given -> what it varies: the scenario has it, or the variation would change nothing
+        "accel_m_s2": (
+            cond.accel_m_s2 is not None,
+            "acceleration blocks",
+            (dist.get("acceleration") or {}).get("blocks"),
+        ),
+        "pulses_shift_s": (cond.pulses_shift_s != 0, "pulses", dist.get("pulses")),
+        "fault_gain": (
+            cond.fault_gain is not None,
+            "gain faults",
+            [x for x in d.get("faults", []) if x["kind"] == "gain"],
+        ),
+        "fault_from_start": (cond.fault_from_start, "faults", d.get("faults")),
+    }
+    for name, (given, what, there) in varies.items():
+        if given and not there:
+            raise _FieldError(f"conditions[{i}].{name}", f"the scenario {cond.scenario!r} has no {what} to vary")
     if cond.accel_m_s2 is not None:
         for blk in (dist.get("acceleration") or {}).get("blocks", []):
             blk["value_m_s2"] = cond.accel_m_s2 if blk["value_m_s2"] > 0 else -cond.accel_m_s2
@@ -146,9 +206,14 @@ def _condition_setup(exp_path: Path, i: int, cond: Any) -> tuple[Any, str]:
             if f.get("kind") == "gain":
                 f["value"] = cond.fault_gain
     try:
-        setup = setup_from_scenario(ScenarioSpec.model_validate(d))
-    except Exception as e:  # a variation that makes the scenario invalid
-        raise InputError(f"{exp_path}: conditions[{i}] ({cond.name}): the varied scenario is invalid: {e}") from None
+        _, varied, _ = validate_data(str(lo.path), d, {}, expect="scenario")
+    except SpecError as e:  # a variation that makes the scenario invalid: its first problem, on one line
+        p = e.problems[0]
+        field_ = next((f for prefix, f in _VARIED if p.loc.startswith(prefix) and getattr(cond, f)), None)
+        more = f" (and {len(e.problems) - 1} more)" if len(e.problems) > 1 else ""
+        msg = f"the varied scenario {cond.scenario!r} is invalid: {p.loc}: {p.message}{more}"
+        raise _FieldError(f"conditions[{i}]" + (f".{field_}" if field_ else ""), msg) from None
+    setup = setup_from_scenario(varied)
     if cond.fault_from_start:
         setup = with_fault_from_start(setup)
     return setup, file_digest(lo.path)
@@ -183,29 +248,48 @@ def _same_as_training(src: RunPlan) -> _Training:
 
 
 def _new_training(
-    r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
+    i: int, r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
 ) -> _Training:
-    """A run's training job (added to ``train`` unless an identical one is there) from its training file
-    and the experiment's overrides (method, init, seeds, scenario, interactions or minutes)."""
+    """Run ``i``'s training job (added to ``train`` unless an identical one is there) from its training
+    file and the experiment's overrides (method, init, seeds, scenario, interactions or minutes); what
+    cannot be planned is a :class:`_FieldError` at the run."""
     from ..build import training_config
-    from ..specs.training import with_overrides
+    from ..specs.training import MAX_INTERACTIONS, with_overrides
 
     seed_list = ep.seeds
     tfile = relative_name(base, r.training)
-    tlo = None if tfile is None else load_spec(tfile, expect="training")
+    try:
+        tlo = None if tfile is None else load_spec(tfile, expect="training")
+    except NfgripError as e:
+        raise _FieldError(f"runs[{i}].training", _problem("", e).message) from None
     method = "reinforcement" if r.method == "frozen" else r.method
     top: dict[str, Any] = {"method": method, "init": relative_name(base, r.init), "seed": seed_list[0]}
     rl: dict[str, Any] = {"scenario": relative_name(base, r.scenario)}
     minutes = None if r.minutes is None else r.minutes * (spec.quick.minutes_scale if quick else 1.0)
     if r.interactions is not None:
         rl["interactions"] = r.interactions
-    tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
-    if minutes is not None:
-        n_int = max(1, round(minutes * 60.0 / tspec.reinforcement.interaction_s))
-        tspec = tspec.model_copy(
-            update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
-        )
-    cfg, files, _ = training_config(tspec)
+    try:
+        tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
+        if minutes is not None:
+            n_int = max(1, round(minutes * 60.0 / tspec.reinforcement.interaction_s))
+            if n_int > MAX_INTERACTIONS:
+                length = f"{tspec.reinforcement.interaction_s:g} s"
+                raise _FieldError(
+                    f"runs[{i}].minutes",
+                    f"{minutes:g} simulated minutes{' (--quick)' if quick else ''} of {length} interactions are "
+                    f"{n_int:,} interactions, above the limit of {MAX_INTERACTIONS:,}",
+                )
+            tspec = tspec.model_copy(
+                update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
+            )
+        cfg, files, _ = training_config(tspec)
+    except _FieldError:
+        raise
+    except NfgripError as e:
+        msg = _problem("", e).message
+        if msg.startswith("--init "):  # the training's message names the flag the run's init stands for
+            raise _FieldError(f"runs[{i}].init", msg.removeprefix("--init ")) from None
+        raise _FieldError(f"runs[{i}]", msg) from None
     interactions = getattr(cfg.source, "interactions", 0)
     up = None if r.controller_from is None else ep.runs[r.controller_from]
     start, start_name = cfg.init, cfg.init_name
@@ -243,6 +327,7 @@ def _new_training(
 
 
 def _judge_job(
+    i: int,
     r: Any,
     spec: Any,
     base: Path,
@@ -253,10 +338,12 @@ def _judge_job(
     train: dict[str, TrainJob],
     judge: dict[str, JudgeJob],
 ) -> str:
-    """A run's judging job under the experiment's conditions (added to ``judge`` unless an identical one
-    is there), with its limiter if it names one; returns its key."""
+    """Run ``i``'s judging job under the experiment's conditions (added to ``judge`` unless an identical
+    one is there), with its limiter if it names one (a rule base an acceleration limiter can be, else a
+    :class:`_FieldError`); returns its key."""
     from ..build import load_controller, network_from_spec
     from ..resources import resolve
+    from ..sim.controllers import check_units
 
     limiter, lim_name, lim_digest = None, "", None
     c1_structure, printed = None, None
@@ -265,8 +352,12 @@ def _judge_job(
         c1_structure = job.config.controller_1 if job.upstream_start is None else job.upstream_start
         printed = load_controller(tr.init).controller
     if r.limiter is not None:
-        lim = load_spec(resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
-        limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
+        try:
+            lim = load_spec(resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
+            limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
+            check_units(limiter, str(lim.path), "m/s^2", "an acceleration limiter")
+        except NfgripError as e:
+            raise _FieldError(f"runs[{i}].limiter", _problem("", e).message) from None
     judge_key = _key(
         {"job": "judge", "train": tr.train_key, "conditions": cond_key, "limiter": lim_digest, "code": code}
     )
@@ -300,15 +391,31 @@ def _experiment_plan(
     n = seeds if seeds is not None else (spec.quick.seeds if quick else spec.seeds)
     first = spec.seed if seed is None else seed
     ep = ExperimentPlan(lo, tuple(range(first, first + n)))
-    conds = [_condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
+    problems: list[Problem] = []
+    conds = []
+    for i, c in enumerate(spec.conditions):
+        try:
+            conds.append(_condition_setup(lo.path, i, c))
+        except NfgripError as e:
+            problems.append(_problem(f"conditions[{i}].scenario", e))
+    if problems:  # the runs are judged on every condition
+        raise locate(lo.path, problems)
     cond_key = [(c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(spec.conditions, conds, strict=True)]
     ep.condition_names = [c.name for c in spec.conditions]
-    for r in spec.runs:
-        if r.same_as is not None:
-            tr = _same_as_training(ep.runs[r.same_as])
-        else:
-            tr = _new_training(r, spec, base, ep, quick, code, train)
-        judge_key = _judge_job(r, spec, base, tr, conds, cond_key, code, train, judge) if conds else None
+    for i, r in enumerate(spec.runs):
+        try:
+            if r.same_as is not None:
+                if r.same_as not in ep.runs:  # the run it names could not be planned
+                    continue
+                tr = _same_as_training(ep.runs[r.same_as])
+            elif r.controller_from is not None and r.controller_from not in ep.runs:
+                continue
+            else:
+                tr = _new_training(i, r, spec, base, ep, quick, code, train)
+            judge_key = _judge_job(i, r, spec, base, tr, conds, cond_key, code, train, judge) if conds else None
+        except NfgripError as e:
+            problems.append(_problem(f"runs[{i}]", e))
+            continue
         ep.runs[r.id] = RunPlan(
             r.id,
             r.label,
@@ -324,6 +431,13 @@ def _experiment_plan(
             r.same_as,
             r.limiter,
         )
+    if not problems:
+        from .checks import experiment_problems
+
+        more, ep.printed = experiment_problems(ep, quick)
+        problems += more
+    if problems:
+        raise locate(lo.path, problems)
     return ep
 
 

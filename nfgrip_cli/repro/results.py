@@ -18,7 +18,7 @@ import numpy as np
 from .. import __version__
 from . import claims as cl
 from .jobs import Payload, calibration_from, controllers_of, learned_models
-from .plan import ExperimentPlan, Plan, code_digest, relative_name
+from .plan import ExperimentPlan, Plan, code_digest
 
 
 def run_outcome(ep: ExperimentPlan, rid: str, payloads: dict[str, Payload]) -> cl.RunOutcome:
@@ -69,17 +69,6 @@ def _block(model: Any, part: str | None) -> Any:
     return model.a if part == "a" else model.b
 
 
-def printed_table(ep: ExperimentPlan, t: Any) -> Any:
-    """The chapter's printed rule base a table of ``ep`` is compared with (a path relative to the
-    experiment file, or a shipped name), built."""
-    from ..build import network_from_spec
-    from ..resources import resolve
-    from ..specs import load_spec
-
-    name = relative_name(ep.loaded.path.parent, t.printed) or t.printed
-    return network_from_spec(load_spec(resolve(name, "rulebases"), expect="rulebase").spec)
-
-
 def _rank_agreement(printed: Any, W: Any, start: Any) -> tuple[list[float], list[float], float]:
     """Per seed: Spearman rho of the cells' outputs with the printed ones and the mean |difference|;
     and rho of the start of learning."""
@@ -102,12 +91,9 @@ def _named_cells(t: Any, printed: Any, W: Any) -> list[dict[str, Any]]:
     how often it is the cell's largest."""
     pw, outs = printed.weights, printed.output_names
     named = []
-    for cell in t.named_cells:
-        key = tuple(cell.get(n, "") for n in printed.input_names)
-        c = printed.cell_labels().index(key) if key in printed.cell_labels() else None
-        k = outs.index(cell["then"]) if cell["then"] in outs else None
-        if c is None or k is None:
-            continue
+    for cell in t.named_cells:  # each names a set of every input and an output set (repro.checks)
+        c = printed.cell_labels().index(tuple(cell[n] for n in printed.input_names))
+        k = outs.index(cell["then"])
         vals = W[:, c, k]
         named.append(
             {
@@ -127,9 +113,10 @@ def _cell_labels(printed: Any) -> list[str]:
     ]
 
 
-def table_result(ep: ExperimentPlan, t: Any, payloads: dict[str, Payload]) -> TableResult:
-    """A table of ``ep`` compared cell by cell with the printed one, over the seeds of its run."""
-    printed = printed_table(ep, t)
+def table_result(ep: ExperimentPlan, i: int, payloads: dict[str, Payload]) -> TableResult:
+    """Table ``i`` of ``ep`` compared cell by cell with the printed one, over the seeds of its run (its
+    structure is the printed one's: :mod:`nfgrip_cli.repro.checks`)."""
+    t, printed = ep.spec.tables[i], ep.printed[i]
     pw = printed.weights
     labels = _cell_labels(printed)
     outs = printed.output_names
@@ -179,7 +166,7 @@ def table_result(ep: ExperimentPlan, t: Any, payloads: dict[str, Payload]) -> Ta
 # ----------------------------------------------------------------------------- claims and report.json
 def experiment_claims(ep: ExperimentPlan, payloads: dict[str, Payload]) -> tuple[dict[str, Any], list[TableResult]]:
     runs = {rid: run_outcome(ep, rid, payloads) for rid in ep.runs}
-    tables = [table_result(ep, t, payloads) for t in ep.spec.tables]
+    tables = [table_result(ep, i, payloads) for i in range(len(ep.spec.tables))]
     comparisons = [t.comparison for t in tables]
     return {c: cl.decide(c, runs, comparisons) for c in ep.spec.claims}, tables
 
@@ -324,6 +311,16 @@ def report_json(report: dict[str, Any]) -> str:
 Curve = tuple[dict[str, Any], str, str]
 """(t_s, slip_mm_s, force_mn, voltage_v arrays; line style; label)"""
 
+FIGURE_NEEDS: dict[str, dict[str, cl.RunNeed]] = {
+    "5.10": {"supervised": cl.RunNeed(cl.ONLINE, None, 1)},
+    "5.11": {"reinforcement": cl.RunNeed(cl.ONLINE, None, 6)},
+    "5.12": {"hybrid": cl.RunNeed(cl.ONLINE, None, 2), "supervised": cl.RunNeed(cl.ONLINE, None, 2)},
+}
+"""the runs Figures 5.10-5.12 draw (:func:`online_curves`): learner 0's traces of interactions 1 (5.10),
+2 and 6 (5.11), 2 (5.12)"""
+FIGURE_CONDITIONS = ("5.16", "5.20", "5.23")
+"""the figures that draw every run on the experiment's first condition (:func:`section56_results`)"""
+
 
 def online_curves(plan: Plan, ep: ExperimentPlan, payloads: dict[str, Payload]) -> list[Curve]:
     """Figures 5.10-5.12: learner 0's measured slip, applied voltage and measured force in the chapter's
@@ -341,8 +338,8 @@ def online_curves(plan: Plan, ep: ExperimentPlan, payloads: dict[str, Payload]) 
     fig_id = ep.spec.figure
     curves: list[Curve] = []
     if fig_id == "5.10":
-        src = plan.train[next(iter(ep.runs.values())).train_key].config.source
         rp = ep.runs["supervised"]
+        src = plan.train[rp.train_key].config.source
         if hasattr(src, "setup"):
             normal = rollout(dataclasses.replace(src.setup, faults=()), NetworkController(rp.start, "supervised"))
             arrays = {

@@ -9,7 +9,10 @@ compares cell by cell with the printed ones. ``nfgrip reproduce`` runs it.
 
 Names in the file (training files, rule bases, scenarios) are paths relative to the file, or shipped
 names. What the claim rules need is checked here: claim "4" needs the runs ``no-feedback`` and
-``feedback``, and so on (:data:`nfgrip_cli.repro.claims.CLAIM_RUNS`, next to the rules).
+``feedback``, claim "6" a ``limiter`` run that has a limiter, and so on
+(:data:`nfgrip_cli.repro.claims.CLAIM_NEEDS`, next to the rules). What needs the files the experiment
+names (a table's printed rule base, the interactions a claim or figure reads, a condition's varied
+scenario) is checked when its jobs are planned (:mod:`nfgrip_cli.repro.checks`), by ``validate`` too.
 """
 
 from __future__ import annotations
@@ -115,8 +118,12 @@ class ExperimentSpec(Strict):
     tables: list[TableSpec] = Field(default_factory=list)
 
 
-def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
-    errors: list[Problem] = []
+def _limited(r: RunSpec) -> bool:
+    """The run is judged with an acceleration limiter: the one it learns, or the rule base it names."""
+    return r.method == "limiter" or r.limiter is not None
+
+
+def _check_runs(spec: ExperimentSpec, errors: list[Problem]) -> None:
     ids = [r.id for r in spec.runs]
     for i, r in enumerate(spec.runs):
         if ids.index(r.id) != i:
@@ -124,10 +131,30 @@ def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[P
         if r.same_as is not None:
             if r.same_as not in ids[:i]:
                 errors.append(Problem(f"runs[{i}].same_as", f"{r.same_as!r} is not the id of an earlier run"))
-            if r.interactions is not None or r.minutes is not None:
-                errors.append(Problem(f"runs[{i}]", "a same_as run does not train: no interactions or minutes"))
+            elif (src := spec.runs[ids.index(r.same_as)]).method != r.method:
+                errors.append(
+                    Problem(
+                        f"runs[{i}].method",
+                        f"method {r.method}, but run {r.same_as!r}, whose controllers it judges, "
+                        f"is method {src.method}",
+                    )
+                )
+            given = [
+                k for k in ("training", "init", "scenario", "interactions", "minutes") if getattr(r, k) is not None
+            ]
+            if given:
+                errors.append(Problem(f"runs[{i}].{given[0]}", f"a same_as run does not train: no {', '.join(given)}"))
         elif r.interactions is not None and r.minutes is not None:
             errors.append(Problem(f"runs[{i}]", "give interactions or minutes, not both"))
+        if r.method == "supervised":
+            given = [k for k in ("scenario", "interactions", "minutes") if getattr(r, k) is not None]
+            if given:
+                errors.append(
+                    Problem(
+                        f"runs[{i}].{given[0]}",
+                        f"a supervised run learns from the operator's demonstrations: no {', '.join(given)}",
+                    )
+                )
         if r.controller_from is not None:
             if r.method != "limiter":
                 errors.append(
@@ -137,27 +164,81 @@ def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[P
                 errors.append(
                     Problem(f"runs[{i}].controller_from", f"{r.controller_from!r} is not an earlier run's id")
                 )
+            elif spec.runs[ids.index(r.controller_from)].method == "limiter":
+                errors.append(
+                    Problem(
+                        f"runs[{i}].controller_from",
+                        f"{r.controller_from!r} is a limiter run: controller (1) is a voltage controller "
+                        "(the run of a rule base or a hierarchy)",
+                    )
+                )
         if r.method == "limiter" and r.same_as is not None:
             errors.append(Problem(f"runs[{i}]", "a limiter run trains: use controller_from, not same_as"))
-    names = [c.name for c in spec.conditions]
-    for i, c in enumerate(spec.conditions):
-        if names.index(c.name) != i:
-            errors.append(Problem(f"conditions[{i}].name", f"condition name {c.name!r} is used twice"))
-    from ..repro.claims import CLAIM_RUNS  # the rules own what they read (numpy: imported only here)
+        if r.limiter is not None and r.method == "limiter":
+            errors.append(Problem(f"runs[{i}].limiter", "a limiter run is judged with the limiter it learns"))
+        elif r.limiter is not None and not spec.conditions:
+            errors.append(Problem(f"runs[{i}].limiter", "the limiter acts where the run is judged: declare conditions"))
 
+
+def _check_claims(spec: ExperimentSpec, errors: list[Problem]) -> None:
+    from ..repro.claims import CLAIM_NEEDS  # the rules own what they read (numpy: imported only here)
+
+    ids = [r.id for r in spec.runs]
     for k, claim in enumerate(spec.claims):
-        missing = [r for r in CLAIM_RUNS[claim] if r not in ids]
+        needs = CLAIM_NEEDS[claim]
+        missing = [r for r in needs if r not in ids]
         if missing:
             errors.append(
                 Problem(f"claims[{k}]", f"claim {claim} is judged from runs {', '.join(missing)}: not declared")
             )
+        for rid, need in needs.items():
+            if rid not in ids:
+                continue
+            i = ids.index(rid)
+            r = spec.runs[i]
+            if need.methods is not None and r.method not in need.methods:
+                errors.append(
+                    Problem(
+                        f"runs[{i}].method",
+                        f"claim {claim} reads run {rid!r} as method {' or '.join(need.methods)}, not {r.method}",
+                    )
+                )
+            elif need.limited is True and not _limited(r):
+                errors.append(
+                    Problem(
+                        f"runs[{i}]",
+                        f"claim {claim} reads run {rid!r} judged with an acceleration limiter (method limiter, or "
+                        "limiter:): it has none",
+                    )
+                )
+            elif need.limited is False and _limited(r):
+                has = "method limiter" if r.method == "limiter" else f"limiter: {r.limiter}"
+                errors.append(
+                    Problem(
+                        f"runs[{i}]",
+                        f"claim {claim} reads run {rid!r} judged without an acceleration limiter: it has one ({has})",
+                    )
+                )
         if claim == "7" and not spec.tables:
             errors.append(Problem(f"claims[{k}]", "claim 7 is judged from tables: declare at least one"))
         if claim in ("4", "5", "6") and not spec.conditions:
             errors.append(Problem(f"claims[{k}]", f"claim {claim} is judged on conditions: declare at least one"))
+
+
+def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
+    errors: list[Problem] = []
+    _check_runs(spec, errors)
+    names = [c.name for c in spec.conditions]
+    for i, c in enumerate(spec.conditions):
+        if names.index(c.name) != i:
+            errors.append(Problem(f"conditions[{i}].name", f"condition name {c.name!r} is used twice"))
+    _check_claims(spec, errors)
+    ids = [r.id for r in spec.runs]
     for i, t in enumerate(spec.tables):
         if t.run is not None and t.run not in ids:
             errors.append(Problem(f"tables[{i}].run", f"{t.run!r} is not a run id of this file"))
+        if t.part is not None and t.run is None:
+            errors.append(Problem(f"tables[{i}].part", "a subnetwork of the learned hierarchy: name the run (run:)"))
         for j, cell in enumerate(t.named_cells):
             if "then" not in cell or len(cell) < 2:
                 errors.append(Problem(f"tables[{i}].named_cells[{j}]", "needs inputs and 'then'"))
