@@ -8,6 +8,8 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 
+from ..errors import printable
+
 OnDone = Callable[[str, str, bool], None]
 """``(key, label, cached)`` after each job"""
 
@@ -27,7 +29,7 @@ def job_progress(
 ) -> Iterator[OnDone]:
     """A callback to call after each of ``total`` jobs, shown as described above; ``word(key, cached)``
     says what happened to a job (default: cached or done)."""
-    from rich.markup import escape
+    from ..report.console import safe
 
     if quiet:
         yield lambda key, label, cached: None
@@ -49,7 +51,7 @@ def job_progress(
                 flush=True,
             )
 
-        print(f"{title}: {total} job(s)", file=sys.stderr, flush=True)
+        print(f"{printable(title)}: {total} job(s)", file=sys.stderr, flush=True)
         yield line
         return
     from rich.console import Console
@@ -73,10 +75,10 @@ def job_progress(
         console=err,
         transient=True,
     ) as bar:
-        task = bar.add_task(escape(title), total=total)
+        task = bar.add_task(safe(title), total=total)
 
         def advance(key: str, label: str, cached: bool) -> None:
             bar.advance(task)
-            bar.update(task, description=escape(f"{word(key, cached)}: {label[:60]}"))
+            bar.update(task, description=safe(f"{word(key, cached)}: {label[:60]}"))
 
         yield advance

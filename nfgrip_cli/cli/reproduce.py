@@ -9,7 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import check_folder, guarded, load_spec, out
+from .common import check_folder, guarded, load_spec, nonempty_path, out
 from .root import app
 
 
@@ -20,12 +20,16 @@ def reproduce(
         list[str] | None,
         typer.Argument(help="Experiment files or shipped names (figure-5.11, table-5.1, ...); none: all of them."),
     ] = None,
-    out_dir: Annotated[Path, typer.Option("--out", help="Folder of the report (made if missing).")] = Path("report"),
+    out_dir: Annotated[
+        Path, typer.Option("--out", parser=nonempty_path, help="Folder of the report (made if missing).")
+    ] = Path("report"),
     quick: Annotated[
         bool, typer.Option(help="Fewer seeds and shorter budgets (each file's quick block), the same code paths.")
     ] = False,
     seeds: Annotated[int | None, typer.Option(min=1, max=1000, help="Seeds per experiment (overrides files).")] = None,
-    seed: Annotated[int | None, typer.Option(min=0, help="First seed of every experiment (overrides files).")] = None,
+    seed: Annotated[
+        int | None, typer.Option(min=0, max=2**32 - 1, help="First seed of every experiment (overrides files).")
+    ] = None,
     jobs: Annotated[int, typer.Option(min=0, max=256, help="Worker processes (0: one per core).")] = 0,
     executor_name: Annotated[
         str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
@@ -133,6 +137,7 @@ def _print_summary(report: dict[str, Any], quick: bool) -> None:
     """One row per claim: its verdict, the conditions that hold, the experiments that decide it."""
     from rich.table import Table
 
+    from ..report.console import safe
     from ..report.reproduce import summary_rows
     from ..repro.claims import SHORT
 
@@ -140,7 +145,7 @@ def _print_summary(report: dict[str, Any], quick: bool) -> None:
     for k, v, e, n in summary_rows(report):
         exps = report["claims"][k]["experiments"]
         shown = e if len(exps) <= 2 else f"{exps[0]} … {exps[-1]} ({len(exps)})"
-        t.add_row(f"{k}: {SHORT[k]}", v, n.replace(" conditions hold", " hold"), shown)
+        t.add_row(f"{k}: {SHORT[k]}", v, n.replace(" conditions hold", " hold"), safe(shown))
     out().print(t)
 
 

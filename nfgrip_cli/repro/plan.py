@@ -23,8 +23,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
+from ..errors import NfgripError, Problem, SpecError
 from ..specs import Loaded, load_spec
+from ..specs.loader import locate
 from .cache import load_cached, store
 from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, run_calibration, run_judge, run_train
 
@@ -38,13 +39,14 @@ NOT_RESULTS = (
     "io.py",
     "report/",
     "repro/cache.py",
+    "repro/checks.py",
     "repro/claims.py",
     "repro/results.py",
     "repro/study.py",
 )
 """modules that cannot change a job's result (the command line, writing files, the cache, which checks
-every entry it serves, rendering, the claim rules, the report's and the studies' numbers, which run on
-every report): editing them keeps the cache"""
+every entry it serves, rendering, the checks before any work, the claim rules, the report's and the
+studies' numbers, which run on every report): editing them keeps the cache"""
 
 
 def code_digest() -> str:
@@ -102,6 +104,8 @@ class ExperimentPlan:
     seeds: tuple[int, ...]
     runs: dict[str, RunPlan] = field(default_factory=dict)
     condition_names: list[str] = field(default_factory=list)
+    printed: list[Any] = field(default_factory=list)
+    """each table's printed rule base, built (read with the plan: the report does not read files)"""
 
     @property
     def spec(self) -> Any:
@@ -124,6 +128,36 @@ class Plan:
     judge: dict[str, JudgeJob]
     quick: bool
     calibration: CalibrationJob | None = None
+
+
+class FieldError(NfgripError):
+    """A field of an experiment file that cannot be planned: where (``loc``) and why."""
+
+    def __init__(self, loc: str, message: str):
+        super().__init__(message)
+        self.problem = Problem(loc, message)
+
+
+def _problem(loc: str, e: NfgripError) -> Problem:
+    """An error met while planning a field of an experiment file (reading a file it names, say), as one
+    problem at that field, on one line."""
+    if isinstance(e, FieldError):
+        return e.problem
+    text = "; ".join(p.render(e.file) for p in e.problems) if isinstance(e, SpecError) else str(e)
+    return Problem(loc, text)
+
+
+_VARIED = (
+    ("object.mass_kg", "mass_kg"),
+    ("object.mu", "mu_static"),
+    ("duration_s", "duration_s"),
+    ("liftoff_s", "duration_s"),
+    ("disturbances.acceleration", "accel_m_s2"),
+    ("disturbances.pulses", "pulses_shift_s"),
+    ("faults", "fault_gain"),
+    ("faults", "fault_onset_s"),
+)
+"""a place in a scenario -> the condition's field that varies it"""
 
 
 def vary_scenario(d: dict[str, Any], v: Mapping[str, Any]) -> None:
@@ -154,30 +188,55 @@ def vary_scenario(d: dict[str, Any], v: Mapping[str, Any]) -> None:
             f["start_s"] = v["fault_onset_s"]
 
 
-def varied_setup(scenario: Loaded, v: Mapping[str, Any], where: str) -> Any:
-    """The scenario's setup with the variation ``v`` (:func:`vary_scenario`); ``where`` names the
-    variation in the message when the varied scenario is invalid."""
+def varied_setup(scenario: Loaded, v: Mapping[str, Any], loc: str) -> Any:
+    """The scenario's setup with the variation ``v`` (:func:`vary_scenario`). A variation the scenario
+    gives nothing to vary for, or one that makes it invalid (its fields' bounds and cross-field checks),
+    is a :class:`FieldError` at ``loc``'s field of that variation (``loc.fault_gain``, ...)."""
     from ..build import setup_from_scenario
-    from ..specs.scenario import ScenarioSpec
+    from ..specs.loader import validate_data
 
     d = scenario.spec.model_dump(by_alias=True, exclude_none=True)
+    dist = d.get("disturbances") or {}
+    faults = d.get("faults", [])
+    varies = {  # a variation given -> what it varies: the scenario has it, or the variation would change nothing
+        "accel_m_s2": (
+            v.get("accel_m_s2") is not None,
+            "acceleration blocks",
+            (dist.get("acceleration") or {}).get("blocks"),
+        ),
+        "pulses_shift_s": (bool(v.get("pulses_shift_s")), "pulses", dist.get("pulses")),
+        "fault_gain": (v.get("fault_gain") is not None, "gain faults", [x for x in faults if x["kind"] == "gain"]),
+        "fault_onset_s": (v.get("fault_onset_s") is not None, "faults", faults),
+    }
+    name = scenario.spec.name
+    for field_, (given, what, there) in varies.items():
+        if given and not there:
+            raise FieldError(f"{loc}.{field_}", f"the scenario {name!r} has no {what} to vary")
     vary_scenario(d, v)
     try:
-        return setup_from_scenario(ScenarioSpec.model_validate(d))
-    except Exception as e:  # a variation that makes the scenario invalid
-        raise InputError(f"{where}: the varied scenario is invalid: {e}") from None
+        _, varied, _ = validate_data(str(scenario.path), d, {}, expect="scenario")
+    except SpecError as e:  # a variation that makes the scenario invalid: its first problem, on one line
+        p = e.problems[0]
+        by = next((f for prefix, f in _VARIED if p.loc.startswith(prefix) and v.get(f)), None)
+        more = f" (and {len(e.problems) - 1} more)" if len(e.problems) > 1 else ""
+        msg = f"the varied scenario {name!r} is invalid: {p.loc}: {p.message}{more}"
+        raise FieldError(loc + (f".{by}" if by else ""), msg) from None
+    return setup_from_scenario(varied)
 
 
 def condition_setup(exp_path: Path, i: int, cond: Any, extra: Mapping[str, Any] | None = None) -> tuple[Any, str]:
-    """The condition's setup (with the variation ``extra`` on top) and the digest of its scenario file."""
+    """Condition ``i``'s setup (with the variation ``extra`` on top) and the digest of its scenario file;
+    a variation that cannot be made is a :class:`FieldError` at the condition's field."""
     from ..learn.online.schedule import with_fault_from_start
     from ..resources import resolve
 
     lo = load_spec(
         resolve(relative_name(exp_path.parent, cond.scenario) or cond.scenario, "scenarios"), expect="scenario"
     )
+    if cond.fault_from_start and not lo.spec.faults:
+        raise FieldError(f"conditions[{i}].fault_from_start", f"the scenario {cond.scenario!r} has no faults to vary")
     v = cond.model_dump(exclude={"name", "scenario", "fault_from_start"}) | dict(extra or {})
-    setup = varied_setup(lo, v, f"{exp_path}: conditions[{i}] ({cond.name})")
+    setup = varied_setup(lo, v, f"conditions[{i}]")
     if cond.fault_from_start:
         setup = with_fault_from_start(setup)
     return setup, file_digest(lo.path)
@@ -212,24 +271,37 @@ def _same_as_training(src: RunPlan) -> _Training:
 
 
 def run_training_spec(
-    r: Any, base: Path, first_seed: int, minutes_scale: float = 1.0
+    i: int, r: Any, base: Path, first_seed: int, minutes_scale: float = 1.0, quick: bool = False
 ) -> tuple[Any, Any, str | None, float | None]:
-    """An experiment run's training spec: its training file (relative to ``base``, the experiment's folder)
-    with the run's overrides (method, init, first seed, scenario, interactions or minutes, scaled); also
-    the training file (loaded, and its name) and the minutes."""
-    from ..specs.training import with_overrides
+    """Run ``i``'s training spec: its training file (relative to ``base``, the experiment's folder) with the
+    run's overrides (method, init, first seed, scenario, interactions or minutes, scaled); also the training
+    file (loaded, and its name) and the minutes. What cannot be planned is a :class:`FieldError` at the run."""
+    from ..specs.training import MAX_INTERACTIONS, with_overrides
 
     tfile = relative_name(base, r.training)
-    tlo = None if tfile is None else load_spec(tfile, expect="training")
+    try:
+        tlo = None if tfile is None else load_spec(tfile, expect="training")
+    except NfgripError as e:
+        raise FieldError(f"runs[{i}].training", _problem("", e).message) from None
     method = "reinforcement" if r.method == "frozen" else r.method
     top: dict[str, Any] = {"method": method, "init": relative_name(base, r.init), "seed": first_seed}
     rl: dict[str, Any] = {"scenario": relative_name(base, r.scenario)}
     minutes = None if r.minutes is None else r.minutes * minutes_scale
     if r.interactions is not None:
         rl["interactions"] = r.interactions
-    tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
+    try:
+        tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
+    except NfgripError as e:
+        raise FieldError(f"runs[{i}]", _problem("", e).message) from None
     if minutes is not None:
         n_int = max(1, round(minutes * 60.0 / tspec.reinforcement.interaction_s))
+        if n_int > MAX_INTERACTIONS:
+            length = f"{tspec.reinforcement.interaction_s:g} s"
+            raise FieldError(
+                f"runs[{i}].minutes",
+                f"{minutes:g} simulated minutes{' (--quick)' if quick else ''} of {length} interactions are "
+                f"{n_int:,} interactions, above the limit of {MAX_INTERACTIONS:,}",
+            )
         tspec = tspec.model_copy(
             update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
         )
@@ -237,14 +309,24 @@ def run_training_spec(
 
 
 def _new_training(
-    r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
+    i: int, r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
 ) -> _Training:
-    """A run's training job (added to ``train`` unless an identical one is there) from its training file
-    and the experiment's overrides (method, init, seeds, scenario, interactions or minutes)."""
-    tspec, tlo, tfile, minutes = run_training_spec(r, base, ep.seeds[0], spec.quick.minutes_scale if quick else 1.0)
+    """Run ``i``'s training job (added to ``train`` unless an identical one is there) from its training
+    file and the experiment's overrides (method, init, seeds, scenario, interactions or minutes); what
+    cannot be planned is a :class:`FieldError` at the run."""
+    scale = spec.quick.minutes_scale if quick else 1.0
+    tspec, tlo, tfile, minutes = run_training_spec(i, r, base, ep.seeds[0], scale, quick)
     up = None if r.controller_from is None else ep.runs[r.controller_from]
     key = {"training_file": None if tlo is None else file_digest(tlo.path)}
-    tr = train_job(r.method, tspec, ep.seeds, f"{spec.name}: {r.label}", code, train, key, up)
+    try:
+        tr = train_job(r.method, tspec, ep.seeds, f"{spec.name}: {r.label}", code, train, key, up)
+    except FieldError:
+        raise
+    except NfgripError as e:
+        msg = _problem("", e).message
+        if msg.startswith("--init "):  # the training's message names the flag the run's init stands for
+            raise FieldError(f"runs[{i}].init", msg.removeprefix("--init ")) from None
+        raise FieldError(f"runs[{i}]", msg) from None
     return dataclasses.replace(tr, minutes=minutes, training_file=tfile)
 
 
@@ -262,15 +344,15 @@ def train_job(
     """The training job of ``tspec`` run as ``method`` on ``seeds`` (added to ``train`` unless an identical
     one is there). Its key holds the method, the budget, the bytes of every file the training reads, the
     seeds, the code, controller (1)'s training and ``key`` (what else determines it). ``variation``: the
-    interactions' scenario (loaded), varied (:func:`vary_scenario`), and where the variation comes from."""
+    interactions' scenario (loaded), varied (:func:`varied_setup`), and the place of the variation."""
     from ..build import training_config
     from ..learn.train import OnlineSource
 
     cfg, files, _ = training_config(tspec)
     if variation is not None:
         assert isinstance(cfg.source, OnlineSource)
-        scen, v, where = variation
-        setup = dataclasses.replace(varied_setup(scen, v, where), duration_s=cfg.source.setup.duration_s)
+        scen, v, loc = variation
+        setup = dataclasses.replace(varied_setup(scen, v, loc), duration_s=cfg.source.setup.duration_s)
         cfg = dataclasses.replace(cfg, source=dataclasses.replace(cfg.source, setup=setup))
     interactions = getattr(cfg.source, "interactions", 0)
     start, start_name = cfg.init, cfg.init_name
@@ -308,6 +390,7 @@ def train_job(
 
 
 def judge_job(
+    i: int,
     r: Any,
     name: str,
     base: Path,
@@ -318,11 +401,13 @@ def judge_job(
     train: dict[str, TrainJob],
     judge: dict[str, JudgeJob],
 ) -> str:
-    """A run's judging job under the conditions ``conds`` (name, setup; ``cond_key``: what determines them),
-    added to ``judge`` unless an identical one is there, with its limiter (relative to ``base``) if it names
-    one; ``name`` labels it. Returns its key."""
+    """Run ``i``'s judging job under the conditions ``conds`` (name, setup; ``cond_key``: what determines
+    them), added to ``judge`` unless an identical one is there, with its limiter (relative to ``base``; a
+    rule base an acceleration limiter can be, else a :class:`FieldError`) if it names one; ``name``
+    labels it. Returns its key."""
     from ..build import load_controller, network_from_spec
     from ..resources import resolve
+    from ..sim.controllers import check_units
 
     limiter, lim_name, lim_digest = None, "", None
     c1_structure, printed = None, None
@@ -331,8 +416,12 @@ def judge_job(
         c1_structure = job.config.controller_1 if job.upstream_start is None else job.upstream_start
         printed = load_controller(tr.init).controller
     if r.limiter is not None:
-        lim = load_spec(resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
-        limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
+        try:
+            lim = load_spec(resolve(relative_name(base, r.limiter) or r.limiter, "rulebases"), expect="rulebase")
+            limiter, lim_name, lim_digest = network_from_spec(lim.spec), lim.spec.name, file_digest(lim.path)
+            check_units(limiter, str(lim.path), "m/s^2", "an acceleration limiter")
+        except NfgripError as e:
+            raise FieldError(f"runs[{i}].limiter", _problem("", e).message) from None
     judge_key = _key(
         {"job": "judge", "train": tr.train_key, "conditions": cond_key, "limiter": lim_digest, "code": code}
     )
@@ -367,16 +456,32 @@ def _experiment_plan(
     n = seeds if seeds is not None else (spec.quick.seeds if quick else spec.seeds)
     first = spec.seed if seed is None else seed
     ep = ExperimentPlan(lo, tuple(range(first, first + n)))
-    conds = [condition_setup(lo.path, i, c) for i, c in enumerate(spec.conditions)]
+    problems: list[Problem] = []
+    conds = []
+    for i, c in enumerate(spec.conditions):
+        try:
+            conds.append(condition_setup(lo.path, i, c))
+        except NfgripError as e:
+            problems.append(_problem(f"conditions[{i}].scenario", e))
+    if problems:  # the runs are judged on every condition
+        raise locate(lo.path, problems)
     cond_key = [(c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(spec.conditions, conds, strict=True)]
     ep.condition_names = [c.name for c in spec.conditions]
-    for r in spec.runs:
-        if r.same_as is not None:
-            tr = _same_as_training(ep.runs[r.same_as])
-        else:
-            tr = _new_training(r, spec, base, ep, quick, code, train)
-        named = [(c.name, setup) for c, (setup, _) in zip(spec.conditions, conds, strict=True)]
-        judge_key = judge_job(r, spec.name, base, tr, named, cond_key, code, train, judge) if conds else None
+    for i, r in enumerate(spec.runs):
+        try:
+            if r.same_as is not None:
+                if r.same_as not in ep.runs:  # the run it names could not be planned
+                    continue
+                tr = _same_as_training(ep.runs[r.same_as])
+            elif r.controller_from is not None and r.controller_from not in ep.runs:
+                continue
+            else:
+                tr = _new_training(i, r, spec, base, ep, quick, code, train)
+            named = [(c.name, setup) for c, (setup, _) in zip(spec.conditions, conds, strict=True)]
+            judge_key = judge_job(i, r, spec.name, base, tr, named, cond_key, code, train, judge) if conds else None
+        except NfgripError as e:
+            problems.append(_problem(f"runs[{i}]", e))
+            continue
         ep.runs[r.id] = RunPlan(
             r.id,
             r.label,
@@ -392,6 +497,13 @@ def _experiment_plan(
             r.same_as,
             r.limiter,
         )
+    if not problems:
+        from .checks import experiment_problems
+
+        more, ep.printed = experiment_problems(ep, quick)
+        problems += more
+    if problems:
+        raise locate(lo.path, problems)
     return ep
 
 

@@ -19,11 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import Problem
+from ..errors import NfgripError, Problem
 from ..specs import Loaded, load_spec
 from ..specs.loader import locate
 from .jobs import JudgeJob, Payload, TrainJob
 from .plan import (
+    FieldError,
     Plan,
     code_digest,
     condition_setup,
@@ -154,6 +155,13 @@ def _blame(spec: Any, loc: str, combo: tuple[Any, ...]) -> str:
     return "set" if loc in spec.set else "grid"
 
 
+def _message(e: NfgripError) -> str:
+    """An error met planning a cell, on one line (a field error says its field)."""
+    if isinstance(e, FieldError):
+        return f"{e.problem.loc}: {e.problem.message}"
+    return " ".join(str(e).split())
+
+
 def _set(d: dict[str, Any], path: tuple[str, ...], value: Any) -> None:
     for tok in path[:-1]:
         d = d[tok]
@@ -172,6 +180,8 @@ class _Base:
     """each condition and the file its names are relative to"""
     key: dict[str, Any]
     name: str
+    run_index: int = 0
+    """the run's place in its experiment file (0 for a training base)"""
 
 
 def _base(lo: Loaded) -> _Base:
@@ -210,10 +220,14 @@ def _base(lo: Loaded) -> _Base:
                 )
             ],
         )
-    tspec, tlo, _, _ = run_training_spec(src, elo.path.parent, spec.seed)
+    try:
+        tspec, tlo, _, _ = run_training_spec(elo.spec.runs.index(src), src, elo.path.parent, spec.seed)
+    except FieldError as e:
+        raise locate(lo.path, [Problem("base.run", f"{elo.path}: {e.problem.loc}: {e.problem.message}")]) from None
     conds = own if spec.conditions is not None else [(c, elo.path) for c in elo.spec.conditions]
     key = {"training_file": None if tlo is None else file_digest(tlo.path)}
-    return _Base(tspec, src.method, run, elo.path.parent, conds, key, f"{elo.spec.name}: {run.id}")
+    where = f"{elo.spec.name}: {run.id}"
+    return _Base(tspec, src.method, run, elo.path.parent, conds, key, where, elo.spec.runs.index(run))
 
 
 def plan_study(lo: Loaded) -> StudyPlan:
@@ -312,20 +326,31 @@ def plan_study(lo: Loaded) -> StudyPlan:
             name = tspec.reinforcement.scenario
             if name not in scenarios:
                 scenarios[name] = load_spec(resolve(name, "scenarios"), expect="scenario")
-            var = (scenarios[name], variation, f"{lo.path}: grid cell {where}")
+            var = (scenarios[name], variation, "scenario")
         label = f"{spec.name}: {where}, seeds {block[0]}-{block[-1]}"
         key = base.key | {"study": tspec.model_dump(mode="json"), "variation": variation}
-        tr = train_job(cell.method, tspec, block, label, code, sp.train, key, None, var)
+        try:
+            tr = train_job(cell.method, tspec, block, label, code, sp.train, key, None, var)
+        except NfgripError as e:  # a variation the interactions' scenario cannot take, say
+            raise locate(lo.path, [Problem("grid", f"cell {where}: {_message(e)}")]) from None
         judge_key = None
         if base.conditions:
-            conds = [condition_setup(p, i, c, variation) for i, (c, p) in enumerate(base.conditions)]
+            try:
+                conds = [condition_setup(p, i, c, variation) for i, (c, p) in enumerate(base.conditions)]
+            except NfgripError as e:
+                raise locate(lo.path, [Problem("grid", f"cell {where}: {_message(e)}")]) from None
             named = [(c.name, s) for (c, _), (s, _) in zip(base.conditions, conds, strict=True)]
             cond_key = [
                 (c.model_dump(exclude={"scenario"}), dig, variation)
                 for (c, _), (_, dig) in zip(base.conditions, conds, strict=True)
             ]
             run = base.run.model_copy(update={"method": cell.method, "label": where})
-            judge_key = judge_job(run, spec.name, base.run_base, tr, named, cond_key, code, sp.train, sp.judge)
+            try:
+                judge_key = judge_job(
+                    base.run_index, run, spec.name, base.run_base, tr, named, cond_key, code, sp.train, sp.judge
+                )
+            except FieldError as e:
+                raise locate(lo.path, [Problem("base.run", f"{e.problem.loc}: {e.problem.message}")]) from None
         return Block(cell.index, block, tr.train_key, judge_key, fresh)
 
     sp._make = make
