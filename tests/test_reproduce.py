@@ -209,12 +209,12 @@ def test_the_limiter_learns_on_each_learners_own_hierarchy(tmp_path: Path) -> No
 
 
 def test_a_condition_varies_friction_keeping_the_kinetic_to_static_ratio() -> None:
-    from nfgrip_cli.repro.plan import _condition_setup
+    from nfgrip_cli.repro.plan import condition_setup
     from nfgrip_cli.specs.experiment import ConditionSpec
 
     exp = ROOT / "experiments" / "figure-5.16.yaml"
-    base, _ = _condition_setup(exp, 0, ConditionSpec(name="standard", scenario="standard"))
-    low, _ = _condition_setup(exp, 1, ConditionSpec(name="low", scenario="standard", mu_static=0.88))
+    base, _ = condition_setup(exp, 0, ConditionSpec(name="standard", scenario="standard"))
+    low, _ = condition_setup(exp, 1, ConditionSpec(name="low", scenario="standard", mu_static=0.88))
     assert low.obj.mu_static == 0.88 and base.obj.mu_static != 0.88
     assert low.obj.mu_kinetic / low.obj.mu_static == pytest.approx(base.obj.mu_kinetic / base.obj.mu_static)
     assert low.obj.mass_kg == base.obj.mass_kg
