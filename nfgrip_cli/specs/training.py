@@ -105,12 +105,14 @@ class ReinforcementSpec(create_model("_Reinforcement", __base__=_Interactions, *
 
 #: options added after files were written (the decay, the stop rule, the pairing): left out of a dump where
 #: not set, so that a file without them keeps its provenance and checkpoint fingerprint as before they existed
-ADDED_OPTIONS = (*(name for name, (_, _, d) in declared(GaricParams).items() if d.added), "healthy_interactions")
+ADDED_OPTIONS = tuple(name for name, (_, _, d) in declared(GaricParams).items() if d.added)
+ADDED_FIELDS = (*ADDED_OPTIONS, "healthy_interactions")
+"""the added options and the protocol's fields added after files were written"""
 
 
 def reinforcement_dump(rl: ReinforcementSpec) -> dict[str, Any]:
-    """``rl.model_dump()`` without the options of :data:`ADDED_OPTIONS` that are not set."""
-    return {k: v for k, v in rl.model_dump().items() if not (k in ADDED_OPTIONS and v is None)}
+    """``rl.model_dump()`` without the fields of :data:`ADDED_FIELDS` that are not set."""
+    return {k: v for k, v in rl.model_dump().items() if not (k in ADDED_FIELDS and v is None)}
 
 
 class _Prelabelled(Strict):
