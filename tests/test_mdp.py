@@ -380,11 +380,91 @@ def test_mdp_solve_json_and_gamma() -> None:
 
 
 def test_mdp_solve_refuses_bad_options_and_files(tmp_path: Path) -> None:
-    assert_user_error(run("mdp", "solve", SHIPPED, "--gamma", "1"), "--gamma 1.0", "[0, 1)")
+    assert_user_error(run("mdp", "solve", SHIPPED, "--gamma", "1"), "--gamma 1.0", "[0, 0.999]")
     assert_user_error(run("mdp", "solve", SHIPPED, "--gamma", "-0.1"), "--gamma")
     assert_user_error(run("mdp", "solve", SHIPPED, "--time-in-state", "-1"), "--time-in-state")
     assert_user_error(run("mdp", "solve", "no-such-graph"), "no such file", "mdp-gripper")
     assert_user_error(run("mdp", "solve", REPO / "rulebases" / "table-5.2.yaml"), "expected a mdp file")
+
+
+@pytest.mark.parametrize("as_json", [False, True])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--time-in-state", "1e308"], "--time-in-state 1e+308: give a time in [0, 600] s"),
+        (["--time-in-state", "nan"], "--time-in-state nan"),
+        (["--force", "1e308"], "--force 1e+308: give a force in [0, 1e+06] mN"),
+        (["--gamma", "0.9999"], "--gamma 0.9999: give a discount in [0, 0.999]"),
+    ],
+)
+def test_mdp_solve_refuses_options_that_overflow(args: list[str], message: str, as_json: bool) -> None:
+    result = run("mdp", "solve", SHIPPED, *args, *(["--json"] if as_json else []))
+    assert_user_error(result, message)
+    assert result.stdout == "" and "nan" not in result.stdout
+
+
+HUGE: list[tuple[str, str, str, str]] = [
+    ("reward: -8, note", "reward: 1e308, note", "arcs[15].reward", "reward 1e+308 is outside [-1e+06, 1e+06]"),
+    ("reward: {timed: -4}", "reward: {timed: -2e6}", "arcs[8].reward.timed", "reward -2e+06 is outside"),
+    ("ok_reward: {c: 20,", "ok_reward: {c: 1e308,", "ok_reward.c", "less than or equal to 1000000"),
+    ("f_max_mn: 2500}", "f_max_mn: 1e-300}", "ok_reward.f_max_mn", "greater than or equal to 1"),
+    ("never_expected_reward: -16", "never_expected_reward: -1e308", "never_expected_reward", "greater than or"),
+    ("time_in_state_s: 0.0 ", "time_in_state_s: 1e308 ", "solve.time_in_state_s", "less than or equal to 600"),
+    ("gamma: 0.47 ", "gamma: 0.9999 ", "solve.gamma", "less than or equal to 0.999"),
+    ("force_mn: 1000 ", "force_mn: 1e308 ", "solve.force_mn", "less than or equal to 1000000"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("old", "new", "loc", "message"), HUGE, ids=[h[2] for h in HUGE])
+def test_rewards_and_settings_too_large_for_finite_values_are_refused_at_their_line(
+    old: str, new: str, loc: str, message: str, tmp_path: Path
+) -> None:
+    text = TEXT.replace(old, new, 1)
+    assert text != TEXT
+    path = tmp_path / "huge.yaml"
+    path.write_text(text, encoding="utf-8")
+    line = line_of(text, new)
+    for args in (("mdp", "solve", path), ("mdp", "solve", path, "--json")):
+        result = run(*args)
+        assert_user_error(result, f"{path}:{line}: {loc}: ", message)
+        assert result.stdout == ""
+
+
+NOT_NUMBERS: list[tuple[str, str, str]] = [
+    ("to: OK, probability: alpha, reward: 10,", "to: OK, probability: true, reward: 10,", "arcs[0].probability"),
+    ("to: OK, probability: alpha, reward: 10,", "to: OK, probability: '0.85', reward: 10,", "arcs[0].probability"),
+    ("to: OK, probability: alpha, reward: 10,", "to: OK, probability: alpha, reward: '10',", "arcs[0].reward"),
+    ("reward: {timed: -4}", "reward: {timed: true}", "arcs[8].reward"),
+    ("parameters: {alpha: 0.85", "parameters: {alpha: '0.85'", "parameters.alpha"),
+    ("ok_reward: {c: 20,", "ok_reward: {c: yes,", "ok_reward.c"),
+    ("never_expected_reward: -16", "never_expected_reward: '-16'", "never_expected_reward"),
+    ("force_at_most_mn: 0 ", "force_at_most_mn: false ", "states.not_touching.force_at_most_mn"),
+    ("gamma: 0.47 ", "gamma: '0.47' ", "solve.gamma"),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "loc"), NOT_NUMBERS)
+def test_numbers_in_an_mdp_file_are_strict(old: str, new: str, loc: str, tmp_path: Path) -> None:
+    text = TEXT.replace(old, new, 1)
+    assert text != TEXT
+    path = tmp_path / "strings.yaml"
+    path.write_text(text, encoding="utf-8")
+    line = line_of(text, new)
+    assert_user_error(run("validate", path), f"{path}:{line}: {loc}", "valid number")
+
+
+def test_value_iteration_refuses_nan_inputs_and_values_that_overflow() -> None:
+    mdp = shipped_mdp()
+    for kw in ({"time_in_state_s": float("nan")}, {"time_in_state_s": -1.0}, {"force_mn": float("inf")}):
+        with pytest.raises(InputError, match="must be a finite"):
+            value_iteration(mdp, 0.47, **kw)
+    with pytest.raises(InputError, match="gamma nan"):
+        value_iteration(mdp, float("nan"))
+    with pytest.raises(InputError, match="expected reward of .* is not finite"):
+        value_iteration(mdp, 0.47, time_in_state_s=1e308)
+    big = dataclasses.replace(two_state(), value=np.full((2, 2, 2), 1e308))  # finite rewards, infinite values
+    with pytest.raises(InputError, match="values are not finite"):
+        value_iteration(big, 0.9)
 
 
 def test_schema_mdp() -> None:

@@ -24,32 +24,39 @@ app.add_typer(mdp_app, name="mdp")
 def mdp_solve(
     file: Annotated[str, typer.Argument(help="A kind: mdp file, or the name of a shipped one (mdp-gripper).")],
     gamma: Annotated[
-        float | None, typer.Option(help="Discount factor in [0, 1) (default: the file's solve.gamma; chapter 0.47).")
+        float | None,
+        typer.Option(help="Discount factor in [0, 0.999] (default: the file's solve.gamma; chapter 0.47)."),
     ] = None,
     time_in_state: Annotated[
         float | None,
-        typer.Option("--time-in-state", help="Nominal time in the origin state for time-scaled rewards, s."),
+        typer.Option("--time-in-state", help="Nominal time in the origin state for time-scaled rewards, s (0 to 600)."),
     ] = None,
     force_mn: Annotated[
-        float | None, typer.Option("--force", help="Nominal measured force for the OK reward, mN.")
+        float | None, typer.Option("--force", help="Nominal measured force for the OK reward, mN (0 to 1e6).")
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:
     """Value iteration on the graph: each state's value, best action and expected one-step reward per action."""
     from ..build import mdp_from_spec
     from ..learn.mdp import value_iteration
+    from ..specs.mdp import MAX_FORCE_MN, MAX_GAMMA, MAX_TIME_IN_STATE_S
 
+    if gamma is not None and not (math.isfinite(gamma) and 0.0 <= gamma <= MAX_GAMMA):
+        raise InputError(
+            f"--gamma {gamma}: give a discount in [0, {MAX_GAMMA:g}] (the graph is continuing: 1 diverges, "
+            f"and above {MAX_GAMMA:g} value iteration does not converge in its iterations)"
+        )
+    if time_in_state is not None and not (math.isfinite(time_in_state) and 0 <= time_in_state <= MAX_TIME_IN_STATE_S):
+        raise InputError(
+            f"--time-in-state {time_in_state}: give a time in [0, {MAX_TIME_IN_STATE_S:g}] s (no trial is longer)"
+        )
+    if force_mn is not None and not (math.isfinite(force_mn) and 0 <= force_mn <= MAX_FORCE_MN):
+        raise InputError(f"--force {force_mn}: give a force in [0, {MAX_FORCE_MN:g}] mN")
     loaded = load_spec(resolve(file, "mdp"), expect="mdp")
     spec = loaded.spec
     g = spec.solve.gamma if gamma is None else gamma
     t = spec.solve.time_in_state_s if time_in_state is None else time_in_state
     f = spec.solve.force_mn if force_mn is None else force_mn
-    if not (math.isfinite(g) and 0.0 <= g < 1.0):
-        raise InputError(f"--gamma {g}: give a discount in [0, 1) (the graph is continuing: 1 diverges)")
-    if not (math.isfinite(t) and t >= 0):
-        raise InputError(f"--time-in-state {t}: give a finite time >= 0 s")
-    if not (math.isfinite(f) and f >= 0):
-        raise InputError(f"--force {f}: give a finite force >= 0 mN")
     mdp = mdp_from_spec(spec)
     res = value_iteration(mdp, g, time_in_state_s=t, force_mn=f)
     rows = _state_rows(mdp, res)

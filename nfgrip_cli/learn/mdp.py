@@ -196,26 +196,48 @@ def value_iteration(
     Rewards are the arcs' expected rewards at a nominal ``time_in_state_s`` (s) in the origin state and
     measured force ``force_mn`` (mN, for the OK form). Stops when the largest change is <= ``tol``
     (the values are then within ``tol * gamma / (1 - gamma)`` of the fixed point).
+
+    Raises :class:`~nfgrip_cli.errors.InputError` for a time, force or discount that is not a finite
+    number in range, and when a reward or a value is not finite (rewards too large for floating point).
     """
     if not (0.0 <= gamma < 1.0):
         raise InputError(f"gamma {gamma} must be in [0, 1) (a continuing MDP diverges at 1)")
     if not tol > 0:
         raise InputError(f"tol {tol} must be > 0")
+    if not (np.isfinite(time_in_state_s) and time_in_state_s >= 0):
+        raise InputError(f"time_in_state_s {time_in_state_s} must be a finite time >= 0 s")
+    if not (np.isfinite(force_mn) and force_mn >= 0):
+        raise InputError(f"force_mn {force_mn} must be a finite force >= 0 mN")
     avail = mdp.available
-    r = np.where(avail, np.nan_to_num(mdp.expected_reward(time_in_state_s, force_mn)), 0.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = np.where(avail, mdp.expected_reward(time_in_state_s, force_mn), 0.0)
+    if not np.isfinite(r).all():
+        s, a = np.argwhere(~np.isfinite(r))[0]
+        raise InputError(
+            f"mdp: the expected reward of {mdp.states[s]} --{mdp.actions[a]}--> is not finite at "
+            f"{time_in_state_s:g} s in the state and F = {force_mn:g} mN (the rewards are too large)"
+        )
     V = np.zeros(len(mdp.states))
     q = np.where(avail, r, -np.inf)
     converged = False
     it = 0
-    while it < max_iterations:
-        it += 1
-        q = np.where(avail, r + gamma * (mdp.P @ V), -np.inf)
-        V_new = q.max(axis=1)
-        delta = float(np.abs(V_new - V).max())
-        V = V_new
-        if delta <= tol:
-            converged = True
-            break
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+        while it < max_iterations:
+            it += 1
+            q = np.where(avail, r + gamma * (mdp.P @ V), -np.inf)
+            V_new = q.max(axis=1)
+            delta = float(np.abs(V_new - V).max())
+            V = V_new
+            if not np.isfinite(delta):
+                break
+            if delta <= tol:
+                converged = True
+                break
+    if not (np.isfinite(V).all() and np.isfinite(q[avail]).all()):
+        raise InputError(
+            f"mdp: the values are not finite at gamma {gamma:g}, {time_in_state_s:g} s in the state and "
+            f"F = {force_mn:g} mN (the rewards are too large for their discounted sum)"
+        )
     return ValueIteration(
         values=V,
         best_action=np.asarray(q.argmax(axis=1), dtype=np.int64),

@@ -7,58 +7,81 @@ are the file's to declare. Each state carries the sensor thresholds that classif
 state; each action how an applied voltage maps to it.
 
 Structure is checked by pydantic; the cross-field checks (names resolve, each action node's
-probabilities sum to 1, every state reachable from the start state, rewards finite, alpha + beta < 1)
-live in :func:`check_mdp` so that every problem is reported at once.
+probabilities sum to 1, every state reachable from the start state, arc rewards finite and bounded,
+alpha + beta < 1) live in :func:`check_mdp` so that every problem is reported at once. Numbers are
+strict (``true`` and ``'0.85'`` are not numbers) and bounded (the module's ``MAX_*`` constants) so that
+the solved values are finite.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import AllowInfNan, Field
+from pydantic import Strict as _StrictType
 
 from ..errors import Problem
-from .common import Strict
+from .common import Real, Strict, Text
 
 STATES = ("not_touching", "slipping", "crushing", "OK")
 ACTIONS = ("grip", "release")
 PARAMETERS = ("alpha", "beta", "rest")
 SUM_TOLERANCE = 1e-9
 
+# Bounds (README, "Limits"): with them every reward, value and Q of the solved graph is finite
+# (|r| <= MAX_REWARD (1 + MAX_TIME_IN_STATE_S) MAX_FORCE_MN / MIN_F_MAX_MN, and |V| <= |r| / (1 - MAX_GAMMA)).
+MAX_REWARD = 1e6
+"""largest magnitude of a reward value (an arc's number or timed value, c, the never-expected reward)"""
+MAX_TIME_IN_STATE_S = 600.0
+"""the longest time in a state: the longest trial a scenario may ask for (``duration_s`` <= 600 s)"""
+MAX_FORCE_MN = 1e6
+"""largest force (F, F_max, the force thresholds), mN: a sensor's range ends are bounded by 1e6 too"""
+MIN_F_MAX_MN = 1.0
+"""smallest F_max, mN (the OK reward divides by it)"""
+MAX_THRESHOLD = 1e6
+"""largest magnitude of a slip or voltage threshold, in the signal's unit"""
+MAX_GAMMA = 0.999
+"""largest discount: value iteration converges within its 100,000 iterations (0.999: about 25,000)"""
+
+Reward = Annotated[Real, Field(ge=-MAX_REWARD, le=MAX_REWARD)]
+Force = Annotated[Real, Field(ge=0, le=MAX_FORCE_MN)]
+LooseNumber = Annotated[float, _StrictType(), AllowInfNan(True)]
+"""a number (not a string, not a boolean) that may be infinite or NaN: in a union, where check_mdp reports
+a non-finite or out-of-range value by its place with a clear message"""
+
 
 class NotTouchingState(Strict):
-    description: str = ""
-    force_at_most_mn: float = Field(
+    description: Text = ""
+    force_at_most_mn: Force = Field(
         default=0.0,
-        ge=0,
         description="measured force <= this (mN) classifies as not_touching (the chapter: the force signal is zero); "
         "checked first",
     )
 
 
 class CrushingState(Strict):
-    description: str = ""
+    description: Text = ""
     by: Literal["operator", "force"] = Field(
         default="operator",
         description="operator: the operator's indication (in simulation the true crush outcome stands in for it; "
         "the chapter's choice); force: measured force above force_above_mn. Checked second",
     )
-    force_above_mn: float | None = Field(
-        default=None, gt=0, description="with by: force, measured force > this (mN) classifies as crushing"
+    force_above_mn: Annotated[Real, Field(gt=0, le=MAX_FORCE_MN)] | None = Field(
+        default=None, description="with by: force, measured force > this (mN) classifies as crushing"
     )
 
 
 class SlippingState(Strict):
-    description: str = ""
-    slip_above_mm_s: float = Field(
-        default=0.0, ge=0, description="measured slip rate > this (mm/s) classifies as slipping; checked third"
+    description: Text = ""
+    slip_above_mm_s: Annotated[Real, Field(ge=0, le=MAX_THRESHOLD)] = Field(
+        default=0.0, description="measured slip rate > this (mm/s) classifies as slipping; checked third"
     )
 
 
 class OkState(Strict):
-    description: str = Field(default="", description="OK is every reading the other three states do not claim")
+    description: Text = Field(default="", description="OK is every reading the other three states do not claim")
 
 
 class StatesSpec(Strict):
@@ -71,14 +94,14 @@ class StatesSpec(Strict):
 
 
 class GripAction(Strict):
-    description: str = ""
-    voltage_above_v: float = Field(
+    description: Text = ""
+    voltage_above_v: Annotated[Real, Field(ge=-MAX_THRESHOLD, le=MAX_THRESHOLD)] = Field(
         default=0.0, description="applied motor voltage > this (V) is the action grip; anything else is release"
     )
 
 
 class ReleaseAction(Strict):
-    description: str = Field(default="", description="release is every voltage grip does not claim")
+    description: Text = Field(default="", description="release is every voltage grip does not claim")
 
 
 class ActionsSpec(Strict):
@@ -87,54 +110,57 @@ class ActionsSpec(Strict):
 
 
 class ParametersSpec(Strict):
-    alpha: float = Field(gt=0, lt=1, description="transition probability into the desired state (chapter: 0.85)")
-    beta: float = Field(gt=0, lt=1, description="usually into an undesirable state (chapter: 0.12)")
+    alpha: Real = Field(gt=0, lt=1, description="transition probability into the desired state (chapter: 0.85)")
+    beta: Real = Field(gt=0, lt=1, description="usually into an undesirable state (chapter: 0.12)")
 
 
 class OkRewardSpec(Strict):
-    c: float = Field(default=20.0, description="the constant c of c (F_max - F)/F_max (1 + t_OK) (chapter: 20)")
-    f_max_mn: float = Field(default=2500.0, gt=0, description="F_max, mN (chapter: 2500)")
+    c: Reward = Field(default=20.0, description="the constant c of c (F_max - F)/F_max (1 + t_OK) (chapter: 20)")
+    f_max_mn: Real = Field(default=2500.0, ge=MIN_F_MAX_MN, le=MAX_FORCE_MN, description="F_max, mN (chapter: 2500)")
 
 
 class TimedReward(Strict):
-    timed: float = Field(description="reward value * (1 + t), t = time spent in the origin state, s")
+    timed: LooseNumber = Field(description="reward value * (1 + t), t = time spent in the origin state, s")
 
 
 class SolveSpec(Strict):
-    gamma: float = Field(default=0.47, ge=0, lt=1, description="discount factor (chapter: 0.47)")
-    time_in_state_s: float = Field(
-        default=0.0, ge=0, description="nominal time in the origin state for time-scaled rewards, s"
+    gamma: Real = Field(default=0.47, ge=0, le=MAX_GAMMA, description="discount factor (chapter: 0.47)")
+    time_in_state_s: Real = Field(
+        default=0.0,
+        ge=0,
+        le=MAX_TIME_IN_STATE_S,
+        description="nominal time in the origin state for time-scaled rewards, s",
     )
-    force_mn: float = Field(default=1000.0, ge=0, description="nominal measured force F for the OK reward, mN")
+    force_mn: Force = Field(default=1000.0, description="nominal measured force F for the OK reward, mN")
 
 
-Probability = float | Literal["alpha", "beta", "rest"]
-RewardValue = float | Literal["ok", "never"] | TimedReward
+Probability = LooseNumber | Literal["alpha", "beta", "rest"]
+RewardValue = LooseNumber | Literal["ok", "never"] | TimedReward
 
 
 class Arc(Strict):
-    from_: str = Field(alias="from", description="origin state")
-    action: str = Field(description="grip or release")
-    to: str = Field(description="destination state")
+    from_: Text = Field(alias="from", description="origin state")
+    action: Text = Field(description="grip or release")
+    to: Text = Field(description="destination state")
     probability: Probability = Field(description="a number in [0, 1], or alpha, beta, rest (rest = 1 - alpha - beta)")
     reward: RewardValue = Field(
         description="a number (fixed); {timed: r} (r (1 + t in the origin state, s)); ok (the chapter's OK "
         "reward); never (the never-expected punishment)"
     )
-    note: str = ""
+    note: Text = ""
 
 
 class MdpSpec(Strict):
     kind: Literal["mdp"]
-    name: str = Field(min_length=1)
-    source: str = ""
-    description: str = ""
-    start: str = Field(default="not_touching", description="the state on power-up; every state must be reachable")
+    name: Text = Field(min_length=1)
+    source: Text = ""
+    description: Text = ""
+    start: Text = Field(default="not_touching", description="the state on power-up; every state must be reachable")
     states: StatesSpec = StatesSpec()
     actions: ActionsSpec = ActionsSpec()
     parameters: ParametersSpec
     ok_reward: OkRewardSpec = OkRewardSpec()
-    never_expected_reward: float = Field(
+    never_expected_reward: Reward = Field(
         default=-16.0, description="reward of a transition with no arc, and of arcs written 'never' (chapter: -16)"
     )
     arcs: list[Arc] = Field(min_length=1)
@@ -153,7 +179,7 @@ def _finite(x: float) -> bool:
 
 
 def _check_settings(spec: MdpSpec, errors: list[Problem], warnings: list[Problem]) -> None:
-    """The parameters, the start state and the states' and actions' thresholds (finite, consistent)."""
+    """The parameters, the start state and the states' thresholds (consistent; their types bound them)."""
     a, b = spec.parameters.alpha, spec.parameters.beta
     if not a + b < 1.0:
         errors.append(
@@ -183,20 +209,6 @@ def _check_settings(spec: MdpSpec, errors: list[Problem], warnings: list[Problem
                     "reads it",
                 )
             )
-    for loc, x in (
-        ("states.not_touching.force_at_most_mn", nt),
-        ("states.slipping.slip_above_mm_s", spec.states.slipping.slip_above_mm_s),
-        ("actions.grip.voltage_above_v", spec.actions.grip.voltage_above_v),
-        ("ok_reward.c", spec.ok_reward.c),
-        ("ok_reward.f_max_mn", spec.ok_reward.f_max_mn),
-        ("never_expected_reward", spec.never_expected_reward),
-        ("solve.time_in_state_s", spec.solve.time_in_state_s),
-        ("solve.force_mn", spec.solve.force_mn),
-    ):
-        if not _finite(x):
-            errors.append(Problem(loc, f"must be finite (got {x})"))
-    if cr.force_above_mn is not None and not _finite(cr.force_above_mn):
-        errors.append(Problem("states.crushing.force_above_mn", f"must be finite (got {cr.force_above_mn})"))
 
 
 def _check_arc_fields(loc: str, arc: Arc, errors: list[Problem]) -> bool:
@@ -215,9 +227,12 @@ def _check_arc_fields(loc: str, arc: Arc, errors: list[Problem]) -> bool:
         ok = False
     r = arc.reward
     value = r.timed if isinstance(r, TimedReward) else r
-    if isinstance(value, float | int) and not _finite(value):
+    if isinstance(value, float | int):
         where = f"{loc}.reward.timed" if isinstance(r, TimedReward) else f"{loc}.reward"
-        errors.append(Problem(where, f"reward must be finite (got {value})"))
+        if not _finite(value):
+            errors.append(Problem(where, f"reward must be finite (got {value})"))
+        elif abs(value) > MAX_REWARD:
+            errors.append(Problem(where, f"reward {value:g} is outside [-{MAX_REWARD:g}, {MAX_REWARD:g}]"))
     return ok
 
 
