@@ -431,9 +431,10 @@ def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None
         raise locate(loaded.path, problems)
     names = tuple(p.path for p in spec.parameters)
     combos = tuple(tuple(c) for c in itertools.product(*values))
-    setups = _sweep_setups(loaded.path, base, names, tokens, combos)
     first = spec.seed if seed is None else seed
     count = spec.seeds if seeds is None else seeds
+    _check_sweep_work(loaded.path, base, tokens, combos, len(controllers), count, seeds is not None)
+    setups = _sweep_setups(loaded.path, base, names, tokens, combos)
     plan = SweepPlan(
         name=spec.name,
         parameters=names,
@@ -444,6 +445,53 @@ def sweep_plan(loaded: Loaded, seed: int | None = None, seeds: int | None = None
         metrics=tuple(columns),
     )
     return plan, tuple(dict.fromkeys(files))
+
+
+def _check_sweep_work(
+    path: Path,
+    base: dict[str, Any],
+    tokens: list[tuple[str | int, ...]],
+    combos: tuple[tuple[float, ...], ...],
+    n_controllers: int,
+    seeds: int,
+    seeds_flag: bool,
+) -> None:
+    """The sweep's runs and runs x control steps are within :data:`~nfgrip_cli.experiments.grid.MAX_RUNS` and
+    :data:`~nfgrip_cli.experiments.grid.MAX_RUN_STEPS` (the budget of ``simulate``), before any setup is
+    built; ``seeds_flag``: the seeds came from ``--seeds``."""
+    from .errors import InputError, Problem
+    from .experiments.grid import MAX_RUN_STEPS, MAX_RUNS
+    from .sim.setup import control_steps
+    from .specs.loader import locate
+    from .specs.sweep import MAX_SEEDS
+
+    if seeds_flag and seeds > MAX_SEEDS:
+        raise InputError(f"--seeds {seeds:,}: above the limit of {MAX_SEEDS:,} seeds per setup and controller")
+    at = {toks: k for k, toks in enumerate(tokens)}
+    d, c = at.get(("duration_s",)), at.get(("control_period_s",))  # varied: the steps differ between setups
+    per_seed = n_controllers * sum(
+        control_steps(
+            base["duration_s"] if d is None else combo[d], base["control_period_s"] if c is None else combo[c]
+        )
+        for combo in combos
+    )
+    runs = len(combos) * n_controllers * seeds
+    what = f"{len(combos):,} setups x {n_controllers} controllers x {seeds:,} seeds"
+    most = min(MAX_RUN_STEPS // per_seed, MAX_RUNS // (len(combos) * n_controllers))
+    fix = (
+        f"use at most {most:,} seed{'' if most == 1 else 's'}"
+        if most >= 1
+        else "vary fewer values, use fewer controllers or a shorter scenario"
+    )
+    if seeds * per_seed > MAX_RUN_STEPS:
+        msg = f"{what}: {seeds * per_seed:,} control steps in all, above the limit of {MAX_RUN_STEPS:,}; {fix}"
+    elif runs > MAX_RUNS:
+        msg = f"{what} = {runs:,} runs, above the limit of {MAX_RUNS:,}; {fix}"
+    else:
+        return
+    if seeds_flag:
+        raise InputError(f"--seeds {seeds:,}: {msg}")
+    raise locate(path, [Problem("seeds" if seeds > 1 else "parameters", msg)])
 
 
 def _relative(base_dir: Path, name: str) -> str:

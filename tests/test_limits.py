@@ -388,3 +388,74 @@ def test_eval_csv_rows_times_antecedents_is_bounded(tmp_path: Path) -> None:
         "66,667 rows x 3,000 antecedents = 200,001,000 firing strengths, above the limit of 200,000,000",
     )
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- sweep: values, setups, seeds, runs x steps
+def _sweep(tmp_path: Path, params: str, extra: str = "", scenario: str = "") -> Path:
+    f = tmp_path / "sw.yaml"
+    f.write_text(
+        "kind: sweep\nname: sw\n" + (f"scenario: {scenario}\n" if scenario else "")
+        + "controllers: [table-5.1-supervised, table-5.2]\nparameters:\n" + params + extra + "metrics: [held]\n"
+    )  # fmt: skip
+    return f
+
+
+MASS = "  - path: object.mass_kg\n    values: {from: 0.05, to: 0.2, steps: STEPS}\n"
+MU = "  - path: object.mu_kinetic\n    values: {from: 0.3, to: 0.5, steps: STEPS}\n"
+WIDTH = "  - path: object.width_mm\n    values: {from: 10, to: 50, steps: STEPS}\n"
+
+
+@pytest.mark.parametrize(
+    ("params", "extra", "where", "message"),
+    [
+        (MASS.replace("STEPS", "1000000000"), "", "6: parameters[0].values.steps",
+         "Input should be less than or equal to 1000 (got 1000000000)"),
+        ((MASS + MU + WIDTH).replace("STEPS", "1000"), "", "4: parameters",
+         "1,000 x 1,000 x 1,000 values = 1,000,000,000 combinations (setups), above the limit of 10,000"),
+        ("  - path: object.mass_kg\n    values: [" + ", ".join(f"0.{i:04d}1" for i in range(1001)) + "]\n", "",
+         "6: parameters[0].values", "1,001 values, above the limit of 1,000"),
+        (MASS.replace("STEPS", "5"), "seeds: 1000000000000\n", "7: seeds",
+         "Input should be less than or equal to 10000 (got 1000000000000)"),
+        ((MASS + MU).replace("STEPS", "50"), "seeds: 3\n", "9: seeds",
+         "2,500 setups x 2 controllers x 3 seeds: 9,270,000 control steps in all, above the limit of 4,000,000; "
+         "use at most 1 seed"),
+        (MASS.replace("STEPS", "50") + MU.replace("STEPS", "80"), "", "4: parameters",
+         "4,000 setups x 2 controllers x 1 seeds: 4,944,000 control steps in all, above the limit of 4,000,000; "
+         "vary fewer values, use fewer controllers or a shorter scenario"),
+    ],
+)  # fmt: skip
+def test_sweep_work_is_bounded_before_any_run(
+    tmp_path: Path, params: str, extra: str, where: str, message: str
+) -> None:
+    f = _sweep(tmp_path, params, extra)
+    out = tmp_path / "out.csv"
+    r = run_capped("sweep", f, "--jobs", "1", "--out", out)
+    assert r.returncode == 2, r.stderr
+    assert f"{f}:{where}: {message}" in r.stderr, r.stderr
+    assert not out.exists()
+
+
+def test_sweep_runs_are_bounded_however_short_the_scenario(tmp_path: Path) -> None:
+    (tmp_path / "short.yaml").write_text("kind: scenario\nname: short\nduration_s: 0.017\nliftoff_s: 0\n")
+    f = _sweep(tmp_path, (MASS + MU).replace("STEPS", "100"), "seeds: 6\n", scenario="short.yaml")
+    r = run_capped("sweep", f, "--jobs", "1")
+    assert r.returncode == 2, r.stderr
+    assert (
+        f"{f}:10: seeds: 10,000 setups x 2 controllers x 6 seeds = 120,000 runs, above the limit of 100,000; "
+        "use at most 5 seeds" in r.stderr
+    ), r.stderr
+
+
+@pytest.mark.parametrize(
+    ("seeds", "message"),
+    [
+        ("100000", "--seeds 100,000: above the limit of 10,000 seeds per setup and controller"),
+        ("1000000000000", "--seeds 1,000,000,000,000: above the limit of 10,000"),
+        ("300", "--seeds 300: 25 setups x 2 controllers x 300 seeds: 9,270,000 control steps in all, above the "
+         "limit of 4,000,000; use at most 129 seeds"),
+    ],
+)  # fmt: skip
+def test_sweep_seeds_flag_is_bounded(seeds: str, message: str) -> None:
+    r = run_capped("sweep", "friction-mass", "--jobs", "1", "--seeds", seeds)
+    assert r.returncode == 2, r.stderr
+    assert f"error: {message}" in r.stderr, r.stderr

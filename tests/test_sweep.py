@@ -271,3 +271,53 @@ def test_validate_summarises_a_sweep() -> None:
     assert result.exit_code == 0, result.stderr
     assert "runs: 50 (25 setups x 2 controllers x 1 seeds)" in result.stdout
     assert "controllers: table-5.1-supervised, table-5.2" in result.stdout
+
+
+# --------------------------------------------------------------------------- strict numbers
+@pytest.mark.parametrize(
+    ("body", "where", "message"),
+    [
+        ("parameters: [{path: object.mass_kg, values: [true, 0.1]}]\nmetrics: [held]\n",
+         ":4: parameters[0].values[0]:", "valid number (got True)"),
+        ("parameters: [{path: object.mass_kg, values: [0.05, '0.1']}]\nmetrics: [held]\n",
+         ":4: parameters[0].values[1]:", "valid number (got '0.1')"),
+        ("parameters:\n  - path: object.mass_kg\n    values: {from: '0.05', to: 0.1, steps: 2}\nmetrics: [held]\n",
+         ":6: parameters[0].values.from:", "valid number"),
+        ("parameters:\n  - path: object.mass_kg\n    values: {from: 0.05, to: true, steps: 2}\nmetrics: [held]\n",
+         ":6: parameters[0].values.to:", "valid number"),
+        ("parameters:\n  - path: object.mass_kg\n    values: {from: 0.05, to: 0.1, steps: 2.0}\nmetrics: [held]\n",
+         ":6: parameters[0].values.steps:", "valid integer"),
+        ("parameters: [{path: object.mass_kg, values: [0.1]}]\nseed: '3'\nmetrics: [held]\n",
+         ":5: seed:", "valid integer (got '3')"),
+        ("parameters: [{path: object.mass_kg, values: [0.1]}]\nseeds: true\nmetrics: [held]\n",
+         ":5: seeds:", "valid integer (got True)"),
+        ("parameters: [{path: object.mass_kg, values: [0.1, .inf]}]\nmetrics: [held]\n",
+         ":4: parameters[0].values[1]:", "finite number"),
+    ],
+)  # fmt: skip
+def test_numbers_in_a_sweep_file_are_strict(tmp_path: Path, body: str, where: str, message: str) -> None:
+    p = bad_sweep(tmp_path, body)
+    out = tmp_path / "out.csv"
+    assert_user_error(run("validate", p), f"{p}{where}", message)
+    assert_user_error(run("sweep", p, "--jobs", "1", "--out", out), f"{p}{where}", message)
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- --jobs
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["sweep", "friction-mass", "--jobs", "9"],
+        ["sweep", "friction-mass", "--executor", "ray", "--jobs", "128"],
+        ["calibrate", "--jobs", "9"],
+        ["reproduce", "table-5.2", "--jobs", "100000"],
+    ],
+)
+def test_jobs_are_at_most_four_per_core(args: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    monkeypatch.chdir(tmp_path)
+    r = run(*args)
+    assert_user_error(r, f"--jobs {int(args[-1]):,}: at most 8 worker processes (4 per core; this machine has 2 cores)")
+    assert list(tmp_path.iterdir()) == []  # before any work: nothing written

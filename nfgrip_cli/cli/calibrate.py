@@ -11,7 +11,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import check_folder, guarded, load_rulebase, load_scenario, network_from_spec, out
+from .common import check_folder, check_jobs, guarded, load_rulebase, load_scenario, network_from_spec, out
 from .root import app
 
 
@@ -19,7 +19,7 @@ from .root import app
 @guarded
 def calibrate(
     levels: Annotated[int, typer.Option(help="Levels per parameter in the sweeps and the pair grids (3-41).")] = 9,
-    jobs: Annotated[int, typer.Option(help="Worker processes (0: one per core).")] = 0,
+    jobs: Annotated[int, typer.Option(help="Worker processes, at most 4 per core (0: one per core).")] = 0,
     out_dir: Annotated[
         Path, typer.Option("--out", help="Folder for region.png and margins.csv (made if missing).")
     ] = Path("calibration"),
@@ -46,6 +46,7 @@ def calibrate(
         raise InputError(f"--levels {levels}: must be between 3 and 41")
     if jobs < 0:
         raise InputError(f"--jobs {jobs}: must be >= 0 (0: one per core)")
+    check_jobs(jobs)
     check_folder(out_dir, "--out")
     scen = {s: setup_from_scenario(load_scenario(s).spec) for s in cal_mod.SCENARIOS}
     ctrls = {c: NetworkController(network_from_spec(load_rulebase(c).spec), c) for c in cal_mod.CONTROLLERS}

@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -24,6 +25,25 @@ if TYPE_CHECKING:
     from ..specs import Loaded
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+JOBS_PER_CORE = 4
+"""``--jobs`` is at most this many worker processes per core (README, "Limits"): beyond the cores more
+workers only cost memory and time"""
+
+
+def max_jobs() -> int:
+    """The largest ``--jobs``: :data:`JOBS_PER_CORE` x the cores of this machine."""
+    return JOBS_PER_CORE * max(1, os.cpu_count() or 1)
+
+
+def check_jobs(jobs: int | None, option: str = "--jobs") -> None:
+    """``jobs`` (None or 0: the default) is at most :func:`max_jobs`."""
+    if jobs is not None and jobs > max_jobs():
+        cores = max(1, os.cpu_count() or 1)
+        raise InputError(
+            f"{option} {jobs:,}: at most {max_jobs()} worker processes ({JOBS_PER_CORE} per core; "
+            f"this machine has {cores} {'core' if cores == 1 else 'cores'})"
+        )
 
 
 def guarded(fn: F) -> F:

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import check_folder, guarded, load_spec, out
+from .common import check_folder, check_jobs, guarded, load_spec, out
 from .root import app
 
 
@@ -26,7 +26,7 @@ def reproduce(
     ] = False,
     seeds: Annotated[int | None, typer.Option(min=1, max=1000, help="Seeds per experiment (overrides files).")] = None,
     seed: Annotated[int | None, typer.Option(min=0, help="First seed of every experiment (overrides files).")] = None,
-    jobs: Annotated[int, typer.Option(min=0, max=256, help="Worker processes (0: one per core).")] = 0,
+    jobs: Annotated[int, typer.Option(min=0, help="Worker processes, at most 4 per core (0: one per core).")] = 0,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
     from ..io import check_destination, write_bytes, write_text
@@ -34,6 +34,7 @@ def reproduce(
     from ..repro.plan import build_plan, default_jobs, experiment_files
     from ..repro.results import report_dict, report_json
 
+    check_jobs(jobs)
     check_folder(out_dir, "--out")
     files = experiment_files(experiments or [])
     if not files:

@@ -13,7 +13,6 @@ from .root import app
 
 DEFAULT_RULEBASE = "table-5.1-supervised"
 DEFAULT_SCENARIO = "standard"
-MAX_SEED_STEPS = 4_000_000  # runs x control steps held in memory by one simulate (about 100 bytes each)
 
 
 @app.command()
@@ -44,7 +43,7 @@ def simulate(
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
     from ..build import load_controller, setup_from_scenario
-    from ..experiments.grid import run_grid
+    from ..experiments.grid import MAX_RUN_STEPS, MAX_RUNS, run_grid
     from ..io import check_destination, write_bytes, write_text
     from ..report.plots import plot_format
     from ..report.simulation import iter_trace_csv, print_results
@@ -59,11 +58,17 @@ def simulate(
     trace_dest = check_destination(trace, "--trace", protect=inputs, stdout_ok=True)
     plot_dest = check_destination(plot, "--plot", protect=inputs)
     steps = sum(setup.n_control_steps for setup in setups.values()) * len(controllers)
-    if seeds * steps > MAX_SEED_STEPS:
+    if seeds * steps > MAX_RUN_STEPS:
         raise InputError(
             f"--seeds {seeds}: {seeds:,} runs x {steps:,} control steps (over the scenarios and rule bases) = "
-            f"{seeds * steps:,}, above the limit of {MAX_SEED_STEPS:,} held in memory; "
-            f"use at most --seeds {max(1, MAX_SEED_STEPS // steps)}"
+            f"{seeds * steps:,}, above the limit of {MAX_RUN_STEPS:,} held in memory; "
+            f"use at most --seeds {max(1, MAX_RUN_STEPS // steps)}"
+        )
+    per_seed = len(setups) * len(controllers)
+    if seeds * per_seed > MAX_RUNS:
+        raise InputError(
+            f"--seeds {seeds}: {seeds:,} seeds x {per_seed} scenario-controller pairs = {seeds * per_seed:,} runs, "
+            f"above the limit of {MAX_RUNS:,}; use at most --seeds {max(1, MAX_RUNS // per_seed)}"
         )
     keep = trace is not None or plot is not None
     grid = run_grid(setups, controllers, range(seed, seed + seeds), keep_traces=keep)

@@ -11,7 +11,7 @@ import typer
 
 from ..errors import InputError
 from ..resources import resolve
-from .common import check_folder, guarded, load_spec
+from .common import check_folder, check_jobs, guarded, load_spec
 from .root import app
 
 
@@ -31,7 +31,10 @@ def sweep(
         str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
     ] = "local",
     jobs: Annotated[
-        int | None, typer.Option(min=1, help="Workers (default: all cores; with ray: CPUs of a local instance).")
+        int | None,
+        typer.Option(
+            min=1, help="Workers, at most 4 per core (default: all cores; with ray: CPUs of a local instance)."
+        ),
     ] = None,
     ray_address: Annotated[
         str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
@@ -53,6 +56,7 @@ def sweep(
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
     if plot_format not in FORMATS.values():
         raise InputError(f"--plot-format {plot_format!r}: one of {', '.join(FORMATS.values())}")
+    check_jobs(jobs)
     if plot is not None:
         check_folder(plot, "--plot")
     loaded = load_spec(resolve(file, "sweeps"), expect="sweep")

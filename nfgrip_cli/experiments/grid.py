@@ -38,6 +38,11 @@ Key = tuple[str, str]
 
 DEFAULT_CHUNK = 256
 """elements per batch: a 10.5 s trace of 256 elements is about 16 MB"""
+MAX_RUN_STEPS = 4_000_000
+"""runs x control steps one command may ask for (``simulate``, ``sweep``: README, "Limits"); ``simulate``
+holds them in memory (about 100 bytes each), and at the limit a grid takes tens of seconds"""
+MAX_RUNS = 100_000
+"""runs one command may ask for, however short: each costs a fraction of a millisecond and about 1 KB"""
 
 
 def noise_generator(seed: int, setup: SimSetup) -> np.random.Generator:

@@ -104,7 +104,12 @@ class SimSetup:
     @property
     def n_control_steps(self) -> int:
         """Control periods in a trial: ``ceil(duration / control_period)``."""
-        return max(1, math.ceil(self.duration_s / self.control_period_s - 1e-9))
+        return control_steps(self.duration_s, self.control_period_s)
+
+
+def control_steps(duration_s: float, control_period_s: float) -> int:
+    """Control periods in a trial of ``duration_s``: ``ceil(duration / control_period)``, at least 1."""
+    return max(1, math.ceil(duration_s / control_period_s - 1e-9))
 
 
 def _check_batch(setup: SimSetup, batch: int) -> None:

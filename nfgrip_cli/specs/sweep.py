@@ -25,8 +25,20 @@ from pydantic import BaseModel, Discriminator, Field, Tag
 
 from ..errors import Problem
 from ..sim.results import METRIC_GROUPS, METRIC_KEYS
-from .common import Strict
+from .common import Int, Real, Strict, Text
 from .scenario import ScenarioSpec
+
+# Bounds (README, "Limits"); the runs' total work (setups x controllers x seeds x control steps) is
+# bounded when the sweep is built (it needs the scenario): :func:`nfgrip_cli.build.sweep_plan`.
+MAX_VALUES = 1000
+"""values of one parameter (a list's length, a range's steps)"""
+MAX_PARAMETERS = 16
+MAX_SETUPS = 10_000
+"""combinations of the parameters' values (each is one scenario, built and validated)"""
+MAX_CONTROLLERS = 100
+MAX_SEEDS = 10_000
+"""seeds per setup and controller"""
+MAX_SEED = 2**64
 
 _PATH = re.compile(r"^[A-Za-z_]\w*(\[\d+\])*(\.[A-Za-z_]\w*(\[\d+\])*)*$")
 _TOKEN = re.compile(r"\[(\d+)\]|\.?([A-Za-z_]\w*)")
@@ -39,9 +51,9 @@ PHASE = re.compile(r"^(pulse_[1-9]\d*|acceleration)$")
 class RangeSpec(Strict):
     """``steps`` evenly spaced values from ``from`` to ``to``, both included."""
 
-    start: float = Field(alias="from")
-    to: float
-    steps: int = Field(ge=2, description="number of values, both ends included")
+    start: Real = Field(alias="from")
+    to: Real
+    steps: Int = Field(ge=2, le=MAX_VALUES, description="number of values, both ends included")
 
     def values(self) -> list[float]:
         # rounded to 12 significant digits: 0.15, not 0.15000000000000002, in the CSV and the labels
@@ -50,32 +62,41 @@ class RangeSpec(Strict):
 
 
 class ParameterSpec(Strict):
-    path: str = Field(description="dotted field path into the scenario, e.g. object.mass_kg or faults[0].value")
+    path: Text = Field(description="dotted field path into the scenario, e.g. object.mass_kg or faults[0].value")
     values: Annotated[
-        Annotated[list[float], Tag("list")] | Annotated[RangeSpec, Tag("range")],
+        Annotated[list[Real], Tag("list")] | Annotated[RangeSpec, Tag("range")],
         Discriminator(lambda v: "range" if isinstance(v, dict | RangeSpec) else "list"),
     ] = Field(description="a list of values, or {from, to, steps}")
 
     def value_list(self) -> list[float]:
         return self.values.values() if isinstance(self.values, RangeSpec) else [float(v) for v in self.values]
 
+    def n_values(self) -> int:
+        return self.values.steps if isinstance(self.values, RangeSpec) else len(self.values)
+
 
 class SweepSpec(Strict):
     kind: Literal["sweep"]
-    name: str = Field(min_length=1)
-    description: str = ""
-    scenario: str = Field(
+    name: Text = Field(min_length=1)
+    description: Text = ""
+    scenario: Text = Field(
         default="standard", description="base scenario: a path relative to this file or a shipped name"
     )
-    controllers: list[str] = Field(
-        min_length=1, description="voltage-controller rule bases: paths relative to this file or shipped names"
+    controllers: list[Text] = Field(
+        min_length=1,
+        max_length=MAX_CONTROLLERS,
+        description="voltage-controller rule bases: paths relative to this file or shipped names",
     )
     parameters: list[ParameterSpec] = Field(
-        min_length=1, description="the parameters to vary; every combination of their values is one setup"
+        min_length=1,
+        max_length=MAX_PARAMETERS,
+        description="the parameters to vary; every combination of their values is one setup",
     )
-    seed: int = Field(default=0, ge=0, description="first seed")
-    seeds: int = Field(default=1, ge=1, description="runs per setup and controller: seeds seed, seed+1, ...")
-    metrics: list[str] = Field(
+    seed: Int = Field(default=0, ge=0, lt=MAX_SEED, description="first seed")
+    seeds: Int = Field(
+        default=1, ge=1, le=MAX_SEEDS, description="runs per setup and controller: seeds seed, seed+1, ..."
+    )
+    metrics: list[Text] = Field(
         min_length=1, description="per-run metric keys (dotted for nested: slip_phase_mm.acceleration)"
     )
 
@@ -189,22 +210,33 @@ def check_sweep(spec: SweepSpec, strict: bool = False) -> tuple[list[Problem], l
             seen_paths.setdefault(key, i)
         if isinstance(p.values, RangeSpec):
             r = p.values
-            if not (math.isfinite(r.start) and math.isfinite(r.to)):
-                errors.append(Problem(f"parameters[{i}].values", "from and to must be finite numbers"))
-            elif r.start == r.to:
+            if r.start == r.to:
                 errors.append(
                     Problem(f"parameters[{i}].values", f"from and to are both {r.start:g}: give a list of one value")
                 )
             continue
         if not p.values:
             errors.append(Problem(f"parameters[{i}].values", "no values: give at least one, or {from, to, steps}"))
+        if len(p.values) > MAX_VALUES:
+            errors.append(
+                Problem(f"parameters[{i}].values", f"{len(p.values):,} values, above the limit of {MAX_VALUES:,}")
+            )
+            continue
         seen: set[float] = set()
         for j, v in enumerate(p.values):
-            if not math.isfinite(v):
-                errors.append(Problem(f"parameters[{i}].values[{j}]", f"{v} is not a finite number"))
-            elif v in seen:
+            if v in seen:
                 errors.append(Problem(f"parameters[{i}].values[{j}]", f"{v:g} is listed twice"))
             seen.add(v)
+    counts = [p.n_values() for p in spec.parameters]
+    setups = math.prod(counts)
+    if setups > MAX_SETUPS:
+        errors.append(
+            Problem(
+                "parameters",
+                f"{' x '.join(f'{n:,}' for n in counts)} values = {setups:,} combinations (setups), "
+                f"above the limit of {MAX_SETUPS:,}",
+            )
+        )
     seen_cols: dict[str, int] = {}
     for i, m in enumerate(spec.metrics):
         cols = metric_columns(m)
