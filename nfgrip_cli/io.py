@@ -1,4 +1,9 @@
-"""Output files, in one place: checked before any work, written atomically, never a special file clobbered.
+"""Files in and out, in one place: inputs read only from regular files (never blocking on a pipe or a
+device); outputs checked before any work, written atomically, never a special file clobbered.
+
+An input file (a YAML file, a CSV) is read by :func:`read_regular`: it must be a regular file (or a
+symlink to one). A named pipe, a socket or a device is refused without waiting for it, so a FIFO with
+no writer, or ``/dev/zero``, cannot make a command hang.
 
 A command calls :func:`check_destination` for each output *before* it does its work (so a bad path
 costs nothing and is reported with exit code 2), and hands the returned :class:`Destination` to
@@ -226,6 +231,50 @@ def _publish_exclusively(dest: Destination, tmp: str) -> None:
         with os.fdopen(fd, "wb") as out, open(tmp, "rb") as src:
             out.write(src.read())
             os.fchmod(out.fileno(), os.stat(tmp).st_mode & 0o7777)
+
+
+# ----------------------------------------------------------------------------- inputs
+class NotRegularFile(Exception):
+    """An input path that is not a regular file; ``what`` says what it is ("a named pipe (FIFO)", ...)."""
+
+    def __init__(self, what: str):
+        super().__init__(what)
+        self.what = what
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``st_mode`` ``mode`` is, for messages ("a directory", "a named pipe (FIFO)", ...)."""
+    for test, what in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a named pipe (FIFO)"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+    ):
+        if test(mode):
+            return what
+    return "a regular file" if stat.S_ISREG(mode) else "a special file"
+
+
+def read_regular(path: str | Path, limit: int) -> bytes:
+    """At most ``limit + 1`` bytes of the regular file ``path`` (more than ``limit``: the caller's "too large").
+
+    Raises :class:`NotRegularFile` for anything else, before reading and without blocking: the file is
+    checked with ``stat``, then opened with ``O_NONBLOCK`` (opening a FIFO would wait for a writer) and
+    checked again on the open descriptor (the name cannot be swapped in between). ``OSError`` passes
+    through (no such file, no permission).
+    """
+    st = os.stat(path)
+    if not stat.S_ISREG(st.st_mode):
+        raise NotRegularFile(file_kind(st.st_mode))
+    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
+    fd = os.open(path, flags)
+    with os.fdopen(fd, "rb") as fh:  # closes fd, whatever happens
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise NotRegularFile(file_kind(st.st_mode))
+        os.set_blocking(fd, True)
+        return fh.read(limit + 1)
 
 
 # ----------------------------------------------------------------------------- one-call wrappers

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import DataError
+from .io import NotRegularFile, read_regular
 
 MAX_CSV_BYTES = 32 * 1024 * 1024  # README, "Limits": what one CSV may hold, read in bounded memory
 MAX_CSV_ROWS = 1_000_000
@@ -70,8 +71,9 @@ def read_csv(path: str | Path, required: Sequence[str] = (), units: Mapping[str,
             raise DataError(f"{p}: no such file")
         if p.is_dir():
             raise DataError(f"{p}: is a directory, not a CSV file")
-        with p.open("rb") as fh:  # bounded read: a device such as /dev/zero never ends
-            raw = fh.read(MAX_CSV_BYTES + 1)
+        raw = read_regular(p, MAX_CSV_BYTES)  # a regular file only (a FIFO would block), read bounded
+    except NotRegularFile as e:
+        raise DataError(f"{p}: is {e.what}, not a regular CSV file") from None
     except OSError as e:
         raise DataError(f"{p}: cannot read: {e.strerror}") from None
     if len(raw) > MAX_CSV_BYTES:

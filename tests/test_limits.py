@@ -94,8 +94,8 @@ def test_file_size_limit_and_endless_device(tmp_path: Path) -> None:
     f = tmp_path / "big.yaml"
     f.write_text("kind: rulebase\n" + "# padding\n" * (MAX_FILE_BYTES // 10 + 1))
     assert "larger than 2 MiB" in str(load_error(f))
-    r = run_capped("validate", "/dev/zero")
-    assert r.returncode == 2 and "/dev/zero: larger than 2 MiB" in r.stderr
+    r = run_capped("validate", "/dev/zero")  # an endless device: refused before reading, not read
+    assert r.returncode == 2 and "/dev/zero: is a character device, not a regular file" in r.stderr
 
 
 @pytest.mark.parametrize(
@@ -265,7 +265,7 @@ def test_training_data_times_antecedents_is_bounded(tmp_path: Path) -> None:
 def test_eval_csv_from_an_endless_device_is_refused() -> None:
     r = run_capped("eval", "table-5.1-supervised", "--csv", "/dev/zero")
     assert r.returncode == 2, r.stderr
-    assert "/dev/zero: larger than 32 MiB, the limit for a CSV file" in r.stderr
+    assert "/dev/zero: is a character device, not a regular CSV file" in r.stderr
 
 
 @pytest.mark.slow

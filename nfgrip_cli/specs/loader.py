@@ -17,6 +17,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import Problem, SpecError
+from ..io import NotRegularFile, read_regular
 
 Checker = Callable[..., tuple[list[Problem], list[Problem]]]
 PathKey = tuple[str | int, ...]
@@ -247,8 +248,10 @@ def read_text(path: Path) -> str:
             raise SpecError(str(path), [Problem("", "no such file")])
         if path.is_dir():
             raise SpecError(str(path), [Problem("", "is a directory, not a file")])
-        with path.open("rb") as fh:  # bounded read: a device such as /dev/zero never ends
-            raw = fh.read(MAX_FILE_BYTES + 1)
+        try:  # a regular file only (a FIFO would block, a device never end), read bounded
+            raw = read_regular(path, MAX_FILE_BYTES)
+        except NotRegularFile as e:
+            raise SpecError(str(path), [Problem("", f"is {e.what}, not a regular file")]) from None
         if len(raw) > MAX_FILE_BYTES:
             limit = f"larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB, the limit for a YAML file"
             raise SpecError(str(path), [Problem("", limit)])
