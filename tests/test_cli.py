@@ -156,6 +156,27 @@ def test_validate_directory_and_missing_file(tmp_path: Path) -> None:
     assert_user_error(run("validate", missing), f"{missing}: no such file")
 
 
+@pytest.mark.parametrize(
+    ("name", "line", "message"),
+    [
+        ("no-rules", 11, "rules: no rules: a rule base needs at least one"),
+        ("no-rules-key", 3, "rules: no rules: a rule base needs at least one"),
+        ("all-confidences-zero", 11, "rules: every confidence is 0: no rule can fire"),
+    ],
+)
+def test_a_rule_base_without_a_rule_is_not_ready(name: str, line: int, message: str, tmp_path: Path) -> None:
+    f = MALFORMED / f"{name}.yaml"
+    for args in (["validate", f], ["eval", f, "--input", "slip=10"], ["simulate", "-r", f], ["table", "export", f]):
+        assert_user_error(run(*args), f"{f}:{line}: {message}")
+    # nor as a part of a hierarchy or a limiter
+    h = tmp_path / "h.yaml"
+    h.write_text(f"kind: hierarchy\nname: h\na: table-5.4\nb: {f}\n")
+    lim = tmp_path / "lim.yaml"
+    lim.write_text(f"kind: limiter\nname: l\ncontroller: table-5.1-supervised\nlimiter: {f}\n")
+    for c in (h, lim):
+        assert_user_error(run("simulate", "-r", c), f"{f}:{line}: {message}")
+
+
 def test_validate_strict_rejects_uncovered(tmp_path: Path) -> None:
     text = (RULEBASES / "table-5.5.yaml").read_text(encoding="utf-8")
     text = text.replace("  - if: {acceleration: Z}\n    then: {Z: 0.95, S: 0.05, M: 0.0, L: 0.0}\n", "")

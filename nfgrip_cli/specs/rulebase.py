@@ -1,7 +1,7 @@
 """``kind: rulebase`` — fuzzy sets, the output, and rules with confidences.
 
-Structure is checked by pydantic; the cross-field checks (set names, duplicates, sums, coverage)
-live in :func:`check_rulebase` so that every problem is reported at once.
+Structure is checked by pydantic; the cross-field checks (set names, duplicates, sums, coverage, at
+least one rule with a weight) live in :func:`check_rulebase` so that every problem is reported at once.
 """
 
 from __future__ import annotations
@@ -204,6 +204,19 @@ def _check_rules(spec: RulebaseSpec, errors: list[Problem], warnings: list[Probl
     return seen
 
 
+def _check_some_rule(spec: RulebaseSpec, errors: list[Problem]) -> None:
+    """At least one rule with a confidence above 0 (as fuzzylite calls an engine without rules not ready):
+    without one nothing ever fires and every input gives the fallback output, 0."""
+    if not spec.rules:
+        errors.append(Problem("rules", "no rules: a rule base needs at least one (without, every input gives 0)"))
+    elif not any(c > 0 for r in spec.rules for c in r.then.values()):
+        errors.append(
+            Problem(
+                "rules", "every confidence is 0: no rule can fire, so every input would give 0; give a rule a weight"
+            )
+        )
+
+
 def _check_size(spec: RulebaseSpec, errors: list[Problem]) -> None:
     """The grid of possible rules is within :data:`MAX_POSSIBLE_RULES`."""
     n_possible = spec.n_possible_rules()
@@ -240,6 +253,7 @@ def check_rulebase(spec: RulebaseSpec, strict: bool = False) -> tuple[list[Probl
     _check_inputs(spec, errors)
     _check_output(spec.output, errors)
     seen = _check_rules(spec, errors, warnings)
+    _check_some_rule(spec, errors)
     _check_size(spec, errors)
     if not errors:
         uncovered = _coverage_problem(spec, seen)
