@@ -459,3 +459,14 @@ def test_sweep_seeds_flag_is_bounded(seeds: str, message: str) -> None:
     r = run_capped("sweep", "friction-mass", "--jobs", "1", "--seeds", seeds)
     assert r.returncode == 2, r.stderr
     assert f"error: {message}" in r.stderr, r.stderr
+
+
+def test_simulate_runs_are_bounded_however_short_the_scenario(tmp_path: Path) -> None:
+    s = tmp_path / "short.yaml"
+    s.write_text("kind: scenario\nname: short\nduration_s: 0.017\nliftoff_s: 0\n")  # one control step
+    r = run_capped("simulate", "-s", s, "-r", "table-5.1-supervised", "-r", "table-5.2", "--seeds", "60000")
+    assert r.returncode == 2, r.stderr
+    assert (
+        "--seeds 60000: 60,000 seeds x 2 scenario-controller pairs = 120,000 runs, above the limit of 100,000; "
+        "use at most --seeds 50000" in r.stderr
+    ), r.stderr
