@@ -44,7 +44,7 @@ def test_a_few_aliases_are_fine(tmp_path: Path) -> None:
     f.write_text(
         "kind: rulebase\nname: a\n"
         "inputs:\n  - {name: slip, range: [0, 80], sets: &s [Z, S, L]}\n  - {name: force, range: [0, 9], sets: *s}\n"
-        "output: {name: v, sets: {Z: 0, S: 1, L: 2}}\n"
+        "output: {name: v, sets: {Z: 0, S: 1, L: 2}}\nrules: [{if: {slip: Z, force: Z}, then: {Z: 1}}]\n"
     )
     spec = load_spec(f).spec
     assert spec.inputs[1].set_names() == ["Z", "S", "L"]
@@ -162,7 +162,8 @@ def test_grid_at_the_limit_is_accepted(tmp_path: Path) -> None:
     inputs = "".join(f"  - {{name: x{i}, range: [0, 1], sets: [{sets}]}}\n" for i in range(3))
     outs = ", ".join(f"O{k}: {k}" for k in range(100))
     f = tmp_path / "grid.yaml"
-    f.write_text(f"kind: rulebase\nname: grid\ninputs:\n{inputs}output: {{name: v, sets: {{{outs}}}}}\n")
+    rule = "rules: [{if: {x0: S0, x1: S0, x2: S0}, then: {O0: 1}}]\n"
+    f.write_text(f"kind: rulebase\nname: grid\ninputs:\n{inputs}output: {{name: v, sets: {{{outs}}}}}\n{rule}")
     assert load_spec(f).spec.n_possible_rules() == MAX_POSSIBLE_RULES
     f.write_text(f.read_text().replace("O99: 99", "O99: 99, O100: 100"))
     assert "101,000 possible rules, above the limit" in str(load_error(f))
@@ -248,7 +249,7 @@ def test_training_data_times_antecedents_is_bounded(tmp_path: Path) -> None:
         "kind: rulebase\nname: wide\ninputs:\n"
         f"  - {{name: slip, unit: mm/s, range: [0, 80], sets: [{sets}]}}\n"
         f"  - {{name: force, unit: mN, range: [0, 2500], sets: [{sets}]}}\n"
-        "output: {name: voltage, unit: V, sets: {Z: 0, L: 4}}\n"
+        "output: {name: voltage, unit: V, sets: {Z: 0, L: 4}}\nrules: [{if: {slip: S0, force: S0}, then: {L: 1}}]\n"
     )
     data = tmp_path / "d.csv"
     data.write_text("slip [mm/s],force [mN],voltage [V]\n" + "1,2,3\n" * 8001)
@@ -365,7 +366,7 @@ def test_simulate_with_a_thousand_sets_finishes(tmp_path: Path) -> None:
     f = tmp_path / "rb.yaml"
     f.write_text(
         f"kind: rulebase\nname: s\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
-        "output: {name: voltage, unit: V, sets: {Z: 0, L: 5}}\n"
+        "output: {name: voltage, unit: V, sets: {Z: 0, L: 5}}\nrules: [{if: {slip: S0}, then: {L: 1}}]\n"
     )
     r = run_capped("simulate", "-r", f, "-s", "hold")
     assert r.returncode == 0, r.stderr
@@ -379,6 +380,7 @@ def test_eval_csv_rows_times_antecedents_is_bounded(tmp_path: Path) -> None:
     rb.write_text(
         f"kind: rulebase\nname: w\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
         "  - {name: force, range: [0, 2500], sets: [A, B, C]}\noutput: {name: voltage, sets: {Z: 0, L: 5}}\n"
+        "rules: [{if: {slip: S0, force: A}, then: {L: 1}}]\n"
     )
     data = tmp_path / "in.csv"
     data.write_text("slip,force\n" + "1,2\n" * 66_667)
