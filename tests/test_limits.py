@@ -44,7 +44,7 @@ def test_a_few_aliases_are_fine(tmp_path: Path) -> None:
     f.write_text(
         "kind: rulebase\nname: a\n"
         "inputs:\n  - {name: slip, range: [0, 80], sets: &s [Z, S, L]}\n  - {name: force, range: [0, 9], sets: *s}\n"
-        "output: {name: v, sets: {Z: 0, S: 1, L: 2}}\n"
+        "output: {name: v, sets: {Z: 0, S: 1, L: 2}}\nrules: [{if: {slip: Z, force: Z}, then: {Z: 1}}]\n"
     )
     spec = load_spec(f).spec
     assert spec.inputs[1].set_names() == ["Z", "S", "L"]
@@ -94,8 +94,8 @@ def test_file_size_limit_and_endless_device(tmp_path: Path) -> None:
     f = tmp_path / "big.yaml"
     f.write_text("kind: rulebase\n" + "# padding\n" * (MAX_FILE_BYTES // 10 + 1))
     assert "larger than 2 MiB" in str(load_error(f))
-    r = run_capped("validate", "/dev/zero")
-    assert r.returncode == 2 and "/dev/zero: larger than 2 MiB" in r.stderr
+    r = run_capped("validate", "/dev/zero")  # an endless device: refused before reading, not read
+    assert r.returncode == 2 and "/dev/zero: is a character device, not a regular file" in r.stderr
 
 
 @pytest.mark.parametrize(
@@ -162,7 +162,8 @@ def test_grid_at_the_limit_is_accepted(tmp_path: Path) -> None:
     inputs = "".join(f"  - {{name: x{i}, range: [0, 1], sets: [{sets}]}}\n" for i in range(3))
     outs = ", ".join(f"O{k}: {k}" for k in range(100))
     f = tmp_path / "grid.yaml"
-    f.write_text(f"kind: rulebase\nname: grid\ninputs:\n{inputs}output: {{name: v, sets: {{{outs}}}}}\n")
+    rule = "rules: [{if: {x0: S0, x1: S0, x2: S0}, then: {O0: 1}}]\n"
+    f.write_text(f"kind: rulebase\nname: grid\ninputs:\n{inputs}output: {{name: v, sets: {{{outs}}}}}\n{rule}")
     assert load_spec(f).spec.n_possible_rules() == MAX_POSSIBLE_RULES
     f.write_text(f.read_text().replace("O99: 99", "O99: 99, O100: 100"))
     assert "101,000 possible rules, above the limit" in str(load_error(f))
@@ -248,7 +249,7 @@ def test_training_data_times_antecedents_is_bounded(tmp_path: Path) -> None:
         "kind: rulebase\nname: wide\ninputs:\n"
         f"  - {{name: slip, unit: mm/s, range: [0, 80], sets: [{sets}]}}\n"
         f"  - {{name: force, unit: mN, range: [0, 2500], sets: [{sets}]}}\n"
-        "output: {name: voltage, unit: V, sets: {Z: 0, L: 4}}\n"
+        "output: {name: voltage, unit: V, sets: {Z: 0, L: 4}}\nrules: [{if: {slip: S0, force: S0}, then: {L: 1}}]\n"
     )
     data = tmp_path / "d.csv"
     data.write_text("slip [mm/s],force [mN],voltage [V]\n" + "1,2,3\n" * 8001)
@@ -265,7 +266,7 @@ def test_training_data_times_antecedents_is_bounded(tmp_path: Path) -> None:
 def test_eval_csv_from_an_endless_device_is_refused() -> None:
     r = run_capped("eval", "table-5.1-supervised", "--csv", "/dev/zero")
     assert r.returncode == 2, r.stderr
-    assert "/dev/zero: larger than 32 MiB, the limit for a CSV file" in r.stderr
+    assert "/dev/zero: is a character device, not a regular CSV file" in r.stderr
 
 
 @pytest.mark.slow
@@ -365,7 +366,7 @@ def test_simulate_with_a_thousand_sets_finishes(tmp_path: Path) -> None:
     f = tmp_path / "rb.yaml"
     f.write_text(
         f"kind: rulebase\nname: s\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
-        "output: {name: voltage, unit: V, sets: {Z: 0, L: 5}}\n"
+        "output: {name: voltage, unit: V, sets: {Z: 0, L: 5}}\nrules: [{if: {slip: S0}, then: {L: 1}}]\n"
     )
     r = run_capped("simulate", "-r", f, "-s", "hold")
     assert r.returncode == 0, r.stderr
@@ -379,6 +380,7 @@ def test_eval_csv_rows_times_antecedents_is_bounded(tmp_path: Path) -> None:
     rb.write_text(
         f"kind: rulebase\nname: w\ninputs:\n  - {{name: slip, range: [0, 80], sets: [{sets}]}}\n"
         "  - {name: force, range: [0, 2500], sets: [A, B, C]}\noutput: {name: voltage, sets: {Z: 0, L: 5}}\n"
+        "rules: [{if: {slip: S0, force: A}, then: {L: 1}}]\n"
     )
     data = tmp_path / "in.csv"
     data.write_text("slip,force\n" + "1,2\n" * 66_667)
@@ -388,3 +390,85 @@ def test_eval_csv_rows_times_antecedents_is_bounded(tmp_path: Path) -> None:
         "66,667 rows x 3,000 antecedents = 200,001,000 firing strengths, above the limit of 200,000,000",
     )
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- sweep: values, setups, seeds, runs x steps
+def _sweep(tmp_path: Path, params: str, extra: str = "", scenario: str = "") -> Path:
+    f = tmp_path / "sw.yaml"
+    f.write_text(
+        "kind: sweep\nname: sw\n" + (f"scenario: {scenario}\n" if scenario else "")
+        + "controllers: [table-5.1-supervised, table-5.2]\nparameters:\n" + params + extra + "metrics: [held]\n"
+    )  # fmt: skip
+    return f
+
+
+MASS = "  - path: object.mass_kg\n    values: {from: 0.05, to: 0.2, steps: STEPS}\n"
+MU = "  - path: object.mu_kinetic\n    values: {from: 0.3, to: 0.5, steps: STEPS}\n"
+WIDTH = "  - path: object.width_mm\n    values: {from: 10, to: 50, steps: STEPS}\n"
+
+
+@pytest.mark.parametrize(
+    ("params", "extra", "where", "message"),
+    [
+        (MASS.replace("STEPS", "1000000000"), "", "6: parameters[0].values.steps",
+         "Input should be less than or equal to 1000 (got 1000000000)"),
+        ((MASS + MU + WIDTH).replace("STEPS", "1000"), "", "4: parameters",
+         "1,000 x 1,000 x 1,000 values = 1,000,000,000 combinations (setups), above the limit of 10,000"),
+        ("  - path: object.mass_kg\n    values: [" + ", ".join(f"0.{i:04d}1" for i in range(1001)) + "]\n", "",
+         "6: parameters[0].values", "1,001 values, above the limit of 1,000"),
+        (MASS.replace("STEPS", "5"), "seeds: 1000000000000\n", "7: seeds",
+         "Input should be less than or equal to 10000 (got 1000000000000)"),
+        ((MASS + MU).replace("STEPS", "50"), "seeds: 3\n", "9: seeds",
+         "2,500 setups x 2 controllers x 3 seeds: 9,270,000 control steps in all, above the limit of 4,000,000; "
+         "use at most 1 seed"),
+        (MASS.replace("STEPS", "50") + MU.replace("STEPS", "80"), "", "4: parameters",
+         "4,000 setups x 2 controllers x 1 seeds: 4,944,000 control steps in all, above the limit of 4,000,000; "
+         "vary fewer values, use fewer controllers or a shorter scenario"),
+    ],
+)  # fmt: skip
+def test_sweep_work_is_bounded_before_any_run(
+    tmp_path: Path, params: str, extra: str, where: str, message: str
+) -> None:
+    f = _sweep(tmp_path, params, extra)
+    out = tmp_path / "out.csv"
+    r = run_capped("sweep", f, "--jobs", "1", "--out", out)
+    assert r.returncode == 2, r.stderr
+    assert f"{f}:{where}: {message}" in r.stderr, r.stderr
+    assert not out.exists()
+
+
+def test_sweep_runs_are_bounded_however_short_the_scenario(tmp_path: Path) -> None:
+    (tmp_path / "short.yaml").write_text("kind: scenario\nname: short\nduration_s: 0.017\nliftoff_s: 0\n")
+    f = _sweep(tmp_path, (MASS + MU).replace("STEPS", "100"), "seeds: 6\n", scenario="short.yaml")
+    r = run_capped("sweep", f, "--jobs", "1")
+    assert r.returncode == 2, r.stderr
+    assert (
+        f"{f}:10: seeds: 10,000 setups x 2 controllers x 6 seeds = 120,000 runs, above the limit of 100,000; "
+        "use at most 5 seeds" in r.stderr
+    ), r.stderr
+
+
+@pytest.mark.parametrize(
+    ("seeds", "message"),
+    [
+        ("100000", "--seeds 100,000: above the limit of 10,000 seeds per setup and controller"),
+        ("1000000000000", "--seeds 1,000,000,000,000: above the limit of 10,000"),
+        ("300", "--seeds 300: 25 setups x 2 controllers x 300 seeds: 9,270,000 control steps in all, above the "
+         "limit of 4,000,000; use at most 129 seeds"),
+    ],
+)  # fmt: skip
+def test_sweep_seeds_flag_is_bounded(seeds: str, message: str) -> None:
+    r = run_capped("sweep", "friction-mass", "--jobs", "1", "--seeds", seeds)
+    assert r.returncode == 2, r.stderr
+    assert f"error: {message}" in r.stderr, r.stderr
+
+
+def test_simulate_runs_are_bounded_however_short_the_scenario(tmp_path: Path) -> None:
+    s = tmp_path / "short.yaml"
+    s.write_text("kind: scenario\nname: short\nduration_s: 0.017\nliftoff_s: 0\n")  # one control step
+    r = run_capped("simulate", "-s", s, "-r", "table-5.1-supervised", "-r", "table-5.2", "--seeds", "60000")
+    assert r.returncode == 2, r.stderr
+    assert (
+        "--seeds 60000: 60,000 seeds x 2 scenario-controller pairs = 120,000 runs, above the limit of 100,000; "
+        "use at most --seeds 50000" in r.stderr
+    ), r.stderr

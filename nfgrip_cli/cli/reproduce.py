@@ -9,7 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import check_folder, guarded, load_spec, nonempty_path, out
+from .common import check_folder, check_jobs, guarded, load_spec, nonempty_path, out
 from .root import app
 
 
@@ -30,7 +30,7 @@ def reproduce(
     seed: Annotated[
         int | None, typer.Option(min=0, max=2**32 - 1, help="First seed of every experiment (overrides files).")
     ] = None,
-    jobs: Annotated[int, typer.Option(min=0, max=256, help="Worker processes (0: one per core).")] = 0,
+    jobs: Annotated[int, typer.Option(min=0, help="Worker processes, at most 4 per core (0: one per core).")] = 0,
     executor_name: Annotated[
         str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
     ] = "local",
@@ -47,6 +47,7 @@ def reproduce(
     from ..repro.plan import build_plan, default_jobs, experiment_files
     from ..repro.results import report_dict, report_json
 
+    check_jobs(jobs)
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
     check_folder(out_dir, "--out")

@@ -13,22 +13,23 @@ import typer
 
 from ..errors import InputError
 from ..resources import resolve
-from .common import check_folder, guarded, load_spec
+from .common import check_folder, check_jobs, guarded, load_spec, nonempty_path
 from .root import app
-
-MAX_JOBS = 256
 
 
 @app.command()
 @guarded
 def study(
     file: Annotated[str, typer.Argument(help="A kind: study file, or a shipped study's name (eta-sigma).")],
-    out_dir: Annotated[Path, typer.Option("--out", help="Folder of the results (made if missing).")] = Path("study"),
+    out_dir: Annotated[
+        Path, typer.Option("--out", parser=nonempty_path, help="Folder of the results (made if missing).")
+    ] = Path("study"),
     executor_name: Annotated[
         str, typer.Option("--executor", help="local (a process pool) or ray (pip install 'nfgrip[ray]').")
     ] = "local",
     jobs: Annotated[
-        int, typer.Option(min=0, max=MAX_JOBS, help="Workers (0: one per core; with ray: CPUs of a local instance).")
+        int,
+        typer.Option(min=0, help="Workers, at most 4 per core (0: one per core; with ray: CPUs of a local instance)."),
     ] = 0,
     ray_address: Annotated[
         str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
@@ -47,6 +48,7 @@ def study(
 
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
+    check_jobs(jobs)
     check_folder(out_dir, "--out")
     loaded = load_spec(resolve(file, "studies"), expect="study")
     sp = plan_study(loaded)  # every cell checked before any work
