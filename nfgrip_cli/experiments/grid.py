@@ -5,9 +5,9 @@
 (bounded memory); a chunk is one batched :func:`~nfgrip_cli.sim.rollout.rollout` in which every element
 has its own setup (object, pulses, faults, acceleration profile) and elements of different controllers
 are driven by a dispatching controller (:class:`GroupedController`). Chunks go to ``executor``: in
-process by default, or any object with ``map(fn, iterable)`` such as
-``concurrent.futures.ProcessPoolExecutor`` (:func:`local_pool`); controllers and setups are plain
-frozen data, so they pickle.
+process by default, or any object with ``map(fn, iterable)`` such as a
+``concurrent.futures.ProcessPoolExecutor`` or :func:`local_pool` (which runs again the chunks of a
+worker that was killed); controllers and setups are plain frozen data, so they pickle.
 
 Reproducibility: run (setup, controller, seed) draws its sensor noise from
 ``seeding.streams(seed, setup.seed)["sensor_noise"]`` — its own stream, spawned by purpose and keyed by
@@ -18,7 +18,6 @@ noise for the same seed and setup: common random numbers make comparisons betwee
 
 from __future__ import annotations
 
-import concurrent.futures
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from ..sim.metrics import Metrics, compute_metrics, concat_metrics
 from ..sim.rollout import rollout
 from ..sim.setup import Action, Controller, SimSetup
 from ..sim.trace import Trace
+from .executors import LOST_WHY, JobsLost, LocalPool
 
 Key = tuple[str, str]
 """(setup name, controller name)"""
@@ -158,12 +158,15 @@ def run_grid(
     mapper = map if executor is None else executor.map
     parts: dict[Key, list[tuple[tuple[int, ...], Metrics, Trace | None]]] = {}
     done = 0
-    for result in mapper(_run_chunk, chunks):
-        for key, run_seeds, m, tr in result:
-            parts.setdefault(key, []).append((run_seeds, m, tr))
-            done += len(run_seeds)
-        if progress is not None:
-            progress(done)
+    try:
+        for result in mapper(_run_chunk, chunks):
+            for key, run_seeds, m, tr in result:
+                parts.setdefault(key, []).append((run_seeds, m, tr))
+                done += len(run_seeds)
+            if progress is not None:
+                progress(done)
+    except JobsLost as e:
+        raise JobsLost(e.lost, _lost_runs(e.lost, sum(len(c.elements) for c in chunks))) from None
     metrics: dict[Key, Metrics] = {}
     traces: dict[Key, Trace] | None = {} if keep_traces else None
     for key, pieces in parts.items():
@@ -173,6 +176,18 @@ def run_grid(
         if traces is not None:
             traces[key] = _concat_traces([tr for _, _, tr in pieces if tr is not None]).select(perm)
     return GridResult(tuple(setups), tuple(controllers), seeds, metrics, traces)
+
+
+def _lost_runs(lost: Sequence[_Chunk], total: int) -> str:
+    """What a :class:`JobsLost` of chunks says: the runs, by setup, controller and seeds (the first few)."""
+    runs: dict[Key, list[int]] = {}
+    for c in lost:
+        for s, ctrl, seed in c.elements:
+            runs.setdefault((s, ctrl), []).append(seed)
+    shown = [f"{s!r} x {ctrl!r} seed(s) {', '.join(map(str, seeds))}" for (s, ctrl), seeds in list(runs.items())[:3]]
+    more = f" and {len(runs) - 3} more setup-controller pair(s)" if len(runs) > 3 else ""
+    n = sum(len(c.elements) for c in lost)
+    return f"{n} of {total} runs {LOST_WHY}: {'; '.join(shown)}{more}"
 
 
 def _concat_traces(parts: Sequence[Trace]) -> Trace:
@@ -189,6 +204,7 @@ def _concat_traces(parts: Sequence[Trace]) -> Trace:
     return dataclasses.replace(first, **changes)
 
 
-def local_pool(jobs: int | None = None) -> concurrent.futures.ProcessPoolExecutor:
-    """A process pool on ``jobs`` cores (default: all of them) for :func:`run_grid`."""
-    return concurrent.futures.ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1)
+def local_pool(jobs: int | None = None) -> LocalPool:
+    """A process pool on ``jobs`` cores (default: all of them) for :func:`run_grid`: its workers die with
+    this process, and a chunk whose worker was killed runs again (see :class:`~.executors.LocalPool`)."""
+    return LocalPool(jobs or os.cpu_count() or 1)

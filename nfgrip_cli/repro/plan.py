@@ -12,7 +12,6 @@ computing it: changing one file recomputes exactly the jobs that read it.
 
 from __future__ import annotations
 
-import concurrent.futures
 import hashlib
 import io
 import json
@@ -20,7 +19,7 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -454,8 +453,11 @@ def execute(
         for jj in todo_judge:
             done(jj.key, jj.label, run_judge(jj, payloads[jj.train_key]), True)
         return Outcome(payloads, computed)
-    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures: dict[concurrent.futures.Future[Payload], tuple[str, str, str]] = {}
+    from ..experiments.executors import JobsLost, LocalPool
+
+    # a pool whose workers die with this process; a job whose worker is killed runs again (alone, at
+    # most twice); what finished is stored as it finishes, so a job lost for good costs only itself
+    with LocalPool(jobs) as pool:
         waiting = list(todo_judge)
         waiting_train = [j for j in todo_train if j.upstream is not None]
 
@@ -463,25 +465,38 @@ def execute(
             for job in list(waiting_train):
                 if job.upstream in payloads:
                     waiting_train.remove(job)
-                    futures[pool.submit(run_train, job, payloads[job.upstream])] = ("train", job.key, job.label)
+                    pool.submit((job.key, job.label), run_train, job, payloads[job.upstream])
             for jj in list(waiting):
                 if jj.train_key in payloads:
                     waiting.remove(jj)
-                    futures[pool.submit(run_judge, jj, payloads[jj.train_key])] = ("judge", jj.key, jj.label)
+                    pool.submit((jj.key, jj.label), run_judge, jj, payloads[jj.train_key])
 
         for job in todo_train:
             if job.upstream is None:
-                futures[pool.submit(run_train, job)] = ("train", job.key, job.label)
+                pool.submit((job.key, job.label), run_train, job)
         for cj in todo_cal:
-            futures[pool.submit(run_calibration, cj)] = ("calibration", cj.key, cj.label)
+            pool.submit((cj.key, cj.label), run_calibration, cj)
         submit_ready()
-        while futures:
-            finished, _ = concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED)
-            for fut in finished:
-                _, key, label = futures.pop(fut)
-                done(key, label, fut.result(), True)
-            submit_ready()
+        try:
+            for tag, payload in pool.completed():
+                job_key, job_label = cast("tuple[str, str]", tag)
+                done(job_key, job_label, payload, True)
+                submit_ready()
+        except JobsLost as e:
+            raise JobsLost(e.lost, _lost_message(e.lost, waiting_train + waiting, len(payloads), cache)) from None
     return Outcome(payloads, computed)
+
+
+def _lost_message(lost: Sequence[tuple[str, str]], blocked: Sequence[Any], kept: int, cache: Path) -> str:
+    """One line: the jobs given up (label and short key), the jobs that needed them, what was kept."""
+    from ..experiments.executors import LOST_WHY
+
+    names = "; ".join(f"{label!r} ({key[:12]})" for key, label in lost)
+    need = f"; not run, as they need it: {len(blocked)} job(s)" if blocked else ""
+    return (
+        f"{len(lost)} job(s) {LOST_WHY}: {names}{need}; the {kept} job(s) done are in {cache}: "
+        "a rerun computes only the missing ones"
+    )
 
 
 def default_jobs() -> int:
