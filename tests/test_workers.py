@@ -161,10 +161,9 @@ def _start(*args: str | Path) -> subprocess.Popen[bytes]:
     "command",
     [
         pytest.param(("sweep", "{small}", "--jobs", "2", "--seeds", "40"), id="sweep"),
+        pytest.param(("calibrate", "--levels", "3", "--jobs", "2", "--no-plot", "--out", "{tmp}/c"), id="calibrate"),
         pytest.param(
-            ("reproduce", "figure-5.10", "--quick", "--seeds", "2", "--jobs", "2", "--out", "{tmp}/r"),
-            id="reproduce",
-            marks=pytest.mark.slow,
+            ("reproduce", "figure-5.10", "--quick", "--seeds", "2", "--jobs", "2", "--out", "{tmp}/r"), id="reproduce"
         ),
     ],
 )
