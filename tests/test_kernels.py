@@ -10,10 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_garic import FEASIBLE, net, scenario
+from test_supervised import small_data, small_net
 
 from nfgrip_cli.fuzzy.defuzz import Defuzzifier
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
-from nfgrip_cli.learn.confidences import project
+from nfgrip_cli.learn import supervised
+from nfgrip_cli.learn.confidences import from_scratch, project
 from nfgrip_cli.learn.garic import Garic, train_garic
 from nfgrip_cli.learn.online import actor as online_actor
 from nfgrip_cli.learn.online.actor import BatchedActor
@@ -237,3 +239,77 @@ def test_combine_is_the_hierarchys(va: float, yb: float, clip: bool, seed: int) 
     assert np.ascontiguousarray(g[lay.rows[0] : lay.rows[1], : lay.widths[0]]).tobytes() == want_a[0].tobytes()
     assert np.ascontiguousarray(g[lay.rows[1] : lay.rows[2], : lay.widths[1]]).tobytes() == want_b[0].tobytes()
     assert np.float64(h.combine_one(va, yb)).tobytes() == want_v.tobytes()  # the scalar form, evaluate's
+
+
+# ----------------------------------------------------------------------------- the supervised learner's epoch
+
+
+def _sln_problem(seed: int, n: int, clip: bool, dark: bool):  # type: ignore[no-untyped-def]
+    """A random network (some cells uncovered, random centres and areas, a fallback, maybe an output clip)
+    and ``n`` rows in and beyond its ranges (``dark``: some rows fire no covered cell)."""
+    rng = np.random.default_rng(seed)
+    base = small_net(rng, areas=bool(seed % 2), uncovered=dark)
+    net = dataclasses.replace(
+        base, output_range=(0.5, 3.0) if clip else None, fallback=float(rng.normal())
+    ).with_weights(base.weights)
+    X, y = small_data(rng, n)
+    return rng, net, X, y
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 300), st.booleans(), st.booleans(), st.booleans())
+def test_descent_on_the_kernels_is_the_numpy_descent(seed: int, n: int, clip: bool, dark: bool, odd: bool) -> None:
+    """``_Problem.descent`` with its per-row part and table on the kernels (``descent_rows``, ``descent_grad``)
+    against the numpy code, byte for byte: MSE and gradient, confidences on or off the simplices."""
+    rng, net, X, y = _sln_problem(seed, n, clip, dark)
+    W = net.weights if not odd else rng.normal(size=net.weights.shape) * 10.0 ** rng.integers(-3, 3)
+    if odd:
+        W[rng.random(W.shape) < 0.1] = rng.choice(np.array(SPECIAL))
+    with np.errstate(all="ignore"):
+        mse_np, g_np = supervised._Problem(net, X, y).descent(W)
+        mse_k, g_k = supervised._Problem(net, X, y, kernels).descent(W)
+    assert np.float64(mse_k).tobytes() == np.float64(mse_np).tobytes()
+    assert g_k.tobytes() == g_np.tobytes()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(1e-6, 2.0), st.floats(0.0, 0.99), st.booleans())
+def test_delta_step_is_the_numpy_step(seed: int, eta: float, momentum: float, awkward: bool) -> None:
+    """``kernels.delta_step`` against ``_Step``'s numpy code (``project_simplex`` of ``W + eta g + m v``, and
+    the change applied), byte for byte, including NaN, infinite and huge steps."""
+    rng, net, _, _ = _sln_problem(seed, 1, False, bool(seed % 3))
+    W, g, v = net.weights, rng.normal(size=net.weights.shape), rng.normal(size=net.weights.shape) * 0.1
+    if awkward:
+        g[rng.random(g.shape) < 0.2] = rng.choice(np.array(SPECIAL))
+    p = supervised.SupervisedParams(eta=eta, momentum=momentum)
+    with np.errstate(all="ignore"):
+        want = supervised._Step(p, net)(W, g, v, eta)
+        got = supervised._Step(p, net, kernels)(W, g, v, eta)
+    assert got[0].tobytes() == want[0].tobytes()
+    assert got[1].tobytes() == want[1].tobytes()
+
+
+@pytest.mark.parametrize("adaptive", [True, False])
+@pytest.mark.parametrize("clip", [False, True])
+def test_train_supervised_is_the_same_with_and_without_the_kernels(adaptive: bool, clip: bool, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Batch training (``train_supervised``) on the kernels and on numpy (``NFGRIP_NO_JIT=1``): the same
+    confidences, MSE history and epochs, byte for byte; and the kernels are what the first one ran."""
+    _, net, X, y = _sln_problem(3, 400, clip, True)
+    p = supervised.SupervisedParams(target_mse=0.0, max_epochs=80, adaptive=adaptive)
+    start = from_scratch(net, consequents="listed")
+    calls = []
+    compiled = kernels.descent_rows
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        return compiled(*args)
+
+    runs = []
+    for jit in (True, False):
+        monkeypatch.setenv("NFGRIP_NO_JIT", "0" if jit else "1")
+        with monkeypatch.context() as m:
+            m.setattr(kernels, "descent_rows", counted if jit else compiled)
+            res = supervised.train_supervised(start, X, y, p)
+        runs.append((res.network.weights.tobytes(), res.history.tobytes(), res.epochs, res.final_mse))
+    assert len(calls) == 81  # the start and every epoch ran on the kernels
+    assert runs[0] == runs[1]

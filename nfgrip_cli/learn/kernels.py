@@ -491,3 +491,50 @@ def update_batch(W, D, active, mask, n_valid, out, u):
             project_row(u[:K], mask[r], n_valid[r], out, u[K:])
             for k in range(K):
                 W[b, r, k] = out[k]
+
+
+# ----------------------------------------------------------------------------- the supervised learner's epoch
+
+
+@njit(cache=True, nogil=True)
+def descent_rows(num, den, target, fallback, has_clip, clip_lo, clip_hi, raw, u, uy, sq):
+    """The per-row part of ``_Problem.descent`` (:mod:`nfgrip_cli.learn.supervised`) from the sums N = F n and
+    D = F d (the products stay numpy's): the unclipped output ``raw`` (``Defuzzifier.raw``), the error
+    e = target - clip(raw), ``u`` = e / D (0 where D is not > 0) and ``uy`` = u raw (``Defuzzifier.vjp``'s
+    two vectors), ``sq`` = e e; returns ``np.add.reduce(sq)`` (the MSE times N)."""
+    for n in range(num.shape[0]):
+        d = den[n]
+        ok = d > 0.0
+        y = num[n] / d if ok else fallback
+        e = target[n] - (_clip(y, clip_lo, clip_hi) if has_clip else y)
+        sq[n] = e * e
+        raw[n] = y
+        un = e / d if ok else 0.0
+        u[n] = un
+        uy[n] = un * y
+    return pairwise_sum(sq)
+
+
+@njit(cache=True, nogil=True)
+def descent_grad(s1, s2, areas, centres, mask, n, g):
+    """``Defuzzifier.vjp``'s table from its two products s1 = F^T u, s2 = F^T (u y), divided by ``n`` (the
+    rows) as ``_Problem.descent`` divides it: ``g[c, k] = a_k (s1_c z_k - s2_c)`` inside the mask, else 0."""
+    P, K = g.shape
+    for c in range(P):
+        for k in range(K):
+            g[c, k] = (areas[k] * (s1[c] * centres[k] - s2[c]) if mask[c, k] else 0.0) / n
+
+
+@njit(cache=True, nogil=True)
+def delta_step(W, g, velocity, eta, momentum, mask, n_valid, W_new, v_new, x, out, u):
+    """``_step`` of :mod:`nfgrip_cli.learn.supervised` with the simplex projection: ``W_new`` = the
+    projection (``project_simplex``, row by row as :func:`project_row`) of ``W + eta g + momentum velocity``
+    and ``v_new = W_new - W``. ``x``, ``out`` and ``u`` (K,) are work buffers."""
+    R, K = W.shape
+    for r in range(R):
+        for k in range(K):
+            x[k] = W[r, k] + eta * g[r, k] + momentum * velocity[r, k]
+        project_row(x, mask[r], n_valid[r], out, u)
+        for k in range(K):
+            W_new[r, k] = out[k]
+            v_new[r, k] = out[k] - W[r, k]

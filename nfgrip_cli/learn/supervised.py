@@ -72,7 +72,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -81,6 +81,7 @@ from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
 from .confidences import project, project_simplex
+from .jit import compiled_kernels
 
 MAX_FIRING_VALUES = 20_000_000
 """data rows x antecedents: the learner holds one firing strength for each (160 MB)"""
@@ -137,13 +138,26 @@ class SupervisedResult:
 
 
 class _Problem:
-    """A data set bound to one network structure, with the firing matrix computed once."""
+    """A data set bound to one network structure, with the firing matrix computed once.
 
-    def __init__(self, net: FuzzyNetwork, X: FloatArray, y: FloatArray):
+    With ``kernels`` (:mod:`.kernels`), :meth:`descent` over all rows runs its elementwise part compiled
+    (:func:`~.kernels.descent_rows`, :func:`~.kernels.descent_grad`) into buffers made once, around the same
+    four numpy products ``F @ n``, ``F @ d``, ``F.T @ u``, ``F.T @ (u y)``: the numbers of the numpy code.
+    """
+
+    def __init__(self, net: FuzzyNetwork, X: FloatArray, y: FloatArray, kernels: Any = None):
         self.F = net.firing(X)  # (N, P)
         self.target = y
         self.mask = net.mask
         self.defuzz = net.defuzzifier
+        self.kernels = kernels
+        if kernels is not None:
+            N, P = self.F.shape
+            self._FT = self.F.T
+            self._rows = [np.empty(N) for _ in range(6)]  # N, D, raw, u, u y, e^2
+            self._s = (np.empty(P), np.empty(P))
+            rng = self.defuzz.output_range
+            self._clip = (rng is not None, *((float(rng[0]), float(rng[1])) if rng is not None else (0.0, 0.0)))
 
     def outputs(self, W: FloatArray, F: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(clipped output, defuzzifier output, denominator D) for the rows F."""
@@ -159,11 +173,30 @@ class _Problem:
 
     def descent(self, W: FloatArray, idx: NDArray[np.intp] | None = None) -> tuple[float, FloatArray]:
         """(MSE over the rows, -dE/dw averaged over them, shape (P, K), zero outside the mask)."""
+        if idx is None and self.kernels is not None:
+            return self._descent_compiled(W)
         F = self.F if idx is None else self.F[idx]
         t = self.target if idx is None else self.target[idx]
         out, raw, den = self.outputs(W, F)
         e = t - out
         return float(np.mean(e**2)), self.defuzz.vjp(F, raw, den, e, self.mask) / F.shape[0]
+
+    def _descent_compiled(self, W: FloatArray) -> tuple[float, FloatArray]:
+        """:meth:`descent` over all rows, the same numbers: numpy's products, the rest compiled."""
+        num, den, raw, u, uy, sq = self._rows
+        s1, s2 = self._s
+        d = self.defuzz
+        num_c, den_c = d.tables(W)
+        np.matmul(self.F, num_c, out=num)
+        np.matmul(self.F, den_c, out=den)
+        has_clip, lo, hi = self._clip
+        total = self.kernels.descent_rows(num, den, self.target, d.fallback, has_clip, lo, hi, raw, u, uy, sq)
+        np.matmul(self._FT, u, out=s1)
+        np.matmul(self._FT, uy, out=s2)
+        g = np.empty(self.mask.shape)
+        n = self.F.shape[0]
+        self.kernels.descent_grad(s1, s2, d.areas, d.centres, self.mask, n, g)
+        return float(total / n), g
 
 
 def _check_data(net: FuzzyNetwork, X: object, y: object) -> tuple[FloatArray, FloatArray]:
@@ -210,11 +243,13 @@ def train_supervised(
     Xm, yv = _check_data(net, X, y)
     if p.mode == "online" and p.shuffle and rng is None:
         raise ValueError("online training with shuffle=True needs a numpy.random.Generator")
-    prob = _Problem(net, Xm, yv)
+    batch = p.mode == "batch"
+    kernels = compiled_kernels() if batch else None
+    prob = _Problem(net, Xm, yv, kernels)
+    step = _Step(p, net, kernels)
     N = Xm.shape[0]
     W = project(net.weights, net.mask)
     velocity = np.zeros_like(W)
-    batch = p.mode == "batch"
     eta = p.eta
     mse, g = prob.descent(W) if batch else (prob.mse(W), None)
     initial = mse
@@ -225,7 +260,7 @@ def train_supervised(
         epoch += 1
         if batch:
             assert g is not None
-            W_try, v_try = _step(W, g, velocity, p, net, eta)
+            W_try, v_try = step(W, g, velocity, eta)
             mse_try, g_try = prob.descent(W_try)  # the new MSE and the next epoch's gradient in one pass
             if p.adaptive and mse_try > mse:
                 # the step overshot: keep the weights, forget the momentum, halve the rate
@@ -240,7 +275,7 @@ def train_supervised(
             bs = int(p.batch_size)
             for start in range(0, N, bs):
                 _, gb = prob.descent(W, order[start : start + bs])
-                W, velocity = _step(W, gb, velocity, p, net, p.eta)
+                W, velocity = step(W, gb, velocity, p.eta)
             mse = prob.mse(W)
         history.append(mse)
         if callback is not None:
@@ -256,10 +291,27 @@ def train_supervised(
     )
 
 
-def _step(
-    W: FloatArray, g: FloatArray, velocity: FloatArray, p: SupervisedParams, net: FuzzyNetwork, eta: float
-) -> tuple[FloatArray, FloatArray]:
-    """One delta-rule update with momentum, projected; returns (new weights, applied change)."""
-    proj = project_simplex if p.projection == "simplex" else project
-    W_new = proj(W + eta * g + p.momentum * velocity, net.mask)
-    return W_new, W_new - W
+class _Step:
+    """One delta-rule update with momentum, projected: ``(W, g, velocity, eta) -> (new weights, applied change)``.
+
+    ``proj(W + eta g + m velocity) `` and its difference from ``W``; with ``kernels`` and the simplex
+    projection, compiled (:func:`~.kernels.delta_step`: the numbers of the numpy code).
+    """
+
+    def __init__(self, p: SupervisedParams, net: FuzzyNetwork, kernels: Any = None):
+        self.p, self.mask = p, net.mask
+        self.kernels = kernels if p.projection == "simplex" else None
+        K = self.mask.shape[-1]
+        self._n_valid = self.mask.sum(axis=-1).astype(np.int64)
+        self._work = (np.empty(K), np.empty(K), np.empty(K))
+
+    def __call__(self, W: FloatArray, g: FloatArray, velocity: FloatArray, eta: float) -> tuple[FloatArray, FloatArray]:
+        p = self.p
+        if self.kernels is not None:
+            W_new, v_new = np.empty_like(W), np.empty_like(W)
+            m, n_valid = self.mask, self._n_valid
+            self.kernels.delta_step(W, g, velocity, eta, p.momentum, m, n_valid, W_new, v_new, *self._work)
+            return W_new, v_new
+        proj = project_simplex if p.projection == "simplex" else project
+        W_new = proj(W + eta * g + p.momentum * velocity, self.mask)
+        return W_new, W_new - W

@@ -18,7 +18,6 @@ Speed, without changing a bit of any result (``tests/golden_online.py`` holds th
 from __future__ import annotations
 
 import functools
-import os
 from collections.abc import Sequence
 from typing import Any, Protocol
 
@@ -30,6 +29,7 @@ from ...fuzzy.defuzz import BoolArray
 from ...fuzzy.hierarchy import Hierarchy
 from ...fuzzy.membership import FloatArray
 from ..confidences import project
+from ..jit import compiled_kernels
 
 
 class OneLearnerState(Protocol):
@@ -450,15 +450,9 @@ def _compiled_kernels(actor: BatchedActor) -> Any:
 
     ``NFGRIP_NO_JIT=1`` in the environment chooses the numpy code (the same numbers, slower).
     """
-    if os.environ.get("NFGRIP_NO_JIT", "") not in ("", "0"):
-        return None
     if any(p._kernel[4] for n in actor.nets for p in n.inputs):  # an irregular set: numpy only
         return None
-    try:
-        from .. import kernels
-    except Exception:  # numba is missing, or cannot cache here (no writable place): the numpy code, same numbers
-        return None
-    return kernels
+    return compiled_kernels()
 
 
 def one_actor(state: OneLearnerState, value_actor: bool) -> NumpyOneActor | CompiledOneActor:

@@ -1,0 +1,21 @@
+"""Which code the learners run: the compiled kernels of :mod:`.kernels` (numba) or numpy, the same numbers.
+
+``NFGRIP_NO_JIT=1`` in the environment chooses numpy; so does a missing numba, or one that cannot cache its
+kernels here (no writable place). Importing this module imports neither numba nor the kernels.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+
+def compiled_kernels() -> Any:
+    """The module :mod:`.kernels`, or None: run the numpy code (``NFGRIP_NO_JIT=1``, or no numba)."""
+    if os.environ.get("NFGRIP_NO_JIT", "") not in ("", "0"):
+        return None
+    try:
+        from . import kernels
+    except Exception:  # numba is missing, or cannot cache here: the numpy code, the same numbers
+        return None
+    return kernels
