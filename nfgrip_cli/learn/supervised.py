@@ -66,6 +66,14 @@ after each epoch's updates.  The network's output clip (``output_range``), if an
 output that the error is measured on but ignored in the gradient, as in
 :meth:`FuzzyNetwork.grad_weights` (with centres inside the range the clip never acts, because the
 output is a convex combination of the centres).
+
+Speed, without changing a bit (``tests/test_kernels.py``; the hybrid's golden hashes): a batch epoch runs
+its elementwise part — the output from N = F n and D = F d, the error, its square summed as numpy's
+``add.reduce`` sums it, the vectors e / D and e y / D, the gradient table and the projected step — on
+compiled kernels (:mod:`.kernels`, numba; ``NFGRIP_NO_JIT=1`` or no numba: the numpy code). The four
+(N, P) matrix-vector products stay numpy's: their summation order is the BLAS library's (blocked, with
+fused multiply-adds, chosen per CPU), so no compiled copy could be held to their bits. They are most of an
+epoch (about 90 of 130 µs for 6,600 rows on a 20-cell network).
 """
 
 from __future__ import annotations
