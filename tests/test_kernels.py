@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_garic import FEASIBLE, net, scenario
-from test_supervised import small_data, small_net
+from test_supervised import repeated_data, small_data, small_net
 
 from nfgrip_cli.fuzzy.defuzz import Defuzzifier
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
@@ -244,32 +244,61 @@ def test_combine_is_the_hierarchys(va: float, yb: float, clip: bool, seed: int) 
 # ----------------------------------------------------------------------------- the supervised learner's epoch
 
 
-def _sln_problem(seed: int, n: int, clip: bool, dark: bool):  # type: ignore[no-untyped-def]
+def _sln_problem(seed: int, n: int, clip: bool, dark: bool, points: int = 0):  # type: ignore[no-untyped-def]
     """A random network (some cells uncovered, random centres and areas, a fallback, maybe an output clip)
-    and ``n`` rows in and beyond its ranges (``dark``: some rows fire no covered cell)."""
+    and ``n`` rows in and beyond its ranges (``dark``: some rows fire no covered cell); with ``points``,
+    drawn from that many distinct inputs (rows that share their firing)."""
     rng = np.random.default_rng(seed)
     base = small_net(rng, areas=bool(seed % 2), uncovered=dark)
     net = dataclasses.replace(
         base, output_range=(0.5, 3.0) if clip else None, fallback=float(rng.normal())
     ).with_weights(base.weights)
-    X, y = small_data(rng, n)
+    X, y = repeated_data(rng, n, points) if points else small_data(rng, n)
     return rng, net, X, y
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.integers(1, 300), st.booleans(), st.booleans(), st.booleans())
-def test_descent_on_the_kernels_is_the_numpy_descent(seed: int, n: int, clip: bool, dark: bool, odd: bool) -> None:
-    """``_Problem.descent`` with its per-row part and table on the kernels (``descent_rows``, ``descent_grad``)
-    against the numpy code, byte for byte: MSE and gradient, confidences on or off the simplices."""
-    rng, net, X, y = _sln_problem(seed, n, clip, dark)
-    W = net.weights if not odd else rng.normal(size=net.weights.shape) * 10.0 ** rng.integers(-3, 3)
-    if odd:
-        W[rng.random(W.shape) < 0.1] = rng.choice(np.array(SPECIAL))
+@given(
+    st.integers(0, 2**31 - 1),
+    st.integers(1, 300),
+    st.integers(0, 20),
+    st.booleans(),
+    st.booleans(),
+    st.sampled_from(["simplex", "random", "special"]),
+)
+def test_grouped_descent_on_the_kernel_is_the_numpy_descent(
+    seed: int, n: int, points: int, clip: bool, dark: bool, weights: str
+) -> None:
+    """``_Groups.descent`` (the batch epoch over the distinct firing rows) on ``kernels.grouped_descent``
+    against its numpy code, byte for byte: MSE and gradient, for rows that group or not, confidences on
+    their simplices, off them, or with NaN, infinite, huge, tiny and signed-zero entries."""
+    rng, net, X, y = _sln_problem(seed, n, clip, dark, points)
+    W = net.weights
+    if weights != "simplex":
+        W = rng.normal(size=W.shape) * 10.0 ** rng.integers(-3, 3)
+    if weights == "special":
+        W[rng.random(W.shape) < 0.15] = rng.choice(np.array(SPECIAL))
     with np.errstate(all="ignore"):
-        mse_np, g_np = supervised._Problem(net, X, y).descent(W)
-        mse_k, g_k = supervised._Problem(net, X, y, kernels).descent(W)
+        mse_np, g_np = supervised._Groups(net, X, y).descent(W)
+        mse_k, g_k = supervised._Groups(net, X, y, kernels).descent(W)
     assert np.float64(mse_k).tobytes() == np.float64(mse_np).tobytes()
     assert g_k.tobytes() == g_np.tobytes()
+
+
+def test_groups_are_the_distinct_firing_rows() -> None:
+    """The grouping: one group per distinct firing row, in the order of first appearance, with each group's
+    row count, mean target and the targets' squares about the means."""
+    _, net, X, y = _sln_problem(5, 500, False, True, 9)
+    F = net.firing(X)
+    grp = supervised._Groups(net, X, y)
+    firsts = sorted(np.unique(F, axis=0, return_index=True)[1])
+    assert grp.FgT.tobytes() == np.ascontiguousarray(F[firsts].T).tobytes()
+    which = [np.nonzero((row == F).all(axis=1))[0] for row in F[firsts]]
+    assert grp.count.tolist() == [len(w) for w in which] and sum(grp.count) == 500
+    np.testing.assert_allclose(grp.mean, [y[w].mean() for w in which], rtol=1e-14)
+    np.testing.assert_allclose(grp.resid, 0.0, atol=1e-12)
+    want = sum(((y[w] - y[w].mean()) ** 2).sum() for w in which)
+    np.testing.assert_allclose(grp.square_sum, want, rtol=1e-13)
 
 
 @settings(max_examples=200, deadline=None)
@@ -294,11 +323,11 @@ def test_delta_step_is_the_numpy_step(seed: int, eta: float, momentum: float, aw
 def test_train_supervised_is_the_same_with_and_without_the_kernels(adaptive: bool, clip: bool, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """Batch training (``train_supervised``) on the kernels and on numpy (``NFGRIP_NO_JIT=1``): the same
     confidences, MSE history and epochs, byte for byte; and the kernels are what the first one ran."""
-    _, net, X, y = _sln_problem(3, 400, clip, True)
+    _, net, X, y = _sln_problem(3, 400, clip, True, 30)
     p = supervised.SupervisedParams(target_mse=0.0, max_epochs=80, adaptive=adaptive)
     start = from_scratch(net, consequents="listed")
     calls = []
-    compiled = kernels.descent_rows
+    compiled = kernels.grouped_descent
 
     def counted(*args):  # type: ignore[no-untyped-def]
         calls.append(1)
@@ -308,7 +337,7 @@ def test_train_supervised_is_the_same_with_and_without_the_kernels(adaptive: boo
     for jit in (True, False):
         monkeypatch.setenv("NFGRIP_NO_JIT", "0" if jit else "1")
         with monkeypatch.context() as m:
-            m.setattr(kernels, "descent_rows", counted if jit else compiled)
+            m.setattr(kernels, "grouped_descent", counted if jit else compiled)
             res = supervised.train_supervised(start, X, y, p)
         runs.append((res.network.weights.tobytes(), res.history.tobytes(), res.epochs, res.final_mse))
     assert len(calls) == 81  # the start and every epoch ran on the kernels

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from nfgrip_cli.learn import (
     from_scratch,
     project,
     project_simplex,
+    supervised,
     train_supervised,
 )
 from nfgrip_cli.specs import load_spec
@@ -45,6 +47,16 @@ def small_net(rng: np.random.Generator, areas: bool = True, uncovered: bool = Tr
 
 def small_data(rng: np.random.Generator, n: int = 40) -> tuple[np.ndarray, np.ndarray]:
     X = np.stack([rng.uniform(-1.0, 11.0, n), rng.uniform(-1.2, 1.2, n)], axis=1)
+    return X, rng.uniform(-1.0, 5.0, n)
+
+
+def repeated_data(rng: np.random.Generator, n: int = 200, points: int = 12) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` rows drawn from ``points`` distinct inputs (some beyond the ranges, where inputs that differ fire
+    the same), with targets that differ: many rows share a firing row, as the hybrid's windows do."""
+    pool, _ = small_data(rng, points)
+    X = pool[rng.integers(0, points, n)]
+    beyond = rng.random(n) < 0.2
+    X[beyond, 0] = rng.uniform(10.0, 12.0, int(beyond.sum()))  # all fire the last set of input a
     return X, rng.uniform(-1.0, 5.0, n)
 
 
@@ -100,6 +112,58 @@ def test_gradient_matches_central_differences(seed: int) -> None:
         wm[c, k] -= h
         fd[c, k] = (half_mse(net.with_weights(wp), X, y) - half_mse(net.with_weights(wm), X, y)) / (2 * h)
     np.testing.assert_allclose(dE, fd, rtol=1e-5, atol=1e-8)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_gradient_on_repeated_firing_rows_matches_central_differences(seed: int) -> None:
+    """The batch epoch's gradient summed over the distinct firing rows (counts, mean targets): still the
+    derivative of the rows' half MSE, and the MSE still the rows'."""
+    rng = np.random.default_rng(100 + seed)
+    net = small_net(rng, uncovered=bool(seed % 2))
+    X, y = repeated_data(rng)
+    assert len(np.unique(net.firing(X), axis=0)) < len(y) / 5  # the rows do group
+    E, dE = error_gradient(net, X, y)
+    np.testing.assert_allclose(E, half_mse(net, X, y), rtol=1e-13)
+    h = 1e-6
+    fd = np.zeros_like(dE)
+    for c, k in zip(*np.nonzero(net.mask), strict=True):
+        wp, wm = net.weights.copy(), net.weights.copy()
+        wp[c, k] += h
+        wm[c, k] -= h
+        fd[c, k] = (half_mse(net.with_weights(wp), X, y) - half_mse(net.with_weights(wm), X, y)) / (2 * h)
+    assert np.all(dE[~net.mask] == 0.0)
+    np.testing.assert_allclose(dE, fd, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("clip", [False, True])
+def test_grouped_epochs_are_the_row_by_row_descent(seed: int, clip: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Batch training on the grouped rows against the same training with every epoch summed row by row
+    (``_Problem.descent``, the formula before grouping): the same epochs and halvings, MSE history within
+    1e-12 relative, confidences within 1e-12."""
+    rng = np.random.default_rng(200 + seed)
+    base = small_net(rng, uncovered=bool(seed % 2))
+    net = dataclasses.replace(base, output_range=(0.5, 3.0) if clip else None, fallback=1.5).with_weights(base.weights)
+    X, y = repeated_data(rng, 600, 25)
+    p = SupervisedParams(eta=2.0, target_mse=0.0, max_epochs=60)  # a rate that overshoots now and then
+    start = from_scratch(net, consequents="listed")
+    grouped = train_supervised(start, X, y, p)
+
+    class RowByRow:
+        def __init__(self, net: FuzzyNetwork, X: np.ndarray, y: np.ndarray, kernels: object = None):
+            self.problem = supervised._Problem(net, X, y)
+
+        def descent(self, W: np.ndarray) -> tuple[float, np.ndarray]:
+            return self.problem.descent(W)
+
+    monkeypatch.setattr(supervised, "_Groups", RowByRow)
+    rows = train_supervised(start, X, y, p)
+    assert grouped.epochs == rows.epochs == 60
+    accepted = np.diff(rows.history) != 0.0
+    assert np.array_equal(np.diff(grouped.history) != 0.0, accepted) and not accepted.all()  # the same halvings
+    np.testing.assert_allclose(grouped.history, rows.history, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(grouped.network.weights, rows.network.weights, rtol=0.0, atol=1e-12)
+    assert grouped.history.tobytes() != rows.history.tobytes()  # summed in another order
 
 
 @pytest.mark.parametrize("seed", range(3))

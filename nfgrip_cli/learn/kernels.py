@@ -1,4 +1,5 @@
-"""Compiled kernels (numba) of one on-line learner's actor: the numbers of the numpy code, bit for bit.
+"""Compiled kernels (numba) of one on-line learner's actor and of the supervised batch epoch: the numbers of
+the numpy code, bit for bit.
 
 One learner (``B = 1``) evaluates its rule model and updates its confidences every control period, on
 arrays of a few dozen numbers, where numpy's per-call cost is most of the time. These kernels do the
@@ -10,7 +11,9 @@ same arithmetic in the same order as :class:`~nfgrip_cli.learn.online.actor.Batc
   halves beyond) — :func:`pairwise_sum`;
 * ``np.minimum``/``np.maximum``/``np.clip`` as numpy's loops define them (on a tie the second argument;
   a NaN propagates);
-* the simplex projection as the sort-based algorithm of ``project_simplex``, row by row.
+* the simplex projection as the sort-based algorithm of ``project_simplex``, row by row;
+* the supervised learner's batch epoch (:func:`grouped_descent`): its sums in index order from the first
+  term, as ``np.add.accumulate`` adds, the order its numpy code is written in.
 
 Each formula has its owner in the numpy code, and its kernel is the owner's compiled one-point form, named
 after it: :func:`firing` (``FuzzyNetwork.firing``), :func:`output_and_grad` (the centre of sums and its
@@ -497,28 +500,9 @@ def update_batch(W, D, active, mask, n_valid, out, u):
 
 
 @njit(cache=True, nogil=True)
-def descent_rows(num, den, target, fallback, has_clip, clip_lo, clip_hi, raw, u, uy, sq):
-    """The per-row part of ``_Problem.descent`` (:mod:`nfgrip_cli.learn.supervised`) from the sums N = F n and
-    D = F d (the products stay numpy's): the unclipped output ``raw`` (``Defuzzifier.raw``), the error
-    e = target - clip(raw), ``u`` = e / D (0 where D is not > 0) and ``uy`` = u raw (``Defuzzifier.vjp``'s
-    two vectors), ``sq`` = e e; returns ``np.add.reduce(sq)`` (the MSE times N)."""
-    for n in range(num.shape[0]):
-        d = den[n]
-        ok = d > 0.0
-        y = num[n] / d if ok else fallback
-        e = target[n] - (_clip(y, clip_lo, clip_hi) if has_clip else y)
-        sq[n] = e * e
-        raw[n] = y
-        un = e / d if ok else 0.0
-        u[n] = un
-        uy[n] = un * y
-    return pairwise_sum(sq)
-
-
-@njit(cache=True, nogil=True)
 def descent_grad(s1, s2, areas, centres, mask, n, g):
-    """``Defuzzifier.vjp``'s table from its two products s1 = F^T u, s2 = F^T (u y), divided by ``n`` (the
-    rows) as ``_Problem.descent`` divides it: ``g[c, k] = a_k (s1_c z_k - s2_c)`` inside the mask, else 0."""
+    """``Defuzzifier.vjp``'s table from its two sums s1 = F^T u, s2 = F^T (u y), divided by ``n`` (the
+    rows) as ``_Groups.descent`` divides it: ``g[c, k] = a_k (s1_c z_k - s2_c)`` inside the mask, else 0."""
     P, K = g.shape
     for c in range(P):
         for k in range(K):
@@ -526,8 +510,68 @@ def descent_grad(s1, s2, areas, centres, mask, n, g):
 
 
 @njit(cache=True, nogil=True)
+def grouped_descent(
+    W, areas, centres, mask, FgT, count, mean, resid, square_sum, n_rows, fallback, has_clip, lo, hi, work, g
+):
+    """``_Groups.descent`` of :mod:`nfgrip_cli.learn.supervised`: the batch epoch's MSE (returned) and gradient
+    (into ``g``, (P, K)) over the data's distinct firing rows, ``FgT`` (P, G) (one column per group), from
+    each group's ``count``, ``mean`` target and ``resid`` (its targets' sum about the mean) and
+    ``square_sum`` (the targets' squares about their group's mean, summed).
+
+    Every sum runs in index order, one term at a time from the first (``np.add.accumulate``'s order, as the
+    numpy code sums); the loops run independent sums side by side, each in that order. ``work`` is
+    (6, max(P, G)) of scratch."""
+    P, K = W.shape
+    G = FgT.shape[1]
+    num_c, den_c, num, den, u, uy = work[0], work[1], work[2], work[3], work[4], work[5]
+    # the defuzzifier's tables: per cell, sum_k (w a) z and sum_k w a
+    for c in range(P):
+        wa = W[c, 0] * areas[0]
+        n_c = wa * centres[0]
+        d_c = wa
+        for k in range(1, K):
+            wa = W[c, k] * areas[k]
+            n_c += wa * centres[k]
+            d_c += wa
+        num_c[c] = n_c
+        den_c[c] = d_c
+    # per group: N = sum_c F n_c and D = sum_c F d_c
+    for r in range(G):
+        num[r] = FgT[0, r] * num_c[0]
+        den[r] = FgT[0, r] * den_c[0]
+    for c in range(1, P):
+        for r in range(G):
+            num[r] += FgT[c, r] * num_c[c]
+            den[r] += FgT[c, r] * den_c[c]
+    # per group: the output, the error about the group's mean, the group's error sum and squares, u and u y
+    total = 0.0
+    for r in range(G):
+        ok = den[r] > 0.0
+        y = num[r] / den[r] if ok else fallback
+        e = mean[r] - (_clip(y, lo, hi) if has_clip else y)
+        es = count[r] * e + resid[r]
+        sq = e * (es + resid[r])
+        total = sq if r == 0 else total + sq
+        ur = es / den[r] if ok else 0.0
+        u[r] = ur
+        uy[r] = ur * y
+    total += square_sum
+    # per cell: sum_g F u and sum_g F u y (into num_c, den_c), then the gradient table
+    for c in range(P):
+        s1 = FgT[c, 0] * u[0]
+        s2 = FgT[c, 0] * uy[0]
+        for r in range(1, G):
+            s1 += FgT[c, r] * u[r]
+            s2 += FgT[c, r] * uy[r]
+        num_c[c] = s1
+        den_c[c] = s2
+    descent_grad(num_c, den_c, areas, centres, mask, n_rows, g)
+    return total / n_rows
+
+
+@njit(cache=True, nogil=True)
 def delta_step(W, g, velocity, eta, momentum, mask, n_valid, W_new, v_new, x, out, u):
-    """``_step`` of :mod:`nfgrip_cli.learn.supervised` with the simplex projection: ``W_new`` = the
+    """``_Step`` of :mod:`nfgrip_cli.learn.supervised` with the simplex projection: ``W_new`` = the
     projection (``project_simplex``, row by row as :func:`project_row`) of ``W + eta g + momentum velocity``
     and ``v_new = W_new - W``. ``x``, ``out`` and ``u`` (K,) are work buffers."""
     R, K = W.shape

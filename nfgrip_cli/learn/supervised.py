@@ -15,9 +15,12 @@ dy_n/dw_ck = F_nc a_k (z_k - y_n) / D_n,
 
     -dE/dw_ck = mean_n e_n dy_n/dw_ck = a_k [ (F^T (e/D))_c z_k - (F^T (e y/D))_c ] / N.
 
-The firing matrix F (N, P) depends only on the inputs, so it is computed once; an epoch is then a
-few (N, P) matrix-vector products (no Python loop over samples in batch mode).  Samples that fire
-no covered cell (D = 0) get the network's fallback output and contribute no gradient.
+The firing matrix F (N, P) depends only on the inputs, so it is computed once.  Rows that fire the
+same have the same output, so a batch epoch sums over the distinct firing rows, each with its count
+of rows and its targets' mean (and, once, the targets' squares about the means): the same MSE and
+gradient as row by row, summed in another order (:class:`_Groups`).  Demonstration data fire few
+distinct rows (the hybrid's 6,600 rows: about 270).  Samples that fire no covered cell (D = 0) get
+the network's fallback output and contribute no gradient.
 
 After every update the confidences are put back on the constraint set (entries in [0, 1], zero
 outside the mask, each rule summing to 1 over its allowed consequents).  Two projections are
@@ -49,9 +52,10 @@ Modes (``SupervisedParams.mode``):
 
 ``"batch"`` (default)
     one update per epoch with the gradient averaged over the whole data set.  Deterministic (the
-    generator is not used); an epoch costs O(N P).  With eta = m = 0.5, on 4,500 noisy samples of
-    the Table 5.1 teacher, it reaches 0.2 V^2 from scratch in 3 epochs in every one of 40 seeded
-    runs, well under a second, and keeps decreasing monotonically to the noise floor.
+    generator is not used); an epoch costs O(G P) for G <= N distinct firing rows.  With eta = m =
+    0.5, on 4,500 noisy samples of the Table 5.1 teacher, it reaches 0.2 V^2 from scratch in 3
+    epochs in every one of 40 seeded runs, well under a second, and keeps decreasing monotonically
+    to the noise floor.
 ``"online"``
     ``ceil(N / batch_size)`` updates per epoch, each with the gradient averaged over a mini-batch
     of ``batch_size`` samples (1: the classic per-pattern delta rule) taken in a fresh permutation
@@ -67,13 +71,10 @@ output that the error is measured on but ignored in the gradient, as in
 :meth:`FuzzyNetwork.grad_weights` (with centres inside the range the clip never acts, because the
 output is a convex combination of the centres).
 
-Speed, without changing a bit (``tests/test_kernels.py``; the hybrid's golden hashes): a batch epoch runs
-its elementwise part — the output from N = F n and D = F d, the error, its square summed as numpy's
-``add.reduce`` sums it, the vectors e / D and e y / D, the gradient table and the projected step — on
-compiled kernels (:mod:`.kernels`, numba; ``NFGRIP_NO_JIT=1`` or no numba: the numpy code). The four
-(N, P) matrix-vector products stay numpy's: their summation order is the BLAS library's (blocked, with
-fused multiply-adds, chosen per CPU), so no compiled copy could be held to their bits. They are most of an
-epoch (about 90 of 130 µs for 6,600 rows on a 20-cell network).
+The batch epoch runs compiled (:func:`.kernels.grouped_descent` and :func:`.kernels.delta_step`, numba;
+``NFGRIP_NO_JIT=1`` or no numba: the numpy code, the same bits, ``tests/test_kernels.py``): every sum runs
+in index order from its first term (``np.add.accumulate``'s order; no BLAS, whose order is the library's
+and the CPU's). The on-line mode's mini-batches are summed row by row with numpy's products.
 """
 
 from __future__ import annotations
@@ -146,26 +147,14 @@ class SupervisedResult:
 
 
 class _Problem:
-    """A data set bound to one network structure, with the firing matrix computed once.
+    """A data set bound to one network structure, with the firing matrix computed once: the on-line
+    mode's mini-batches, row by row (``F @ n``, ``F @ d`` and the two products of ``Defuzzifier.vjp``)."""
 
-    With ``kernels`` (:mod:`.kernels`), :meth:`descent` over all rows runs its elementwise part compiled
-    (:func:`~.kernels.descent_rows`, :func:`~.kernels.descent_grad`) into buffers made once, around the same
-    four numpy products ``F @ n``, ``F @ d``, ``F.T @ u``, ``F.T @ (u y)``: the numbers of the numpy code.
-    """
-
-    def __init__(self, net: FuzzyNetwork, X: FloatArray, y: FloatArray, kernels: Any = None):
+    def __init__(self, net: FuzzyNetwork, X: FloatArray, y: FloatArray):
         self.F = net.firing(X)  # (N, P)
         self.target = y
         self.mask = net.mask
         self.defuzz = net.defuzzifier
-        self.kernels = kernels
-        if kernels is not None:
-            N, P = self.F.shape
-            self._FT = self.F.T
-            self._rows = [np.empty(N) for _ in range(6)]  # N, D, raw, u, u y, e^2
-            self._s = (np.empty(P), np.empty(P))
-            rng = self.defuzz.output_range
-            self._clip = (rng is not None, *((float(rng[0]), float(rng[1])) if rng is not None else (0.0, 0.0)))
 
     def outputs(self, W: FloatArray, F: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(clipped output, defuzzifier output, denominator D) for the rows F."""
@@ -181,30 +170,92 @@ class _Problem:
 
     def descent(self, W: FloatArray, idx: NDArray[np.intp] | None = None) -> tuple[float, FloatArray]:
         """(MSE over the rows, -dE/dw averaged over them, shape (P, K), zero outside the mask)."""
-        if idx is None and self.kernels is not None:
-            return self._descent_compiled(W)
         F = self.F if idx is None else self.F[idx]
         t = self.target if idx is None else self.target[idx]
         out, raw, den = self.outputs(W, F)
         e = t - out
         return float(np.mean(e**2)), self.defuzz.vjp(F, raw, den, e, self.mask) / F.shape[0]
 
-    def _descent_compiled(self, W: FloatArray) -> tuple[float, FloatArray]:
-        """:meth:`descent` over all rows, the same numbers: numpy's products, the rest compiled."""
-        num, den, raw, u, uy, sq = self._rows
-        s1, s2 = self._s
+
+class _Groups:
+    """A data set for the batch epoch: its rows grouped by their firing strengths (rows whose firing rows are
+    the same bits have the same output), so that an epoch's sums run over the G distinct firing rows.
+
+    Per group g, once (in data order, ``np.bincount``): the firing row F_g (the columns of ``FgT``; a batch
+    epoch holds at most one copy of the firing matrix), the number of rows n_g, their mean target m_g and
+    their deviations' sum R_g = sum_i (t_i - m_g) (zero but for rounding); and Q = sum_i (t_i - m_g(i))^2
+    over all rows. With the group's output y_g, its clip c_g and e_g = m_g - c_g, the rows' error sum and
+    squares are exactly
+
+        S_g = sum_i (t_i - c_g) = n_g e_g + R_g,      sum_i (t_i - c_g)^2 = e_g (S_g + R_g) + sum_i (t_i - m_g)^2,
+
+    so :meth:`descent` is the row-by-row MSE and gradient, summed in another order:
+
+        MSE = (sum_g e_g (S_g + R_g) + Q) / N,    -dE/dw_ck = a_k [ sum_g F_gc u_g z_k - sum_g F_gc u_g y_g ] / N,
+
+    u_g = S_g / D_g (0 where D_g is not > 0). Every sum runs in index order from its first term
+    (``np.add.accumulate``; no BLAS), and the compiled form (:func:`~.kernels.grouped_descent`, with
+    ``kernels``) sums in the same order: the numpy code's bits. The groups are in the order of their first
+    row.
+    """
+
+    def __init__(self, net: FuzzyNetwork, X: FloatArray, y: FloatArray, kernels: Any = None):
+        F = np.ascontiguousarray(net.firing(X))  # (N, P)
+        N, P = F.shape
+        keys = F.view(np.dtype((np.void, 8 * P))).ravel()  # a row's bytes
+        _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        order = np.argsort(first)  # the groups by their first row
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.shape[0])
+        group = rank[inverse.ravel()]
+        G = order.shape[0]
+        self.FgT = np.ascontiguousarray(F[first[order]].T)  # (P, G): the distinct firing rows as columns
+        del F, keys
+        self.count = np.bincount(group, minlength=G).astype(float)
+        self.mean = np.bincount(group, weights=y, minlength=G) / self.count
+        dev = y - self.mean[group]
+        self.resid = np.bincount(group, weights=dev, minlength=G)
+        self.square_sum = float(np.add.reduce(dev * dev))  # Q
+        self.n_rows = float(N)
+        self.mask = net.mask
+        self.defuzz = d = net.defuzzifier
+        self.kernels = kernels
+        if kernels is not None:
+            self._work = np.empty((6, max(P, G)))
+            rng = d.output_range
+            self._clip = (rng is not None, *((float(rng[0]), float(rng[1])) if rng is not None else (0.0, 0.0)))
+
+    def descent(self, W: FloatArray) -> tuple[float, FloatArray]:
+        """(MSE over the rows, -dE/dw averaged over them, shape (P, K), zero outside the mask)."""
         d = self.defuzz
-        num_c, den_c = d.tables(W)
-        np.matmul(self.F, num_c, out=num)
-        np.matmul(self.F, den_c, out=den)
-        has_clip, lo, hi = self._clip
-        total = self.kernels.descent_rows(num, den, self.target, d.fallback, has_clip, lo, hi, raw, u, uy, sq)
-        np.matmul(self._FT, u, out=s1)
-        np.matmul(self._FT, uy, out=s2)
-        g = np.empty(self.mask.shape)
-        n = self.F.shape[0]
-        self.kernels.descent_grad(s1, s2, d.areas, d.centres, self.mask, n, g)
-        return float(total / n), g
+        if self.kernels is not None:
+            g = np.empty(self.mask.shape)
+            has_clip, lo, hi = self._clip
+            mse = self.kernels.grouped_descent(
+                W, d.areas, d.centres, self.mask, self.FgT, self.count, self.mean, self.resid,
+                self.square_sum, self.n_rows, d.fallback, has_clip, lo, hi, self._work, g,
+            )  # fmt: skip
+            return float(mse), g
+        with np.errstate(all="ignore"):
+            wa = W * d.areas
+            num = _in_order(self.FgT * _in_order(wa * d.centres, 1)[:, None], 0)
+            den = _in_order(self.FgT * _in_order(wa, 1)[:, None], 0)
+            y = d.raw(num, den)
+            e = self.mean - d.clip(y)
+            es = self.count * e + self.resid  # S_g
+            total = _in_order(e * (es + self.resid), 0) + self.square_sum
+            ok = den > 0.0
+            u = np.where(ok, es / np.where(ok, den, 1.0), 0.0)
+            s1 = _in_order(self.FgT * u, 1)
+            s2 = _in_order(self.FgT * (u * y), 1)
+            g = np.where(self.mask, d.areas * (s1[:, None] * d.centres - s2[:, None]), 0.0) / self.n_rows
+        return float(total / self.n_rows), g
+
+
+def _in_order(a: FloatArray, axis: int) -> FloatArray:
+    """The sums of ``a`` along ``axis`` term by term from the first (``np.add.accumulate``'s last entry)."""
+    out: FloatArray = np.take(np.add.accumulate(a, axis=axis), -1, axis=axis)
+    return out
 
 
 def _check_data(net: FuzzyNetwork, X: object, y: object) -> tuple[FloatArray, FloatArray]:
@@ -222,11 +273,11 @@ def _check_data(net: FuzzyNetwork, X: object, y: object) -> tuple[FloatArray, Fl
 def error_gradient(net: FuzzyNetwork, X: FloatArray, y: FloatArray) -> tuple[float, FloatArray]:
     """(E, dE/dw) at the network's confidences, E = mean((yhat - y)^2) / 2, dE/dw shape (P, K).
 
-    The unconstrained gradient (no projection), zero outside the mask; computed with the
-    precomputed-firing route that :func:`train_supervised` uses.
+    The unconstrained gradient (no projection), zero outside the mask; computed as a batch epoch of
+    :func:`train_supervised` computes it (the rows grouped by their firing).
     """
     Xm, yv = _check_data(net, X, y)
-    mse, g = _Problem(net, Xm, yv).descent(net.weights)
+    mse, g = _Groups(net, Xm, yv, compiled_kernels()).descent(net.weights)
     return mse / 2.0, -g
 
 
@@ -253,23 +304,28 @@ def train_supervised(
         raise ValueError("online training with shuffle=True needs a numpy.random.Generator")
     batch = p.mode == "batch"
     kernels = compiled_kernels() if batch else None
-    prob = _Problem(net, Xm, yv, kernels)
+    groups = _Groups(net, Xm, yv, kernels) if batch else None
+    prob = None if batch else _Problem(net, Xm, yv)
     step = _Step(p, net, kernels)
     N = Xm.shape[0]
     W = project(net.weights, net.mask)
     velocity = np.zeros_like(W)
     eta = p.eta
-    mse, g = prob.descent(W) if batch else (prob.mse(W), None)
+    if groups is not None:
+        mse, g = groups.descent(W)
+    else:
+        assert prob is not None
+        mse, g = prob.mse(W), None
     initial = mse
     history: list[float] = []
     converged = mse <= p.target_mse
     epoch = 0
     while not converged and epoch < p.max_epochs:
         epoch += 1
-        if batch:
+        if groups is not None:
             assert g is not None
             W_try, v_try = step(W, g, velocity, eta)
-            mse_try, g_try = prob.descent(W_try)  # the new MSE and the next epoch's gradient in one pass
+            mse_try, g_try = groups.descent(W_try)  # the new MSE and the next epoch's gradient in one pass
             if p.adaptive and mse_try > mse:
                 # the step overshot: keep the weights, forget the momentum, halve the rate
                 eta *= 0.5
@@ -279,6 +335,7 @@ def train_supervised(
                 if p.adaptive:
                     eta = min(p.eta, eta * 1.1)
         else:
+            assert prob is not None
             order = rng.permutation(N) if (p.shuffle and rng is not None) else np.arange(N)
             bs = int(p.batch_size)
             for start in range(0, N, bs):
