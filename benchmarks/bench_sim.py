@@ -15,18 +15,27 @@ for a batch). Rows:
   noise fault so that the seeds matter: aggregate times faster than real time
   (``batch * simulated seconds / wall``) and cost per control step; target >= 20,000x.
 
+Kernels against numpy, side by side: a batch (and the array backend) runs the exact batched inference and
+the plant on the compiled kernels of ``nfgrip_cli/sim/kernels.py`` unless ``NFGRIP_NO_JIT=1``, which runs
+the numpy code (the reference, the code before the kernels). Each side-by-side row is timed on both,
+interleaved (kernels, numpy, kernels, ...; the machine may be shared: the best and the median of the
+repeats), the ratio numpy / kernels printed (target >= 2x for the batch) and the traces checked equal,
+array for array. B = 1 runs the plain-Python scalar path either way (no kernels: a ratio near 1).
+
 Wall times include building the simulator (precomputing the per-step inputs) and recording the trace.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import os
 import platform
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: make the repo's package importable without installing
@@ -43,6 +52,77 @@ from nfgrip_cli.specs import load_spec  # noqa: E402
 
 SINGLE_MIN_X = 500.0
 BATCH_MIN_X = 20_000.0
+KERNEL_MIN_RATIO = 2.0  # the batch on the kernels against numpy
+
+
+def cpu() -> str:
+    """The CPU model and the number of logical cores (from /proc/cpuinfo where there is one)."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores"
+    models = [ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("model name")]
+    count = sum(1 for ln in lines if ln.startswith("processor"))
+    return f"{models[0] if models else platform.machine()}, {count or os.cpu_count()} cores"
+
+
+@contextlib.contextmanager
+def backend(jit: bool) -> Iterator[None]:
+    """Run on the kernels (``jit``) or on numpy (``NFGRIP_NO_JIT=1``), the environment restored after."""
+    old = os.environ.get("NFGRIP_NO_JIT")
+    os.environ["NFGRIP_NO_JIT"] = "0" if jit else "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["NFGRIP_NO_JIT"]
+        else:
+            os.environ["NFGRIP_NO_JIT"] = old
+
+
+def side_by_side(run: Callable[[], Trace], repeats: int) -> tuple[dict[bool, list[float]], dict[bool, Trace]]:
+    """Wall times (s) of ``repeats`` runs on the kernels and on numpy, interleaved, after one warm-up run of
+    each (which compiles or loads the kernels), and each backend's last trace."""
+    times: dict[bool, list[float]] = {True: [], False: []}
+    traces: dict[bool, Trace] = {}
+    for jit in (True, False):
+        with backend(jit):
+            traces[jit] = run()
+    for _ in range(repeats):
+        for jit in (True, False):
+            with backend(jit):
+                t0 = time.perf_counter()
+                traces[jit] = run()
+                times[jit].append(time.perf_counter() - t0)
+    return times, traces
+
+
+def same_trace(a: Trace, b: Trace) -> bool:
+    """Every array of two traces equal (``array_equal``, NaN equal to NaN)."""
+    return all(
+        np.array_equal(np.asarray(getattr(a, f.name)), np.asarray(getattr(b, f.name)), equal_nan=True)
+        for f in dataclasses.fields(a)
+    )
+
+
+def ratio_rows(times: dict[bool, list[float]], scale: float, same: bool) -> float:
+    """Print the kernels' and numpy's rows (times real time for ``scale`` simulated seconds); return the
+    ratio of the medians, numpy / kernels."""
+    best = {j: min(t) for j, t in times.items()}
+    med = {j: statistics.median(t) for j, t in times.items()}
+    for jit, name in ((True, "kernels"), (False, "numpy (NFGRIP_NO_JIT=1)")):
+        row(
+            f"{name}: wall median / best",
+            f"{med[jit] * 1e3:.1f} ms",
+            f"/ {best[jit] * 1e3:.1f} ms: {scale / med[jit]:,.0f}x real time ({scale / best[jit]:,.0f}x best)",
+        )
+    ratio = med[False] / med[True]
+    row(
+        "numpy / kernels (median; best)",
+        f"{ratio:.2f}x",
+        f"({best[False] / best[True]:.2f}x); traces identical: {'yes' if same else 'NO'}",
+    )
+    return ratio
 
 
 def timed(run: Callable[[], Trace], repeats: int) -> tuple[float, Trace]:
@@ -89,11 +169,11 @@ def main(argv: list[str] | None = None) -> int:
     setup = setup_from_scenario(scenario)
     net = network_from_spec(rulebase)
     control = network_controller(net)
-    single_reps, batch_reps = (3, 1) if args.quick else (15, 3)
+    single_reps, batch_reps = (3, 1) if args.quick else (15, 5)
 
     print(
         f"simulation benchmark: scenario {scenario.name}, rule base {rulebase.name}; "
-        f"python {platform.python_version()}, numpy {np.__version__}"
+        f"python {platform.python_version()}, numpy {np.__version__}; {cpu()}"
     )
     t1, tr1 = timed(lambda: rollout(setup, control), single_reps)
     sim_s, steps = tr1.end_s, tr1.t_s.size
@@ -112,30 +192,48 @@ def main(argv: list[str] | None = None) -> int:
     )
     row("per control step", f"{t1 / steps * 1e6:.1f} us", f"({share:.0%} of periods by the exact macro step)")
     t_sub, _ = timed(lambda: rollout(setup, control, macro_steps=False), max(1, single_reps // 3))
-    t_arr, _ = timed(lambda: rollout(setup, control, scalar=False), max(1, single_reps // 3))
+    with backend(False):
+        t_arr, _ = timed(lambda: rollout(setup, control, scalar=False), max(1, single_reps // 3))
     row("reference: without the macro step", f"{sim_s / t_sub:,.0f}x", f"({t_sub * 1e3:.1f} ms)")
     row("reference: array backend (numpy, B=1)", f"{sim_s / t_arr:,.0f}x", f"({t_arr * 1e3:.1f} ms)")
+    times1, traces1 = side_by_side(lambda: rollout(setup, control), single_reps)
+    print("B=1, side by side (the plain-Python scalar path either way: the kernels are the array backend's)")
+    ratio_1 = ratio_rows(times1, sim_s, same_trace(traces1[True], traces1[False]))
+    times_a, traces_a = side_by_side(lambda: rollout(setup, control, scalar=False), max(1, single_reps // 3))
+    print("B=1 on the array backend, side by side")
+    ratio_rows(times_a, sim_s, same_trace(traces_a[True], traces_a[False]))
 
     B = args.batch
     noisy = dataclasses.replace(setup, faults=(*setup.faults, Fault("force", "noise", args.noise_mn)))
     seed = args.seed
-    tb, trb = timed(lambda: rollout(noisy, control, batch=B, rng=np.random.default_rng(seed)), batch_reps)
+    timesb, tracesb = side_by_side(
+        lambda: rollout(noisy, control, batch=B, rng=np.random.default_rng(seed)), batch_reps
+    )
+    trb = tracesb[True]
+    tb = statistics.median(timesb[True])
     xb = B * trb.end_s / tb
     share_b = macro_share(noisy, control, B, np.random.default_rng(args.seed))
     distinct = len({trb.voltage_v[i].tobytes() for i in range(B)})
-    print(f"batch B={B:,} (force noise {args.noise_mn:g} mN: {distinct:,} distinct voltage traces)")
-    row("rollout wall time (median)", f"{tb:.3f} s")
+    print(f"batch B={B:,} (force noise {args.noise_mn:g} mN: {distinct:,} distinct voltage traces), side by side")
+    same_b = same_trace(tracesb[True], tracesb[False])
+    ratio_b = ratio_rows(timesb, B * trb.end_s, same_b)
     row(
-        "aggregate times faster than real time",
+        "aggregate times faster than real time (kernels)",
         f"{xb:,.0f}x",
         f"target >= {BATCH_MIN_X:,.0f}x: {verdict(xb >= BATCH_MIN_X)}",
     )
     row(
-        "per control step (whole batch)",
+        "kernels against numpy, batch (median)",
+        f"{ratio_b:.2f}x",
+        f"target >= {KERNEL_MIN_RATIO:g}x: {verdict(ratio_b >= KERNEL_MIN_RATIO)}",
+    )
+    row(
+        "per control step (whole batch, kernels)",
         f"{tb / steps * 1e6:.0f} us",
         f"({tb / steps / B * 1e9:.0f} ns per element; {share_b:.0%} by the macro step)",
     )
-    ok = x1 >= SINGLE_MIN_X and xb >= BATCH_MIN_X
+    print(f"summary: kernels / numpy = {ratio_1:.2f}x at B=1, {ratio_b:.2f}x at B={B:,}; {cpu()}")
+    ok = x1 >= SINGLE_MIN_X and xb >= BATCH_MIN_X and ratio_b >= KERNEL_MIN_RATIO and same_b
     print(f"overall: {verdict(ok)}")
     return 1 if args.check and not ok else 0
 

@@ -441,14 +441,15 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
     import sys
 
     # every module of the numeric core, found, not listed: a new one is covered without editing this test.
-    # learn.kernels is numba's, which itself imports yaml (for its own configuration file): it is held to
-    # importing math, numpy and numba only, read from its source
+    # The kernel modules (learn.kernels, sim.kernels) are numba's, which itself imports yaml (for its own
+    # configuration file): they are held to importing math, numpy and numba only, read from their source
+    kernels = ("nfgrip_cli.learn.kernels", "nfgrip_cli.sim.kernels")
     code = (
         "import sys, importlib, pkgutil\n"
         "for sub in ('fuzzy', 'plant', 'sim', 'learn', 'experiments'):\n"
         "    pkg = importlib.import_module('nfgrip_cli.' + sub)\n"
         "    for m in pkgutil.walk_packages(pkg.__path__, f'nfgrip_cli.{sub}.'):\n"
-        "        if m.name != 'nfgrip_cli.learn.kernels':\n"
+        f"        if m.name not in {kernels!r}:\n"
         "            importlib.import_module(m.name)\n"
         "front = ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray', 'numba')\n"
         "bad = [m for m in front if m in sys.modules]\n"
@@ -458,12 +459,15 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
     import ast
     from pathlib import Path
 
-    import nfgrip_cli.learn
+    import nfgrip_cli
 
-    tree = ast.parse((Path(nfgrip_cli.learn.__file__).parent / "kernels.py").read_text())
-    names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    names |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
-    assert names <= {"__future__", "math", "numpy", "numba"}, names
+    for module in kernels:
+        path = Path(nfgrip_cli.__file__).parent.joinpath(*module.split(".")[1:]).with_suffix(".py")
+        tree = ast.parse(path.read_text())
+        names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        names |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+        names |= {"." for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}  # no package imports
+        assert names <= {"__future__", "math", "numpy", "numba"}, (module, names)
 
 
 # ---------------------------------------------------------------- the step contract

@@ -32,6 +32,7 @@ from ..errors import InputError
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.hierarchy import Hierarchy
 from ..fuzzy.membership import FloatArray
+from .jit import sim_kernels
 from .setup import Action
 from .signals import LOOP_SIGNALS, canonical_unit
 
@@ -71,13 +72,115 @@ def exact_forward(model: Any, X: FloatArray) -> FloatArray:
 
     Each block's output is its defuzzifier's ``finish_in_order`` (the scalar path's sums, in its order;
     a BLAS product would add in an order that depends on the batch size), and the model combines them
-    (``combine``: a network's is its one output, the hierarchy's the scalar path's product).
+    (``combine``: a network's is its one output, the hierarchy's the scalar path's product). A flat
+    network or a hierarchy with regular input sets runs on the compiled kernel
+    (:func:`nfgrip_cli.sim.kernels.exact_forward`, the same numbers) unless ``NFGRIP_NO_JIT=1``.
     """
+    kern = sim_kernels()
+    if kern is not None:
+        lay = forward_layout(model)
+        if lay is not None:
+            return lay.run(kern, X)
+    return numpy_forward(model, X)
+
+
+def numpy_forward(model: Any, X: FloatArray) -> FloatArray:
+    """:func:`exact_forward` on numpy (the reference the kernel is held to)."""
     outputs = []
     for block, cols in _column_blocks(model):
         num_c, den_c = block.cell_tables
         outputs.append(block.defuzzifier.finish_in_order(block.firing(X[:, cols]), np.stack([num_c, den_c], axis=1)))
     return model.combine(outputs)
+
+
+@dataclass(frozen=True, eq=False)
+class ForwardLayout:
+    """A rule model as the arguments of :func:`nfgrip_cli.sim.kernels.exact_forward` (numpy arrays; see there).
+
+    Per input (in the model's column order): its range and its sets' ``Partition._kernel`` (padded to the
+    widest input); per block: its first column and input count, its cell tables ``(T, blocks, P)`` (padded
+    with zeros; T = 1: one model), fallback and clip; the hierarchy's scale and clip.
+    """
+
+    n_inputs: int
+    inputs: tuple[Any, ...]
+    """(in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, first, n_inputs)"""
+    num: FloatArray
+    den: FloatArray
+    outputs: tuple[Any, ...]
+    """(fallback, has_clip, clip_lo, clip_hi, hierarchy, scale, h_clip, h_lo, h_hi)"""
+
+    def stacked(self, tables: Sequence[FloatArray]) -> ForwardLayout:
+        """This layout with row ``b``'s own cell tables: ``tables[k]`` (B, P_k, 2) for block ``k``."""
+        T, width = tables[0].shape[0], self.num.shape[2]
+        num, den = np.zeros((T, len(tables), width)), np.zeros((T, len(tables), width))
+        for k, tab in enumerate(tables):
+            num[:, k, : tab.shape[1]] = tab[:, :, 0]
+            den[:, k, : tab.shape[1]] = tab[:, :, 1]
+        return ForwardLayout(self.n_inputs, self.inputs, num, den, self.outputs)
+
+    def run(self, kern: Any, X: FloatArray) -> FloatArray:
+        """The kernel's outputs for the rows of ``X`` (B, n)."""
+        X = np.ascontiguousarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.n_inputs:
+            raise InputError(f"expected inputs of shape (B, {self.n_inputs}), got {X.shape}")
+        if self.num.shape[0] > 1 and X.shape[0] != self.num.shape[0]:
+            raise InputError(f"{X.shape[0]} rows of inputs for {self.num.shape[0]} stacked rule models")
+        out: FloatArray = kern.exact_forward(X, *self.inputs, self.num, self.den, *self.outputs)
+        return out
+
+
+def forward_layout(model: Any) -> ForwardLayout | None:
+    """``model``'s :class:`ForwardLayout`, made once and kept with the model (like its cell tables); None when
+    the kernel cannot evaluate it (an input set that is not a regular triangle, or a model of another kind)."""
+    cached = model.__dict__.get("_forward_layout")
+    if cached is not None:
+        return cached if cached is not False else None
+    lay = _make_layout(model)
+    model.__dict__["_forward_layout"] = False if lay is None else lay  # a cached_property's slot: frozen as well
+    return lay
+
+
+def _make_layout(model: Any) -> ForwardLayout | None:
+    if isinstance(model, Hierarchy):
+        rng = model.output_range
+        hier = (True, float(model.scale), rng is not None, *(rng if rng is not None else (0.0, 0.0)))
+    elif isinstance(model, FuzzyNetwork):
+        hier = (False, 1.0, False, 0.0, 0.0)
+    else:
+        return None
+    parts = [p for block in model.blocks for p in block.inputs]
+    if any(p._kernel[4] for p in parts):  # an irregular set: Partition.grades takes the general formula
+        return None
+    n, width = len(parts), max(p.size for p in parts)
+    sets = np.ones((4, n, width))
+    for i, p in enumerate(parts):
+        for row, values in zip(sets, p._kernel[:4], strict=True):
+            row[i, : p.size] = values
+    blocks = model.blocks
+    firsts = np.cumsum([0] + [b.n_inputs for b in blocks])[:-1]
+    cells = max(b.n_cells for b in blocks)
+    num, den = np.zeros((1, len(blocks), cells)), np.zeros((1, len(blocks), cells))
+    for k, b in enumerate(blocks):
+        num_c, den_c = b.cell_tables
+        num[0, k, : num_c.size], den[0, k, : den_c.size] = num_c, den_c
+    ranges = [b.output_range for b in blocks]
+    inputs = (
+        np.array([p.lo for p in parts]),
+        np.array([p.hi for p in parts]),
+        np.array([p.size for p in parts], dtype=np.int64),
+        *(np.ascontiguousarray(a) for a in sets),
+        np.asarray(firsts, dtype=np.int64),
+        np.array([b.n_inputs for b in blocks], dtype=np.int64),
+    )
+    outputs = (
+        np.array([float(b.fallback) for b in blocks]),
+        np.array([r is not None for r in ranges]),
+        np.array([r[0] if r is not None else 0.0 for r in ranges], dtype=float),
+        np.array([r[1] if r is not None else 0.0 for r in ranges], dtype=float),
+        *hier,
+    )
+    return ForwardLayout(n, inputs, num, den, outputs)
 
 
 def structure_key(model: Any) -> tuple[Any, ...]:
@@ -107,8 +210,16 @@ class StackedForward:
             (block, cols, np.stack([np.stack(m.blocks[i].cell_tables, axis=1) for m in models]))
             for i, (block, cols) in enumerate(_column_blocks(first))
         ]
+        self._layout: ForwardLayout | bool | None = None  # the kernel's (False: numpy only), made on first use
 
     def __call__(self, X: FloatArray) -> FloatArray:
+        kern = sim_kernels()
+        if kern is not None:
+            if self._layout is None:
+                lay = forward_layout(self.model)
+                self._layout = False if lay is None else lay.stacked([tables for _, _, tables in self.blocks])
+            if self._layout is not False:
+                return self._layout.run(kern, X)
         return self.model.combine(
             [b.defuzzifier.finish_in_order(b.firing(X[:, cols]), tables) for b, cols, tables in self.blocks]
         )

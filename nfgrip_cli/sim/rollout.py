@@ -86,6 +86,7 @@ from ..plant.gripper import (
 from ..plant.ops import ARRAY, SCALAR
 from ..plant.sensors import SENSOR_NAMES, n_noise
 from .inputs import trial_inputs, unique
+from .jit import sim_kernels
 from .observation import StepResult, array_state, observe, scalar_state, sensor_groups, true_slip
 from .setup import Action, Controller, Reward, SimSetup, combine_setups
 from .signals import TRACE_SIGNALS
@@ -139,6 +140,7 @@ class Sim:
         self._set_inputs()
         self._period_s = self.n_sub * shared.dt_s
         self._set_coeffs(macro_steps)
+        self._set_kernel()
         self._set_sensors(rng)
         self._set_grip_thresholds()
         self._reward = reward
@@ -193,6 +195,35 @@ class Sim:
                 self._one_coeffs = prepare(gripper, obj, dt, scalar=True)
             except InputError:  # per-element parameters: the whole batch takes the physics steps
                 self._one_coeffs = None
+
+    def _set_kernel(self) -> None:
+        """The compiled plant (:func:`nfgrip_cli.sim.kernels.period`) for the array backend, unless
+        ``NFGRIP_NO_JIT=1`` or numba is missing: its coefficients and the trial's inputs as arrays (the last
+        axis ``B``, or 1 when every element shares the value), and its work buffers."""
+        self._kern = None if self._scalar else sim_kernels()
+        if self._kern is None:
+            return
+        B, names = self.batch, self._kern.COEFFS
+
+        def coeffs(c: StepCoeffs) -> FloatArray:
+            return np.stack([np.broadcast_to(np.asarray(getattr(c, f), dtype=float), (B,)) for f in names])
+
+        def rows(x: Any) -> FloatArray:  # a list of shared floats as a column, or an (n, B) array as it is
+            return np.ascontiguousarray(np.array(x, dtype=float).reshape(len(x), -1))
+
+        self._kc = coeffs(self._coeffs)
+        self._kc_period = coeffs(self._period) if self._period is not None else self._kc
+        self._k_inputs = (rows(self._accel), rows(self._fext), rows(self._g_max), rows(self._f_max))
+        self._k_t = np.array(self._t, dtype=float)
+        self._k_work = (np.zeros(B, dtype=bool), np.zeros((8, B)), np.zeros((6, B), dtype=bool))
+        self._k_state: tuple[PlantState, FloatArray, BoolArray] | None = None
+        """the last state the kernel made, with its two arrays (the next period starts from them)"""
+        self._set_kernel_liftoff()
+
+    def _set_kernel_liftoff(self) -> None:
+        if getattr(self, "_kern", None) is not None:
+            self._k_lift = np.atleast_1d(np.asarray(self._liftoff, dtype=float))
+            self._k_supported = np.asarray(self._supported, dtype=bool).reshape(self.n_steps, -1)
 
     def _set_sensors(self, rng: np.random.Generator | Sequence[np.random.Generator] | None) -> None:
         """The sensors: one channel per distinct fault list (elements that share faults share a channel)."""
@@ -276,6 +307,7 @@ class Sim:
         else:  # every element its own lift-off time (e.g. a re-grip after a drop)
             self._liftoff = np.array(lift, dtype=float)
             self._supported = self._last_starts[:, None] < self._liftoff[None, :]
+        self._set_kernel_liftoff()
 
     def regrip(self, mask: ArrayLike, support_s: ArrayLike | None = None) -> StepResult:
         """The elements in ``mask`` start again now: fingers open, the object back on its support for
@@ -483,30 +515,10 @@ class Sim:
         else:
             acc, g_max = self._accel_block(j0)
             offset = j0
-        nxt, ok = (None, False)
-        if self._period is not None:
-            nxt, ok = advance_period_where(self._period, prev, v, g_max, self._f_max[k], self._supported[k])
-        o = self._ops
-        if nxt is not None and o.all(ok):
-            state = nxt
-            self.macro_periods += 1
-            self.macro_element_periods += self.batch
-        elif (
-            nxt is not None
-            and self._one_coeffs is not None
-            and 0 < (n_bad := self.batch - int(np.count_nonzero(ok))) <= _FEW_PHYSICS_ELEMENTS
-        ):
-            state = self._substeps_of(prev, nxt, ok, v, acc, offset, j0)  # type: ignore[arg-type]
-            self.macro_element_periods += self.batch - n_bad
+        if self._kern is not None:
+            state = self._kernel_period(prev, v, acc, offset, g_max, k, j0)
         else:
-            coeffs, lift = self._coeffs, self._liftoff
-            ts, fext = self._t, self._fext
-            state = prev
-            for j in range(j0, j0 + self.n_sub):
-                state = advance(coeffs, state, v, acc[j - offset], fext[j], ts[j], liftoff_s=lift)
-            if nxt is not None and o.any(ok):
-                state = merge_states(ok, nxt, state)  # type: ignore[arg-type]  # a mask on the array backend
-                self.macro_element_periods += int(np.count_nonzero(ok))
+            state = self._numpy_period(prev, v, acc, offset, g_max, k, j0)
         self._state = state
         self._prev = prev
         self._k = k + 1
@@ -519,6 +531,72 @@ class Sim:
             self._a_now = np.clip(a_d, -self._limit, self._limit)
         self._last = self._observe(prev)
         return self._last
+
+    def _numpy_period(self, prev: PlantState, v: Any, acc: Any, offset: int, g_max: Any, k: int, j0: int) -> PlantState:
+        """The plant over control period ``k`` (physics steps ``j0 ..``): the macro step where it is exact, the
+        physics steps elsewhere (see the module doc). The numpy code, the reference of the compiled
+        :meth:`_kernel_period`."""
+        nxt, ok = (None, False)
+        if self._period is not None:
+            nxt, ok = advance_period_where(self._period, prev, v, g_max, self._f_max[k], self._supported[k])
+        o = self._ops
+        if nxt is not None and o.all(ok):
+            self.macro_periods += 1
+            self.macro_element_periods += self.batch
+            return nxt
+        if (
+            nxt is not None
+            and self._one_coeffs is not None
+            and 0 < (n_bad := self.batch - int(np.count_nonzero(ok))) <= _FEW_PHYSICS_ELEMENTS
+        ):
+            self.macro_element_periods += self.batch - n_bad
+            return self._substeps_of(prev, nxt, ok, v, acc, offset, j0)  # type: ignore[arg-type]
+        coeffs, lift = self._coeffs, self._liftoff
+        ts, fext = self._t, self._fext
+        state = prev
+        for j in range(j0, j0 + self.n_sub):
+            state = advance(coeffs, state, v, acc[j - offset], fext[j], ts[j], liftoff_s=lift)
+        if nxt is not None and o.any(ok):
+            state = merge_states(ok, nxt, state)  # type: ignore[arg-type]  # a mask on the array backend
+            self.macro_element_periods += int(np.count_nonzero(ok))
+        return state
+
+    def _kernel_period(
+        self, prev: PlantState, v: Any, acc: Any, offset: int, g_max: Any, k: int, j0: int
+    ) -> PlantState:
+        """:meth:`_numpy_period` on the compiled kernel (:func:`nfgrip_cli.sim.kernels.period`): the same numbers.
+
+        The state is kept as two arrays, (8, B) floats and (2, B) flags, whose rows are the fields of the
+        :class:`PlantState` handed out; a state from elsewhere (the start, a re-grip) is packed first.
+        """
+        last = self._k_state
+        if last is not None and last[0] is prev:
+            prev_f, prev_b = last[1], last[2]
+        else:
+            prev_f = np.stack([prev.x_mm, prev.v_mm_s, prev.u_m_s, prev.s_m, prev.slip_path_mm, prev.force_N,
+                               prev.dropped_at_s, prev.crushed_at_s]).astype(float)  # fmt: skip
+            prev_b = np.stack([prev.dropped, prev.crushed]).astype(bool)
+        acc_k, fext_k, gmax_k, fmax_k = self._k_inputs
+        if self._limit is not None:  # the period's limited accelerations, (n_sub, B), from row ``offset``
+            acc_k, gmax_k = np.ascontiguousarray(acc, dtype=float), np.atleast_1d(np.asarray(g_max, dtype=float))
+        else:
+            gmax_k = gmax_k[k]
+        B = self.batch
+        out_f, out_b = np.empty((8, B)), np.empty((2, B), dtype=bool)
+        ok, w, m = self._k_work
+        few = _FEW_PHYSICS_ELEMENTS if self._one_coeffs is not None else 0
+        n_ok, _ = self._kern.period(  # type: ignore[union-attr]
+            self._kc, self._kc_period, self._period is not None, few, prev_f, prev_b, out_f, out_b, v,
+            acc_k, offset, fext_k, 0, self._k_t, j0, self.n_sub, self.setup.dt_s, self._k_lift, gmax_k,
+            fmax_k[k], self._k_supported[k], ok, w, m,
+        )  # fmt: skip
+        if n_ok == B:
+            self.macro_periods += 1
+        self.macro_element_periods += n_ok
+        f, b = out_f, out_b
+        state = PlantState(f[0], f[1], f[2], f[3], f[4], f[5], b[0], f[6], b[1], f[7])
+        self._k_state = (state, out_f, out_b)
+        return state
 
     def _substeps_of(
         self, prev: PlantState, nxt: PlantState, ok: BoolArray, v: FloatArray, acc: Any, offset: int, j0: int
