@@ -203,16 +203,13 @@ class Sim:
         self._kern = None if self._scalar else sim_kernels()
         if self._kern is None:
             return
-        B, names = self.batch, self._kern.COEFFS
-
-        def coeffs(c: StepCoeffs) -> FloatArray:
-            return np.stack([np.broadcast_to(np.asarray(getattr(c, f), dtype=float), (B,)) for f in names])
+        B = self.batch
 
         def rows(x: Any) -> FloatArray:  # a list of shared floats as a column, or an (n, B) array as it is
             return np.ascontiguousarray(np.array(x, dtype=float).reshape(len(x), -1))
 
-        self._kc = coeffs(self._coeffs)
-        self._kc_period = coeffs(self._period) if self._period is not None else self._kc
+        self._kc = kernel_coeffs(self._coeffs, B)
+        self._kc_period = kernel_coeffs(self._period, B) if self._period is not None else self._kc
         self._k_inputs = (rows(self._accel), rows(self._fext), rows(self._g_max), rows(self._f_max))
         self._k_t = np.array(self._t, dtype=float)
         self._k_work = (np.zeros(B, dtype=bool), np.zeros((8, B)), np.zeros((6, B), dtype=bool))
@@ -670,6 +667,14 @@ class Sim:
         if self._reward is not None and prev is not None:
             reward = self._reward(prev, volts, st, readings, grip)
         return StepResult(t, readings, signals, grip, a, a_d, st, truncated, reward)
+
+
+def kernel_coeffs(c: StepCoeffs, batch: int) -> FloatArray:
+    """The step coefficients ``c`` as the kernels take them: one row per field of
+    :data:`nfgrip_cli.sim.kernels.COEFFS`, each broadcast to ``(batch,)``."""
+    from .kernels import COEFFS
+
+    return np.stack([np.broadcast_to(np.asarray(getattr(c, f), dtype=float), (batch,)) for f in COEFFS])
 
 
 #: up to this many elements of a batch that need the physics steps take them one by one on Python floats
