@@ -17,7 +17,7 @@ from test_cli import run
 from nfgrip_cli.build import load_controller, network_from_spec, setup_from_scenario
 from nfgrip_cli.fuzzy.hierarchy import Hierarchy
 from nfgrip_cli.fuzzy.membership import Partition
-from nfgrip_cli.plant import Fault, GripperParams, ObjectParams, Pulse, accel_blocks
+from nfgrip_cli.plant import Fault, GripperParams, ObjectParams, Pulse, SensorParams, accel_blocks
 from nfgrip_cli.plant.gripper import PlantState, advance, advance_period_where, prepare
 from nfgrip_cli.plant.ops import SCALAR
 from nfgrip_cli.resources import resolve
@@ -306,17 +306,34 @@ def test_a_control_period_is_the_numpy_one(B: int, seed: int, varied: bool, limi
     assert got[0] == got[1]
 
 
+def _faults(rng: np.random.Generator) -> tuple[Fault, ...]:
+    """A force noise, and a few faults of every kind on every sensor, some of them over windows."""
+    pool = [
+        Fault("force", "gain", 3.0, 0.9),
+        Fault("force", "offset", -300.0, 0.5, 0.8),
+        Fault("force", "stuck", math.nan, 0.7, 1.0),
+        Fault("slip", "stuck", 4.0, 0.6, 0.7),
+        Fault("slip", "noise", 0.5, 0.4),
+        Fault("slip", "dead", start_s=1.1),
+        Fault("acceleration", "noise", 0.3),
+        Fault("acceleration", "stuck", math.nan, 0.9),
+        Fault("force", "noise", 5.0, 0.2, 0.6),
+    ]
+    picked = [pool[i] for i in sorted(rng.choice(len(pool), int(rng.integers(0, 4)), replace=False))]
+    return (Fault("force", "noise", 20.0), *picked)
+
+
 def _setups(rng: np.random.Generator, B: int, varied: bool) -> list[SimSetup]:
-    """Short trials (lift-off at 0.3 s, a knock at 0.6 s, arm moves from 0.8 s); per-element objects,
-    pulses, profiles, lift-offs and faults when ``varied``."""
+    """Short trials (lift-off at 0.3 s, a knock at 0.6 s, arm moves from 0.8 s), with sensor faults shared
+    by every element; per-element objects, pulses, profiles, lift-offs and faults when ``varied``."""
     out = []
+    shared = _faults(rng)
+    sensors = SensorParams(slip_mode=str(rng.choice(["encoder", "instant"])))
     for _ in range(B):
         mass = float(rng.choice([0.05, 0.1, 0.2])) if varied else 0.1
         knock = float(rng.choice([2.0, 10.0, 30.0])) if varied else 10.0
         high = float(rng.choice([10.0, 25.0])) if varied else 20.0
-        faults = (Fault("force", "noise", 20.0),)
-        if varied and rng.random() < 0.5:
-            faults += (Fault("force", "gain", 3.0, 0.9),)
+        faults = _faults(rng) if varied else shared
         out.append(
             SimSetup(
                 duration_s=1.4,
@@ -325,6 +342,7 @@ def _setups(rng: np.random.Generator, B: int, varied: bool) -> list[SimSetup]:
                 pulses=(Pulse(0.6, 0.003, knock), Pulse(0.7, 0.002, -knock)),
                 accel_points=tuple(accel_blocks([(0.8, 1.0, high), (1.05, 1.25, -high)], ramp_s=0.05)),
                 faults=faults,
+                sensors=sensors,
             )
         )
     return out

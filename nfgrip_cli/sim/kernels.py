@@ -538,3 +538,117 @@ def period(
                 out_b[0, b] = prev_b[0, b]
                 out_b[1, b] = prev_b[1, b]
     return n_ok, False
+
+
+# ---------------------------------------------------------------- the sensors and the grip state
+
+GAIN, OFFSET, STUCK, DEAD, NOISE = range(5)  # plant.sensors.FAULT_KINDS, in its order
+NOT_TOUCHING, SLIPPING, CRUSHING, OK = range(4)  # plant.gripper's grip-state codes
+
+
+@njit(**_JIT)
+def read_channel(x, kinds, values, starts, ends, n_faults, t, noise, k, last, has_last, lo, hi, res, divisor, out):
+    """:func:`nfgrip_cli.plant.sensors.read_channel` (array backend) of one channel that every element shares:
+    the true values ``x`` (B or 1,) into ``out`` (B,). The channel's faults in list order (``kinds`` as
+    :data:`GAIN` ...), each where ``starts <= t < ends``; the ``j``-th noise fault adds ``value`` times
+    ``noise[k, j, :]``; a stuck fault with a NaN value holds ``last`` (0 without a last reading); then the
+    clip to ``[lo, hi]`` and the rounding to ``res`` (``floor(x / res + 0.5)``, over ``divisor`` when it is
+    one over a whole number, else times ``res``; none when ``res <= 0``)."""
+    B = out.shape[0]
+    for b in range(B):
+        out[b] = _at(x, b)
+    j = 0
+    for f in range(n_faults):
+        kind = kinds[f]
+        if kind == NOISE:
+            j += 1
+        if not (starts[f] <= t and t < ends[f]):
+            continue
+        value = values[f]
+        for b in range(B):
+            if kind == GAIN:
+                out[b] = value * out[b]
+            elif kind == OFFSET:
+                out[b] = out[b] + value
+            elif kind == STUCK:
+                if value != value:
+                    out[b] = last[b] if has_last else 0.0
+                else:
+                    out[b] = value
+            elif kind == DEAD:
+                out[b] = 0.0
+            else:
+                out[b] = out[b] + value * noise[k, j - 1, b]
+    for b in range(B):
+        a = _min(_max(out[b], lo), hi)
+        if res > 0.0:
+            q = np.floor(a / res + 0.5)
+            a = q / divisor if divisor != 0 else q * res
+        out[b] = a
+
+
+@njit(**_JIT)
+def observe(
+    instant,
+    has_prev,
+    prev_path,
+    state_f,
+    dropped,
+    period_s,
+    accel,
+    t,
+    k,
+    kinds,
+    values,
+    starts,
+    ends,
+    n_faults,
+    ranges,
+    divisors,
+    noise_slip,
+    noise_force,
+    noise_accel,
+    last,
+    has_last,
+    slip_threshold,
+    crush_warning,
+    readings,
+    grip,
+    work,
+):
+    """:meth:`nfgrip_cli.sim.rollout.Sim._observe`'s numbers for a batch whose elements share their faults:
+    the slip, force and acceleration readings into ``readings`` (3, B) and the grip-state codes into
+    ``grip`` (B,) int8, from the state after the step ``state_f`` (the (8, B) rows of :func:`period`).
+
+    The slip sensor reads :func:`~nfgrip_cli.sim.observation.true_slip` (``instant``: ``|u|`` in mm/s where
+    ``F > 0``; the encoder: the slip path over the period, 0 without ``prev_path``), the force sensor
+    ``1000 F``, the accelerometer ``accel`` (B or 1,); each through its channel (row ``i`` of the fault
+    tables, ``ranges`` (3, 3): lo, hi, resolution). The grip code is
+    :func:`nfgrip_cli.plant.gripper.grip_code`. ``last`` (3, B) are the previous readings; ``work`` (2, B)."""
+    B = state_f.shape[1]
+    slip = work[0]
+    force = work[1]
+    for b in range(B):
+        f = state_f[5, b]
+        if instant:
+            slip[b] = abs(state_f[2, b]) * 1000.0 if f > 0.0 else 0.0
+        elif has_prev:
+            slip[b] = (state_f[4, b] - prev_path[b]) / period_s
+        else:
+            slip[b] = 0.0
+        force[b] = f * 1000.0
+    for i in range(3):
+        x = slip if i == 0 else force if i == 1 else accel
+        noise = noise_slip if i == 0 else noise_force if i == 1 else noise_accel
+        read_channel(
+            x, kinds[i], values[i], starts[i], ends[i], n_faults[i], t, noise, k, last[i], has_last,
+            ranges[i, 0], ranges[i, 1], ranges[i, 2], divisors[i], readings[i],
+        )  # fmt: skip
+    for b in range(B):
+        f = state_f[5, b]
+        code = SLIPPING if abs(state_f[2, b]) * 1000.0 > _at(slip_threshold, b) else OK
+        if f > _at(crush_warning, b):
+            code = CRUSHING
+        if f <= 0.0 or dropped[b]:
+            code = NOT_TOUCHING
+        grip[b] = code

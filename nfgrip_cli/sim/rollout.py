@@ -84,7 +84,7 @@ from ..plant.gripper import (
     slip_reading,
 )
 from ..plant.ops import ARRAY, SCALAR
-from ..plant.sensors import SENSOR_NAMES, n_noise
+from ..plant.sensors import FAULT_KINDS, SENSOR_NAMES, Channel, n_noise
 from .inputs import trial_inputs, unique
 from .jit import sim_kernels
 from .observation import StepResult, array_state, observe, scalar_state, sensor_groups, true_slip
@@ -140,8 +140,8 @@ class Sim:
         self._set_inputs()
         self._period_s = self.n_sub * shared.dt_s
         self._set_coeffs(macro_steps)
-        self._set_kernel()
         self._set_sensors(rng)
+        self._set_kernel()
         self._set_grip_thresholds()
         self._reward = reward
         self._reward_scalar = getattr(reward, "scalar", None) if self._scalar else None
@@ -216,6 +216,11 @@ class Sim:
         self._k_state: tuple[PlantState, FloatArray, BoolArray] | None = None
         """the last state the kernel made, with its two arrays (the next period starts from them)"""
         self._set_kernel_liftoff()
+        self._k_observe: tuple[Any, ...] | None = None
+        """the sensors' channels as the observe kernel takes them, when every element shares its faults"""
+        self._k_noise: tuple[Any, tuple[FloatArray, ...]] | None = None
+        if len(self._fault_sets) == 1:
+            self._k_observe = _kernel_channels([groups[0][1] for groups in self._sensors])
 
     def _set_kernel_liftoff(self) -> None:
         if getattr(self, "_kern", None) is not None:
@@ -238,6 +243,8 @@ class Sim:
             thr, warn = param_float(thr, "slip_threshold_mm_s"), param_float(warn, "crush warning")
         self._slip_threshold = thr
         self._crush_warning = warn
+        if getattr(self, "_kern", None) is not None:
+            self._k_thresholds = tuple(np.atleast_1d(np.asarray(x, dtype=float)) for x in (thr, warn))
 
     @property
     def _row(self) -> tuple[Any, ...]:
@@ -634,6 +641,10 @@ class Sim:
     def _observe(self, prev: PlantState | None) -> StepResult:
         o, k, st = self._ops, self._k, self._state
         t, a, a_d = self._t_sample[k], self._a_now, self._a_sample[k]
+        if self._kern is not None and self._k_observe is not None and self._k_state and self._k_state[0] is st:
+            r_slip, r_force, r_accel, grip = self._kernel_observe(prev, a, t, k)
+            self._last_readings = (r_slip, r_force, r_accel)
+            return self._batch_result(prev, st, t, a, a_d, r_slip, r_force, r_accel, grip)
         accel = a if self._scalar else np.broadcast_to(np.asarray(a, dtype=float), (self.batch,))
         slip = true_slip(o, self.setup.sensors.slip_mode, prev, st, self._period_s)
         r_slip, r_force, r_accel = observe(o, self._sensors, slip, st, accel, t, self._noise_at(k), self._last_readings)
@@ -658,15 +669,62 @@ class Sim:
                     self._reward_states = (st, after)
                     out.reward = self._reward(before, self.voltage, after, out.readings, grip)
             return out
+        return self._batch_result(prev, st, t, a, a_d, r_slip, r_force, r_accel, np.asarray(code, dtype=np.int8))
+
+    def _batch_result(
+        self, prev: PlantState | None, st: PlantState, t: float, a: Any, a_d: Any, *observed: Any
+    ) -> StepResult:
+        """The array backend's :class:`StepResult` from the readings (slip, force, acceleration) and grip codes."""
+        r_slip, r_force, r_accel, grip = observed
         readings = {"slip": r_slip, "force": r_force, "acceleration": r_accel}
         volts = self._v if isinstance(self._v, np.ndarray) else np.full(self.batch, self._v)
         desired = np.broadcast_to(np.asarray(a_d, dtype=float), (self.batch,))
         signals = {**readings, "voltage": volts, "desired_acceleration": desired}
-        grip = np.asarray(code, dtype=np.int8)
         reward = None
         if self._reward is not None and prev is not None:
             reward = self._reward(prev, volts, st, readings, grip)
-        return StepResult(t, readings, signals, grip, a, a_d, st, truncated, reward)
+        return StepResult(t, readings, signals, grip, a, a_d, st, self._k >= self.n_steps, reward)
+
+    def _kernel_observe(self, prev: PlantState | None, a: Any, t: float, k: int) -> tuple[Any, ...]:
+        """The readings and grip codes of :meth:`_observe` on the compiled kernel
+        (:func:`nfgrip_cli.sim.kernels.observe`, the same numbers), from the state the kernel made."""
+        assert self._k_state is not None and self._k_observe is not None
+        if self._k_noise is None or self._k_noise[0] is not self._noise:  # drawn anew by each reset
+            dummy = np.zeros((1, 1, 1))
+            self._k_noise = (
+                self._noise,
+                tuple(dummy if z[0] is None else np.ascontiguousarray(z[0]) for z in self._noise),
+            )
+        B = self.batch
+        last = self._last_readings
+        has_last = last is not None
+        last_r = np.stack(last) if last is not None else np.zeros((3, B))
+        readings = np.empty((3, B))
+        grip = np.empty(B, dtype=np.int8)
+        instant = self.setup.sensors.slip_mode == "instant"
+        self._kern.observe(  # type: ignore[union-attr]
+            instant, prev is not None, prev.slip_path_mm if prev is not None else last_r[0], self._k_state[1],
+            self._k_state[2][0], self._period_s, np.atleast_1d(np.asarray(a, dtype=float)), t, k, *self._k_observe,
+            *self._k_noise[1], last_r, has_last, self._k_thresholds[0], self._k_thresholds[1], readings, grip,
+            self._k_work[1][:2],
+        )  # fmt: skip
+        return readings[0], readings[1], readings[2], grip
+
+
+def _kernel_channels(channels: Sequence[Channel]) -> tuple[Any, ...]:
+    """The slip, force and acceleration channels as :func:`nfgrip_cli.sim.kernels.observe` takes them: the
+    faults' kinds (indices into ``FAULT_KINDS``), values, start and end times (3, most faults), the number
+    of faults, each sensor's ``(lo, hi, resolution)`` and divisor."""
+    width = max(1, *(len(ch.faults) for ch in channels))
+    kinds = np.zeros((3, width), dtype=np.int64)
+    values, starts, ends = np.zeros((3, width)), np.zeros((3, width)), np.zeros((3, width))
+    for i, ch in enumerate(channels):
+        for j, f in enumerate(ch.faults):
+            kinds[i, j] = FAULT_KINDS.index(f.kind)
+            values[i, j], starts[i, j], ends[i, j] = f.value, f.start_s, f.end_s
+    counts = np.array([len(ch.faults) for ch in channels], dtype=np.int64)
+    ranges = np.array([(ch.lo, ch.hi, ch.resolution) for ch in channels], dtype=float)
+    return kinds, values, starts, ends, counts, ranges, np.array([ch.divisor for ch in channels], dtype=np.int64)
 
 
 def kernel_coeffs(c: StepCoeffs, batch: int) -> FloatArray:
