@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -435,6 +438,23 @@ def test_per_element_setups_roll_out_as_on_numpy(monkeypatch: pytest.MonkeyPatch
 # ---------------------------------------------------------------- which code runs
 
 
+def test_the_kernels_constants_are_the_numpy_codes() -> None:
+    from nfgrip_cli.plant import gripper
+    from nfgrip_cli.plant.sensors import FAULT_KINDS
+
+    assert (kernels.GRAVITY_M_S2, kernels.MACRO_MARGIN) == (gripper.GRAVITY_M_S2, gripper.MACRO_MARGIN)
+    assert [FAULT_KINDS.index(k) for k in ("gain", "offset", "stuck", "dead", "noise")] == [
+        kernels.GAIN,
+        kernels.OFFSET,
+        kernels.STUCK,
+        kernels.DEAD,
+        kernels.NOISE,
+    ]
+    codes = (gripper.NOT_TOUCHING, gripper.SLIPPING, gripper.CRUSHING, gripper.OK)
+    assert codes == (kernels.NOT_TOUCHING, kernels.SLIPPING, kernels.CRUSHING, kernels.OK)
+    assert set(kernels.COEFFS) == set(f.name for f in dataclasses.fields(gripper.StepCoeffs)) - {"ops", "dt", "mass_kg"}
+
+
 def test_the_kernels_are_the_default_and_numpy_the_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("NFGRIP_NO_JIT", raising=False)
     assert Sim(SimSetup(duration_s=0.1), 3)._kern is kernels
@@ -447,6 +467,22 @@ def test_the_kernels_are_the_default_and_numpy_the_fallback(monkeypatch: pytest.
     assert Sim(SimSetup(duration_s=0.1), 3)._kern is None
     X = _inputs(np.random.default_rng(0), 5, 2, False)
     assert bits(exact_forward(MODELS[0], X)) == bits(numpy_forward(MODELS[0], X))
+
+
+def test_a_small_job_in_a_process_without_numba_runs_on_numpy() -> None:
+    """Importing numba and loading the kernels costs more than a few seeds save: they wait for a big job."""
+    code = (
+        "import sys\n"
+        "from nfgrip_cli.sim import Sim, SimSetup\n"
+        "from nfgrip_cli.sim.jit import MIN_WORK\n"
+        "small = Sim(SimSetup(duration_s=1.0), 8)\n"
+        "assert small._kern is None and 'numba' not in sys.modules\n"
+        "big = Sim(SimSetup(duration_s=1.0), MIN_WORK // small.n_steps + 1)\n"
+        "assert big._kern is not None and 'numba' in sys.modules\n"
+        "assert Sim(SimSetup(duration_s=1.0), 8)._kern is big._kern  # loaded now: every batch uses them\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "NFGRIP_NO_JIT"}
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=REPO)
 
 
 def test_simulate_writes_the_same_with_and_without_the_kernels(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -74,9 +74,9 @@ def exact_forward(model: Any, X: FloatArray) -> FloatArray:
     a BLAS product would add in an order that depends on the batch size), and the model combines them
     (``combine``: a network's is its one output, the hierarchy's the scalar path's product). A flat
     network or a hierarchy with regular input sets runs on the compiled kernel
-    (:func:`nfgrip_cli.sim.kernels.exact_forward`, the same numbers) unless ``NFGRIP_NO_JIT=1``.
+    (:func:`nfgrip_cli.sim.kernels.exact_forward`, the same numbers) when :func:`.jit.sim_kernels` gives it.
     """
-    kern = sim_kernels()
+    kern = sim_kernels(len(X))
     if kern is not None:
         lay = forward_layout(model)
         if lay is not None:
@@ -210,10 +210,12 @@ class StackedForward:
             (block, cols, np.stack([np.stack(m.blocks[i].cell_tables, axis=1) for m in models]))
             for i, (block, cols) in enumerate(_column_blocks(first))
         ]
-        self._layout: ForwardLayout | bool | None = None  # the kernel's (False: numpy only), made on first use
+        self._layout: ForwardLayout | Literal[False] | None = (
+            None  # the kernel's (False: numpy only), made on first use
+        )
 
     def __call__(self, X: FloatArray) -> FloatArray:
-        kern = sim_kernels()
+        kern = sim_kernels(len(X))
         if kern is not None:
             if self._layout is None:
                 lay = forward_layout(self.model)

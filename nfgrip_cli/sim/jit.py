@@ -2,22 +2,32 @@
 
 ``NFGRIP_NO_JIT=1`` in the environment chooses numpy, as it does for the learners' kernels; so does a
 missing numba (or one that cannot compile or cache here). Read on every call (a test or a benchmark may
-switch it); numba is imported on the first call that wants it, never at module level.
+switch it). numba is imported on the first call that wants it, never at module level; and since importing
+it and loading the cached kernels costs about 0.3 s, a small job (under :data:`MIN_WORK`) runs on numpy
+unless numba is loaded already: a command that simulates a few seeds starts as fast as before.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 from types import ModuleType
+
+MIN_WORK = 100_000
+"""the work (batch elements x control periods, or rows of a rule model's batch) from which a process that
+has not loaded numba yet loads the kernels: about where they save the 0.3 s they cost to load"""
 
 _loaded: list[ModuleType | None] = []  # the kernels module, or None when it cannot be imported; empty: not tried
 
 
-def sim_kernels() -> ModuleType | None:
-    """:mod:`nfgrip_cli.sim.kernels`, or None for the numpy code (``NFGRIP_NO_JIT=1``, or no numba)."""
+def sim_kernels(work: int | None = None) -> ModuleType | None:
+    """:mod:`nfgrip_cli.sim.kernels`, or None for the numpy code (``NFGRIP_NO_JIT=1``, no numba, or a job of
+    ``work`` under :data:`MIN_WORK` in a process without numba)."""
     if os.environ.get("NFGRIP_NO_JIT", "") not in ("", "0"):
         return None
     if not _loaded:
+        if work is not None and work < MIN_WORK and "numba" not in sys.modules:
+            return None
         try:
             from . import kernels
         except Exception:  # numba is missing, or cannot cache here: the numpy code, the same numbers

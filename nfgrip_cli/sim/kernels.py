@@ -20,7 +20,10 @@ owners in the numpy code, which stays the reference (``NFGRIP_NO_JIT=1``, or no 
 * :func:`advance_period_where` — the exact macro step of :mod:`nfgrip_cli.plant.gripper` (element by element);
 * :func:`period` — what :meth:`nfgrip_cli.sim.rollout.Sim.step` does with the plant in one control period:
   the macro step where it is exact, then all elements' physics steps and the merge, or, for up to ``few``
-  elements that need them, those elements' physics steps one by one.
+  elements that need them, those elements' physics steps one by one;
+* :func:`observe` — the readings and grip codes of ``Sim._observe`` when every element shares its faults:
+  :func:`~nfgrip_cli.sim.observation.true_slip`, :func:`read_channel` (``plant.sensors.read_channel``:
+  the faults in list order, the clip, the rounding) and ``plant.gripper.grip_code``.
 
 Conventions, as numpy's loops define them: ``minimum``/``maximum`` give the second argument on a tie and
 propagate a NaN (:func:`_min`, :func:`_max`); ``clip`` keeps ``x`` on a tie (``np.clip(-0.0, 0.0, 1.0)`` is
@@ -32,9 +35,10 @@ field in the order of :data:`COEFFS`; per-step inputs (arm acceleration, pulse f
 lift-off times) are arrays whose last axis has length ``B`` or 1 (shared by every element). The rule
 model's layout is built by :func:`nfgrip_cli.sim.controllers.forward_layout`.
 
-Every kernel is checked against its owner byte for byte by ``tests/test_sim_kernels.py``. Importing this
-module imports numba (and compiles or loads the cached kernels on first call): import it only where a batch
-is simulated.
+Every kernel is checked against its owner byte for byte by ``tests/test_sim_kernels.py`` (and the whole by
+``tests/golden_online.py``, whose batches run on them). Importing this module imports numba (and compiles
+or loads the cached kernels on first call): :func:`nfgrip_cli.sim.jit.sim_kernels` imports it where a batch
+is simulated. Whole-array assignments (``a[:] = b``) are written as loops: numba takes seconds to compile each.
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-GRAVITY_M_S2 = 9.81  # plant.gripper.GRAVITY_M_S2 (this module imports math, numpy and numba only)
+GRAVITY_M_S2 = 9.81  # plant.gripper.GRAVITY_M_S2 (this module imports numpy and numba only; a test holds them equal)
 MACRO_MARGIN = 1e-9  # plant.gripper.MACRO_MARGIN
 
 COEFFS = (
@@ -66,25 +70,22 @@ COEFFS = (
 has the values of ``mass_arr``)"""
 (DT, TAU, VLIM, NVLIM, KV, DECAY, LAG, XMAX, GAP, STIFF, FLEN, MASS, TWO_MU_S, TWO_MU_K, CRUSH) = range(15)
 
-_JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
-
-
 # ---------------------------------------------------------------- numpy's element-wise conventions
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _max(a, b):
     """``np.maximum(a, b)`` of two floats (the second on a tie, NaN if either is)."""
     return a if (a > b or a != a) else b
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _min(a, b):
     """``np.minimum(a, b)`` of two floats (the second on a tie, NaN if either is)."""
     return a if (a < b or a != a) else b
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _clip(x, lo, hi):
     """``np.clip(x, lo, hi)`` of a float: ``x`` on a tie and when NaN, else the nearer bound."""
     if x != x:
@@ -96,7 +97,7 @@ def _clip(x, lo, hi):
     return x
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _sign(x):
     """``np.sign`` of a float (``0.0`` for either zero, NaN for NaN)."""
     if x > 0.0:
@@ -106,7 +107,7 @@ def _sign(x):
     return 0.0 if x == 0.0 else x
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _at(a, b):
     """Element ``b`` of a per-element array, or its one value when it is shared (length 1)."""
     return a[b] if a.shape[0] > 1 else a[0]
@@ -115,7 +116,7 @@ def _at(a, b):
 # ---------------------------------------------------------------- the exact batched inference
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def grades(X, i, lo, hi, N, a, da, c, dc, G):
     """``Partition.grades`` of column ``i`` of ``X`` (B, n) into ``G[:N]`` (N, B) (row ``N`` of ``G`` receives
     the normalised input): ``u = (min(max(x, lo), hi) - lo) / (hi - lo)``, then, set by set,
@@ -135,7 +136,7 @@ def grades(X, i, lo, hi, N, a, da, c, dc, G):
             g[r] = _min(_max(_min((u[r] - aj) / daj, (cj - u[r]) / dcj), 0.0), 1.0)
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def firing(X, first, n_inputs, in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G):
     """``FuzzyNetwork.firing`` of one block, whose inputs are columns ``first ..`` of ``X`` (B, n): its firing
     strengths into ``F[:P]`` (P, B), cells in row-major order; returns P. The first input's grades as they
@@ -158,7 +159,7 @@ def firing(X, first, n_inputs, in_lo, in_hi, n_sets, set_a, set_da, set_c, set_d
     return n
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def finish_in_order(F, P, num, den, k, fallback, has_clip, lo, hi, y, sn, sd):
     """``Defuzzifier.finish_in_order`` of block ``k`` into ``y`` (B,): per row ``N = F_0 n_0 + F_1 n_1 + ...``
     and ``D`` likewise, added in cell order from the first term; ``N / D`` if ``D > 0`` else ``fallback``;
@@ -192,7 +193,7 @@ def finish_in_order(F, P, num, den, k, fallback, has_clip, lo, hi, y, sn, sd):
         y[r] = _clip(v, lo, hi) if has_clip else v
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def exact_forward(
     X,
     in_lo,
@@ -245,7 +246,7 @@ def exact_forward(
 # ---------------------------------------------------------------- the plant
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def advance(
     members, C, x, v, u, s, path, force, dropped, dropped_at, crushed, crushed_at, volt, acc, fext, t, dt, lift, w, m
 ):
@@ -405,7 +406,7 @@ def advance(
                     crushed_at[b] = t_end
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def advance_period_where(C, x0, v0, u, dropped, crushed, volt, g_max, f_max, supported, x, v, force, ok):
     """:func:`nfgrip_cli.plant.gripper.advance_period_where` of every element (its answer is the element's
     own): the macro step's ``x``, ``v`` and ``force`` into those arrays, and ``ok``; ``C`` is the period's
@@ -445,7 +446,7 @@ def advance_period_where(C, x0, v0, u, dropped, crushed, volt, g_max, f_max, sup
     return n_ok
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def period(
     C,
     Cp,
@@ -546,7 +547,7 @@ GAIN, OFFSET, STUCK, DEAD, NOISE = range(5)  # plant.sensors.FAULT_KINDS, in its
 NOT_TOUCHING, SLIPPING, CRUSHING, OK = range(4)  # plant.gripper's grip-state codes
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def read_channel(x, kinds, values, starts, ends, n_faults, t, noise, k, last, has_last, lo, hi, res, divisor, out):
     """:func:`nfgrip_cli.plant.sensors.read_channel` (array backend) of one channel that every element shares:
     the true values ``x`` (B or 1,) into ``out`` (B,). The channel's faults in list order (``kinds`` as
@@ -587,7 +588,7 @@ def read_channel(x, kinds, values, starts, ends, n_faults, t, noise, k, last, ha
         out[b] = a
 
 
-@njit(**_JIT)
+@njit(cache=True, nogil=True, error_model="numpy")
 def observe(
     instant,
     has_prev,

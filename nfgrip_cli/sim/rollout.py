@@ -48,7 +48,9 @@ Speed. A control period in which nothing but the motor can change for an element
 plant's exact macro step (:func:`~nfgrip_cli.plant.gripper.advance_period_where`) instead of its physics
 steps (the results agree to rounding, about 1e-12 relative), and a batch of one runs the plant and
 sensors on Python floats rather than one-element arrays (:mod:`nfgrip_cli.plant.ops`; the same numbers
-exactly).
+exactly). A batch runs its plant, and its sensors when every element shares its faults, on the compiled
+kernels of :mod:`nfgrip_cli.sim.kernels` (:meth:`Sim._kernel_period`, :meth:`Sim._kernel_observe`; numba,
+the numbers of the numpy code here bit for bit; ``NFGRIP_NO_JIT=1`` runs numpy, see :mod:`.jit`).
 
 A controller is any callable ``controller(signals) -> action``; ``signals`` maps the loop signals of
 :data:`~nfgrip_cli.sim.signals.LOOP_SIGNALS` (``slip`` mm/s, ``force`` mN, ``acceleration`` m/s^2 as
@@ -197,10 +199,11 @@ class Sim:
                 self._one_coeffs = None
 
     def _set_kernel(self) -> None:
-        """The compiled plant (:func:`nfgrip_cli.sim.kernels.period`) for the array backend, unless
-        ``NFGRIP_NO_JIT=1`` or numba is missing: its coefficients and the trial's inputs as arrays (the last
-        axis ``B``, or 1 when every element shares the value), and its work buffers."""
-        self._kern = None if self._scalar else sim_kernels()
+        """The compiled plant and sensors (:func:`nfgrip_cli.sim.kernels.period`, ``observe``) for the array
+        backend when :func:`.jit.sim_kernels` gives them (not with ``NFGRIP_NO_JIT=1``, without numba, or for
+        a small trial in a process without numba): the coefficients and the trial's inputs as arrays (the
+        last axis ``B``, or 1 when every element shares the value), the sensors' channels, work buffers."""
+        self._kern = None if self._scalar else sim_kernels(self.batch * self.n_steps)
         if self._kern is None:
             return
         B = self.batch
