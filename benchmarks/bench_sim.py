@@ -232,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{tb / steps * 1e6:.0f} us",
         f"({tb / steps / B * 1e9:.0f} ns per element; {share_b:.0%} by the macro step)",
     )
-    print(f"summary: kernels / numpy = {ratio_1:.2f}x at B=1, {ratio_b:.2f}x at B={B:,}; {cpu()}")
+    print(f"summary: numpy / kernels (median wall) = {ratio_1:.2f}x at B=1, {ratio_b:.2f}x at B={B:,}; {cpu()}")
     ok = x1 >= SINGLE_MIN_X and xb >= BATCH_MIN_X and ratio_b >= KERNEL_MIN_RATIO and same_b
     print(f"overall: {verdict(ok)}")
     return 1 if args.check and not ok else 0
