@@ -23,8 +23,8 @@ The plain-Python form for one point (``N / D if D > 0 else fallback``, then the 
 inline in ``FuzzyNetwork.evaluate``, the control loop's hot path, where a call would cost 2 % of
 the time; tests hold it equal to ``finish``.  One point (B = 1) takes the test D > 0 once, in
 Python, in ``output_and_grad`` and ``grad`` (the same numbers in fewer numpy calls: the one-learner hot path);
-``learn/kernels.py`` holds the compiled one-point form of ``output_and_grad``, tested against it byte
-for byte.
+``learn/kernels.py`` holds the compiled one-point form of ``output_and_grad``, and ``sim/kernels.py`` the
+batched simulator's of ``finish_in_order``, each tested against it byte for byte.
 
 With equal areas and each rule's confidences summing to 1 the output is the firing-weighted mean
 of the rules' centroids.  The derivatives are those of the unclipped output (the clip is treated

@@ -28,7 +28,8 @@ and its gradient is the chain rule through the product (clips treated as the ide
 The combination is written once, here: ``combine`` (V from (V_A, y_B), batched), ``combine_grad`` (the
 two gradients from the subnetworks') and ``combine_one`` (one point on Python floats, ``evaluate``'s).
 Every user (the controllers' exact batch, the on-line actor) calls them; ``learn/kernels.py`` holds
-their compiled one-point forms, tested against them byte for byte.
+their compiled one-point forms and ``sim/kernels.py`` the batched simulator's ``combine``, tested against
+them byte for byte.
 
 Rule counts: ``n_antecedents`` = P_A + P_B and ``n_possible_rules`` = P_A K_A + P_B K_B; with
 Tables 5.4 and 5.5, 20 + 7 = 27 and 20 x 8 + 7 x 4 = 160 + 28 = 188, the chapter's 188.

@@ -17,7 +17,8 @@ Table 5.5's "% increase" driving the motor) is refused with the mismatch named.
 Exactness: a batch takes the same arithmetic, in the same order, as the plain-Python scalar path
 (:meth:`FuzzyNetwork.evaluate`) element by element (:func:`exact_forward`), so an element of a batch
 gets exactly the voltages it would get alone (a BLAS matrix product would not: its summation order
-depends on the batch size).
+depends on the batch size). A big batch runs it compiled (:func:`nfgrip_cli.sim.kernels.exact_forward`, the
+same numbers; the model's arguments made once by :func:`forward_layout`).
 """
 
 from __future__ import annotations
