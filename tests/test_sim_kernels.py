@@ -58,6 +58,8 @@ def _models() -> list[object]:
     return [
         net("table-5.1-supervised"),
         net("table-5.3"),
+        net("table-5.5"),  # one input: as many cells as sets
+        net("table-5.6"),
         h,
         Hierarchy(h.a, h.b, (-5.0, 5.0)),
         Hierarchy(dataclasses.replace(h.a, output_range=(-1.0, 0.5)), h.b, (0.0, 2.0)),
@@ -115,16 +117,16 @@ def test_firing_is_the_networks(which: int, rows: int, seed: int, awkward: bool)
     assert lay is not None
     in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, first, n_inputs = lay.inputs
     F = np.empty((lay.num.shape[2], rows))
-    G = np.empty((set_a.shape[1] + 1, rows))
+    G, u = np.empty((set_a.shape[1], rows)), np.empty(rows)
     for k, block in enumerate(model.blocks):
         with np.errstate(invalid="ignore"):
             want = block.firing(X[:, first[k] : first[k] + n_inputs[k]])
-        P = kernels.firing(X, first[k], n_inputs[k], in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G)
+        P = kernels.firing(X, first[k], n_inputs[k], in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G, u)
         assert want.shape[1] == P
         assert bits(F[:P].T) == bits(want)
 
 
-@pytest.mark.parametrize("which", [0, 2])
+@pytest.mark.parametrize("which", [0, 2, 4])
 def test_stacked_models_on_the_kernel_are_the_numpy_ones(which: int, monkeypatch: pytest.MonkeyPatch) -> None:
     """StackedForward: row b with model b's confidences, on the kernel and on numpy."""
     rng = np.random.default_rng(which)

@@ -117,13 +117,11 @@ def _at(a, b):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def grades(X, i, lo, hi, N, a, da, c, dc, G):
-    """``Partition.grades`` of column ``i`` of ``X`` (B, n) into ``G[:N]`` (N, B) (row ``N`` of ``G`` receives
-    the normalised input): ``u = (min(max(x, lo), hi) - lo) / (hi - lo)``, then, set by set,
-    ``min(max(min((u - a) / da, (c - u) / dc), 0), 1)``."""
+def grades(X, i, lo, hi, N, a, da, c, dc, G, u):
+    """``Partition.grades`` of column ``i`` of ``X`` (B, n) into ``G[:N]`` (N, B): ``u = (min(max(x, lo), hi)
+    - lo) / (hi - lo)`` (into ``u`` (B,)), then, set by set, ``min(max(min((u - a) / da, (c - u) / dc), 0), 1)``."""
     B = X.shape[0]
     width = hi - lo
-    u = G[N]
     for r in range(B):
         u[r] = (_min(_max(X[r, i], lo), hi) - lo) / width
     for j in range(N):
@@ -137,17 +135,18 @@ def grades(X, i, lo, hi, N, a, da, c, dc, G):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def firing(X, first, n_inputs, in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G):
+def firing(X, first, n_inputs, in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G, u):
     """``FuzzyNetwork.firing`` of one block, whose inputs are columns ``first ..`` of ``X`` (B, n): its firing
     strengths into ``F[:P]`` (P, B), cells in row-major order; returns P. The first input's grades as they
-    are, then the products ``F[c] * mu[j]`` input by input (:func:`grades`; ``G`` (N + 1, B) is work)."""
+    are, then the products ``F[c] * mu[j]`` input by input (:func:`grades`; ``G`` (N, B) and ``u`` (B,) are
+    work)."""
     i = first
     N = n_sets[i]
-    grades(X, i, in_lo[i], in_hi[i], N, set_a[i], set_da[i], set_c[i], set_dc[i], F)
+    grades(X, i, in_lo[i], in_hi[i], N, set_a[i], set_da[i], set_c[i], set_dc[i], F, u)
     n = N
     for i in range(first + 1, first + n_inputs):
         N = n_sets[i]
-        grades(X, i, in_lo[i], in_hi[i], N, set_a[i], set_da[i], set_c[i], set_dc[i], G)
+        grades(X, i, in_lo[i], in_hi[i], N, set_a[i], set_da[i], set_c[i], set_dc[i], G, u)
         for c in range(n - 1, -1, -1):  # in place, from the back (F[c] is read before it is overwritten)
             src = F[c]
             for j in range(N - 1, -1, -1):
@@ -226,12 +225,13 @@ def exact_forward(
     B = X.shape[0]
     nb = first.shape[0]
     F = np.empty((num.shape[2], B))
-    G = np.empty((set_a.shape[1] + 1, B))
+    G = np.empty((set_a.shape[1], B))
+    u = np.empty(B)
     ys = np.empty((nb, B))
     sn = np.empty(B)
     sd = np.empty(B)
     for k in range(nb):
-        P = firing(X, first[k], n_inputs[k], in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G)
+        P = firing(X, first[k], n_inputs[k], in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G, u)
         finish_in_order(F, P, num, den, k, fallback[k], has_clip[k], clip_lo[k], clip_hi[k], ys[k], sn, sd)
     out = np.empty(B)
     for r in range(B):
