@@ -116,7 +116,7 @@ def test_firing_is_the_networks(which: int, rows: int, seed: int, awkward: bool)
     lay = forward_layout(model)
     assert lay is not None
     in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, first, n_inputs = lay.inputs
-    F = np.empty((lay.num.shape[2], rows))
+    F = np.full((lay.num.shape[2] + 1, rows), 7.0)  # a row past the widest block's cells: never written
     G, u = np.empty((set_a.shape[1], rows)), np.empty(rows)
     for k, block in enumerate(model.blocks):
         with np.errstate(invalid="ignore"):
@@ -124,6 +124,7 @@ def test_firing_is_the_networks(which: int, rows: int, seed: int, awkward: bool)
         P = kernels.firing(X, first[k], n_inputs[k], in_lo, in_hi, n_sets, set_a, set_da, set_c, set_dc, F, G, u)
         assert want.shape[1] == P
         assert bits(F[:P].T) == bits(want)
+        assert (F[lay.num.shape[2]] == 7.0).all()
 
 
 @pytest.mark.parametrize("which", [0, 2, 4])
