@@ -377,14 +377,15 @@ def _drive(sim: Sim, rng: np.random.Generator) -> list[bytes]:
 @settings(max_examples=25, deadline=None)
 @given(st.integers(1, 12), st.integers(0, 2**31 - 1), st.booleans())
 def test_sim_steps_on_the_kernels_are_the_numpy_steps(B: int, seed: int, varied: bool) -> None:
-    """``Sim.step`` (macro step, few elements one by one, all elements' physics steps and the merge) with
-    random actions and re-grips: every state, reading and grip code, and the macro-step counters."""
+    """``Sim.step`` (macro step, few elements one by one, all elements' physics steps and the merge; now and
+    then without the macro step) with random actions and re-grips: every state, reading and grip code, and
+    the macro-step counters."""
     setups = _setups(np.random.default_rng(seed), B, varied)
     runs = {}
     for no_jit in ("0", "1"):
         with pytest.MonkeyPatch.context() as mp:
             mp.setenv("NFGRIP_NO_JIT", no_jit)
-            sim = Sim(setups, scalar=False)  # B = 1 too: the array backend
+            sim = Sim(setups, scalar=False, macro_steps=seed % 4 != 0)  # B = 1 too: the array backend
             assert (sim._kern is None) == (no_jit == "1")
             runs[no_jit] = _drive(sim, np.random.default_rng(seed + 1))
     assert runs["0"] == runs["1"]
