@@ -15,7 +15,8 @@ from types import ModuleType
 
 MIN_WORK = 100_000
 """the work (batch elements x control periods, or rows of a rule model's batch) from which a process that
-has not loaded numba yet loads the kernels: about where they save the 0.3 s they cost to load"""
+has not loaded numba yet loads the kernels (a sweep's chunk, 256 runs of 618 periods, is 158,000; a job of
+400,000 or more saves their 0.3 s on its own, a smaller one in the jobs after it)"""
 
 _loaded: list[ModuleType | None] = []  # the kernels module, or None when it cannot be imported; empty: not tried
 
