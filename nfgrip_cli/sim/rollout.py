@@ -48,7 +48,9 @@ Speed. A control period in which nothing but the motor can change for an element
 plant's exact macro step (:func:`~nfgrip_cli.plant.gripper.advance_period_where`) instead of its physics
 steps (the results agree to rounding, about 1e-12 relative), and a batch of one runs the plant and
 sensors on Python floats rather than one-element arrays (:mod:`nfgrip_cli.plant.ops`; the same numbers
-exactly).
+exactly). A batch runs its plant, and its sensors when every element shares its faults, on the compiled
+kernels of :mod:`nfgrip_cli.sim.kernels` (:meth:`Sim._kernel_period`, :meth:`Sim._kernel_observe`; numba,
+the numbers of the numpy code here bit for bit; ``NFGRIP_NO_JIT=1`` runs numpy, see :mod:`.jit`).
 
 A controller is any callable ``controller(signals) -> action``; ``signals`` maps the loop signals of
 :data:`~nfgrip_cli.sim.signals.LOOP_SIGNALS` (``slip`` mm/s, ``force`` mN, ``acceleration`` m/s^2 as
@@ -84,8 +86,9 @@ from ..plant.gripper import (
     slip_reading,
 )
 from ..plant.ops import ARRAY, SCALAR
-from ..plant.sensors import SENSOR_NAMES, n_noise
+from ..plant.sensors import FAULT_KINDS, SENSOR_NAMES, Channel, n_noise
 from .inputs import trial_inputs, unique
+from .jit import sim_kernels
 from .observation import StepResult, array_state, observe, scalar_state, sensor_groups, true_slip
 from .setup import Action, Controller, Reward, SimSetup, combine_setups
 from .signals import TRACE_SIGNALS
@@ -140,6 +143,7 @@ class Sim:
         self._period_s = self.n_sub * shared.dt_s
         self._set_coeffs(macro_steps)
         self._set_sensors(rng)
+        self._set_kernel()
         self._set_grip_thresholds()
         self._reward = reward
         self._reward_scalar = getattr(reward, "scalar", None) if self._scalar else None
@@ -194,6 +198,38 @@ class Sim:
             except InputError:  # per-element parameters: the whole batch takes the physics steps
                 self._one_coeffs = None
 
+    def _set_kernel(self) -> None:
+        """The compiled plant and sensors (:func:`nfgrip_cli.sim.kernels.period`, ``observe``) for the array
+        backend when :func:`.jit.sim_kernels` gives them (not with ``NFGRIP_NO_JIT=1``, without numba, or for
+        a small trial in a process without numba): the coefficients and the trial's inputs as arrays (the
+        last axis ``B``, or 1 when every element shares the value), the sensors' channels, work buffers."""
+        self._kern = None if self._scalar else sim_kernels(self.batch * self.n_steps)
+        if self._kern is None:
+            return
+        B = self.batch
+
+        def rows(x: Any) -> FloatArray:  # a list of shared floats as a column, or an (n, B) array as it is
+            return np.ascontiguousarray(np.array(x, dtype=float).reshape(len(x), -1))
+
+        self._kc = kernel_coeffs(self._coeffs, B)
+        self._kc_period = kernel_coeffs(self._period, B) if self._period is not None else self._kc
+        self._k_inputs = (rows(self._accel), rows(self._fext), rows(self._g_max), rows(self._f_max))
+        self._k_t = np.array(self._t, dtype=float)
+        self._k_work = (np.zeros(B, dtype=bool), np.zeros((8, B)), np.zeros((6, B), dtype=bool))
+        self._k_state: tuple[PlantState, FloatArray, BoolArray] | None = None
+        """the last state the kernel made, with its two arrays (the next period starts from them)"""
+        self._set_kernel_liftoff()
+        self._k_observe: tuple[Any, ...] | None = None
+        """the sensors' channels as the observe kernel takes them, when every element shares its faults"""
+        self._k_noise: tuple[Any, tuple[FloatArray, ...]] | None = None
+        if len(self._fault_sets) == 1:
+            self._k_observe = _kernel_channels([groups[0][1] for groups in self._sensors])
+
+    def _set_kernel_liftoff(self) -> None:
+        if getattr(self, "_kern", None) is not None:
+            self._k_lift = np.atleast_1d(np.asarray(self._liftoff, dtype=float))
+            self._k_supported = np.asarray(self._supported, dtype=bool).reshape(self.n_steps, -1)
+
     def _set_sensors(self, rng: np.random.Generator | Sequence[np.random.Generator] | None) -> None:
         """The sensors: one channel per distinct fault list (elements that share faults share a channel)."""
         fault_sets, inv_f = unique([s.faults for s in self.setups])
@@ -210,6 +246,8 @@ class Sim:
             thr, warn = param_float(thr, "slip_threshold_mm_s"), param_float(warn, "crush warning")
         self._slip_threshold = thr
         self._crush_warning = warn
+        if getattr(self, "_kern", None) is not None:
+            self._k_thresholds = tuple(np.atleast_1d(np.asarray(x, dtype=float)) for x in (thr, warn))
 
     @property
     def _row(self) -> tuple[Any, ...]:
@@ -276,6 +314,7 @@ class Sim:
         else:  # every element its own lift-off time (e.g. a re-grip after a drop)
             self._liftoff = np.array(lift, dtype=float)
             self._supported = self._last_starts[:, None] < self._liftoff[None, :]
+        self._set_kernel_liftoff()
 
     def regrip(self, mask: ArrayLike, support_s: ArrayLike | None = None) -> StepResult:
         """The elements in ``mask`` start again now: fingers open, the object back on its support for
@@ -483,30 +522,10 @@ class Sim:
         else:
             acc, g_max = self._accel_block(j0)
             offset = j0
-        nxt, ok = (None, False)
-        if self._period is not None:
-            nxt, ok = advance_period_where(self._period, prev, v, g_max, self._f_max[k], self._supported[k])
-        o = self._ops
-        if nxt is not None and o.all(ok):
-            state = nxt
-            self.macro_periods += 1
-            self.macro_element_periods += self.batch
-        elif (
-            nxt is not None
-            and self._one_coeffs is not None
-            and 0 < (n_bad := self.batch - int(np.count_nonzero(ok))) <= _FEW_PHYSICS_ELEMENTS
-        ):
-            state = self._substeps_of(prev, nxt, ok, v, acc, offset, j0)  # type: ignore[arg-type]
-            self.macro_element_periods += self.batch - n_bad
+        if self._kern is not None:
+            state = self._kernel_period(prev, v, acc, offset, g_max, k, j0)
         else:
-            coeffs, lift = self._coeffs, self._liftoff
-            ts, fext = self._t, self._fext
-            state = prev
-            for j in range(j0, j0 + self.n_sub):
-                state = advance(coeffs, state, v, acc[j - offset], fext[j], ts[j], liftoff_s=lift)
-            if nxt is not None and o.any(ok):
-                state = merge_states(ok, nxt, state)  # type: ignore[arg-type]  # a mask on the array backend
-                self.macro_element_periods += int(np.count_nonzero(ok))
+            state = self._numpy_period(prev, v, acc, offset, g_max, k, j0)
         self._state = state
         self._prev = prev
         self._k = k + 1
@@ -519,6 +538,72 @@ class Sim:
             self._a_now = np.clip(a_d, -self._limit, self._limit)
         self._last = self._observe(prev)
         return self._last
+
+    def _numpy_period(self, prev: PlantState, v: Any, acc: Any, offset: int, g_max: Any, k: int, j0: int) -> PlantState:
+        """The plant over control period ``k`` (physics steps ``j0 ..``): the macro step where it is exact, the
+        physics steps elsewhere (see the module doc). The numpy code, the reference of the compiled
+        :meth:`_kernel_period`."""
+        nxt, ok = (None, False)
+        if self._period is not None:
+            nxt, ok = advance_period_where(self._period, prev, v, g_max, self._f_max[k], self._supported[k])
+        o = self._ops
+        if nxt is not None and o.all(ok):
+            self.macro_periods += 1
+            self.macro_element_periods += self.batch
+            return nxt
+        if (
+            nxt is not None
+            and self._one_coeffs is not None
+            and 0 < (n_bad := self.batch - int(np.count_nonzero(ok))) <= _FEW_PHYSICS_ELEMENTS
+        ):
+            self.macro_element_periods += self.batch - n_bad
+            return self._substeps_of(prev, nxt, ok, v, acc, offset, j0)  # type: ignore[arg-type]
+        coeffs, lift = self._coeffs, self._liftoff
+        ts, fext = self._t, self._fext
+        state = prev
+        for j in range(j0, j0 + self.n_sub):
+            state = advance(coeffs, state, v, acc[j - offset], fext[j], ts[j], liftoff_s=lift)
+        if nxt is not None and o.any(ok):
+            state = merge_states(ok, nxt, state)  # type: ignore[arg-type]  # a mask on the array backend
+            self.macro_element_periods += int(np.count_nonzero(ok))
+        return state
+
+    def _kernel_period(
+        self, prev: PlantState, v: Any, acc: Any, offset: int, g_max: Any, k: int, j0: int
+    ) -> PlantState:
+        """:meth:`_numpy_period` on the compiled kernel (:func:`nfgrip_cli.sim.kernels.period`): the same numbers.
+
+        The state is kept as two arrays, (8, B) floats and (2, B) flags, whose rows are the fields of the
+        :class:`PlantState` handed out; a state from elsewhere (the start, a re-grip) is packed first.
+        """
+        last = self._k_state
+        if last is not None and last[0] is prev:
+            prev_f, prev_b = last[1], last[2]
+        else:
+            prev_f = np.stack([prev.x_mm, prev.v_mm_s, prev.u_m_s, prev.s_m, prev.slip_path_mm, prev.force_N,
+                               prev.dropped_at_s, prev.crushed_at_s]).astype(float)  # fmt: skip
+            prev_b = np.stack([prev.dropped, prev.crushed]).astype(bool)
+        acc_k, fext_k, gmax_k, fmax_k = self._k_inputs
+        if self._limit is not None:  # the period's limited accelerations, (n_sub, B), from row ``offset``
+            acc_k, gmax_k = np.ascontiguousarray(acc, dtype=float), np.atleast_1d(np.asarray(g_max, dtype=float))
+        else:
+            gmax_k = gmax_k[k]
+        B = self.batch
+        out_f, out_b = np.empty((8, B)), np.empty((2, B), dtype=bool)
+        ok, w, m = self._k_work
+        few = _FEW_PHYSICS_ELEMENTS if self._one_coeffs is not None else 0
+        n_ok, _ = self._kern.period(  # type: ignore[union-attr]
+            self._kc, self._kc_period, self._period is not None, few, prev_f, prev_b, out_f, out_b, v,
+            acc_k, offset, fext_k, 0, self._k_t, j0, self.n_sub, self.setup.dt_s, self._k_lift, gmax_k,
+            fmax_k[k], self._k_supported[k], ok, w, m,
+        )  # fmt: skip
+        if n_ok == B:
+            self.macro_periods += 1
+        self.macro_element_periods += n_ok
+        f, b = out_f, out_b
+        state = PlantState(f[0], f[1], f[2], f[3], f[4], f[5], b[0], f[6], b[1], f[7])
+        self._k_state = (state, out_f, out_b)
+        return state
 
     def _substeps_of(
         self, prev: PlantState, nxt: PlantState, ok: BoolArray, v: FloatArray, acc: Any, offset: int, j0: int
@@ -559,6 +644,10 @@ class Sim:
     def _observe(self, prev: PlantState | None) -> StepResult:
         o, k, st = self._ops, self._k, self._state
         t, a, a_d = self._t_sample[k], self._a_now, self._a_sample[k]
+        if self._kern is not None and self._k_observe is not None and self._k_state and self._k_state[0] is st:
+            r_slip, r_force, r_accel, grip = self._kernel_observe(prev, a, t, k)
+            self._last_readings = (r_slip, r_force, r_accel)
+            return self._batch_result(prev, st, t, a, a_d, r_slip, r_force, r_accel, grip)
         accel = a if self._scalar else np.broadcast_to(np.asarray(a, dtype=float), (self.batch,))
         slip = true_slip(o, self.setup.sensors.slip_mode, prev, st, self._period_s)
         r_slip, r_force, r_accel = observe(o, self._sensors, slip, st, accel, t, self._noise_at(k), self._last_readings)
@@ -583,15 +672,70 @@ class Sim:
                     self._reward_states = (st, after)
                     out.reward = self._reward(before, self.voltage, after, out.readings, grip)
             return out
+        return self._batch_result(prev, st, t, a, a_d, r_slip, r_force, r_accel, np.asarray(code, dtype=np.int8))
+
+    def _batch_result(
+        self, prev: PlantState | None, st: PlantState, t: float, a: Any, a_d: Any, *observed: Any
+    ) -> StepResult:
+        """The array backend's :class:`StepResult` from the readings (slip, force, acceleration) and grip codes."""
+        r_slip, r_force, r_accel, grip = observed
         readings = {"slip": r_slip, "force": r_force, "acceleration": r_accel}
         volts = self._v if isinstance(self._v, np.ndarray) else np.full(self.batch, self._v)
         desired = np.broadcast_to(np.asarray(a_d, dtype=float), (self.batch,))
         signals = {**readings, "voltage": volts, "desired_acceleration": desired}
-        grip = np.asarray(code, dtype=np.int8)
         reward = None
         if self._reward is not None and prev is not None:
             reward = self._reward(prev, volts, st, readings, grip)
-        return StepResult(t, readings, signals, grip, a, a_d, st, truncated, reward)
+        return StepResult(t, readings, signals, grip, a, a_d, st, self._k >= self.n_steps, reward)
+
+    def _kernel_observe(self, prev: PlantState | None, a: Any, t: float, k: int) -> tuple[Any, ...]:
+        """The readings and grip codes of :meth:`_observe` on the compiled kernel
+        (:func:`nfgrip_cli.sim.kernels.observe`, the same numbers), from the state the kernel made."""
+        assert self._k_state is not None and self._k_observe is not None
+        if self._k_noise is None or self._k_noise[0] is not self._noise:  # drawn anew by each reset
+            dummy = np.zeros((1, 1, 1))
+            self._k_noise = (
+                self._noise,
+                tuple(dummy if z[0] is None else np.ascontiguousarray(z[0]) for z in self._noise),
+            )
+        B = self.batch
+        last = self._last_readings
+        has_last = last is not None
+        last_r = np.stack(last) if last is not None else np.zeros((3, B))
+        readings = np.empty((3, B))
+        grip = np.empty(B, dtype=np.int8)
+        instant = self.setup.sensors.slip_mode == "instant"
+        self._kern.observe(  # type: ignore[union-attr]
+            instant, prev is not None, prev.slip_path_mm if prev is not None else last_r[0], self._k_state[1],
+            self._k_state[2][0], self._period_s, np.atleast_1d(np.asarray(a, dtype=float)), t, k, *self._k_observe,
+            *self._k_noise[1], last_r, has_last, self._k_thresholds[0], self._k_thresholds[1], readings, grip,
+            self._k_work[1][:2],
+        )  # fmt: skip
+        return readings[0], readings[1], readings[2], grip
+
+
+def _kernel_channels(channels: Sequence[Channel]) -> tuple[Any, ...]:
+    """The slip, force and acceleration channels as :func:`nfgrip_cli.sim.kernels.observe` takes them: the
+    faults' kinds (indices into ``FAULT_KINDS``), values, start and end times (3, most faults), the number
+    of faults, each sensor's ``(lo, hi, resolution)`` and divisor."""
+    width = max(1, *(len(ch.faults) for ch in channels))
+    kinds = np.zeros((3, width), dtype=np.int64)
+    values, starts, ends = np.zeros((3, width)), np.zeros((3, width)), np.zeros((3, width))
+    for i, ch in enumerate(channels):
+        for j, f in enumerate(ch.faults):
+            kinds[i, j] = FAULT_KINDS.index(f.kind)
+            values[i, j], starts[i, j], ends[i, j] = f.value, f.start_s, f.end_s
+    counts = np.array([len(ch.faults) for ch in channels], dtype=np.int64)
+    ranges = np.array([(ch.lo, ch.hi, ch.resolution) for ch in channels], dtype=float)
+    return kinds, values, starts, ends, counts, ranges, np.array([ch.divisor for ch in channels], dtype=np.int64)
+
+
+def kernel_coeffs(c: StepCoeffs, batch: int) -> FloatArray:
+    """The step coefficients ``c`` as the kernels take them: one row per field of
+    :data:`nfgrip_cli.sim.kernels.COEFFS`, each broadcast to ``(batch,)``."""
+    from .kernels import COEFFS
+
+    return np.stack([np.broadcast_to(np.asarray(getattr(c, f), dtype=float), (batch,)) for f in COEFFS])
 
 
 #: up to this many elements of a batch that need the physics steps take them one by one on Python floats
