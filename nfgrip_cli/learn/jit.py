@@ -6,13 +6,14 @@ kernels here (no writable place). Importing this module imports neither numba no
 
 from __future__ import annotations
 
-import os
 from typing import Any
+
+from ..jit import no_jit
 
 
 def compiled_kernels() -> Any:
     """The module :mod:`.kernels`, or None: run the numpy code (``NFGRIP_NO_JIT=1``, or no numba)."""
-    if os.environ.get("NFGRIP_NO_JIT", "") not in ("", "0"):
+    if no_jit():
         return None
     try:
         from . import kernels

@@ -9,9 +9,10 @@ unless numba is loaded already: a command that simulates a few seeds starts as f
 
 from __future__ import annotations
 
-import os
 import sys
 from types import ModuleType
+
+from ..jit import no_jit
 
 MIN_WORK = 100_000
 """the work (batch elements x control periods, or rows of a rule model's batch) from which a process that
@@ -24,7 +25,7 @@ _loaded: list[ModuleType | None] = []  # the kernels module, or None when it can
 def sim_kernels(work: int | None = None) -> ModuleType | None:
     """:mod:`nfgrip_cli.sim.kernels`, or None for the numpy code (``NFGRIP_NO_JIT=1``, no numba, or a job of
     ``work`` under :data:`MIN_WORK` in a process without numba)."""
-    if os.environ.get("NFGRIP_NO_JIT", "") not in ("", "0"):
+    if no_jit():
         return None
     if not _loaded:
         if work is not None and work < MIN_WORK and "numba" not in sys.modules:
