@@ -14,9 +14,11 @@ table...), printed in summaries and tables one per line, may not.
 
 from __future__ import annotations
 
-from typing import Annotated
+import types
+import typing
+from typing import Annotated, Any, Union
 
-from pydantic import AfterValidator, AllowInfNan, BaseModel, ConfigDict
+from pydantic import AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field
 from pydantic import Strict as _StrictType
 from pydantic_core import PydanticCustomError
 
@@ -30,26 +32,33 @@ Bool = Annotated[bool, _StrictType()]
 """``true`` or ``false``; not ``"yes"``, not ``1``."""
 
 
+def _check_safe(value: str, allow: str) -> str:
+    """``value``, or a validation error if it holds a character :func:`~nfgrip_cli.errors.unsafe_character`
+    finds (but ``allow``)."""
+    ch = unsafe_character(value, allow)
+    if ch is not None and not allow and ch in "\t\n\r\v\f\u2028\u2029":
+        raise PydanticCustomError(
+            "unsafe_character",
+            "contains a line break or tab ({char}): a name is one line",
+            {"char": describe_character(ch)},
+        )
+    if ch is not None:
+        raise PydanticCustomError(
+            "unsafe_character",
+            "contains {char}, a control or formatting character (a terminal would act on it)",
+            {"char": describe_character(ch)},
+        )
+    return value
+
+
 def _safe(allow: str) -> AfterValidator:
     """Refuse a string holding a character :func:`~nfgrip_cli.errors.unsafe_character` finds (but ``allow``)."""
+    return AfterValidator(lambda value: _check_safe(value, allow))
 
-    def check(value: str) -> str:
-        ch = unsafe_character(value, allow)
-        if ch is not None and not allow and ch in "\t\n\r\v\f\u2028\u2029":
-            raise PydanticCustomError(
-                "unsafe_character",
-                "contains a line break or tab ({char}): a name is one line",
-                {"char": describe_character(ch)},
-            )
-        if ch is not None:
-            raise PydanticCustomError(
-                "unsafe_character",
-                "contains {char}, a control or formatting character (a terminal would act on it)",
-                {"char": describe_character(ch)},
-            )
-        return value
 
-    return AfterValidator(check)
+def check_name(value: str) -> str:
+    """``value`` if it is a :data:`Name` (one line, nothing a terminal acts on), else a validation error."""
+    return _check_safe(value, "")
 
 
 Text = Annotated[str, _StrictType(), _safe("\t\n")]
@@ -66,3 +75,27 @@ class Strict(BaseModel):
     """Unknown keys are errors; specs never change once loaded."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+class EvenRange(Strict):
+    """``steps`` evenly spaced values from ``from`` to ``to``, both included (a kind bounds ``steps``)."""
+
+    start: Real = Field(alias="from")
+    to: Real
+    steps: Int = Field(ge=2, description="number of values, both ends included")
+
+    def values(self) -> list[float]:
+        # rounded to 12 significant digits: 0.15, not 0.15000000000000002, in the CSV and the labels
+        n = self.steps - 1
+        return [float(f"{self.start + (self.to - self.start) * i / n:.12g}") for i in range(self.steps)]
+
+
+def strip_optional(ann: Any) -> Any:
+    """``X | None`` -> ``X``, and ``Annotated[X, ...]`` (the strict number types) -> ``X``."""
+    if typing.get_origin(ann) in (Union, types.UnionType):
+        args = [a for a in typing.get_args(ann) if a is not type(None)]
+        if len(args) == 1:
+            ann = args[0]
+    if typing.get_origin(ann) is typing.Annotated:
+        ann = typing.get_args(ann)[0]
+    return ann

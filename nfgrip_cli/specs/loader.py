@@ -206,6 +206,10 @@ def _line_for(lines: dict[PathKey, int], path: PathKey) -> int | None:
     while path:
         if path in lines:
             return lines[path]
+        for k in range(len(path) - 1, 0, -1):  # a key with dots in it (a study's set: reinforcement.eta)
+            joined = (*path[:k], ".".join(map(str, path[k:])))
+            if joined in lines:
+                return lines[joined]
         path = path[:-1]
     return lines.get(())
 

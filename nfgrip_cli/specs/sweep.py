@@ -17,15 +17,14 @@ from __future__ import annotations
 
 import math
 import re
-import types
 import typing
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Discriminator, Field, Tag
 
 from ..errors import Problem
 from ..sim.results import METRIC_GROUPS, METRIC_KEYS
-from .common import Int, Name, Real, Strict, Text
+from .common import EvenRange, Int, Name, Real, Strict, Text, strip_optional
 from .scenario import ScenarioSpec
 
 # Bounds (README, "Limits"); the runs' total work (setups x controllers x seeds x control steps) is
@@ -48,17 +47,10 @@ NOT_VARIED = {"kind", "name", "description"}
 PHASE = re.compile(r"^(pulse_[1-9]\d*|acceleration)$")
 
 
-class RangeSpec(Strict):
+class RangeSpec(EvenRange):
     """``steps`` evenly spaced values from ``from`` to ``to``, both included."""
 
-    start: Real = Field(alias="from")
-    to: Real
     steps: Int = Field(ge=2, le=MAX_VALUES, description="number of values, both ends included")
-
-    def values(self) -> list[float]:
-        # rounded to 12 significant digits: 0.15, not 0.15000000000000002, in the CSV and the labels
-        n = self.steps - 1
-        return [float(f"{self.start + (self.to - self.start) * i / n:.12g}") for i in range(self.steps)]
 
 
 class ParameterSpec(Strict):
@@ -109,17 +101,6 @@ def path_tokens(path: str) -> tuple[str | int, ...]:
     return tuple(toks)
 
 
-def _strip_optional(ann: Any) -> Any:
-    """``X | None`` -> ``X``, and ``Annotated[X, ...]`` (the strict number types) -> ``X``."""
-    if typing.get_origin(ann) in (Union, types.UnionType):
-        args = [a for a in typing.get_args(ann) if a is not type(None)]
-        if len(args) == 1:
-            ann = args[0]
-    if typing.get_origin(ann) is typing.Annotated:
-        ann = typing.get_args(ann)[0]
-    return ann
-
-
 def check_path(path: str) -> str | None:
     """Why ``path`` is not a numeric scenario parameter (None when it is), from the scenario's schema."""
     if not _PATH.match(path):
@@ -144,13 +125,13 @@ def check_path(path: str) -> str | None:
             known = ", ".join(f for f in fields if f not in NOT_VARIED)
             return f"{path!r}: unknown field {tok!r} in {where or 'the scenario'} (fields: {known})"
         where = f"{where}.{tok}" if where else tok
-        ann = _strip_optional(fields[tok].annotation)
+        ann = strip_optional(fields[tok].annotation)
         i += 1
         if typing.get_origin(ann) is list:
             if i >= len(toks) or not isinstance(toks[i], int):
                 return f"{path!r}: {where} is a list; give an index ({where}[0]...)"
             where += f"[{toks[i]}]"
-            ann = _strip_optional(typing.get_args(ann)[0])
+            ann = strip_optional(typing.get_args(ann)[0])
             i += 1
         model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
         if model is not None and i == len(toks):
