@@ -23,6 +23,16 @@ def _word(key: str, cached: bool) -> str:
     return "cached" if cached else "done"
 
 
+def cache_word(there: set[str]) -> Callable[[str, bool], str]:
+    """What happened to a job, for :func:`job_progress`: cached, done, or recomputed (its key was in
+    ``there``, the keys with an entry in the cache before the run: the entry was damaged)."""
+
+    def word(key: str, cached: bool) -> str:
+        return "cached" if cached else "recomputed: damaged cache entry" if key in there else "done"
+
+    return word
+
+
 @contextlib.contextmanager
 def job_progress(
     total: int, title: str, quiet: bool = False, word: Callable[[str, bool], str] = _word

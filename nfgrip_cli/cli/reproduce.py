@@ -116,15 +116,11 @@ def _execute(
     row per job as it finished (``there``: the keys with an entry in the cache before the run; one not
     served was damaged)."""
     from ..repro.plan import execute
-    from .progress import job_progress
+    from .progress import cache_word, job_progress
 
     rows: list[dict[str, Any]] = []
     seeds_text = ", ".join(sorted({f"{len(ep.seeds)} seeds" for ep in plan.experiments}))
-
-    def word(key: str, cached: bool) -> str:
-        return "cached" if cached else "recomputed: damaged cache entry" if key in there else "done"
-
-    with job_progress(total, f"{n_files} experiment(s) ({seeds_text})", quiet, word) as progress:
+    with job_progress(total, f"{n_files} experiment(s) ({seeds_text})", quiet, cache_word(there)) as progress:
 
         def on_done(key: str, label: str, cached: bool) -> None:
             progress(key, label, cached)

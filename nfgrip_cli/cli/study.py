@@ -3,6 +3,7 @@ selection re-run on fresh seeds; CSVs, a figure and a README in one folder."""
 
 from __future__ import annotations
 
+import contextlib
 import shlex
 import sys
 import time
@@ -38,13 +39,13 @@ def study(
 ) -> None:
     """Train every cell of a study's grid on its seeds (cached by content), summarise each cell with
     bootstrap intervals, apply the file's selection rule and re-run its cell on fresh seeds."""
-    from ..experiments.executors import EXECUTORS
+    from ..experiments.executors import EXECUTORS, executor
     from ..io import check_destinations_in, write_all
     from ..report.study import figure, readme, table_csv
-    from ..repro.cache import check_cache
+    from ..repro.cache import check_cache, present
     from ..repro.plan import default_jobs, execute
     from ..repro.study import metric_of, plan_study, run_study
-    from .progress import job_progress
+    from .progress import cache_word, job_progress
 
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
@@ -60,36 +61,34 @@ def study(
     # every output and the cache checked before the work (no input overwritten)
     dests = check_destinations_in(out_dir, names, "--out", protect=[loaded.path])
     cache = out_dir / "cache"
-    check_cache(cache, [*sp.train, *sp.judge])  # the fresh seeds' jobs are checked when they are planned
+    check_cache(cache, [*sp.train, *sp.judge])
     out_dir.mkdir(exist_ok=True)
     t0 = time.perf_counter()
-    computed = 0
+    computed: set[str] = set()
+    damaged: set[str] = set()
 
     def run(blocks: list[Any], title: str) -> dict[str, Any]:
-        nonlocal computed
         plan = sp.jobs(blocks)
-        total = len(plan.train) + len(plan.judge)
-        with job_progress(total, title, quiet) as on_done:
+        keys = [*plan.train, *plan.judge]
+        check_cache(cache, keys)  # the fresh seeds' jobs, planned once the grid's have chosen the cell
+        there = present(cache, keys)
+        with job_progress(len(keys), title, quiet, cache_word(there)) as on_done:
             outcome = execute(plan, cache, n_jobs, on_done, executor=executor_name, ray_address=ray_address)
-        computed += len(outcome.computed)
+        computed.update(outcome.computed)
+        damaged.update(outcome.computed & there)
         return outcome.payloads
 
-    import contextlib
-
-    from ..experiments.executors import executor
-
-    stack = contextlib.ExitStack()
-    if executor_name == "ray":  # one Ray instance for the grid and the fresh seeds
-        stack.enter_context(executor("ray", n_jobs, ray_address))
-    with stack:
+    # one Ray instance for the grid and the fresh seeds
+    with executor(executor_name, n_jobs, ray_address) if executor_name == "ray" else contextlib.nullcontext():
         res = run_study(sp, run)
 
     picture = figure(sp, res.summary, metric)
-    total = len(sp.jobs().train) + len(sp.jobs().judge)
+    everything = sp.jobs()
+    total = len(everything.train) + len(everything.judge)
     provenance = {
         "jobs": total,
-        "computed": computed,
-        "cached": total - computed,
+        "computed": len(computed),
+        "cached": total - len(computed),
         "cache": str(cache),
         "wall_s": time.perf_counter() - t0,
         "workers": n_jobs,
@@ -100,15 +99,19 @@ def study(
         (dests["study.csv"], table_csv(res.rows).encode()),
         (dests["summary.csv"], table_csv(res.summary + res.fresh_summary).encode()),
     ]
-    if res.selection is not None:
-        outputs.append((dests["fresh.csv"], table_csv(res.fresh_rows).encode()))
+    if sp.spec.select is not None:  # no cell selected: the header alone (no fresh.csv of an earlier run left)
+        header = [*sp.fields, "seed", *sp.columns()]
+        outputs.append((dests["fresh.csv"], table_csv(res.fresh_rows, header).encode()))
     if picture is not None:
         outputs.append((dests["figure.png"], picture))
     text = readme(sp, res, metric, command, "figure.png" if picture is not None else None, provenance)
     outputs.append((dests["README.md"], text.encode()))
     write_all(outputs)  # all or none
+    recomputed = (
+        f" ({len(damaged)} damaged cache entr{'y' if len(damaged) == 1 else 'ies'} recomputed)" if damaged else ""
+    )
     print(
-        f"{total} job(s): {computed} computed, {total - computed} from the cache, in "
+        f"{total} job(s): {len(computed)} computed{recomputed}, {total - len(computed)} from the cache, in "
         f"{time.perf_counter() - t0:.1f} s on {n_jobs} worker(s); wrote {out_dir / 'README.md'}",
         file=sys.stderr,
     )

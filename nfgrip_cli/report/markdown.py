@@ -47,7 +47,8 @@ def _key(ante: dict[str, str], third: str | None, value: str | None) -> tuple[tu
     return tuple(sorted(ante.items()))
 
 
-def _row(cells: Sequence[str]) -> str:
+def md_row(cells: Sequence[str]) -> str:
+    """One row of a Markdown table (a ``|`` in a cell escaped)."""
     return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
 
 
@@ -72,15 +73,15 @@ def rule_table(
         inp = first.inputs[0]
         if rows not in (None, first.output.name) or columns not in (None, inp.name):
             raise InputError(f"a one-input table has rows = {first.output.name} and columns = {inp.name}")
-        lines.append(_row([f"{first.output.name} \\ {inp.name}"] + inp.set_names()))
-        lines.append(_row(["---"] * (1 + len(inp.sets))))
+        lines.append(md_row([f"{first.output.name} \\ {inp.name}"] + inp.set_names()))
+        lines.append(md_row(["---"] * (1 + len(inp.sets))))
         for o in order:
             cells = [o]
             for sname in inp.set_names():
                 key = ((inp.name, sname),)
                 vals = [t.get(key, {}).get(o) for t in tables]
                 cells.append(", ".join(fmt(v, digits) for v in vals) if len(vals) > 1 else fmt(vals[0], digits))
-            lines.append(_row(cells))
+            lines.append(md_row(cells))
         return "\n".join(lines) + "\n"
 
     names_in = [i.name for i in first.inputs]
@@ -99,8 +100,8 @@ def rule_table(
         lines[0] += f" — brackets: {rest[0]} = {', '.join(s for s in stack if s)}"
     if len(specs) > 1:
         lines[0] += " — " + ("groups" if rest else "values") + " in file order: " + ", ".join(names)
-    lines.append(_row([f"{r} \\ {c}"] + inputs[c].set_names()))
-    lines.append(_row(["---"] * (1 + len(inputs[c].sets))))
+    lines.append(md_row([f"{r} \\ {c}"] + inputs[c].set_names()))
+    lines.append(md_row(["---"] * (1 + len(inputs[c].sets))))
     third = rest[0] if rest else None
     for rs in inputs[r].set_names():
         cells = [rs]
@@ -113,5 +114,5 @@ def rule_table(
                     inner = ("; " if third else ", ").join(", ".join(fmt(v, digits) for v in g) for g in groups)
                     parts.append(f"{o} ({inner})")
             cells.append("<br>".join(parts) if parts else MISSING)
-        lines.append(_row(cells))
+        lines.append(md_row(cells))
     return "\n".join(lines) + "\n"

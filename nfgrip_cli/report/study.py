@@ -19,8 +19,8 @@ from ..tabular import fmt_float, to_csv
 
 
 def _cell(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
+    if v is None or isinstance(v, bool):
+        return show(v)
     if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
@@ -28,11 +28,20 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
-def table_csv(rows: list[dict[str, Any]]) -> str:
-    """Rows of dicts with the same keys as CSV (the first row's key order)."""
-    if not rows:
+def show(v: Any) -> str:
+    """A grid value as the study file spells it (null, true, false, 0.1, a name)."""
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v)
+
+
+def table_csv(rows: list[dict[str, Any]], header: list[str] | None = None) -> str:
+    """Rows of dicts with the same keys as CSV (``header``'s order, default: the first row's)."""
+    header = list(rows[0]) if header is None and rows else header or []
+    if not header:
         return ""
-    header = list(rows[0])
     return to_csv(header, [[_cell(r[h]) for h in header] for r in rows])
 
 
@@ -43,16 +52,16 @@ MAX_PANELS = 8
 def _grid(sp: StudyPlan, summ: list[dict[str, Any]], metric: str, stat: str, third: Any = None) -> np.ndarray:
     """The metric's ``stat`` over the first two grid fields (at ``third``, the third field's value, if
     there is one); NaN where a cell has no value."""
-    a, b = (sp.spec.grid[0].value_list(), sp.spec.grid[1].value_list())
+    a, b = sp.values[0], sp.values[1]
     out = np.full((len(b), len(a)), np.nan)
     for r in summ:
-        if third is None or r[sp.fields[2]] == third:
+        if len(sp.fields) < 3 or r[sp.fields[2]] == third:
             out[b.index(r[sp.fields[1]]), a.index(r[sp.fields[0]])] = r[f"{metric}.{stat}"]
     return out
 
 
 def _curve(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> None:
-    xs = sp.spec.grid[0].value_list()
+    xs = sp.values[0]
     numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in xs)
     pos = xs if numeric else list(range(len(xs)))
     m = [r[f"{metric}.mean"] for r in summ]
@@ -65,7 +74,7 @@ def _curve(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> N
     )
     ax.plot(pos, m, "o-", label=f"mean over {sp.spec.seeds} seeds")
     if not numeric:
-        ax.set_xticks(pos, [str(x) for x in xs])
+        ax.set_xticks(pos, [show(x) for x in xs])
     ax.set_xlabel(sp.fields[0])
     ax.set_ylabel(metric)
     ax.legend(loc="best", fontsize=8)
@@ -75,10 +84,10 @@ def _curve(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> N
 def _heat(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str, lim: tuple[float, float], third: Any) -> Any:
     grid = _grid(sp, summ, metric, "mean", third)
     lo, hi = _grid(sp, summ, metric, "mean_lo", third), _grid(sp, summ, metric, "mean_hi", third)
-    xs, ys = sp.spec.grid[0].value_list(), sp.spec.grid[1].value_list()
+    xs, ys = sp.values[0], sp.values[1]
     im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis", vmin=lim[0], vmax=lim[1])
-    ax.set_xticks(range(len(xs)), [str(x) for x in xs])
-    ax.set_yticks(range(len(ys)), [str(y) for y in ys])
+    ax.set_xticks(range(len(xs)), [show(x) for x in xs])
+    ax.set_yticks(range(len(ys)), [show(y) for y in ys])
     ax.set_xlabel(sp.fields[0])
     ax.set_ylabel(sp.fields[1])
     if grid.size <= 64:
@@ -107,7 +116,7 @@ def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | No
 
     thirds: list[Any] = [None]
     if len(sp.fields) == 3:
-        thirds = sp.spec.grid[2].value_list()
+        thirds = sp.values[2]
     if len(sp.fields) > 3 or len(thirds) > MAX_PANELS:
         return None
     plt = _pyplot()
@@ -118,7 +127,7 @@ def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | No
     else:
         vals = np.array([r[f"{metric}.mean"] for r in summ], dtype=float)
         lim = (float(np.nanmin(vals)), float(np.nanmax(vals))) if np.isfinite(vals).any() else (0.0, 1.0)
-        nx, ny = len(sp.spec.grid[0].value_list()), len(sp.spec.grid[1].value_list())
+        nx, ny = len(sp.values[0]), len(sp.values[1])
         fig, axes = plt.subplots(
             1,
             len(thirds),
@@ -128,9 +137,10 @@ def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | No
         )
         for ax, third in zip(axes[0], thirds, strict=True):
             im = _heat(ax, sp, summ, metric, lim, third)
-            ax.set_title(f"{sp.fields[2]} = {third}" if third is not None else f"{sp.spec.name}: {metric}", fontsize=9)
+            title = f"{sp.fields[2]} = {show(third)}" if len(sp.fields) == 3 else f"{sp.spec.name}: {metric}"
+            ax.set_title(title, fontsize=9)
         fig.colorbar(im, ax=list(axes[0]), label=f"{metric} (mean over {sp.spec.seeds} seeds)")
-        if third is not None:
+        if len(sp.fields) == 3:
             fig.suptitle(f"{sp.spec.name}: {metric}", fontsize=10)
     if len(sp.fields) == 1:
         fig.tight_layout()
@@ -143,8 +153,14 @@ def _fmt(v: float) -> str:
     return "–" if not math.isfinite(v) else f"{v:.3g}"
 
 
-def _interval(r: dict[str, Any], metric: str) -> str:
-    return f"{_fmt(r[f'{metric}.mean'])} [{_fmt(r[f'{metric}.mean_lo'])}, {_fmt(r[f'{metric}.mean_hi'])}]"
+def _interval(r: dict[str, Any], metric: str, stat: str = "mean") -> str:
+    return f"{_fmt(r[f'{metric}.{stat}'])} [{_fmt(r[f'{metric}.{stat}_lo'])}, {_fmt(r[f'{metric}.{stat}_hi'])}]"
+
+
+def _seeds(r: dict[str, Any], metric: str) -> str:
+    """How many seeds a summary row's ``metric`` is over (of how many, when some have no value)."""
+    n = r[f"{metric}.n"]
+    return str(n) if n == r["n"] else f"{n} of {r['n']}"
 
 
 def readme(
@@ -152,56 +168,36 @@ def readme(
 ) -> str:
     """The study's README: what was varied, the metric per cell with its interval, the figure, the
     pre-registered selection and its fresh-seed result, and how it was made."""
+    from .markdown import md_row
+
     spec, summ, selection = sp.spec, res.summary, res.selection
     out = [f"# Study `{spec.name}`", ""]
     if spec.description:
         out += [" ".join(spec.description.split()), ""]
+    grid = "; ".join(f"`{f}` ∈ {{{', '.join(map(show, vs))}}}" for f, vs in zip(sp.fields, sp.values, strict=True))
     out += [
-        f"Base: {sp.base_name}. Grid: " + "; ".join(f"`{ax.field}` ∈ {ax.value_list()}" for ax in spec.grid) + ".",
+        f"Base: {sp.base_name}. Grid: {grid}.",
         f"{len(sp.cells)} cell(s) × {spec.seeds} seeds ({spec.seed}–{spec.seed + spec.seeds - 1}); "
-        f"{len(sp.conditions)} judging condition(s)" + (f": {', '.join(sp.conditions)}" if sp.conditions else "") + ".",
+        f"{len(sp.conditions)} judging condition(s)" + (f": {'; '.join(sp.conditions)}" if sp.conditions else "") + ".",
         "",
         f"Made with `{command}`. `study.csv` has one row per cell and seed, `summary.csv` one row per cell "
         "(each column's mean and median with percentile-bootstrap 95 % intervals over the seeds, "
-        f"{spec.bootstrap} resamples).",
+        f"{spec.bootstrap} resamples, and the number of seeds with a value).",
         "",
         f"## {metric}",
         "",
-        "| " + " | ".join(sp.fields) + f" | {metric}: mean [95 % interval] | seeds |",
-        "|" + "---|" * (len(sp.fields) + 2),
+        md_row([*sp.fields, f"{metric}: mean [95 % interval]", "seeds"]),
+        md_row(["---"] * (len(sp.fields) + 2)),
     ]
     for r in summ:
-        out.append("| " + " | ".join(str(r[f]) for f in sp.fields) + f" | {_interval(r, metric)} | {r['n']} |")
+        out.append(md_row([*(show(r[f]) for f in sp.fields), _interval(r, metric), _seeds(r, metric)]))
     out.append("")
     if picture is not None:
         out += [f"![{metric} over the grid]({picture})", ""]
     else:
         out += ["(No figure: more grid fields or values than the figure draws; summary.csv has every cell.)", ""]
     if selection is not None:
-        rule = spec.select
-        seeds = rule.seeds or spec.seeds
-        cell = selection["cell"]
-        out += [
-            "## Selection (pre-registered)",
-            "",
-            "Rule, written in the study file before it ran: the cell with the highest "
-            if rule.goal == "max"
-            else "Rule, written in the study file before it ran: the cell with the lowest ",
-        ]
-        out[-1] += (
-            f"{rule.statistic} `{rule.metric}` over seeds {spec.seed}–{spec.seed + seeds - 1} (ties: the first "
-            f"in grid order), then run again on fresh seeds {rule.fresh.seed}–{rule.fresh.seed + rule.fresh.seeds - 1}."
-        )
-        picked = ", ".join(f"`{f}` = {v}" for f, v in zip(sp.fields, cell.values, strict=True))
-        out += [
-            "",
-            f"Selected: {picked} ({rule.statistic} {_fmt(selection['score'])} on the selection seeds).",
-            "",
-            f"On the fresh seeds: **{rule.metric} {_interval(selection['fresh'], rule.metric)}** "
-            f"(mean [95 % interval], {selection['fresh']['n']} seeds); on the study's seeds: "
-            f"{_interval(selection['grid'], rule.metric)}.",
-            "",
-        ]
+        out += _selection(sp, selection)
     out += [
         "## Provenance",
         "",
@@ -211,3 +207,38 @@ def readme(
         "",
     ]
     return "\n".join(out)
+
+
+def _selection(sp: StudyPlan, selection: dict[str, Any]) -> list[str]:
+    """The README's section on the pre-registered selection: the rule as written, the cell it chose, its
+    result on the fresh seeds (the rule's statistic with its interval)."""
+    spec = sp.spec
+    rule = spec.select
+    seeds = rule.seeds or spec.seeds
+    stat = rule.statistic
+    best, worst = ("highest", "-inf") if rule.goal == "max" else ("lowest", "+inf")
+    out = [
+        "## Selection (pre-registered)",
+        "",
+        f"Rule, written in the study file before it ran: the cell with the {best} "
+        f"{stat} `{rule.metric}` over seeds {spec.seed}–{spec.seed + seeds - 1} (a seed without a value counts "
+        f"as {worst}; ties: the first in grid order), then run again on fresh seeds "
+        f"{rule.fresh.seed}–{rule.fresh.seed + rule.fresh.seeds - 1}.",
+        "",
+    ]
+    cell = selection["cell"]
+    if cell is None:
+        return out + [
+            f"No cell selected: no cell has a finite {stat} `{rule.metric}` on the selection seeds, so the fresh "
+            "seeds were not run (`fresh.csv` has its header only).",
+            "",
+        ]
+    picked = ", ".join(f"`{f}` = {show(v)}" for f, v in zip(sp.fields, cell.values, strict=True))
+    fresh, grid = selection["fresh"], selection["grid"]
+    return out + [
+        f"Selected: {picked} ({stat} {_fmt(selection['score'])} on the selection seeds).",
+        "",
+        f"On the fresh seeds: **{rule.metric} {_interval(fresh, rule.metric, stat)}** ({stat} [95 % interval], "
+        f"{_seeds(fresh, rule.metric)} seeds); on the study's seeds: {_interval(grid, rule.metric, stat)}.",
+        "",
+    ]

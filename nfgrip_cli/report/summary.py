@@ -191,6 +191,7 @@ def _experiment(loaded: Loaded) -> dict[str, Any]:
 def _study(loaded: Loaded) -> dict[str, Any]:
     """A study with every file it names read, every cell validated and its jobs built (nothing is run)."""
     from ..repro.study import metric_of, plan_study
+    from .study import show
 
     spec = loaded.spec
     sp = plan_study(loaded)
@@ -198,7 +199,7 @@ def _study(loaded: Loaded) -> dict[str, Any]:
     return {
         "name": spec.name,
         "base": sp.base_name,
-        "grid": {ax.field: ax.value_list() for ax in spec.grid},
+        "grid": {f: [show(v) for v in vs] for f, vs in zip(sp.fields, sp.values, strict=True)},
         "cells": len(sp.cells),
         "seeds": f"{spec.seeds} ({spec.seed}-{spec.seed + spec.seeds - 1}), {spec.seed_block} per job",
         "conditions": ", ".join(sp.conditions) or "none",

@@ -11,7 +11,8 @@ the cell it picks on the grid's seeds is run again on fresh seeds and reported a
 
 Every combination of the grid's values is one cell. What can be checked from this file and the files it
 names is checked at load: the fields exist in the base, every cell is a valid training file, the number
-of cells and of runs is bounded (:data:`MAX_CELLS`, :data:`MAX_RUNS`, :data:`MAX_LEARNER_INTERACTIONS`).
+of cells and of runs is bounded (:data:`MAX_CELLS`, :data:`MAX_RUNS`, :data:`MAX_LEARNER_INTERACTIONS`), and
+so is the bootstrap's work (:data:`MAX_BOOTSTRAP_DRAWS`).
 """
 
 from __future__ import annotations
@@ -19,10 +20,11 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import Discriminator, Field, Tag
+from pydantic import Discriminator, Field, PlainValidator, Tag
+from pydantic_core import PydanticCustomError
 
 from ..errors import Problem
-from .common import Bool, Int, Real, Strict, Text
+from .common import EvenRange, Int, Strict, Text, check_name
 from .experiment import MAX_SEEDS, ConditionSpec
 
 MAX_CELLS = 1000
@@ -35,6 +37,9 @@ MAX_LEARNER_INTERACTIONS = 2_000_000
 """learner-interactions in all: cells x seeds x interactions (about 100 CPU-hours at the chapter's 6 s)"""
 MAX_BLOCK = 100
 """seeds trained together in one job (one batch)"""
+MAX_BOOTSTRAP_DRAWS = 1_000_000_000
+"""summary.csv's bootstrap: resamples x learners (cells x seeds, and the fresh seeds) x columns (about a
+minute)"""
 
 SCENARIO_FIELDS = {
     "mass_kg": (0.0, 10.0, "the object's mass, kg"),
@@ -51,19 +56,30 @@ SCENARIO_FIELDS = {
 """the protocol's scenario variations: name -> (lowest, highest, meaning)"""
 
 
-class StudyRange(Strict):
-    """``steps`` evenly spaced values from ``from`` to ``to``, both included."""
+class StudyRange(EvenRange):
+    """``steps`` evenly spaced values from ``from`` to ``to``, both included (integers over a field of
+    integers, when every value is one)."""
 
-    start: Real = Field(alias="from")
-    to: Real
     steps: Int = Field(ge=2, le=MAX_VALUES, description="number of values, both ends included")
 
-    def values(self) -> list[float]:
-        n = self.steps - 1
-        return [float(f"{self.start + (self.to - self.start) * i / n:.12g}") for i in range(self.steps)]
+
+def _grid_value(v: Any) -> Any:
+    """A grid (or ``set``) value: a finite number, a one-line name, true, false or null."""
+    if v is None or isinstance(v, bool | int):
+        return v
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise PydanticCustomError("finite_number", "Input should be a finite number")
+        return v
+    if isinstance(v, str):
+        return check_name(v)
+    raise PydanticCustomError(
+        "grid_value", "a value is a number, a name, true, false or null, not a {what}", {"what": type(v).__name__}
+    )
 
 
-GridValue = Annotated[Bool | Int | Real | Text, Field(union_mode="left_to_right")]
+GridValue = Annotated[Any, PlainValidator(_grid_value)]
+"""one value of a grid field or of ``set``: a number, a name (a field of choices, a file), true, false or null"""
 
 
 class GridAxis(Strict):
@@ -74,7 +90,10 @@ class GridAxis(Strict):
     values: Annotated[
         Annotated[list[GridValue], Tag("list")] | Annotated[StudyRange, Tag("range")],
         Discriminator(lambda v: "range" if isinstance(v, dict | StudyRange) else "list"),
-    ] = Field(description="a list of values (numbers, or names for a field of choices), or {from, to, steps}")
+    ] = Field(
+        description="a list of values (numbers, names for a field of choices or a file, true/false, null), "
+        "or {from, to, steps}",
+    )
 
     def value_list(self) -> list[float | str]:
         return list(self.values.values()) if isinstance(self.values, StudyRange) else list(self.values)
@@ -146,12 +165,10 @@ def check_study(spec: StudySpec, strict: bool = False) -> tuple[list[Problem], l
     elif b.training is not None and b.run is not None:
         errors.append(Problem("base.run", "run goes with experiment, not with training"))
     seen: dict[str, int] = {}
-    for f in spec.set:
-        sf = scenario_field(f)
-        if sf is not None and sf not in SCENARIO_FIELDS:
-            errors.append(
-                Problem(f"set.{f}", f"unknown scenario variation {sf!r} (one of: {', '.join(SCENARIO_FIELDS)})")
-            )
+    for f, v in spec.set.items():
+        why = _scenario_problem(f, v)
+        if why is not None:
+            errors.append(Problem(f"set.{f}", why))
     for i, ax in enumerate(spec.grid):
         if ax.field in spec.set:
             errors.append(Problem(f"grid[{i}].field", f"{ax.field!r} is also in set: vary it or set it, not both"))
@@ -162,29 +179,22 @@ def check_study(spec: StudySpec, strict: bool = False) -> tuple[list[Problem], l
         seen.setdefault(ax.field, i)
         sf = scenario_field(ax.field)
         if sf is not None and sf not in SCENARIO_FIELDS:
-            errors.append(
-                Problem(
-                    f"grid[{i}].field",
-                    f"unknown scenario variation {sf!r} (one of: {', '.join(SCENARIO_FIELDS)})",
-                )
-            )
+            errors.append(Problem(f"grid[{i}].field", _scenario_problem(ax.field, 0.0) or ""))
         vals = ax.value_list()
+        cells *= max(1, len(vals))
         if isinstance(ax.values, StudyRange) and ax.values.start == ax.values.to:
             errors.append(Problem(f"grid[{i}].values", "from and to are equal: give a list of one value"))
+            continue
         if not vals:
             errors.append(Problem(f"grid[{i}].values", "no values: give at least one, or {from, to, steps}"))
         if len(vals) > MAX_VALUES:
             errors.append(Problem(f"grid[{i}].values", f"{len(vals)} values; at most {MAX_VALUES}"))
+        same = [(isinstance(v, bool), v) for v in vals]  # true is not 1
         for j, v in enumerate(vals):
-            if vals.index(v) != j:
+            if same.index(same[j]) != j:
                 errors.append(Problem(f"grid[{i}].values[{j}]", f"{v!r} is listed twice"))
-            if sf in SCENARIO_FIELDS:
-                lo, hi, _ = SCENARIO_FIELDS[sf]
-                if isinstance(v, str) or not (lo <= v <= hi) or (sf in ("mass_kg", "mu_static") and v <= 0):
-                    errors.append(
-                        Problem(f"grid[{i}].values[{j}]", f"{v!r}: {sf} must be a number in [{lo:g}, {hi:g}]")
-                    )
-        cells *= max(1, len(vals))
+            elif (why := _scenario_problem(ax.field, v)) is not None and sf in SCENARIO_FIELDS:
+                errors.append(Problem(f"grid[{i}].values[{j}]", why))
     if cells > MAX_CELLS:
         errors.append(Problem("grid", f"{cells} cells; at most {MAX_CELLS}"))
     fresh = 0 if spec.select is None else spec.select.fresh.seeds
@@ -212,5 +222,17 @@ def check_study(spec: StudySpec, strict: bool = False) -> tuple[list[Problem], l
     return errors, []
 
 
-def is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+def _scenario_problem(field: str, v: Any) -> str | None:
+    """Why ``v`` cannot be the value of ``field`` if it is a scenario variation (None: it can, or it is a
+    training field)."""
+    sf = scenario_field(field)
+    if sf is None:
+        return None
+    if sf not in SCENARIO_FIELDS:
+        return f"unknown scenario variation {sf!r} (one of: {', '.join(SCENARIO_FIELDS)})"
+    lo, hi, _ = SCENARIO_FIELDS[sf]
+    positive = sf in ("mass_kg", "mu_static")
+    number = isinstance(v, int | float) and not isinstance(v, bool)
+    if not number or not (lo <= v <= hi) or (positive and v <= 0):
+        return f"{v!r}: {sf} must be a number in {'(' if positive else '['}{lo:g}, {hi:g}]"
+    return None
