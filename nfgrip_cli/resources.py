@@ -36,5 +36,5 @@ def resolve(name_or_path: str | Path, kind: str) -> Path:
         if candidate.is_file():
             return candidate
     names = ", ".join(shipped_names(kind)) or "none"
-    what = kind[:-1] if kind.endswith("s") else f"{kind} file"
+    what = "study" if kind == "studies" else kind[:-1] if kind.endswith("s") else f"{kind} file"
     raise InputError(f"{name_or_path}: no such file, and no shipped {what} of that name (shipped: {names})")

@@ -618,18 +618,25 @@ def test_null_is_a_value_of_a_field_that_takes_it(tmp_path: Path) -> None:
     )
 
 
-def test_a_condition_name_with_markup_stays_in_its_table_cell(tmp_path: Path) -> None:
-    name = "a | b: <i>c</i>, d"
+@pytest.mark.parametrize("two", [False, True])
+def test_a_condition_name_with_markup_stays_in_its_table_cell_and_figure(tmp_path: Path, two: bool) -> None:
+    """A ``|`` stays in its Markdown cell; a ``$`` is text in the figure (it would start matplotlib's
+    mathtext, and its parser fail after the work)."""
+    name = "a | b: <i>c</i>, $\\frac{$ d"
+    grid = DROP.replace("[0.1, 0.2]", "[0.1]")
+    if two:
+        grid = grid.replace("seeds:", "  - field: reinforcement.sigma0_v\n    values: [0.5]\nseeds:")
     f = _small(
         tmp_path,
-        DROP.replace("conditions: []\n", f"conditions:\n  - {{name: '{name}', scenario: standard, duration_s: 2.0}}\n")
+        grid.replace("conditions: []\n", f"conditions:\n  - {{name: '{name}', scenario: standard, duration_s: 2.0}}\n")
         + f"metric: '{name}: slip_mm'\n",
     )
     r = run("study", f, "--out", tmp_path / "o", "--jobs", "1")
     assert r.exit_code == 0, r.output
     assert f"{name}: slip_mm" in _csv(tmp_path / "o" / "study.csv")[0]
+    assert (tmp_path / "o" / "figure.png").read_bytes()[:4] == b"\x89PNG"
     header = next(ln for ln in (tmp_path / "o" / "README.md").read_text().splitlines() if ln.startswith("| reinf"))
-    assert header == "| reinforcement.eta | a \\| b: <i>c</i>, d: slip_mm: mean [95 % interval] | seeds |"
+    assert "| a \\| b: <i>c</i>, $\\frac{$ d: slip_mm: mean [95 % interval] | seeds |" in header
 
 
 def test_the_bootstrap_and_the_learner_interactions_are_bounded_before_any_work(tmp_path: Path) -> None:
@@ -712,3 +719,8 @@ def test_the_bootstrap_in_blocks_draws_what_one_array_draws(monkeypatch: pytest.
     whole = study.bootstrap(v, 1000, (7,))
     monkeypatch.setattr(study, "_CHUNK", 100)  # 2 resamples a block
     assert study.bootstrap(v, 1000, (7,)) == whole
+
+
+def test_an_unknown_study_name_is_refused_in_english(tmp_path: Path) -> None:
+    r = run("study", "no-such-study", "--out", tmp_path / "o")
+    assert_user_error(r, "no-such-study: no such file, and no shipped study of that name", "eta-sigma")

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..repro.study import StudyPlan, StudyResult
 from ..tabular import fmt_float, to_csv
+from .rulebase_plots import literal
 
 
 def _cell(v: Any) -> str:
@@ -74,9 +75,9 @@ def _curve(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> N
     )
     ax.plot(pos, m, "o-", label=f"mean over {sp.spec.seeds} seeds")
     if not numeric:
-        ax.set_xticks(pos, [show(x) for x in xs])
-    ax.set_xlabel(sp.fields[0])
-    ax.set_ylabel(metric)
+        ax.set_xticks(pos, [literal(show(x)) for x in xs])
+    ax.set_xlabel(literal(sp.fields[0]))
+    ax.set_ylabel(literal(metric))
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
 
@@ -86,10 +87,10 @@ def _heat(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str, lim: 
     lo, hi = _grid(sp, summ, metric, "mean_lo", third), _grid(sp, summ, metric, "mean_hi", third)
     xs, ys = sp.values[0], sp.values[1]
     im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis", vmin=lim[0], vmax=lim[1])
-    ax.set_xticks(range(len(xs)), [show(x) for x in xs])
-    ax.set_yticks(range(len(ys)), [show(y) for y in ys])
-    ax.set_xlabel(sp.fields[0])
-    ax.set_ylabel(sp.fields[1])
+    ax.set_xticks(range(len(xs)), [literal(show(x)) for x in xs])
+    ax.set_yticks(range(len(ys)), [literal(show(y)) for y in ys])
+    ax.set_xlabel(literal(sp.fields[0]))
+    ax.set_ylabel(literal(sp.fields[1]))
     if grid.size <= 64:
         for yi in range(len(ys)):
             for xi in range(len(xs)):
@@ -123,7 +124,7 @@ def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | No
     if len(sp.fields) == 1:
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         _curve(ax, sp, summ, metric)
-        ax.set_title(f"{sp.spec.name}: {metric}", fontsize=10)
+        ax.set_title(literal(f"{sp.spec.name}: {metric}"), fontsize=10)
     else:
         vals = np.array([r[f"{metric}.mean"] for r in summ], dtype=float)
         lim = (float(np.nanmin(vals)), float(np.nanmax(vals))) if np.isfinite(vals).any() else (0.0, 1.0)
@@ -138,10 +139,10 @@ def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | No
         for ax, third in zip(axes[0], thirds, strict=True):
             im = _heat(ax, sp, summ, metric, lim, third)
             title = f"{sp.fields[2]} = {show(third)}" if len(sp.fields) == 3 else f"{sp.spec.name}: {metric}"
-            ax.set_title(title, fontsize=9)
-        fig.colorbar(im, ax=list(axes[0]), label=f"{metric} (mean over {sp.spec.seeds} seeds)")
+            ax.set_title(literal(title), fontsize=9)
+        fig.colorbar(im, ax=list(axes[0]), label=literal(f"{metric} (mean over {sp.spec.seeds} seeds)"))
         if len(sp.fields) == 3:
-            fig.suptitle(f"{sp.spec.name}: {metric}", fontsize=10)
+            fig.suptitle(literal(f"{sp.spec.name}: {metric}"), fontsize=10)
     if len(sp.fields) == 1:
         fig.tight_layout()
     data = figure_bytes(fig)
