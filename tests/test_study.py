@@ -724,3 +724,17 @@ def test_the_bootstrap_in_blocks_draws_what_one_array_draws(monkeypatch: pytest.
 def test_an_unknown_study_name_is_refused_in_english(tmp_path: Path) -> None:
     r = run("study", "no-such-study", "--out", tmp_path / "o")
     assert_user_error(r, "no-such-study: no such file, and no shipped study of that name", "eta-sigma")
+
+
+@pytest.mark.slow
+def test_ray_with_a_selection_gives_the_same_files_as_the_local_pool(tmp_path: Path) -> None:
+    """One Ray instance for the grid and the selected cell's fresh seeds."""
+    pytest.importorskip("ray")
+    f = _small(tmp_path, DROP + "select: {metric: held_2, fresh: {seed: 100, seeds: 2}}\n")
+    local = run("study", f, "--out", tmp_path / "local", "--jobs", "1")
+    assert local.exit_code == 0, local.output
+    r = run("study", f, "--out", tmp_path / "ray", "--executor", "ray", "--jobs", "2")
+    assert r.exit_code == 0, r.output
+    for n in ("study.csv", "summary.csv", "fresh.csv"):
+        assert (tmp_path / "ray" / n).read_bytes() == (tmp_path / "local" / n).read_bytes(), n
+    assert _csv(tmp_path / "ray" / "fresh.csv")  # the selected cell ran on the fresh seeds

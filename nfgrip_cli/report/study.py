@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..repro.study import StudyPlan, StudyResult
+from ..repro.study import StudyPlan, StudyResult, show
 from ..tabular import fmt_float, to_csv
 from .rulebase_plots import literal
 
@@ -26,15 +26,6 @@ def _cell(v: Any) -> str:
         return str(v)
     if isinstance(v, float):
         return "" if math.isnan(v) else fmt_float(v)
-    return str(v)
-
-
-def show(v: Any) -> str:
-    """A grid value as the study file spells it (null, true, false, 0.1, a name)."""
-    if v is None:
-        return "null"
-    if isinstance(v, bool):
-        return "true" if v else "false"
     return str(v)
 
 

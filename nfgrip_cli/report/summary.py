@@ -190,8 +190,7 @@ def _experiment(loaded: Loaded) -> dict[str, Any]:
 
 def _study(loaded: Loaded) -> dict[str, Any]:
     """A study with every file it names read, every cell validated and its jobs built (nothing is run)."""
-    from ..repro.study import metric_of, plan_study
-    from .study import show
+    from ..repro.study import metric_of, plan_study, show
 
     spec = loaded.spec
     sp = plan_study(loaded)

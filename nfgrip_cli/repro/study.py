@@ -172,6 +172,15 @@ class StudyPlan:
         return cols
 
 
+def show(v: Any) -> str:
+    """A grid value as the study file spells it (null, true, false, 0.1, a name)."""
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v)
+
+
 def _split(seeds: tuple[int, ...], block: int) -> list[tuple[int, ...]]:
     return [seeds[i : i + block] for i in range(0, len(seeds), block)]
 
@@ -298,7 +307,7 @@ def plan_study(lo: Loaded) -> StudyPlan:
     from pydantic import ValidationError
 
     from ..resources import resolve
-    from ..specs.study import MAX_BOOTSTRAP_DRAWS, MAX_LEARNER_INTERACTIONS, scenario_field
+    from ..specs.study import scenario_field
     from ..specs.training import TrainingSpec, check_training
 
     spec, here = lo.spec, lo.path.parent
@@ -338,7 +347,9 @@ def plan_study(lo: Loaded) -> StudyPlan:
                 d["method"] = "reinforcement" if v == "frozen" else v
             else:
                 _set(d, path, relative_name(here, v) if path in PATH_FIELDS and isinstance(v, str) else v)
-        where = ", ".join(f"{f} = {v!r}" for f, v in zip(fields, combo, strict=True))
+        where = ", ".join(
+            f"{f} = {v!r}" if isinstance(v, str) else f"{f} = {show(v)}" for f, v in zip(fields, combo, strict=True)
+        )
 
         def at(*names: str, combo: tuple[Any, ...] = combo) -> str:
             return _place(spec, values, combo, *names) or "grid"
@@ -390,60 +401,7 @@ def plan_study(lo: Loaded) -> StudyPlan:
     if problems:
         raise locate(lo.path, problems)
 
-    fresh = 0 if spec.select is None else spec.select.fresh.seeds
-    budget = sum(c.interactions for c in sp.cells) * spec.seeds + fresh * max(c.interactions for c in sp.cells)
-    if budget > MAX_LEARNER_INTERACTIONS:
-        problems.append(
-            Problem(
-                "seeds",
-                f"{budget:,} learner-interactions (cells x seeds x interactions, and the fresh seeds); at most "
-                f"{MAX_LEARNER_INTERACTIONS:,}",
-            )
-        )
-    methods = sorted({c.method for c in sp.cells}, key=METHODS.index)
-    for where, name in named:
-        reads = readers(name)
-        if reads is not None and not set(reads) & set(methods):
-            problems.append(
-                Problem(
-                    where,
-                    f"{name!r}: no cell reads it (it is read by method {', '.join(reads)}; the cells' method: "
-                    f"{', '.join(methods)}): every value would give the same cell",
-                )
-            )
-    cols = sp.columns()
-    if not cols:
-        problems.append(
-            Problem(
-                "conditions" if spec.conditions is not None else "base",
-                "nothing to measure: the cells are supervised (no interactions) and have no judging conditions; "
-                "give conditions",
-            )
-        )
-    for loc, metric in [("select.metric", spec.select and spec.select.metric), ("metric", spec.metric)]:
-        if metric and cols and metric not in cols:
-            problems.append(Problem(loc, f"unknown column {metric!r} (columns: {', '.join(cols)})"))
-    if spec.select is not None and spec.select.metric in cols:
-        lacking = [c for c in sp.cells if spec.select.metric not in sp.cell_columns(c)]
-        if lacking:
-            c = lacking[0]
-            why = _lacks(c, spec.select.metric)
-            problems.append(
-                Problem(
-                    "select.metric",
-                    f"{spec.select.metric!r}: {len(lacking)} of {len(sp.cells)} cell(s) do not measure it, so the "
-                    f"rule cannot compare them (cell {cell_specs[c.index][2]}: {why})",
-                )
-            )
-    draws = spec.bootstrap * (len(sp.cells) * spec.seeds + fresh) * len(cols)
-    if draws > MAX_BOOTSTRAP_DRAWS:
-        problems.append(
-            Problem(
-                "bootstrap",
-                f"{spec.bootstrap:,} resamples x {len(sp.cells) * spec.seeds + fresh:,} learners x {len(cols):,} "
-                f"columns = {draws:,} draws for summary.csv; at most {MAX_BOOTSTRAP_DRAWS:,}",
-            )
-        )
+    problems += _plan_problems(sp, named, {k: w for k, (_, _, w) in cell_specs.items()})
     if problems:
         raise locate(lo.path, problems)
 
@@ -525,6 +483,71 @@ def plan_study(lo: Loaded) -> StudyPlan:
     if problems:
         raise locate(lo.path, problems)
     return sp
+
+
+def _plan_problems(sp: StudyPlan, named: list[tuple[str, str]], where_of: dict[int, str]) -> list[Problem]:
+    """What the cells decide together: the learner-interactions, the fields no cell reads, something to
+    measure, the metrics' columns (the selection's in every cell), the bootstrap's work. ``named``: each
+    set and grid field with its place; ``where_of``: each cell's name."""
+    from ..specs.study import MAX_BOOTSTRAP_DRAWS, MAX_LEARNER_INTERACTIONS
+
+    spec = sp.spec
+    problems: list[Problem] = []
+    fresh = 0 if spec.select is None else spec.select.fresh.seeds
+    budget = sum(c.interactions for c in sp.cells) * spec.seeds + fresh * max(c.interactions for c in sp.cells)
+    if budget > MAX_LEARNER_INTERACTIONS:
+        problems.append(
+            Problem(
+                "seeds",
+                f"{budget:,} learner-interactions (cells x seeds x interactions, and the fresh seeds); at most "
+                f"{MAX_LEARNER_INTERACTIONS:,}",
+            )
+        )
+    methods = sorted({c.method for c in sp.cells}, key=METHODS.index)
+    for where, name in named:
+        reads = readers(name)
+        if reads is not None and not set(reads) & set(methods):
+            problems.append(
+                Problem(
+                    where,
+                    f"{name!r}: no cell reads it (it is read by method {', '.join(reads)}; the cells' method: "
+                    f"{', '.join(methods)}): every value would give the same cell",
+                )
+            )
+    cols = sp.columns()
+    if not cols:
+        problems.append(
+            Problem(
+                "conditions" if spec.conditions is not None else "base",
+                "nothing to measure: the cells are supervised (no interactions) and have no judging conditions; "
+                "give conditions",
+            )
+        )
+    for loc, metric in [("select.metric", spec.select and spec.select.metric), ("metric", spec.metric)]:
+        if metric and cols and metric not in cols:
+            problems.append(Problem(loc, f"unknown column {metric!r} (columns: {', '.join(cols)})"))
+    if spec.select is not None and spec.select.metric in cols:
+        lacking = [c for c in sp.cells if spec.select.metric not in sp.cell_columns(c)]
+        if lacking:
+            c = lacking[0]
+            why = _lacks(c, spec.select.metric)
+            problems.append(
+                Problem(
+                    "select.metric",
+                    f"{spec.select.metric!r}: {len(lacking)} of {len(sp.cells)} cell(s) do not measure it, so the "
+                    f"rule cannot compare them (cell {where_of[c.index]}: {why})",
+                )
+            )
+    draws = spec.bootstrap * (len(sp.cells) * spec.seeds + fresh) * len(cols)
+    if draws > MAX_BOOTSTRAP_DRAWS:
+        problems.append(
+            Problem(
+                "bootstrap",
+                f"{spec.bootstrap:,} resamples x {len(sp.cells) * spec.seeds + fresh:,} learners x {len(cols):,} "
+                f"columns = {draws:,} draws for summary.csv; at most {MAX_BOOTSTRAP_DRAWS:,}",
+            )
+        )
+    return problems
 
 
 def _place(spec: Any, values: list[list[Any]], combo: Sequence[Any], *names: str) -> str | None:
