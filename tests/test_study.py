@@ -738,3 +738,18 @@ def test_ray_with_a_selection_gives_the_same_files_as_the_local_pool(tmp_path: P
     for n in ("study.csv", "summary.csv", "fresh.csv"):
         assert (tmp_path / "ray" / n).read_bytes() == (tmp_path / "local" / n).read_bytes(), n
     assert _csv(tmp_path / "ray" / "fresh.csv")  # the selected cell ran on the fresh seeds
+
+
+def test_the_results_layer_imports_no_front_end_library() -> None:
+    """repro/ (the study's cells, rows, summary and selection among them) imports neither rich nor typer
+    (nor matplotlib or ray): the command line and the rendering do."""
+    import subprocess
+    import sys
+
+    code = (
+        "import importlib, pkgutil, sys, nfgrip_cli.repro as r\n"
+        "for m in pkgutil.iter_modules(r.__path__): importlib.import_module('nfgrip_cli.repro.' + m.name)\n"
+        "print(sorted(m for m in ('rich', 'typer', 'matplotlib', 'ray') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

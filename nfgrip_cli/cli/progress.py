@@ -33,6 +33,16 @@ def cache_word(there: set[str]) -> Callable[[str, bool], str]:
     return word
 
 
+def done_line(total: int, computed: int, damaged: int, seconds: float, workers: str, wrote: object) -> str:
+    """The last line of a run of jobs: how many, computed (and of those, damaged entries recomputed),
+    from the cache, the time, on how many ``workers`` (``2 worker(s)``), the file it wrote."""
+    again = f" ({damaged} damaged cache entr{'y' if damaged == 1 else 'ies'} recomputed)" if damaged else ""
+    return (
+        f"{total} job(s): {computed} computed{again}, {total - computed} from the cache, in {seconds:.1f} s on "
+        f"{workers}; wrote {wrote}"
+    )
+
+
 @contextlib.contextmanager
 def job_progress(
     total: int, title: str, quiet: bool = False, word: Callable[[str, bool], str] = _word

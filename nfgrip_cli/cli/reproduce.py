@@ -10,6 +10,7 @@ import typer
 
 from ..errors import InputError
 from .common import check_folder, check_jobs, guarded, load_spec, nonempty_path, out
+from .progress import done_line
 from .root import app
 
 
@@ -93,12 +94,9 @@ def reproduce(
     outputs.append((dests["README.md"], readme(report, tables, plan, list(images), provenance).encode()))
     write_all(outputs)  # all or none
     _print_summary(report, quick)
-    recomputed = f" ({damaged} damaged cache entr{'y' if damaged == 1 else 'ies'} recomputed)" if damaged else ""
-    typer.echo(
-        f"{total} job(s): {len(outcome.computed)} computed{recomputed}, {total - len(outcome.computed)} from the "
-        f"cache, in {time.perf_counter() - t0:.1f} s on {n_jobs} process(es); wrote {out_dir / 'README.md'}",
-        err=True,
-    )
+    seconds = time.perf_counter() - t0
+    workers = f"{n_jobs} process(es)"
+    typer.echo(done_line(total, len(outcome.computed), damaged, seconds, workers, out_dir / "README.md"), err=True)
 
 
 def _execute(

@@ -45,7 +45,7 @@ def study(
     from ..repro.cache import check_cache, present
     from ..repro.plan import default_jobs, execute
     from ..repro.study import metric_of, plan_study, run_study
-    from .progress import cache_word, job_progress
+    from .progress import cache_word, done_line, job_progress
 
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
@@ -107,11 +107,6 @@ def study(
     text = readme(sp, res, metric, command, "figure.png" if picture is not None else None, provenance)
     outputs.append((dests["README.md"], text.encode()))
     write_all(outputs)  # all or none
-    recomputed = (
-        f" ({len(damaged)} damaged cache entr{'y' if len(damaged) == 1 else 'ies'} recomputed)" if damaged else ""
-    )
-    print(
-        f"{total} job(s): {len(computed)} computed{recomputed}, {total - len(computed)} from the cache, in "
-        f"{time.perf_counter() - t0:.1f} s on {n_jobs} worker(s); wrote {out_dir / 'README.md'}",
-        file=sys.stderr,
-    )
+    seconds = time.perf_counter() - t0
+    line = done_line(total, len(computed), len(damaged), seconds, f"{n_jobs} worker(s)", out_dir / "README.md")
+    print(line, file=sys.stderr)
