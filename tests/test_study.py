@@ -518,18 +518,31 @@ def test_a_median_rule_reports_the_median_on_the_fresh_seeds(tmp_path: Path) -> 
     assert f"**standard: slip_mm {m:.3g} [" in text and "(median [95 % interval], 2 seeds)" in text
 
 
-def test_a_fault_onset_after_the_interaction_ends_is_refused(tmp_path: Path) -> None:
+def test_a_fault_onset_or_pulses_after_the_interaction_ends_are_refused(tmp_path: Path) -> None:
+    """A variation that moves the fault (or every pulse) past the end of the interaction or of a judging
+    condition would never act: refused at its grid value."""
     f = _small(tmp_path, "grid:\n  - field: scenario.fault_onset_s\n    values: [1.0, 5.0]\nseeds: 2\nconditions: []\n")
     assert_user_error(
-        run("validate", f), f"{f}:{_line(f, 'values: [1.0, 5.0]')}: grid[0].values[1]", "after the interaction ends"
+        run("validate", f),
+        f"{f}:{_line(f, 'values: [1.0, 5.0]')}: grid[0].values[1]",
+        "the fault would start at 5 s, when the interaction (reinforcement.interaction_s: 2 s) has ended",
     )
     g = _small(
         tmp_path,
         "grid:\n  - field: scenario.fault_onset_s\n    values: [1.0, 1.5]\nseeds: 2\n"
-        "conditions:\n  - {name: short, scenario: sensor-failure, duration_s: 1.2}\n",
+        "conditions:\n  - {name: short, scenario: sensor-failure, duration_s: 1.2}\n"
+        "  - {name: from the start, scenario: sensor-failure, duration_s: 1.2, fault_from_start: true}\n",
         name="g.yaml",
     )
-    assert_user_error(run("validate", g), f"{g}:", "grid[0].values[1]", "after condition 'short' ends (1.2 s)")
+    assert_user_error(run("validate", g), f"{g}:", "grid[0].values[1]", "when condition 'short' (1.2 s) has ended")
+    h = _small(
+        tmp_path,
+        "grid:\n  - field: scenario.pulses_shift_s\n    values: [0.5, 1.0]\nseeds: 2\nconditions: []\n",
+        name="h.yaml",
+    )
+    h.write_text(h.read_text().replace("interaction_s: 2.0", "interaction_s: 4.0"))  # pulses from 3 s
+    assert_user_error(run("validate", h), f"{h}:", "grid[0].values[1]", "every pulse would come after the interaction")
+    assert "grid[0].values[0]" not in run("validate", h).stderr  # from 3.5 s: inside the 4 s
 
 
 @pytest.mark.parametrize(

@@ -15,7 +15,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -374,16 +374,6 @@ def plan_study(lo: Loaded) -> StudyPlan:
             continue
         rl = tspec.reinforcement
         online = method != "supervised"
-        onset = variation.get("fault_onset_s")
-        if online and onset is not None and onset >= rl.interaction_s:
-            add(
-                Problem(
-                    at("scenario.fault_onset_s"),
-                    f"cell {where}: the fault would start at {onset:g} s, after the interaction ends "
-                    f"(reinforcement.interaction_s: {rl.interaction_s:g} s)",
-                )
-            )
-            continue
         if method == "limiter" and base.run.limiter is not None:
             add(
                 Problem(
@@ -439,6 +429,13 @@ def plan_study(lo: Loaded) -> StudyPlan:
                 if isinstance(v, str) and v in msg
             ]
             raise problem(e, *(("init", "method") if msg.startswith("init ") else files)) from None
+        if var is not None:
+            setup = cast("Any", sp.train[tr.train_key].config.source).setup  # an on-line source
+            late = _past_end(setup, variation, f"the interaction (reinforcement.interaction_s: {setup.duration_s:g} s)")
+            if late is not None:
+                raise _CellProblem(
+                    Problem(_place(spec, values, cell.values, late[0]) or "grid", f"cell {where}: {late[1]}")
+                )
         judge_key = None
         if base.conditions:
             try:
@@ -448,16 +445,12 @@ def plan_study(lo: Loaded) -> StudyPlan:
                 place = _place(spec, values, cell.values, "scenario." + loc.rpartition(".")[2])
                 own = spec.conditions is not None and loc  # the study's own conditions: the place is in its file
                 raise _CellProblem(Problem(place or (loc if own else "base"), f"cell {where}: {_message(e)}")) from None
-            onset = variation.get("fault_onset_s")
             for (c, _), (setup, _) in zip(base.conditions, conds, strict=True):
-                if onset is not None and setup.faults and not c.fault_from_start and onset >= setup.duration_s:
-                    raise _CellProblem(
-                        Problem(
-                            _place(spec, values, cell.values, "scenario.fault_onset_s") or "grid",
-                            f"cell {where}: the fault would start at {onset:g} s, after condition {c.name!r} "
-                            f"ends ({setup.duration_s:g} s)",
-                        )
-                    )
+                v = {k: x for k, x in variation.items() if k != "fault_onset_s" or not c.fault_from_start}
+                late = _past_end(setup, v, f"condition {c.name!r} ({setup.duration_s:g} s)")
+                if late is not None:
+                    place = _place(spec, values, cell.values, late[0]) or "grid"
+                    raise _CellProblem(Problem(place, f"cell {where}: {late[1]}"))
             named_setups = [(c.name, s) for (c, _), (s, _) in zip(base.conditions, conds, strict=True)]
             cond_key = [
                 (c.model_dump(exclude={"scenario"}), dig, variation)
@@ -559,6 +552,18 @@ def _place(spec: Any, values: list[list[Any]], combo: Sequence[Any], *names: str
             i = fields.index(name)
             return f"grid[{i}].values[{values[i].index(combo[i])}]"
     return next((f"set.{name}" for name in names if name in spec.set), None)
+
+
+def _past_end(setup: Any, variation: Mapping[str, Any], what: str) -> tuple[str, str] | None:
+    """A variation that moves the faults or every pulse of ``setup`` (a varied scenario's) to or past its
+    end, where they would never act: the variation's field and why; None if none does."""
+    onset = variation.get("fault_onset_s")
+    if onset is not None and setup.faults and onset >= setup.duration_s:
+        return "scenario.fault_onset_s", f"the fault would start at {onset:g} s, when {what} has ended"
+    if variation.get("pulses_shift_s") and setup.pulses and min(p.start_s for p in setup.pulses) >= setup.duration_s:
+        first = min(p.start_s for p in setup.pulses)
+        return "scenario.pulses_shift_s", f"every pulse would come after {what} has ended (the first at {first:g} s)"
+    return None
 
 
 def _lacks(cell: Cell, column: str) -> str:
