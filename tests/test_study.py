@@ -766,3 +766,21 @@ def test_the_results_layer_imports_no_front_end_library() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_a_rerun_with_another_description_name_or_bootstrap_computes_nothing(
+    tiny_run: tuple[Path, Path, str], tmp_path: Path
+) -> None:
+    """What does not enter a job (the prose, the study's name, the summary's resamples) keeps the cache."""
+    import shutil
+
+    f, out, _ = tiny_run
+    mine = tmp_path / "out"
+    shutil.copytree(out, mine)
+    g = tmp_path / "renamed.yaml"
+    text = f.read_text().replace("name: tiny\n", "name: renamed\ndescription: another text\nbootstrap: 500\n")
+    g.write_text(text)
+    r = run("study", g, "--out", mine, "--jobs", "1", "--quiet")
+    assert r.exit_code == 0, r.output
+    assert _computed(r.stderr) == 0
+    assert (mine / "study.csv").read_bytes() == (out / "study.csv").read_bytes()
