@@ -784,3 +784,22 @@ def test_a_rerun_with_another_description_name_or_bootstrap_computes_nothing(
     assert r.exit_code == 0, r.output
     assert _computed(r.stderr) == 0
     assert (mine / "study.csv").read_bytes() == (out / "study.csv").read_bytes()
+
+
+def test_a_study_without_matplotlib_writes_everything_but_the_figure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The figure comes after the work: without the plot extra the numbers are still written (they were
+    lost with an error at the end), and the README says why there is no figure."""
+    import nfgrip_cli.report.plots as plots
+    from nfgrip_cli.errors import InputError
+
+    def no_matplotlib() -> None:
+        raise InputError("plotting needs matplotlib: pip install 'nfgrip[plot]' (or pip install matplotlib)")
+
+    monkeypatch.setattr(plots, "_pyplot", no_matplotlib)
+    f = _small(tmp_path, DROP)
+    r = run("study", f, "--out", tmp_path / "o", "--jobs", "1")
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["README.md", "cache", "study.csv", "summary.csv"]
+    assert "(No figure: matplotlib is not installed" in (tmp_path / "o" / "README.md").read_text()

@@ -100,18 +100,26 @@ def _heat(ax: Any, sp: StudyPlan, summ: list[dict[str, Any]], metric: str, lim: 
     return im
 
 
+def drawable(sp: StudyPlan) -> bool:
+    """The grid has at most three fields, and a third has at most :data:`MAX_PANELS` values."""
+    return len(sp.fields) <= 2 or (len(sp.fields) == 3 and len(sp.values[2]) <= MAX_PANELS)
+
+
 def figure(sp: StudyPlan, summ: list[dict[str, Any]], metric: str) -> bytes | None:
     """The metric over the grid: its mean with the 95 % interval over one field; a heat map of its mean
     over two (cells labelled with the mean and its interval, when there are at most 64); one heat map per
-    value of a third field (one colour scale), up to :data:`MAX_PANELS`. None beyond that."""
+    value of a third field (one colour scale), up to :data:`MAX_PANELS`. None beyond that, and without
+    matplotlib (the ``plot`` extra: the study's numbers do not need it)."""
+    from ..errors import InputError
     from .plots import _pyplot, figure_bytes
 
-    thirds: list[Any] = [None]
-    if len(sp.fields) == 3:
-        thirds = sp.values[2]
-    if len(sp.fields) > 3 or len(thirds) > MAX_PANELS:
+    if not drawable(sp):
         return None
-    plt = _pyplot()
+    thirds: list[Any] = sp.values[2] if len(sp.fields) == 3 else [None]
+    try:
+        plt = _pyplot()
+    except InputError:
+        return None
     if len(sp.fields) == 1:
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         _curve(ax, sp, summ, metric)
@@ -187,7 +195,12 @@ def readme(
     if picture is not None:
         out += [f"![{metric} over the grid]({picture})", ""]
     else:
-        out += ["(No figure: more grid fields or values than the figure draws; summary.csv has every cell.)", ""]
+        why = (
+            "matplotlib is not installed; `pip install 'nfgrip[plot]'`"
+            if drawable(sp)
+            else "more grid fields or values than the figure draws; summary.csv has every cell"
+        )
+        out += [f"(No figure: {why}.)", ""]
     if selection is not None:
         out += _selection(sp, selection)
     out += [
