@@ -803,3 +803,22 @@ def test_a_study_without_matplotlib_writes_everything_but_the_figure(
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["README.md", "cache", "study.csv", "summary.csv"]
     assert "(No figure: matplotlib is not installed" in (tmp_path / "o" / "README.md").read_text()
+
+
+def test_a_limiter_run_on_a_learned_controller_points_to_its_training_file(tmp_path: Path) -> None:
+    f = _small(
+        tmp_path,
+        "grid:\n  - field: limiter.eta\n    values: [0.05, 0.1]\nseeds: 2\n",
+        exp="table-5.6",
+        run_id="limiter",
+    )
+    r = run("validate", f)
+    assert_user_error(
+        r, f"{f}:3: base.run: run 'limiter' takes controller (1) from run 'hierarchy'", "limiter-standard.yaml}"
+    )
+    training = r.stderr.split("base: {training: ")[1].split("}")[0]
+    f.write_text(
+        f.read_text().replace(f"experiment: {ROOT}/experiments/table-5.6.yaml, run: limiter", f"training: {training}")
+    )
+    r = run("validate", f)
+    assert r.exit_code == 0 and "study ok" in r.stdout, r.output

@@ -284,14 +284,14 @@ def _base(lo: Loaded) -> _Base:
     run = runs[spec.base.run]
     src = runs[run.same_as] if run.same_as is not None else run
     if src.controller_from is not None:
-        raise locate(
-            lo.path,
-            [
-                Problem(
-                    "base.run", f"run {src.id!r} takes controller (1) from run {src.controller_from!r}: study that run"
-                )
-            ],
+        instead = (
+            f"base: {{training: {relative_name(elo.path.parent, src.training)}}}" if src.training else "a training base"
         )
+        msg = (
+            f"run {src.id!r} takes controller (1) from run {src.controller_from!r}, which a study does not train: "
+            f"study its training file ({instead}: controller (1) as its init file prints it)"
+        )
+        raise locate(lo.path, [Problem("base.run", msg)])
     try:
         tspec, tlo, _, _ = run_training_spec(elo.spec.runs.index(src), src, elo.path.parent, spec.seed)
     except FieldError as e:
