@@ -235,7 +235,7 @@ def test_bad_study_files_are_refused_with_file_and_line(tmp_path: Path, extra: s
         (
             "reinforcement.interactions: 2",
             "reinforcement.healthy_interactions: 8",
-            "grid",
+            "set.reinforcement.healthy_interactions: cell reinforcement.eta = 0.1",
             "8 healthy interactions leave none of the 8",
         ),
         ("values: [0.1, 0.3]", "values: ['0.1', 0.3]", "grid[0].values[0]", "valid number"),
@@ -248,7 +248,8 @@ def test_bad_grids_are_refused_before_any_work(tmp_path: Path, old: str, new: st
     assert old in text
     f.write_text(text.replace(old, new))
     r = run("study", f, "--out", tmp_path / "o", "--jobs", "1")
-    assert_user_error(r, f"{f}", where, what)
+    assert_user_error(r, f"{f}:", where, what)
+    assert len(r.stderr.splitlines()) == 1, r.stderr  # a set value's problem once, not once per cell
     assert not (tmp_path / "o").exists()
 
 

@@ -329,8 +329,14 @@ def plan_study(lo: Loaded) -> StudyPlan:
     code = code_digest()
     cell_specs: dict[int, tuple[Any, dict[str, Any], str]] = {}
 
-    def add(p: Problem) -> None:
-        if p not in problems:  # a problem of a set value is the same in every cell: once
+    seen: set[tuple[str, str]] = set()
+
+    def add(p: Problem, core: str | None = None) -> None:
+        """``p``, unless a problem at a ``set`` key with the same ``core`` (its message without the cell)
+        is there: a set value's problem is the same in every cell, it is said once (of the first cell)."""
+        key = (p.loc, core if core is not None and p.loc.startswith("set.") else p.message)
+        if key not in seen:
+            seen.add(key)
             problems.append(p)
 
     for k, combo in enumerate(itertools.product(*values)):
@@ -369,7 +375,7 @@ def plan_study(lo: Loaded) -> StudyPlan:
             continue
         bad, _ = check_training(tspec)
         for p in bad:
-            add(Problem(at(p.loc), f"cell {where}: {p.loc}: {p.message}"))
+            add(Problem(at(p.loc), f"cell {where}: {p.loc}: {p.message}"), f"{p.loc}: {p.message}")
         if bad:
             continue
         rl = tspec.reinforcement
