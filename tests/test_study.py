@@ -180,6 +180,18 @@ def test_select_ties_go_to_the_first_cell_and_nan_never_wins() -> None:
     rows += [{"x": 3, "seed": s, "m": math.nan} for s in (0, 1)]
     cell, scores = select(_Plan(), rows)  # type: ignore[arg-type]
     assert cell is not None and cell.index == 0 and scores == [0.5, 0.5, -math.inf]
+    _Rule.goal = "min"  # the same tie, the lowest: the first again; the missing cell is +inf
+    cell, scores = select(_Plan(), rows)  # type: ignore[arg-type]
+    assert cell is not None and cell.index == 0 and scores == [0.5, 0.5, math.inf]
+    _Rule.statistic = "median"  # medians 0.5 and 0.5: a tie
+    cell, scores = select(_Plan(), rows)  # type: ignore[arg-type]
+    assert cell is not None and cell.index == 0 and scores == [0.5, 0.5, math.inf]
+    rows[0]["m"] = 0.4  # the first cell's median 0.45: now the lowest
+    cell, scores = select(_Plan(), rows)  # type: ignore[arg-type]
+    assert cell is not None and cell.index == 0 and scores[0] == pytest.approx(0.45)
+    _Rule.goal = "max"
+    cell, _ = select(_Plan(), rows)  # type: ignore[arg-type]
+    assert cell is not None and cell.index == 1
 
 
 @settings(max_examples=40, deadline=None)
