@@ -194,7 +194,8 @@ def _checkpoint_options(
     options: dict[str, Any] = {}
     pattern = ""  # H/F per interaction so far: a checkpoint keeps it for the provenance of the whole trial
     if resume is not None:
-        options["resume"] = read_checkpoint(resume, learner_of(cfg), fingerprint)
+        trial = getattr(cfg.source, "interactions", None)  # of one learner, the seed's
+        options["resume"] = read_checkpoint(resume, learner_of(cfg), fingerprint, trial, batch=1)
         pattern = options["resume"][2]
     if checkpoint is not None:
         dest = checkpoint

@@ -278,7 +278,7 @@ def _online(
         "diverged": bool(res.state.diverged[0]),
         "nfgrip_version": __version__,
     }
-    span = f"interactions {start + 1}-{src.interactions}"
+    span = f"interactions {start + 1}-{src.interactions}" if held else f"none left after the checkpoint's {start}"
     summary = f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)" + limiter.get("summary", "")
     if provenance["diverged"]:
         summary += "; the critic DIVERGED (non-finite values) and learning stopped there"

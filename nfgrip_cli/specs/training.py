@@ -12,6 +12,7 @@ from pydantic import Field, ValidationError, create_model
 
 from ..errors import InputError, Problem
 from ..learn.methods import METHODS
+from ..learn.online.loop import MAX_INTERACTIONS  # noqa: F401  (re-exported: a documented bound)
 from ..learn.online.params import NOT_NULL, Declared, GaricParams, HybridParams, LimiterParams, declared
 from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
 from .common import Bool, Int, Real, Strict, Text
@@ -81,7 +82,7 @@ class _Interactions(Strict):
         description="sensor-failure: the scenario's faults act from their start times in the first interaction "
         "and from t = 0 afterwards (the sensor stays failed); repeat: every interaction is the scenario as written",
     )
-    interactions: Int = Field(default=10, ge=1, le=100_000, description="interactions to run")
+    interactions: Int = Field(default=10, ge=1, le=MAX_INTERACTIONS, description="interactions to run")
     interaction_s: Real = Field(default=6.0, gt=0, le=600, description="length of an interaction, s (chapter: ~6 s)")
     reward: Text = Field(
         default="slip",

@@ -61,6 +61,9 @@ from .critic import Critic, CriticRates
 from .params import CriticParams
 from .schedule import Schedule
 
+MAX_INTERACTIONS = 100_000
+"""the interactions of one trial, at most (``kind: training``, ``train --interactions`` and ``--minutes``)"""
+
 Recorder = Callable[[FloatArray, FloatArray, Any, BoolArray], None]
 """``recorder(X, applied, signals, restarted)``: every step's actor inputs, the action applied, the loop
 signals the inputs came from and which learners re-gripped after the step"""
