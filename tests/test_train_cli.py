@@ -250,3 +250,23 @@ def test_a_learner_added_by_its_module_and_a_registry_line_trains_checkpoints_an
     np.testing.assert_array_equal(learned.weights, start.weights)
     prov = yaml.safe_load(whole.read_text())["provenance"]
     assert prov["method"] == "critic-only" and len(prov["held_per_interaction"]) == 3
+
+
+@pytest.mark.parametrize("minutes", ["1e308", "inf", "10000.01"])
+@pytest.mark.parametrize("method", ["reinforcement", "limiter", "hybrid", "critic-only", "supervised"])
+def test_minutes_beyond_the_interactions_limit_are_refused(method: str, minutes: str, tmp_path: Path) -> None:
+    if minutes == "10000.01" and method == "limiter":
+        minutes = "17500.01"  # its interactions are 10.5 s
+    out = tmp_path / "x.yaml"
+    r = runner.invoke(app, ["train", "--method", method, "--minutes", minutes, "--out", str(out)])
+    assert r.exit_code == 2 and isinstance(r.exception, SystemExit), (r.output, r.exception)
+    assert "above the limit of 100,000 interactions" in r.output and r.output.count("\n") == 1
+    assert not out.exists()
+
+
+def test_minutes_at_the_limit_make_the_largest_trial() -> None:
+    from nfgrip_cli.specs.flags import TrainFlags, train_spec
+
+    assert train_spec(TrainFlags(method="reinforcement", minutes=10_000)).reinforcement.interactions == 100_000
+    assert train_spec(TrainFlags(method="limiter", minutes=17_500)).reinforcement.interactions == 100_000
+    assert train_spec(TrainFlags(method="reinforcement", minutes=0.01)).reinforcement.interactions == 1

@@ -16,7 +16,7 @@ from ..errors import InputError
 from ..learn.methods import ONLINE
 from ..resources import resolve
 from .loader import load_spec
-from .training import TrainingSpec, with_overrides
+from .training import MAX_INTERACTIONS, TrainingSpec, with_overrides
 
 METHODS: tuple[str, ...] = get_args(TrainingSpec.model_fields["method"].annotation)
 """the methods ``nfgrip train`` knows"""
@@ -90,8 +90,12 @@ def train_spec(flags: TrainFlags) -> TrainingSpec:
         lim_flags,
     )
     if f.minutes is not None:
-        n = max(1, math.ceil(f.minutes * 60.0 / tspec.reinforcement.interaction_s - 1e-9))
-        tspec = with_overrides(tspec, None, {}, {}, {"interactions": n})
+        per = tspec.reinforcement.interaction_s
+        exact = f.minutes * 60.0 / per - 1e-9
+        if not exact <= MAX_INTERACTIONS:  # inf and NaN too
+            most = f"{MAX_INTERACTIONS:,} interactions of {per:g} s, {MAX_INTERACTIONS * per / 60.0:,.0f} minutes"
+            raise InputError(f"--minutes {f.minutes:g}: above the limit of {most}")
+        tspec = with_overrides(tspec, None, {}, {}, {"interactions": max(1, math.ceil(exact))})
     _check_outputs(f, tspec.method)
     return tspec
 
