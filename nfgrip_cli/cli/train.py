@@ -100,7 +100,7 @@ def train(
     tspec = train_spec(flags)
     cfg, files, start_specs = training_config(tspec)
     outputs = _Outputs.check(out_path, flags, cfg, (*files, config, resume), force)
-    options = _checkpoint_options(tspec, cfg, files, resume, outputs.checkpoint)
+    options = _online_options(tspec, cfg, files, resume, outputs)
     if tspec.data is None and tspec.method == "supervised":
         rec = tspec.record
         typer.echo(
@@ -124,6 +124,8 @@ class _Outputs:
     history: Destination | None
     log: Destination | None
     checkpoint: Destination | None
+    log_rows: Any = None
+    """``--log``: its rows (:class:`~nfgrip_cli.report.training.InteractionLogRows`), added as the trial runs"""
 
     @classmethod
     def check(
@@ -170,26 +172,22 @@ class _Outputs:
 
             rows = [[i, fmt_float(v)] for i, v in history_rows(res)]
             write_text(self.history, to_csv(["epoch", "mse [V^2]"], rows))
-        if self.log is not None:
-            from ..report.training import interaction_log_csv
-
-            write_text(self.log, interaction_log_csv(res.interactions, cfg.init))
+        if self.log is not None and self.log_rows is not None:
+            write_text(self.log, self.log_rows.csv())
 
 
-def _checkpoint_options(
-    tspec: TrainingSpec,
-    cfg: TrainingConfig,
-    files: tuple[Path, ...],
-    resume: Path | None,
-    checkpoint: Destination | None,
+def _online_options(
+    tspec: TrainingSpec, cfg: TrainingConfig, files: tuple[Path, ...], resume: Path | None, outputs: _Outputs
 ) -> dict[str, Any]:
-    """The training's ``resume`` and ``on_interaction`` options for ``--resume`` and ``--checkpoint``
-    (``checkpoint``: its checked destination)."""
+    """The training's ``resume`` and ``on_interaction`` options for ``--resume``, ``--checkpoint`` and
+    ``--log`` (``outputs``: the checked destinations; the rows of ``--log`` are kept in it)."""
     from ..build import training_dump
     from ..io import write_bytes
     from ..learn.online.checkpoint import checkpoint_saver, read_checkpoint, training_fingerprint
     from ..learn.train import learner_of
 
+    if tspec.method == "supervised":
+        return {}
     fingerprint = training_fingerprint(training_dump(tspec), files)
     options: dict[str, Any] = {}
     pattern = ""  # H/F per interaction so far: a checkpoint keeps it for the provenance of the whole trial
@@ -197,13 +195,26 @@ def _checkpoint_options(
         trial = getattr(cfg.source, "interactions", None)  # of one learner, the seed's
         options["resume"] = read_checkpoint(resume, learner_of(cfg), fingerprint, trial, batch=1)
         pattern = options["resume"][2]
-    if checkpoint is not None:
-        dest = checkpoint
+    each: list[Any] = []
+    if outputs.checkpoint is not None:
+        dest = outputs.checkpoint
 
         def write(data: bytes) -> None:
             write_bytes(dest, data)
 
-        options["on_interaction"] = checkpoint_saver(write, fingerprint, pattern)
+        each.append(checkpoint_saver(write, fingerprint, pattern))
+    if outputs.log is not None:
+        from ..report.training import InteractionLogRows
+
+        outputs.log_rows = InteractionLogRows(cfg.init)
+        each.append(lambda log, state, rows=outputs.log_rows: rows.add(log))
+    if each:
+
+        def on_interaction(log: Any, state: Any) -> None:
+            for fn in each:
+                fn(log, state)
+
+        options["on_interaction"] = on_interaction
     return options
 
 

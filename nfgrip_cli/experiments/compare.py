@@ -39,29 +39,41 @@ Trainer = Callable[..., tuple[tuple[Any, ...], tuple[InteractionLog, ...]]]
 """(start model, schedule, interactions, seeds, recorder) -> (each seed's final model, the interaction logs)"""
 
 
-class TraceRecorder:
-    """What learner 0 saw and did in every interaction: time, measured slip and force, applied voltage.
+TRACED_INTERACTIONS = 10
+"""interactions whose traces a trial keeps, from the first (the figures draw the 1st, the 2nd and the 6th)"""
 
-    A ``recorder`` for :func:`~nfgrip_cli.learn.garic.train_garic` (it may pass every step on to another
+
+class TraceRecorder:
+    """What learner 0 saw and did in each of the first ``keep`` interactions (:data:`TRACED_INTERACTIONS`):
+    time, measured slip and force, applied voltage; later interactions are not recorded, so a long trial
+    keeps no more than that.
+
+    A ``recorder`` for :func:`~nfgrip_cli.learn.garic.train_garic` (it passes every step on to another
     recorder, the hybrid's); :meth:`close` ends an interaction (call it from the interaction callback).
     """
 
-    def __init__(self, period_s: float, inner: Callable[..., None] | None = None):
+    def __init__(self, period_s: float, inner: Callable[..., None] | None = None, keep: int = TRACED_INTERACTIONS):
         self.period_s = period_s
         self.inner = inner
+        self.keep = keep
         self.interactions: list[dict[str, FloatArray]] = []
         self._rows: list[tuple[float, float, float, float]] = []
+        self._closed = 0
 
     def record(self, X: FloatArray, applied: FloatArray, signals: Any, restarted: Any) -> None:
-        k = len(self._rows)
-        self._rows.append((k * self.period_s, float(signals["slip"][0]), float(signals["force"][0]), float(applied[0])))
+        if self._closed < self.keep:
+            k = len(self._rows)
+            row = (k * self.period_s, float(signals["slip"][0]), float(signals["force"][0]), float(applied[0]))
+            self._rows.append(row)
         if self.inner is not None:
             self.inner(X, applied, signals, restarted)
 
     def close(self) -> None:
-        a = np.array(self._rows, dtype=float).reshape(-1, 4)
-        self.interactions.append({"t_s": a[:, 0], "slip_mm_s": a[:, 1], "force_mn": a[:, 2], "voltage_v": a[:, 3]})
-        self._rows = []
+        if self._closed < self.keep:
+            a = np.array(self._rows, dtype=float).reshape(-1, 4)
+            self.interactions.append({"t_s": a[:, 0], "slip_mm_s": a[:, 1], "force_mn": a[:, 2], "voltage_v": a[:, 3]})
+            self._rows = []
+        self._closed += 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,13 +92,16 @@ class MethodResult:
     held_out: dict[str, FloatArray] | None = None
     """per condition not trained on (other fault gains, masses, pulse times): (seeds,) held, greedy"""
     traces: list[dict[str, FloatArray]] | None = None
-    """learner 0's measured slip, force and applied voltage in every interaction (the figures)"""
+    """learner 0's measured slip, force and applied voltage in each of the first interactions (the figures;
+    :data:`TRACED_INTERACTIONS`)"""
 
 
 def supervised_trainer() -> Trainer:
     def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
         cb = lambda log, st: rec.close()  # noqa: E731
-        res = train_garic(model, schedule, n, GaricParams(), seeds, learn=False, recorder=rec.record, callback=cb)
+        res = train_garic(
+            model, schedule, n, GaricParams(), seeds, learn=False, recorder=rec.record, callback=cb, log_weights=False
+        )
         return res.models, res.logs
 
     return run
@@ -95,7 +110,9 @@ def supervised_trainer() -> Trainer:
 def garic_trainer(params: GaricParams, reward: Callable[[int], Any] | None = None) -> Trainer:
     def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
         cb = lambda log, st: rec.close()  # noqa: E731
-        res = train_garic(model, schedule, n, params, seeds, reward=reward, recorder=rec.record, callback=cb)
+        res = train_garic(
+            model, schedule, n, params, seeds, reward=reward, recorder=rec.record, callback=cb, log_weights=False
+        )
         return res.models, res.logs
 
     return run
@@ -186,7 +203,9 @@ def hybrid_trainer(
             hy.after(log, st)
             rec.close()
 
-        res = train_garic(model, schedule, n, params, seeds, reward=reward, recorder=rec.record, callback=after)
+        res = train_garic(
+            model, schedule, n, params, seeds, reward=reward, recorder=rec.record, callback=after, log_weights=False
+        )
         return res.models, res.logs
 
     return run

@@ -132,7 +132,8 @@ class TrainingResult:
     demonstrations: Demonstrations | None = None
     """the recorded demonstrations, when the source was a recording"""
     interactions: tuple[InteractionLog, ...] = ()
-    """on-line learning: what happened in each interaction"""
+    """on-line learning: what happened in each interaction (without the confidences after it, which
+    ``on_interaction`` sees: a long trial keeps about a kilobyte per interaction)"""
     state: OnlineState | None = None
     """on-line learning: the learner's state after the last interaction (for a checkpoint)"""
 
@@ -223,7 +224,7 @@ def _online(
 ) -> TrainingResult:
     """An on-line learner (GARIC, the hybrid, the limiter's controller (2)) over the source's interactions;
     ``resume`` = (state, next interaction, the held pattern so far: ``H``/``F`` per interaction) continues a
-    trial; ``on_interaction(log, state)`` is called after each (a checkpoint)."""
+    trial; ``on_interaction(log, state)`` is called after each (a checkpoint, the rows of ``--log``)."""
     src = config.source
     if not isinstance(src, OnlineSource):
         raise InputError(f"{config.method} learning runs interactions of a scenario (give --scenario)")
@@ -231,7 +232,6 @@ def _online(
     state, start, before = (None, 0, "") if resume is None else resume
     if start > src.interactions:
         raise InputError(f"the checkpoint is at interaction {start}, beyond the {src.interactions} asked for")
-    logs: list[InteractionLog] = []
     hybrid = None
     if config.method == "hybrid":
         if resume is not None:
@@ -242,7 +242,6 @@ def _online(
     def each(log: InteractionLog, st: OnlineState) -> None:
         if hybrid is not None:
             hybrid.after(log, st)
-        logs.append(log)
         if progress is not None:
             progress(log.index + 1, float(log.held[0]))
         if on_interaction is not None:
@@ -258,7 +257,9 @@ def _online(
         callback=each,
         reward=src.reward,
         recorder=None if hybrid is None else hybrid.record,
+        log_weights=False,
     )
+    logs = res.logs
     held = [bool(log.held[0]) for log in logs]
     pattern = before + "".join("H" if h else "F" for h in held)
     limiter = _limiter_notes(config, logs) if config.method == "limiter" else {}

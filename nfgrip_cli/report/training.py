@@ -45,26 +45,43 @@ def rule_changes(before: Sequence[np.ndarray], after: Sequence[np.ndarray], mode
     return "; ".join(text for _, text in items[:top])
 
 
-def interaction_log_csv(logs: Sequence[InteractionLog], initial: Any, learner: int = 0) -> str:
-    """One row per interaction of learner ``learner``: outcome, slip, return, r̂, and the largest rule changes."""
-    rows = []
-    before = [np.asarray(b.weights) for b in _blocks(initial)]
-    for log in logs:
-        after = [w[learner] for w in log.weights]
-        first = float(log.failed_at_s[learner])
-        rows.append(
+class InteractionLogRows:
+    """The rows of :func:`interaction_log_csv` built one interaction at a time, as a trial runs (an
+    ``on_interaction`` callback): only the last confidences are kept, not every interaction's."""
+
+    def __init__(self, initial: Any, learner: int = 0):
+        self.initial, self.learner = initial, learner
+        self.before = [np.asarray(b.weights) for b in _blocks(initial)]
+        self.rows: list[list[Any]] = []
+
+    def add(self, log: InteractionLog) -> None:
+        """Add the row of ``log`` (with its confidences: the rule changes are from the row before)."""
+        b = self.learner
+        after = [w[b] for w in log.weights]
+        first = float(log.failed_at_s[b])
+        self.rows.append(
             [
                 log.index + 1,
-                "yes" if log.held[learner] else "no",
-                int(log.failures[learner]),
+                "yes" if log.held[b] else "no",
+                int(log.failures[b]),
                 "" if math.isnan(first) else fmt_float(first),
-                fmt_float(float(log.slip_mm[learner])),
-                fmt_float(float(log.reward[learner])),
-                fmt_float(float(log.mean_rhat[learner])),
-                fmt_float(float(log.largest_change[learner])),
-                "yes" if log.diverged[learner] else "no",
-                rule_changes(before, after, initial) if after else "",
+                fmt_float(float(log.slip_mm[b])),
+                fmt_float(float(log.reward[b])),
+                fmt_float(float(log.mean_rhat[b])),
+                fmt_float(float(log.largest_change[b])),
+                "yes" if log.diverged[b] else "no",
+                rule_changes(self.before, after, self.initial) if after else "",
             ]
         )
-        before = after
-    return to_csv(LOG_COLUMNS, rows)
+        self.before = after
+
+    def csv(self) -> str:
+        return to_csv(LOG_COLUMNS, self.rows)
+
+
+def interaction_log_csv(logs: Sequence[InteractionLog], initial: Any, learner: int = 0) -> str:
+    """One row per interaction of learner ``learner``: outcome, slip, return, r̂, and the largest rule changes."""
+    rows = InteractionLogRows(initial, learner)
+    for log in logs:
+        rows.add(log)
+    return rows.csv()

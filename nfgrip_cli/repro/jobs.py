@@ -104,8 +104,9 @@ def run_train(job: TrainJob, upstream: Payload | None = None) -> Payload:
             c1 = [cfg.controller_1] * len(job.seeds)
         else:
             c1 = learned_models(job.upstream_start, upstream[0])
+        seeds = list(job.seeds)
         res = train_limiter(
-            c1, cfg.init, src.schedule(), job.interactions, cfg.limiter, list(job.seeds), reward=src.reward
+            c1, cfg.init, src.schedule(), job.interactions, cfg.limiter, seeds, reward=src.reward, log_weights=False
         )
         models = list(res.models)
         arrays |= _log_arrays(res.logs, len(job.seeds))

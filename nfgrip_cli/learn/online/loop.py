@@ -627,6 +627,7 @@ def train(
     reward: Callable[[int], Any] | None = None,
     learn: bool = True,
     recorder: Recorder | None = None,
+    log_weights: bool = True,
 ) -> OnlineResult:
     """On-line learning over ``interactions`` interactions, one learner per seed (see the module docstring).
 
@@ -635,7 +636,9 @@ def train(
     ``learn=False`` runs the same interactions with the initial controller, greedy and frozen.
     ``reward(batch)`` makes the reward (default :class:`~.reward.SlipReward`); ``recorder`` is passed to
     :func:`run_interaction`; ``callback(log, state)`` runs after each interaction and may change the actor's
-    confidences (the hybrid's transfer lands there). ``state``/``start`` resume a trial (the exploration
+    confidences (the hybrid's transfer lands there). ``log_weights=False``: the logs returned leave out the
+    confidences after each interaction (``weights=()``; the callback still sees them), so that what a long
+    trial keeps does not grow with the rule base and the batch. ``state``/``start`` resume a trial (the exploration
     streams are then re-derived by skipping the draws of the interactions already run, so a resumed trial
     equals an uninterrupted one).
 
@@ -675,7 +678,7 @@ def train(
         if stop:
             assert st.held_run is not None
             st.held_run = np.where(log.held, st.held_run + 1, 0).astype(np.int64)
-        logs.append(log)
+        logs.append(log if log_weights else replace(log, weights=()))
         if callback is not None:
             callback(log, st)
     return OnlineResult(tuple(st.actor.model_of(b) for b in range(len(seeds))), tuple(logs), st)
