@@ -43,6 +43,7 @@ import numpy as np
 from numpy.lib import format as npy
 
 from ..errors import InputError
+from ..experiments.compare import TRACED_INTERACTIONS
 from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob
 
 Job = TrainJob | JudgeJob | CalibrationJob
@@ -142,11 +143,12 @@ def _train_expected(job: TrainJob) -> Expected:
             arrays |= _model_arrays("c1_", c1, S)
         else:
             steps = job.config.source.setup.n_control_steps  # type: ignore[union-attr]
-            for i in range(n):
+            traced = min(n, TRACED_INTERACTIONS)  # the trial keeps the first ones' traces only
+            for i in range(traced):
                 names = tuple(f"trace{i}_{f}" for f in TRACE_FIELDS)
                 arrays |= {a: ArraySpec("<f8", (steps,), "finite", ragged=True) for a in names}
                 groups.append(names)
-            meta["traces"] = n
+            meta["traces"] = traced
     return Expected(job.key, "train", job.seeds, arrays, meta, numbers, groups=tuple(groups))
 
 

@@ -12,12 +12,12 @@ from pydantic import Field, ValidationError, create_model
 
 from ..errors import InputError, Problem
 from ..learn.methods import METHODS
+from ..learn.online.loop import MAX_INTERACTIONS  # noqa: F401  (re-exported: a documented bound)
 from ..learn.online.params import NOT_NULL, Declared, GaricParams, HybridParams, LimiterParams, declared
 from ..learn.supervised import MAX_FIRING_VALUES, SupervisedParams  # noqa: F401  (re-exported: a documented bound)
 from .common import Bool, Int, Name, Real, Strict, Text
 
 MAX_EPOCHS = 1_000_000
-MAX_INTERACTIONS = 100_000
 MAX_TRIALS = 1000
 MAX_ATTEMPTS = 100_000
 MAX_MSE_V2 = 100.0  # (2 x 5 V)^2: the largest squared error between two voltages in -5..5 V
