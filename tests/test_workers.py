@@ -185,8 +185,9 @@ def test_workers_die_with_nfgrip(command: tuple[str, ...], small: Path, tmp_path
 @pytest.mark.slow
 def test_sweep_survives_a_worker_killed_from_outside(small: Path, tmp_path: Path) -> None:
     ref = tmp_path / "ref.csv"
-    assert run("sweep", small, "--out", ref, "--jobs", "1", "--seeds", "30").exit_code == 0
-    proc = _start("sweep", small, "--jobs", "2", "--seeds", "30")
+    # enough work that the victim is still in its chunk half a second in (the batch runs on kernels)
+    assert run("sweep", small, "--out", ref, "--jobs", "1", "--seeds", "300").exit_code == 0
+    proc = _start("sweep", small, "--jobs", "2", "--seeds", "300")
     victim = min(_workers_of(proc))
     time.sleep(0.5)  # in the middle of its chunk
     os.kill(victim, signal.SIGKILL)
