@@ -235,7 +235,8 @@ def test_reproduce_keeps_what_finished_and_a_rerun_computes_only_the_rest(
         "not run, as they need it: 1 job(s)",
         "a rerun computes only the missing ones",
     )
-    assert len(result.stderr.strip().splitlines()) == 1
+    # one line says it (the others are the progress: a line per finished job, stderr not being a terminal)
+    assert len([ln for ln in result.stderr.splitlines() if ln.startswith("error")]) == 1, result.stderr
     assert not (out / "report.json").exists() and not (out / "README.md").exists()
     assert len(list((out / "cache").glob("*.npz"))) == 1
     monkeypatch.delenv(TEST_KILL_ENV)
