@@ -16,7 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nfgrip_cli.errors import SpecError
-from nfgrip_cli.repro.study import Cell, bootstrap, plan_study, select
+from nfgrip_cli.repro.study import Cell, plan_study
+from nfgrip_cli.repro.study_results import bootstrap, select
 from nfgrip_cli.specs import load_spec
 from tests.test_cli import assert_user_error, run
 
@@ -739,7 +740,7 @@ def test_summary_csv_is_the_bootstrap_of_study_csv(tiny_run: tuple[Path, Path, s
 
 
 def test_the_bootstrap_in_blocks_draws_what_one_array_draws(monkeypatch: pytest.MonkeyPatch) -> None:
-    import nfgrip_cli.repro.study as study
+    import nfgrip_cli.repro.study_results as study
 
     v = np.random.default_rng(3).normal(size=37)
     whole = study.bootstrap(v, 1000, (7,))

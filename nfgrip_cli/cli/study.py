@@ -44,7 +44,8 @@ def study(
     from ..report.study import figure, readme, table_csv
     from ..repro.cache import check_cache, present
     from ..repro.plan import default_jobs, execute
-    from ..repro.study import metric_of, plan_study, run_study
+    from ..repro.study import plan_study
+    from ..repro.study_results import metric_of, run_study
     from .progress import cache_word, done_line, job_progress
 
     if executor_name not in EXECUTORS:

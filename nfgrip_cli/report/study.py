@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..repro.study import StudyPlan, StudyResult, show
+from ..repro.study import StudyPlan, show
+from ..repro.study_results import StudyResult
 from ..tabular import fmt_float, to_csv
 from .rulebase_plots import literal
 

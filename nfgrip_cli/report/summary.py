@@ -190,7 +190,8 @@ def _experiment(loaded: Loaded) -> dict[str, Any]:
 
 def _study(loaded: Loaded) -> dict[str, Any]:
     """A study with every file it names read, every cell validated and its jobs built (nothing is run)."""
-    from ..repro.study import metric_of, plan_study, show
+    from ..repro.study import plan_study, show
+    from ..repro.study_results import metric_of
 
     spec = loaded.spec
     sp = plan_study(loaded)

@@ -42,6 +42,8 @@ NOT_RESULTS = (
     "repro/claims.py",
     "repro/results.py",
     "repro/study.py",
+    "repro/study_checks.py",
+    "repro/study_results.py",
 )
 """modules that cannot change a job's result (the command line, writing files, the cache, which checks
 every entry it serves, rendering, the checks before any work, the claim rules, the report's and the

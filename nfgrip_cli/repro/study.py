@@ -11,18 +11,15 @@ hybrid's recorded demonstrations), so a learner's numbers do not depend on the b
 from __future__ import annotations
 
 import itertools
-import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
 
-import numpy as np
-
 from ..errors import NfgripError, Problem
 from ..specs import Loaded, load_spec
 from ..specs.loader import locate
-from .jobs import JudgeJob, Payload, TrainJob
+from .jobs import JudgeJob, TrainJob
 from .plan import (
     FieldError,
     Plan,
@@ -34,6 +31,7 @@ from .plan import (
     run_training_spec,
     train_job,
 )
+from .study_checks import METHODS, plan_problems
 
 PATH_FIELDS = {
     ("init",),
@@ -44,33 +42,6 @@ PATH_FIELDS = {
 }
 """training fields that name a file: a grid value there is relative to the study file"""
 NOT_GRID = {("kind",), ("name",), ("description",), ("seed",)}
-METHODS = ("frozen", "supervised", "reinforcement", "hybrid", "limiter")
-"""a cell's ``method`` (``frozen``: the start runs through the interactions without learning)"""
-_ONLINE = ("frozen", "reinforcement", "hybrid", "limiter")
-_PROTOCOL = ("scenario", "protocol", "interactions", "healthy_interactions", "interaction_s")
-
-
-def readers(field: str) -> tuple[str, ...] | None:
-    """The methods whose training reads the training field ``field`` (None: every method): a grid over a
-    field no cell's method reads would give equal cells. ``reinforcement``'s protocol fields are read
-    by every on-line method, its rewards by the learners, its other constants by GARIC (reinforcement,
-    hybrid); a limiter has its own block; the hybrid's background network reads ``supervised`` and
-    ``record``."""
-    path = field.split(".")
-    if path[0] == "reinforcement" and len(path) > 1:
-        if path[1] in _PROTOCOL:
-            return _ONLINE
-        if path[1] in ("reward", "failure_reward"):
-            return ("reinforcement", "hybrid", "limiter")
-        return ("reinforcement", "hybrid")
-    return {
-        "hybrid": ("hybrid",),
-        "limiter": ("limiter",),
-        "supervised": ("supervised", "hybrid"),
-        "record": ("supervised", "hybrid"),
-        "data": ("supervised",),
-        "from_scratch": ("supervised",),
-    }.get(path[0])
 
 
 @dataclass(frozen=True)
@@ -304,46 +275,79 @@ def _base(lo: Loaded) -> _Base:
 
 def plan_study(lo: Loaded) -> StudyPlan:
     """Every cell of the study and its jobs, checked before any work (errors name the study file's line)."""
-    from pydantic import ValidationError
+    pl = _Planner(lo)
+    for k, combo in enumerate(itertools.product(*pl.values)):
+        pl.cell(k, tuple(combo))
+    pl.check()
+    pl.problems += plan_problems(pl.sp, pl.named, {k: w for k, (_, _, w) in pl.cell_specs.items()})
+    pl.check()
+    for cell in pl.sp.cells:
+        for blk in _split(pl.sp.seeds, pl.spec.seed_block):
+            try:
+                pl.sp.blocks.append(pl.block(cell, blk, False))
+            except _CellProblem as e:  # every cell's problem (a block of it is enough)
+                pl.add(e.problem)
+                break
+    pl.check()
+    return pl.sp
 
-    from ..resources import resolve
-    from ..specs.study import scenario_field
-    from ..specs.training import TrainingSpec, check_training
 
-    spec, here = lo.spec, lo.path.parent
-    base = _base(lo)
-    problems: list[Problem] = []
-    named = [(f"set.{f}", f) for f in spec.set] + [(f"grid[{i}].field", ax.field) for i, ax in enumerate(spec.grid)]
-    types: dict[str, Any] = {}
-    for where, name in named:
-        if scenario_field(name) is None and name != "method":
-            why, types[name] = _training_field(tuple(name.split(".")))
-            if why is not None:
-                problems.append(Problem(where, why))
-    if problems:
-        raise locate(lo.path, problems)
-    fields = [ax.field for ax in spec.grid]
-    values = [_axis_values(ax, types.get(ax.field)) for ax in spec.grid]
-    seeds = tuple(range(spec.seed, spec.seed + spec.seeds))
-    sp = StudyPlan(lo, fields, [], seeds, [c.name for c, _ in base.conditions], values, base_name=base.name)
-    code = code_digest()
-    cell_specs: dict[int, tuple[Any, dict[str, Any], str]] = {}
+class _Planner:
+    """The study's cells and jobs as :func:`plan_study` builds them, and the problems found on the way
+    (each once); the plan keeps :meth:`block` for the selection's fresh seeds."""
 
-    seen: set[tuple[str, str]] = set()
+    def __init__(self, lo: Loaded):
+        from ..specs.study import scenario_field
 
-    def add(p: Problem, core: str | None = None) -> None:
+        self.lo, self.spec, self.here = lo, lo.spec, lo.path.parent
+        self.base = _base(lo)
+        self.problems: list[Problem] = []
+        self._seen: set[tuple[str, str]] = set()
+        spec = self.spec
+        self.named = [(f"set.{f}", f) for f in spec.set] + [
+            (f"grid[{i}].field", ax.field) for i, ax in enumerate(spec.grid)
+        ]
+        types: dict[str, Any] = {}
+        for where, name in self.named:
+            if scenario_field(name) is None and name != "method":
+                why, types[name] = _training_field(tuple(name.split(".")))
+                if why is not None:
+                    self.problems.append(Problem(where, why))
+        self.check()
+        self.fields = [ax.field for ax in spec.grid]
+        self.values = [_axis_values(ax, types.get(ax.field)) for ax in spec.grid]
+        seeds = tuple(range(spec.seed, spec.seed + spec.seeds))
+        conds = [c.name for c, _ in self.base.conditions]
+        self.sp = StudyPlan(lo, self.fields, [], seeds, conds, self.values, base_name=self.base.name)
+        self.sp._make = self.block
+        self.code = code_digest()
+        self.cell_specs: dict[int, tuple[Any, dict[str, Any], str]] = {}
+        """cell index -> its training spec, its scenario variation, its name"""
+        self._scenarios: dict[str, Loaded] = {}
+
+    def add(self, p: Problem, core: str | None = None) -> None:
         """``p``, unless a problem at a ``set`` key with the same ``core`` (its message without the cell)
         is there: a set value's problem is the same in every cell, it is said once (of the first cell)."""
         key = (p.loc, core if core is not None and p.loc.startswith("set.") else p.message)
-        if key not in seen:
-            seen.add(key)
-            problems.append(p)
+        if key not in self._seen:
+            self._seen.add(key)
+            self.problems.append(p)
 
-    for k, combo in enumerate(itertools.product(*values)):
-        d = base.tspec.model_dump()
+    def check(self) -> None:
+        if self.problems:
+            raise locate(self.lo.path, self.problems)
+
+    def _at(self, combo: Sequence[Any], *names: str) -> str:
+        return _place(self.spec, self.values, combo, *names) or "grid"
+
+    def _overrides(self, combo: tuple[Any, ...]) -> tuple[dict[str, Any], dict[str, Any], str]:
+        """The cell's training file (a dump of the base's with its values), scenario variation and method."""
+        from ..specs.study import scenario_field
+
+        d = self.base.tspec.model_dump()
         variation: dict[str, Any] = {}
-        method = base.method
-        for name, v in [*spec.set.items(), *zip(fields, combo, strict=True)]:
+        method = self.base.method
+        for name, v in [*self.spec.set.items(), *zip(self.fields, combo, strict=True)]:
             sf = scenario_field(name)
             path = tuple(name.split("."))
             if sf is not None:
@@ -352,201 +356,132 @@ def plan_study(lo: Loaded) -> StudyPlan:
                 method = v
                 d["method"] = "reinforcement" if v == "frozen" else v
             else:
-                _set(d, path, relative_name(here, v) if path in PATH_FIELDS and isinstance(v, str) else v)
+                _set(d, path, relative_name(self.here, v) if path in PATH_FIELDS and isinstance(v, str) else v)
+        return d, variation, method
+
+    def cell(self, k: int, combo: tuple[Any, ...]) -> None:
+        """Cell ``k`` (the values ``combo``) validated as a training file: added to the plan, or its problems."""
+        from pydantic import ValidationError
+
+        from ..specs.training import TrainingSpec, check_training
+
+        d, variation, method = self._overrides(combo)
         where = ", ".join(
-            f"{f} = {v!r}" if isinstance(v, str) else f"{f} = {show(v)}" for f, v in zip(fields, combo, strict=True)
+            f"{f} = {v!r}" if isinstance(v, str) else f"{f} = {show(v)}"
+            for f, v in zip(self.fields, combo, strict=True)
         )
-
-        def at(*names: str, combo: tuple[Any, ...] = combo) -> str:
-            return _place(spec, values, combo, *names) or "grid"
-
         if method not in METHODS:
-            place = at("method")
+            place = self._at(combo, "method")
             cell_of = "" if place == "set.method" else f"cell {where}: "
-            add(Problem(place, f"{cell_of}unknown method {method!r} (one of: {', '.join(METHODS)})"))
-            continue
+            self.add(Problem(place, f"{cell_of}unknown method {method!r} (one of: {', '.join(METHODS)})"))
+            return
         try:
             tspec = TrainingSpec.model_validate(d)
         except ValidationError as e:  # one line per problem, at the grid value (or set field) it is about
             for x in e.errors():
                 loc = ".".join(map(str, x["loc"]))
-                place = at(loc)
-                add(Problem(place, x["msg"] if place == f"set.{loc}" else f"cell {where}: {loc}: {x['msg']}"))
-            continue
+                place = self._at(combo, loc)
+                self.add(Problem(place, x["msg"] if place == f"set.{loc}" else f"cell {where}: {loc}: {x['msg']}"))
+            return
         bad, _ = check_training(tspec)
         for p in bad:
-            add(Problem(at(p.loc), f"cell {where}: {p.loc}: {p.message}"), f"{p.loc}: {p.message}")
+            self.add(Problem(self._at(combo, p.loc), f"cell {where}: {p.loc}: {p.message}"), f"{p.loc}: {p.message}")
         if bad:
-            continue
-        rl = tspec.reinforcement
-        online = method != "supervised"
+            return
+        base = self.base
         if method == "limiter" and base.run.limiter is not None:
-            add(
+            self.add(
                 Problem(
-                    at("method"),
+                    self._at(combo, "method"),
                     f"cell {where}: a limiter cell is judged with the limiter it learns, but the base run "
                     f"{base.name!r} is judged with limiter {base.run.limiter}",
                 )
             )
-            continue
+            return
+        rl, online = tspec.reinforcement, method != "supervised"
         n_int = rl.interactions if online else 0
         healthy = (rl.healthy_interactions or 0) if online else 0
-        cell = Cell(k, tuple(combo), method, n_int, healthy, method == "limiter" or base.run.limiter is not None)
-        sp.cells.append(cell)
-        cell_specs[k] = (tspec, variation, where)
-    if problems:
-        raise locate(lo.path, problems)
+        limited = method == "limiter" or base.run.limiter is not None
+        self.sp.cells.append(Cell(k, combo, method, n_int, healthy, limited))
+        self.cell_specs[k] = (tspec, variation, where)
 
-    problems += _plan_problems(sp, named, {k: w for k, (_, _, w) in cell_specs.items()})
-    if problems:
-        raise locate(lo.path, problems)
+    def _problem(self, cell: Cell, where: str, e: NfgripError, *names: str) -> _CellProblem:
+        return _CellProblem(Problem(self._at(cell.values, *names), f"cell {where}: {_message(e)}"))
 
-    scenarios: dict[str, Loaded] = {}
-
-    def make(cell: Cell, block: tuple[int, ...], fresh: bool) -> Block:
-        tspec, variation, where = cell_specs[cell.index]
-
-        def problem(e: NfgripError, *names: str) -> _CellProblem:
-            return _CellProblem(
-                Problem(_place(spec, values, cell.values, *names) or "grid", f"cell {where}: {_message(e)}")
-            )
-
+    def block(self, cell: Cell, block: tuple[int, ...], fresh: bool) -> Block:
+        """The training (and judging) job of ``cell`` on the seeds ``block`` (the fresh seeds' with
+        ``fresh``), added to the plan; a problem of the cell's is a :class:`_CellProblem`."""
+        tspec, variation, where = self.cell_specs[cell.index]
         if fresh:
-            tspec = tspec.model_copy(update={"seed": spec.select.fresh.seed})
+            tspec = tspec.model_copy(update={"seed": self.spec.select.fresh.seed})
+        tr = self._training(cell, tspec, variation, where, block)
+        judge_key = self._judging(cell, tr, variation, where) if self.base.conditions else None
+        return Block(cell.index, block, tr.train_key, judge_key, fresh)
+
+    def _training(self, cell: Cell, tspec: Any, variation: dict[str, Any], where: str, block: tuple[int, ...]) -> Any:
+        from ..resources import resolve
+
         online = cell.method != "supervised"
         var = None
         if variation and online:
             name = tspec.reinforcement.scenario
-            if name not in scenarios:
-                scenarios[name] = load_spec(resolve(name, "scenarios"), expect="scenario")
-            var = (scenarios[name], variation, "scenario")
-        label = f"{spec.name}: {where}, seeds {block[0]}-{block[-1]}"
+            if name not in self._scenarios:
+                self._scenarios[name] = load_spec(resolve(name, "scenarios"), expect="scenario")
+            var = (self._scenarios[name], variation, "scenario")
+        label = f"{self.spec.name}: {where}, seeds {block[0]}-{block[-1]}"
         # a supervised training does not read the scenario's variation (its conditions do)
-        key = base.key | {"study": tspec.model_dump(mode="json"), "variation": variation if online else {}}
+        key = self.base.key | {"study": tspec.model_dump(mode="json"), "variation": variation if online else {}}
         try:
-            tr = train_job(cell.method, tspec, block, label, code, sp.train, key, None, var)
+            tr = train_job(cell.method, tspec, block, label, self.code, self.sp.train, key, None, var)
         except FieldError as e:  # a variation the interactions' scenario cannot take
-            raise problem(e, "scenario." + e.problem.loc.rpartition(".")[2]) from None
+            raise self._problem(cell, where, e, "scenario." + e.problem.loc.rpartition(".")[2]) from None
         except NfgripError as e:  # a start the method cannot take (init, method), a file that is not there
             msg = _message(e)
-            files = [
-                n
-                for n, v in [*spec.set.items(), *zip(fields, cell.values, strict=True)]
-                if isinstance(v, str) and v in msg
-            ]
-            raise problem(e, *(("init", "method") if msg.startswith("init ") else files)) from None
+            values = [*self.spec.set.items(), *zip(self.fields, cell.values, strict=True)]
+            files = [n for n, v in values if isinstance(v, str) and v in msg]
+            raise self._problem(cell, where, e, *(("init", "method") if msg.startswith("init ") else files)) from None
         if var is not None:
-            setup = cast("Any", sp.train[tr.train_key].config.source).setup  # an on-line source
+            setup = cast("Any", self.sp.train[tr.train_key].config.source).setup  # an on-line source
             late = _past_end(setup, variation, f"the interaction (reinforcement.interaction_s: {setup.duration_s:g} s)")
             if late is not None:
-                raise _CellProblem(
-                    Problem(_place(spec, values, cell.values, late[0]) or "grid", f"cell {where}: {late[1]}")
-                )
-        judge_key = None
-        if base.conditions:
-            try:
-                conds = [condition_setup(p, i, c, variation) for i, (c, p) in enumerate(base.conditions)]
-            except NfgripError as e:  # a variation a condition cannot take
-                loc = e.problem.loc if isinstance(e, FieldError) else ""
-                place = _place(spec, values, cell.values, "scenario." + loc.rpartition(".")[2])
-                own = spec.conditions is not None and loc  # the study's own conditions: the place is in its file
-                raise _CellProblem(Problem(place or (loc if own else "base"), f"cell {where}: {_message(e)}")) from None
-            for (c, _), (setup, _) in zip(base.conditions, conds, strict=True):
-                v = {k: x for k, x in variation.items() if k != "fault_onset_s" or not c.fault_from_start}
-                late = _past_end(setup, v, f"condition {c.name!r} ({setup.duration_s:g} s)")
-                if late is not None:
-                    place = _place(spec, values, cell.values, late[0]) or "grid"
-                    raise _CellProblem(Problem(place, f"cell {where}: {late[1]}"))
-            named_setups = [(c.name, s) for (c, _), (s, _) in zip(base.conditions, conds, strict=True)]
-            cond_key = [
-                (c.model_dump(exclude={"scenario"}), dig, variation)
-                for (c, _), (_, dig) in zip(base.conditions, conds, strict=True)
-            ]
-            run = base.run.model_copy(update={"method": cell.method, "label": where})
-            try:
-                judge_key = judge_job(
-                    base.run_index, run, spec.name, base.run_base, tr, named_setups, cond_key, code, sp.train, sp.judge
-                )
-            except FieldError as e:
-                raise _CellProblem(Problem("base.run", f"{e.problem.loc}: {e.problem.message}")) from None
-        return Block(cell.index, block, tr.train_key, judge_key, fresh)
+                raise _CellProblem(Problem(self._at(cell.values, late[0]), f"cell {where}: {late[1]}"))
+        return tr
 
-    sp._make = make
-    for cell in sp.cells:
-        for blk in _split(seeds, spec.seed_block):
-            try:
-                sp.blocks.append(make(cell, blk, False))
-            except _CellProblem as e:  # every cell's problem (a block of it is enough)
-                add(e.problem)
-                break
-    if problems:
-        raise locate(lo.path, problems)
-    return sp
-
-
-def _plan_problems(sp: StudyPlan, named: list[tuple[str, str]], where_of: dict[int, str]) -> list[Problem]:
-    """What the cells decide together: the learner-interactions, the fields no cell reads, something to
-    measure, the metrics' columns (the selection's in every cell), the bootstrap's work. ``named``: each
-    set and grid field with its place; ``where_of``: each cell's name."""
-    from ..specs.study import MAX_BOOTSTRAP_DRAWS, MAX_LEARNER_INTERACTIONS
-
-    spec = sp.spec
-    problems: list[Problem] = []
-    fresh = 0 if spec.select is None else spec.select.fresh.seeds
-    budget = sum(c.interactions for c in sp.cells) * spec.seeds + fresh * max(c.interactions for c in sp.cells)
-    if budget > MAX_LEARNER_INTERACTIONS:
-        problems.append(
-            Problem(
-                "seeds",
-                f"{budget:,} learner-interactions (cells x seeds x interactions, and the fresh seeds); at most "
-                f"{MAX_LEARNER_INTERACTIONS:,}",
+    def _judging(self, cell: Cell, tr: Any, variation: dict[str, Any], where: str) -> str:
+        base, spec = self.base, self.spec
+        try:
+            conds = [condition_setup(p, i, c, variation) for i, (c, p) in enumerate(base.conditions)]
+        except NfgripError as e:  # a variation a condition cannot take
+            loc = e.problem.loc if isinstance(e, FieldError) else ""
+            place = _place(spec, self.values, cell.values, "scenario." + loc.rpartition(".")[2])
+            own = spec.conditions is not None and loc  # the study's own conditions: the place is in its file
+            raise _CellProblem(Problem(place or (loc if own else "base"), f"cell {where}: {_message(e)}")) from None
+        for (c, _), (setup, _) in zip(base.conditions, conds, strict=True):
+            v = {k: x for k, x in variation.items() if k != "fault_onset_s" or not c.fault_from_start}
+            late = _past_end(setup, v, f"condition {c.name!r} ({setup.duration_s:g} s)")
+            if late is not None:
+                raise _CellProblem(Problem(self._at(cell.values, late[0]), f"cell {where}: {late[1]}"))
+        named_setups = [(c.name, s) for (c, _), (s, _) in zip(base.conditions, conds, strict=True)]
+        cond_key = [
+            (c.model_dump(exclude={"scenario"}), dig, variation)
+            for (c, _), (_, dig) in zip(base.conditions, conds, strict=True)
+        ]
+        run = base.run.model_copy(update={"method": cell.method, "label": where})
+        try:
+            return judge_job(
+                base.run_index,
+                run,
+                spec.name,
+                base.run_base,
+                tr,
+                named_setups,
+                cond_key,
+                self.code,
+                self.sp.train,
+                self.sp.judge,
             )
-        )
-    methods = sorted({c.method for c in sp.cells}, key=METHODS.index)
-    for where, name in named:
-        reads = readers(name)
-        if reads is not None and not set(reads) & set(methods):
-            problems.append(
-                Problem(
-                    where,
-                    f"{name!r}: no cell reads it (it is read by method {', '.join(reads)}; the cells' method: "
-                    f"{', '.join(methods)}): every value would give the same cell",
-                )
-            )
-    cols = sp.columns()
-    if not cols:
-        problems.append(
-            Problem(
-                "conditions" if spec.conditions is not None else "base",
-                "nothing to measure: the cells are supervised (no interactions) and have no judging conditions; "
-                "give conditions",
-            )
-        )
-    for loc, metric in [("select.metric", spec.select and spec.select.metric), ("metric", spec.metric)]:
-        if metric and cols and metric not in cols:
-            problems.append(Problem(loc, f"unknown column {metric!r} (columns: {', '.join(cols)})"))
-    if spec.select is not None and spec.select.metric in cols:
-        lacking = [c for c in sp.cells if spec.select.metric not in sp.cell_columns(c)]
-        if lacking:
-            c = lacking[0]
-            why = _lacks(c, spec.select.metric)
-            problems.append(
-                Problem(
-                    "select.metric",
-                    f"{spec.select.metric!r}: {len(lacking)} of {len(sp.cells)} cell(s) do not measure it, so the "
-                    f"rule cannot compare them (cell {where_of[c.index]}: {why})",
-                )
-            )
-    draws = spec.bootstrap * (len(sp.cells) * spec.seeds + fresh) * len(cols)
-    if draws > MAX_BOOTSTRAP_DRAWS:
-        problems.append(
-            Problem(
-                "bootstrap",
-                f"{spec.bootstrap:,} resamples x {len(sp.cells) * spec.seeds + fresh:,} learners x {len(cols):,} "
-                f"columns = {draws:,} draws for summary.csv; at most {MAX_BOOTSTRAP_DRAWS:,}",
-            )
-        )
-    return problems
+        except FieldError as e:
+            raise _CellProblem(Problem("base.run", f"{e.problem.loc}: {e.problem.message}")) from None
 
 
 def _place(spec: Any, values: list[list[Any]], combo: Sequence[Any], *names: str) -> str | None:
@@ -570,175 +505,3 @@ def _past_end(setup: Any, variation: Mapping[str, Any], what: str) -> tuple[str,
         first = min(p.start_s for p in setup.pulses)
         return "scenario.pulses_shift_s", f"every pulse would come after {what} has ended (the first at {first:g} s)"
     return None
-
-
-def _lacks(cell: Cell, column: str) -> str:
-    """Why ``cell`` has no value in ``column``."""
-    if not cell.after:
-        return f"method {cell.method}: no interactions"
-    if column == "healthy_held":
-        return "no healthy interactions"
-    if column.startswith("held_"):
-        return f"{cell.after} interaction(s) after the healthy phase"
-    return "judged without an acceleration limiter"
-
-
-# ----------------------------------------------------------------------------- rows
-def rows(sp: StudyPlan, payloads: Mapping[str, Payload], fresh: bool = False) -> list[dict[str, Any]]:
-    """One row per cell and seed (the fresh seeds' rows with ``fresh``): the grid's values, the seed and
-    every column of :meth:`StudyPlan.columns` (NaN where a cell does not measure it, and ``first_held``
-    where no interaction held)."""
-    cols = sp.columns()
-    cells = {c.index: c for c in sp.cells}
-    out: list[dict[str, Any]] = []
-    for b in (b for b in sp.blocks if b.fresh == fresh):
-        cell = cells[b.cell]
-        arrays = payloads[b.train_key][0]
-        judged = payloads[b.judge_key][0] if b.judge_key is not None else {}
-        for j, seed in enumerate(b.seeds):
-            row: dict[str, Any] = dict(zip(sp.fields, cell.values, strict=True)) | {"seed": seed}
-            row |= {c: math.nan for c in cols}
-            if cell.after:
-                held = np.asarray(arrays["held"])[:, j] > 0.5
-                after = held[cell.healthy :]
-                if cell.healthy:
-                    row["healthy_held"] = float(held[: cell.healthy].mean())
-                for k, v in enumerate(after, start=1):
-                    row[f"held_{k}"] = float(v)
-                row["held_fraction"] = float(after.mean())
-                row["first_held"] = float(np.argmax(after) + 1) if after.any() else math.nan
-                row["diverged"] = float(np.asarray(arrays["diverged"])[j] > 0.5)
-            for i, name in enumerate(sp.conditions):
-                row[f"{name}: held"] = float(judged[f"c{i}_held"][j])
-                row[f"{name}: slip_mm"] = float(judged[f"c{i}_total_slip_mm"][j])
-                row[f"{name}: accel_slip_mm"] = float(judged[f"c{i}_accel_slip_mm"][j])
-                if cell.limited:
-                    row[f"{name}: path_error_m_s"] = float(judged[f"c{i}_path_error_m_s"][j])
-            out.append(row)
-    return out
-
-
-def _by_cell(sp: StudyPlan, study_rows: list[dict[str, Any]]) -> dict[tuple[Any, ...], list[dict[str, Any]]]:
-    """The rows of each cell (by its values), in their order."""
-    out: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
-    for r in study_rows:
-        out.setdefault(tuple(r[f] for f in sp.fields), []).append(r)
-    return out
-
-
-# ----------------------------------------------------------------------------- summary
-STATS = ("mean", "mean_lo", "mean_hi", "median", "median_lo", "median_hi", "n")
-"""a column's statistics in summary.csv (``n``: the seeds with a value)"""
-_CHUNK = 1 << 22
-"""bootstrap indices drawn at a time (memory: 32 MiB of them)"""
-
-
-def bootstrap(values: np.ndarray, resamples: int, seed: Sequence[int]) -> dict[str, float]:
-    """Mean and median of the finite ``values`` with percentile bootstrap 95 % intervals (``resamples``
-    resamples drawn from ``SeedSequence(seed)``), and ``n``, how many are finite; NaN where none is."""
-    v = values[np.isfinite(values)]
-    if v.size == 0:
-        return {k: 0 if k == "n" else math.nan for k in STATS}
-    rng = np.random.default_rng(np.random.SeedSequence(list(seed)))
-    means, medians = np.empty(resamples), np.empty(resamples)
-    rows = max(1, _CHUNK // v.size)  # the same draws as one (resamples, n) array, a block of rows at a time
-    for a in range(0, resamples, rows):
-        res = v[rng.integers(0, v.size, size=(min(rows, resamples - a), v.size))]
-        means[a : a + len(res)], medians[a : a + len(res)] = res.mean(axis=1), np.median(res, axis=1)
-    return {
-        "mean": float(v.mean()),
-        "mean_lo": float(np.percentile(means, 2.5)),
-        "mean_hi": float(np.percentile(means, 97.5)),
-        "median": float(np.median(v)),
-        "median_lo": float(np.percentile(medians, 2.5)),
-        "median_hi": float(np.percentile(medians, 97.5)),
-        "n": int(v.size),
-    }
-
-
-def summary(sp: StudyPlan, study_rows: list[dict[str, Any]], label: str = "grid") -> list[dict[str, Any]]:
-    """Per cell (in grid order): its values, which seeds, and each column's bootstrap summary (columns
-    ``<column>.mean``, ``.mean_lo``, ``.mean_hi``, ``.median``, ``.median_lo``, ``.median_hi``, ``.n``;
-    ``n``: seeds)."""
-    cols = sp.columns()
-    by = _by_cell(sp, study_rows)
-    out = []
-    for cell in sp.cells:
-        mine = by.get(cell.values)
-        if not mine:
-            continue
-        row: dict[str, Any] = dict(zip(sp.fields, cell.values, strict=True))
-        seeds = [r["seed"] for r in mine]
-        row |= {"seeds": f"{label} {min(seeds)}-{max(seeds)}", "n": len(mine)}
-        for m, col in enumerate(cols):
-            vals = np.array([r[col] for r in mine], dtype=float)
-            stats = bootstrap(vals, sp.spec.bootstrap, (sp.spec.seed, cell.index, m, label == "fresh"))
-            row |= {f"{col}.{k}": v for k, v in stats.items()}
-        out.append(row)
-    return out
-
-
-def select(sp: StudyPlan, study_rows: list[dict[str, Any]]) -> tuple[Cell | None, list[float]]:
-    """The selection rule's cell and every cell's score: its ``statistic`` of ``metric`` over the
-    selection's seeds, a seed without a value (``first_held``: none held) counting as the worst value
-    (-inf for goal max, +inf for min). The best finite score wins, ties going to the first cell in grid
-    order; None when no cell has a finite score."""
-    rule = sp.spec.select
-    last = sp.spec.seed + (rule.seeds or sp.spec.seeds)
-    worst = -math.inf if rule.goal == "max" else math.inf
-    by = _by_cell(sp, study_rows)
-    scores = []
-    for cell in sp.cells:
-        vals = np.array([r[rule.metric] for r in by.get(cell.values, []) if r["seed"] < last], dtype=float)
-        vals = np.where(np.isnan(vals), worst, vals)
-        score = math.nan if vals.size == 0 else float(vals.mean() if rule.statistic == "mean" else np.median(vals))
-        scores.append(score)
-    sign = 1.0 if rule.goal == "max" else -1.0
-    finite = [k for k in range(len(scores)) if math.isfinite(scores[k])]
-    if not finite:
-        return None, scores
-    return sp.cells[max(finite, key=lambda k: (sign * scores[k], -k))], scores
-
-
-@dataclass
-class StudyResult:
-    rows: list[dict[str, Any]]
-    """one per cell and seed of the grid"""
-    summary: list[dict[str, Any]]
-    """one per cell"""
-    selection: dict[str, Any] | None = None
-    """with a selection rule: the selected cell (None: no cell has a finite score), its score, every
-    cell's scores, its summary on the grid's and on the fresh seeds"""
-    fresh_rows: list[dict[str, Any]] = field(default_factory=list)
-    fresh_summary: list[dict[str, Any]] = field(default_factory=list)
-
-
-def run_study(sp: StudyPlan, run: Callable[[list[Block], str], Mapping[str, Payload]]) -> StudyResult:
-    """The grid's blocks through ``run(blocks, title) -> payloads``, the rows and summary; with a selection
-    rule, the selected cell's blocks on the fresh seeds, run after the grid (the choice is made first)."""
-    payloads = dict(run(sp.blocks, f"{sp.spec.name}: {len(sp.cells)} cell(s) x {sp.spec.seeds} seeds"))
-    res = StudyResult(rows(sp, payloads), [])
-    res.summary = summary(sp, res.rows)
-    if sp.spec.select is None:
-        return res
-    cell, scores = select(sp, res.rows)
-    res.selection = {"cell": cell, "scores": scores, "score": math.nan}
-    if cell is None:
-        return res
-    k = sp.cells.index(cell)
-    payloads |= run(sp.add_fresh(cell), f"{sp.spec.name}: the selected cell on fresh seeds")
-    res.fresh_rows = rows(sp, payloads, fresh=True)
-    res.fresh_summary = summary(sp, res.fresh_rows, "fresh")
-    res.selection |= {"score": scores[k], "fresh": res.fresh_summary[0], "grid": res.summary[k]}
-    return res
-
-
-def metric_of(sp: StudyPlan) -> str:
-    """The column the report shows: the file's ``metric``, else the selection's, else the fraction held
-    after the healthy phase, else the first condition's held."""
-    if sp.spec.metric:
-        return str(sp.spec.metric)
-    if sp.spec.select is not None:
-        return str(sp.spec.select.metric)
-    cols = sp.columns()
-    return "held_fraction" if "held_fraction" in cols else cols[0]
