@@ -483,38 +483,26 @@ def _quiet_stderr() -> Iterator[None]:
 
 @contextlib.contextmanager
 def executor(name: str, jobs: int | None = None, ray_address: str | None = None) -> Iterator[Any]:
-    """The executor called ``name`` (``local``: a :class:`LocalPool` on ``jobs`` cores; ``ray``), closed afterwards.
+    """The executor called ``name`` (``local``: a :class:`LocalPool` on ``jobs`` cores; ``ray``), closed
+    afterwards: :func:`job_pool`, but ``local`` with one job runs in this process (None)."""
+    if name == "local" and jobs == 1:
+        yield None
+        return
+    with job_pool(name, jobs, ray_address) as pool:
+        yield pool
 
-    ``local`` with one job runs in this process (None). While ``ray`` is open, standard output goes
-    to standard error.
-    """
+
+@contextlib.contextmanager
+def job_pool(name: str, jobs: int | None, ray_address: str | None = None) -> Iterator[LocalPool | RayExecutor]:
+    """A pool with ``map``, ``submit(tag, fn, *args)`` and ``completed()``: a :class:`LocalPool` of ``jobs``
+    workers (``local``, default: one per core), or Ray. While ``ray`` is open, standard output goes to
+    standard error."""
     if name == "local":
-        if jobs == 1:
-            yield None
-            return
         with LocalPool(jobs) as pool:
             yield pool
     elif name == "ray":
         # Ray prints its error messages (a worker or raylet died) on standard output: keep them off
         # it, where the results may go
-        with contextlib.redirect_stdout(sys.stderr):
-            ex = RayExecutor(ray_address, jobs)
-            try:
-                yield ex
-            finally:
-                ex.shutdown()
-    else:
-        raise InputError(f"--executor {name!r}: one of {', '.join(EXECUTORS)}")
-
-
-@contextlib.contextmanager
-def job_pool(name: str, jobs: int, ray_address: str | None = None) -> Iterator[LocalPool | RayExecutor]:
-    """A pool with ``submit(tag, fn, *args)`` and ``completed()``: a :class:`LocalPool` of ``jobs``
-    workers (``local``), or Ray (standard output to standard error while it is open, as :func:`executor`)."""
-    if name == "local":
-        with LocalPool(jobs) as pool:
-            yield pool
-    elif name == "ray":
         with contextlib.redirect_stdout(sys.stderr):
             ex = RayExecutor(ray_address, jobs)
             try:

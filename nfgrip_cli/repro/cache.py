@@ -44,7 +44,7 @@ from numpy.lib import format as npy
 
 from ..errors import InputError
 from ..experiments.compare import TRACED_INTERACTIONS
-from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob
+from .jobs import CalibrationJob, JudgeJob, Payload, TrainJob, judge_meta
 
 Job = TrainJob | JudgeJob | CalibrationJob
 
@@ -167,14 +167,7 @@ def _judge_expected(job: JudgeJob) -> Expected:
         arrays[f"c{i}_faulty"] = ArraySpec("<f8", (1,), "binary")
     cells = sum(math.prod(ws) for ws, _ in _blocks(job.start))
     arrays["nonzero_rules"] = ArraySpec("<f8", (S,), "count", hi=cells)
-    meta = {
-        "kind": "judge",
-        "seeds": list(job.seeds),
-        "conditions": [name for name, _ in job.conditions],
-        "possible_rules": int(job.start.n_possible_rules),
-        "antecedents": int(job.start.n_antecedents),
-    }
-    return Expected(job.key, "judge", job.seeds, arrays, meta, {"wall_s": ("float", None)})
+    return Expected(job.key, "judge", job.seeds, arrays, judge_meta(job), {"wall_s": ("float", None)})
 
 
 def _calibration_expected(job: CalibrationJob) -> Expected:

@@ -195,15 +195,19 @@ def run_judge(job: JudgeJob, train: Payload) -> Payload:
         arrays[f"c{i}_faulty"] = np.array([bool(setup.faults)], dtype=float)
     nonzero = [sum(int((w > 1e-4).sum()) for w, _ in _blocks(m)) for m in models]
     arrays["nonzero_rules"] = np.array(nonzero, dtype=float)
-    meta = {
+    return arrays, judge_meta(job) | {"wall_s": time.perf_counter() - t0}
+
+
+def judge_meta(job: JudgeJob) -> dict[str, Any]:
+    """A judging job's metadata (what its cache entry must say): its kind, seeds, conditions and the
+    start model's rule counts."""
+    return {
         "kind": "judge",
         "seeds": list(job.seeds),
         "conditions": [name for name, _ in job.conditions],
         "possible_rules": int(job.start.n_possible_rules),
         "antecedents": int(job.start.n_antecedents),
-        "wall_s": time.perf_counter() - t0,
     }
-    return arrays, meta
 
 
 @dataclass(frozen=True)
