@@ -36,7 +36,8 @@ def _cell(r: dict[str, str], col: str) -> str:
 
 
 def table(folder: Path) -> str:
-    name = folder.name
+    head = (folder / "README.md").read_text(encoding="utf-8").splitlines()[0]  # "# Study `name`"
+    name = head.split("`")[1] if head.count("`") >= 2 else folder.name
     rows = list(csv.DictReader((folder / "summary.csv").open()))
     cols = COLUMNS.get(name) or [k[: -len(".mean")] for k in rows[0] if k.endswith(".mean")][:4]
     first = list(rows[0]).index("seeds")
