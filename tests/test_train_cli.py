@@ -270,3 +270,24 @@ def test_minutes_at_the_limit_make_the_largest_trial() -> None:
     assert train_spec(TrainFlags(method="reinforcement", minutes=10_000)).reinforcement.interactions == 100_000
     assert train_spec(TrainFlags(method="limiter", minutes=17_500)).reinforcement.interactions == 100_000
     assert train_spec(TrainFlags(method="reinforcement", minutes=0.01)).reinforcement.interactions == 1
+
+
+@pytest.mark.parametrize(
+    ("method", "flag"),
+    [
+        ("reinforcement", ["--data", "demos.csv"]),
+        ("reinforcement", ["--from-scratch"]),
+        ("reinforcement", ["--target-mse", "0.1"]),
+        ("limiter", ["--mode", "online"]),
+        ("supervised", ["--scenario", "standard"]),
+        ("supervised", ["--interactions", "3"]),
+        ("supervised", ["--minutes", "1"]),
+    ],
+)
+def test_a_flag_the_method_does_not_read_is_refused(tmp_path: Path, method: str, flag: list[str]) -> None:
+    from tests.test_cli import assert_user_error, run
+
+    out = tmp_path / "out.yaml"
+    r = run("train", "--method", method, *flag, "--out", out)
+    assert_user_error(r, f"{flag[0]}: --method {method} does not read it")
+    assert not out.exists()

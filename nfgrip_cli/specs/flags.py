@@ -100,7 +100,26 @@ def train_spec(flags: TrainFlags) -> TrainingSpec:
     return tspec
 
 
+def _check_reads(f: TrainFlags, method: str) -> None:
+    """A flag the chosen method does not read is an error (naming the flag and the method), not dropped."""
+    supervised_block = ("supervised", "hybrid")  # the hybrid's background network reads the supervised block
+    reads: list[tuple[str, Any, tuple[str, ...]]] = [
+        ("--data", f.data, ("supervised",)),
+        ("--from-scratch", f.from_scratch, ("supervised", "limiter")),
+        ("--target-mse", f.target_mse, supervised_block),
+        ("--max-epochs", f.max_epochs, supervised_block),
+        ("--mode", f.mode, supervised_block),
+        ("--scenario", f.scenario, ONLINE),
+        ("--interactions", f.interactions, ONLINE),
+        ("--minutes", f.minutes, ONLINE),
+    ]
+    for flag, value, methods in reads:
+        if value is not None and method not in methods:
+            raise InputError(f"{flag}: --method {method} does not read it (it is for {', '.join(methods)})")
+
+
 def _check_outputs(f: TrainFlags, method: str) -> None:
+    _check_reads(f, method)
     online = method in ONLINE
     for flag, value in (("--log", f.log), ("--checkpoint", f.checkpoint), ("--resume", f.resume)):
         if value is not None and not online:
