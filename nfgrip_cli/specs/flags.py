@@ -103,15 +103,16 @@ def train_spec(flags: TrainFlags) -> TrainingSpec:
 def _check_reads(f: TrainFlags, method: str) -> None:
     """A flag the chosen method does not read is an error (naming the flag and the method), not dropped."""
     supervised_block = ("supervised", "hybrid")  # the hybrid's background network reads the supervised block
+    online = tuple(ONLINE)
     reads: list[tuple[str, Any, tuple[str, ...]]] = [
         ("--data", f.data, ("supervised",)),
         ("--from-scratch", f.from_scratch, ("supervised", "limiter")),
         ("--target-mse", f.target_mse, supervised_block),
         ("--max-epochs", f.max_epochs, supervised_block),
         ("--mode", f.mode, supervised_block),
-        ("--scenario", f.scenario, ONLINE),
-        ("--interactions", f.interactions, ONLINE),
-        ("--minutes", f.minutes, ONLINE),
+        ("--scenario", f.scenario, online),
+        ("--interactions", f.interactions, online),
+        ("--minutes", f.minutes, online),
     ]
     for flag, value, methods in reads:
         if value is not None and method not in methods:
