@@ -133,14 +133,19 @@ def _print_summary(report: dict[str, Any], quick: bool) -> None:
     from rich.table import Table
 
     from ..report.console import safe
-    from ..report.reproduce import summary_rows
+    from ..report.reproduce import preview_word, summary_rows
     from ..repro.claims import SHORT
 
-    t = Table("claim", "verdict", "conditions", "experiments", title="nfgrip reproduce" + (" --quick" if quick else ""))
+    preview = report.get("preview")
+    cols = ["claim", "verdict", "conditions", "experiments", *(["quick = full?"] if preview else [])]
+    t = Table(*cols, title="nfgrip reproduce" + (" --quick" if quick else ""))
     for k, v, e, n in summary_rows(report):
         exps = report["claims"][k]["experiments"]
         shown = e if len(exps) <= 2 else f"{exps[0]} … {exps[-1]} ({len(exps)})"
-        t.add_row(f"{k}: {SHORT[k]}", v, n.replace(" conditions hold", " hold"), safe(shown))
+        row = [f"{k}: {SHORT[k]}", v, n.replace(" conditions hold", " hold"), safe(shown)]
+        if preview:
+            row.append(preview_word(preview[k]))
+        t.add_row(*row)
     out().print(t)
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from .. import __version__
 from ..repro.plan import ExperimentPlan, Plan, code_digest
 from ..repro.results import Curve, TableResult
+from .markdown import md_row
 
 
 # ----------------------------------------------------------------------------- figures
@@ -112,6 +113,33 @@ def summary_rows(report: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     return rows
 
 
+def preview_word(p: dict[str, Any]) -> str:
+    """A quick verdict's standing in a few words: matched the full one at the measured seeds, or a preview."""
+    if p["status"] == "matched":
+        return "matched at seeds " + ", ".join(p["seeds"])
+    return "preview"
+
+
+def preview_markdown(report: dict[str, Any]) -> list[str]:
+    """The quick report's caveat, claim by claim: where its verdict matched the full one, and why not."""
+    if not report.get("preview"):
+        return []
+    L = [
+        "## How far the quick verdicts go",
+        "",
+        "A quick verdict comes from fewer seeds and shorter budgets. The table says, per claim, whether the quick "
+        "verdict matched the full one at every first seed where both were measured (shipped data, "
+        "`benchmarks/quick_agreement.py`); elsewhere the quick verdict is a **preview**.",
+        "",
+        "| claim | quick verdict | standing | why |",
+        "|---|---|---|---|",
+    ]
+    for k, p in report["preview"].items():
+        word = "matched" if p["status"] == "matched" else "**preview**"
+        L.append(md_row([k, report["claims"][k]["verdict"], word, p["why"]]))
+    return [*L, ""]
+
+
 def readme(
     report: dict[str, Any],
     tables: dict[str, list[TableResult]],
@@ -136,6 +164,7 @@ def readme(
     for k, v, e, n in summary_rows(report):
         L.append(f"| {k}: {report['claims'][k]['claim']} | **{v}** | {e} | {n} |")
     L.append("")
+    L += preview_markdown(report)
     figs = set(figure_files)
     for ep in plan.experiments:
         L += experiment_markdown(ep, report, tables.get(ep.spec.name, []), figs)

@@ -129,6 +129,9 @@ class Plan:
     judge: dict[str, JudgeJob]
     quick: bool
     calibration: CalibrationJob | None = None
+    agreement: tuple[dict[str, Any] | None, str | None, dict[str, str]] | None = None
+    """quick only: the shipped quick/full agreement data (or why not), and each claim's inputs digest
+    (read with the plan: :mod:`.preview`)"""
 
 
 class FieldError(NfgripError):
@@ -517,7 +520,18 @@ def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = Non
     plans = [
         _experiment_plan(lo, quick=quick, seeds=seeds, seed=seed, code=code, train=train, judge=judge) for lo in loaded
     ]
-    return Plan(plans, train, judge, quick, calibration_job(quick, code))
+    agreement = None
+    if quick:
+        from .preview import claim_digests, load_agreement
+
+        paths = {ep.spec.name: ep.loaded.path for ep in plans}
+        claims = {
+            c: {"experiments": [ep.spec.name for ep in plans if c in ep.spec.claims]}
+            for ep in plans
+            for c in ep.spec.claims
+        }
+        agreement = (*load_agreement(), claim_digests(paths, claims))
+    return Plan(plans, train, judge, quick, calibration_job(quick, code), agreement)
 
 
 def calibration_job(quick: bool, code: str) -> CalibrationJob:

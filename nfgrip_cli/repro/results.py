@@ -266,15 +266,21 @@ def report_dict(plan: Plan, payloads: dict[str, Payload]) -> tuple[dict[str, Any
             "runs": runs_dict(ep, payloads),
             "tables": _tables_dict(tables[name]),
         }
-    report = {
+    claims = cl.combine(per, {ep.spec.name: ep.seeds for ep in plan.experiments})
+    report: dict[str, Any] = {
         "calibration": calibration_dict(plan, payloads),
         "nfgrip_version": __version__,
         "code_sha256": code_digest(),
         "quick": plan.quick,
         "verdict_rule": cl.VERDICT_RULE,
-        "claims": cl.combine(per, {ep.spec.name: ep.seeds for ep in plan.experiments}),
+        "claims": claims,
         "experiments": exps,
     }
+    if plan.agreement is not None:
+        from .preview import preview
+
+        data, why, digests = plan.agreement
+        report["preview"] = preview(claims, digests, data, why)
     return _json_safe(report), tables
 
 
