@@ -26,18 +26,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from machine import machine_line
+
 TARGET_RATIO = 2.0
 HERE = Path(__file__).resolve().parents[1]
-
-
-def cpu_model() -> str:
-    """The CPU model and the number of cores (``/proc/cpuinfo``), for the record."""
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return f"unknown CPU, {os.cpu_count()} core(s)"
-    models = [line.split(":", 1)[1].strip() for line in text.splitlines() if line.startswith("model name")]
-    return f"{models[0] if models else 'unknown CPU'}, {len(models) or os.cpu_count()} core(s)"
 
 
 def measure(root: Path, seeds: int, interactions: int, repeat: int) -> dict[str, Any]:
@@ -122,7 +114,8 @@ def main() -> int:
         print(json.dumps(measure(args.root or HERE, args.seeds, args.interactions, args.repeat)))
         return 0
     budget = f"{args.seeds} seed(s) as one batch, {args.interactions} interactions of the sensor-failure protocol"
-    print(f"{cpu_model()}; {budget}; best of {args.repeat}")
+    print(machine_line(), flush=True)
+    print(f"{budget}; best of {args.repeat}")
     here = measure(HERE, args.seeds, args.interactions, args.repeat)
     show("this checkout", here)
     if args.against is not None:

@@ -33,6 +33,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from machine import machine_line
 
 from nfgrip_cli.build import network_from_spec
 from nfgrip_cli.fuzzy import FuzzyNetwork, Hierarchy
@@ -117,6 +118,7 @@ def verdict(ok: bool) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rulebase", default="table-5.1-supervised", help="rule-base file or shipped name")
     ap.add_argument("--batch", type=int, default=100_000, help="points in the batch rows")

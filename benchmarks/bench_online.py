@@ -25,6 +25,8 @@ from pathlib import Path
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from machine import machine_line  # noqa: E402
+
 from nfgrip_cli.build import network_from_spec, setup_from_scenario, training_config  # noqa: E402
 from nfgrip_cli.learn.garic import train_garic  # noqa: E402
 from nfgrip_cli.learn.online.params import GaricParams  # noqa: E402
@@ -58,6 +60,7 @@ ROWS = {"flat": flat, "hierarchy": hierarchy}
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser()
     ap.add_argument("--minutes", type=float, default=30.0)
     ap.add_argument("--rows", nargs="+", choices=list(ROWS), default=list(ROWS))

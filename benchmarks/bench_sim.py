@@ -42,6 +42,7 @@ if __package__ in (None, ""):  # run as a script: make the repo's package import
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
+from machine import cpu, machine_line  # noqa: E402
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario  # noqa: E402
 from nfgrip_cli.plant.sensors import Fault  # noqa: E402
@@ -53,17 +54,6 @@ from nfgrip_cli.specs import load_spec  # noqa: E402
 SINGLE_MIN_X = 500.0
 BATCH_MIN_X = 20_000.0
 KERNEL_MIN_RATIO = 2.0  # the batch on the kernels against numpy
-
-
-def cpu() -> str:
-    """The CPU model and the number of logical cores (from /proc/cpuinfo where there is one)."""
-    try:
-        lines = Path("/proc/cpuinfo").read_text().splitlines()
-    except OSError:
-        return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores"
-    models = [ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("model name")]
-    count = sum(1 for ln in lines if ln.startswith("processor"))
-    return f"{models[0] if models else platform.machine()}, {count or os.cpu_count()} cores"
 
 
 @contextlib.contextmanager
@@ -154,6 +144,7 @@ def macro_share(setup: SimSetup, control: Controller, batch: int, rng: np.random
 
 
 def main(argv: list[str] | None = None) -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default="standard", help="scenario file or shipped name")
     ap.add_argument("--rulebase", default="table-5.1-supervised", help="rule-base file or shipped name")

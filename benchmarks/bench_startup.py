@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from machine import machine_line
+
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {"nfgrip --version": 6.0, "nfgrip validate (one rule base)": 12.0}
 
@@ -39,6 +41,7 @@ def once(cmd: list[str]) -> float:
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=9, help="runs of each command (median)")
     runs = parser.parse_args().runs

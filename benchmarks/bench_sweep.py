@@ -26,6 +26,8 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: make the repo's package importable without installing
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from machine import machine_line  # noqa: E402
+
 from nfgrip_cli.build import sweep_plan  # noqa: E402
 from nfgrip_cli.experiments.grid import local_pool  # noqa: E402
 from nfgrip_cli.experiments.sweep import SweepPlan, balanced_chunk, combo_label, run_sweep  # noqa: E402
@@ -61,6 +63,7 @@ def grid_plan(n_mu: int = 10, n_mass: int = 10, seeds: int = 5) -> SweepPlan:
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--jobs", type=int, default=None, help="pool workers (default: all cores)")
     ap.add_argument("--ray", action="store_true", help="also run on a local Ray instance")

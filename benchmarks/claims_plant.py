@@ -21,6 +21,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
+from machine import machine_line  # noqa: E402
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario  # noqa: E402
 from nfgrip_cli.experiments.grid import local_pool, run_grid  # noqa: E402
@@ -40,6 +41,7 @@ def scenario(name: str, mass: float | None = None):  # type: ignore[no-untyped-d
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--rulebase", default="table-5.1-supervised")

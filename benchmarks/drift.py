@@ -42,6 +42,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
+from machine import machine_line  # noqa: E402
 
 from nfgrip_cli.build import setup_from_scenario, training_config  # noqa: E402
 from nfgrip_cli.experiments.compare import held_out_conditions  # noqa: E402
@@ -203,6 +204,7 @@ def print_tables(results: list[dict[str, Any]]) -> None:
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20, help="seeds 0..N-1, one batch (default 20)")
     ap.add_argument("--interactions", type=int, default=None, help="instead of the 300 / 171 of the chapter")

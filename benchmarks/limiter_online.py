@@ -22,6 +22,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
+from machine import machine_line  # noqa: E402
 from section56_online import unseen_setup  # noqa: E402
 
 from nfgrip_cli.build import load_controller, setup_from_scenario, training_config  # noqa: E402
@@ -59,6 +60,7 @@ def show(label: str, r) -> None:  # type: ignore[no-untyped-def]
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     spec = load_spec(Path(__file__).resolve().parents[1] / "training" / "limiter-standard.yaml", expect="training")
     cfg, _, _ = training_config(spec.spec)
     setup = cfg.source.setup  # type: ignore[union-attr]

@@ -44,6 +44,7 @@ if __package__ in (None, ""):  # run as a script: make the repo's package import
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
+from machine import machine_line  # noqa: E402
 
 from nfgrip_cli.build import network_from_spec, setup_from_scenario  # noqa: E402
 from nfgrip_cli.errors import DemonstrationError  # noqa: E402
@@ -162,6 +163,7 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--grid-seeds", type=int, default=5, help="seeds per grid cell (default 5: seeds 0-4)")
     ap.add_argument("--default-seeds", type=int, default=20, help="seeds at the default point (default 20)")

@@ -89,6 +89,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
+from machine import machine_line  # noqa: E402
 
 from nfgrip_cli.build import setup_from_scenario, training_config  # noqa: E402
 from nfgrip_cli.experiments.grid import run_grid  # noqa: E402
@@ -352,6 +353,7 @@ def summarise_garic(g: dict[str, Any], last: int) -> dict[str, str]:
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--minutes", type=float, default=30.0)

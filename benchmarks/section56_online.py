@@ -21,6 +21,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
+from machine import machine_line  # noqa: E402
 
 from nfgrip_cli.build import load_controller, setup_from_scenario, training_config  # noqa: E402
 from nfgrip_cli.experiments.grid import run_grid  # noqa: E402
@@ -71,6 +72,7 @@ def row(label, wall, printed, held, acc, total, path, rules):  # type: ignore[no
 
 
 def main() -> int:
+    print(machine_line(), flush=True)
     base = load_spec(Path(__file__).resolve().parents[1] / "training" / "hierarchy-standard.yaml", expect="training")
     seeds = list(range(10))
     std_spec = load_spec(resolve("standard", "scenarios")).spec

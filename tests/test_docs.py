@@ -33,7 +33,8 @@ def test_generated_pages_are_up_to_date() -> None:
 def test_every_command_has_a_reference() -> None:
     """Each command (and sub-command) has its --help on some page."""
     blocks = {m.group("what").strip() for page in gen.pages() for m in gen.BLOCK.finditer(page.read_text())}
-    missing = [" ".join(w) for w, _ in gen.command_tree() if not gen._has_subcommands(w) and f"help {' '.join(w)}" not in blocks]
+    leaves = [" ".join(w) for w, _ in gen.command_tree() if not gen._has_subcommands(w)]
+    missing = [c for c in leaves if f"help {c}" not in blocks]
     assert not missing, f"commands without a generated --help block: {missing}"
 
 

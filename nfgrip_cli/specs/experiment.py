@@ -105,7 +105,9 @@ class ExperimentSpec(Strict):
     name: Name = Field(min_length=1)
     title: Name = Field(min_length=1)
     reproduces: Name = Field(min_length=1, description="the chapter's figure or table, e.g. 'Figure 5.11'")
-    claims: list[ClaimId] = Field(default_factory=list, description="the chapter's claims (\"1\"-\"7\") this experiment tests")
+    claims: list[ClaimId] = Field(
+        default_factory=list, description='the chapter\'s claims ("1"-"7") this experiment tests'
+    )
     quote: Text = Field(min_length=1, description="the chapter's words")
     figure: Literal["5.10", "5.11", "5.12", "5.16", "5.20", "5.23"] | None = Field(
         default=None, description="draw this figure's panels in the report"
