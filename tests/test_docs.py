@@ -87,3 +87,55 @@ def test_console_example(example) -> None:  # type: ignore[no-untyped-def]
     """Run the example's commands (parse them, for parse-only ones) and compare what they print."""
     problems = gen.check_example(example)
     assert not problems, "\n".join(problems)
+
+
+def test_ci_runs_the_readmes_test_command() -> None:
+    """The README's second Quickstart command is the one .ci/run runs as "the README's Quickstart test command"."""
+    readme = (REPO / "README.md").read_text()
+    block = readme.split("## Quickstart", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0].strip().splitlines()
+    assert len(block) == 2, block
+    ci = (REPO / ".ci" / "run").read_text().splitlines()
+    i = next(k for k, line in enumerate(ci) if "README's Quickstart test command" in line)
+    assert ci[i + 1].replace(" -q ", " ") == block[1].replace(" -q ", " ")
+    assert "mkdocs build --strict" in "\n".join(ci)
+
+
+def test_results_blocks_from_a_report(tmp_path: Path) -> None:
+    report = {
+        "quick": True,
+        "nfgrip_version": "9.9",
+        "code_sha256": "ab" * 32,
+        "verdict_rule": "reproduced when every condition holds",
+        "claims": {
+            "1": {
+                "claim": "the supervised controller drops after the failure",
+                "verdict": "partly",
+                "conditions": [{"text": "held", "holds": True, "core": True}, {"text": "x", "holds": False}],
+                "experiments": ["figure-5.10"],
+                "seeds": [0, 1, 2, 3],
+            }
+        },
+        "experiments": {
+            "figure-5.10": {
+                "title": "T",
+                "reproduces": "Figure 5.10",
+                "seeds": [0, 1, 2, 3],
+                "runs": {
+                    "s": {
+                        "label": "supervised",
+                        "method": "frozen",
+                        "interactions": 2,
+                        "held_per_interaction": [1.0, 0.0],
+                        "judged": {"standard": {"held": 1.0, "accel_slip_mm": [1.0, 2.0, None, 4.0]}},
+                    }
+                },
+            }
+        },
+    }
+    blocks = gen.results_blocks(report, tmp_path)
+    assert "| 1: the supervised controller drops after the failure | **partly** | 1 of 2 |" in blocks["headline"]
+    assert "quick report" in blocks["headline"]
+    assert "- holds (core): held" in blocks["conditions"] and "- fails (region): x" in blocks["conditions"]
+    assert "| supervised | frozen | 2 interactions | 1.00 0.00 | standard: 100 %, 2.0 mm |" in blocks["experiments"]
+    page = "a\n<!-- generated: results headline -->\nold\n<!-- end -->\nb\n"
+    assert gen.fill(page, lambda w: blocks["headline"] if w == "results headline" else None).count("**partly**") == 1
