@@ -547,7 +547,7 @@ def parse_command(line: str) -> str | None:
             with cmd.make_context("nfgrip", list(args)):
                 pass
         except errors as e:
-            return str(e.format_message())
+            return str(getattr(e, "format_message", e.__str__)())
     return None
 
 
