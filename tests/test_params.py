@@ -1,5 +1,5 @@
 """Every learner parameter is declared once (``learn/online/params.py``) and reaches every place that
-lists it: the dataclass, the training file's block, the file -> parameters mapping and the README's
+lists it: the dataclass, the training file's block, the file -> parameters mapping and the documentation's
 training-file blocks. A parameter missing from any of them fails here."""
 
 from __future__ import annotations
@@ -34,10 +34,10 @@ from nfgrip_cli.specs.training import (
     _Prelabelled,
 )
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+TRAINING_PAGE = Path(__file__).resolve().parent.parent / "docs" / "formats" / "training.md"
 PERIOD = 0.017
 
-#: (the learner, its training-file block, the block's options that are not the learner's, the README's key)
+#: (the learner, its training-file block, the block's options that are not the learner's, the docs' key)
 LEARNERS = [
     (GaricParams, ReinforcementSpec, set(_Interactions.model_fields), "reinforcement"),
     (LimiterParams, LimiterSpec, set(_LimiterStart.model_fields), "limiter"),
@@ -106,10 +106,11 @@ def test_horizon_s_sets_gamma(cls: Any, block: Any, own: set[str], key: str) -> 
 
 
 @pytest.mark.parametrize(("cls", "block", "own", "key"), LEARNERS, ids=IDS)
-def test_the_readme_lists_every_field_of_the_block(cls: Any, block: Any, own: set[str], key: str) -> None:
-    text = README.read_text(encoding="utf-8")
+def test_the_docs_list_every_field_of_the_block(cls: Any, block: Any, own: set[str], key: str) -> None:
+    """The training-file page's annotated example lists every field of the block."""
+    text = TRAINING_PAGE.read_text(encoding="utf-8")
     m = re.search(rf"```yaml\n(?:.*\n)*?{key}:.*\n((?:  .*\n)+)", text)
-    assert m is not None, f"README: no yaml block with {key}:"
+    assert m is not None, f"{TRAINING_PAGE.name}: no yaml block with {key}:"
     listed = set(re.findall(r"^  (\w+):", m.group(1), flags=re.M))
     assert listed == file_names(cls) | own, sorted(listed ^ (file_names(cls) | own))
 
