@@ -1,4 +1,4 @@
-"""Bounded work on any input: every limit of the documentation's Limits page (docs/limits.md), refused with a clear message.
+"""Bounded work on any input: every limit of the Limits page (docs/limits.md), refused with a clear message.
 
 Inputs that used to hang or exhaust memory run in a child process capped at 1 GiB and 15 s
 (``tests/capped.py``), so a regression fails the test instead of taking the machine down.
