@@ -291,3 +291,49 @@ def test_a_flag_the_method_does_not_read_is_refused(tmp_path: Path, method: str,
     r = run("train", "--method", method, *flag, "--out", out)
     assert_user_error(r, f"{flag[0]}: --method {method} does not read it")
     assert not out.exists()
+
+
+def test_divergence_is_flagged_in_the_interaction_it_starts_and_named(tmp_path: Path) -> None:
+    """The chapter's constants blow the critic up in interaction 2 of seed 1 (|r̂| about 1e15, the bound of
+    a converging critic 377); its values turn non-finite only in interaction 9. The log says "diverged"
+    from 2, the summary names 2 and the constants to try."""
+    out, log = tmp_path / "rl.yaml", tmp_path / "log.csv"
+    r = runner.invoke(
+        app,
+        ["train", "--method", "reinforcement", "--config", str(resolve("reinforcement-chapter", "training")),
+         "--interactions", "3", "--seed", "1", "--out", str(out), "--log", str(log)],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    rows = [ln.split(",") for ln in log.read_text().splitlines()]
+    col = rows[0].index("diverged")
+    assert [row[col] for row in rows[1:]] == ["no", "yes", "yes"]
+    text = " ".join(r.output.split())
+    assert "DIVERGED from interaction 2" in text and "bound 377" in text
+    assert "training/reinforcement-eligibility.yaml" in text
+    prov = yaml.safe_load(out.read_text())["provenance"]
+    assert prov["diverged"] is True and prov["diverged_at_interaction"] == 2
+    # the interaction where it started survives a checkpoint: resumed, the trial says the same
+    ckpt, rest = tmp_path / "c.npz", tmp_path / "rest.yaml"
+    base = ["train", "--method", "reinforcement", "--config", str(resolve("reinforcement-chapter", "training")),
+            "--seed", "1"]  # fmt: skip
+    r = runner.invoke(app, [*base, "--interactions", "2", "--out", str(tmp_path / "p.yaml"), "--checkpoint", str(ckpt)])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, [*base, "--interactions", "3", "--out", str(rest), "--resume", str(ckpt)])
+    assert r.exit_code == 0, r.output
+    assert "DIVERGED from interaction 2" in " ".join(r.output.split())
+    assert yaml.safe_load(rest.read_text())["provenance"]["diverged_at_interaction"] == 2
+
+
+def test_the_divergence_bound_follows_the_reward_and_the_discount() -> None:
+    from nfgrip_cli.learn.online import divergence
+    from nfgrip_cli.learn.online.reward import SlipReward
+
+    R = divergence.reward_bound(SlipReward(0.017), np.array([0.5, 25.0, np.nan]))
+    assert R.tolist() == [10.0, 25.0, 10.0]  # the failure reward, or a larger reward seen
+    rhat_bound, reach_bound = divergence.bounds(np.array([10.0]), 0.47)
+    assert rhat_bound[0] == pytest.approx(10 * (10 + 1.47 * 10 / 0.53)) and reach_bound[0] == pytest.approx(100 / 0.53)
+    b, c = np.array([[1.0, -2.0], [100.0, 100.0]]), np.array([[3.0], [1e9]])
+    got = divergence.crossed(np.array([377.0, 0.0]), divergence.reach(b, c), np.array([10.0, 10.0]), 0.47)
+    assert got.tolist() == [False, True]  # at the |r̂| bound: not beyond it; a reach of 1e9: beyond
+    assert divergence.crossed(np.array([np.nan]), np.array([0.0]), np.array([10.0]), 0.47).tolist() == [True]
+    assert not divergence.crossed(np.array([1e300]), np.array([1e300]), np.array([10.0]), 1.0).any()  # no discount

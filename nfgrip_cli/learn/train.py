@@ -279,13 +279,15 @@ def _online(
         "hyperparameters": dict(config.hyperparameters),
         "held_per_interaction": pattern,
         **({"path_error_m_s_last": limiter["path_error_m_s_last"]} if limiter else {}),
-        "diverged": bool(res.state.diverged[0]),
+        "diverged": bool(res.state.diverged_at is not None and res.state.diverged_at[0] > 0),
         "nfgrip_version": __version__,
     }
     span = f"interactions {start + 1}-{src.interactions}" if held else f"none left after the checkpoint's {start}"
     summary = f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)" + limiter.get("summary", "")
-    if provenance["diverged"]:
-        summary += "; the critic DIVERGED (non-finite values) and learning stopped there"
+    note = divergence_note(logs, res.state)
+    if note:
+        provenance["diverged_at_interaction"] = int(res.state.diverged_at[0])  # type: ignore[index]
+        summary += "; " + note
     if hybrid is not None:
         summary += _hybrid_notes(hybrid, provenance)
     return TrainingResult(
@@ -337,3 +339,27 @@ def train(config: TrainingConfig, progress: Progress | None = None, **options: A
 def history_rows(result: TrainingResult) -> Sequence[tuple[int, float]]:
     """(epoch, value) pairs of the history, epochs counted from 1."""
     return [(i + 1, float(v)) for i, v in enumerate(np.asarray(result.history))]
+
+
+ELIGIBILITY_FILE = "training/reinforcement-eligibility.yaml"
+"""the shipped constants whose critic stays within the divergence bound (suggested when one crosses it)"""
+
+
+def divergence_note(logs: Sequence[Any], state: Any, learner: int = 0) -> str:
+    """What the summary says of learner ``learner``'s divergence: the interaction where its critic first
+    crossed the bound of :mod:`~nfgrip_cli.learn.online.divergence` (its |r̂| and the bound there), where
+    learning stopped (non-finite values), and the constants to try instead; "" if it did not diverge."""
+    at = state.diverged_at
+    if at is None or at[learner] <= 0:
+        return ""
+    first = int(at[learner])
+    log = next((lg for lg in logs if lg.index + 1 == first), None)
+    where = f"interaction {first}"
+    if log is not None:
+        where += (
+            f" (|r̂| reached {float(log.max_abs_rhat[learner]):.3g}, bound {float(log.rhat_bound[learner]):.3g}; "
+            f"the critic's reach {float(log.critic_reach[learner]):.3g})"
+        )
+    stop = next((lg.index + 1 for lg in logs if lg.stopped[learner]), None)
+    stopped = f"; its values turned non-finite and learning stopped in interaction {stop}" if stop else ""
+    return f"the critic DIVERGED from {where}{stopped}; try the constants of {ELIGIBILITY_FILE}"

@@ -50,6 +50,8 @@ def state_arrays(state: OnlineState) -> dict[str, np.ndarray]:
         out[f"actor_trace{i}"] = e
     out |= {"critic_a": state.critic.a, "critic_b": state.critic.b, "critic_c": state.critic.c}
     out["diverged"] = state.diverged
+    if state.diverged_at is not None:
+        out["diverged_at"] = state.diverged_at
     if state.held_run is not None:
         out["held_run"] = state.held_run
     if state.plant is not None and state.regrip is not None and state.support_s is not None:
@@ -73,7 +75,8 @@ SCALARS: dict[str, str] = {"next_interaction": "iu", "fingerprint": "U", "held_p
 
 def layout(learner: OnlineLearner, batch: int) -> dict[str, tuple[tuple[int, ...], str]]:
     """Every array :func:`state_arrays` writes for ``batch`` learners of ``learner``: name -> (shape, numpy
-    kinds). ``held_run`` (a stop rule) and the plant's arrays (``plant_*``, ``regrip``, ``support_s``, once
+    kinds). ``diverged_at`` (once a learner has crossed the divergence bound), ``held_run`` (a stop rule)
+    and the plant's arrays (``plant_*``, ``regrip``, ``support_s``, once
     an interaction has run) may be absent."""
     out: dict[str, tuple[tuple[int, ...], str]] = {}
     for i, net in enumerate(learner.model.blocks):
@@ -81,7 +84,7 @@ def layout(learner: OnlineLearner, batch: int) -> dict[str, tuple[tuple[int, ...
         out[f"actor_w{i}"] = out[f"actor_trace{i}"] = (shape, "f")
     n, H = len(learner.critic_inputs), learner.constants().hidden
     out |= {"critic_a": ((batch, n, H), "f"), "critic_b": ((batch, n), "f"), "critic_c": ((batch, H), "f")}
-    out |= {"diverged": ((batch,), "b"), "held_run": ((batch,), "iu")}
+    out |= {"diverged": ((batch,), "b"), "diverged_at": ((batch,), "iu"), "held_run": ((batch,), "iu")}
     fresh = initial_state(1)
     out |= {f"plant_{f}": ((batch,), np.asarray(getattr(fresh, f)).dtype.kind) for f in PlantState.__slots__}
     out |= {"regrip": ((batch,), "b"), "support_s": ((batch,), "f")}
@@ -128,7 +131,8 @@ def _state(learner: OnlineLearner, arrays: Mapping[str, np.ndarray]) -> OnlineSt
         raise _Bad(f"holds {unknown[0]!r}, not an array of this trial's checkpoint")
     plant = [k for k in lay if k.startswith(("plant_", "regrip", "support_s"))]  # all or none
     has_plant = any(k in arrays for k in plant)
-    missing = [k for k in lay if k not in arrays and k != "held_run" and (has_plant or k not in plant)]
+    optional = ("held_run", "diverged_at")
+    missing = [k for k in lay if k not in arrays and k not in optional and (has_plant or k not in plant)]
     if missing:
         raise _Bad(f"no {missing[0]}; not a checkpoint of this trial")
     actor = BatchedActor(learner.model, B)
@@ -152,6 +156,10 @@ def _state(learner: OnlineLearner, arrays: Mapping[str, np.ndarray]) -> OnlineSt
     if not all(np.isfinite(x[alive]).all() for x in (a, b, c)):
         raise _Bad("the critic is not finite for a learner that has not diverged")
     st = OnlineState(actor, Critic(learner.critic_inputs, a, b, c), trace, diverged=diverged)
+    if "diverged_at" in arrays:
+        st.diverged_at = _checked(arrays, "diverged_at", lay["diverged_at"])
+        if (st.diverged_at < 0).any() or (st.diverged_at > MAX_INTERACTIONS).any():
+            raise _Bad(f"diverged_at holds an interaction outside 0-{MAX_INTERACTIONS}")
     if "held_run" in arrays:
         st.held_run = _checked(arrays, "held_run", lay["held_run"])
         if (st.held_run < 0).any():

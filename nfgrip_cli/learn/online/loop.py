@@ -14,7 +14,9 @@ The loop owns, per control period ``t``:
 * the **critic** (:class:`~.critic.Critic`) after the step and the **internal reinforcement** (eq. 2):
   ``r̂ = 0`` at a start state; ``sign*r(t) - v(t-1)`` on failure; ``sign*r(t) + gamma v(t) - v(t-1)``
   otherwise (``sign = -1``: the chapter's eq. (2) as printed; ``+1``: GARIC's, a reward to be maximised);
-  a learner whose r̂ (or actor step) turns non-finite has **diverged** and stops learning there;
+  a learner whose r̂ (or actor step) turns non-finite stops learning there; one whose r̂ or critic
+  crosses the bound of a converging critic (:mod:`.divergence`) is flagged **diverged** from that
+  interaction on;
 * the **actor's update** from r̂: ``value`` (eq. (1): ``Δw = eta e``, ``e = m e + r̂ s dv/du du/dw``, the
   momentum restarting each interaction) or ``output`` (the eligibility rule ``Δw = eta r̂ e``, ``e = lambda e
   + (1 - lambda) s du/dw``, ``lambda = exp(-period / trace_s)``, the trace carried over), with ``s`` and
@@ -186,7 +188,17 @@ class InteractionLog:
     largest_change: FloatArray
     """largest absolute confidence change over the interaction"""
     diverged: BoolArray
-    """the learner's critic has produced non-finite values (its learning stopped there)"""
+    """the learner's critic has crossed the divergence bound (:mod:`.divergence`) in this interaction or before"""
+    diverged_at: NDArray[np.int64]
+    """the interaction (1-based) in which it first crossed it (0: not crossed)"""
+    stopped: BoolArray
+    """the learner's critic has produced non-finite values: its learning stopped there"""
+    max_abs_rhat: FloatArray
+    """the largest |r̂| of the interaction (after the clip)"""
+    critic_reach: FloatArray
+    """the largest |v| the critic's weights allow after the interaction (:func:`.divergence.reach`)"""
+    rhat_bound: FloatArray
+    """the bound on |r̂| of :mod:`.divergence` in this interaction"""
     weights: tuple[FloatArray, ...] = ()
     """the confidences after the interaction, one ``(B, P, K)`` array per block"""
 
@@ -208,6 +220,9 @@ class OnlineState:
     """how long each continuing plant's object stays on its support at the next interaction's start, s"""
     diverged: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     """learners whose critic produced non-finite values: they stopped learning there"""
+    diverged_at: NDArray[np.int64] | None = None
+    """the interaction (1-based) in which each learner first crossed the divergence bound, 0: not yet
+    (:mod:`.divergence`; None: none has)"""
     held_run: NDArray[np.int64] | None = None
     """the stop rule's counter (``(B,)``): interactions held in a row so far (None: no stop rule)"""
 
@@ -341,11 +356,14 @@ class _Tally:
     sum_rhat: FloatArray = field(init=False)
     n_rhat: FloatArray = field(init=False)
     slip: FloatArray = field(init=False)
+    max_abs_r: FloatArray = field(init=False)
+    max_abs_rhat: FloatArray = field(init=False)
 
     def __post_init__(self) -> None:
         B = self.B
         self.failures, self.failed_at = np.zeros(B, dtype=np.int64), np.full(B, np.nan)
         self.total_r, self.sum_rhat, self.n_rhat, self.slip = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)
+        self.max_abs_r, self.max_abs_rhat = np.zeros(B), np.zeros(B)
 
 
 def run_interaction(
@@ -385,6 +403,17 @@ def run_interaction(
     else:
         _steps(learner, state, sim, rew, res, z, hold, c, lam, learn, recorder, regrip_support, tally)
     finish_interaction(state, sim)
+    from . import divergence
+
+    r_max = divergence.reward_bound(rew, tally.max_abs_r)
+    rhat_bound, _ = divergence.bounds(r_max, c.gamma)
+    critic_reach = divergence.reach(state.critic.b, state.critic.c)
+    at = state.diverged_at if state.diverged_at is not None else np.zeros(B, dtype=np.int64)
+    if learn:
+        beyond = divergence.crossed(tally.max_abs_rhat, critic_reach, r_max, c.gamma) | state.diverged
+        at = np.where((at == 0) & beyond, index + 1, at).astype(np.int64)
+        if at.any():
+            state.diverged_at = at
     change = np.zeros(B)
     for w0, w in zip(w_start, state.actor.W, strict=True):
         change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))
@@ -397,7 +426,12 @@ def run_interaction(
         reward=tally.total_r,
         mean_rhat=np.where(tally.n_rhat > 0, tally.sum_rhat / np.maximum(tally.n_rhat, 1), 0.0),
         largest_change=change,
-        diverged=state.diverged.copy(),
+        diverged=at > 0,
+        diverged_at=at.copy(),
+        stopped=state.diverged.copy(),
+        max_abs_rhat=tally.max_abs_rhat,
+        critic_reach=critic_reach,
+        rhat_bound=rhat_bound,
         weights=tuple(w.copy() for w in state.actor.W),
     )
 
@@ -448,6 +482,7 @@ def _steps(
             r, s, columns = learner.observe(res, applied, s, f, np.asarray(res.reward, dtype=float), ctx)
             tally.total_r += r
             if learn:
+                tally.max_abs_r = np.maximum(tally.max_abs_r, np.abs(r))
                 x_now = critic.features(columns)
                 v_now, y_now = critic.value(x_now)
                 if started.any():
@@ -463,6 +498,7 @@ def _steps(
                     diverged |= learning & ~finite
                 else:
                     rhat = np.zeros(B)
+                tally.max_abs_rhat = np.maximum(tally.max_abs_rhat, np.abs(rhat))
                 tally.sum_rhat += np.where(started, rhat, 0.0)
                 tally.n_rhat += started
                 rhat_prev = np.where(failed, 0.0, rhat) if any_failed else rhat
@@ -517,6 +553,8 @@ def take(state: OnlineState, idx: NDArray[np.intp]) -> OnlineState:
     sub = OnlineState(
         actor, state.critic.take(idx), [e[idx].copy() for e in state.trace], diverged=state.diverged[idx].copy()
     )
+    if state.diverged_at is not None:
+        sub.diverged_at = state.diverged_at[idx].copy()
     if state.plant is not None and state.regrip is not None and state.support_s is not None:
         sub.plant = PlantState(*(np.asarray(getattr(state.plant, f))[idx].copy() for f in PlantState.__slots__))
         sub.regrip = state.regrip[idx].copy()
@@ -543,6 +581,10 @@ def _merge_states(state: OnlineState, where: list[NDArray[np.intp]], subs: list[
     state.critic.c = merge([s.critic.c for s in subs])
     state.trace = [merge([s.trace[i] for s in subs]) for i in range(len(state.trace))]
     state.diverged = merge([s.diverged for s in subs])
+    if any(s.diverged_at is not None for s in subs):
+        state.diverged_at = merge(
+            [s.diverged_at if s.diverged_at is not None else np.zeros(s.batch, dtype=np.int64) for s in subs]
+        )
     state.plant = PlantState(*(merge([getattr(s.plant, f) for s in subs]) for f in PlantState.__slots__))
     state.regrip = merge([s.regrip for s in subs])
     state.support_s = merge([s.support_s for s in subs])

@@ -29,6 +29,14 @@ class SlipReward:
         self.failure_reward = float(failure_reward)
         self.reset(1)
 
+    @property
+    def r_max(self) -> float:
+        """The largest ``|r|`` of one step: the failure reward or a full-range slip reading (the slip
+        sensor's 80 mm/s) over the period (:mod:`.divergence`)."""
+        from .critic import NORMALISE
+
+        return max(abs(self.failure_reward), NORMALISE["slip"][1] * self.control_period_s)
+
     def reset(self, batch: int) -> None:
         self.touched = np.zeros(batch, dtype=bool)
         self.failed = np.zeros(batch, dtype=bool)

@@ -96,7 +96,7 @@ def learn_one(
     one = one_actor(state, value_actor)
     started = False
     failures, failed_at = 0, math.nan
-    total_r = sum_rhat = n_rhat = slip = 0.0
+    total_r = sum_rhat = n_rhat = slip = max_r = max_rhat = 0.0
     rhat_prev = 0.0
     path = sim.slip_path_one_mm
     prev_x: list[float] = []
@@ -169,9 +169,13 @@ def learn_one(
                     diverged = True
                 sum_rhat += rhat
                 n_rhat += 1.0
+                if not abs(rhat) <= max_rhat:  # NaN too (the batched loop's np.maximum keeps it)
+                    max_rhat = abs(rhat)
             else:
                 rhat = 0.0
             total_r += r
+            if not abs(r) <= max_r:
+                max_r = abs(r)
             rhat_prev = 0.0 if failed else rhat
             prev_x, prev_y, prev_v, prev_s = x_now, y_now, v_now, s
             one.shift()
@@ -192,3 +196,4 @@ def learn_one(
     state.diverged[0] = diverged
     tally.failures[0], tally.failed_at[0], tally.slip[0] = failures, failed_at, slip
     tally.total_r[0], tally.sum_rhat[0], tally.n_rhat[0] = total_r, sum_rhat, n_rhat
+    tally.max_abs_r[0], tally.max_abs_rhat[0] = max_r, max_rhat
