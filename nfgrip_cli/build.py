@@ -287,7 +287,8 @@ def _online_source(rl: ReinforcementSpec) -> tuple[OnlineSource, list[Path]]:
 
     scen = load_spec(resolve(rl.scenario, "scenarios"), expect="scenario")
     files = [scen.path]
-    setup = dataclasses.replace(setup_from_scenario(scen.spec), duration_s=rl.interaction_s)
+    own = setup_from_scenario(scen.spec)
+    setup = dataclasses.replace(own, duration_s=rl.interaction_s)
     mdp = None
     if rl.reward != "slip":
         mdp_file = load_spec(resolve(rl.reward, "mdp"), expect="mdp")
@@ -296,7 +297,8 @@ def _online_source(rl: ReinforcementSpec) -> tuple[OnlineSource, list[Path]]:
     healthy = rl.healthy_interactions or 0
     first = f"{healthy} healthy, then " if healthy else ""
     desc = f"{scen.spec.name} ({first}{rl.protocol}, {rl.interaction_s:g} s interactions)"
-    return OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward, healthy), files
+    source = OnlineSource(setup, rl.protocol, rl.interactions, desc, mdp, rl.failure_reward, healthy, own.duration_s)
+    return source, files
 
 
 def _limiter_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...], tuple[Any, ...]]:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -13,7 +12,7 @@ from .common import emit_json, guarded, load_scenario, nonempty_path, out
 from .root import app
 
 if TYPE_CHECKING:
-    from ..sim.rollout import SimSetup
+    pass
 
 
 @app.command()
@@ -43,7 +42,8 @@ def compare(
     plot: Annotated[
         Path | None,
         typer.Option(
-            parser=nonempty_path, help="Draw Figures 5.10-5.12's panels from seed SEED's trials (.png/.svg/.pdf)."
+            parser=nonempty_path,
+            help="Draw Figures 5.10-5.12 over every learner and the learning curves (.png/.svg/.pdf).",
         ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
@@ -78,7 +78,7 @@ def compare(
     results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups, held_out)
     claim_rows = cmp.claims(results)
     if plot_dest is not None and plot_fmt is not None:
-        _plot(plot_dest, plot_fmt, results, src.setup, cfg.init)
+        _plot(plot_dest, plot_fmt, results, src, cfg.init, seed_list)
     if as_json:
         emit_json(cmp.result_dict(results, claim_rows))
     else:
@@ -86,13 +86,10 @@ def compare(
         print_comparison(out(), results, claim_rows, src.description, seed_list, faulty)
 
 
-def _plot(dest: Any, fmt: str, results: Any, setup: SimSetup, start: Any) -> None:
-    """Figures 5.10-5.12's panels, beside the start controller's trial without the fault."""
+def _plot(dest: Any, fmt: str, results: Any, source: Any, start: Any, seeds: list[int]) -> None:
+    """Figures 5.10-5.12 over every learner, with the learning curves (:func:`..report.compare.plot_figures`)."""
     from ..io import write_bytes
     from ..report.compare import plot_figures
     from ..report.plots import figure_bytes
-    from ..sim.controllers import NetworkController
-    from ..sim.rollout import rollout
 
-    normal = rollout(dataclasses.replace(setup, faults=()), NetworkController(start, "supervised"))
-    write_bytes(dest, figure_bytes(plot_figures(results, normal), fmt))
+    write_bytes(dest, figure_bytes(plot_figures(results, start, source, seeds), fmt))

@@ -86,7 +86,8 @@ def simulate(
     if plot is not None:
         from ..report.plots import figure_bytes, plot_results
 
-        image = figure_bytes(plot_results(results), plot_fmt)  # before anything is written: it may fail
+        faults = {name: setup.faults for name, setup in setups.items()}
+        image = figure_bytes(plot_results(results, faults), plot_fmt)  # before anything is written: it may fail
     if trace_dest is not None:
         write_text(trace_dest, iter_trace_csv(results))
     if plot_dest is not None and image is not None:

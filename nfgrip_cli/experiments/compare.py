@@ -44,9 +44,10 @@ TRACED_INTERACTIONS = 10
 
 
 class TraceRecorder:
-    """What learner 0 saw and did in each of the first ``keep`` interactions (:data:`TRACED_INTERACTIONS`):
-    time, measured slip and force, applied voltage; later interactions are not recorded, so a long trial
-    keeps no more than that.
+    """What every learner saw and did in each of the first ``keep`` interactions (:data:`TRACED_INTERACTIONS`):
+    time ``t_s`` ``(T,)``; measured slip and force and the applied voltage, ``(B, T)`` each; ``failed``
+    ``(B, T)``: 1 where the learner failed (a drop or crush, then a re-grip) after the sample. Later
+    interactions are not recorded, so a long trial keeps no more than that.
 
     A ``recorder`` for :func:`~nfgrip_cli.learn.garic.train_garic` (it passes every step on to another
     recorder, the hybrid's); :meth:`close` ends an interaction (call it from the interaction callback).
@@ -57,21 +58,34 @@ class TraceRecorder:
         self.inner = inner
         self.keep = keep
         self.interactions: list[dict[str, FloatArray]] = []
-        self._rows: list[tuple[float, float, float, float]] = []
+        self._rows: list[tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = []
         self._closed = 0
 
     def record(self, X: FloatArray, applied: FloatArray, signals: Any, restarted: Any) -> None:
         if self._closed < self.keep:
-            k = len(self._rows)
-            row = (k * self.period_s, float(signals["slip"][0]), float(signals["force"][0]), float(applied[0]))
+            row = (
+                np.array(signals["slip"], dtype=float),
+                np.array(signals["force"], dtype=float),
+                np.array(applied, dtype=float),
+                np.array(restarted, dtype=float),
+            )
             self._rows.append(row)
         if self.inner is not None:
             self.inner(X, applied, signals, restarted)
 
     def close(self) -> None:
         if self._closed < self.keep:
-            a = np.array(self._rows, dtype=float).reshape(-1, 4)
-            self.interactions.append({"t_s": a[:, 0], "slip_mm_s": a[:, 1], "force_mn": a[:, 2], "voltage_v": a[:, 3]})
+            T = len(self._rows)
+            cols = [np.stack([r[j] for r in self._rows], axis=1) if T else np.zeros((0, 0)) for j in range(4)]
+            self.interactions.append(
+                {
+                    "t_s": np.arange(T, dtype=float) * self.period_s,
+                    "slip_mm_s": cols[0],
+                    "force_mn": cols[1],
+                    "voltage_v": cols[2],
+                    "failed": cols[3],
+                }
+            )
             self._rows = []
         self._closed += 1
 
@@ -92,8 +106,8 @@ class MethodResult:
     held_out: dict[str, FloatArray] | None = None
     """per condition not trained on (other fault gains, masses, pulse times): (seeds,) held, greedy"""
     traces: list[dict[str, FloatArray]] | None = None
-    """learner 0's measured slip, force and applied voltage in each of the first interactions (the figures;
-    :data:`TRACED_INTERACTIONS`)"""
+    """every learner's measured slip, force, applied voltage and failures in each of the first interactions
+    (the figures; :class:`TraceRecorder`, :data:`TRACED_INTERACTIONS`)"""
 
 
 def supervised_trainer() -> Trainer:
@@ -128,7 +142,7 @@ def compare(
     held_out: Mapping[str, SimSetup] | None = None,
 ) -> list[MethodResult]:
     """Every method's trial over ``seeds``; its final controllers judged greedy on ``healthy`` (no-fault
-    patterns) and on ``held_out`` (conditions not trained on); learner 0's interactions recorded."""
+    patterns) and on ``held_out`` (conditions not trained on); the first interactions recorded."""
     out = []
     for name, trainer in methods.items():
         rec = TraceRecorder(schedule(0).substeps * schedule(0).dt_s)

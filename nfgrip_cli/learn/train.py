@@ -83,6 +83,8 @@ class OnlineSource:
     failure_reward: float = -10.0
     healthy: int = 0
     """interactions run first without the setup's faults; the protocol starts after them"""
+    scenario_s: float | None = None
+    """the scenario's own duration, s (the figures' traces run this long; the interactions ``setup``'s)"""
 
     def schedule(self) -> Schedule:
         """Interaction index -> the setup it runs (``healthy`` interactions without faults, then ``protocol``)."""

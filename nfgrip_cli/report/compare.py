@@ -54,64 +54,56 @@ def print_comparison(
         console.print(f"  ({safe(c['rule'])})")
 
 
-def plot_figures(results: Sequence[MethodResult], normal: Any) -> Any:
-    """Figures 5.10-5.12's panels (slip, voltage, force) from learner 0's interactions, one column each.
+def plot_figures(results: Sequence[MethodResult], start: Any, source: Any, seeds: Sequence[int]) -> Any:
+    """Figures 5.10-5.12 over every learner, one column each, and the learning curves below them.
 
-    5.10: supervised under normal conditions (solid; ``normal``, a trace without the fault) and in the
-    interaction with the failure (dashed); 5.11: reinforcement in the first (solid) and fifth (dashed)
-    interaction after the failure; 5.12: hybrid (solid) and supervised (dashed) in the first after it.
-    Measured slip and force, applied voltage, as the chapter's real gripper recorded them.
+    5.10: the start controller (Table 5.1 (i)), frozen, re-simulated for the scenario's duration without
+    and with the fault (true slip distance and force, the drops); 5.11: reinforcement in the 1st and 5th
+    interaction after the failure; 5.12: hybrid and supervised in the 1st after it (what the learners
+    measured and applied while learning, their failures marked, the printed start as the reference);
+    then held per interaction of every method with its 95 % interval over the seeds.
     """
+    from ..repro.results import frozen_figure, learners_figure
     from .plots import _pyplot
+    from .reproduce import draw_learning, draw_online
 
     plt = _pyplot()
     by = {r.name: r for r in results}
-    fig, axes = plt.subplots(3, 3, figsize=(14, 8), sharex=True, squeeze=False)
+    fig = plt.figure(figsize=(16, 12))
+    grid = fig.add_gridspec(4, 3, height_ratios=(1, 1, 1, 1.1))
+    h = int(getattr(source, "healthy", 0))
+    schedule = source.schedule()
 
-    def draw(col: int, curves: list[tuple[dict[str, Any], str, str]], title: str) -> None:
-        trace_panels([axes[row][col] for row in range(3)], curves, title)
+    def column(col: int) -> list[Any]:
+        first = fig.add_subplot(grid[0, col])
+        return [first] + [fig.add_subplot(grid[row, col], sharex=first) for row in (1, 2)]
 
-    normal_data = {
-        "t_s": normal.t_s,
-        "slip_mm_s": normal.slip_measured_mm_s[0],
-        "force_mn": normal.force_measured_mn[0],
-        "voltage_v": normal.voltage_v[0],
+    def traced(name: str, i: int) -> dict[str, Any] | None:
+        r = by.get(name)
+        return r.traces[i] if r is not None and r.traces is not None and len(r.traces) > i else None
+
+    n = len(seeds)
+    axes = column(0)
+    draw_online(axes, frozen_figure(start, source, seeds), f"Figure 5.10: supervised, {n}", 60)
+    axes[0].legend(fontsize=6, loc="upper left")
+    rl = [("reinforcement", h + 1, "-", "1st interaction after the failure")]
+    rl.append(("reinforcement", h + 5, "--", "5th after the failure"))
+    hy = [("hybrid", h + 1, "-", "hybrid"), ("supervised", h + 1, "--", "supervised (frozen)")]
+    picks = {
+        1: ("reinforcement", "Figure 5.11: reinforcement", rl),
+        2: ("hybrid", "Figure 5.12: 1st after the failure", hy),
     }
-    sup = by.get("supervised")
-    if sup is not None and sup.traces:
-        curves = [(normal_data, "-", "normal"), (sup.traces[0], "--", "sensor failure at 5.5 s")]
-        draw(0, curves, "Figure 5.10: supervised")
-    rl = by.get("reinforcement")
-    if rl is not None and rl.traces and len(rl.traces) > 1:
-        curves = [(rl.traces[1], "-", "1st interaction after the failure")]
-        if len(rl.traces) > 5:
-            curves.append((rl.traces[5], "--", "5th interaction after the failure"))
-        draw(1, curves, "Figure 5.11: reinforcement")
-    hy = by.get("hybrid")
-    if hy is not None and hy.traces and len(hy.traces) > 1 and sup is not None and sup.traces and len(sup.traces) > 1:
-        curves = [(hy.traces[1], "-", "hybrid"), (sup.traces[1], "--", "supervised")]
-        draw(2, curves, "Figure 5.12: 1st after the failure")
-    for col in range(3):
-        trace_panels([axes[row][col] for row in range(3)], [], None)
+    for col, (name, title, want) in picks.items():
+        axes = column(col)
+        curves = [(t, style, label) for rid, i, style, label in want if (t := traced(rid, i)) is not None]
+        if name in by and curves:
+            data = learners_figure(curves, schedule(h + 1), start, "Table 5.1 (i)", seeds)
+            draw_online(axes, data, f"{title}, {n}", 60)
+            axes[0].legend(fontsize=6, loc="upper left")
+        else:
+            axes[0].set_title(f"{title}: not run (--method)", fontsize=9)
+    ax = fig.add_subplot(grid[3, :])
+    fails = h + 1 if getattr(source, "protocol", "") == "sensor-failure" and source.setup.faults else None
+    draw_learning(ax, [(r.name, r.held) for r in results], fails, "Held per interaction")
     fig.tight_layout()
     return fig
-
-
-TRACE_PANELS = (("slip_mm_s", "(a) slip (mm/s)"), ("voltage_v", "(b) voltage (V)"), ("force_mn", "(c) force (mN)"))
-"""Figures 5.10-5.12's panels: measured slip, applied voltage, measured force"""
-
-
-def trace_panels(axes: Sequence[Any], curves: Sequence[tuple[dict[str, Any], str, str]], title: str | None) -> None:
-    """Draw interaction traces (``t_s`` and the :data:`TRACE_PANELS` keys) as (data, line style, label) on
-    three axes, black lines as the chapter's; label the axes (no curves: labels only)."""
-    for data, style, label in curves:
-        for ax, (k, _) in zip(axes, TRACE_PANELS, strict=True):
-            ax.plot(data["t_s"], data[k], style, color="k", lw=1.0, label=label)
-    if title is not None:
-        axes[0].set_title(title)
-    if curves:
-        axes[0].legend(fontsize=8)
-    for ax, (_, label) in zip(axes, TRACE_PANELS, strict=True):
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("time in the interaction (s)")

@@ -7,6 +7,7 @@ Rendering only: the numbers, ``report.json`` and the data the figures draw come 
 
 from __future__ import annotations
 
+import dataclasses
 import platform
 from collections.abc import Sequence
 from typing import Any
@@ -15,39 +16,167 @@ import numpy as np
 
 from .. import __version__
 from ..repro.plan import ExperimentPlan, Plan, code_digest
-from ..repro.results import Curve, TableResult
-
+from ..repro.results import TableResult
 
 # ----------------------------------------------------------------------------- figures
-def online_figure(ep: ExperimentPlan, curves: Sequence[Curve]) -> Any:
-    """Figures 5.10-5.12 (:func:`nfgrip_cli.repro.results.online_curves`): measured slip, applied voltage
-    and measured force."""
-    from .compare import trace_panels
+ONLINE_FIGURES = ("5.10", "5.11", "5.12")
+"""the figures of Section 5.5 (each with a learning curve beside it)"""
+_MEASURED_PANELS = (
+    ("slip_distance_mm", "(a) measured slip distance (mm)"),
+    ("voltage_v", "(b) applied voltage (V)"),
+    ("force_mn", "(c) measured force (mN)"),
+)
+_TRUE_PANELS = (
+    ("slip_path_mm", "(a) true slip distance (mm)"),
+    ("voltage_v", "(b) applied voltage (V)"),
+    ("force_true_mn", "(c) true grip force (mN)"),
+)
+
+
+def online_figure(ep: ExperimentPlan, data: Any) -> Any:
+    """Figures 5.10-5.12 (:func:`nfgrip_cli.repro.results.online_figure_data`): every learner's median and
+    interquartile band; the fault, the failures and the printed start marked."""
+    from .plots import _pyplot, legend_below
+
+    plt = _pyplot()
+    fig, made = plt.subplots(3, 1, figsize=(7, 8.5), sharex=True)
+    axes = list(made)
+    draw_online(axes, data, f"Figure {ep.spec.figure}: {len(ep.seeds)}")
+    legend_below(fig, axes)
+    return fig
+
+
+def draw_online(axes: Sequence[Any], data: Any, title: str, width: int = 95) -> None:
+    """One of Figures 5.10-5.12 on three axes (``data``: an :class:`~nfgrip_cli.repro.results.OnlineFigure`);
+    ``title`` begins the first axis's title (how many seeds follows it), wrapped at ``width`` characters."""
+    import textwrap
+
+    from .plots import COLOURS, band, fault_text, mark_drops, mark_fault
+
+    panels = _TRUE_PANELS if data.true_signals else _MEASURED_PANELS
+    for n, (curve, style, label) in enumerate(data.curves):
+        curve = _with_distance(curve)
+        colour = COLOURS[n % len(COLOURS)]
+        for ax, (k, _) in zip(axes, panels, strict=True):
+            band(ax, curve["t_s"], curve[k], colour, style, label)
+        if data.true_signals and "force_measured_mn" in curve and n > 0:
+            band(axes[2], curve["t_s"], curve["force_measured_mn"], colour, ":", f"measured force, {label}", lw=1.0)
+            axes[2].set_ylabel("(c) true grip force; dotted: measured (mN)", fontsize=9)
+    if data.reference is not None:
+        ref, style, label = data.reference
+        ref = _with_distance(ref)
+        for ax, (k, _) in zip(axes, panels, strict=True):
+            band(ax, ref["t_s"], ref[k], "0.45", style, label, lw=1.0)
+    for n, (label, times, of) in enumerate(data.failures):
+        mark_drops(axes[0], times, COLOURS[n % len(COLOURS)], label, of=of if data.true_signals else None)
+    throughout = [fault_text(f).split(" from ")[0] for f in data.faults if f.start_s <= 0]
+    for f in data.faults:
+        if f.start_s > 0:
+            mark_fault(axes, float(f.start_s), fault_text(f))
+    for ax, (_, label) in zip(axes, panels, strict=True):
+        if not ax.get_ylabel():
+            ax.set_ylabel(label, fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time in the interaction (s)")
+    what = "seeds, re-simulated" if data.true_signals else "learners, while learning"
+    title = f"{title} {what} (median, band: interquartile range)"
+    if throughout:
+        title += f"\n{', '.join(throughout)} throughout the interaction"
+    if data.note:
+        title += f"\n{data.note}"
+    axes[0].set_title("\n".join(textwrap.fill(line, width) for line in title.split("\n")), fontsize=9)
+
+
+def _with_distance(curve: dict[str, Any]) -> dict[str, Any]:
+    """A training trace with its measured slip distance (mm): the slip sensor's reading integrated over
+    the interaction (what the slip reward sums)."""
+    if "slip_mm_s" not in curve or "slip_distance_mm" in curve:
+        return curve
+    t = np.asarray(curve["t_s"], dtype=float)
+    period = float(t[1] - t[0]) if t.size > 1 else 0.0
+    return curve | {"slip_distance_mm": np.cumsum(np.atleast_2d(curve["slip_mm_s"]) * period, axis=-1)}
+
+
+def section56_figure(ep: ExperimentPlan, data: Any) -> Any:
+    """Figures 5.16, 5.20, 5.23 (:func:`nfgrip_cli.repro.results.section56_figure_data`): true slip distance,
+    applied voltage, true grip force, true arm acceleration; every learner of each run (median and band),
+    each run's printed start (dotted), the acceleration phase shaded."""
+    from .plots import _pyplot, legend_below, plot_panels
+
+    plt = _pyplot()
+    fig, made = plt.subplots(4, 1, figsize=(7, 11), sharex=True)
+    axes = list(made)
+    results = []
+    for r in data.results:
+        a = np.asarray(data.accel_slip[r.rulebase], dtype=float)
+        held = int(np.sum(r.metrics.held))
+        med = f"{np.nanmedian(a):.1f}" if np.isfinite(a).any() else "n/a"
+        label = f"{r.rulebase}: acceleration slip median {med} mm, held {held} of {len(a)}"
+        results.append(dataclasses.replace(r, rulebase=label))
+    printed = []
+    for p in data.printed:
+        a = p.metrics.phase_slip_mm.get("acceleration", np.array([np.nan]))
+        held_p = "held" if bool(p.metrics.held[0]) else "dropped"
+        label = f"{p.rulebase}: acceleration slip {float(a[0]):.1f} mm, {held_p}"
+        printed.append(dataclasses.replace(p, rulebase=label))
+    plot_panels(results, axes, data.faults, printed, legend=False)
+    if data.window is not None:
+        for ax in axes:
+            ax.axvspan(*data.window, color="0.85", alpha=0.5, lw=0, zorder=0)
+    n = max((r.trace.batch for r in data.results if r.trace is not None), default=1)
+    axes[0].set_title(
+        f"Figure {ep.spec.figure} on '{data.condition}': {n} learners each, greedy (median, band: IQR)\n{data.reason}"
+        + ("; shaded: the acceleration phase" if data.window is not None else ""),
+        fontsize=9,
+    )
+    legend_below(fig, axes)
+    return fig
+
+
+def learning_figure(ep: ExperimentPlan, curves: Sequence[tuple[str, Any]], fails_at: int | None) -> Any:
+    """Held per interaction of each on-line run with the 95 % interval over the seeds (:func:`draw_learning`)."""
     from .plots import _pyplot
 
     plt = _pyplot()
-    fig, axes = plt.subplots(3, 1, figsize=(6.5, 7), sharex=True)
-    trace_panels(list(axes), list(curves), f"Figure {ep.spec.figure} (learner of seed {ep.seeds[0]})")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    draw_learning(ax, curves, fails_at, f"Learning curves of {ep.spec.name}")
     fig.tight_layout()
     return fig
 
 
-def section56_figure(ep: ExperimentPlan, results: Sequence[Any]) -> Any:
-    """Figures 5.16, 5.20, 5.23 (:func:`nfgrip_cli.repro.results.section56_results`): slip, voltage, force,
-    arm acceleration."""
-    from .plots import _pyplot, plot_panels
+def draw_learning(ax: Any, curves: Sequence[tuple[str, Any]], fails_at: int | None, title: str) -> None:
+    """Held per interaction (the fraction of seeds, ``held`` ``(interactions, seeds)``) of each run, with
+    the 95 % Wilson interval over the seeds as error bars (the runs side by side); the interaction where the
+    sensor fails marked."""
+    from ..repro.results import wilson
+    from .plots import COLOURS, STYLES
 
-    plt = _pyplot()
-    fig, axes = plt.subplots(4, 1, figsize=(6.5, 9), sharex=True)
-    plot_panels(list(results), list(axes))
-    axes[0].set_title(f"Figure {ep.spec.figure} (learner of seed {ep.seeds[0]}, greedy, {ep.condition_names[0]})")
-    fig.tight_layout()
-    return fig
+    for n, (label, held) in enumerate(curves):
+        S = held.shape[1]
+        k = held.sum(axis=1)
+        x = np.arange(1, held.shape[0] + 1) + 0.08 * (n - (len(curves) - 1) / 2)  # side by side
+        lo, hi = wilson(k, S)
+        colour = COLOURS[n % len(COLOURS)]
+        p = k / S
+        ax.errorbar(x, p, yerr=(p - lo, hi - p), fmt="none", ecolor=colour, elinewidth=0.9, capsize=2, alpha=0.7)
+        ax.plot(x, p, STYLES[n % len(STYLES)], marker="o", ms=3, color=colour, label=label)
+    if fails_at is not None:
+        ax.axvline(fails_at, color="0.4", ls=(0, (4, 3)), lw=0.9)
+        ax.annotate("force sensor fails", xy=(fails_at, 0.02), xytext=(3, 0), textcoords="offset points", fontsize=7)
+    S = curves[0][1].shape[1] if curves else 0
+    ax.set_ylim(-0.03, 1.03)
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.set_xlabel("interaction")
+    ax.set_ylabel(f"held through the interaction\n(fraction of {S} seeds)", fontsize=9)
+    ax.set_title(f"{title} (bars: 95 % Wilson interval over the seeds)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
 
 
 def figure_names(plan: Plan) -> list[str]:
     """The files :func:`figures` may write (known before the work, so they are checked before it)."""
     names = [f"figure-{ep.spec.figure}.png" for ep in plan.experiments if ep.spec.figure is not None]
+    names += [f"learning-{ep.spec.figure}.png" for ep in plan.experiments if ep.spec.figure in ONLINE_FIGURES]
     if plan.calibration is not None and plan.calibration.pairs:
         names.append("calibration-region.png")
     return names
@@ -57,7 +186,7 @@ def figures(plan: Plan, payloads: dict[str, Any]) -> dict[str, bytes]:
     """The experiments' figures as PNG bytes, by file name (empty without matplotlib)."""
     from ..errors import InputError
     from ..repro.jobs import calibration_from
-    from ..repro.results import calibration_dict, online_curves, section56_results
+    from ..repro.results import calibration_dict, learning_curves, online_figure_data, section56_figure_data
     from .calibration import plot_region
     from .plots import figure_bytes
 
@@ -72,10 +201,15 @@ def figures(plan: Plan, payloads: dict[str, Any]) -> dict[str, bytes]:
         fid = ep.spec.figure
         if fid is None:
             continue
-        if fid in ("5.10", "5.11", "5.12"):
-            fig = online_figure(ep, online_curves(plan, ep, payloads))
+        if fid in ONLINE_FIGURES:
+            fig = online_figure(ep, online_figure_data(plan, ep, payloads))
+            curves = learning_curves(ep, payloads)
+            if curves:
+                src = plan.train[next(iter(ep.runs.values())).train_key].config.source
+                fails = getattr(src, "healthy", 0) + 1 if getattr(src, "protocol", "") == "sensor-failure" else None
+                out[f"learning-{fid}.png"] = figure_bytes(learning_figure(ep, curves, fails))
         else:
-            fig = section56_figure(ep, section56_results(plan, ep, payloads))
+            fig = section56_figure(ep, section56_figure_data(plan, ep, payloads))
         out[f"figure-{fid}.png"] = figure_bytes(fig)
     cal = calibration_dict(plan, payloads)
     if cal is not None and cal["pair_grids"]:
@@ -169,6 +303,12 @@ def experiment_markdown(
     fname = f"figure-{spec.figure}.png"
     if spec.figure is not None and fname in figs:
         L += [f"![Figure {spec.figure}]({fname})", ""]
+        if f"learning-{spec.figure}.png" in figs:
+            L += [
+                f"Learning curves (held per interaction, 95 % interval over the seeds): "
+                f"![learning curves of {spec.name}](learning-{spec.figure}.png)",
+                "",
+            ]
     elif spec.figure is not None:
         L += ["(figure not drawn: matplotlib is not installed; `pip install 'nfgrip[plot]'`)", ""]
     for r in e["runs"].values():

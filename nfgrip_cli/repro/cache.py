@@ -57,8 +57,8 @@ MAX_HEADER_BYTES = 10_000
 """a ``.npy`` header (numpy's own limit)"""
 _MEMBER_OVERHEAD = 512
 """a zip member's local and central headers and extra fields, besides its name twice"""
-TRACE_FIELDS = ("t_s", "slip_mm_s", "force_mn", "voltage_v")
-"""the columns of a training's trace of one interaction (learner 0)"""
+TRACE_FIELDS = ("t_s", "slip_mm_s", "force_mn", "voltage_v", "failed")
+"""the columns of a training's trace of one interaction: time ``(T,)``, then ``(seeds, T)`` each"""
 JUDGED_FIELDS = ("held", "accel_slip_mm", "total_slip_mm", "path_error_m_s", "path_lag_m")
 """what a judging job records per condition and controller"""
 
@@ -79,7 +79,7 @@ class ArraySpec:
     (0 or 1), ``unit`` (finite, in [0, 1]) or ``count`` (whole numbers in [0, ``hi``])"""
     hi: float = math.inf
     ragged: bool = False
-    """one dimension, of any length up to ``shape[0]``"""
+    """the last dimension of any length up to ``shape[-1]`` (the others as ``shape``)"""
 
     @property
     def max_bytes(self) -> int:
@@ -146,7 +146,9 @@ def _train_expected(job: TrainJob) -> Expected:
             traced = min(n, TRACED_INTERACTIONS)  # the trial keeps the first ones' traces only
             for i in range(traced):
                 names = tuple(f"trace{i}_{f}" for f in TRACE_FIELDS)
-                arrays |= {a: ArraySpec("<f8", (steps,), "finite", ragged=True) for a in names}
+                arrays[names[0]] = ArraySpec("<f8", (steps,), "finite", ragged=True)
+                arrays |= {a: ArraySpec("<f8", (S, steps), "finite", ragged=True) for a in names[1:-1]}
+                arrays[names[-1]] = ArraySpec("<f8", (S, steps), "binary", ragged=True)
                 groups.append(names)
             meta["traces"] = traced
     return Expected(job.key, "train", job.seeds, arrays, meta, numbers, groups=tuple(groups))
@@ -263,7 +265,7 @@ def _fits(dtype: str, shape: tuple[int, ...], spec: ArraySpec) -> bool:
     if dtype != spec.dtype:
         return False
     if spec.ragged:
-        return len(shape) == 1 and 0 <= shape[0] <= spec.shape[0]
+        return len(shape) == len(spec.shape) and shape[:-1] == spec.shape[:-1] and shape[-1] <= spec.shape[-1]
     return shape == spec.shape
 
 
@@ -347,7 +349,7 @@ def check_arrays(arrays: Mapping[str, np.ndarray], exp: Expected) -> None:
         if not _values_ok(a, spec):
             raise DamagedEntry(f"{n}: values out of range")
     for group in exp.groups:
-        if len({arrays[n].shape for n in group}) > 1:
+        if len({arrays[n].shape[-1] for n in group}) > 1:
             raise DamagedEntry(f"{group[0]}: the columns of one trace differ in length")
     for n, want in exp.exact.items():
         if not np.array_equal(arrays[n], want):

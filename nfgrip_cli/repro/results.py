@@ -309,77 +309,248 @@ def report_json(report: dict[str, Any]) -> str:
 
 # ----------------------------------------------------------------------------- what the figures draw
 Curve = tuple[dict[str, Any], str, str]
-"""(t_s, slip_mm_s, force_mn, voltage_v arrays; line style; label)"""
+"""(``t_s`` ``(T,)`` and the panels' arrays, each ``(runs, T)``; line style; label)"""
 
 FIGURE_NEEDS: dict[str, dict[str, cl.RunNeed]] = {
     "5.10": {"supervised": cl.RunNeed(cl.ONLINE, None, 1)},
     "5.11": {"reinforcement": cl.RunNeed(cl.ONLINE, None, 6)},
     "5.12": {"hybrid": cl.RunNeed(cl.ONLINE, None, 2), "supervised": cl.RunNeed(cl.ONLINE, None, 2)},
 }
-"""the runs Figures 5.10-5.12 draw (:func:`online_curves`): learner 0's traces of interactions 1 (5.10),
-2 and 6 (5.11), 2 (5.12)"""
+"""the runs Figures 5.10-5.12 draw (:func:`online_figure_data`): every learner's traces of the interaction
+with the failure (5.10), the 1st and 5th after it (5.11), the 1st after it (5.12)"""
 FIGURE_CONDITIONS = ("5.16", "5.20", "5.23")
-"""the figures that draw every run on the experiment's first condition (:func:`section56_results`)"""
+"""the figures that draw every run on one of the experiment's conditions (:func:`section56_figure_data`)"""
+NO_DIFFERENCE_MM = 0.5
+"""runs whose median acceleration slip differ by less than this (mm) on every condition do not differ"""
 
 
-def online_curves(plan: Plan, ep: ExperimentPlan, payloads: dict[str, Payload]) -> list[Curve]:
-    """Figures 5.10-5.12: learner 0's measured slip, applied voltage and measured force in the chapter's
-    two interactions (5.10: a no-fault run and the interaction with the failure; 5.11: the first and the
-    fifth after the failure; 5.12: hybrid and supervised in the first after)."""
-    from ..sim.controllers import NetworkController
-    from ..sim.rollout import rollout
+def stack_traces(traces: Sequence[Any]) -> Any:
+    """One :class:`~nfgrip_cli.sim.trace.Trace` of the runs of ``traces`` (one time axis), in order."""
+    first = traces[0]
+    changes = {
+        f.name: np.concatenate([getattr(t, f.name) for t in traces])
+        for f in dataclasses.fields(first)
+        if f.name not in ("t_s", "end_s")
+    }
+    return dataclasses.replace(first, **changes)
+
+
+def _noise(setup: Any, seeds: Sequence[int]) -> list[np.random.Generator]:
+    """Each seed's sensor noise of a trial of ``setup`` (as a judging run's)."""
+    from ..seeding import streams
+
+    return [streams(int(s), setup.seed, 0)["sensor_noise"] for s in seeds]
+
+
+@dataclass
+class OnlineFigure:
+    """What one of Figures 5.10-5.12 draws (:func:`online_figure_data`)."""
+
+    curves: list[Curve]
+    """the interactions drawn, every learner's (median and interquartile band)"""
+    true_signals: bool
+    """the curves hold the plant's true signals (a re-simulation: ``slip_path_mm``, ``force_true_mn``,
+    ``force_measured_mn``, ``voltage_v``) rather than what a learner measured while learning (``slip_mm_s``,
+    ``force_mn``, ``voltage_v``)"""
+    faults: list[Any] = dataclasses.field(default_factory=list)
+    """sensor faults to mark (``Fault``: start, sensor, kind)"""
+    failures: list[tuple[str, Any, int]] = dataclasses.field(default_factory=list)
+    """(label, failure times (s, NaN: none), of how many learners) to mark"""
+    reference: Curve | None = None
+    """the printed start controller in the same interaction (thin line)"""
+    note: str = ""
+
+
+def online_figure_data(plan: Plan, ep: ExperimentPlan, payloads: dict[str, Payload]) -> OnlineFigure:
+    """Figures 5.10-5.12 over every seed of the experiment.
+
+    5.10: the frozen supervised controller re-simulated for the scenario's whole duration (past the drop;
+    the trial's interactions may be shorter), without the fault and with it (:func:`frozen_figure`).
+    5.11: the reinforcement learner in the 1st and the 5th interaction after the failure; 5.12: the hybrid
+    and the supervised controller in the 1st after it (:func:`learners_figure`).
+    """
+    fig_id = ep.spec.figure
+    seeds = list(ep.seeds)
+
+    def source(rid: str) -> Any:
+        return plan.train[ep.runs[rid].train_key].config.source
 
     def trace(rid: str, i: int) -> dict[str, Any] | None:
         arrays, meta = payloads[ep.runs[rid].train_key]
         if i >= meta.get("traces", 0):
             return None
-        return {k: arrays[f"trace{i}_{k}"] for k in ("t_s", "slip_mm_s", "force_mn", "voltage_v")}
+        return {k: arrays[f"trace{i}_{k}"] for k in ("t_s", "slip_mm_s", "force_mn", "voltage_v", "failed")}
 
-    fig_id = ep.spec.figure
-    curves: list[Curve] = []
     if fig_id == "5.10":
-        rp = ep.runs["supervised"]
-        src = plan.train[rp.train_key].config.source
-        if hasattr(src, "setup"):
-            normal = rollout(dataclasses.replace(src.setup, faults=()), NetworkController(rp.start, "supervised"))
-            arrays = {
-                "t_s": normal.t_s,
-                "slip_mm_s": normal.slip_measured_mm_s[0],
-                "force_mn": normal.force_measured_mn[0],
-                "voltage_v": normal.voltage_v[0],
-            }
-            curves.append((arrays, "-", "normal (no fault)"))
-        first = trace("supervised", 0)
-        if first is not None:
-            curves.append((first, "--", "sensor failure at 5.5 s"))
-    elif fig_id == "5.11":
-        for i, style, label in ((1, "-", "1st interaction after the failure"), (5, "--", "5th after the failure")):
-            t = trace("reinforcement", i)
-            if t is not None:
-                curves.append((t, style, label))
+        return frozen_figure(ep.runs["supervised"].start, source("supervised"), seeds)
+    picks: list[tuple[str, int, str, str]] = []
+    if fig_id == "5.11":
+        h = getattr(source("reinforcement"), "healthy", 0)
+        picks = [
+            ("reinforcement", h + 1, "-", "1st interaction after the failure"),
+            ("reinforcement", h + 5, "--", "5th after the failure"),
+        ]
     elif fig_id == "5.12":
-        for rid, style in (("hybrid", "-"), ("supervised", "--")):
-            t = trace(rid, 1)
-            if t is not None:
-                curves.append((t, style, f"{rid}, 1st interaction after the failure"))
-    return curves
+        h = getattr(source("hybrid"), "healthy", 0)
+        picks = [
+            ("hybrid", h + 1, "-", "hybrid, 1st interaction after the failure"),
+            ("supervised", h + 1, "--", "supervised (frozen), 1st after the failure"),
+        ]
+    picks = [p for p in picks if p[0] in ep.runs]
+    curves = [(t, style, label) for rid, i, style, label in picks if (t := trace(rid, i)) is not None]
+    if not picks:
+        return OnlineFigure([], False)
+    rid, i = picks[0][0], picks[0][1]
+    rp = ep.runs[rid]
+    return learners_figure(curves, source(rid).schedule()(i), rp.start, rp.start_name, seeds)
 
 
-def section56_results(plan: Plan, ep: ExperimentPlan, payloads: dict[str, Payload]) -> list[Any]:
-    """Figures 5.16, 5.20, 5.23: learner 0's controllers of the experiment's runs, greedy, on the first
-    condition (the standard pattern), one :class:`~nfgrip_cli.sim.results.SimResult` each."""
-    from ..sim.metrics import compute_metrics
-    from ..sim.results import SimResult
+def frozen_figure(start: Any, source: Any, seeds: Sequence[int]) -> OnlineFigure:
+    """Figure 5.10: the start controller, frozen and greedy, on ``source``'s setup (an
+    :class:`~nfgrip_cli.learn.train.OnlineSource`) for the scenario's own duration (at least the
+    interaction's), without its faults and with them, one run per seed's sensor noise: true slip distance,
+    applied voltage, true and measured force, the drops."""
+    from ..sim.controllers import NetworkController
     from ..sim.rollout import rollout
 
-    results = []
+    full = getattr(source, "scenario_s", None) or source.setup.duration_s
+    setup = dataclasses.replace(source.setup, duration_s=max(full, source.setup.duration_s))
+    ctrl = NetworkController(start, "supervised")
+    out = OnlineFigure([], True, list(setup.faults))
+    for faults, style, label in (((), "-", "normal (no fault)"), (setup.faults, "--", "sensor failure")):
+        s = dataclasses.replace(setup, faults=faults)
+        tr = rollout(s, ctrl, len(seeds), _noise(s, seeds))
+        data = {
+            "t_s": tr.t_s,
+            "slip_path_mm": tr.slip_path_mm,
+            "force_true_mn": tr.force_true_mn,
+            "force_measured_mn": tr.force_measured_mn,
+            "voltage_v": tr.voltage_v,
+        }
+        out.curves.append((data, style, label))
+        held = int((~tr.dropped & ~tr.crushed).sum())
+        out.failures.append((f"drop, {label}", tr.dropped_at_s, len(seeds)))
+        out.note += f"{label}: held {held} of {len(seeds)}; "
+    out.note += f"the scenario's {setup.duration_s:g} s (the trial's interactions: {source.setup.duration_s:g} s)"
+    return out
+
+
+def learners_figure(
+    curves: Sequence[Curve], setup: Any, start: Any, start_name: str, seeds: Sequence[int]
+) -> OnlineFigure:
+    """Figures 5.11 and 5.12: training traces (:class:`~nfgrip_cli.experiments.compare.TraceRecorder`'s)
+    of every learner, their failures, and the printed start controller greedy in the interaction of
+    ``setup`` (the first curve's) as the reference."""
+    from ..sim.controllers import NetworkController
+    from ..sim.rollout import rollout
+
+    out = OnlineFigure(list(curves), False, list(setup.faults))
+    for t, _, label in curves:
+        f = np.asarray(t["failed"]) > 0.5
+        out.failures.append((f"failure, {label.split(',')[0]}", np.broadcast_to(t["t_s"], f.shape)[f], len(seeds)))
+    tr = rollout(setup, NetworkController(start, "printed"), len(seeds), _noise(setup, seeds))
+    data = {"t_s": tr.t_s, "slip_mm_s": tr.slip_measured_mm_s, "force_mn": tr.force_measured_mn,
+            "voltage_v": tr.voltage_v}  # fmt: skip
+    out.reference = (data, ":", f"printed start ({start_name}), same interaction, greedy")
+    return out
+
+
+@dataclass
+class Section56Figure:
+    """What one of Figures 5.16, 5.20, 5.23 draws (:func:`section56_figure_data`)."""
+
+    condition: str
+    reason: str
+    """why this condition (the largest difference, or that no condition shows one)"""
+    results: list[Any]
+    """per run: every learner's greedy controller on the condition (a batch of seeds)"""
+    printed: list[Any]
+    """per run: its printed start controller on the condition (the reference)"""
+    accel_slip: dict[str, Any]
+    """per run label: the learners' acceleration slip (mm) on the condition"""
+    window: tuple[float, float] | None
+    """the acceleration phase, s"""
+    faults: list[Any] = dataclasses.field(default_factory=list)
+
+
+def figure_condition(ep: ExperimentPlan, payloads: dict[str, Payload]) -> tuple[int, str]:
+    """The condition Figures 5.16, 5.20 and 5.23 draw (:func:`pick_condition` over the judged runs)."""
+    runs = [run_outcome(ep, rid, payloads) for rid, rp in ep.runs.items() if rp.judge_key is not None]
+    slips = {r.label: {name: j.accel_slip_mm for name, j in r.judged.items()} for r in runs}
+    return pick_condition(ep.condition_names, slips)
+
+
+def pick_condition(conditions: Sequence[str], slips: dict[str, dict[str, Any]]) -> tuple[int, str]:
+    """Where the runs' median acceleration slips (``slips[run][condition]``, mm per seed) differ most,
+    with the reason; if they differ by less than :data:`NO_DIFFERENCE_MM` everywhere, the first
+    condition, saying so."""
+    best, spread = 0, -1.0
+    for i, name in enumerate(conditions):
+        meds = [float(np.nanmedian(v[name])) for v in slips.values() if name in v and np.isfinite(v[name]).any()]
+        d = max(meds) - min(meds) if len(meds) > 1 else 0.0
+        if d > spread + 1e-9:
+            best, spread = i, d
+    if spread < NO_DIFFERENCE_MM:
+        return 0, (
+            f"no difference: the runs' median acceleration slips differ by less than {NO_DIFFERENCE_MM:g} mm "
+            "on every condition"
+        )
+    return best, f"the condition where the runs' median acceleration slips differ most ({spread:.1f} mm)"
+
+
+def section56_figure_data(plan: Plan, ep: ExperimentPlan, payloads: dict[str, Payload]) -> Section56Figure:
+    """Figures 5.16, 5.20, 5.23: every learner's greedy controller of each run and its printed start, on the
+    condition of :func:`figure_condition`, judged as the report's tables are (the same runs)."""
+    from ..experiments.grid import run_grid
+    from ..sim.results import SimResult
+
+    i, reason = figure_condition(ep, payloads)
+    name = ep.condition_names[i]
+    results, printed, slips = [], [], {}
+    setup = None
     for rp in ep.runs.values():
         if rp.judge_key is None:
             continue
         job = plan.judge[rp.judge_key]
-        setup = job.conditions[0][1]
-        model = learned_models(rp.start, payloads[rp.train_key][0])[0]
-        ctrl = controllers_of(job, [model], payloads[rp.train_key])["learned 0"]
-        tr = rollout(setup, ctrl)
-        results.append(SimResult(rp.label, ep.condition_names[0], 0, compute_metrics(tr, setup), tr))
-    return results
+        setup = job.conditions[i][1]
+        models = learned_models(rp.start, payloads[rp.train_key][0])
+        ctrls = controllers_of(job, models, payloads[rp.train_key])
+        start = job.printed if job.printed is not None else controllers_of(job, [job.start])["learned 0"]
+        grid = run_grid({name: setup}, ctrls | {"printed": start}, [0], keep_traces=True)
+        assert grid.traces is not None
+        tr = stack_traces([grid.traces[(name, c)] for c in ctrls])
+        from ..sim.metrics import compute_metrics
+
+        results.append(SimResult(rp.label, name, 0, compute_metrics(tr, setup), tr))
+        ptr = grid.traces[(name, "printed")]
+        tag = rp.label.split(" ")[0] if rp.label.startswith("(") else rp.id
+        printed.append(SimResult(f"printed start of {tag}", name, 0, grid.metrics[(name, "printed")], ptr))
+        acc = [grid.metrics[(name, c)].phase_slip_mm.get("acceleration", np.array([np.nan]))[0] for c in ctrls]
+        slips[rp.label] = np.array(acc, dtype=float)
+    window = None
+    if setup is not None and setup.accel_points:
+        window = (setup.accel_points[0][0], setup.accel_points[-1][0])
+    faults = list(setup.faults) if setup is not None else []
+    return Section56Figure(name, reason, results, printed, slips, window, faults)
+
+
+def learning_curves(ep: ExperimentPlan, payloads: dict[str, Payload]) -> list[tuple[str, Any]]:
+    """(run label, held ``(interactions, seeds)``) of every on-line run of ``ep`` (the learning curves)."""
+    out = []
+    for rid in ep.runs:
+        o = run_outcome(ep, rid, payloads)
+        if o.held is not None and np.asarray(o.held).size:
+            out.append((o.label, np.asarray(o.held, dtype=float)))
+    return out
+
+
+def wilson(k: Any, n: int, z: float = 1.96) -> tuple[Any, Any]:
+    """The Wilson score interval (95 % for ``z`` 1.96) of ``k`` successes in ``n`` trials (arrays of ``k``)."""
+    k = np.asarray(k, dtype=float)
+    if n <= 0:
+        return np.full(k.shape, np.nan), np.full(k.shape, np.nan)
+    p = k / n
+    d = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / d
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return np.maximum(centre - half, 0.0), np.minimum(centre + half, 1.0)

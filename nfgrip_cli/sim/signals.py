@@ -46,16 +46,20 @@ class Signal:
 
 
 TRACE_SIGNALS: tuple[Signal, ...] = (
-    Signal("slip_true_mm_s", "slip_true", "mm/s", "slip", "true slip speed |u| of the object (0 without contact)"),
-    Signal("slip_measured_mm_s", "slip_measured", "mm/s", "slip (measured)", "slip sensor reading"),
-    Signal("force_true_mn", "force_true", "mN", "force", "true finger normal force"),
-    Signal("force_measured_mn", "force_measured", "mN", "force (measured)", "force sensor reading"),
-    Signal("voltage_v", "voltage", "V", "voltage", "motor voltage applied over the period (after clipping)"),
-    Signal("accel_m_s2", "acceleration", "m/s^2", "acceleration", "true end-effector vertical acceleration"),
-    Signal("accel_measured_m_s2", "acceleration_measured", "m/s^2", "acceleration (measured)", "accelerometer"),
-    Signal("accel_desired_m_s2", "acceleration_desired", "m/s^2", "desired acceleration", "path planner's a_d"),
-    Signal("slip_position_mm", "slip_position", "mm", "slip position", "object displacement rel. fingers (+ down)"),
-    Signal("slip_path_mm", "slip_path", "mm", "slip distance", "accumulated slip distance sum |ds|"),
+    Signal(
+        "slip_true_mm_s", "slip_true", "mm/s", "true slip speed", "true slip speed |u| of the object (0: no contact)"
+    ),
+    Signal("slip_measured_mm_s", "slip_measured", "mm/s", "measured slip speed", "slip sensor reading"),
+    Signal("force_true_mn", "force_true", "mN", "true grip force", "true finger normal force"),
+    Signal("force_measured_mn", "force_measured", "mN", "measured force", "force sensor reading"),
+    Signal("voltage_v", "voltage", "V", "applied voltage", "motor voltage applied over the period (after clipping)"),
+    Signal("accel_m_s2", "acceleration", "m/s^2", "true arm acceleration", "true end-effector vertical acceleration"),
+    Signal("accel_measured_m_s2", "acceleration_measured", "m/s^2", "measured acceleration", "accelerometer"),
+    Signal("accel_desired_m_s2", "acceleration_desired", "m/s^2", "desired arm acceleration", "path planner's a_d"),
+    Signal(
+        "slip_position_mm", "slip_position", "mm", "true slip position", "object displacement rel. fingers (+ down)"
+    ),
+    Signal("slip_path_mm", "slip_path", "mm", "true slip distance", "accumulated slip distance sum |ds|"),
     Signal("finger_travel_mm", "finger_travel", "mm", "finger travel", "finger closing travel (0 = fully open)"),
 )
 SIGNALS: dict[str, Signal] = {s.attr: s for s in TRACE_SIGNALS}
