@@ -41,6 +41,7 @@ def calibrate(
         typer.Option("--at", help="Sweep around NAME=VALUE instead of the shipped value (repeat; names as printed)."),
     ] = None,
     plot: Annotated[bool, typer.Option(help="Draw region.png (needs matplotlib, the 'plot' extra).")] = True,
+    quiet: Annotated[bool, typer.Option(help="No progress on stderr (the summary and the last line stay).")] = False,
 ) -> None:
     """Sweep the plant's free parameters and report where each of the chapter's qualitative facts holds."""
     from ..build import setup_from_scenario
@@ -67,11 +68,16 @@ def calibrate(
         _pyplot()  # fail now, not after the sweep
     n_jobs = 1 if quick else (jobs or os.cpu_count() or 1)
     t0, c0 = time.perf_counter(), os.times()
-    if n_jobs == 1:
-        cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, pairs=not quick)
-    else:
-        with local_pool(n_jobs) as pool:
-            cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, executor=pool)
+    from .progress import count_progress
+
+    points, _ = cal_mod.design(cal_mod.PARAMETERS, point, levels, not quick)
+    title = f"calibrate: {len(points)} plant points on {n_jobs} process(es)"
+    with count_progress(0, title, quiet) as on_runs:
+        if n_jobs == 1:
+            cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, pairs=not quick, progress=on_runs)
+        else:
+            with local_pool(n_jobs) as pool:
+                cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, executor=pool, progress=on_runs)
     wall = time.perf_counter() - t0
     c1 = os.times()
     cpu = (c1.user + c1.system + c1.children_user + c1.children_system) - (

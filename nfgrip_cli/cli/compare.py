@@ -47,6 +47,7 @@ def compare(
         ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+    quiet: Annotated[bool, typer.Option(help="No progress on stderr.")] = False,
 ) -> None:
     """Supervised vs reinforcement vs hybrid on the sensor-failure protocol, with the chapter's claims judged."""
     from ..build import setup_from_scenario, training_config
@@ -75,7 +76,12 @@ def compare(
         plot_fmt = plot_format(plot)
         plot_dest = check_destination(plot, "--plot")
         _pyplot()  # matplotlib present, before the runs
-    results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups, held_out)
+    from .progress import job_progress
+
+    title = f"compare: {len(trainers)} method(s) x {seeds} seed(s), {interactions} interactions"
+    with job_progress(len(trainers), title, quiet) as progress:
+        done = lambda name: progress(name, f"{name} ({seeds} learners, judged)", False)  # noqa: E731
+        results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups, held_out, done)
     claim_rows = cmp.claims(results)
     if plot_dest is not None and plot_fmt is not None:
         _plot(plot_dest, plot_fmt, results, src, cfg.init, seed_list)

@@ -4,6 +4,7 @@ the time elapsed and an estimate of the time left), nothing with ``quiet``."""
 from __future__ import annotations
 
 import contextlib
+import math
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -100,5 +101,72 @@ def job_progress(
         def advance(key: str, label: str, cached: bool) -> None:
             bar.advance(task)
             bar.update(task, description=safe(f"{word(key, cached)}: {label[:60]}"))
+
+        yield advance
+
+
+OnCount = Callable[..., None]
+"""``(done, total=None)``: ``done`` of ``total`` runs finished so far (a new total if given)"""
+
+
+@contextlib.contextmanager
+def count_progress(
+    total: int, title: str, quiet: bool = False, unit: str = "runs", every_s: float = 2.0
+) -> Iterator[OnCount]:
+    """A callback for work counted in runs (a grid's chunks report how many have finished; ``total`` 0:
+    the first report says it): a bar on a terminal; otherwise a line per report (at most one each
+    ``every_s`` seconds, and the last) with the time elapsed and an estimate of the time left; nothing
+    with ``quiet``."""
+    from ..report.console import safe
+
+    if quiet:
+        yield lambda done, new_total=None: None
+        return
+    if not sys.stderr.isatty():
+        t0 = time.perf_counter()
+        state = {"total": total, "last": -math.inf, "done": 0}
+
+        def line(done: int, new_total: int | None = None) -> None:
+            if new_total is not None:
+                state["total"] = new_total
+            n = int(state["total"])
+            now = time.perf_counter()
+            if done <= state["done"] or (now - state["last"] < every_s and done < n):
+                return
+            state["done"], state["last"] = done, now
+            elapsed = now - t0
+            left = f", about {_clock(elapsed / done * (n - done))} left" if 0 < done < n else ""
+            print(f"[{done}/{n} {unit}] ({_clock(elapsed)} elapsed{left})", file=sys.stderr, flush=True)
+
+        print(f"{printable(title)}" + (f": {total} {unit}" if total > 0 else ""), file=sys.stderr, flush=True)
+        yield line
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    err = Console(stderr=True, highlight=False)
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(safe(title), total=total)
+
+        def advance(done: int, new_total: int | None = None) -> None:
+            if new_total is not None:
+                bar.update(task, total=new_total)
+            bar.update(task, completed=done)
 
         yield advance

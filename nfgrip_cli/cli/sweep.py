@@ -46,6 +46,7 @@ def sweep(
     seeds: Annotated[
         int | None, typer.Option(min=1, help="Runs per setup and controller (overrides the file's).")
     ] = None,
+    quiet: Annotated[bool, typer.Option(help="No progress on stderr (the last line stays).")] = False,
 ) -> None:
     """Run a grid of scenario parameters x controllers x seeds and write one CSV row per run."""
     from ..build import sweep_plan
@@ -80,8 +81,11 @@ def sweep(
     n_workers = 1 if executor_name == "local" and jobs == 1 else workers(executor_name, jobs)
     chunk = balanced_chunk(plan.n_runs, n_workers)
     t0 = time.perf_counter()
-    with executor(executor_name, jobs, ray_address) as ex:
-        result = run_sweep(plan, executor=ex, chunk=chunk)
+    from .progress import count_progress
+
+    title = f"sweep {plan.name} on {n_workers} worker(s)"
+    with executor(executor_name, jobs, ray_address) as ex, count_progress(plan.n_runs, title, quiet) as on_runs:
+        result = run_sweep(plan, executor=ex, chunk=chunk, progress=on_runs)
     wall = time.perf_counter() - t0
     files = [(out_dest, sweep_csv(result).encode())]
     if plot is not None:

@@ -522,7 +522,8 @@ def evaluate(
         for batch, res_batch in zip(batches, mapper(_operator_batch, batches), strict=True):
             fractions.update(zip(batch, res_batch, strict=True))
             if progress is not None:
-                progress(done_before + len(fractions), total_runs + len(unique_cans) * OPERATOR_ATTEMPTS)
+                done = done_before + len(fractions) * OPERATOR_ATTEMPTS
+                progress(done, total_runs + len(unique_cans) * OPERATOR_ATTEMPTS)
         total_runs += len(unique_cans) * OPERATOR_ATTEMPTS
         kept = np.array([fractions[c] for c in cans])
         z = np.zeros(P)

@@ -140,9 +140,11 @@ def compare(
     methods: Mapping[str, Trainer],
     healthy: Mapping[str, SimSetup],
     held_out: Mapping[str, SimSetup] | None = None,
+    on_done: Callable[[str], None] | None = None,
 ) -> list[MethodResult]:
     """Every method's trial over ``seeds``; its final controllers judged greedy on ``healthy`` (no-fault
-    patterns) and on ``held_out`` (conditions not trained on); the first interactions recorded."""
+    patterns) and on ``held_out`` (conditions not trained on); the first interactions recorded.
+    ``on_done(method)`` after each method."""
     out = []
     for name, trainer in methods.items():
         rec = TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
@@ -169,6 +171,8 @@ def compare(
                 traces=rec.interactions,
             )
         )
+        if on_done is not None:
+            on_done(name)
     return out
 
 
