@@ -231,3 +231,69 @@ def test_reproduce_on_ray_gives_the_same_report_as_the_local_pool(tmp_path: Path
     assert (tmp_path / "ray" / "report.json").read_bytes() == (tmp_path / "local" / "report.json").read_bytes()
     bad = runner.invoke(app, [*base, "--executor", "dask", "--out", str(tmp_path / "x")])
     assert bad.exit_code == 2 and "--executor 'dask'" in bad.output and not (tmp_path / "x").exists()
+
+
+def _run(method: str, path_error: float = 0.0, diverged: float | None = 0.0) -> dict:  # type: ignore[type-arg]
+    judged = {"held": 1.0, "accel_slip_mm": [0.0] * 4, "total_slip_mm": [2.5] * 4, "path_error_m_s": [path_error] * 4}
+    return {
+        "label": "a run",
+        "method": method,
+        "start": "table-5.1-supervised",
+        "interactions": 8,
+        "minutes": None,
+        "possible_rules": 160,
+        "held_per_interaction": [1.0, 0.75],
+        "diverged_fraction": diverged,
+        "judged": {"standard": judged},
+        "printed": {"standard": {"held": 1.0, "accel_slip_mm": 0.0}},
+    }
+
+
+def test_run_tables_show_only_the_columns_that_apply_and_counts_as_x_of_n() -> None:
+    from nfgrip_cli.report.reproduce import run_markdown
+
+    frozen = "\n".join(run_markdown(_run("frozen"), 4))
+    assert "critics diverged" not in frozen and "path error" not in frozen
+    assert "| standard | 4 of 4 |" in frozen and "4 3" in frozen
+    rl = "\n".join(run_markdown(_run("reinforcement", diverged=0.75), 4))
+    assert "critics diverged: 3 of 4" in rl and "0.75" not in rl
+    limiter = "\n".join(run_markdown(_run("limiter", path_error=7.5), 4))
+    assert "path error (m/s)" in limiter and "7.5" in limiter
+    scratch = run_markdown(_run("supervised") | {"label": "(i) supervised, from scratch"}, 4, from_scratch=True)[0]
+    assert "from table-5.1-supervised" not in scratch and "from scratch (uniform confidences" in scratch
+
+
+def test_a_quote_whose_numbers_differ_from_the_printed_tables_gets_a_remark() -> None:
+    from types import SimpleNamespace
+
+    from nfgrip_cli.report.reproduce import quote_remark
+
+    def table(title: str, printed: float) -> object:
+        named = [{"cell": "slip L, force Z", "then": "VVL", "printed": printed}]
+        return SimpleNamespace(comparison=SimpleNamespace(title=title, named=named))
+
+    tables = [table("Table 5.1 (i)", 0.9), table("Table 5.1 (ii)", 0.7), table("Table 5.1 (iii)", 1.0)]
+    quote = "a high confidence for all three (0.9, 0.8 and 0.8 for (i), (ii) and (iii) respectively)"
+    remark = " ".join(quote_remark(quote, tables))  # type: ignore[arg-type]
+    assert "quotes 0.9, 0.8, 0.8" in remark and "print 0.9, 0.7, 1.0" in remark and "0.7 in Table 5.1 (ii)" in remark
+    assert quote_remark("(0.9, 0.7 and 1.0)", tables) == []  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+def test_the_report_opens_with_what_departs_from_the_chapter_with_links_that_resolve(tmp_path: Path) -> None:
+    out = tmp_path / "r"
+    _, output = _reproduce(out, "figure-5.11")
+    text = (out / "README.md").read_text()
+    assert text.index("## What departs from the chapter") < text.index("## Summary")
+    section = text[text.index("## What departs") : text.index("## Summary")]
+    for title in ("Sign-consistent constants", "The simulated operator", "The calibrated plant", "Protocol choices"):
+        assert f"**{title}.**" in section or title == "The simulated operator", title
+    assert "the chapter's constants): critics diverged in 2 of 2 seeds" in section  # they diverge from interaction 2
+    import re
+
+    for target in re.findall(r"\]\(([^)#]+)\)", section):
+        assert (out / target).resolve().exists(), target
+    assert "#what-changed-from-the-chapters-constants" in section and "### What changed" in text
+    assert "What departs from the chapter" in output and "Sign-consistent constants" in output
+    assert (out / "learning-5.11.png").read_bytes().startswith(b"\x89PNG")
+    assert "](learning-5.11.png)" in text

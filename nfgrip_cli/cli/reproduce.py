@@ -88,12 +88,13 @@ def reproduce(
         "wall_s": time.perf_counter() - t0,
         "rows": rows,
         "changed": changed,
+        "out": str(out_dir),
     }
     outputs = [(dests.get(n) or check_destination(out_dir / n, "--out"), data) for n, data in images.items()]
     outputs.append((dests["report.json"], report_json(report).encode()))
     outputs.append((dests["README.md"], readme(report, tables, plan, list(images), provenance).encode()))
     write_all(outputs)  # all or none
-    _print_summary(report, quick)
+    _print_summary(report, quick, plan, provenance)
     seconds = time.perf_counter() - t0
     workers = f"{n_jobs} process(es)"
     typer.echo(done_line(total, len(outcome.computed), damaged, seconds, workers, out_dir / "README.md"), err=True)
@@ -128,13 +129,24 @@ def _execute(
     return outcome, rows
 
 
-def _print_summary(report: dict[str, Any], quick: bool) -> None:
-    """One row per claim: its verdict, the conditions that hold, the experiments that decide it."""
+def _print_summary(
+    report: dict[str, Any], quick: bool, plan: Any = None, provenance: dict[str, Any] | None = None
+) -> None:
+    """What departs from the chapter (a line each), then one row per claim: its verdict, the conditions
+    that hold, the experiments that decide it."""
     from rich.table import Table
 
     from ..report.console import safe
-    from ..report.reproduce import summary_rows
+    from ..report.reproduce import departures, summary_rows
     from ..repro.claims import SHORT
+
+    items = departures(plan, report, provenance) if plan is not None and provenance is not None else []
+    if items and provenance is not None:
+        where = Path(provenance["out"]) / "README.md"
+        out().print(safe(f"What departs from the chapter (evidence: {where}, its first section):"))
+        for title, _, evidence in items:
+            files = ", ".join(t for p, t in evidence if not str(p).startswith("#"))
+            out().print(safe(f"  - {title}" + (f" ({files})" if files else "")))
 
     t = Table("claim", "verdict", "conditions", "experiments", title="nfgrip reproduce" + (" --quick" if quick else ""))
     for k, v, e, n in summary_rows(report):

@@ -262,6 +262,9 @@ def readme(
         f"Every number below comes from the runs of this report (`report.json` holds them all); "
         f"verdicts are decided by the rule written with each claim: {report['verdict_rule']}.",
         "",
+    ]
+    L += departures_markdown(plan, report, provenance)
+    L += [
         "## Summary",
         "",
         "| claim | verdict | experiments | conditions |",
@@ -272,14 +275,18 @@ def readme(
     L.append("")
     figs = set(figure_files)
     for ep in plan.experiments:
-        L += experiment_markdown(ep, report, tables.get(ep.spec.name, []), figs)
+        L += experiment_markdown(ep, report, tables.get(ep.spec.name, []), figs, plan)
     L += calibration_markdown(report.get("calibration"), "calibration-region.png" in figs)
     L += provenance_markdown(provenance)
     return "\n".join(L) + "\n"
 
 
 def experiment_markdown(
-    ep: ExperimentPlan, report: dict[str, Any], tables: Sequence[TableResult], figs: set[str]
+    ep: ExperimentPlan,
+    report: dict[str, Any],
+    tables: Sequence[TableResult],
+    figs: set[str],
+    plan: Plan | None = None,
 ) -> list[str]:
     """One experiment's section: the quote, its claims' conditions, the figure, the runs, the tables."""
     spec = ep.spec
@@ -292,6 +299,7 @@ def experiment_markdown(
         "> " + spec.quote.replace("\n", " "),
         "",
     ]
+    L += quote_remark(spec.quote, tables)
     for k in spec.claims:
         c = report["claims"][k]
         L += [f"**Claim {k}** ({c['claim']}): **{c['verdict']}** over all its experiments. Conditions here:", ""]
@@ -311,52 +319,211 @@ def experiment_markdown(
             ]
     elif spec.figure is not None:
         L += ["(figure not drawn: matplotlib is not installed; `pip install 'nfgrip[plot]'`)", ""]
-    for r in e["runs"].values():
-        L += run_markdown(r, len(ep.seeds))
+    for rid, r in e["runs"].items():
+        scratch = False
+        if plan is not None and rid in ep.runs and ep.runs[rid].method == "supervised":
+            scratch = bool(getattr(plan.train[ep.runs[rid].train_key].config, "from_scratch", False))
+        L += run_markdown(r, len(ep.seeds), scratch)
     for t in tables:
         L += table_markdown(t)
     L.append("")
     return L
 
 
-def run_markdown(r: dict[str, Any], n_seeds: int) -> list[str]:
-    """One run of an experiment: its budget, what it held and learned, its judged conditions."""
+LEARNS_WITH_A_CRITIC = ("reinforcement", "hybrid", "limiter")
+"""the methods whose critic may diverge (the frozen and the supervised controllers have none)"""
+
+
+def run_markdown(r: dict[str, Any], n_seeds: int, from_scratch: bool = False) -> list[str]:
+    """One run of an experiment: its budget, what it held and learned, its judged conditions (only the
+    columns that apply: the path error only for a run with an acceleration limiter)."""
     budget = (
         (f"{r['interactions']} interactions" + (f" ({r['minutes']:.1f} simulated min)" if r["minutes"] else ""))
         if r["method"] not in ("supervised",)
         else "15 recorded trials"
     )
-    L = [f"- **{r['label']}** ({r['method']}, from {r['start']}, {budget}; {r['possible_rules']} possible rules)"]
+    start = f"from scratch (uniform confidences on the rules of {r['start']})" if from_scratch else f"from {r['start']}"
+    L = [f"- **{r['label']}** ({r['method']}, {start}, {budget}; {r['possible_rules']} possible rules)"]
     if "held_per_interaction" in r:
         held = " ".join(_f(h * n_seeds, 0) for h in r["held_per_interaction"])
-        L.append(
-            f"  - held through each interaction (of {n_seeds} seeds): {held}; critics diverged: "
-            f"{_f(r.get('diverged_fraction'))}"
-        )
+        line = f"  - held through each interaction (of {n_seeds} seeds): {held}"
+        frac = r.get("diverged_fraction")
+        if r["method"] in LEARNS_WITH_A_CRITIC and frac is not None:
+            line += f"; critics diverged: {_held_text(frac, n_seeds)}"
+        L.append(line)
     if "mse_v2" in r:
         L.append(f"  - final MSE: {_spread(r['mse_v2'], 3)} V²")
     if "nonzero_rules" in r:
         L.append(f"  - non-zero confidences after learning: {_spread(r['nonzero_rules'], 0)}")
     if r["judged"]:
-        L += [
-            "",
-            "  | condition | learned: held | acceleration slip (mm) | total slip (mm) | path error "
-            "(m/s) | printed: held, accel. slip |",
-            "  |---|---|---|---|---|---|",
-        ]
+        limited = any(_any_nonzero(j.get("path_error_m_s")) for j in r["judged"].values())
+        head = "  | condition | learned: held | acceleration slip (mm) | total slip (mm) |"
+        rule = "  |---|---|---|---|"
+        if limited:
+            head += " path error (m/s) |"
+            rule += "---|"
+        L += ["", head + " printed: held, accel. slip (mm) |", rule + "---|"]
         for cname, j in r["judged"].items():
             p = r["printed"].get(cname, {})
-            L.append(
-                f"  | {cname} | {_held_text(j['held'], n_seeds)} | {_spread(j['accel_slip_mm'])} | "
-                f"{_spread(j['total_slip_mm'])} | {_spread(j['path_error_m_s'])} | "
-                f"{'held' if p.get('held') else 'dropped'}, {_f(p.get('accel_slip_mm'), 1)} |"
-            )
+            row = f"  | {cname} | {_held_text(j['held'], n_seeds)} | {_spread(j['accel_slip_mm'])} | "
+            row += f"{_spread(j['total_slip_mm'])} |"
+            if limited:
+                row += f" {_spread(j['path_error_m_s'])} |"
+            row += f" {'held' if p.get('held') else 'dropped'}, {_f(p.get('accel_slip_mm'), 1)} |"
+            L.append(row)
         L.append("")
     return L
 
 
+def _any_nonzero(values: Any) -> bool:
+    a = np.asarray(values if values is not None else [], dtype=float)
+    a = a[np.isfinite(a)]
+    return bool(a.size and np.abs(a).max() > 0)
+
+
 def _held_text(frac: float, n: int) -> str:
-    return f"{round(frac * n)}/{n}"
+    """A fraction of ``n`` seeds as a count: ``3 of 4``."""
+    return f"{round(frac * n)} of {n}"
+
+
+def quote_remark(quote: str, tables: Sequence[TableResult]) -> list[str]:
+    """A remark under a quote whose numbers differ from the chapter's own printed tables: the confidences
+    of the cells the chapter names, as its tables print them."""
+    import re
+
+    named = [(t.comparison.title, n) for t in tables for n in t.comparison.named]
+    if not named:
+        return []
+    quoted = re.findall(r"\b0\.\d+|\b1\.0\b", quote)
+    printed = [f"{n['printed']:.1f}" for _, n in named]
+    if not quoted or sorted(quoted) == sorted(printed):
+        return []
+    cell = named[0][1]
+    where = ", ".join(f"{p} in {title}" for (title, _), p in zip(named, printed, strict=True))
+    return [
+        f"*Remark:* the text quotes {', '.join(quoted)}, but the chapter's own tables print "
+        f"{', '.join(printed)} for {cell['cell']} → {cell['then']} ({where}); the comparisons below use the "
+        "printed tables.",
+        "",
+    ]
+
+
+def departures_markdown(plan: Plan, report: dict[str, Any], provenance: dict[str, Any]) -> list[str]:
+    """The report's first section: what departs from the chapter, each with a link to its evidence (a file
+    of the repository, relative to the report's folder, or a section of the report)."""
+    import os
+    from pathlib import Path
+
+    out = Path(provenance.get("out", "."))
+
+    def link(path: Any, text: str | None = None) -> str:
+        p = Path(path)
+        try:
+            rel = os.path.relpath(p, out)
+        except ValueError:
+            rel = str(p)
+        return f"[{text or p.name}]({Path(rel).as_posix()})"
+
+    items = [d for d in departures(plan, report, provenance) if d]
+    if not items:
+        return []
+    L = ["## What departs from the chapter", ""]
+    L += [
+        "The chapter's experiments ran on a real gripper with a human operator; these are simulated, and "
+        "where the chapter leaves a choice open or its printed constants do not work, nfgrip chooses:",
+        "",
+    ]
+    for title, text, evidence in items:
+        ev = "; ".join(link(p, t) if not str(p).startswith("#") else f"[{t}]({p})" for p, t in evidence)
+        L.append(f"- **{title}.** {text} Evidence: {ev}.")
+    L.append("")
+    return L
+
+
+def departures(
+    plan: Plan, report: dict[str, Any], provenance: dict[str, Any]
+) -> list[tuple[str, str, list[tuple[Any, str]]]]:
+    """(title, what, [(a file or ``#section``, its text), ...]) of each departure that applies to the plan."""
+    from pathlib import Path
+
+    from ..plant import operator
+    from ..resources import resolve
+
+    out: list[tuple[str, str, list[tuple[Any, str]]]] = []
+    changed = provenance.get("changed") or {}
+    files: dict[str, Any] = {}
+    methods: set[str] = set()
+    online: list[Any] = []
+    for ep in plan.experiments:
+        for rp in ep.runs.values():
+            methods.add(rp.method)
+            if rp.training_file is not None:
+                files.setdefault(Path(rp.training_file).name, rp.training_file)
+            src = plan.train[rp.train_key].config.source
+            if hasattr(src, "protocol"):
+                online.append(src)
+    consistent = [n for n, d in changed.items() if isinstance(d, dict) and d]
+    if consistent:
+        chapter = []  # runs with the chapter's constants (a training file that changes none)
+        for ep in plan.experiments:
+            e = report["experiments"][ep.spec.name]
+            for rid, rp in ep.runs.items():
+                name = Path(rp.training_file).name if rp.training_file is not None else ""
+                frac = e["runs"][rid].get("diverged_fraction")
+                if changed.get(name) == {} and rp.method in LEARNS_WITH_A_CRITIC and frac is not None:
+                    chapter.append(f"{rp.label}: critics diverged in {_held_text(frac, len(ep.seeds))} seeds")
+        div = "; ".join(chapter)
+        text = (
+            f"On-line runs trained with {', '.join(f'`{n}`' for n in consistent)} use constants of their own "
+            "(GARIC's sign of the internal reinforcement, a clipped r̂, an eligibility trace, …: each file's "
+            "list is in the provenance) instead of the chapter's printed ones, whose critic diverges"
+            + (f" ({div})" if div else "")
+            + "."
+        )
+        ev = [(files[n], n) for n in consistent if n in files]
+        ev.append(("#what-changed-from-the-chapters-constants", "what each training file changes"))
+        out.append(("Sign-consistent constants", text, ev))
+    if methods & {"supervised", "hybrid"}:
+        out.append(
+            (
+                "The simulated operator",
+                "Supervised learning reads demonstrations recorded by a model of the operator (it squeezes "
+                "harder when it sees slip and eases off at a comfortable force), not the chapter's human.",
+                [(operator.__file__, "the operator model")],
+            )
+        )
+    cal = "#the-plants-calibration-region" if report.get("calibration") else None
+    ev_plant: list[tuple[Any, str]] = [(resolve("standard", "scenarios"), "the standard scenario's plant")]
+    if cal:
+        ev_plant.append((cal, "the calibration region"))
+    out.append(
+        (
+            "The calibrated plant",
+            "The gripper, the can and the friction are a simulated model whose free parameters (friction, "
+            "finger stiffness, motor) are chosen so that the chapter's qualitative facts hold (`nfgrip "
+            "calibrate` sweeps them); the absolute numbers (mm, mN) are the model's, not the chapter's.",
+            ev_plant,
+        )
+    )
+    if online:
+        lengths = sorted({f"{s.setup.duration_s:g}" for s in online})
+        healthy = sorted({int(getattr(s, "healthy", 0)) for s in online})
+        failing = any(s.protocol == "sensor-failure" and s.setup.faults for s in online)
+        text = (
+            f"On-line learners run interactions of {' or '.join(lengths)} s"
+            + (f" after {' or '.join(map(str, healthy))} healthy interaction(s)" if any(healthy) else "")
+            + (
+                "; on the sensor-failure protocol the sensor fails in the protocol's first interaction and stays "
+                "failed from the start of every later one"
+                if failing
+                else ""
+            )
+            + "; each learned controller is judged greedy (no exploration, no learning) on the conditions "
+            "listed with its experiment; a claim's verdict follows the rule written with it."
+        )
+        ev_p = [(ep.loaded.path, ep.loaded.path.name) for ep in plan.experiments]
+        out.append(("Protocol choices", text, ev_p))
+    return out
 
 
 def table_markdown(t: TableResult) -> list[str]:
@@ -442,7 +609,12 @@ def provenance_markdown(p: dict[str, Any]) -> list[str]:
         L.append(f"| {row['label']} | `{row['key'][:12]}` | {'yes' if row['cached'] else 'no'} | {row['wall_s']:.1f} |")
     L.append("")
     if p.get("changed"):
-        L += ["What changed from the chapter's constants (each a named option of the training files):", ""]
+        L += [
+            "### What changed from the chapter's constants",
+            "",
+            "Each a named option of the training files:",
+            "",
+        ]
         for name, diffs in p["changed"].items():
             what = diffs if isinstance(diffs, str) else ", ".join(f"{k} = {v}" for k, v in diffs.items())
             L.append(f"- `{name}`: {what or 'nothing: the chapter constants'}")
