@@ -101,8 +101,12 @@ def test_a_deployed_learner_does_not_change_and_a_mixed_batch_is_each_learner_al
                 np.testing.assert_array_equal(getattr(la, f)[b], getattr(lo, f)[0], err_msg=f)
         if alone_trace is not None:  # the recorder saw the whole batch, step by step, as without a split
             for ta, to in zip(trace.interactions, alone_trace.interactions, strict=True):
-                for name in ta:
-                    np.testing.assert_array_equal(ta[name], to[name])
+                for name in ta:  # time (T,), then every learner's (B, T)
+                    mine_t, its_t = np.asarray(ta[name]), np.asarray(to[name])
+                    assert mine_t.ndim == its_t.ndim and (mine_t.ndim == 1 or mine_t.shape[0] == len(seeds))
+                    np.testing.assert_array_equal(
+                        mine_t if mine_t.ndim == 1 else mine_t[b], its_t[0] if its_t.ndim > 1 else its_t
+                    )
 
 
 def test_the_stop_rule_counts_resume_from_a_checkpoint() -> None:

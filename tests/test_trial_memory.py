@@ -69,7 +69,8 @@ def test_a_trace_recorder_passes_every_step_on() -> None:
         rec.close()
     assert len(rec.interactions) == 2 and len(steps) == 12
     np.testing.assert_allclose(rec.interactions[1]["t_s"], [0.0, 0.01, 0.02, 0.03])
-    np.testing.assert_array_equal(rec.interactions[1]["voltage_v"], [0.5] * 4)
+    np.testing.assert_array_equal(rec.interactions[1]["voltage_v"], [[0.5] * 4])  # (learners, steps)
+    np.testing.assert_array_equal(rec.interactions[1]["failed"], [[0.0] * 4])
 
 
 def test_the_log_written_as_the_trial_runs_is_the_log_of_the_whole_trial(tmp_path: Path) -> None:

@@ -117,7 +117,8 @@ def test_sweep_names_the_runs_lost_for_good_and_writes_nothing(small: Path, tmp_
     assert_user_error(
         result, "12 of 24 runs killed with their worker process on all 3 attempts", "'table-5.1-supervised'"
     )
-    assert len(result.stderr.strip().splitlines()) == 1
+    lines = result.stderr.strip().splitlines()  # the progress (not a terminal), then the one-line error
+    assert lines[-1].startswith("error:") and all(ln.startswith(("sweep small", "[")) for ln in lines[:-1]), lines
     assert not out.exists()
 
 
