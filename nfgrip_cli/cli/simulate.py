@@ -41,7 +41,11 @@ def simulate(
     plot: Annotated[
         Path | None,
         typer.Option(
-            parser=nonempty_path, help="Draw the four panels (slip, voltage, force, acceleration): .png, .svg or .pdf."
+            parser=nonempty_path,
+            help=(
+                "Draw the four panels (true slip distance, applied voltage, true grip force, true arm "
+                "acceleration; many seeds: median and interquartile band): .png, .svg or .pdf."
+            ),
         ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
