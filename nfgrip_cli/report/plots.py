@@ -127,13 +127,14 @@ def legend_below(fig: Any, axes: Sequence[Any], ncol: int = 1) -> None:
     fig.tight_layout(rect=(0, bottom, 1, 1))
 
 
-def mark_drops(ax: Any, times: Any, colour: str, what: str = "drop", of: int | None = None) -> None:
-    """Each finite time in ``times`` as a marker at the panel's top (one legend entry: how many)."""
+def mark_drops(ax: Any, times: Any, colour: str, what: str = "drop", of: int | None = None, count: bool = True) -> None:
+    """Each finite time in ``times`` as a marker at the panel's top (one legend entry: how many, ``of``
+    how many runs, unless ``count`` is False: ``what`` says it)."""
     t = np.asarray(times, dtype=float).ravel()
     t = t[np.isfinite(t)]
     if t.size == 0:
         return
-    n = f" ({t.size} of {of})" if of is not None else f" ({t.size})"
+    n = "" if not count else f" ({t.size} of {of})" if of is not None else f" ({t.size})"
     ax.plot(
         t,
         np.full(t.size, 0.97),

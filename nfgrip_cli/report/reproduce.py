@@ -68,7 +68,11 @@ def draw_online(axes: Sequence[Any], data: Any, title: str, width: int = 95) -> 
         for ax, (k, _) in zip(axes, panels, strict=True):
             band(ax, ref["t_s"], ref[k], "0.45", style, label, lw=1.0)
     for n, (label, times, of) in enumerate(data.failures):
-        mark_drops(axes[0], times, COLOURS[n % len(COLOURS)], label, of=of if data.true_signals else None)
+        if data.true_signals:
+            mark_drops(axes[0], times, COLOURS[n % len(COLOURS)], label, of=of)
+        else:  # failures of learners, each may fail several times
+            k = np.isfinite(np.asarray(times, dtype=float)).sum()
+            mark_drops(axes[0], times, COLOURS[n % len(COLOURS)], f"{label}: {k} over {of} learners", count=False)
     throughout = [fault_text(f).split(" from ")[0] for f in data.faults if f.start_s <= 0]
     for f in data.faults:
         if f.start_s > 0:

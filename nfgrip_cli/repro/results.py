@@ -447,7 +447,8 @@ def learners_figure(
     out = OnlineFigure(list(curves), False, list(setup.faults))
     for t, _, label in curves:
         f = np.asarray(t["failed"]) > 0.5
-        out.failures.append((f"failure, {label.split(',')[0]}", np.broadcast_to(t["t_s"], f.shape)[f], len(seeds)))
+        times = np.broadcast_to(t["t_s"], f.shape)[f]
+        out.failures.append((f"failures (each a re-grip), {label.split(',')[0]}", times, len(seeds)))
     tr = rollout(setup, NetworkController(start, "printed"), len(seeds), _noise(setup, seeds))
     data = {"t_s": tr.t_s, "slip_mm_s": tr.slip_measured_mm_s, "force_mn": tr.force_measured_mn,
             "voltage_v": tr.voltage_v}  # fmt: skip
