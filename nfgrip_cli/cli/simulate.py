@@ -41,7 +41,11 @@ def simulate(
     plot: Annotated[
         Path | None,
         typer.Option(
-            parser=nonempty_path, help="Draw the four panels (slip, voltage, force, acceleration): .png, .svg or .pdf."
+            parser=nonempty_path,
+            help=(
+                "Draw the four panels (true slip distance, applied voltage, true grip force, true arm "
+                "acceleration; many seeds: median and interquartile band): .png, .svg or .pdf."
+            ),
         ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
@@ -86,7 +90,8 @@ def simulate(
     if plot is not None:
         from ..report.plots import figure_bytes, plot_results
 
-        image = figure_bytes(plot_results(results), plot_fmt)  # before anything is written: it may fail
+        faults = {name: setup.faults for name, setup in setups.items()}
+        image = figure_bytes(plot_results(results, faults), plot_fmt)  # before anything is written: it may fail
     if trace_dest is not None:
         write_text(trace_dest, iter_trace_csv(results))
     if plot_dest is not None and image is not None:
