@@ -81,7 +81,13 @@ def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
         slip_threshold_mm_s=g.slip_threshold_mm_s,
         crush_warning_fraction=g.crush_warning_fraction,
     )
-    obj = ObjectParams(mass_kg=o.mass_kg, mu_static=o.mu_static, mu_kinetic=o.mu_kinetic, crush_force_n=o.crush_force_n)
+    obj = ObjectParams(
+        mass_kg=o.mass_kg,
+        mu_static=o.mu_static,
+        mu_kinetic=o.mu_kinetic,
+        crush_force_n=o.crush_force_n,
+        width_mm=o.width_mm,
+    )
     sensors = SensorParams(
         slip_range_mm_s=s.slip.range,
         slip_resolution_mm_s=s.slip.resolution,
@@ -120,6 +126,7 @@ def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
         accel_points=tuple(points),
         liftoff_s=spec.liftoff_s,
         seed=spec.seed,
+        plant=spec.plant,
     )
 
 

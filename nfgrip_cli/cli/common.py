@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 
     from ..fuzzy import FuzzyNetwork
     from ..io import Destination
+    from ..sim.setup import SimSetup
     from ..specs import Loaded
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -108,6 +109,37 @@ def load_rulebase(name: str) -> Loaded:
 
 def load_scenario(name: str) -> Loaded:
     return load_spec(resolve(name, "scenarios"), expect="scenario")
+
+
+PLANT_HELP = (
+    "The plant's mechanics: nfgrip (the one-dimensional Coulomb model) or mujoco (the MuJoCo model; "
+    "pip install 'nfgrip[mujoco]'). Default: each scenario's plant (nfgrip unless it says plant: mujoco)."
+)
+
+
+def check_plant(plant: str | None, option: str = "--plant") -> None:
+    """``--plant`` is a plant's name (or not given); mujoco needs the package (checked before any work)."""
+    from ..sim.setup import PLANTS
+
+    if plant is not None and plant not in PLANTS:
+        raise InputError(f"{option} {plant!r}: one of {', '.join(PLANTS)}")
+
+
+def with_plant(setup: SimSetup, plant: str | None, where: str = "--plant") -> SimSetup:
+    """``setup`` on ``plant`` (None: its own); a MuJoCo setup is checked for the package and its step here."""
+    import dataclasses
+
+    if plant is not None and plant != setup.plant:
+        setup = dataclasses.replace(setup, plant=plant)
+    if setup.plant == "mujoco":
+        from ..plant.mujoco_plant import check_setup, load_mujoco
+
+        load_mujoco()
+        try:
+            check_setup(setup.dt_s)
+        except InputError as e:
+            raise InputError(f"{where}: {e}") from None
+    return setup
 
 
 def name_values(values: list[str], option: str, example: str, names: tuple[str, ...] | None = None) -> dict[str, float]:

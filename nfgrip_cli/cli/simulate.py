@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from ..errors import InputError
-from .common import emit_json, guarded, load_scenario, nonempty_path, out
+from .common import PLANT_HELP, check_plant, emit_json, guarded, load_scenario, nonempty_path, out, with_plant
 from .root import app
 
 DEFAULT_RULEBASE = "table-5.1-supervised"
@@ -45,6 +45,7 @@ def simulate(
         ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the metrics as JSON.")] = False,
+    plant: Annotated[str | None, typer.Option(help=PLANT_HELP)] = None,
 ) -> None:
     """Run rule-base controllers in closed loop on the simulated gripper and report grip metrics."""
     from ..build import load_controller, setup_from_scenario
@@ -54,11 +55,15 @@ def simulate(
     from ..report.simulation import iter_trace_csv, print_results
     from ..sim.results import SimResult, result_dict
 
+    check_plant(plant)
     plot_fmt = plot_format(plot) if plot is not None else "png"
     rbs = [load_controller(r) for r in (rulebase or [DEFAULT_RULEBASE])]
     scs = [load_scenario(s) for s in (scenario or [DEFAULT_SCENARIO])]
     controllers = dict(zip(labels([c.name for c in rbs]), [c.controller for c in rbs], strict=True))
-    setups = dict(zip(labels([sc.spec.name for sc in scs]), [setup_from_scenario(sc.spec) for sc in scs], strict=True))
+    built = [
+        with_plant(setup_from_scenario(sc.spec), plant, f"{sc.path}" if plant is None else "--plant") for sc in scs
+    ]
+    setups = dict(zip(labels([sc.spec.name for sc in scs]), built, strict=True))
     inputs = tuple(p for c in rbs for p in c.files) + tuple(sc.path for sc in scs)
     trace_dest = check_destination(trace, "--trace", protect=inputs, stdout_ok=True)
     plot_dest = check_destination(plot, "--plot", protect=inputs)

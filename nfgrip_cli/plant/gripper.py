@@ -204,6 +204,8 @@ class ObjectParams:
     """kinetic friction coefficient finger/object (dimensionless, <= mu_static; default 0.87)"""
     crush_force_n: Param = 4.0
     """the object is crushed when the finger normal force exceeds this, N"""
+    width_mm: Param = 70.0
+    """the object's width between the fingers, mm (the MuJoCo plant's can diameter; this plant needs only the gap)"""
 
     def __post_init__(self) -> None:
         _check(np.asarray(self.mass_kg) > 0, "object: mass_kg must be > 0")
@@ -213,6 +215,7 @@ class ObjectParams:
             "object: mu_static must be >= mu_kinetic",
         )
         _check(np.asarray(self.crush_force_n) > 0, "object: crush_force_n must be > 0")
+        _check(np.asarray(self.width_mm) > 0, "object: width_mm must be > 0")
 
 
 @dataclass(eq=False, slots=True)

@@ -64,7 +64,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -93,6 +93,9 @@ from .observation import StepResult, array_state, observe, scalar_state, sensor_
 from .setup import Action, Controller, Reward, SimSetup, combine_setups
 from .signals import TRACE_SIGNALS
 from .trace import Trace
+
+if TYPE_CHECKING:
+    from ..plant.mujoco_plant import MujocoPlant
 
 _ROW_FIELDS = tuple(s.attr for s in TRACE_SIGNALS if s.attr != "voltage_v")
 """what :func:`rollout` records from a sample besides the voltage, in the order of :attr:`Sim._row`"""
@@ -127,6 +130,15 @@ class Sim:
     ):
         setups, batch, gripper, obj = combine_setups((setup,) if isinstance(setup, SimSetup) else tuple(setup), batch)
         shared = setups[0]
+        self._mj: MujocoPlant | None = None
+        """the MuJoCo plant's mechanics (``plant: mujoco``), or None: this module's (the Coulomb plant's)"""
+        if shared.plant == "mujoco":
+            from ..plant.mujoco_plant import MujocoPlant
+
+            if scalar:
+                raise InputError("the mujoco plant runs on the array backend (scalar=False)")
+            scalar, macro_steps = False, False
+            self._mj = MujocoPlant(gripper, obj, batch, shared.dt_s)
         self._scalar = batch == 1 if scalar is None else bool(scalar)
         if self._scalar and batch != 1:
             raise InputError(f"the scalar backend simulates one plant, not {batch}")
@@ -203,7 +215,7 @@ class Sim:
         backend when :func:`.jit.sim_kernels` gives them (not with ``NFGRIP_NO_JIT=1``, without numba, or for
         a small trial in a process without numba): the coefficients and the trial's inputs as arrays (the
         last axis ``B``, or 1 when every element shares the value), the sensors' channels, work buffers."""
-        self._kern = None if self._scalar else sim_kernels(self.batch * self.n_steps)
+        self._kern = None if self._scalar or self._mj is not None else sim_kernels(self.batch * self.n_steps)
         if self._kern is None:
             return
         B = self.batch
@@ -341,6 +353,8 @@ class Sim:
             self._state = merge_states(m, fresh, self._state)
             self._prev = None if self._prev is None else merge_states(m, fresh, self._prev)
             self._v = np.where(m, 0.0, self._v)
+            if self._mj is not None:
+                self._mj.start(self._state, m)
         self._last = self._observe(self._prev)
         return self._last
 
@@ -445,6 +459,8 @@ class Sim:
                 raise InputError(f"initial state of {initial.batch} plants for a batch of {self.batch}")
             st = PlantState(*(np.array(getattr(initial, f), copy=True) for f in PlantState.__slots__))
             self._state = scalar_state(st) if self._scalar else st
+        if self._mj is not None:
+            self._mj.start(self._state)
         self._v = 0.0 if self._scalar else np.zeros(self.batch)
         self._limit = None
         self._draw_noise()
@@ -522,7 +538,9 @@ class Sim:
         else:
             acc, g_max = self._accel_block(j0)
             offset = j0
-        if self._kern is not None:
+        if self._mj is not None:
+            state = self._mj.period(prev, v, acc, offset, self._fext, self._t, j0, self.n_sub, self._liftoff)
+        elif self._kern is not None:
             state = self._kernel_period(prev, v, acc, offset, g_max, k, j0)
         else:
             state = self._numpy_period(prev, v, acc, offset, g_max, k, j0)

@@ -19,6 +19,9 @@ from ..plant.disturbances import Pulse, check_accel_points
 from ..plant.gripper import FloatArray, GripperParams, ObjectParams, PlantState
 from ..plant.sensors import Fault, SensorParams
 
+PLANTS: tuple[str, ...] = ("nfgrip", "mujoco")
+"""the plants a trial can run on (:attr:`SimSetup.plant`)"""
+
 Readings = Mapping[str, FloatArray]
 Signals = Mapping[str, FloatArray]
 
@@ -76,6 +79,9 @@ class SimSetup:
     """the object rests on its support (cannot slip) until this time"""
     seed: int = 0
     """the scenario's own seed: a run's random streams are keyed by (run seed, this seed)"""
+    plant: str = "nfgrip"
+    """the mechanics: ``nfgrip`` (:mod:`nfgrip_cli.plant.gripper`) or ``mujoco``
+    (:mod:`nfgrip_cli.plant.mujoco_plant`); the sensors, inputs and outcomes are the simulator's either way"""
 
     def __post_init__(self) -> None:
         # accept lists for the sequence fields, store tuples (keeps the setup immutable)
@@ -95,6 +101,8 @@ class SimSetup:
                 f"physics steps dt_s ({self.dt_s})"
             )
         check_accel_points(self.accel_points)
+        if self.plant not in PLANTS:
+            raise InputError(f"simulation: plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
 
     @property
     def substeps(self) -> int:
@@ -124,7 +132,7 @@ def _check_batch(setup: SimSetup, batch: int) -> None:
                 )
 
 
-_SHARED = ("duration_s", "control_period_s", "dt_s", "sensors")
+_SHARED = ("duration_s", "control_period_s", "dt_s", "sensors", "plant")
 """the fields every setup of one batch must share"""
 
 

@@ -13,6 +13,7 @@ from pydantic import Field
 
 from ..errors import Problem
 from ..plant.gripper import GripperParams, ObjectParams
+from ..plant.mujoco_plant import MAX_DT_S as MUJOCO_MAX_DT_S
 from ..plant.sensors import SensorParams
 from .common import Int, Name, Real, Strict, Text
 
@@ -160,6 +161,11 @@ class ScenarioSpec(Strict):
     physics_step_s: Real = Field(default=0.001, ge=1e-6, le=0.1, description="physics integration step, s")
     liftoff_s: Time = Field(default=1.0, description="the object rests on a support until this time, s")
     seed: Int = Field(default=0, ge=0, lt=2**64, description="seed of the scenario's noise (combined with --seed)")
+    plant: Literal["nfgrip", "mujoco"] = Field(
+        default="nfgrip",
+        description="the plant's mechanics: nfgrip (the one-dimensional Coulomb model) or mujoco (the MuJoCo "
+        "model; needs the mujoco extra, physics steps of at most 1 ms)",
+    )
     object: ObjectSpec = ObjectSpec()
     gripper: GripperSpec = GripperSpec()
     sensors: SensorsSpec = SensorsSpec()
@@ -200,8 +206,15 @@ def _check_timing(spec: ScenarioSpec, errors: list[Problem]) -> None:
 
 
 def _check_plant(spec: ScenarioSpec, errors: list[Problem]) -> None:
-    """The object, gripper and sensors consistent; lift-off before the end."""
+    """The object, gripper and sensors consistent; lift-off before the end; the MuJoCo plant's step."""
     T = spec.duration_s
+    if spec.plant == "mujoco" and spec.physics_step_s > MUJOCO_MAX_DT_S:
+        errors.append(
+            Problem(
+                "physics_step_s",
+                f"the mujoco plant runs at physics steps of at most {MUJOCO_MAX_DT_S:g} s, got {spec.physics_step_s:g}",
+            )
+        )
     if spec.object.mu_kinetic > spec.object.mu_static:
         errors.append(Problem("object.mu_kinetic", "kinetic friction must not exceed static friction"))
     if spec.gripper.opening_mm <= spec.object.width_mm:

@@ -1,0 +1,65 @@
+<!--
+  The two-finger gripper and its can, for nfgrip's MuJoCo plant (nfgrip_cli/plant/mujoco_plant.py).
+  The placeholders ($$name) are filled in from the scenario's parameters (SI units: m, kg, s, N) by
+  mujoco_plant.model_xml; every number that is not a placeholder is a documented modelling choice.
+
+  carriage  the gripper on a vertical slide ("arm"); the plant applies the force that gives it the arm's
+            acceleration (its whole subtree's mass times g + a; it is heavy, so the can's reaction on it
+            changes that acceleration by less than 1e-5 m/s^2)
+  base_l/r  each finger's drive on a prismatic joint (positive = closing): a velocity servo on a heavy
+            body, so that volts become finger speed through a first-order lag exactly as the chapter's
+            motor (tau = mass / servo gain per step, see model_xml) and the load cannot back-drive it
+            (the worm drive)
+  pad_l/r   the finger's pad on a prismatic joint relative to its drive: a spring (the pad's compliance,
+            the scenario's contact stiffness) with damping, and soft contact with the can (solref/solimp,
+            elliptic friction cones)
+  can       a free body: a cylinder of the scenario's mass and width, resting on the support (a weld to
+            the carriage, switched off at lift-off) until lift-off
+-->
+<mujoco model="nfgrip-gripper">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="$dt" gravity="0 0 -$gravity" integrator="implicitfast" cone="elliptic"
+          impratio="$impratio" solver="Newton" iterations="$iterations" tolerance="$tolerance"
+          noslip_iterations="$noslip"/>
+  <size memory="2M"/>
+  <worldbody>
+    <body name="carriage" pos="0 0 0">
+      <joint name="arm" type="slide" axis="0 0 1" damping="0"/>
+      <inertial pos="0 0 0.1" mass="$carriage_mass" diaginertia="0.01 0.01 0.01"/>
+      <body name="pad_l" pos="-$pad_x 0 0">
+        <joint name="pad_l" type="slide" axis="1 0 0"/>
+        <geom name="pad_l" type="sphere" size="$pad_t" mass="$pad_mass"
+              contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+        <site name="touch_l" type="sphere" size="$site_r"/>
+      </body>
+      <body name="pad_r" pos="$pad_x 0 0">
+        <joint name="pad_r" type="slide" axis="-1 0 0"/>
+        <geom name="pad_r" type="sphere" size="$pad_t" mass="$pad_mass"
+              contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+        <site name="touch_r" type="sphere" size="$site_r"/>
+      </body>
+    </body>
+    <body name="can" pos="0 0 0">
+      <freejoint name="can"/>
+      <geom name="can" type="cylinder" size="$can_r $can_h" mass="$can_mass"
+            contype="0" conaffinity="0" rgba="0.8 0.1 0.1 1"/>
+    </body>
+  </worldbody>
+  <contact>
+    <pair name="grip_l" geom1="pad_l" geom2="can" condim="$condim" friction="$mu $mu $mu_torsion 0 0"
+          solref="$solref" solimp="$solimp"/>
+    <pair name="grip_r" geom1="pad_r" geom2="can" condim="$condim" friction="$mu $mu $mu_torsion 0 0"
+          solref="$solref" solimp="$solimp"/>
+  </contact>
+  <equality>
+    <weld name="support" body1="can" body2="carriage" solref="$solref_weld"/>
+  </equality>
+  <actuator>
+    <position name="drive_l" joint="pad_l" kp="$pad_k" kv="$pad_c"/>
+    <position name="drive_r" joint="pad_r" kp="$pad_k" kv="$pad_c"/>
+  </actuator>
+  <sensor>
+    <touch name="force_l" site="touch_l"/>
+    <touch name="force_r" site="touch_r"/>
+  </sensor>
+</mujoco>

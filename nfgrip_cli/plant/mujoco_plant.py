@@ -1,0 +1,336 @@
+r"""The gripper on MuJoCo: a second, independent plant behind the same step contract.
+
+The one module of nfgrip that imports ``mujoco`` (lazily, in :func:`load_mujoco`: the numeric core imports
+without it). The model is ``gripper.xml`` beside this module, its numbers filled in from the scenario's
+parameters by :func:`model_xml`; :class:`MujocoPlant` steps a batch of it (one ``MjData`` per element, one
+``MjModel`` per distinct parameters) for :class:`nfgrip_cli.sim.rollout.Sim`, which keeps everything else
+of a trial: the inputs (the arm's acceleration, limited by the controller's command; the pulses), the
+sensors and their faults, the grip states, termination, the trace and the metrics.
+
+What the model is
+-----------------
+* **Motor and worm drive.** The drive is the chapter's, integrated exactly as by the other plant (the
+  same code, :func:`nfgrip_cli.plant.gripper.prepare`): the voltage ``V`` (clipped to the limit) sets the
+  closing speed through the first-order lag ``tau dv/dt = Kv V - v`` and the travel ``x`` (mm) is its
+  integral, limited to ``[0, gap + max_squeeze]``. The worm drive cannot be back-driven, so the grip's
+  reaction does not move it: ``x`` is where each finger's drive puts its pad's spring.
+* **Fingers and pads.** Each finger's pad is a body on a prismatic joint (positive = closing), pulled to
+  the drive's travel ``x`` by a spring of the scenario's contact stiffness ``k_c`` (N/mm) with damping
+  ratio :data:`PAD_DAMPING_RATIO` relative to the drive (a MuJoCo position actuator, ``kp = k_c``, whose
+  target is ``x + (c / k_c) dx/dt``): the pad's compliance.
+  Its contact with the can is MuJoCo's soft contact (``solref``/``solimp`` of :data:`SOLREF`,
+  :data:`SOLIMP`; elliptic friction cones with one coefficient, the scenario's ``mu_static``: MuJoCo has
+  no separate kinetic coefficient, and its friction is regularised, so the slip starts smoothly).
+* **The can.** A free body: a cylinder of the scenario's mass and width (diameter), height
+  :data:`CAN_HEIGHT_M`, centred between the pads, resting on its support (a weld to the carriage) until
+  lift-off.
+* **The arm.** The gripper hangs on a vertical slide; the plant applies to it the force that gives it the
+  arm's acceleration ``a`` (m/s^2, up), its subtree's mass times ``g + a``. The carriage is heavy
+  (:data:`CARRIAGE_MASS_KG`), so the can's reaction changes that by less than 1e-5 m/s^2.
+* **Pulses** are external forces on the can's centre of mass (``xfrc_applied``; positive = down), the
+  exact average over each physics step as for the other plant. **Gravity** 9.81 m/s^2.
+
+What the step contract sees (:class:`~nfgrip_cli.plant.gripper.PlantState`): ``x_mm``/``v_mm_s`` the
+drive's travel and speed, ``force_N`` the left pad's contact normal force (MuJoCo's touch sensor: the sum of
+the normal forces of the contacts in the pad's zone), ``s_m`` the can's displacement down relative to the
+fingers since the trial began, ``u_m_s`` its speed, ``slip_path_mm`` the sum of ``|ds|`` over control
+periods (what the slip encoder counts; the slip sensor reads its increment over the period, as for the
+other plant). Outcomes as for the other plant: dropped when ``|s| > finger_length`` or when the pad has had
+no contact for :data:`DROP_AFTER_S` after lift-off; crushed when the squeeze of the pad's spring exceeds
+``crush_force`` (the contact normal force has spikes of a few ms when the can is knocked into a fast slip,
+see :data:`DROP_AFTER_S`, that do not crush a can); after a drop the can is parked away from the fingers
+and ``F`` reads 0.
+
+Batches loop over the elements' ``MjData`` (each element its own inputs); MuJoCo is deterministic, so a
+trial's numbers depend on its inputs only (the sensor noise is the simulator's, drawn from the seed).
+The force reading is MuJoCo's touch sensor after the period's last step (it is computed at the start of
+a step: the contact force at the state one physics step before the sample).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import string
+from collections.abc import Sequence
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from .gripper import GRAVITY_M_S2, GripperParams, ObjectParams, PlantState, param_float
+
+#: the carriage's mass, kg (the arm's slide): heavy, so that the can's reaction (a few N) changes its
+#: acceleration by a few mm/s^2 at most
+CARRIAGE_MASS_KG = 1000.0
+#: each pad's mass, kg
+PAD_MASS_KG = 0.02
+#: the pad spring's damping ratio (dimensionless)
+PAD_DAMPING_RATIO = 1.0
+#: the pad/can contact: MuJoCo's solref (time constant s, damping ratio) and solimp
+SOLREF = (0.005, 1.0)
+SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: the constraint solver's tolerance and MuJoCo's no-slip iterations (they remove the soft friction's creep)
+TOLERANCE = 1e-10
+NOSLIP_ITERATIONS = 5
+#: MuJoCo's impratio (friction against normal constraint stiffness; > 1 makes the friction cone harder)
+IMPRATIO = 10.0
+#: contact dimensionality (3: normal and two tangential directions; 4 adds torsional friction)
+CONDIM = 4
+#: torsional friction of the pad/can contact, m
+TORSIONAL_FRICTION_M = 0.001
+#: the can's height, m (a 330 ml drinks can is about 0.12 m)
+CAN_HEIGHT_M = 0.12
+#: the pads' radius, m (a rubber fingertip, a sphere: one contact point each, at the can's centre height)
+PAD_RADIUS_M = 0.01
+#: constraint solver iterations per step
+ITERATIONS = 50
+#: the pad has lost the can when it has had no contact for this long, s (MuJoCo's soft contact makes a pad
+#: bounce for a few ms when the can is knocked into a fast slip: its elliptic cone turns part of the
+#: friction it cannot give into normal force)
+DROP_AFTER_S = 0.01
+#: the longest physics step the model runs at, s (the contact's time constant, 5 ms, is several steps)
+MAX_DT_S = 0.001
+
+_INSTALL = "the mujoco plant needs the mujoco package: pip install 'nfgrip[mujoco]' (or pip install mujoco)"
+
+
+def load_mujoco() -> Any:
+    """The ``mujoco`` module, or an :class:`InputError` saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise InputError(_INSTALL) from None
+    return mujoco
+
+
+def model_xml(params: dict[str, float], dt: float) -> str:
+    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params`) and step ``dt``."""
+    template = resources.files(__package__).joinpath("gripper.xml").read_text()
+    k_pad = params["stiffness_n_per_mm"] * 1000.0
+    can_r = params["width_mm"] / 2000.0
+    values: dict[str, float | str] = {
+        "dt": dt,
+        "gravity": GRAVITY_M_S2,
+        "impratio": IMPRATIO,
+        "iterations": str(ITERATIONS),
+        "tolerance": TOLERANCE,
+        "noslip": str(NOSLIP_ITERATIONS),
+        "carriage_mass": CARRIAGE_MASS_KG,
+        "pad_x": can_r + params["gap_mm"] / 1000.0 + PAD_RADIUS_M,
+        "pad_k": k_pad,
+        "pad_c": pad_damping(k_pad),
+        "pad_t": PAD_RADIUS_M,
+        "pad_mass": PAD_MASS_KG,
+        "site_r": PAD_RADIUS_M + 0.004,
+        "can_r": can_r,
+        "can_h": CAN_HEIGHT_M / 2,
+        "can_mass": params["mass_kg"],
+        "condim": str(CONDIM),
+        "mu": params["mu_static"],
+        "mu_torsion": TORSIONAL_FRICTION_M,
+        "solref": " ".join(map(repr, SOLREF)),
+        "solimp": " ".join(map(repr, SOLIMP)),
+        "solref_weld": f"{max(SOLREF[0], 2 * dt)!r} 1.0",
+    }
+    text = {k: v if isinstance(v, str) else repr(float(v)) for k, v in values.items()}
+    return string.Template(template).substitute(text)
+
+
+def pad_damping(k_pad: float) -> float:
+    """The pad spring's damping, N s/m, for stiffness ``k_pad`` (N/m): :data:`PAD_DAMPING_RATIO` of critical."""
+    return 2.0 * PAD_DAMPING_RATIO * math.sqrt(k_pad * PAD_MASS_KG)
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled(key: tuple[tuple[str, float], ...], dt: float) -> Any:
+    mujoco = load_mujoco()
+    return mujoco.MjModel.from_xml_string(model_xml(dict(key), dt))
+
+
+PARAMS = (
+    "kv_mm_s_per_volt",
+    "tau_s",
+    "voltage_limit_v",
+    "gap_mm",
+    "max_squeeze_mm",
+    "stiffness_n_per_mm",
+    "mass_kg",
+    "mu_static",
+    "width_mm",
+)
+"""the parameters the model is built from (the rest are the simulator's: thresholds, crush, finger length)"""
+
+
+def element_params(gripper: GripperParams, obj: ObjectParams, b: int) -> dict[str, float]:
+    """Element ``b``'s model parameters, :data:`PARAMS` (a parameter may be one number or a ``(B,)`` array)."""
+    out = {name: _at(getattr(gripper, name), b) for name in PARAMS[:6]}
+    return out | {name: _at(getattr(obj, name), b) for name in PARAMS[6:]}
+
+
+def check_setup(dt: float) -> None:
+    """The MuJoCo plant's own bounds on a trial (an :class:`InputError` otherwise)."""
+    if dt > MAX_DT_S * (1 + 1e-9):
+        raise InputError(
+            f"the mujoco plant runs at physics steps of at most {MAX_DT_S:g} s (its contact's time constant is "
+            f"{SOLREF[0]:g} s), got {dt:g} s"
+        )
+
+
+class MujocoPlant:
+    """A batch of the MuJoCo gripper (one ``MjData`` per element) behind :class:`~nfgrip_cli.sim.rollout.Sim`.
+
+    ``gripper``/``obj`` are the batch's parameters (floats, or ``(B,)`` arrays), ``dt`` the physics step.
+    :meth:`start` puts every element where a :class:`PlantState` says (fresh: fingers open, can on its
+    support); :meth:`period` advances one control period and returns the state after it.
+    """
+
+    def __init__(self, gripper: GripperParams, obj: ObjectParams, batch: int, dt: float):
+        from .gripper import prepare
+
+        mujoco = load_mujoco()
+        check_setup(dt)
+        self._mj = mujoco
+        self.batch, self.dt = batch, float(dt)
+        self._models: list[Any] = []
+        self._data: list[Any] = []
+        self._motor: list[Any] = []
+        self._consts: list[tuple[float, ...]] = []
+        for b in range(batch):
+            p = element_params(gripper, obj, b)
+            model = _compiled(tuple(sorted(p.items())), self.dt)
+            self._models.append(model)
+            self._data.append(mujoco.MjData(model))
+            one = _one(gripper, obj, b)
+            self._motor.append(prepare(one[0], one[1], self.dt, scalar=True))
+            k = p["stiffness_n_per_mm"] * 1000.0
+            sub = float(model.body_subtreemass[model.body("carriage").id])
+            self._consts.append((pad_damping(k) / k, sub, param_float(_at(gripper.finger_length_mm, b)) / 1000.0,
+                                 param_float(_at(obj.crush_force_n, b))))  # fmt: skip
+        self._lost = [0] * batch
+        """each element's physics steps since its pad last had contact"""
+        self._drop_steps = max(1, round(DROP_AFTER_S / self.dt))
+        m0 = self._models[0]
+        self._can = int(m0.body("can").id)
+        self._can_q = int(m0.joint("can").qposadr[0])
+        self._can_v = int(m0.joint("can").dofadr[0])
+        self._pad_q = (int(m0.joint("pad_l").qposadr[0]), int(m0.joint("pad_r").qposadr[0]))
+
+    def start(self, state: PlantState, mask: Any = None) -> None:
+        """Put the elements in ``mask`` (default all) where ``state`` says: the drives at ``x``, ``v``; the pads
+        where the spring holds the force ``F`` against the can; the can ``s`` below its place between the
+        fingers, moving down at ``u`` relative to them (fresh: all zero, the can on its support)."""
+        mujoco = self._mj
+        for b in range(self.batch) if mask is None else np.flatnonzero(mask).tolist():
+            m, d = self._models[b], self._data[b]
+            mujoco.mj_resetData(m, d)
+            self._lost[b] = 0
+            x_m = float(state.x_mm[b]) / 1000.0
+            k = float(m.actuator_gainprm[0, 0])
+            pad = x_m - float(state.force_N[b]) / k if state.force_N[b] > 0 else x_m
+            d.qpos[self._pad_q[0]] = d.qpos[self._pad_q[1]] = pad
+            d.ctrl[:] = x_m + self._consts[b][0] * float(state.v_mm_s[b]) / 1000.0
+            d.qpos[self._can_q + 2] = -float(state.s_m[b])
+            d.qvel[self._can_v + 2] = -float(state.u_m_s[b])
+            if state.dropped[b]:
+                self._park(d)
+            mujoco.mj_forward(m, d)
+
+    def _park(self, d: Any) -> None:
+        """The dropped can, out of the way: a metre below the fingers, at rest relative to them."""
+        d.qpos[self._can_q : self._can_q + 7] = (0.0, 0.0, d.qpos[0] - 1.0, 1.0, 0.0, 0.0, 0.0)
+        d.qvel[self._can_v : self._can_v + 6] = (0.0, 0.0, d.qvel[0], 0.0, 0.0, 0.0)
+
+    def period(
+        self,
+        prev: PlantState,
+        voltage: Any,
+        acc: Sequence[Any],
+        offset: int,
+        fext: Sequence[Any],
+        t: Sequence[float],
+        j0: int,
+        n_sub: int,
+        liftoff: Any,
+    ) -> PlantState:
+        """The ``n_sub`` physics steps ``j0 ..`` of a control period from ``prev`` with ``voltage`` (V, ``(B,)``)
+        held; ``acc[j - offset]``/``fext[j]`` are the steps' arm accelerations and pulse forces (floats shared by
+        the batch, or ``(B,)`` arrays), ``t[j]`` their start times, ``liftoff`` the lift-off time(s)."""
+        B = self.batch
+        out = [np.empty(B) for _ in range(8)]
+        flags = [np.empty(B, dtype=bool) for _ in range(2)]
+        volts = np.broadcast_to(np.asarray(voltage, dtype=float), (B,))
+        lifts = np.broadcast_to(np.asarray(liftoff, dtype=float), (B,))
+        steps = range(j0, j0 + n_sub)
+        shared_a = not acc or np.ndim(acc[j0 - offset]) == 0
+        shared_f = not fext or np.ndim(fext[j0]) == 0
+        for b in range(B):
+            a_b = [acc[j - offset] if shared_a else acc[j - offset][b] for j in steps]
+            f_b = [fext[j] if shared_f else fext[j][b] for j in steps]
+            res = self._one(b, prev, float(volts[b]), a_b, f_b, [t[j] for j in steps], float(lifts[b]))
+            for i in range(8):
+                out[i][b] = res[i]
+            flags[0][b], flags[1][b] = res[8], res[9]
+        x, v, u, s, path, force, drop_at, crush_at = out
+        return PlantState(x, v, u, s, path, force, flags[0], drop_at, flags[1], crush_at)
+
+    def _one(
+        self, b: int, prev: PlantState, volts: float, acc: list[float], fext: list[float], ts: list[float], lift: float
+    ) -> tuple[Any, ...]:
+        """One element's period: ``(x, v, u, s, path, F, dropped_at, crushed_at, dropped, crushed)``."""
+        from .gripper import _motor
+
+        mujoco = self._mj
+        m, d, c = self._models[b], self._data[b], self._motor[b]
+        damp, sub, length, crush = self._consts[b]
+        x, v = float(prev.x_mm[b]), float(prev.v_mm_s[b])
+        dropped, crushed = bool(prev.dropped[b]), bool(prev.crushed[b])
+        drop_at, crush_at = float(prev.dropped_at_s[b]), float(prev.crushed_at_s[b])
+        qpos, qvel, ctrl, qfrc, sens = d.qpos, d.qvel, d.ctrl, d.qfrc_applied, d.sensordata
+        xfrc, eq, qc = d.xfrc_applied[self._can], d.eq_active, d.qfrc_constraint
+        zq, pad_q = self._can_q + 2, self._pad_q[0]
+        k_pad = float(m.actuator_gainprm[0, 0])
+        s0 = float(prev.s_m[b])
+        x_max = c.x_max_mm
+        force = 0.0
+        lost = self._lost[b]
+        for a, f, t0 in zip(acc, fext, ts, strict=True):
+            _, v, x = _motor(c, x, v, volts)
+            if x > x_max or x < 0.0:
+                x, v = min(max(x, 0.0), x_max), 0.0
+            ctrl[0] = ctrl[1] = (x + damp * v) / 1000.0
+            qfrc[0] = sub * (GRAVITY_M_S2 + a) - qc[0]
+            xfrc[2] = -f
+            supported = t0 < lift
+            eq[0] = supported
+            mujoco.mj_step(m, d)
+            force = 0.0 if dropped else float(sens[0])
+            lost = lost + 1 if force <= 0.0 else 0
+            if not dropped and not supported and (lost >= self._drop_steps or abs(qpos[0] - qpos[zq]) > length):
+                dropped, drop_at, force = True, t0 + c.dt, 0.0
+                self._park(d)
+            if not crushed and not dropped and k_pad * (ctrl[0] - qpos[pad_q]) > crush:
+                crushed, crush_at = True, t0 + c.dt
+        self._lost[b] = lost
+        if dropped:
+            self._park(d)
+            s, u = s0, 0.0
+        else:
+            s, u = float(qpos[0] - qpos[zq]), float(qvel[0] - qvel[self._can_v + 2])
+        path = float(prev.slip_path_mm[b]) + abs(s - s0) * 1000.0
+        return x, v, u, s, path, force, drop_at, crush_at, dropped, crushed
+
+
+def _at(x: Any, b: int) -> float:
+    a = np.asarray(x, dtype=float)
+    return float(a.item()) if a.size == 1 else float(a[b])
+
+
+def _one(gripper: GripperParams, obj: ObjectParams, b: int) -> tuple[GripperParams, ObjectParams]:
+    """Element ``b``'s parameters as one plant's."""
+    import dataclasses
+
+    g = dataclasses.replace(gripper, **{f.name: _at(getattr(gripper, f.name), b) for f in dataclasses.fields(gripper)})
+    o = dataclasses.replace(obj, **{f.name: _at(getattr(obj, f.name), b) for f in dataclasses.fields(obj)})
+    return g, o
