@@ -10,6 +10,9 @@ id                                  scenario                      what it is
 ``nfgrip/Gripper-Standard-v0``      ``standard``                  Section 5.6's standard pattern
 ``nfgrip/Gripper-SensorFailure-v0`` ``sensor-failure``            Section 5.5's protocol: the force sensor
                                                                   reads 3x the true force from 5.5 s
+``nfgrip/GripperMujoco-v0``         ``standard``                  the same on the MuJoCo plant
+                                                                  (``plant="mujoco"``; needs ``pip install
+                                                                  'nfgrip[mujoco]'``)
 =================================== ============================= =========================================
 
 ``gymnasium.make("nfgrip_cli.gym:nfgrip/Gripper-v0")`` imports the module and makes the environment in one
@@ -20,6 +23,7 @@ simulate`` runs; nothing of the physics is copied here.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -40,14 +44,17 @@ from .sim.rollout import Sim
 from .sim.setup import SimSetup
 from .specs import load_spec
 
-__all__ = ["ENV_IDS", "GripperEnv", "register_envs"]
+__all__ = ["ENV_IDS", "MUJOCO_ENV_IDS", "GripperEnv", "register_envs"]
 
 ENV_IDS: dict[str, str] = {
     "nfgrip/Gripper-v0": "standard",
     "nfgrip/Gripper-Standard-v0": "standard",
     "nfgrip/Gripper-SensorFailure-v0": "sensor-failure",
 }
-"""registered id -> the shipped scenario it runs"""
+"""registered id -> the shipped scenario it runs (on the scenario's plant)"""
+
+MUJOCO_ENV_IDS: dict[str, str] = {"nfgrip/GripperMujoco-v0": "standard"}
+"""registered id -> the shipped scenario it runs on the MuJoCo plant (:mod:`nfgrip_cli.plant.mujoco_plant`)"""
 
 ObsType = NDArray[np.float32]
 ActType = NDArray[np.floating[Any]]
@@ -130,6 +137,9 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
       or a :class:`~nfgrip_cli.sim.setup.SimSetup` (``scenario_name`` is then ``"setup"``).
     * ``mdp``: a shipped MDP name, a path to a ``kind: mdp`` file, or an :class:`~nfgrip_cli.learn.mdp.MDP`.
     * ``render_mode``: None, or ``"ansi"`` (``render()`` returns one line of text for the current sample).
+    * ``plant``: None (the scenario's plant), ``"nfgrip"`` or ``"mujoco"`` (the MuJoCo model: the same
+      spaces, sensors and reward on other mechanics; the simulator then runs its array backend, so the
+      exactness below is the nfgrip plant's).
 
     ``reset(options=...)`` takes no options (a non-empty mapping is refused): the scenario is fixed for the
     environment's life, as its observation bounds depend on it.
@@ -182,6 +192,7 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
         scenario: str | Path | SimSetup = "standard",
         mdp: str | Path | MDP = "mdp-gripper",
         render_mode: str | None = None,
+        plant: str | None = None,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r}: must be None or one of {self.metadata['render_modes']}")
@@ -191,6 +202,8 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
         else:
             loaded = load_spec(resolve(scenario, "scenarios"), expect="scenario")
             self.setup, self.scenario_name = setup_from_scenario(loaded.spec), str(loaded.spec.name)
+        if plant is not None and plant != self.setup.plant:
+            self.setup = dataclasses.replace(self.setup, plant=plant)  # checked by SimSetup
         if isinstance(mdp, MDP):
             self.mdp = mdp
         else:
@@ -282,10 +295,15 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
 
 
 def register_envs() -> None:
-    """Register the ids of :data:`ENV_IDS` (done on import; a second call changes nothing)."""
+    """Register the ids of :data:`ENV_IDS` and :data:`MUJOCO_ENV_IDS` (done on import; a second call changes
+    nothing)."""
     for env_id, scenario in ENV_IDS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(id=env_id, entry_point="nfgrip_cli.gym:GripperEnv", kwargs={"scenario": scenario})
+    for env_id, scenario in MUJOCO_ENV_IDS.items():
+        if env_id not in gymnasium.registry:
+            kwargs = {"scenario": scenario, "plant": "mujoco"}
+            gymnasium.register(id=env_id, entry_point="nfgrip_cli.gym:GripperEnv", kwargs=kwargs)
 
 
 register_envs()

@@ -451,7 +451,7 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
         "    for m in pkgutil.walk_packages(pkg.__path__, f'nfgrip_cli.{sub}.'):\n"
         f"        if m.name not in {kernels!r}:\n"
         "            importlib.import_module(m.name)\n"
-        "front = ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray', 'numba')\n"
+        "front = ('pydantic', 'yaml', 'rich', 'typer', 'gymnasium', 'matplotlib', 'ray', 'numba', 'mujoco')\n"
         "bad = [m for m in front if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
@@ -468,6 +468,25 @@ def test_numeric_core_imports_no_spec_or_ui_libraries() -> None:
         names |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
         names |= {"." for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}  # no package imports
         assert names <= {"__future__", "math", "numpy", "numba"}, (module, names)
+
+
+def test_only_the_mujoco_plant_imports_mujoco() -> None:
+    # mujoco is an extra: one module imports it (inside a function, so the numeric core imports without it;
+    # the test above checks that importing every module of the core leaves it out of sys.modules)
+    import ast
+    from pathlib import Path
+
+    import nfgrip_cli
+
+    root = Path(nfgrip_cli.__file__).parent
+    importers = set()
+    for path in root.rglob("*.py"):
+        tree = ast.parse(path.read_text())
+        names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        names |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+        if "mujoco" in names:
+            importers.add(path.relative_to(root).as_posix())
+    assert importers == {"plant/mujoco_plant.py"}
 
 
 # ---------------------------------------------------------------- the step contract

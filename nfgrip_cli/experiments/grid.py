@@ -149,10 +149,17 @@ def run_grid(
     seeds = tuple(int(s) for s in seeds)
     if len(set(seeds)) != len(seeds):
         raise InputError("seeds must be distinct")
-    # elements that may share a batch: same timing, sensors and motor limit
+    # elements that may share a batch: same timing, sensors, motor limit and plant
     families: dict[tuple[Any, ...], list[tuple[str, str, int]]] = {}
     for s_name, setup in setups.items():
-        fam = (setup.duration_s, setup.control_period_s, setup.dt_s, setup.sensors, setup.gripper.voltage_limit_v)
+        fam = (
+            setup.duration_s,
+            setup.control_period_s,
+            setup.dt_s,
+            setup.sensors,
+            setup.gripper.voltage_limit_v,
+            setup.plant,
+        )
         for c_name in controllers:
             families.setdefault(fam, []).extend((s_name, c_name, seed) for seed in seeds)
     chunks = [

@@ -237,6 +237,10 @@ class MujocoPlant:
                 self._park(d)
             mujoco.mj_forward(m, d)
 
+    def penetration_mm(self) -> list[float]:
+        """Each element's deepest pad/can interpenetration now, mm (0 without contact)."""
+        return [max([0.0] + [-1000.0 * float(d.contact[i].dist) for i in range(d.ncon)]) for d in self._data]
+
     def _park(self, d: Any) -> None:
         """The dropped can, out of the way: a metre below the fingers, at rest relative to them."""
         d.qpos[self._can_q : self._can_q + 7] = (0.0, 0.0, d.qpos[0] - 1.0, 1.0, 0.0, 0.0, 0.0)

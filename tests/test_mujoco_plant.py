@@ -1,0 +1,248 @@
+"""The MuJoCo plant (nfgrip_cli.plant.mujoco_plant): the CLI and the Gymnasium environment on it, and checks
+that the model is right against hand calculations (thresholds, pulse slip, time-step convergence, a long hold).
+
+Everything but the missing-package message needs the ``mujoco`` extra (``pip install 'nfgrip[mujoco]'``)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from nfgrip_cli.cli import app
+from nfgrip_cli.plant.disturbances import Pulse
+from nfgrip_cli.plant.gripper import GRAVITY_M_S2, ObjectParams
+from nfgrip_cli.sim.rollout import Sim
+from nfgrip_cli.sim.setup import SimSetup
+
+runner = CliRunner()
+
+MU = ObjectParams().mu_static
+"""the MuJoCo model's one friction coefficient (the scenario's mu_static)"""
+MASS = 0.1
+
+
+def need_mujoco() -> Any:
+    return pytest.importorskip("mujoco", reason="mujoco is not installed (pip install 'nfgrip[mujoco]')")
+
+
+def hold_at(force_mn: float) -> Any:
+    """A controller that closes at 5 V until the force reads ``force_mn``, then holds (0 V: the worm drive)."""
+    state = {"held": False}
+
+    def ctrl(signals: Any) -> np.ndarray:
+        state["held"] = state["held"] or bool(signals["force"][0] >= force_mn)
+        return np.zeros(1) if state["held"] else np.full(1, 5.0)
+
+    return ctrl
+
+
+def run(setup: SimSetup, ctrl: Any) -> tuple[Sim, list[Any]]:
+    """The trial stepped by ``ctrl``; the state at every sample."""
+    sim = Sim(setup)
+    res = sim.reset()
+    states = [res.state]
+    while not sim.done:
+        res = sim.step(ctrl(res.signals))
+        states.append(res.state)
+    return sim, states
+
+
+# ----------------------------------------------------------------------------- the commands
+
+
+@pytest.mark.parametrize("scenario", ["standard", "sensor-failure"])
+def test_simulate_runs_on_the_mujoco_plant_with_plot_and_trace(tmp_path: Path, scenario: str) -> None:
+    need_mujoco()
+    pytest.importorskip("matplotlib")
+    plot, trace = tmp_path / "run.png", tmp_path / "run.csv"
+    args = ["simulate", "--plant", "mujoco", "-s", scenario, "--plot", str(plot), "--trace", str(trace), "--json"]
+    r = runner.invoke(app, args)
+    assert r.exit_code == 0, r.output
+    assert plot.stat().st_size > 1000
+    rows = trace.read_text().splitlines()
+    assert len(rows) > 400 and "force" in rows[0]
+    assert '"held": true' in r.output  # the shipped controller holds the can on this plant too
+    # the same scenario on the other plant gives other numbers: the plant was switched
+    other = runner.invoke(app, ["simulate", "-s", scenario, "--json"])
+    assert other.exit_code == 0 and other.output != r.output
+
+
+def test_a_scenario_chooses_its_plant_and_the_flag_overrides_it(tmp_path: Path) -> None:
+    need_mujoco()
+    f = tmp_path / "mj.yaml"
+    f.write_text("kind: scenario\nname: mj\nduration_s: 2.0\nplant: mujoco\n")
+    on_file = runner.invoke(app, ["simulate", "-s", str(f), "--json"])
+    flagged = runner.invoke(app, ["simulate", "-s", str(f), "--json", "--plant", "mujoco"])
+    coulomb = runner.invoke(app, ["simulate", "-s", str(f), "--json", "--plant", "nfgrip"])
+    assert on_file.exit_code == flagged.exit_code == coulomb.exit_code == 0
+    assert on_file.output == flagged.output != coulomb.output
+
+
+def test_bad_plant_and_a_step_too_long_for_mujoco_are_one_line_errors(tmp_path: Path) -> None:
+    r = runner.invoke(app, ["simulate", "--plant", "bullet"])
+    assert r.exit_code == 2 and "--plant 'bullet': one of nfgrip, mujoco" in r.output
+    f = tmp_path / "coarse.yaml"
+    f.write_text("kind: scenario\nname: coarse\nphysics_step_s: 0.017\nplant: mujoco\n")
+    r = runner.invoke(app, ["simulate", "-s", str(f)])
+    assert r.exit_code == 2 and "physics_step_s" in r.output and "at most 0.001 s" in r.output
+    assert len(r.output.strip().splitlines()) == 1
+
+
+def test_without_mujoco_the_plant_is_an_exit_2_message(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
+    r = runner.invoke(app, ["simulate", "--plant", "mujoco"])
+    assert r.exit_code == 2
+    assert "pip install 'nfgrip[mujoco]'" in r.output and "Traceback" not in r.output
+
+
+def test_the_gymnasium_environment_on_mujoco_passes_the_checker() -> None:
+    need_mujoco()
+    gym = pytest.importorskip("gymnasium")
+    from gymnasium.utils.env_checker import check_env
+
+    import nfgrip_cli.gym  # noqa: F401  (registers the ids)
+
+    env = gym.make("nfgrip/GripperMujoco-v0")
+    assert env.unwrapped.sim.setup.plant == "mujoco"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught if "symmetric" not in str(w.message)] == []
+    obs, info = env.reset(seed=3)
+    for _ in range(80):  # close for 80 periods (1.36 s): the can is gripped and lifted
+        obs, _, terminated, _, info = env.step(np.array([5.0 if info["force_n"] < 1.5 else 0.0], dtype=np.float32))
+    assert not terminated and info["force_n"] > 1.0 and obs[1] > 1000
+
+
+def test_results_are_deterministic_and_batches_equal_single_runs() -> None:
+    need_mujoco()
+    base = SimSetup(duration_s=2.0, plant="mujoco", pulses=(Pulse(1.5, 0.003, 10.0),))
+    heavier = dataclasses.replace(base, obj=ObjectParams(mass_kg=0.15))
+    a = Sim([base, heavier])
+    b = Sim([base, heavier])
+    ra, rb = a.reset(), b.reset()
+    singles = [Sim(s) for s in (base, heavier)]
+    for s in singles:
+        s.reset()
+    for _ in range(a.n_steps):
+        v = np.where(ra.signals["force"] < 1600, 5.0, 0.0)
+        ra, rb = a.step(v), b.step(v)
+        for i, s in enumerate(singles):
+            s.step(v[i : i + 1])
+    for f in ("x_mm", "s_m", "force_N", "slip_path_mm"):
+        assert np.array_equal(getattr(ra.state, f), getattr(rb.state, f)), f
+        one = np.array([getattr(s.state, f)[0] for s in singles])
+        assert np.array_equal(getattr(ra.state, f), one), f
+    assert min(ra.state.s_m) > 0.0005 and ra.state.s_m[0] != ra.state.s_m[1]  # both slipped, each its own way
+
+
+# ----------------------------------------------------------------------------- the model against hand calculations
+
+THRESHOLD_TOLERANCE = 0.02
+"""the acceleration at which slip begins is within 2 % of 2 mu F / m - g"""
+
+
+def test_the_friction_limited_acceleration_is_the_hand_threshold() -> None:
+    need_mujoco()
+    # hold at about 1.6 N, then ramp the arm's acceleration up at 5 m/s^2 per second from 1.5 s
+    ramp = ((0.0, 0.0), (1.5, 0.0), (7.5, 30.0))
+    sim, states = run(SimSetup(duration_s=7.5, plant="mujoco", accel_points=ramp), hold_at(1100.0))
+    t = np.arange(len(states)) * sim.period_s
+    k0 = int(np.searchsorted(t, 1.5))
+    force = states[k0].force_N[0]
+    s = np.array([st.s_m[0] for st in states])
+    onset = k0 + int(np.argmax(s[k0:] - s[k0] > 50e-6))  # slid 0.05 mm since the ramp began
+    a_onset = 5.0 * (t[onset] - 1.5)
+    hand = 2 * MU * force / MASS - GRAVITY_M_S2
+    assert 15.0 < hand < 25.0  # the grip is what the test means it to be
+    print(f"threshold: F {force:.4f} N, onset {a_onset:.3f} m/s^2, hand {hand:.3f} m/s^2")
+    assert abs(a_onset - hand) <= THRESHOLD_TOLERANCE * hand, (a_onset, hand)
+
+
+PULSE_TOLERANCE = 0.10
+"""the slip of a 10 N x 3 ms pulse is within 10 % of the rigid Coulomb hand calculation (MuJoCo's soft
+contact presses harder for the first milliseconds of a fast slip, so it slips less)"""
+
+
+def pulse_slip(force_n: float, pulse_n: float = 10.0, width_s: float = 0.003, m: float = MASS) -> float:
+    """Rigid Coulomb slip of a pulse, m: kinetic friction 2 mu F during the pulse and after it until it stops."""
+    fric = 2 * MU * force_n
+    a1 = (m * GRAVITY_M_S2 + pulse_n - fric) / m
+    u1 = a1 * width_s
+    a2 = (fric - m * GRAVITY_M_S2) / m
+    return 0.5 * a1 * width_s**2 + u1 * u1 / (2 * a2)
+
+
+def test_the_slip_of_a_pulse_is_the_hand_calculation() -> None:
+    need_mujoco()
+    setup = SimSetup(duration_s=3.5, plant="mujoco", pulses=(Pulse(3.0, 0.003, 10.0),))
+    sim, states = run(setup, hold_at(1100.0))
+    k = int(3.0 / sim.period_s)
+    before = states[k]
+    slip = states[-1].s_m[0] - before.s_m[0]
+    hand = pulse_slip(before.force_N[0])
+    assert 1.0e-3 < hand < 3.0e-3
+    print(f"pulse: F {before.force_N[0]:.4f} N, slip {slip * 1000:.4f} mm, hand {hand * 1000:.4f} mm")
+    assert abs(slip - hand) <= PULSE_TOLERANCE * hand, (slip, hand)
+    assert not states[-1].dropped[0]
+
+
+STEP_SLIP_TOLERANCE = 0.05
+"""halving the physics step changes the slip of the standard pattern by less than 5 % (and not the outcome)"""
+
+
+def test_halving_the_time_step_changes_hold_and_slip_little() -> None:
+    need_mujoco()
+    from nfgrip_cli.build import load_controller, setup_from_scenario
+    from nfgrip_cli.cli.common import load_scenario
+    from nfgrip_cli.sim.rollout import rollout
+
+    ctrl = load_controller("table-5.1-supervised").controller
+    base = dataclasses.replace(setup_from_scenario(load_scenario("standard").spec), plant="mujoco")
+    traces = [rollout(dataclasses.replace(base, dt_s=dt), ctrl) for dt in (0.001, 0.0005)]
+    coarse, fine = traces
+    print(f"time step: slip {coarse.slip_total_mm[0]:.4f} mm at 1 ms, {fine.slip_total_mm[0]:.4f} mm at 0.5 ms")
+    assert coarse.dropped[0] == fine.dropped[0] and coarse.crushed[0] == fine.crushed[0]
+    assert abs(coarse.slip_total_mm[0] - fine.slip_total_mm[0]) <= STEP_SLIP_TOLERANCE * fine.slip_total_mm[0], (
+        coarse.slip_total_mm,
+        fine.slip_total_mm,
+    )
+
+
+HOLD_PENETRATION_MM = 0.2
+"""a 60 s hold at rest: the pads sink into the can by less than 0.2 mm"""
+HOLD_DRIFT_MM = 0.01
+"""... the can creeps by less than 0.01 mm after lift-off, and never moves faster than 0.01 mm/s"""
+
+
+def test_a_minute_held_at_rest_neither_sinks_in_nor_gains_energy() -> None:
+    need_mujoco()
+    setup = SimSetup(duration_s=61.0, plant="mujoco")
+    sim = Sim(setup)
+    res = sim.reset()
+    ctrl = hold_at(1600.0)
+    depth, speeds, s_after = [], [], []
+    while not sim.done:
+        res = sim.step(ctrl(res.signals))
+        if res.t_s > 1.5:
+            assert sim._mj is not None
+            depth.append(sim._mj.penetration_mm()[0])
+            speeds.append(abs(res.state.u_m_s[0]))
+            s_after.append(res.state.s_m[0])
+    drift = (s_after[-1] - s_after[0]) * 1000
+    print(f"hold: depth {max(depth):.4f} mm, speed {max(speeds) * 1000:.2e} mm/s, drift {drift:.2e} mm")
+    assert not res.state.dropped[0] and res.state.force_N[0] > 1.5
+    assert max(depth) < HOLD_PENETRATION_MM, max(depth)
+    assert max(speeds) * 1000 < 0.01, max(speeds)
+    assert abs(s_after[-1] - s_after[0]) * 1000 < HOLD_DRIFT_MM, (s_after[0], s_after[-1])
+    # the relative kinetic energy at the end is no more than at the start of the hold (no energy gain)
+    assert 0.5 * MASS * speeds[-1] ** 2 <= 0.5 * MASS * max(speeds[:10]) ** 2 + 1e-15
+    assert math.isfinite(res.state.x_mm[0])
