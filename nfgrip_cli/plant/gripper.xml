@@ -26,17 +26,25 @@
     <body name="carriage" pos="0 0 0">
       <joint name="arm" type="slide" axis="0 0 1" damping="0"/>
       <inertial pos="0 0 0.1" mass="$carriage_mass" diaginertia="0.01 0.01 0.01"/>
-      <body name="pad_l" pos="-$pad_x 0 0">
-        <joint name="pad_l" type="slide" axis="1 0 0"/>
-        <geom name="pad_l" type="sphere" size="$pad_t" mass="$pad_mass"
-              contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
-        <site name="touch_l" type="sphere" size="$site_r"/>
+      <body name="drive_l" pos="-$pad_x 0 0">
+        <joint name="drive_l" type="slide" axis="1 0 0"/>
+        <inertial pos="0 0 0" mass="$drive_mass" diaginertia="1e-4 1e-4 1e-4"/>
+        <body name="pad_l">
+          <joint name="pad_l" type="slide" axis="1 0 0" stiffness="$pad_k" damping="$pad_c"/>
+          <geom name="pad_l" type="sphere" size="$pad_t" mass="$pad_mass"
+                contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+          <site name="touch_l" type="sphere" size="$site_r"/>
+        </body>
       </body>
-      <body name="pad_r" pos="$pad_x 0 0">
-        <joint name="pad_r" type="slide" axis="-1 0 0"/>
-        <geom name="pad_r" type="sphere" size="$pad_t" mass="$pad_mass"
-              contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
-        <site name="touch_r" type="sphere" size="$site_r"/>
+      <body name="drive_r" pos="$pad_x 0 0">
+        <joint name="drive_r" type="slide" axis="-1 0 0"/>
+        <inertial pos="0 0 0" mass="$drive_mass" diaginertia="1e-4 1e-4 1e-4"/>
+        <body name="pad_r">
+          <joint name="pad_r" type="slide" axis="-1 0 0" stiffness="$pad_k" damping="$pad_c"/>
+          <geom name="pad_r" type="sphere" size="$pad_t" mass="$pad_mass"
+                contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+          <site name="touch_r" type="sphere" size="$site_r"/>
+        </body>
       </body>
     </body>
     <body name="can" pos="0 0 0">
@@ -55,8 +63,10 @@
     <weld name="support" body1="can" body2="carriage" solref="$solref_weld"/>
   </equality>
   <actuator>
-    <position name="drive_l" joint="pad_l" kp="$pad_k" kv="$pad_c"/>
-    <position name="drive_r" joint="pad_r" kp="$pad_k" kv="$pad_c"/>
+    <general name="motor_l" joint="drive_l" dyntype="filterexact" dynprm="$tau" actearly="true"
+             ctrlrange="-$v_lim $v_lim" gainprm="$servo_gain" biastype="affine" biasprm="0 0 -$servo_kv"/>
+    <general name="motor_r" joint="drive_r" dyntype="filterexact" dynprm="$tau" actearly="true"
+             ctrlrange="-$v_lim $v_lim" gainprm="$servo_gain" biastype="affine" biasprm="0 0 -$servo_kv"/>
   </actuator>
   <sensor>
     <touch name="force_l" site="touch_l"/>

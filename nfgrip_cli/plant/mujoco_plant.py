@@ -59,11 +59,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from .gripper import GRAVITY_M_S2, GripperParams, ObjectParams, PlantState, param_float
+from .gripper import GRAVITY_M_S2, GripperParams, ObjectParams, PlantState
 
 #: the carriage's mass, kg (the arm's slide): heavy, so that the can's reaction (a few N) changes its
 #: acceleration by a few mm/s^2 at most
 CARRIAGE_MASS_KG = 1000.0
+#: each finger drive's mass, kg, and its velocity servo's gain, N s/m: the grip's reaction F back-drives it
+#: at F / gain (2e-7 m/s at 20 N: the worm drive)
+DRIVE_MASS_KG = 0.2
+SERVO_GAIN_N_S_PER_M = 1.0e8
 #: each pad's mass, kg
 PAD_MASS_KG = 0.02
 #: the pad spring's damping ratio (dimensionless)
@@ -120,6 +124,12 @@ def model_xml(params: dict[str, float], dt: float) -> str:
         "carriage_mass": CARRIAGE_MASS_KG,
         "pad_x": can_r + params["gap_mm"] / 1000.0 + PAD_RADIUS_M,
         "pad_k": k_pad,
+        "drive_mass": DRIVE_MASS_KG,
+        "x_max": (params["gap_mm"] + params["max_squeeze_mm"]) / 1000.0,
+        "tau": params["tau_s"],
+        "v_lim": params["voltage_limit_v"],
+        "servo_gain": SERVO_GAIN_N_S_PER_M * params["kv_mm_s_per_volt"] / 1000.0,
+        "servo_kv": SERVO_GAIN_N_S_PER_M,
         "pad_c": pad_damping(k_pad),
         "pad_t": PAD_RADIUS_M,
         "pad_mass": PAD_MASS_KG,
@@ -187,27 +197,24 @@ class MujocoPlant:
     """
 
     def __init__(self, gripper: GripperParams, obj: ObjectParams, batch: int, dt: float):
-        from .gripper import prepare
-
         mujoco = load_mujoco()
         check_setup(dt)
         self._mj = mujoco
         self.batch, self.dt = batch, float(dt)
         self._models: list[Any] = []
         self._data: list[Any] = []
-        self._motor: list[Any] = []
         self._consts: list[tuple[float, ...]] = []
+        self._kv: list[float] = []
         for b in range(batch):
             p = element_params(gripper, obj, b)
             model = _compiled(tuple(sorted(p.items())), self.dt)
             self._models.append(model)
             self._data.append(mujoco.MjData(model))
-            one = _one(gripper, obj, b)
-            self._motor.append(prepare(one[0], one[1], self.dt, scalar=True))
-            k = p["stiffness_n_per_mm"] * 1000.0
             sub = float(model.body_subtreemass[model.body("carriage").id])
-            self._consts.append((pad_damping(k) / k, sub, param_float(_at(gripper.finger_length_mm, b)) / 1000.0,
-                                 param_float(_at(obj.crush_force_n, b))))  # fmt: skip
+            x_max = (p["gap_mm"] + p["max_squeeze_mm"]) / 1000.0
+            length, crush = _at(gripper.finger_length_mm, b) / 1000.0, _at(obj.crush_force_n, b)
+            self._consts.append((sub, length, crush, x_max, p["stiffness_n_per_mm"] * 1000.0))
+            self._kv.append(p["kv_mm_s_per_volt"])
         self._lost = [0] * batch
         """each element's physics steps since its pad last had contact"""
         self._drop_steps = max(1, round(DROP_AFTER_S / self.dt))
@@ -216,21 +223,24 @@ class MujocoPlant:
         self._can_q = int(m0.joint("can").qposadr[0])
         self._can_v = int(m0.joint("can").dofadr[0])
         self._pad_q = (int(m0.joint("pad_l").qposadr[0]), int(m0.joint("pad_r").qposadr[0]))
+        self._pad_j = (int(m0.joint("pad_l").id), int(m0.joint("pad_r").id))
+        self._drive_q = (int(m0.joint("drive_l").qposadr[0]), int(m0.joint("drive_r").qposadr[0]))
+        self._drive_v = (int(m0.joint("drive_l").dofadr[0]), int(m0.joint("drive_r").dofadr[0]))
 
     def start(self, state: PlantState, mask: Any = None) -> None:
         """Put the elements in ``mask`` (default all) where ``state`` says: the drives at ``x``, ``v``; the pads
-        where the spring holds the force ``F`` against the can; the can ``s`` below its place between the
+        where their springs hold the force ``F`` against the can; the can ``s`` below its place between the
         fingers, moving down at ``u`` relative to them (fresh: all zero, the can on its support)."""
         mujoco = self._mj
         for b in range(self.batch) if mask is None else np.flatnonzero(mask).tolist():
             m, d = self._models[b], self._data[b]
             mujoco.mj_resetData(m, d)
             self._lost[b] = 0
-            x_m = float(state.x_mm[b]) / 1000.0
-            k = float(m.actuator_gainprm[0, 0])
-            pad = x_m - float(state.force_N[b]) / k if state.force_N[b] > 0 else x_m
-            d.qpos[self._pad_q[0]] = d.qpos[self._pad_q[1]] = pad
-            d.ctrl[:] = x_m + self._consts[b][0] * float(state.v_mm_s[b]) / 1000.0
+            x, v = float(state.x_mm[b]) / 1000.0, float(state.v_mm_s[b]) / 1000.0
+            k = float(m.jnt_stiffness[self._pad_j[0]])
+            for dq, dv, pq in zip(self._drive_q, self._drive_v, self._pad_q, strict=True):
+                d.qpos[dq], d.qvel[dv], d.qpos[pq] = x, v, -float(state.force_N[b]) / k
+            d.act[:] = v / (self._kv[b] / 1000.0)  # the motor's lag state: the speed it is at, in volts
             d.qpos[self._can_q + 2] = -float(state.s_m[b])
             d.qvel[self._can_v + 2] = -float(state.u_m_s[b])
             if state.dropped[b]:
@@ -261,6 +271,13 @@ class MujocoPlant:
         """The ``n_sub`` physics steps ``j0 ..`` of a control period from ``prev`` with ``voltage`` (V, ``(B,)``)
         held; ``acc[j - offset]``/``fext[j]`` are the steps' arm accelerations and pulse forces (floats shared by
         the batch, or ``(B,)`` arrays), ``t[j]`` their start times, ``liftoff`` the lift-off time(s)."""
+        if type(prev.x_mm) is not np.ndarray:  # the scalar backend: one plant, its state in Python numbers
+            acc_f = [float(x) for x in acc[j0 - offset : j0 - offset + n_sub]]
+            steps = range(j0, j0 + n_sub)
+            one = self._one(
+                0, _fields(prev), float(voltage), acc_f, [fext[j] for j in steps], t[j0 : j0 + n_sub], float(liftoff)
+            )
+            return PlantState(*one[:6], one[8], one[6], one[9], one[7])
         B = self.batch
         out = [np.empty(B) for _ in range(8)]
         flags = [np.empty(B, dtype=bool) for _ in range(2)]
@@ -269,10 +286,11 @@ class MujocoPlant:
         steps = range(j0, j0 + n_sub)
         shared_a = not acc or np.ndim(acc[j0 - offset]) == 0
         shared_f = not fext or np.ndim(fext[j0]) == 0
+        ts = [t[j] for j in steps]
         for b in range(B):
-            a_b = [acc[j - offset] if shared_a else acc[j - offset][b] for j in steps]
-            f_b = [fext[j] if shared_f else fext[j][b] for j in steps]
-            res = self._one(b, prev, float(volts[b]), a_b, f_b, [t[j] for j in steps], float(lifts[b]))
+            a_b = [float(acc[j - offset] if shared_a else acc[j - offset][b]) for j in steps]
+            f_b = [float(fext[j] if shared_f else fext[j][b]) for j in steps]
+            res = self._one(b, _fields(prev, b), float(volts[b]), a_b, f_b, ts, float(lifts[b]))
             for i in range(8):
                 out[i][b] = res[i]
             flags[0][b], flags[1][b] = res[8], res[9]
@@ -280,50 +298,78 @@ class MujocoPlant:
         return PlantState(x, v, u, s, path, force, flags[0], drop_at, flags[1], crush_at)
 
     def _one(
-        self, b: int, prev: PlantState, volts: float, acc: list[float], fext: list[float], ts: list[float], lift: float
+        self,
+        b: int,
+        prev: tuple[Any, ...],
+        volts: float,
+        acc: list[float],
+        fext: list[float],
+        ts: list[float],
+        lift: float,
     ) -> tuple[Any, ...]:
-        """One element's period: ``(x, v, u, s, path, F, dropped_at, crushed_at, dropped, crushed)``."""
-        from .gripper import _motor
+        """One element's period: ``(x, v, u, s, path, F, dropped_at, crushed_at, dropped, crushed)``.
 
+        The period's physics steps go to MuJoCo in runs of steps with the same inputs (``mj_step(nstep=n)``);
+        the outcomes are checked at the end of each run (at most a control period). A period in which the
+        drive could reach a travel limit is stepped one physics step at a time, the drives stopped at it.
+        """
         mujoco = self._mj
-        m, d, c = self._models[b], self._data[b], self._motor[b]
-        damp, sub, length, crush = self._consts[b]
-        x, v = float(prev.x_mm[b]), float(prev.v_mm_s[b])
-        dropped, crushed = bool(prev.dropped[b]), bool(prev.crushed[b])
-        drop_at, crush_at = float(prev.dropped_at_s[b]), float(prev.crushed_at_s[b])
-        qpos, qvel, ctrl, qfrc, sens = d.qpos, d.qvel, d.ctrl, d.qfrc_applied, d.sensordata
-        xfrc, eq, qc = d.xfrc_applied[self._can], d.eq_active, d.qfrc_constraint
-        zq, pad_q = self._can_q + 2, self._pad_q[0]
-        k_pad = float(m.actuator_gainprm[0, 0])
-        s0 = float(prev.s_m[b])
-        x_max = c.x_max_mm
-        force = 0.0
-        lost = self._lost[b]
-        for a, f, t0 in zip(acc, fext, ts, strict=True):
-            _, v, x = _motor(c, x, v, volts)
-            if x > x_max or x < 0.0:
-                x, v = min(max(x, 0.0), x_max), 0.0
-            ctrl[0] = ctrl[1] = (x + damp * v) / 1000.0
-            qfrc[0] = sub * (GRAVITY_M_S2 + a) - qc[0]
+        m, d = self._models[b], self._data[b]
+        sub, length, crush, x_max, k_pad = self._consts[b]
+        s0, path0, drop_at, crush_at, dropped, crushed = prev
+        qpos, qvel, sens = d.qpos, d.qvel, d.sensordata
+        xfrc, eq, qfrc = d.xfrc_applied[self._can], d.eq_active, d.qfrc_applied
+        zq, dq, pq = self._can_q + 2, self._drive_q[0], self._pad_q[0]
+        d.ctrl[:] = volts
+        # the travel over the period lies between x0 + T min(v0, v_ss, 0) and x0 + T max(v0, v_ss, 0)
+        x0, v0, v_ss, span = float(qpos[dq]), float(qvel[dq]), self._kv[b] / 1000.0 * volts, self.dt * len(acc)
+        limits = x0 + span * min(v0, v_ss, 0.0) < 0.0 or x0 + span * max(v0, v_ss, 0.0) > x_max
+        force, lost, n, i = 0.0, self._lost[b], len(acc), 0
+        while i < n:
+            a, f, supported = acc[i], fext[i], ts[i] < lift
+            j = i + 1
+            while j < n and acc[j] == a and fext[j] == f and (ts[j] < lift) == supported and not limits:
+                j += 1
+            qfrc[0] = sub * (GRAVITY_M_S2 + a)
             xfrc[2] = -f
-            supported = t0 < lift
             eq[0] = supported
-            mujoco.mj_step(m, d)
+            if limits:
+                mujoco.mj_step(m, d)
+                if not 0.0 <= qpos[dq] <= x_max:  # the end stop: the drive stops there (v = 0, the lag reset)
+                    for q in self._drive_q:
+                        qpos[q] = min(max(qpos[q], 0.0), x_max)
+                    for v in self._drive_v:
+                        qvel[v] = 0.0
+                    d.act[:] = 0.0
+            else:
+                mujoco.mj_step(m, d, nstep=j - i)
+            t_end = ts[j - 1] + self.dt
+            i = j
             force = 0.0 if dropped else float(sens[0])
             lost = lost + 1 if force <= 0.0 else 0
             if not dropped and not supported and (lost >= self._drop_steps or abs(qpos[0] - qpos[zq]) > length):
-                dropped, drop_at, force = True, t0 + c.dt, 0.0
+                dropped, drop_at, force = True, t_end, 0.0
                 self._park(d)
-            if not crushed and not dropped and k_pad * (ctrl[0] - qpos[pad_q]) > crush:
-                crushed, crush_at = True, t0 + c.dt
+            if not crushed and not dropped and -k_pad * qpos[pq] > crush:
+                crushed, crush_at = True, t_end
         self._lost[b] = lost
         if dropped:
             self._park(d)
             s, u = s0, 0.0
         else:
             s, u = float(qpos[0] - qpos[zq]), float(qvel[0] - qvel[self._can_v + 2])
-        path = float(prev.slip_path_mm[b]) + abs(s - s0) * 1000.0
+        path = path0 + abs(s - s0) * 1000.0
+        x, v = float(qpos[dq]) * 1000.0, float(qvel[dq]) * 1000.0
         return x, v, u, s, path, force, drop_at, crush_at, dropped, crushed
+
+
+def _fields(st: PlantState, b: int | None = None) -> tuple[Any, ...]:
+    """What a period needs of element ``b``'s state (of a scalar state when ``b`` is None), as Python numbers:
+    ``(s, slip_path, dropped_at, crushed_at, dropped, crushed)`` (the rest is in its ``MjData``)."""
+    names = ("s_m", "slip_path_mm", "dropped_at_s", "crushed_at_s", "dropped", "crushed")
+    if b is None:
+        return tuple(getattr(st, f) for f in names)
+    return tuple(getattr(st, f)[b].item() for f in names)
 
 
 def _at(x: Any, b: int) -> float:

@@ -135,9 +135,7 @@ class Sim:
         if shared.plant == "mujoco":
             from ..plant.mujoco_plant import MujocoPlant
 
-            if scalar:
-                raise InputError("the mujoco plant runs on the array backend (scalar=False)")
-            scalar, macro_steps = False, False
+            macro_steps = False
             self._mj = MujocoPlant(gripper, obj, batch, shared.dt_s)
         self._scalar = batch == 1 if scalar is None else bool(scalar)
         if self._scalar and batch != 1:
@@ -349,6 +347,8 @@ class Sim:
         if self._scalar:
             self._state = self._prev = scalar_state(fresh)
             self._v = 0.0
+            if self._mj is not None:
+                self._mj.start(fresh)
         else:
             self._state = merge_states(m, fresh, self._state)
             self._prev = None if self._prev is None else merge_states(m, fresh, self._prev)
@@ -460,7 +460,7 @@ class Sim:
             st = PlantState(*(np.array(getattr(initial, f), copy=True) for f in PlantState.__slots__))
             self._state = scalar_state(st) if self._scalar else st
         if self._mj is not None:
-            self._mj.start(self._state)
+            self._mj.start(self.state)
         self._v = 0.0 if self._scalar else np.zeros(self.batch)
         self._limit = None
         self._draw_noise()
