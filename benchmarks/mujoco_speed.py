@@ -39,7 +39,9 @@ def main() -> int:
     ap.add_argument("--check", action="store_true")
     args = ap.parse_args()
     net = network_from_spec(load_spec(resolve("table-5.1-supervised", "rulebases")).spec)
-    base = dataclasses.replace(setup_from_scenario(load_spec(resolve("sensor-failure", "scenarios")).spec), duration_s=6.0)
+    base = dataclasses.replace(
+        setup_from_scenario(load_spec(resolve("sensor-failure", "scenarios")).spec), duration_s=6.0
+    )
     n = round(args.minutes * 60 / 6.0)
     wall_mj = 0.0
     for plant in ("mujoco", "nfgrip"):

@@ -246,3 +246,27 @@ def test_a_minute_held_at_rest_neither_sinks_in_nor_gains_energy() -> None:
     # the relative kinetic energy at the end is no more than at the start of the hold (no energy gain)
     assert 0.5 * MASS * speeds[-1] ** 2 <= 0.5 * MASS * max(speeds[:10]) ** 2 + 1e-15
     assert math.isfinite(res.state.x_mm[0])
+
+
+def test_sweep_runs_on_the_mujoco_plant(tmp_path: Path) -> None:
+    need_mujoco()
+    (tmp_path / "short.yaml").write_text(
+        "kind: scenario\nname: short\nduration_s: 3.5\n"
+        "disturbances: {pulses: [{start_s: 3.0, width_s: 0.003, force_n: 10.0}]}\n"
+    )
+    (tmp_path / "sw.yaml").write_text(
+        "kind: sweep\nname: sw\nscenario: short.yaml\ncontrollers: [table-5.1-supervised]\n"
+        "parameters: [{path: object.mu_kinetic, values: [0.71, 0.91]}]\nmetrics: [held, slip_total_mm]\n"
+    )
+    outs = {}
+    for plant in ("mujoco", "nfgrip"):
+        out = tmp_path / f"{plant}.csv"
+        r = runner.invoke(app, ["sweep", str(tmp_path / "sw.yaml"), "--plant", plant, "--jobs", "1", "--out", str(out)])
+        assert r.exit_code == 0, r.output
+        rows = out.read_text().splitlines()[1:]
+        outs[plant] = [float(row.split(",")[-1]) for row in rows]
+    # MuJoCo has one friction coefficient (mu_static): the kinetic one changes nothing there, and the other
+    # plant, at mu_kinetic = mu_static, slips about as far (within 10 %)
+    mj, nf = outs["mujoco"], outs["nfgrip"]
+    assert mj[0] == mj[1] and nf[0] > nf[1]
+    assert abs(mj[1] - nf[1]) <= 0.1 * nf[1], (mj, nf)

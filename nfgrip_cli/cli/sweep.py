@@ -10,7 +10,7 @@ import typer
 
 from ..errors import InputError
 from ..resources import resolve
-from .common import check_folder, check_jobs, guarded, load_spec, nonempty_path
+from .common import PLANT_HELP, check_folder, check_jobs, check_plant, guarded, load_spec, nonempty_path, with_plant
 from .root import app
 
 
@@ -46,6 +46,7 @@ def sweep(
     seeds: Annotated[
         int | None, typer.Option(min=1, help="Runs per setup and controller (overrides the file's).")
     ] = None,
+    plant: Annotated[str | None, typer.Option(help=PLANT_HELP)] = None,
 ) -> None:
     """Run a grid of scenario parameters x controllers x seeds and write one CSV row per run."""
     from ..build import sweep_plan
@@ -60,10 +61,16 @@ def sweep(
     if plot_format not in FORMATS.values():
         raise InputError(f"--plot-format {plot_format!r}: one of {', '.join(FORMATS.values())}")
     check_jobs(jobs)
+    check_plant(plant)
     if plot is not None:
         check_folder(plot, "--plot")
     loaded = load_spec(resolve(file, "sweeps"), expect="sweep")
     plan, inputs = sweep_plan(loaded, seed=seed, seeds=seeds)
+    if plant is not None or any(s.plant == "mujoco" for s in plan.setups.values()):
+        import dataclasses
+
+        setups = {k: with_plant(s, plant) for k, s in plan.setups.items()}
+        plan = dataclasses.replace(plan, setups=setups)
     out_dest = check_destination(out_path or "-", "--out", protect=inputs, stdout_ok=True)
     plot_dests = {}
     if plot is not None:

@@ -5,14 +5,13 @@
 
   carriage  the gripper on a vertical slide ("arm"); the plant applies the force that gives it the arm's
             acceleration (its whole subtree's mass times g + a; it is heavy, so the can's reaction on it
-            changes that acceleration by less than 1e-5 m/s^2)
-  base_l/r  each finger's drive on a prismatic joint (positive = closing): a velocity servo on a heavy
-            body, so that volts become finger speed through a first-order lag exactly as the chapter's
-            motor (tau = mass / servo gain per step, see model_xml) and the load cannot back-drive it
-            (the worm drive)
-  pad_l/r   the finger's pad on a prismatic joint relative to its drive: a spring (the pad's compliance,
-            the scenario's contact stiffness) with damping, and soft contact with the can (solref/solimp,
-            elliptic friction cones)
+            hardly changes that acceleration)
+  drive_l/r each finger's drive on a prismatic joint (positive = closing): the chapter's motor as an
+            actuator, volts through the first-order lag tau (filterexact) to a stiff velocity servo at
+            Kv volts, which the grip cannot back-drive (the worm drive)
+  pad_l/r   the finger's pad, a sphere on a prismatic joint relative to its drive: a spring (the pad's
+            compliance, the scenario's contact stiffness) with damping, and soft contact with the can
+            (solref/solimp, elliptic friction cones, torsional friction)
   can       a free body: a cylinder of the scenario's mass and width, resting on the support (a weld to
             the carriage, switched off at lift-off) until lift-off
 -->

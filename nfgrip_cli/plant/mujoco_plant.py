@@ -9,24 +9,28 @@ sensors and their faults, the grip states, termination, the trace and the metric
 
 What the model is
 -----------------
-* **Motor and worm drive.** The drive is the chapter's, integrated exactly as by the other plant (the
-  same code, :func:`nfgrip_cli.plant.gripper.prepare`): the voltage ``V`` (clipped to the limit) sets the
-  closing speed through the first-order lag ``tau dv/dt = Kv V - v`` and the travel ``x`` (mm) is its
-  integral, limited to ``[0, gap + max_squeeze]``. The worm drive cannot be back-driven, so the grip's
-  reaction does not move it: ``x`` is where each finger's drive puts its pad's spring.
-* **Fingers and pads.** Each finger's pad is a body on a prismatic joint (positive = closing), pulled to
-  the drive's travel ``x`` by a spring of the scenario's contact stiffness ``k_c`` (N/mm) with damping
-  ratio :data:`PAD_DAMPING_RATIO` relative to the drive (a MuJoCo position actuator, ``kp = k_c``, whose
-  target is ``x + (c / k_c) dx/dt``): the pad's compliance.
+* **Motor and worm drive.** Each finger's drive is a body on a prismatic joint (positive = closing) moved
+  by a MuJoCo actuator with the chapter's motor in it: its activation is the voltage ``V`` (clipped to the
+  limit) through the first-order lag ``tau`` (``dyntype="filterexact"``: integrated exactly), and a velocity
+  servo of gain :data:`SERVO_GAIN_N_S_PER_M` drives the joint at ``Kv`` times it: ``tau dv/dt = Kv V - v``
+  as in the other plant, so the controllers see the same units. The servo is so stiff that the grip's
+  reaction hardly back-drives it (at 20 N, 0.2 µm/s: the worm drive). The travel ``x`` (mm) is limited to
+  ``[0, gap + max_squeeze]``: a drive that reaches an end stops there (``v = 0``, the lag reset, as in
+  the other plant).
+* **Pads.** Each finger's pad is a sphere of radius :data:`PAD_RADIUS_M` (a rubber fingertip: one contact
+  point, at the can's centre height) on a second prismatic joint relative to its drive, with a spring of
+  the scenario's contact stiffness ``k_c`` (N/mm) and damping ratio :data:`PAD_DAMPING_RATIO`: the pad's
+  compliance.
   Its contact with the can is MuJoCo's soft contact (``solref``/``solimp`` of :data:`SOLREF`,
   :data:`SOLIMP`; elliptic friction cones with one coefficient, the scenario's ``mu_static``: MuJoCo has
   no separate kinetic coefficient, and its friction is regularised, so the slip starts smoothly).
 * **The can.** A free body: a cylinder of the scenario's mass and width (diameter), height
   :data:`CAN_HEIGHT_M`, centred between the pads, resting on its support (a weld to the carriage) until
-  lift-off.
+  lift-off. The torsional friction of the contacts (:data:`TORSIONAL_FRICTION_M`) keeps it from turning
+  about the line through them.
 * **The arm.** The gripper hangs on a vertical slide; the plant applies to it the force that gives it the
   arm's acceleration ``a`` (m/s^2, up), its subtree's mass times ``g + a``. The carriage is heavy
-  (:data:`CARRIAGE_MASS_KG`), so the can's reaction changes that by less than 1e-5 m/s^2.
+  (:data:`CARRIAGE_MASS_KG`), so the can's reaction (a few N) changes that by a few mm/s^2 at most.
 * **Pulses** are external forces on the can's centre of mass (``xfrc_applied``; positive = down), the
   exact average over each physics step as for the other plant. **Gravity** 9.81 m/s^2.
 
@@ -42,9 +46,17 @@ see :data:`DROP_AFTER_S`, that do not crush a can); after a drop the can is park
 and ``F`` reads 0.
 
 Batches loop over the elements' ``MjData`` (each element its own inputs); MuJoCo is deterministic, so a
-trial's numbers depend on its inputs only (the sensor noise is the simulator's, drawn from the seed).
-The force reading is MuJoCo's touch sensor after the period's last step (it is computed at the start of
-a step: the contact force at the state one physics step before the sample).
+trial's numbers depend on its inputs only (the sensor noise is the simulator's, drawn from the seed), and
+an element gives the same numbers in any batch and alone (one plant runs the simulator's scalar backend).
+A period's physics steps go to MuJoCo in runs of steps with the same inputs (``mj_step(..., nstep=n)``);
+the outcomes are checked at the end of each run (so a drop is timed to within a control period). The force
+reading is MuJoCo's touch sensor after the period's last step (computed at the start of a step: the
+contact force one physics step before the sample).
+
+Differences from the nfgrip plant, by construction: one friction coefficient (no drop from static to
+kinetic friction once slipping), regularised friction (no sharp stick/slip threshold), series compliance
+(the pad's spring and the soft contact: 0.97 N per mm of travel at the defaults, against 1.0), the can's
+sag on its support (0.03 mm), the slip path summed per control period (reversals within a period cancel).
 """
 
 from __future__ import annotations
