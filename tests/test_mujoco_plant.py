@@ -270,3 +270,41 @@ def test_sweep_runs_on_the_mujoco_plant(tmp_path: Path) -> None:
     mj, nf = outs["mujoco"], outs["nfgrip"]
     assert mj[0] == mj[1] and nf[0] > nf[1]
     assert abs(mj[1] - nf[1]) <= 0.1 * nf[1], (mj, nf)
+
+
+def test_reproduce_plans_every_trial_on_the_chosen_plant_with_keys_of_its_own() -> None:
+    # planning only (no mujoco needed): the default's keys are as without the flag, mujoco's are others
+    from nfgrip_cli.repro.plan import build_plan, experiment_files
+    from nfgrip_cli.specs import load_spec
+
+    loaded = [load_spec(f, expect="experiment") for f in experiment_files(["figure-5.10"])]
+    default = build_plan(loaded, quick=True, seeds=2)
+    nfgrip = build_plan(loaded, quick=True, seeds=2, plant="nfgrip")
+    mj = build_plan(loaded, quick=True, seeds=2, plant="mujoco")
+    assert list(default.train) == list(nfgrip.train) and list(default.judge) == list(nfgrip.judge)
+    assert not set(mj.train) & set(default.train) and not set(mj.judge) & set(default.judge)
+    for job in mj.judge.values():
+        assert {setup.plant for _, setup in job.conditions} == {"mujoco"}
+    for job in mj.train.values():
+        source = job.config.source
+        assert getattr(source, "setup", None) is None or source.setup.plant == "mujoco"
+    for job in default.judge.values():
+        assert {setup.plant for _, setup in job.conditions} == {"nfgrip"}
+
+
+def test_a_batch_with_its_own_pulses_and_profiles_per_element() -> None:
+    need_mujoco()
+    one = SimSetup(duration_s=2.0, plant="mujoco", pulses=(Pulse(1.5, 0.003, 10.0),))
+    two = dataclasses.replace(one, pulses=(Pulse(1.6, 0.003, -10.0),), accel_points=((1.2, 0.0), (1.4, 5.0)))
+    sim = Sim([one, two])
+    res = sim.reset()
+    while not sim.done:
+        res = sim.step(np.where(res.signals["force"] < 1600, 5.0, 0.0))
+    alone = []
+    for setup in (one, two):
+        s = Sim(setup)
+        r = s.reset()
+        while not s.done:
+            r = s.step(np.where(r.signals["force"] < 1600, 5.0, 0.0))
+        alone.append(r.state.s_m[0])
+    assert res.state.s_m.tolist() == alone

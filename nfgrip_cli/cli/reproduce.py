@@ -9,7 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import check_folder, check_jobs, guarded, load_spec, nonempty_path, out
+from .common import PLANT_HELP, check_folder, check_jobs, check_plant, guarded, load_spec, nonempty_path, out
 from .progress import done_line
 from .root import app
 
@@ -39,6 +39,12 @@ def reproduce(
         str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
     ] = None,
     quiet: Annotated[bool, typer.Option(help="No progress on stderr (the summary and the last line stay).")] = False,
+    plant: Annotated[
+        str | None,
+        typer.Option(
+            help=PLANT_HELP + " Every trial, training and judging, runs on it (the calibration stays nfgrip's)."
+        ),
+    ] = None,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
     from ..experiments.executors import EXECUTORS
@@ -49,6 +55,11 @@ def reproduce(
     from ..repro.results import report_dict, report_json
 
     check_jobs(jobs)
+    check_plant(plant)
+    if plant == "mujoco":
+        from ..plant.mujoco_plant import load_mujoco
+
+        load_mujoco()
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
     check_folder(out_dir, "--out")
@@ -62,7 +73,7 @@ def reproduce(
         raise InputError(f"experiment {dup!r} is given twice")
     t0 = time.perf_counter()
     # every file read and checked before anything is written
-    plan = build_plan(loaded, quick=quick, seeds=seeds, seed=seed)
+    plan = build_plan(loaded, quick=quick, seeds=seeds, seed=seed, plant=plant)
     n_jobs = jobs or default_jobs()
     # every output and the cache checked before the work (no input overwritten)
     dests = check_destinations_in(
@@ -78,6 +89,8 @@ def reproduce(
     for row in rows:
         row["wall_s"] = float(outcome.payloads[row["key"]][1].get("wall_s", 0.0))
     report, tables = report_dict(plan, outcome.payloads)
+    if plant is not None:
+        report["plant"] = plant  # the default's report is as it was before there was a choice
     images = figures(plan, outcome.payloads)
     changed = _changed_constants(plan)
     provenance = {
@@ -93,7 +106,7 @@ def reproduce(
     outputs.append((dests["report.json"], report_json(report).encode()))
     outputs.append((dests["README.md"], readme(report, tables, plan, list(images), provenance).encode()))
     write_all(outputs)  # all or none
-    _print_summary(report, quick)
+    _print_summary(report, quick, plant)
     seconds = time.perf_counter() - t0
     workers = f"{n_jobs} process(es)"
     typer.echo(done_line(total, len(outcome.computed), damaged, seconds, workers, out_dir / "README.md"), err=True)
@@ -128,7 +141,7 @@ def _execute(
     return outcome, rows
 
 
-def _print_summary(report: dict[str, Any], quick: bool) -> None:
+def _print_summary(report: dict[str, Any], quick: bool, plant: str | None = None) -> None:
     """One row per claim: its verdict, the conditions that hold, the experiments that decide it."""
     from rich.table import Table
 
@@ -136,7 +149,13 @@ def _print_summary(report: dict[str, Any], quick: bool) -> None:
     from ..report.reproduce import summary_rows
     from ..repro.claims import SHORT
 
-    t = Table("claim", "verdict", "conditions", "experiments", title="nfgrip reproduce" + (" --quick" if quick else ""))
+    t = Table(
+        "claim",
+        "verdict",
+        "conditions",
+        "experiments",
+        title="nfgrip reproduce" + (" --quick" if quick else "") + (f" --plant {plant}" if plant else ""),
+    )
     for k, v, e, n in summary_rows(report):
         exps = report["claims"][k]["experiments"]
         shown = e if len(exps) <= 2 else f"{exps[0]} … {exps[-1]} ({len(exps)})"

@@ -296,8 +296,8 @@ class MujocoPlant:
         volts = np.broadcast_to(np.asarray(voltage, dtype=float), (B,))
         lifts = np.broadcast_to(np.asarray(liftoff, dtype=float), (B,))
         steps = range(j0, j0 + n_sub)
-        shared_a = not acc or np.ndim(acc[j0 - offset]) == 0
-        shared_f = not fext or np.ndim(fext[j0]) == 0
+        shared_a = np.ndim(acc[j0 - offset]) == 0
+        shared_f = np.ndim(fext[j0]) == 0
         ts = [t[j] for j in steps]
         for b in range(B):
             a_b = [float(acc[j - offset] if shared_a else acc[j - offset][b]) for j in steps]

@@ -225,6 +225,32 @@ def varied_setup(scenario: Loaded, v: Mapping[str, Any], loc: str) -> Any:
     return setup_from_scenario(varied)
 
 
+def on_plant(setup: Any, plant: str | None) -> Any:
+    """``setup`` on ``plant`` (None: as it is; see ``--plant``)."""
+    return setup if plant is None or plant == setup.plant else dataclasses.replace(setup, plant=plant)
+
+
+def plant_key(plant: str | None) -> dict[str, Any]:
+    """What a job's key holds of its plant: nothing for the default (the keys of the nfgrip plant's jobs are
+    as they were before there was a choice), else the plant's name."""
+    return {} if plant is None or plant == "nfgrip" else {"plant": plant}
+
+
+def on_plant_config(cfg: Any, plant: str | None) -> Any:
+    """A training configuration whose simulated source (on-line interactions, recorded demonstrations) runs
+    on ``plant``."""
+    from ..learn.train import OnlineSource, RecordSource
+
+    if plant is None:
+        return cfg
+    if isinstance(cfg.source, OnlineSource):
+        return dataclasses.replace(cfg, source=dataclasses.replace(cfg.source, setup=on_plant(cfg.source.setup, plant)))
+    if isinstance(cfg.source, RecordSource):
+        setups = tuple(on_plant(x, plant) for x in cfg.source.setups)
+        return dataclasses.replace(cfg, source=dataclasses.replace(cfg.source, setups=setups))
+    return cfg
+
+
 def condition_setup(exp_path: Path, i: int, cond: Any, extra: Mapping[str, Any] | None = None) -> tuple[Any, str]:
     """Condition ``i``'s setup (with the variation ``extra`` on top) and the digest of its scenario file;
     a variation that cannot be made is a :class:`FieldError` at the condition's field."""
@@ -310,7 +336,15 @@ def run_training_spec(
 
 
 def _new_training(
-    i: int, r: Any, spec: Any, base: Path, ep: ExperimentPlan, quick: bool, code: str, train: dict[str, TrainJob]
+    i: int,
+    r: Any,
+    spec: Any,
+    base: Path,
+    ep: ExperimentPlan,
+    quick: bool,
+    code: str,
+    train: dict[str, TrainJob],
+    plant: str | None = None,
 ) -> _Training:
     """Run ``i``'s training job (added to ``train`` unless an identical one is there) from its training
     file and the experiment's overrides (method, init, seeds, scenario, interactions or minutes); what
@@ -320,7 +354,7 @@ def _new_training(
     up = None if r.controller_from is None else ep.runs[r.controller_from]
     key = {"training_file": None if tlo is None else file_digest(tlo.path)}
     try:
-        tr = train_job(r.method, tspec, ep.seeds, f"{spec.name}: {r.label}", code, train, key, up)
+        tr = train_job(r.method, tspec, ep.seeds, f"{spec.name}: {r.label}", code, train, key, up, plant=plant)
     except FieldError:
         raise
     except NfgripError as e:
@@ -341,6 +375,7 @@ def train_job(
     key: Mapping[str, Any],
     up: RunPlan | None = None,
     variation: tuple[Loaded, Mapping[str, Any], str] | None = None,
+    plant: str | None = None,
 ) -> _Training:
     """The training job of ``tspec`` run as ``method`` on ``seeds`` (added to ``train`` unless an identical
     one is there). Its key holds the method, the budget, the bytes of every file the training reads, the
@@ -355,6 +390,7 @@ def train_job(
         scen, v, loc = variation
         setup = dataclasses.replace(varied_setup(scen, v, loc), duration_s=cfg.source.setup.duration_s)
         cfg = dataclasses.replace(cfg, source=dataclasses.replace(cfg.source, setup=setup))
+    cfg = on_plant_config(cfg, plant)
     interactions = getattr(cfg.source, "interactions", 0)
     start, start_name = cfg.init, cfg.init_name
     if method == "supervised" and cfg.from_scratch:
@@ -374,6 +410,7 @@ def train_job(
             "code": code,
             "controller_1": None if up is None else up.train_key,
             **key,
+            **plant_key(plant),
         }
     )
     if train_key not in train:
@@ -401,6 +438,7 @@ def judge_job(
     code: str,
     train: dict[str, TrainJob],
     judge: dict[str, JudgeJob],
+    plant: str | None = None,
 ) -> str:
     """Run ``i``'s judging job under the conditions ``conds`` (name, setup; ``cond_key``: what determines
     them), added to ``judge`` unless an identical one is there, with its limiter (relative to ``base``; a
@@ -424,7 +462,14 @@ def judge_job(
         except NfgripError as e:
             raise FieldError(f"runs[{i}].limiter", _problem("", e).message) from None
     judge_key = _key(
-        {"job": "judge", "train": tr.train_key, "conditions": cond_key, "limiter": lim_digest, "code": code}
+        {
+            "job": "judge",
+            "train": tr.train_key,
+            "conditions": cond_key,
+            "limiter": lim_digest,
+            "code": code,
+            **plant_key(plant),
+        }
     )
     if judge_key not in judge:
         judge[judge_key] = JudgeJob(
@@ -451,6 +496,7 @@ def _experiment_plan(
     code: str,
     train: dict[str, TrainJob],
     judge: dict[str, JudgeJob],
+    plant: str | None = None,
 ) -> ExperimentPlan:
     """One experiment file's runs: their training and judging jobs, added to ``train`` and ``judge``."""
     spec, base = lo.spec, lo.path.parent
@@ -461,7 +507,8 @@ def _experiment_plan(
     conds = []
     for i, c in enumerate(spec.conditions):
         try:
-            conds.append(condition_setup(lo.path, i, c))
+            setup, digest = condition_setup(lo.path, i, c)
+            conds.append((on_plant(setup, plant), digest))
         except NfgripError as e:
             problems.append(_problem(f"conditions[{i}].scenario", e))
     if problems:  # the runs are judged on every condition
@@ -477,9 +524,11 @@ def _experiment_plan(
             elif r.controller_from is not None and r.controller_from not in ep.runs:
                 continue
             else:
-                tr = _new_training(i, r, spec, base, ep, quick, code, train)
+                tr = _new_training(i, r, spec, base, ep, quick, code, train, plant)
             named = [(c.name, setup) for c, (setup, _) in zip(spec.conditions, conds, strict=True)]
-            judge_key = judge_job(i, r, spec.name, base, tr, named, cond_key, code, train, judge) if conds else None
+            judge_key = (
+                judge_job(i, r, spec.name, base, tr, named, cond_key, code, train, judge, plant) if conds else None
+            )
         except NfgripError as e:
             problems.append(_problem(f"runs[{i}]", e))
             continue
@@ -508,14 +557,23 @@ def _experiment_plan(
     return ep
 
 
-def build_plan(loaded: Sequence[Loaded], *, quick: bool, seeds: int | None = None, seed: int | None = None) -> Plan:
+def build_plan(
+    loaded: Sequence[Loaded],
+    *,
+    quick: bool,
+    seeds: int | None = None,
+    seed: int | None = None,
+    plant: str | None = None,
+) -> Plan:
     """Every experiment's jobs, keyed; identical jobs of several experiments are one job. ``seeds`` and
-    ``seed`` (the first) override the files'."""
+    ``seed`` (the first) override the files'; ``plant`` (``--plant``) runs every simulated trial, training
+    and judging, on that plant (None: each scenario's)."""
     code = code_digest()
     train: dict[str, TrainJob] = {}
     judge: dict[str, JudgeJob] = {}
     plans = [
-        _experiment_plan(lo, quick=quick, seeds=seeds, seed=seed, code=code, train=train, judge=judge) for lo in loaded
+        _experiment_plan(lo, quick=quick, seeds=seeds, seed=seed, code=code, train=train, judge=judge, plant=plant)
+        for lo in loaded
     ]
     return Plan(plans, train, judge, quick, calibration_job(quick, code))
 
