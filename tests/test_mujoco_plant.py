@@ -96,11 +96,24 @@ def test_bad_plant_and_a_step_too_long_for_mujoco_are_one_line_errors(tmp_path: 
     assert len(r.output.strip().splitlines()) == 1
 
 
-def test_without_mujoco_the_plant_is_an_exit_2_message(monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["simulate"],
+        ["sweep", "friction-mass", "--jobs", "1"],
+        ["reproduce", "figure-5.10", "--quick", "--jobs", "1"],
+        ["calibrate", "--quick"],
+    ],
+)
+def test_without_mujoco_the_plant_is_an_exit_2_message(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, command: list[str]
+) -> None:
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
-    r = runner.invoke(app, ["simulate", "--plant", "mujoco"])
-    assert r.exit_code == 2
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(app, [*command, "--plant", "mujoco"])
+    assert r.exit_code == 2, r.output
     assert "pip install 'nfgrip[mujoco]'" in r.output and "Traceback" not in r.output
+    assert list(tmp_path.iterdir()) == []  # nothing written
 
 
 def test_the_gymnasium_environment_on_mujoco_passes_the_checker() -> None:

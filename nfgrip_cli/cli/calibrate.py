@@ -12,14 +12,17 @@ import typer
 
 from ..errors import InputError
 from .common import (
+    PLANT_HELP,
     check_folder,
     check_jobs,
+    check_plant,
     guarded,
     load_rulebase,
     load_scenario,
     network_from_spec,
     nonempty_path,
     out,
+    with_plant,
 )
 from .root import app
 
@@ -41,6 +44,13 @@ def calibrate(
         typer.Option("--at", help="Sweep around NAME=VALUE instead of the shipped value (repeat; names as printed)."),
     ] = None,
     plot: Annotated[bool, typer.Option(help="Draw region.png (needs matplotlib, the 'plot' extra).")] = True,
+    plant: Annotated[
+        str | None,
+        typer.Option(
+            help=PLANT_HELP + " On mujoco the same free parameters map onto its model (mu_s: its one friction "
+            "coefficient, so mu_k/mu_s changes nothing; k_c: the pads' springs)."
+        ),
+    ] = None,
 ) -> None:
     """Sweep the plant's free parameters and report where each of the chapter's qualitative facts holds."""
     from ..build import setup_from_scenario
@@ -57,8 +67,9 @@ def calibrate(
     if jobs < 0:
         raise InputError(f"--jobs {jobs}: must be >= 0 (0: one per core)")
     check_jobs(jobs)
+    check_plant(plant)
     check_folder(out_dir, "--out")
-    scen = {s: setup_from_scenario(load_scenario(s).spec) for s in cal_mod.SCENARIOS}
+    scen = {s: with_plant(setup_from_scenario(load_scenario(s).spec), plant) for s in cal_mod.SCENARIOS}
     ctrls = {c: NetworkController(network_from_spec(load_rulebase(c).spec), c) for c in cal_mod.CONTROLLERS}
     point = _centre(cal_mod.point_of(scen["standard"], cal_mod.PARAMETERS), cal_mod.PARAMETERS, centre or [])
     if plot:
