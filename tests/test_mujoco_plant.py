@@ -321,3 +321,16 @@ def test_a_batch_with_its_own_pulses_and_profiles_per_element() -> None:
             r = s.step(np.where(r.signals["force"] < 1600, 5.0, 0.0))
         alone.append(r.state.s_m[0])
     assert res.state.s_m.tolist() == alone
+
+
+def test_study_plans_every_trial_on_the_chosen_plant_with_keys_of_its_own() -> None:
+    from nfgrip_cli.repro.study import plan_study
+    from nfgrip_cli.resources import resolve
+    from nfgrip_cli.specs import load_spec
+
+    lo = load_spec(resolve("fault-onset", "studies"), expect="study")
+    default, mj = plan_study(lo), plan_study(lo, "mujoco")
+    assert not set(mj.train) & set(default.train)
+    plants = {job.config.source.setup.plant for job in mj.train.values()}
+    assert plants == {"mujoco"}
+    assert {job.config.source.setup.plant for job in default.train.values()} == {"nfgrip"}

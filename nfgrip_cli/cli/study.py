@@ -14,7 +14,7 @@ import typer
 
 from ..errors import InputError
 from ..resources import resolve
-from .common import check_folder, check_jobs, guarded, load_spec, nonempty_path
+from .common import PLANT_HELP, check_folder, check_jobs, check_plant, guarded, load_spec, nonempty_path
 from .root import app
 
 
@@ -36,6 +36,7 @@ def study(
         str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
     ] = None,
     quiet: Annotated[bool, typer.Option(help="No progress on stderr.")] = False,
+    plant: Annotated[str | None, typer.Option(help=PLANT_HELP + " Every trial of every cell runs on it.")] = None,
 ) -> None:
     """Train every cell of a study's grid on its seeds (cached by content), summarise each cell with
     bootstrap intervals, apply the file's selection rule and re-run its cell on fresh seeds."""
@@ -51,9 +52,14 @@ def study(
     if executor_name not in EXECUTORS:
         raise InputError(f"--executor {executor_name!r}: one of {', '.join(EXECUTORS)}")
     check_jobs(jobs)
+    check_plant(plant)
+    if plant == "mujoco":
+        from ..plant.mujoco_plant import load_mujoco
+
+        load_mujoco()
     check_folder(out_dir, "--out")
     loaded = load_spec(resolve(file, "studies"), expect="study")
-    sp = plan_study(loaded)  # every cell checked before any work
+    sp = plan_study(loaded, plant)  # every cell checked before any work
     metric = metric_of(sp)
     n_jobs = jobs or default_jobs()
     names = ["study.csv", "summary.csv", "README.md", "figure.png"]
@@ -95,7 +101,7 @@ def study(
         "workers": n_jobs,
         "executor": executor_name,
     }
-    command = "nfgrip study " + shlex.join([file, "--out", str(out_dir)])
+    command = "nfgrip study " + shlex.join([file, "--out", str(out_dir), *(["--plant", plant] if plant else [])])
     outputs = [
         (dests["study.csv"], table_csv(res.rows).encode()),
         (dests["summary.csv"], table_csv(res.summary + res.fresh_summary).encode()),

@@ -27,6 +27,7 @@ from .plan import (
     condition_setup,
     file_digest,
     judge_job,
+    on_plant,
     relative_name,
     run_training_spec,
     train_job,
@@ -273,9 +274,10 @@ def _base(lo: Loaded) -> _Base:
     return _Base(tspec, src.method, run, elo.path.parent, conds, key, where, elo.spec.runs.index(run))
 
 
-def plan_study(lo: Loaded) -> StudyPlan:
-    """Every cell of the study and its jobs, checked before any work (errors name the study file's line)."""
-    pl = _Planner(lo)
+def plan_study(lo: Loaded, plant: str | None = None) -> StudyPlan:
+    """Every cell of the study and its jobs, checked before any work (errors name the study file's line);
+    ``plant`` (``--plant``) runs every simulated trial on that plant (None: each scenario's)."""
+    pl = _Planner(lo, plant)
     for k, combo in enumerate(itertools.product(*pl.values)):
         pl.cell(k, tuple(combo))
     pl.check()
@@ -296,10 +298,11 @@ class _Planner:
     """The study's cells and jobs as :func:`plan_study` builds them, and the problems found on the way
     (each once); the plan keeps :meth:`block` for the selection's fresh seeds."""
 
-    def __init__(self, lo: Loaded):
+    def __init__(self, lo: Loaded, plant: str | None = None):
         from ..specs.study import scenario_field
 
         self.lo, self.spec, self.here = lo, lo.spec, lo.path.parent
+        self.plant = plant
         self.base = _base(lo)
         self.problems: list[Problem] = []
         self._seen: set[tuple[str, str]] = set()
@@ -432,7 +435,7 @@ class _Planner:
         # a supervised training does not read the scenario's variation (its conditions do)
         key = self.base.key | {"study": tspec.model_dump(mode="json"), "variation": variation if online else {}}
         try:
-            tr = train_job(cell.method, tspec, block, label, self.code, self.sp.train, key, None, var)
+            tr = train_job(cell.method, tspec, block, label, self.code, self.sp.train, key, None, var, self.plant)
         except FieldError as e:  # a variation the interactions' scenario cannot take
             raise self._problem(cell, where, e, "scenario." + e.problem.loc.rpartition(".")[2]) from None
         except NfgripError as e:  # a start the method cannot take (init, method), a file that is not there
@@ -461,7 +464,9 @@ class _Planner:
             late = _past_end(setup, v, f"condition {c.name!r} ({setup.duration_s:g} s)")
             if late is not None:
                 raise _CellProblem(Problem(self._at(cell.values, late[0]), f"cell {where}: {late[1]}"))
-        named_setups = [(c.name, s) for (c, _), (s, _) in zip(base.conditions, conds, strict=True)]
+        named_setups = [
+            (c.name, on_plant(s, self.plant)) for (c, _), (s, _) in zip(base.conditions, conds, strict=True)
+        ]
         cond_key = [
             (c.model_dump(exclude={"scenario"}), dig, variation)
             for (c, _), (_, dig) in zip(base.conditions, conds, strict=True)
@@ -479,6 +484,7 @@ class _Planner:
                 self.code,
                 self.sp.train,
                 self.sp.judge,
+                self.plant,
             )
         except FieldError as e:
             raise _CellProblem(Problem("base.run", f"{e.problem.loc}: {e.problem.message}")) from None
