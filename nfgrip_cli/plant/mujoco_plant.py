@@ -287,9 +287,16 @@ class MujocoPlant:
             acc_f = [float(x) for x in acc[j0 - offset : j0 - offset + n_sub]]
             steps = range(j0, j0 + n_sub)
             one = self._one(
-                0, _fields(prev), float(voltage), acc_f, [fext[j] for j in steps], t[j0 : j0 + n_sub], float(liftoff)
+                0,
+                _fields(prev),
+                float(voltage),
+                acc_f,
+                [fext[j] for j in steps],
+                list(t[j0 : j0 + n_sub]),
+                float(liftoff),
             )
-            return PlantState(*one[:6], one[8], one[6], one[9], one[7])
+            x, v, u, s, path, force, drop_at, crush_at, dropped, crushed = one
+            return PlantState(x, v, u, s, path, force, dropped, drop_at, crushed, crush_at)
         B = self.batch
         out = [np.empty(B) for _ in range(8)]
         flags = [np.empty(B, dtype=bool) for _ in range(2)]
@@ -350,8 +357,8 @@ class MujocoPlant:
                 if not 0.0 <= qpos[dq] <= x_max:  # the end stop: the drive stops there (v = 0, the lag reset)
                     for q in self._drive_q:
                         qpos[q] = min(max(qpos[q], 0.0), x_max)
-                    for v in self._drive_v:
-                        qvel[v] = 0.0
+                    for dv in self._drive_v:
+                        qvel[dv] = 0.0
                     d.act[:] = 0.0
             else:
                 mujoco.mj_step(m, d, nstep=j - i)
