@@ -94,6 +94,9 @@ def test_bad_plant_and_a_step_too_long_for_mujoco_are_one_line_errors(tmp_path: 
     r = runner.invoke(app, ["simulate", "-s", str(f)])
     assert r.exit_code == 2 and "physics_step_s" in r.output and "at most 0.001 s" in r.output
     assert len(r.output.strip().splitlines()) == 1
+    f.write_text("kind: scenario\nname: coarse\nphysics_step_s: 0.017\n")  # the flag chooses the plant
+    r = runner.invoke(app, ["simulate", "-s", str(f), "--plant", "mujoco"])
+    assert r.exit_code == 2 and f"{f}: physics_step_s" in r.output and "at most 0.001 s" in r.output
 
 
 @pytest.mark.parametrize(

@@ -61,7 +61,7 @@ def simulate(
     scs = [load_scenario(s) for s in (scenario or [DEFAULT_SCENARIO])]
     controllers = dict(zip(labels([c.name for c in rbs]), [c.controller for c in rbs], strict=True))
     built = [
-        with_plant(setup_from_scenario(sc.spec), plant, f"{sc.path}" if plant is None else "--plant") for sc in scs
+        with_plant(setup_from_scenario(sc.spec), plant, f"{sc.path}: physics_step_s (--plant {plant})") for sc in scs
     ]
     setups = dict(zip(labels([sc.spec.name for sc in scs]), built, strict=True))
     inputs = tuple(p for c in rbs for p in c.files) + tuple(sc.path for sc in scs)
