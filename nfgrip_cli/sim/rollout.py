@@ -52,6 +52,13 @@ exactly). A batch runs its plant, and its sensors when every element shares its 
 kernels of :mod:`nfgrip_cli.sim.kernels` (:meth:`Sim._kernel_period`, :meth:`Sim._kernel_observe`; numba,
 the numbers of the numpy code here bit for bit; ``NFGRIP_NO_JIT=1`` runs numpy, see :mod:`.jit`).
 
+Plants. The mechanics of a period are the seam between the plant and the rest: ``SimSetup.plant``
+``"nfgrip"`` (the default) runs :mod:`nfgrip_cli.plant.gripper` as above; ``"mujoco"`` hands each period
+to :class:`nfgrip_cli.plant.mujoco_plant.MujocoPlant` (the voltage, the period's arm accelerations with the
+arm's limit, its pulse forces and lift-off), which returns the :class:`PlantState` after it. The sensors,
+faults, grip state, termination, reward, trace and metrics are this module's either way (the macro step and
+the compiled kernels are the nfgrip plant's; one MuJoCo plant still runs the scalar backend).
+
 A controller is any callable ``controller(signals) -> action``; ``signals`` maps the loop signals of
 :data:`~nfgrip_cli.sim.signals.LOOP_SIGNALS` (``slip`` mm/s, ``force`` mN, ``acceleration`` m/s^2 as
 measured, the ``voltage`` applied over the last period, V, and the ``desired_acceleration``, m/s^2) to
