@@ -249,8 +249,8 @@ def test_a_minute_held_at_rest_neither_sinks_in_nor_gains_energy() -> None:
     while not sim.done:
         res = sim.step(ctrl(res.signals))
         if res.t_s > 1.5:
-            assert sim._mj is not None
-            depth.append(sim._mj.penetration_mm()[0])
+            assert sim.mujoco is not None
+            depth.append(sim.mujoco.penetration_mm()[0])
             speeds.append(abs(res.state.u_m_s[0]))
             s_after.append(res.state.s_m[0])
     drift = (s_after[-1] - s_after[0]) * 1000

@@ -376,6 +376,11 @@ class Sim:
         return array_state(self._state) if self._scalar else self._state
 
     @property
+    def mujoco(self) -> MujocoPlant | None:
+        """The MuJoCo plant's mechanics (``plant: mujoco``; read it, do not step it), or None."""
+        return self._mj
+
+    @property
     def scalar(self) -> bool:
         """The plant and sensors run on Python floats (one plant), not on arrays."""
         return self._scalar
