@@ -94,9 +94,14 @@ def test_bad_plant_and_a_step_too_long_for_mujoco_are_one_line_errors(tmp_path: 
     r = runner.invoke(app, ["simulate", "-s", str(f)])
     assert r.exit_code == 2 and "physics_step_s" in r.output and "at most 0.001 s" in r.output
     assert len(r.output.strip().splitlines()) == 1
+    f.write_text("kind: scenario\nname: stiff\nplant: mujoco\ngripper: {stiffness_n_per_mm: 50}\n")
+    r = runner.invoke(app, ["simulate", "-s", str(f)])
+    assert r.exit_code == 2 and "gripper.stiffness_n_per_mm" in r.output and "up to 20 N/mm" in r.output
+    f.write_text("kind: scenario\nname: stiff\nphysics_step_s: 0.0005\ngripper: {stiffness_n_per_mm: 50}\n")
+    assert runner.invoke(app, ["simulate", "-s", str(f), "--plant", "mujoco", "--json"]).exit_code == 0  # 80 N/mm
     f.write_text("kind: scenario\nname: coarse\nphysics_step_s: 0.017\n")  # the flag chooses the plant
     r = runner.invoke(app, ["simulate", "-s", str(f), "--plant", "mujoco"])
-    assert r.exit_code == 2 and f"{f}: physics_step_s" in r.output and "at most 0.001 s" in r.output
+    assert r.exit_code == 2 and f"{f} (--plant mujoco): " in r.output and "physics steps of at most 0.001 s" in r.output
 
 
 @pytest.mark.parametrize(

@@ -136,7 +136,7 @@ def with_plant(setup: SimSetup, plant: str | None, where: str = "--plant") -> Si
 
         load_mujoco()
         try:
-            check_setup(setup.dt_s)
+            check_setup(setup.dt_s, setup.gripper.stiffness_n_per_mm)
         except InputError as e:
             raise InputError(f"{where}: {e}") from None
     return setup

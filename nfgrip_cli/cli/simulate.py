@@ -60,9 +60,7 @@ def simulate(
     rbs = [load_controller(r) for r in (rulebase or [DEFAULT_RULEBASE])]
     scs = [load_scenario(s) for s in (scenario or [DEFAULT_SCENARIO])]
     controllers = dict(zip(labels([c.name for c in rbs]), [c.controller for c in rbs], strict=True))
-    built = [
-        with_plant(setup_from_scenario(sc.spec), plant, f"{sc.path}: physics_step_s (--plant {plant})") for sc in scs
-    ]
+    built = [with_plant(setup_from_scenario(sc.spec), plant, f"{sc.path} (--plant {plant})") for sc in scs]
     setups = dict(zip(labels([sc.spec.name for sc in scs]), built, strict=True))
     inputs = tuple(p for c in rbs for p in c.files) + tuple(sc.path for sc in scs)
     trace_dest = check_destination(trace, "--trace", protect=inputs, stdout_ok=True)

@@ -191,12 +191,25 @@ def element_params(gripper: GripperParams, obj: ObjectParams, b: int) -> dict[st
     return out | {name: _at(getattr(obj, name), b) for name in PARAMS[6:]}
 
 
-def check_setup(dt: float) -> None:
-    """The MuJoCo plant's own bounds on a trial (an :class:`InputError` otherwise)."""
+def max_stiffness_n_per_mm(dt: float) -> float:
+    """The stiffest pad spring the model integrates stably at physics step ``dt``, N/mm: the spring's natural
+    frequency at most one radian per step (``k <= m_pad / dt^2``; 20 N/mm at 1 ms)."""
+    return PAD_MASS_KG / dt**2 / 1000.0
+
+
+def check_setup(dt: float, stiffness_n_per_mm: Any = 0.0) -> None:
+    """The MuJoCo plant's own bounds on a trial (an :class:`InputError` otherwise): the physics step, and the
+    pads' stiffness for it."""
     if dt > MAX_DT_S * (1 + 1e-9):
         raise InputError(
             f"the mujoco plant runs at physics steps of at most {MAX_DT_S:g} s (its contact's time constant is "
             f"{SOLREF[0]:g} s), got {dt:g} s"
+        )
+    k = float(np.max(stiffness_n_per_mm))
+    if k > max_stiffness_n_per_mm(dt) * (1 + 1e-9):
+        raise InputError(
+            f"the mujoco plant's pads are stable up to a contact stiffness of {max_stiffness_n_per_mm(dt):g} N/mm "
+            f"at physics steps of {dt:g} s (m_pad / dt^2), got {k:g} N/mm"
         )
 
 
@@ -210,7 +223,7 @@ class MujocoPlant:
 
     def __init__(self, gripper: GripperParams, obj: ObjectParams, batch: int, dt: float):
         mujoco = load_mujoco()
-        check_setup(dt)
+        check_setup(dt, gripper.stiffness_n_per_mm)
         self._mj = mujoco
         self.batch, self.dt = batch, float(dt)
         self._models: list[Any] = []

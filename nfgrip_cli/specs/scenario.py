@@ -14,6 +14,7 @@ from pydantic import Field
 from ..errors import Problem
 from ..plant.gripper import GripperParams, ObjectParams
 from ..plant.mujoco_plant import MAX_DT_S as MUJOCO_MAX_DT_S
+from ..plant.mujoco_plant import max_stiffness_n_per_mm
 from ..plant.sensors import SensorParams
 from .common import Int, Name, Real, Strict, Text
 
@@ -213,6 +214,15 @@ def _check_plant(spec: ScenarioSpec, errors: list[Problem]) -> None:
             Problem(
                 "physics_step_s",
                 f"the mujoco plant runs at physics steps of at most {MUJOCO_MAX_DT_S:g} s, got {spec.physics_step_s:g}",
+            )
+        )
+    elif spec.plant == "mujoco" and spec.gripper.stiffness_n_per_mm > max_stiffness_n_per_mm(spec.physics_step_s):
+        limit = max_stiffness_n_per_mm(spec.physics_step_s)
+        errors.append(
+            Problem(
+                "gripper.stiffness_n_per_mm",
+                f"the mujoco plant's pads are stable up to {limit:g} N/mm at physics steps of "
+                f"{spec.physics_step_s:g} s, got {spec.gripper.stiffness_n_per_mm:g}",
             )
         )
     if spec.object.mu_kinetic > spec.object.mu_static:
