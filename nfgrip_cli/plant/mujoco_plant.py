@@ -30,7 +30,8 @@ What the model is
   about the line through them.
 * **The arm.** The gripper hangs on a vertical slide; the plant applies to it the force that gives it the
   arm's acceleration ``a`` (m/s^2, up), its subtree's mass times ``g + a``. The carriage is heavy
-  (:data:`CARRIAGE_MASS_KG`), so the can's reaction (a few N) changes that by a few mm/s^2 at most.
+  (:data:`CARRIAGE_MASS_KG`), so the can's reaction (at most about 11 N, under a 10 N pulse) changes that by
+  0.011 m/s^2 at most.
 * **Pulses** are external forces on the can's centre of mass (``xfrc_applied``; positive = down), the
   exact average over each physics step as for the other plant. **Gravity** 9.81 m/s^2.
 
@@ -73,8 +74,8 @@ import numpy as np
 from ..errors import InputError
 from .gripper import GRAVITY_M_S2, GripperParams, ObjectParams, PlantState
 
-#: the carriage's mass, kg (the arm's slide): heavy, so that the can's reaction (a few N) changes its
-#: acceleration by a few mm/s^2 at most
+#: the carriage's mass, kg (the arm's slide): heavy, so that the can's reaction (at most about 11 N, under a 10 N
+#: pulse) changes its acceleration by 0.011 m/s^2 at most
 CARRIAGE_MASS_KG = 1000.0
 #: each finger drive's mass, kg, and its velocity servo's gain, N s/m: the grip's reaction F back-drives it
 #: at F / gain (2e-7 m/s at 20 N: the worm drive)
