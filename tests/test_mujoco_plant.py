@@ -342,3 +342,31 @@ def test_study_plans_every_trial_on_the_chosen_plant_with_keys_of_its_own() -> N
     plants = {job.config.source.setup.plant for job in mj.train.values()}
     assert plants == {"mujoco"}
     assert {job.config.source.setup.plant for job in default.train.values()} == {"nfgrip"}
+
+
+def test_a_can_let_go_is_dropped_within_the_stated_time() -> None:
+    need_mujoco()
+    from nfgrip_cli.plant.mujoco_plant import DROP_AFTER_S
+
+    hold = hold_at(1100.0)
+
+    def release(signals: Any) -> np.ndarray:  # grip, lift, then open the fingers at 2 s
+        v = hold(signals)
+        return np.full(1, -5.0) if sim.k * sim.period_s >= 2.0 else v
+
+    sim = Sim(SimSetup(duration_s=3.0, plant="mujoco"))
+    res = sim.reset()
+    first_zero = None
+    while not sim.done:
+        res = sim.step(release(res.signals))
+        if first_zero is None and res.t_s > 2.0 and res.state.force_N[0] == 0.0:
+            first_zero = res.t_s
+    assert first_zero is not None and res.state.dropped[0]
+    late = res.state.dropped_at_s[0] - first_zero
+    assert 0.0 <= late <= DROP_AFTER_S + sim.period_s, late
+    # never closed: dropped within the same time of lift-off
+    sim = Sim(SimSetup(duration_s=1.5, plant="mujoco"))
+    sim.reset()
+    while not sim.done:
+        res = sim.step(np.zeros(1))
+    assert res.state.dropped[0] and 1.0 < res.state.dropped_at_s[0] <= 1.0 + DROP_AFTER_S + sim.period_s

@@ -40,8 +40,8 @@ drive's travel and speed, ``force_N`` the left pad's contact normal force (MuJoC
 the normal forces of the contacts in the pad's zone), ``s_m`` the can's displacement down relative to the
 fingers since the trial began, ``u_m_s`` its speed, ``slip_path_mm`` the sum of ``|ds|`` over control
 periods (what the slip encoder counts; the slip sensor reads its increment over the period, as for the
-other plant). Outcomes as for the other plant: dropped when ``|s| > finger_length`` or when the pad has had
-no contact for :data:`DROP_AFTER_S` after lift-off; crushed when the squeeze of the pad's spring exceeds
+other plant). Outcomes as for the other plant: dropped when ``|s| > finger_length`` or when the pad has been
+found without contact for :data:`DROP_AFTER_S` after lift-off; crushed when the squeeze of the pad's spring exceeds
 ``crush_force`` (the contact normal force has spikes of a few ms when the can is knocked into a fast slip,
 see :data:`DROP_AFTER_S`, that do not crush a can); after a drop the can is parked away from the fingers
 and ``F`` reads 0.
@@ -103,10 +103,11 @@ CAN_HEIGHT_M = 0.12
 PAD_RADIUS_M = 0.01
 #: constraint solver iterations per step
 ITERATIONS = 50
-#: the pad has lost the can when it has had no contact for this long, s (MuJoCo's soft contact makes a pad
-#: bounce for a few ms when the can is knocked into a fast slip: its elliptic cone turns part of the
-#: friction it cannot give into normal force)
-DROP_AFTER_S = 0.01
+#: the pad has lost the can when the checks (at the end of each run of physics steps with the same inputs,
+#: at most a control period) have found it without contact for this long, s: MuJoCo's soft contact makes a
+#: pad bounce for a few ms when the can is knocked into a fast slip (its elliptic cone turns part of the
+#: friction it cannot give into normal force: a sample may find no contact for a period or two)
+DROP_AFTER_S = 0.05
 #: the longest physics step the model runs at, s (the contact's time constant, 5 ms, is several steps)
 MAX_DT_S = 0.001
 
@@ -241,9 +242,9 @@ class MujocoPlant:
             length, crush = _at(gripper.finger_length_mm, b) / 1000.0, _at(obj.crush_force_n, b)
             self._consts.append((sub, length, crush, x_max, p["stiffness_n_per_mm"] * 1000.0))
             self._kv.append(p["kv_mm_s_per_volt"])
-        self._lost = [0] * batch
-        """each element's physics steps since its pad last had contact"""
-        self._drop_steps = max(1, round(DROP_AFTER_S / self.dt))
+        self._lost: list[float] = [math.nan] * batch
+        """each element's time of the first of the latest checks that found its pad without contact (NaN:
+        the latest check found contact)"""
         m0 = self._models[0]
         self._can = int(m0.body("can").id)
         self._can_q = int(m0.joint("can").qposadr[0])
@@ -261,7 +262,7 @@ class MujocoPlant:
         for b in range(self.batch) if mask is None else np.flatnonzero(mask).tolist():
             m, d = self._models[b], self._data[b]
             mujoco.mj_resetData(m, d)
-            self._lost[b] = 0
+            self._lost[b] = math.nan
             x, v = float(state.x_mm[b]) / 1000.0, float(state.v_mm_s[b]) / 1000.0
             k = float(m.jnt_stiffness[self._pad_j[0]])
             for dq, dv, pq in zip(self._drive_q, self._drive_v, self._pad_q, strict=True):
@@ -358,6 +359,7 @@ class MujocoPlant:
         x0, v0, v_ss, span = float(qpos[dq]), float(qvel[dq]), self._kv[b] / 1000.0 * volts, self.dt * len(acc)
         limits = x0 + span * min(v0, v_ss, 0.0) < 0.0 or x0 + span * max(v0, v_ss, 0.0) > x_max
         force, lost, n, i = 0.0, self._lost[b], len(acc), 0
+        gone_after = DROP_AFTER_S - 1e-9
         while i < n:
             a, f, supported = acc[i], fext[i], ts[i] < lift
             j = i + 1
@@ -379,8 +381,11 @@ class MujocoPlant:
             t_end = ts[j - 1] + self.dt
             i = j
             force = 0.0 if dropped else float(sens[0])
-            lost = lost + 1 if force <= 0.0 else 0
-            if not dropped and not supported and (lost >= self._drop_steps or abs(qpos[0] - qpos[zq]) > length):
+            if force > 0.0:
+                lost = math.nan
+            elif lost != lost:  # NaN: the first check without contact
+                lost = t_end
+            if not dropped and not supported and (t_end - lost >= gone_after or abs(qpos[0] - qpos[zq]) > length):
                 dropped, drop_at, force = True, t_end, 0.0
                 self._park(d)
             if not crushed and not dropped and -k_pad * qpos[pq] > crush:
