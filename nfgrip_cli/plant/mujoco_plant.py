@@ -1,0 +1,424 @@
+r"""The gripper on MuJoCo: a second, independent plant behind the same step contract.
+
+The one module of nfgrip that imports ``mujoco`` (lazily, in :func:`load_mujoco`: the numeric core imports
+without it). The model is ``gripper.xml`` beside this module, its numbers filled in from the scenario's
+parameters by :func:`model_xml`; :class:`MujocoPlant` steps a batch of it (one ``MjData`` per element, one
+``MjModel`` per distinct parameters) for :class:`nfgrip_cli.sim.rollout.Sim`, which keeps everything else
+of a trial: the inputs (the arm's acceleration, limited by the controller's command; the pulses), the
+sensors and their faults, the grip states, termination, the trace and the metrics.
+
+What the model is
+-----------------
+* **Motor and worm drive.** Each finger's drive is a body on a prismatic joint (positive = closing) moved
+  by a MuJoCo actuator with the chapter's motor in it: its activation is the voltage ``V`` (clipped to the
+  limit) through the first-order lag ``tau`` (``dyntype="filterexact"``: integrated exactly), and a velocity
+  servo of gain :data:`SERVO_GAIN_N_S_PER_M` drives the joint at ``Kv`` times it: ``tau dv/dt = Kv V - v``
+  as in the other plant, so the controllers see the same units. The servo is so stiff that the grip's
+  reaction hardly back-drives it (at 20 N, 0.2 µm/s: the worm drive). The travel ``x`` (mm) is limited to
+  ``[0, gap + max_squeeze]``: a drive that reaches an end stops there (``v = 0``, the lag reset, as in
+  the other plant).
+* **Pads.** Each finger's pad is a sphere of radius :data:`PAD_RADIUS_M` (a rubber fingertip: one contact
+  point, at the can's centre height) on a second prismatic joint relative to its drive, with a spring of
+  the scenario's contact stiffness ``k_c`` (N/mm) and damping ratio :data:`PAD_DAMPING_RATIO`: the pad's
+  compliance.
+  Its contact with the can is MuJoCo's soft contact (``solref``/``solimp`` of :data:`SOLREF`,
+  :data:`SOLIMP`; elliptic friction cones with one coefficient, the scenario's ``mu_static``: MuJoCo has
+  no separate kinetic coefficient, and its friction is regularised, so the slip starts smoothly).
+* **The can.** A free body: a cylinder of the scenario's mass and width (diameter), height
+  :data:`CAN_HEIGHT_M`, centred between the pads, resting on its support (a weld to the carriage) until
+  lift-off. The torsional friction of the contacts (:data:`TORSIONAL_FRICTION_M`) keeps it from turning
+  about the line through them.
+* **The arm.** The gripper hangs on a vertical slide; the plant applies to it the force that gives it the
+  arm's acceleration ``a`` (m/s^2, up), its subtree's mass times ``g + a``. The carriage is heavy
+  (:data:`CARRIAGE_MASS_KG`), so the can's reaction (at most about 11 N, under a 10 N pulse) changes that by
+  0.011 m/s^2 at most.
+* **Pulses** are external forces on the can's centre of mass (``xfrc_applied``; positive = down), the
+  exact average over each physics step as for the other plant. **Gravity** 9.81 m/s^2.
+
+What the step contract sees (:class:`~nfgrip_cli.plant.gripper.PlantState`): ``x_mm``/``v_mm_s`` the
+drive's travel and speed, ``force_N`` the left pad's contact normal force (MuJoCo's touch sensor: the sum of
+the normal forces of the contacts in the pad's zone), ``s_m`` the can's displacement down relative to the
+fingers since the trial began, ``u_m_s`` its speed, ``slip_path_mm`` the sum of ``|ds|`` over control
+periods (what the slip encoder counts; the slip sensor reads its increment over the period, as for the
+other plant). Outcomes as for the other plant: dropped when ``|s| > finger_length`` or when the pad has been
+found without contact for :data:`DROP_AFTER_S` after lift-off; crushed when the squeeze of the pad's spring exceeds
+``crush_force`` (the contact normal force has spikes of a few ms when the can is knocked into a fast slip,
+see :data:`DROP_AFTER_S`, that do not crush a can); after a drop the can is parked away from the fingers
+and ``F`` reads 0.
+
+Batches loop over the elements' ``MjData`` (each element its own inputs); MuJoCo is deterministic, so a
+trial's numbers depend on its inputs only (the sensor noise is the simulator's, drawn from the seed), and
+an element gives the same numbers in any batch and alone (one plant runs the simulator's scalar backend).
+A period's physics steps go to MuJoCo in runs of steps with the same inputs (``mj_step(..., nstep=n)``);
+the outcomes are checked at the end of each run (so a drop is timed to within a control period). The force
+reading is MuJoCo's touch sensor after the period's last step (computed at the start of a step: the
+contact force one physics step before the sample).
+
+Differences from the nfgrip plant, by construction: one friction coefficient (no drop from static to
+kinetic friction once slipping), regularised friction (no sharp stick/slip threshold), series compliance
+(the pad's spring and the soft contact: 0.97 N per mm of travel at the defaults, against 1.0), the can's
+sag on its support (0.03 mm), the slip path summed per control period (reversals within a period cancel).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import string
+from collections.abc import Sequence
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from .gripper import GRAVITY_M_S2, GripperParams, ObjectParams, PlantState
+
+#: the carriage's mass, kg (the arm's slide): heavy, so that the can's reaction (at most about 11 N, under a 10 N
+#: pulse) changes its acceleration by 0.011 m/s^2 at most
+CARRIAGE_MASS_KG = 1000.0
+#: each finger drive's mass, kg, and its velocity servo's gain, N s/m: the grip's reaction F back-drives it
+#: at F / gain (2e-7 m/s at 20 N: the worm drive)
+DRIVE_MASS_KG = 0.2
+SERVO_GAIN_N_S_PER_M = 1.0e8
+#: each pad's mass, kg
+PAD_MASS_KG = 0.02
+#: the pad spring's damping ratio (dimensionless)
+PAD_DAMPING_RATIO = 1.0
+#: the pad/can contact: MuJoCo's solref (time constant s, damping ratio) and solimp
+SOLREF = (0.005, 1.0)
+SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: the constraint solver's tolerance and MuJoCo's no-slip iterations (they remove the soft friction's creep)
+TOLERANCE = 1e-10
+NOSLIP_ITERATIONS = 5
+#: MuJoCo's impratio (friction against normal constraint stiffness; > 1 makes the friction cone harder)
+IMPRATIO = 10.0
+#: contact dimensionality (3: normal and two tangential directions; 4 adds torsional friction)
+CONDIM = 4
+#: torsional friction of the pad/can contact, m
+TORSIONAL_FRICTION_M = 0.001
+#: the can's height, m (a 330 ml drinks can is about 0.12 m)
+CAN_HEIGHT_M = 0.12
+#: the pads' radius, m (a rubber fingertip, a sphere: one contact point each, at the can's centre height)
+PAD_RADIUS_M = 0.01
+#: constraint solver iterations per step
+ITERATIONS = 50
+#: the pad has lost the can when the checks (at the end of each run of physics steps with the same inputs,
+#: at most a control period) have found it without contact for this long, s: MuJoCo's soft contact makes a
+#: pad bounce for a few ms when the can is knocked into a fast slip (its elliptic cone turns part of the
+#: friction it cannot give into normal force: a sample may find no contact for a period or two)
+DROP_AFTER_S = 0.05
+#: the longest physics step the model runs at, s (the contact's time constant, 5 ms, is several steps)
+MAX_DT_S = 0.001
+
+_INSTALL = "the mujoco plant needs the mujoco package: pip install 'nfgrip[mujoco]' (or pip install mujoco)"
+
+
+def load_mujoco() -> Any:
+    """The ``mujoco`` module, or an :class:`InputError` saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise InputError(_INSTALL) from None
+    return mujoco
+
+
+def model_xml(params: dict[str, float], dt: float) -> str:
+    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params`) and step ``dt``."""
+    template = resources.files(__package__).joinpath("gripper.xml").read_text()
+    k_pad = params["stiffness_n_per_mm"] * 1000.0
+    can_r = params["width_mm"] / 2000.0
+    values: dict[str, float | str] = {
+        "dt": dt,
+        "gravity": GRAVITY_M_S2,
+        "impratio": IMPRATIO,
+        "iterations": str(ITERATIONS),
+        "tolerance": TOLERANCE,
+        "noslip": str(NOSLIP_ITERATIONS),
+        "carriage_mass": CARRIAGE_MASS_KG,
+        "pad_x": can_r + params["gap_mm"] / 1000.0 + PAD_RADIUS_M,
+        "pad_k": k_pad,
+        "drive_mass": DRIVE_MASS_KG,
+        "x_max": (params["gap_mm"] + params["max_squeeze_mm"]) / 1000.0,
+        "tau": params["tau_s"],
+        "v_lim": params["voltage_limit_v"],
+        "servo_gain": SERVO_GAIN_N_S_PER_M * params["kv_mm_s_per_volt"] / 1000.0,
+        "servo_kv": SERVO_GAIN_N_S_PER_M,
+        "pad_c": pad_damping(k_pad),
+        "pad_t": PAD_RADIUS_M,
+        "pad_mass": PAD_MASS_KG,
+        "site_r": PAD_RADIUS_M + 0.004,
+        "can_r": can_r,
+        "can_h": CAN_HEIGHT_M / 2,
+        "can_mass": params["mass_kg"],
+        "condim": str(CONDIM),
+        "mu": params["mu_static"],
+        "mu_torsion": TORSIONAL_FRICTION_M,
+        "solref": " ".join(map(repr, SOLREF)),
+        "solimp": " ".join(map(repr, SOLIMP)),
+        "solref_weld": f"{max(SOLREF[0], 2 * dt)!r} 1.0",
+    }
+    text = {k: v if isinstance(v, str) else repr(float(v)) for k, v in values.items()}
+    return string.Template(template).substitute(text)
+
+
+def pad_damping(k_pad: float) -> float:
+    """The pad spring's damping, N s/m, for stiffness ``k_pad`` (N/m): :data:`PAD_DAMPING_RATIO` of critical."""
+    return 2.0 * PAD_DAMPING_RATIO * math.sqrt(k_pad * PAD_MASS_KG)
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled(key: tuple[tuple[str, float], ...], dt: float) -> Any:
+    mujoco = load_mujoco()
+    return mujoco.MjModel.from_xml_string(model_xml(dict(key), dt))
+
+
+PARAMS = (
+    "kv_mm_s_per_volt",
+    "tau_s",
+    "voltage_limit_v",
+    "gap_mm",
+    "max_squeeze_mm",
+    "stiffness_n_per_mm",
+    "mass_kg",
+    "mu_static",
+    "width_mm",
+)
+"""the parameters the model is built from (the rest are the simulator's: thresholds, crush, finger length)"""
+
+
+def element_params(gripper: GripperParams, obj: ObjectParams, b: int) -> dict[str, float]:
+    """Element ``b``'s model parameters, :data:`PARAMS` (a parameter may be one number or a ``(B,)`` array)."""
+    out = {name: _at(getattr(gripper, name), b) for name in PARAMS[:6]}
+    return out | {name: _at(getattr(obj, name), b) for name in PARAMS[6:]}
+
+
+def max_stiffness_n_per_mm(dt: float) -> float:
+    """The stiffest pad spring the model integrates stably at physics step ``dt``, N/mm: the spring's natural
+    frequency at most one radian per step (``k <= m_pad / dt^2``; 20 N/mm at 1 ms)."""
+    return PAD_MASS_KG / dt**2 / 1000.0
+
+
+def check_setup(dt: float, stiffness_n_per_mm: Any = 0.0) -> None:
+    """The MuJoCo plant's own bounds on a trial (an :class:`InputError` otherwise): the physics step, and the
+    pads' stiffness for it."""
+    if dt > MAX_DT_S * (1 + 1e-9):
+        raise InputError(
+            f"the mujoco plant runs at physics steps of at most {MAX_DT_S:g} s (its contact's time constant is "
+            f"{SOLREF[0]:g} s), got {dt:g} s"
+        )
+    k = float(np.max(stiffness_n_per_mm))
+    if k > max_stiffness_n_per_mm(dt) * (1 + 1e-9):
+        raise InputError(
+            f"the mujoco plant's pads are stable up to a contact stiffness of {max_stiffness_n_per_mm(dt):g} N/mm "
+            f"at physics steps of {dt:g} s (m_pad / dt^2), got {k:g} N/mm"
+        )
+
+
+class MujocoPlant:
+    """A batch of the MuJoCo gripper (one ``MjData`` per element) behind :class:`~nfgrip_cli.sim.rollout.Sim`.
+
+    ``gripper``/``obj`` are the batch's parameters (floats, or ``(B,)`` arrays), ``dt`` the physics step.
+    :meth:`start` puts every element where a :class:`PlantState` says (fresh: fingers open, can on its
+    support); :meth:`period` advances one control period and returns the state after it.
+    """
+
+    def __init__(self, gripper: GripperParams, obj: ObjectParams, batch: int, dt: float):
+        mujoco = load_mujoco()
+        check_setup(dt, gripper.stiffness_n_per_mm)
+        self._mj = mujoco
+        self.batch, self.dt = batch, float(dt)
+        self._models: list[Any] = []
+        self._data: list[Any] = []
+        self._consts: list[tuple[float, ...]] = []
+        self._kv: list[float] = []
+        for b in range(batch):
+            p = element_params(gripper, obj, b)
+            model = _compiled(tuple(sorted(p.items())), self.dt)
+            self._models.append(model)
+            self._data.append(mujoco.MjData(model))
+            sub = float(model.body_subtreemass[model.body("carriage").id])
+            x_max = (p["gap_mm"] + p["max_squeeze_mm"]) / 1000.0
+            length, crush = _at(gripper.finger_length_mm, b) / 1000.0, _at(obj.crush_force_n, b)
+            self._consts.append((sub, length, crush, x_max, p["stiffness_n_per_mm"] * 1000.0))
+            self._kv.append(p["kv_mm_s_per_volt"])
+        self._lost: list[float] = [math.nan] * batch
+        """each element's time of the first of the latest checks that found its pad without contact (NaN:
+        the latest check found contact)"""
+        m0 = self._models[0]
+        self._can = int(m0.body("can").id)
+        self._can_q = int(m0.joint("can").qposadr[0])
+        self._can_v = int(m0.joint("can").dofadr[0])
+        self._pad_q = (int(m0.joint("pad_l").qposadr[0]), int(m0.joint("pad_r").qposadr[0]))
+        self._pad_j = (int(m0.joint("pad_l").id), int(m0.joint("pad_r").id))
+        self._drive_q = (int(m0.joint("drive_l").qposadr[0]), int(m0.joint("drive_r").qposadr[0]))
+        self._drive_v = (int(m0.joint("drive_l").dofadr[0]), int(m0.joint("drive_r").dofadr[0]))
+
+    def start(self, state: PlantState, mask: Any = None) -> None:
+        """Put the elements in ``mask`` (default all) where ``state`` says: the drives at ``x``, ``v``; the pads
+        where their springs hold the force ``F`` against the can; the can ``s`` below its place between the
+        fingers, moving down at ``u`` relative to them (fresh: all zero, the can on its support)."""
+        mujoco = self._mj
+        for b in range(self.batch) if mask is None else np.flatnonzero(mask).tolist():
+            m, d = self._models[b], self._data[b]
+            mujoco.mj_resetData(m, d)
+            self._lost[b] = math.nan
+            x, v = float(state.x_mm[b]) / 1000.0, float(state.v_mm_s[b]) / 1000.0
+            k = float(m.jnt_stiffness[self._pad_j[0]])
+            for dq, dv, pq in zip(self._drive_q, self._drive_v, self._pad_q, strict=True):
+                d.qpos[dq], d.qvel[dv], d.qpos[pq] = x, v, -float(state.force_N[b]) / k
+            d.act[:] = v / (self._kv[b] / 1000.0)  # the motor's lag state: the speed it is at, in volts
+            d.qpos[self._can_q + 2] = -float(state.s_m[b])
+            d.qvel[self._can_v + 2] = -float(state.u_m_s[b])
+            if state.dropped[b]:
+                self._park(d)
+            mujoco.mj_forward(m, d)
+
+    def penetration_mm(self) -> list[float]:
+        """Each element's deepest pad/can interpenetration now, mm (0 without contact)."""
+        return [max([0.0] + [-1000.0 * float(d.contact[i].dist) for i in range(d.ncon)]) for d in self._data]
+
+    def _park(self, d: Any) -> None:
+        """The dropped can, out of the way: a metre below the fingers, at rest relative to them."""
+        d.qpos[self._can_q : self._can_q + 7] = (0.0, 0.0, d.qpos[0] - 1.0, 1.0, 0.0, 0.0, 0.0)
+        d.qvel[self._can_v : self._can_v + 6] = (0.0, 0.0, d.qvel[0], 0.0, 0.0, 0.0)
+
+    def period(
+        self,
+        prev: PlantState,
+        voltage: Any,
+        acc: Sequence[Any],
+        offset: int,
+        fext: Sequence[Any],
+        t: Sequence[float],
+        j0: int,
+        n_sub: int,
+        liftoff: Any,
+    ) -> PlantState:
+        """The ``n_sub`` physics steps ``j0 ..`` of a control period from ``prev`` with ``voltage`` (V, ``(B,)``)
+        held; ``acc[j - offset]``/``fext[j]`` are the steps' arm accelerations and pulse forces (floats shared by
+        the batch, or ``(B,)`` arrays), ``t[j]`` their start times, ``liftoff`` the lift-off time(s)."""
+        if type(prev.x_mm) is not np.ndarray:  # the scalar backend: one plant, its state in Python numbers
+            acc_f = [float(x) for x in acc[j0 - offset : j0 - offset + n_sub]]
+            steps = range(j0, j0 + n_sub)
+            one = self._one(
+                0,
+                _fields(prev),
+                float(voltage),
+                acc_f,
+                [fext[j] for j in steps],
+                list(t[j0 : j0 + n_sub]),
+                float(liftoff),
+            )
+            x, v, u, s, path, force, drop_at, crush_at, dropped, crushed = one
+            return PlantState(x, v, u, s, path, force, dropped, drop_at, crushed, crush_at)
+        B = self.batch
+        out = [np.empty(B) for _ in range(8)]
+        flags = [np.empty(B, dtype=bool) for _ in range(2)]
+        volts = np.broadcast_to(np.asarray(voltage, dtype=float), (B,))
+        lifts = np.broadcast_to(np.asarray(liftoff, dtype=float), (B,))
+        steps = range(j0, j0 + n_sub)
+        shared_a = np.ndim(acc[j0 - offset]) == 0
+        shared_f = np.ndim(fext[j0]) == 0
+        ts = [t[j] for j in steps]
+        for b in range(B):
+            a_b = [float(acc[j - offset] if shared_a else acc[j - offset][b]) for j in steps]
+            f_b = [float(fext[j] if shared_f else fext[j][b]) for j in steps]
+            res = self._one(b, _fields(prev, b), float(volts[b]), a_b, f_b, ts, float(lifts[b]))
+            for i in range(8):
+                out[i][b] = res[i]
+            flags[0][b], flags[1][b] = res[8], res[9]
+        x, v, u, s, path, force, drop_at, crush_at = out
+        return PlantState(x, v, u, s, path, force, flags[0], drop_at, flags[1], crush_at)
+
+    def _one(
+        self,
+        b: int,
+        prev: tuple[Any, ...],
+        volts: float,
+        acc: list[float],
+        fext: list[float],
+        ts: list[float],
+        lift: float,
+    ) -> tuple[Any, ...]:
+        """One element's period: ``(x, v, u, s, path, F, dropped_at, crushed_at, dropped, crushed)``.
+
+        The period's physics steps go to MuJoCo in runs of steps with the same inputs (``mj_step(nstep=n)``);
+        the outcomes are checked at the end of each run (at most a control period). A period in which the
+        drive could reach a travel limit is stepped one physics step at a time, the drives stopped at it.
+        """
+        mujoco = self._mj
+        m, d = self._models[b], self._data[b]
+        sub, length, crush, x_max, k_pad = self._consts[b]
+        s0, path0, drop_at, crush_at, dropped, crushed = prev
+        qpos, qvel, sens = d.qpos, d.qvel, d.sensordata
+        xfrc, eq, qfrc = d.xfrc_applied[self._can], d.eq_active, d.qfrc_applied
+        zq, dq, pq = self._can_q + 2, self._drive_q[0], self._pad_q[0]
+        d.ctrl[:] = volts
+        # the travel over the period lies between x0 + T min(v0, v_ss, 0) and x0 + T max(v0, v_ss, 0)
+        x0, v0, v_ss, span = float(qpos[dq]), float(qvel[dq]), self._kv[b] / 1000.0 * volts, self.dt * len(acc)
+        limits = x0 + span * min(v0, v_ss, 0.0) < 0.0 or x0 + span * max(v0, v_ss, 0.0) > x_max
+        force, lost, n, i = 0.0, self._lost[b], len(acc), 0
+        gone_after = DROP_AFTER_S - 1e-9
+        while i < n:
+            a, f, supported = acc[i], fext[i], ts[i] < lift
+            j = i + 1
+            while j < n and acc[j] == a and fext[j] == f and (ts[j] < lift) == supported and not limits:
+                j += 1
+            qfrc[0] = sub * (GRAVITY_M_S2 + a)
+            xfrc[2] = -f
+            eq[0] = supported
+            if limits:
+                mujoco.mj_step(m, d)
+                if not 0.0 <= qpos[dq] <= x_max:  # the end stop: the drive stops there (v = 0, the lag reset)
+                    for q in self._drive_q:
+                        qpos[q] = min(max(qpos[q], 0.0), x_max)
+                    for dv in self._drive_v:
+                        qvel[dv] = 0.0
+                    d.act[:] = 0.0
+            else:
+                mujoco.mj_step(m, d, nstep=j - i)
+            t_end = ts[j - 1] + self.dt
+            i = j
+            force = 0.0 if dropped else float(sens[0])
+            if force > 0.0:
+                lost = math.nan
+            elif lost != lost:  # NaN: the first check without contact
+                lost = t_end
+            if not dropped and not supported and (t_end - lost >= gone_after or abs(qpos[0] - qpos[zq]) > length):
+                dropped, drop_at, force = True, t_end, 0.0
+                self._park(d)
+            if not crushed and not dropped and -k_pad * qpos[pq] > crush:
+                crushed, crush_at = True, t_end
+        self._lost[b] = lost
+        if dropped:
+            self._park(d)
+            s, u = s0, 0.0
+        else:
+            s, u = float(qpos[0] - qpos[zq]), float(qvel[0] - qvel[self._can_v + 2])
+        path = path0 + abs(s - s0) * 1000.0
+        x, v = float(qpos[dq]) * 1000.0, float(qvel[dq]) * 1000.0
+        return x, v, u, s, path, force, drop_at, crush_at, dropped, crushed
+
+
+def _fields(st: PlantState, b: int | None = None) -> tuple[Any, ...]:
+    """What a period needs of element ``b``'s state (of a scalar state when ``b`` is None), as Python numbers:
+    ``(s, slip_path, dropped_at, crushed_at, dropped, crushed)`` (the rest is in its ``MjData``)."""
+    names = ("s_m", "slip_path_mm", "dropped_at_s", "crushed_at_s", "dropped", "crushed")
+    if b is None:
+        return tuple(getattr(st, f) for f in names)
+    return tuple(getattr(st, f)[b].item() for f in names)
+
+
+def _at(x: Any, b: int) -> float:
+    a = np.asarray(x, dtype=float)
+    return float(a.item()) if a.size == 1 else float(a[b])
+
+
+def _one(gripper: GripperParams, obj: ObjectParams, b: int) -> tuple[GripperParams, ObjectParams]:
+    """Element ``b``'s parameters as one plant's."""
+    import dataclasses
+
+    g = dataclasses.replace(gripper, **{f.name: _at(getattr(gripper, f.name), b) for f in dataclasses.fields(gripper)})
+    o = dataclasses.replace(obj, **{f.name: _at(getattr(obj, f.name), b) for f in dataclasses.fields(obj)})
+    return g, o
