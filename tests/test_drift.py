@@ -25,7 +25,7 @@ from nfgrip_cli.learn.garic import Garic, loop_constants, train_garic
 from nfgrip_cli.learn.online.checkpoint import state_arrays, state_from_arrays
 from nfgrip_cli.learn.online.loop import constants_at, rate_factor
 from nfgrip_cli.learn.online.params import GaricParams
-from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
+from nfgrip_cli.learn.online.schedule import sensor_failure_schedule, with_healthy_phase
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
 
@@ -188,3 +188,103 @@ def test_the_options_through_a_training_file_resume_and_bad_values(tmp_path: Pat
         assert str(bad) in r.output and f"reinforcement.{option}" in r.output and what in r.output, r.output
         assert not out.exists()
     assert math.isinf(GaricParams().decay_interactions) and GaricParams().stop_after_held == 0
+
+
+# ----------------------------------------------------------------------------- decay_from: failure
+RESTART = dataclasses.replace(
+    FEASIBLE, decay_interactions=2.0, exploration_decay_interactions=4.0, decay_from="failure", stop_after_held=0
+)
+
+
+def test_a_decay_from_the_failure_scales_each_learner_by_its_own_count() -> None:
+    c = loop_constants(RESTART)
+    at = constants_at(c, np.array([0, 2, 6]))
+    np.testing.assert_array_equal(at.eta, 0.1 * np.array([1.0, 0.5, 0.25]))
+    np.testing.assert_array_equal(at.critic.beta1, 0.05 * np.array([1.0, 0.5, 0.25]))
+    np.testing.assert_array_equal(at.sigma0, 0.25 * np.array([1.0, 2 / 3, 0.4]))
+    one = at.take(np.array([1]))  # one learner: plain numbers (the float copy of the loop reads them)
+    assert (one.eta, one.critic.beta2, one.sigma0) == (0.05, 0.025, 0.25 * 2 / 3)
+    assert loop_constants(FEASIBLE).decay_from_failure is False
+    with pytest.raises(InputError, match="decay_from"):
+        GaricParams(decay_from="never")  # type: ignore[arg-type]
+
+
+def _restarted(seeds: list[int], counts: list[int], p: GaricParams = RESTART):  # type: ignore[no-untyped-def]
+    """Two healthy interactions, then the failed sensor; after the first, the learners' decay counts are
+    set to ``counts``."""
+    sched = with_healthy_phase(sensor_failure_schedule(SHORT), SHORT, 2)
+    first = train_garic(NET, sched, 1, p, seeds)
+    assert first.state.since_failure is not None and first.state.since_failure.tolist() == [1] * len(seeds)
+    first.state.since_failure = np.array(counts)
+    return train_garic(NET, sched, 4, p, seeds, state=first.state, start=1)
+
+
+@pytest.mark.parametrize(("actor", "stop"), [("output", 0), ("value", 0), ("output", 2)])
+def test_the_count_restarts_at_a_failure_and_each_learner_runs_with_its_own_rates(actor: str, stop: int) -> None:
+    p = dataclasses.replace(RESTART, actor=actor, stop_after_held=stop)  # stop: deployed and learning groups
+    seeds, counts = [5, 6, 7], [0, 3, 40]
+    batch = _restarted(seeds, counts, p)
+    held = np.array([log.held for log in batch.logs])  # (4, 3): healthy, the fault at 5.5 s, failed sensor
+    assert held[:3].all() and not held[3].any()
+    # held three times more, then failed: each count is back at 0 after the failure
+    assert batch.state.since_failure is not None and batch.state.since_failure.tolist() == [0, 0, 0]
+    # learner b of the mixed batch is learner b of a batch where every count is its count
+    for b, n in enumerate(counts):
+        same = _restarted(seeds, [n] * 3, p)
+        mine, its = state_arrays(batch.state), state_arrays(same.state)
+        assert mine.keys() == its.keys() and "since_failure" in mine
+        for k in mine:
+            np.testing.assert_array_equal(mine[k][b], its[k][b], err_msg=k)
+    # the learner whose count restarted learns at full rates, the one 40 interactions on at a 21st of them
+    assert batch.logs[0].largest_change[0] > 5 * batch.logs[0].largest_change[2]
+
+
+def test_a_mixed_batch_is_each_learner_alone() -> None:
+    seeds, counts = [5, 6, 7], [0, 3, 40]
+    batch = _restarted(seeds, counts)
+    for b, (s, n) in enumerate(zip(seeds, counts, strict=True)):
+        alone = _restarted([s], [n])  # one learner: the float copy of the loop
+        mine, its = state_arrays(batch.state), state_arrays(alone.state)
+        for k in mine:
+            np.testing.assert_array_equal(mine[k][b], its[k][0], err_msg=k)
+        for la, lo in zip(batch.logs, alone.logs, strict=True):
+            np.testing.assert_array_equal(la.largest_change[b], lo.largest_change[0])
+
+
+def test_a_decay_from_the_failure_resumes_exactly_and_differs_from_one_from_the_start() -> None:
+    sched = with_healthy_phase(sensor_failure_schedule(SHORT), SHORT, 3)
+    whole = train_garic(NET, sched, 8, RESTART, [1, 2])
+    first = train_garic(NET, sched, 4, RESTART, [1, 2])
+    saved = state_from_arrays(Garic(NET, RESTART), state_arrays(first.state))
+    assert saved.since_failure is not None and saved.since_failure.tolist() == [4, 4]  # held 4 times
+    rest = train_garic(NET, sched, 4, RESTART, [1, 2], state=saved, start=4)
+    for a, b in zip(whole.models, rest.models, strict=True):
+        np.testing.assert_array_equal(a.weights, b.weights)
+    assert whole.state.since_failure is not None and rest.state.since_failure is not None
+    np.testing.assert_array_equal(whole.state.since_failure, rest.state.since_failure)
+    # learner 0 fails in interaction 5, learner 1 holds on: learner 0 learns at full rates in interaction 6
+    # (counted from the start: at a quarter of them), learner 1 as counted from the start
+    start = train_garic(NET, sched, 8, dataclasses.replace(RESTART, decay_from="start"), [1, 2])
+    assert start.state.since_failure is None
+    assert [bool(x) for x in whole.logs[5].held] == [False, True] and whole.logs[6].held[1]
+    assert whole.logs[6].largest_change[0] > start.logs[6].largest_change[0]
+    assert whole.logs[6].largest_change[1] == start.logs[6].largest_change[1]
+    bad = dict(state_arrays(first.state)) | {"since_failure": np.array([-1, 0])}
+    with pytest.raises(InputError, match="since_failure holds a negative count"):
+        state_from_arrays(Garic(NET, RESTART), bad)
+
+
+def test_decay_from_through_a_training_file(tmp_path: Path) -> None:
+    out = tmp_path / "out.yaml"
+    cfg = _file(tmp_path, decay_interactions=2.0, decay_from="failure")
+    r = runner.invoke(app, ["train", "--method", "reinforcement", "--config", str(cfg), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert yaml.safe_load(out.read_text())["provenance"]["hyperparameters"]["decay_from"] == "failure"
+    plain = tmp_path / "plain.yaml"
+    r = runner.invoke(app, ["train", "--config", str(_file(tmp_path)), "--interactions", "1", "--out", str(plain)])
+    assert r.exit_code == 0, r.output
+    assert "decay_from" not in yaml.safe_load(plain.read_text())["provenance"]["hyperparameters"]
+    bad = _file(tmp_path, decay_from="later")
+    r = runner.invoke(app, ["train", "--config", str(bad), "--out", str(tmp_path / "never.yaml")])
+    assert r.exit_code == 2 and "reinforcement.decay_from" in r.output and "'start' or 'failure'" in r.output, r.output
+    assert not (tmp_path / "never.yaml").exists()

@@ -46,7 +46,8 @@ there).
 
 Across interactions (both off by default): the rates may decay (``decay_interactions``: interaction ``i``
 runs with eta, beta1, beta2 times ``1 / (1 + i / N)``; ``exploration_decay_interactions``: sigma0
-likewise), and a stop rule may deploy a learner (``stop_after_held = K``: after ``K`` held interactions in
+likewise; ``decay_from: failure``: ``i`` counts, per learner, the interactions since its last failure), and a
+stop rule may deploy a learner (``stop_after_held = K``: after ``K`` held interactions in
 a row it runs greedy and frozen, as ``learn=False``, until an interaction with a failure — what the
 chapter's system sees — then learns again).
 
@@ -93,6 +94,7 @@ def loop_constants(p: GaricParams) -> LoopConstants:
         sigma0=p.sigma0_v,
         decay_interactions=p.decay_interactions,
         exploration_decay_interactions=p.exploration_decay_interactions,
+        decay_from_failure=p.decay_from == "failure",
         stop_after_held=int(p.stop_after_held),
     )
 

@@ -52,6 +52,8 @@ def state_arrays(state: OnlineState) -> dict[str, np.ndarray]:
     out["diverged"] = state.diverged
     if state.held_run is not None:
         out["held_run"] = state.held_run
+    if state.since_failure is not None:
+        out["since_failure"] = state.since_failure
     if state.plant is not None and state.regrip is not None and state.support_s is not None:
         for f in PlantState.__slots__:
             out[f"plant_{f}"] = np.asarray(getattr(state.plant, f))
@@ -73,15 +75,15 @@ SCALARS: dict[str, str] = {"next_interaction": "iu", "fingerprint": "U", "held_p
 
 def layout(learner: OnlineLearner, batch: int) -> dict[str, tuple[tuple[int, ...], str]]:
     """Every array :func:`state_arrays` writes for ``batch`` learners of ``learner``: name -> (shape, numpy
-    kinds). ``held_run`` (a stop rule) and the plant's arrays (``plant_*``, ``regrip``, ``support_s``, once
-    an interaction has run) may be absent."""
+    kinds). ``held_run`` (a stop rule), ``since_failure`` (a decay counted from the last failure) and the
+    plant's arrays (``plant_*``, ``regrip``, ``support_s``, once an interaction has run) may be absent."""
     out: dict[str, tuple[tuple[int, ...], str]] = {}
     for i, net in enumerate(learner.model.blocks):
         shape = (batch, *net.weights.shape)
         out[f"actor_w{i}"] = out[f"actor_trace{i}"] = (shape, "f")
     n, H = len(learner.critic_inputs), learner.constants().hidden
     out |= {"critic_a": ((batch, n, H), "f"), "critic_b": ((batch, n), "f"), "critic_c": ((batch, H), "f")}
-    out |= {"diverged": ((batch,), "b"), "held_run": ((batch,), "iu")}
+    out |= {"diverged": ((batch,), "b"), "held_run": ((batch,), "iu"), "since_failure": ((batch,), "iu")}
     fresh = initial_state(1)
     out |= {f"plant_{f}": ((batch,), np.asarray(getattr(fresh, f)).dtype.kind) for f in PlantState.__slots__}
     out |= {"regrip": ((batch,), "b"), "support_s": ((batch,), "f")}
@@ -128,7 +130,9 @@ def _state(learner: OnlineLearner, arrays: Mapping[str, np.ndarray]) -> OnlineSt
         raise _Bad(f"holds {unknown[0]!r}, not an array of this trial's checkpoint")
     plant = [k for k in lay if k.startswith(("plant_", "regrip", "support_s"))]  # all or none
     has_plant = any(k in arrays for k in plant)
-    missing = [k for k in lay if k not in arrays and k != "held_run" and (has_plant or k not in plant)]
+    missing = [
+        k for k in lay if k not in arrays and k not in ("held_run", "since_failure") and (has_plant or k not in plant)
+    ]
     if missing:
         raise _Bad(f"no {missing[0]}; not a checkpoint of this trial")
     actor = BatchedActor(learner.model, B)
@@ -156,6 +160,10 @@ def _state(learner: OnlineLearner, arrays: Mapping[str, np.ndarray]) -> OnlineSt
         st.held_run = _checked(arrays, "held_run", lay["held_run"])
         if (st.held_run < 0).any():
             raise _Bad("held_run holds a negative count")
+    if "since_failure" in arrays:
+        st.since_failure = _checked(arrays, "since_failure", lay["since_failure"])
+        if (st.since_failure < 0).any():
+            raise _Bad("since_failure holds a negative count")
     if has_plant:
         st.plant = PlantState(*(_checked(arrays, f"plant_{f}", lay[f"plant_{f}"]) for f in PlantState.__slots__))
         floats = [f for f in PlantState.__slots__ if lay[f"plant_{f}"][1] == "f"]

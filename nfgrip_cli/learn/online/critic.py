@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,10 +43,10 @@ def _ranges(inputs: tuple[str, ...]) -> tuple[FloatArray, FloatArray, FloatArray
 class CriticRates:
     """What the critic's update reads."""
 
-    beta1: float
-    """hidden-layer rate"""
-    beta2: float
-    """output-layer rate"""
+    beta1: Any
+    """hidden-layer rate (a float, or one per critic ``(B,)``)"""
+    beta2: Any
+    """output-layer rate (a float, or one per critic ``(B,)``)"""
     chapter_sgn: bool
     """sgn(c) in {0, 1} (the chapter) rather than ±1 (GARIC)"""
 
@@ -110,6 +111,7 @@ class Critic:
         r = np.where(active, rhat, 0.0)
         sg = (self.c > 0.0).astype(float) if p.chapter_sgn else np.sign(self.c)
         hidden = (y_prev * (1.0 - y_prev) * sg)[:, None, :]
-        self.a = self.a + p.beta1 * r[:, None, None] * hidden * x_prev[:, :, None]
-        self.b = self.b + p.beta2 * r[:, None] * x_prev
-        self.c = self.c + p.beta2 * r[:, None] * y_prev
+        # a rate may be one per critic (a decay counted from each learner's last failure)
+        self.a = self.a + (p.beta1 * r)[:, None, None] * hidden * x_prev[:, :, None]
+        self.b = self.b + (p.beta2 * r)[:, None] * x_prev
+        self.c = self.c + (p.beta2 * r)[:, None] * y_prev

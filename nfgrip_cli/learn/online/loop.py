@@ -28,10 +28,12 @@ The loop owns, per control period ``t``:
 * the **log** of the interaction (:class:`InteractionLog`, plus what the learner adds).
 
 Across interactions (:func:`train`): the rates may decay (``decay_interactions``: interaction ``i`` runs with
-eta, beta1, beta2 times ``1 / (1 + i / N)``; ``exploration_decay_interactions``: sigma0 likewise), and a stop
-rule may deploy a learner (``stop_after_held = K``: after ``K`` held interactions in a row it runs greedy and
-frozen until an interaction with a failure, then learns again); a trial resumes from a saved state exactly
-as if it had not stopped (:mod:`.checkpoint`).
+eta, beta1, beta2 times ``1 / (1 + i / N)``; ``exploration_decay_interactions``: sigma0 likewise; ``i`` counts
+from the trial's start, or with ``decay_from_failure``, per learner, from its last failure: 0 in the
+interaction after one with a drop or crush, so a learner that has run well for a long time learns again at
+full rates once its world changes), and a stop rule may deploy a learner (``stop_after_held = K``: after ``K``
+held interactions in a row it runs greedy and frozen until an interaction with a failure, then learns again);
+a trial resumes from a saved state exactly as if it had not stopped (:mod:`.checkpoint`).
 
 A learner (:class:`OnlineLearner`) supplies only what is its own: its provisional action and du/dw from the
 loop signals, the action's range, what the plant is commanded, what its reward adds, what its critic
@@ -78,16 +80,16 @@ class LoopConstants:
     sign: float
     """the reward's sign in eq. (2): -1 (the chapter, as printed) or +1 (GARIC)"""
     critic: CriticRates
-    eta: float
-    """actor's learning rate"""
+    eta: Any
+    """actor's learning rate (a float, or one per learner ``(B,)``: :func:`constants_at`)"""
     momentum: float
     """m of eq. (1) (``value`` rule)"""
     value_rule: bool
     """the actor's rule: eq. (1) through the critic's dv/du (True) or the eligibility trace (False)"""
     current: bool
     """pair r̂ with the scored period's s and du/dw (True) or the period before's (False)"""
-    sigma0: float
-    """exploration scale, in the action's unit"""
+    sigma0: Any
+    """exploration scale, in the action's unit (a float, or one per learner ``(B,)``)"""
     sigma_min: float
     sigma_max: float
     rhat_clip: float
@@ -101,7 +103,22 @@ class LoopConstants:
     """the critic's weights start uniform in [-critic_init, critic_init]"""
     decay_interactions: float = math.inf
     exploration_decay_interactions: float = math.inf
+    decay_from_failure: bool = False
+    """the decay's count restarts at each learner's failures (False: it counts from the trial's start)"""
     stop_after_held: int = 0
+
+    @property
+    def decays(self) -> bool:
+        """the rates or the exploration decay across interactions"""
+        return not (math.isinf(self.decay_interactions) and math.isinf(self.exploration_decay_interactions))
+
+    def take(self, idx: NDArray[np.intp]) -> LoopConstants:
+        """The constants of the learners ``idx`` (a per-learner rate of :func:`constants_at` sliced)."""
+        eta, b1, b2, sigma0 = (
+            _one_or_each(x, idx) for x in (self.eta, self.critic.beta1, self.critic.beta2, self.sigma0)
+        )
+        critic = CriticRates(b1, b2, self.critic.chapter_sgn)
+        return replace(self, eta=eta, critic=critic, sigma0=sigma0)
 
     def hold_steps(self, period_s: float) -> int:
         return max(1, int(round(self.hold_s / period_s))) if self.hold_s > 0 else 1
@@ -210,6 +227,9 @@ class OnlineState:
     """learners whose critic produced non-finite values: they stopped learning there"""
     held_run: NDArray[np.int64] | None = None
     """the stop rule's counter (``(B,)``): interactions held in a row so far (None: no stop rule)"""
+    since_failure: NDArray[np.int64] | None = None
+    """the decay's count with ``decay_from_failure`` (``(B,)``): interactions since each learner's last
+    failure (None: the decay counts from the trial's start)"""
 
     @property
     def batch(self) -> int:
@@ -291,7 +311,8 @@ class _Actor:
             coef = (rhat * s_paired * critic.dv_du(x, y, which))[:, None, None]
             for i, g in enumerate(g_paired):
                 self.momentum[i] = c.momentum * self.momentum[i] + coef * g
-            deltas = [c.eta * mom for mom in self.momentum]
+            eta = c.eta if np.ndim(c.eta) == 0 else np.asarray(c.eta)[:, None, None]
+            deltas = [eta * mom for mom in self.momentum]
         else:
             lam = self.lam
             scaled_s = (1.0 - lam) * s_paired[:, None, None]
@@ -299,7 +320,7 @@ class _Actor:
             for i, g in enumerate(g_paired):
                 e = lam * state.trace[i] + scaled_s * g
                 state.trace[i] = e if every else np.where(learning[:, None, None], e, state.trace[i])
-            step_size = c.eta * rhat[:, None, None]
+            step_size = (c.eta * rhat)[:, None, None]
             deltas = [step_size * e for e in state.trace]
         finite = np.isfinite(deltas[0]).reshape(B, -1).all(axis=1)
         for d in deltas[1:]:
@@ -483,14 +504,42 @@ def _steps(
 # ----------------------------------------------------------------------------- across interactions
 
 
-def rate_factor(i: int, interactions: float) -> float:
-    """The decay schedule: ``1 / (1 + i / interactions)`` in interaction ``i`` (1 with no decay, ``inf``)."""
+def rate_factor(i: Any, interactions: float) -> Any:
+    """The decay schedule: ``1 / (1 + i / interactions)`` at count ``i`` (1 with no decay, ``inf``); ``i``
+    one count, or one per learner (``(B,)``: a factor per learner)."""
     return 1.0 if math.isinf(interactions) else 1.0 / (1.0 + i / interactions)
 
 
-def constants_at(c: LoopConstants, i: int) -> LoopConstants:
+def _one_or_each(x: Any, idx: NDArray[np.intp]) -> Any:
+    """A constant's value for the learners ``idx``: one value as it is; per learner, their values (one value
+    when they are all the same)."""
+    if np.ndim(x) == 0:
+        return x
+    sub = np.asarray(x)[idx]
+    return float(sub[0]) if sub.size and bool((sub == sub[0]).all()) else sub
+
+
+def decay_count(c: LoopConstants, state: OnlineState, i: int) -> Any:
+    """The decay schedule's count in interaction ``i``: ``i`` itself, or with ``decay_from_failure`` each
+    learner's interactions since its last failure (``state.since_failure``, one count when all agree)."""
+    if not (c.decay_from_failure and c.decays) or state.since_failure is None:
+        return i
+    n = state.since_failure
+    return int(n[0]) if bool((n == n[0]).all()) else n
+
+
+def count_failures(c: LoopConstants, state: OnlineState, log: InteractionLog) -> None:
+    """After an interaction: the decay's count of each learner (``decay_from_failure``) goes up by one, or
+    back to 0 where the learner failed (a drop or crush: the stop rule's event)."""
+    if c.decay_from_failure and c.decays and state.since_failure is not None:
+        state.since_failure = np.where(log.held, state.since_failure + 1, 0).astype(np.int64)
+
+
+def constants_at(c: LoopConstants, i: Any) -> LoopConstants:
     """The constants interaction ``i`` runs with: ``c`` itself without a decay, else its rates (and, with
-    ``exploration_decay_interactions``, its sigma0) scaled by :func:`rate_factor`."""
+    ``exploration_decay_interactions``, its sigma0) scaled by :func:`rate_factor`. ``i`` is the decay's
+    count (:func:`decay_count`): one for every learner, or one per learner (the rates are then ``(B,)``
+    arrays)."""
     out = c
     if not math.isinf(c.decay_interactions):
         f = rate_factor(i, c.decay_interactions)
@@ -578,7 +627,7 @@ def _run_split(
             learner.subset(idx),
             sub,
             [setup] * len(idx),
-            c,
+            c.take(idx),
             [exploration[b] for b in idx.tolist()],
             [noise[b] for b in idx.tolist()],
             index=index,
@@ -661,11 +710,13 @@ def train(
     stop = learn and c.stop_after_held > 0
     if stop and st.held_run is None:
         st.held_run = np.zeros(len(seeds), dtype=np.int64)
+    if learn and c.decay_from_failure and c.decays and st.since_failure is None:
+        st.since_failure = np.full(len(seeds), start, dtype=np.int64)  # (a resume without it: from the start)
     logs = []
     for i in range(start, start + interactions):
         setup = schedule(i)
         noise = [streams(s, setup.seed, i)["sensor_noise"] for s in seeds]
-        c_i = constants_at(c, i)
+        c_i = constants_at(c, decay_count(c, st, i))
         frozen = deployed(st, c) if stop else np.zeros(len(seeds), dtype=bool)
         if frozen.any() and not frozen.all():
             log = _run_split(learner, st, frozen, setup, c_i, explore, noise, i, reward, recorder)
@@ -678,6 +729,7 @@ def train(
         if stop:
             assert st.held_run is not None
             st.held_run = np.where(log.held, st.held_run + 1, 0).astype(np.int64)
+        count_failures(c, st, log)
         logs.append(log if log_weights else replace(log, weights=()))
         if callback is not None:
             callback(log, st)

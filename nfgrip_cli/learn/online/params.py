@@ -33,6 +33,7 @@ Actor = Literal["value", "output"]
 Pairing = Literal["previous", "current"]
 Acceleration = Literal["magnitude", "signed", "none"]
 Transfer = Literal["chapter", "replace", "step"]
+DecayFrom = Literal["start", "failure"]
 
 
 class _NotNull:
@@ -222,6 +223,15 @@ class GaricParams(CriticParams):
     )
     exploration_decay_interactions: float = _decay(
         "the same schedule for the exploration scale sigma0_v (null: constant)"
+    )
+    decay_from: DecayFrom = param(
+        "start",
+        "where the decay schedules count i from: the trial's start (start), or, per learner, the last "
+        "failure: i is the interactions since the last one with a drop or crush the learner observed (the "
+        "stop rule's event), 0 in the interaction after it (failure) (null: start)",
+        choices=("start", "failure"),
+        null="start",
+        added=True,
     )
     stop_after_held: int = param(
         0,
