@@ -20,12 +20,13 @@ conditions not trained on of ``nfgrip compare`` (fault gain 2 and 4, the 125 g a
 mass / block-height conditions of ``benchmarks/section56_online.py``. Held as a fraction of the seeds;
 slip in mm, the mean over the seeds that held (``-`` where none held).
 
-Settings (``--settings``, names below), each from constant rates and ``pairing: previous`` (the shipped
-files before they set ``decay-25`` and ``pairing: current``) unless it names ``shipped`` (the file as it is):
+Settings (``--settings``, names below), each from constant rates and ``pairing: previous`` (the shipped files
+before they set ``decay-25`` and ``pairing: current``) unless it names ``shipped`` (the file as it is):
 ``today`` or ``constant`` (nothing else), ``stop-K`` (``stop_after_held: K``), ``decay-N``
 (``decay_interactions: N`` and ``exploration_decay_interactions: N``), ``rates-N`` (only the rates decay,
-``decay_interactions: N``), ``current`` (``pairing: current``), joined by ``+`` (``stop-10+decay-100``,
-``shipped+current``).
+``decay_interactions: N``), ``current`` (``pairing: current``), ``from-failure`` / ``from-start``
+(``decay_from``: the decay's count restarted at each failure, or from the trial's start), joined by ``+``
+(``stop-10+decay-100``, ``shipped+current``).
 """
 
 from __future__ import annotations
@@ -71,10 +72,14 @@ def options(setting: str) -> dict[str, Any]:
         if part == "current":
             out["pairing"] = "current"
             continue
+        if part in ("from-failure", "from-start"):
+            out["decay_from"] = part.removeprefix("from-")
+            continue
         m = re.fullmatch(r"(stop|decay|rates)-(\d+(?:\.\d+)?)", part)
         if m is None:
             raise SystemExit(
-                f"unknown setting {part!r} (shipped, constant, current, stop-K, decay-N, rates-N, joined by +)"
+                f"unknown setting {part!r} (shipped, constant, current, from-failure, from-start, stop-K, decay-N, "
+                "rates-N, joined by +)"
             )
         kind, v = m.group(1), float(m.group(2))
         if kind == "stop":

@@ -18,6 +18,7 @@ runs:
     init: table-5.1-supervised
     scenario: sensor-failure
     interactions: 8
+    healthy_interactions: [0, 10, 30]
   - id: reinforcement-chapter
     label: reinforcement (GARIC, the chapter's constants)
     method: reinforcement

@@ -19,6 +19,7 @@ runs:
     init: table-5.1-supervised
     scenario: sensor-failure
     interactions: 8
+    healthy_interactions: [0, 10, 30]
   - id: reinforcement
     label: reinforcement (GARIC, sign-consistent constants)
     method: reinforcement
@@ -26,6 +27,7 @@ runs:
     init: table-5.1-supervised
     scenario: sensor-failure
     interactions: 8
+    healthy_interactions: [0, 10, 30]
   - id: hybrid
     label: hybrid (GARIC + background supervised network)
     method: hybrid
@@ -33,6 +35,7 @@ runs:
     init: table-5.1-supervised
     scenario: sensor-failure
     interactions: 8
+    healthy_interactions: [0, 10, 30]
 conditions:
   - {name: section-5.5 (no fault), scenario: section-5.5}
   - {name: standard (no fault), scenario: standard}

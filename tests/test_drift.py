@@ -202,6 +202,11 @@ def test_a_decay_from_the_failure_scales_each_learner_by_its_own_count() -> None
     np.testing.assert_array_equal(at.eta, 0.1 * np.array([1.0, 0.5, 0.25]))
     np.testing.assert_array_equal(at.critic.beta1, 0.05 * np.array([1.0, 0.5, 0.25]))
     np.testing.assert_array_equal(at.sigma0, 0.25 * np.array([1.0, 2 / 3, 0.4]))
+    assert at.restart_rates == (0.1, 0.05, 0.05, 0.25)  # what a failure restores from the next period on
+    back = at.restarted(np.array([False, True, False]))
+    np.testing.assert_array_equal(back.eta, 0.1 * np.array([1.0, 1.0, 0.25]))
+    np.testing.assert_array_equal(back.sigma0, 0.25 * np.array([1.0, 1.0, 0.4]))
+    assert constants_at(loop_constants(FEASIBLE), 3).restart_rates is None
     one = at.take(np.array([1]))  # one learner: plain numbers (the float copy of the loop reads them)
     assert (one.eta, one.critic.beta2, one.sigma0) == (0.05, 0.025, 0.25 * 2 / 3)
     assert loop_constants(FEASIBLE).decay_from_failure is False
@@ -269,6 +274,9 @@ def test_a_decay_from_the_failure_resumes_exactly_and_differs_from_one_from_the_
     assert [bool(x) for x in whole.logs[5].held] == [False, True] and whole.logs[6].held[1]
     assert whole.logs[6].largest_change[0] > start.logs[6].largest_change[0]
     assert whole.logs[6].largest_change[1] == start.logs[6].largest_change[1]
+    # and from the period after its drop in interaction 5 on already (the count restarts at the failure)
+    assert whole.logs[5].largest_change[0] != start.logs[5].largest_change[0]
+    assert whole.logs[5].largest_change[1] == start.logs[5].largest_change[1]
     bad = dict(state_arrays(first.state)) | {"since_failure": np.array([-1, 0])}
     with pytest.raises(InputError, match="since_failure holds a negative count"):
         state_from_arrays(Garic(NET, RESTART), bad)

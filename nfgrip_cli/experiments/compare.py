@@ -52,16 +52,24 @@ class TraceRecorder:
     recorder, the hybrid's); :meth:`close` ends an interaction (call it from the interaction callback).
     """
 
-    def __init__(self, period_s: float, inner: Callable[..., None] | None = None, keep: int = TRACED_INTERACTIONS):
+    def __init__(
+        self,
+        period_s: float,
+        inner: Callable[..., None] | None = None,
+        keep: int = TRACED_INTERACTIONS,
+        skip: int = 0,
+    ):
         self.period_s = period_s
         self.inner = inner
         self.keep = keep
+        self.skip = skip
+        """the first ``skip`` interactions (a healthy phase) are not recorded: ``interactions[0]`` is ``skip``"""
         self.interactions: list[dict[str, FloatArray]] = []
         self._rows: list[tuple[float, float, float, float]] = []
-        self._closed = 0
+        self._closed = -skip
 
     def record(self, X: FloatArray, applied: FloatArray, signals: Any, restarted: Any) -> None:
-        if self._closed < self.keep:
+        if 0 <= self._closed < self.keep:
             k = len(self._rows)
             row = (k * self.period_s, float(signals["slip"][0]), float(signals["force"][0]), float(applied[0]))
             self._rows.append(row)
@@ -69,7 +77,7 @@ class TraceRecorder:
             self.inner(X, applied, signals, restarted)
 
     def close(self) -> None:
-        if self._closed < self.keep:
+        if 0 <= self._closed < self.keep:
             a = np.array(self._rows, dtype=float).reshape(-1, 4)
             self.interactions.append({"t_s": a[:, 0], "slip_mm_s": a[:, 1], "force_mn": a[:, 2], "voltage_v": a[:, 3]})
             self._rows = []

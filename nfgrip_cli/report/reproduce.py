@@ -165,6 +165,8 @@ def experiment_markdown(
             mark = "holds" if cond["holds"] else "does not hold"
             core = "core" if cond["core"] else "region"
             L.append(f"- [{core}] {cond['text']}: **{mark}**")
+        if "reading" in c:
+            L.append(f"- the core conditions are {c['reading']}.")
         L.append("")
     fname = f"figure-{spec.figure}.png"
     if spec.figure is not None and fname in figs:
@@ -193,6 +195,9 @@ def run_markdown(r: dict[str, Any], n_seeds: int) -> list[str]:
             f"  - held through each interaction (of {n_seeds} seeds): {held}; critics diverged: "
             f"{_f(r.get('diverged_fraction'))}"
         )
+    for n, per in r.get("held_per_interaction_by_healthy", {}).items():
+        held = " ".join(_f(h * n_seeds, 0) for h in per)
+        L.append(f"  - after {n} healthy interactions, held through each from the one with the fault: {held}")
     if "mse_v2" in r:
         L.append(f"  - final MSE: {_spread(r['mse_v2'], 3)} V²")
     if "nonzero_rules" in r:

@@ -9,7 +9,10 @@ other fault gains, masses, timings, accelerations). The verdict, written next to
 * ``partly``: anything between.
 
 Interactions count from 1 in the sentences: the failure is in interaction 1, interaction 2 is "the
-first after the failure".
+first after the failure". A run trained after a healthy phase (``healthy_interactions``) counts them from
+its interaction with the fault, so they mean the same at every phase; claims 2 and 3 read every phase the
+runs list, the chapter's reading (:data:`READING_2`, :data:`READING_3`: which phase, and why) as their core
+conditions, the others as region conditions.
 """
 
 from __future__ import annotations
@@ -44,7 +47,8 @@ class RunOutcome:
 
     label: str
     held: FloatArray | None = None
-    """(interactions, seeds) held through each interaction of the trial; None: no interactions"""
+    """(interactions, seeds) held through each interaction of the trial from the one with the fault (after
+    the training's healthy phase, if it has one); None: no interactions"""
     diverged: FloatArray | None = None
     judged: dict[str, Judged] = field(default_factory=dict)
     printed: dict[str, Judged] = field(default_factory=dict)
@@ -52,6 +56,17 @@ class RunOutcome:
     possible_rules: int = 0
     nonzero_rules: FloatArray | None = None
     """(seeds,) confidences above 1e-4 after learning"""
+    healthy: int = 0
+    """the healthy interactions before the fault's interaction of the trial ``held`` is from"""
+    after_fault: dict[int, FloatArray] = field(default_factory=dict)
+    """the run's trials by healthy phase N (``healthy_interactions``): N -> (interactions from the one with
+    the fault, seeds) held; empty: the one trial of ``held``"""
+
+    def from_fault(self) -> dict[int, FloatArray]:
+        """held from the fault's interaction on, by healthy phase (the one trial of ``held`` if no phases)."""
+        if self.after_fault:
+            return dict(self.after_fault)
+        return {} if self.held is None else {self.healthy: self.held}
 
 
 @dataclass
@@ -78,8 +93,10 @@ def verdict(conditions: Sequence[Condition]) -> str:
     return "partly"
 
 
-def _result(claim: str, conditions: list[Condition], numbers: dict[str, Any]) -> dict[str, Any]:
-    return {
+def _result(
+    claim: str, conditions: list[Condition], numbers: dict[str, Any], reading: str | None = None
+) -> dict[str, Any]:
+    out = {
         "claim": claim,
         "verdict": verdict(conditions),
         "rule": VERDICT_RULE,
@@ -88,6 +105,9 @@ def _result(claim: str, conditions: list[Condition], numbers: dict[str, Any]) ->
         ],
         "numbers": numbers,
     }
+    if reading is not None:  # which protocol point the core conditions read, and why
+        out["reading"] = reading
+    return out
 
 
 def _split(judged: Mapping[str, Judged]) -> tuple[dict[str, Judged], dict[str, Judged]]:
@@ -151,67 +171,119 @@ def claim_1(sup: RunOutcome) -> dict[str, Any]:
     return _result(CLAIMS["1"], conds, numbers)
 
 
+READING_2 = (
+    "read at N = 0 healthy interactions before the fault (the chapter's protocol: Section 5.5 seeds "
+    "reinforcement learning with Table 5.1 (i) and introduces the sensor failure 'during the (absolute) first "
+    "interaction' of the trial, the first after it being the second); after N = 10 or 30 healthy interactions "
+    "(a learner that has operated first) the same two sentences are region conditions: on-line adaptation to "
+    "an unanticipated change should not need a learner that has just started"
+)
+READING_3 = (
+    "read at the shortest healthy phase N > 0 measured (10 in figure-5.12): Figure 5.12 shows 'the hybrid "
+    "trained system' in the first interaction after the failure, and the hybrid's background network learns "
+    "only from good windows (3 s in OK), which no interaction whose fault comes at 5.5 s, after the push at "
+    "3 s, can give, so the hybrid's Table 5.1 (iii) came from earlier operation; N = 0 (Figure 5.11's "
+    "protocol) and the longer phases are region conditions. Interactions count from the one with the fault "
+    "at every N"
+)
+"""which healthy phase N each claim's core conditions read (claims 2 and 3), and why"""
+
+
+def _after(n: int) -> str:
+    return "" if n == 0 else f" after {n} healthy interactions"
+
+
 def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
     assert rl.held is not None
-    first = 1.0 - _frac(rl.held[1]) if rl.held.shape[0] > 1 else float("nan")
-    idx = by  # interaction index (0-based) of the by-th after the failure
-    later = _frac(rl.held[idx]) if idx < rl.held.shape[0] else float("nan")
+    phases = rl.from_fault()
+    reading = 0 if 0 in phases else min(phases)
+    idx = by  # interaction index (0-based, from the fault's) of the by-th after the failure
     healthy, faulty = _split(rl.judged)
     h = min((_frac(j.held) for j in healthy.values()), default=float("nan"))
     f = _frac(np.concatenate([j.held for j in faulty.values()])) if faulty else float("nan")
-    conds = [
-        Condition(
-            f"a failure in interaction 2 (the first after the failure) in >= 50 % of seeds ({_pct(first)})",
-            first,
-            first >= 0.5,
-        ),
-        Condition(
-            f"held through interaction {idx + 1} (the {by}th after the failure) in >= 80 % of seeds ({_pct(later)})",
-            later,
-            later >= 0.8,
-        ),
-        Condition(
-            f"the final controller, greedy, holds every no-fault condition in >= 90 % of seeds (lowest: {_pct(h)})",
-            h,
-            h >= 0.9,
-            core=False,
-        ),
-    ]
-    if faulty:
-        conds.append(
+    conds: list[Condition] = []
+    by_n: dict[str, Any] = {}
+    for n in sorted(phases, key=lambda n: (n != reading, n)):
+        held = phases[n]
+        first = 1.0 - _frac(held[1]) if held.shape[0] > 1 else float("nan")
+        later = _frac(held[idx]) if idx < held.shape[0] else float("nan")
+        core, at = n == reading, _after(n)
+        conds += [
             Condition(
-                f"the final controller, greedy, holds the fault conditions not trained on in "
-                f">= 80 % of (condition, seed) ({_pct(f)})",
-                f,
-                f >= 0.8,
-                core=False,
+                f"a failure in interaction 2 (the first after the failure){at} in >= 50 % of seeds ({_pct(first)})",
+                first,
+                first >= 0.5,
+                core=core,
+            ),
+            Condition(
+                f"held through interaction {idx + 1} (the {by}th after the failure){at} in >= 80 % of seeds "
+                f"({_pct(later)})",
+                later,
+                later >= 0.8,
+                core=core,
+            ),
+        ]
+        by_n[str(n)] = {
+            "failed_first_after_fraction": first,
+            f"held_interaction_{idx + 1}_fraction": later,
+            "held_per_interaction": [_frac(r) for r in held],
+        }
+        if core:
+            conds.append(
+                Condition(
+                    f"the final controller, greedy, holds every no-fault condition in >= 90 % of seeds "
+                    f"(lowest: {_pct(h)})",
+                    h,
+                    h >= 0.9,
+                    core=False,
+                )
             )
-        )
+            if faulty:
+                conds.append(
+                    Condition(
+                        f"the final controller, greedy, holds the fault conditions not trained on in "
+                        f">= 80 % of (condition, seed) ({_pct(f)})",
+                        f,
+                        f >= 0.8,
+                        core=False,
+                    )
+                )
+    main = by_n[str(reading)]
     numbers = {
-        "failed_first_after_fraction": first,
-        f"held_interaction_{idx + 1}_fraction": later,
-        "held_per_interaction": [_frac(r) for r in rl.held],
+        "failed_first_after_fraction": main["failed_first_after_fraction"],
+        f"held_interaction_{idx + 1}_fraction": main[f"held_interaction_{idx + 1}_fraction"],
+        "held_per_interaction": main["held_per_interaction"],
         "greedy_held": {k: _frac(j.held) for k, j in rl.judged.items()},
         "diverged_fraction": _frac(rl.diverged) if rl.diverged is not None else None,
+        "chapter_healthy_interactions": reading,
+        "by_healthy_interactions": by_n,
     }
-    return _result(CLAIMS["2"], conds, numbers)
+    return _result(CLAIMS["2"], conds, numbers, READING_2)
 
 
 def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome) -> dict[str, Any]:
     assert sup.held is not None and rl.held is not None and hy.held is not None
-    h, r, s = _frac(hy.held[1]), _frac(rl.held[1]), _frac(sup.held[1])
-    conds = [
-        Condition(f"the hybrid holds through interaction 2 in >= 50 % of seeds ({_pct(h)})", h, h >= 0.5),
-        Condition(f"more often than supervised ({_pct(h)} vs {_pct(s)})", (h, s), h > s),
-        Condition(f"more often than reinforcement alone ({_pct(h)} vs {_pct(r)})", (h, r), h > r),
-    ]
-    numbers = {
-        "hybrid": h,
-        "reinforcement": r,
-        "supervised": s,
-        "hybrid_held_per_interaction": [_frac(x) for x in hy.held],
-    }
-    return _result(CLAIMS["3"], conds, numbers)
+    ps, pr, ph = sup.from_fault(), rl.from_fault(), hy.from_fault()
+    common = sorted(set(ps) & set(pr) & set(ph)) or [sup.healthy]
+    reading = min((n for n in common if n > 0), default=common[0])
+    conds: list[Condition] = []
+    by_n: dict[str, Any] = {}
+    for n in sorted(common, key=lambda n: (n != reading, n)):
+        h, r, s = _frac(ph[n][1]), _frac(pr[n][1]), _frac(ps[n][1])
+        core, at = n == reading, _after(n)
+        conds += [
+            Condition(f"the hybrid holds through interaction 2{at} in >= 50 % of seeds ({_pct(h)})", h, h >= 0.5, core),
+            Condition(f"more often than supervised{at} ({_pct(h)} vs {_pct(s)})", (h, s), h > s, core),
+            Condition(f"more often than reinforcement alone{at} ({_pct(h)} vs {_pct(r)})", (h, r), h > r, core),
+        ]
+        by_n[str(n)] = {
+            "hybrid": h,
+            "reinforcement": r,
+            "supervised": s,
+            "hybrid_held_per_interaction": [_frac(x) for x in ph[n]],
+        }
+    numbers = dict(by_n[str(reading)]) | {"chapter_healthy_interactions": reading, "by_healthy_interactions": by_n}
+    return _result(CLAIMS["3"], conds, numbers, READING_3)
 
 
 def _held_slip(j: Judged) -> float:
@@ -504,13 +576,14 @@ def combine(per_experiment: Mapping[str, Mapping[str, Any]], seeds: Mapping[str,
     experiment's :func:`decide` results by claim), one verdict over all, the experiments and their seeds."""
     out: dict[str, Any] = {}
     for claim in sorted({c for d in per_experiment.values() for c in d}, key=int):
-        conds, numbers, exps = [], {}, []
+        conds, numbers, exps, reading = [], {}, [], None
         for name, d in per_experiment.items():
             if claim in d:
                 exps.append(name)
                 conds += [Condition(c["text"], c["value"], c["holds"], c["core"]) for c in d[claim]["conditions"]]
                 numbers[name] = d[claim]["numbers"]
-        res = _result(CLAIMS[claim], conds, numbers)
+                reading = reading or d[claim].get("reading")
+        res = _result(CLAIMS[claim], conds, numbers, reading)
         res["experiments"] = exps
         res["seeds"] = sorted({s for e in exps for s in seeds[e]})
         out[claim] = res

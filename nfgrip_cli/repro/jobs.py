@@ -132,7 +132,7 @@ def run_train(job: TrainJob, upstream: Payload | None = None) -> Payload:
         else:
             trainer = cmp.hybrid_trainer(cfg.garic, cfg.hybrid, prelabelled_pairs(cfg), src.reward)
         schedule = src.schedule()
-        rec = cmp.TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
+        rec = cmp.TraceRecorder(schedule(0).substeps * schedule(0).dt_s, skip=src.healthy)  # from the fault's
         trained, logs = trainer(cfg.init, schedule, job.interactions, list(job.seeds), rec)
         models = list(trained)
         arrays |= _log_arrays(logs, len(job.seeds))

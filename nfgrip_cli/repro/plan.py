@@ -97,6 +97,10 @@ class RunPlan:
     hyperparameters: dict[str, Any]
     same_as: str | None = None
     limiter: str | None = None
+    healthy: int = 0
+    """the healthy interactions before the protocol of the run's training (``interactions`` are after them)"""
+    variants: dict[int, str] = field(default_factory=dict)
+    """``healthy_interactions``: each healthy phase N -> its training's key (the run's own among them)"""
 
 
 @dataclass
@@ -117,6 +121,7 @@ class ExperimentPlan:
         out = []
         for r in self.runs.values():
             out.append(r.train_key)
+            out += [k for k in r.variants.values() if k != r.train_key]
             if r.judge_key is not None:
                 out.append(r.judge_key)
         return out
@@ -256,6 +261,10 @@ class _Training:
     hyperparameters: dict[str, Any]
     init: Any = None
     """the training's init rule base (a limiter's judge prints it); None for a ``same_as`` run"""
+    healthy: int = 0
+    """healthy interactions before the protocol (``interactions`` counts them)"""
+    variants: dict[int, str] = field(default_factory=dict)
+    """the run's trainings by healthy phase (``healthy_interactions``); empty: just this one"""
 
 
 def _same_as_training(src: RunPlan) -> _Training:
@@ -268,15 +277,25 @@ def _same_as_training(src: RunPlan) -> _Training:
         src.minutes,
         src.training_file,
         src.hyperparameters,
+        healthy=src.healthy,
+        variants=dict(src.variants),
     )
 
 
 def run_training_spec(
-    i: int, r: Any, base: Path, first_seed: int, minutes_scale: float = 1.0, quick: bool = False
+    i: int,
+    r: Any,
+    base: Path,
+    first_seed: int,
+    minutes_scale: float = 1.0,
+    quick: bool = False,
+    healthy: int | None = None,
 ) -> tuple[Any, Any, str | None, float | None]:
     """Run ``i``'s training spec: its training file (relative to ``base``, the experiment's folder) with the
-    run's overrides (method, init, first seed, scenario, interactions or minutes, scaled); also the training
-    file (loaded, and its name) and the minutes. What cannot be planned is a :class:`FieldError` at the run."""
+    run's overrides (method, init, first seed, scenario, interactions or minutes, scaled; ``healthy``: that
+    many healthy interactions first, then the run's interactions, or the file's after its own healthy
+    phase); also the training file (loaded, and its name) and the minutes. What cannot be planned is a
+    :class:`FieldError` at the run."""
     from ..specs.training import MAX_INTERACTIONS, with_overrides
 
     tfile = relative_name(base, r.training)
@@ -306,6 +325,19 @@ def run_training_spec(
         tspec = tspec.model_copy(
             update={"reinforcement": tspec.reinforcement.model_copy(update={"interactions": n_int})}
         )
+    if healthy is not None:
+        rl_file = tspec.reinforcement
+        protocol = (
+            r.interactions if r.interactions is not None else rl_file.interactions - (rl_file.healthy_interactions or 0)
+        )
+        if healthy + protocol > MAX_INTERACTIONS:
+            raise FieldError(
+                f"runs[{i}].healthy_interactions",
+                f"{healthy} healthy interactions and {protocol} after them are {healthy + protocol:,} "
+                f"interactions, above the limit of {MAX_INTERACTIONS:,}",
+            )
+        update = {"healthy_interactions": healthy or None, "interactions": healthy + protocol}
+        tspec = tspec.model_copy(update={"reinforcement": rl_file.model_copy(update=update)})
     return tspec, tlo, tfile, minutes
 
 
@@ -316,19 +348,27 @@ def _new_training(
     file and the experiment's overrides (method, init, seeds, scenario, interactions or minutes); what
     cannot be planned is a :class:`FieldError` at the run."""
     scale = spec.quick.minutes_scale if quick else 1.0
-    tspec, tlo, tfile, minutes = run_training_spec(i, r, base, ep.seeds[0], scale, quick)
+    phases: list[int | None] = list(r.healthy_interactions) if r.healthy_interactions is not None else [None]
     up = None if r.controller_from is None else ep.runs[r.controller_from]
-    key = {"training_file": None if tlo is None else file_digest(tlo.path)}
-    try:
-        tr = train_job(r.method, tspec, ep.seeds, f"{spec.name}: {r.label}", code, train, key, up)
-    except FieldError:
-        raise
-    except NfgripError as e:
-        msg = _problem("", e).message
-        if msg.startswith("--init "):  # the training's message names the flag the run's init stands for
-            raise FieldError(f"runs[{i}].init", msg.removeprefix("--init ")) from None
-        raise FieldError(f"runs[{i}]", msg) from None
-    return dataclasses.replace(tr, minutes=minutes, training_file=tfile)
+    out: dict[int, _Training] = {}
+    for n in phases:  # one training per healthy phase; the first is the run's own
+        tspec, tlo, tfile, minutes = run_training_spec(i, r, base, ep.seeds[0], scale, quick, n)
+        h = (tspec.reinforcement.healthy_interactions or 0) if r.method != "supervised" else 0
+        key = {"training_file": None if tlo is None else file_digest(tlo.path)} | ({"healthy": h} if h else {})
+        label = f"{spec.name}: {r.label}" + (f" ({h} healthy interactions first)" if h else "")
+        try:
+            tr = train_job(r.method, tspec, ep.seeds, label, code, train, key, up)
+        except FieldError:
+            raise
+        except NfgripError as e:
+            msg = _problem("", e).message
+            if msg.startswith("--init "):  # the training's message names the flag the run's init stands for
+                raise FieldError(f"runs[{i}].init", msg.removeprefix("--init ")) from None
+            raise FieldError(f"runs[{i}]", msg) from None
+        out.setdefault(h, dataclasses.replace(tr, minutes=minutes, training_file=tfile, healthy=h))
+    first = next(iter(out.values()))
+    variants = {h: t.train_key for h, t in out.items()} if r.healthy_interactions is not None else {}
+    return dataclasses.replace(first, variants=variants)
 
 
 def train_job(
@@ -491,12 +531,14 @@ def _experiment_plan(
             judge_key,
             tr.start,
             tr.start_name,
-            tr.interactions,
+            tr.interactions - tr.healthy,
             tr.minutes,
             tr.training_file,
             tr.hyperparameters,
             r.same_as,
             r.limiter,
+            tr.healthy,
+            dict(tr.variants),
         )
     if not problems:
         from .checks import experiment_problems

@@ -41,14 +41,18 @@ def run_outcome(ep: ExperimentPlan, rid: str, payloads: dict[str, Payload]) -> c
                     faulty,
                 )
         nonzero = arrays["nonzero_rules"]
+    held = tr_arrays.get("held")
+    after = {n: payloads[key][0]["held"][n:] for n, key in rp.variants.items() if "held" in payloads[key][0]}
     return cl.RunOutcome(
         label=rp.label,
-        held=tr_arrays.get("held"),
+        held=None if held is None else held[rp.healthy :],
         diverged=tr_arrays.get("diverged"),
         judged=judged,
         printed=printed,
         possible_rules=int(rp.start.n_possible_rules),
         nonzero_rules=nonzero,
+        healthy=rp.healthy,
+        after_fault=after,
     )
 
 
@@ -202,6 +206,13 @@ def runs_dict(ep: ExperimentPlan, payloads: dict[str, Payload]) -> dict[str, Any
         if o.held is not None:
             d["held_per_interaction"] = [float(np.mean(h)) for h in o.held]
             d["diverged_fraction"] = float(np.mean(o.diverged)) if o.diverged is not None else None
+        if rp.healthy:
+            d["healthy_interactions"] = rp.healthy
+            d["held_healthy_phase"] = float(np.mean(payloads[rp.train_key][0]["held"][: rp.healthy]))
+        if o.after_fault:  # held from the fault's interaction on, per healthy phase
+            d["held_per_interaction_by_healthy"] = {
+                str(n): [float(np.mean(h)) for h in held] for n, held in o.after_fault.items()
+            }
         meta = payloads[rp.train_key][1]
         if "mse_v2" in meta:
             d["mse_v2"] = meta["mse_v2"]

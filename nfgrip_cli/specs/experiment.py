@@ -17,7 +17,7 @@ scenario) is checked when its jobs are planned (:mod:`nfgrip_cli.repro.checks`),
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field
 
@@ -28,6 +28,8 @@ from .training import MAX_INTERACTIONS
 ClaimId = Literal["1", "2", "3", "4", "5", "6", "7"]
 MAX_SEEDS = 1000
 MAX_MINUTES = 600.0
+MAX_HEALTHY_PHASES = 10
+"""healthy phases (values of ``healthy_interactions``) of one run"""
 
 
 class ConditionSpec(Strict):
@@ -64,7 +66,21 @@ class RunSpec(Strict):
     )
     init: Text | None = Field(default=None, description="start rule base or hierarchy (overrides the file's)")
     scenario: Text | None = Field(default=None, description="scenario of the interactions (overrides the file's)")
-    interactions: Int | None = Field(default=None, ge=1, le=MAX_INTERACTIONS, description="interactions to run")
+    interactions: Int | None = Field(
+        default=None,
+        ge=1,
+        le=MAX_INTERACTIONS,
+        description="interactions to run (with healthy_interactions: counted from the one with the fault)",
+    )
+    healthy_interactions: list[Annotated[Int, Field(ge=0, le=MAX_INTERACTIONS)]] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_HEALTHY_PHASES,
+        description="one training per value N: N interactions without the scenario's faults (healthy "
+        "operation), then the protocol from the interaction with the fault, N + interactions in all; every N "
+        "is reported and read by the claims (counted from the fault's interaction), the first is the run's "
+        "(judged, drawn, its tables); none: the training file's",
+    )
     minutes: Real | None = Field(
         default=None, gt=0, le=MAX_MINUTES, description="simulated minutes instead (interactions of the file's length)"
     )
@@ -140,14 +156,30 @@ def _check_runs(spec: ExperimentSpec, errors: list[Problem]) -> None:
                     )
                 )
             given = [
-                k for k in ("training", "init", "scenario", "interactions", "minutes") if getattr(r, k) is not None
+                k
+                for k in ("training", "init", "scenario", "interactions", "minutes", "healthy_interactions")
+                if getattr(r, k) is not None
             ]
             if given:
                 errors.append(Problem(f"runs[{i}].{given[0]}", f"a same_as run does not train: no {', '.join(given)}"))
         elif r.interactions is not None and r.minutes is not None:
             errors.append(Problem(f"runs[{i}]", "give interactions or minutes, not both"))
+        if r.healthy_interactions is not None:
+            hs = r.healthy_interactions
+            for j, n in enumerate(hs):
+                if hs.index(n) != j:
+                    errors.append(Problem(f"runs[{i}].healthy_interactions[{j}]", f"{n} is listed twice"))
+            if r.minutes is not None:
+                errors.append(
+                    Problem(
+                        f"runs[{i}].minutes",
+                        "with healthy_interactions give the interactions after the healthy phase, not minutes",
+                    )
+                )
         if r.method == "supervised":
-            given = [k for k in ("scenario", "interactions", "minutes") if getattr(r, k) is not None]
+            given = [
+                k for k in ("scenario", "interactions", "minutes", "healthy_interactions") if getattr(r, k) is not None
+            ]
             if given:
                 errors.append(
                     Problem(

@@ -29,11 +29,11 @@ The loop owns, per control period ``t``:
 
 Across interactions (:func:`train`): the rates may decay (``decay_interactions``: interaction ``i`` runs with
 eta, beta1, beta2 times ``1 / (1 + i / N)``; ``exploration_decay_interactions``: sigma0 likewise; ``i`` counts
-from the trial's start, or with ``decay_from_failure``, per learner, from its last failure: 0 in the
-interaction after one with a drop or crush, so a learner that has run well for a long time learns again at
-full rates once its world changes), and a stop rule may deploy a learner (``stop_after_held = K``: after ``K``
-held interactions in a row it runs greedy and frozen until an interaction with a failure, then learns again);
-a trial resumes from a saved state exactly as if it had not stopped (:mod:`.checkpoint`).
+from the trial's start, or with ``decay_from_failure``, per learner, from its last failure: 0 from the period
+after a drop or crush on, and through the next interaction, so a learner that has run well for a long time
+learns again at full rates once its world changes), and a stop rule may deploy a learner (``stop_after_held =
+K``: after ``K`` held interactions in a row it runs greedy and frozen until an interaction with a failure,
+then learns again); a trial resumes from a saved state exactly as if it had not stopped (:mod:`.checkpoint`).
 
 A learner (:class:`OnlineLearner`) supplies only what is its own: its provisional action and du/dw from the
 loop signals, the action's range, what the plant is commanded, what its reward adds, what its critic
@@ -106,11 +106,26 @@ class LoopConstants:
     decay_from_failure: bool = False
     """the decay's count restarts at each learner's failures (False: it counts from the trial's start)"""
     stop_after_held: int = 0
+    restart_rates: tuple[float, float, float, float] | None = None
+    """``(eta, beta1, beta2, sigma0)`` at count 0, which a learner's rates return to from the step after a
+    failure on (the decay's count restarting there, :func:`constants_at`); None: they stay as they are"""
 
     @property
     def decays(self) -> bool:
         """the rates or the exploration decay across interactions"""
         return not (math.isinf(self.decay_interactions) and math.isinf(self.exploration_decay_interactions))
+
+    def restarted(self, failed: BoolArray) -> LoopConstants:
+        """The constants with the rates of the learners that ``failed`` back at count 0 (``restart_rates``)."""
+        if self.restart_rates is None:
+            return self
+        eta, b1, b2, sigma0 = (
+            np.where(failed, base, now)
+            for base, now in zip(
+                self.restart_rates, (self.eta, self.critic.beta1, self.critic.beta2, self.sigma0), strict=True
+            )
+        )
+        return replace(self, eta=eta, critic=CriticRates(b1, b2, self.critic.chapter_sgn), sigma0=sigma0)
 
     def take(self, idx: NDArray[np.intp]) -> LoopConstants:
         """The constants of the learners ``idx`` (a per-learner rate of :func:`constants_at` sliced)."""
@@ -493,6 +508,9 @@ def _steps(
             if recorder is not None:
                 recorder(X, np.asarray(applied), sig, failed)
             if any_failed:
+                if learn and c.restart_rates is not None:  # the decay's count restarts at the failure
+                    c = c.restarted(failed)
+                    actor_rule.c = c
                 tally.failed_at = np.where(failed & np.isnan(tally.failed_at), res.t_s, tally.failed_at)
                 tally.failures += failed
                 if not res.truncated:  # the operator hands the object back: grip anew
@@ -541,6 +559,8 @@ def constants_at(c: LoopConstants, i: Any) -> LoopConstants:
     count (:func:`decay_count`): one for every learner, or one per learner (the rates are then ``(B,)``
     arrays)."""
     out = c
+    if c.decay_from_failure and c.decays:
+        out = replace(out, restart_rates=(c.eta, c.critic.beta1, c.critic.beta2, c.sigma0))
     if not math.isinf(c.decay_interactions):
         f = rate_factor(i, c.decay_interactions)
         rates = CriticRates(c.critic.beta1 * f, c.critic.beta2 * f, c.critic.chapter_sgn)

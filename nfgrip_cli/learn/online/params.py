@@ -226,9 +226,10 @@ class GaricParams(CriticParams):
     )
     decay_from: DecayFrom = param(
         "start",
-        "where the decay schedules count i from: the trial's start (start), or, per learner, the last "
-        "failure: i is the interactions since the last one with a drop or crush the learner observed (the "
-        "stop rule's event), 0 in the interaction after it (failure) (null: start)",
+        "where the decay schedules count i from: the trial's start (start), or, per learner, its last "
+        "failure (failure): a drop or crush the learner observes (the stop rule's event) sets i to 0 from "
+        "the next control period on, and i counts the interactions since the last one with a failure "
+        "(null: start)",
         choices=("start", "failure"),
         null="start",
         added=True,

@@ -180,6 +180,8 @@ def learn_one(
             if recorder is not None:
                 recorder(np.array([values]), np.array([applied]), sig_before, np.array([failed]))
             if failed:
+                if c.restart_rates is not None:  # the decay's count restarts at the failure
+                    eta, beta1, beta2, sigma0 = c.restart_rates
                 if failed_at != failed_at:
                     failed_at = res.t_s
                 failures += 1
