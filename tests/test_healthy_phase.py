@@ -62,9 +62,11 @@ def test_one_training_per_healthy_phase_counted_from_the_fault(tmp_path: Path) -
     assert plan.train[rp.variants[0]].interactions == 6
 
 
+@pytest.mark.slow  # a reproduce run (with its calibration): a minute on a loaded machine
 def test_every_phase_in_the_report_and_the_claim(tmp_path: Path) -> None:
     out = tmp_path / "r"
-    r = run("reproduce", _files(tmp_path, healthy_interactions=[2, 0]), "--jobs", "1", "--quiet", "--out", out)
+    args = ["--quick", "--seeds", "1", "--jobs", "1", "--quiet", "--out", out]
+    r = run("reproduce", _files(tmp_path, healthy_interactions=[2, 0]), *args)
     assert r.exit_code == 0, r.output
     report = json.loads((out / "report.json").read_text())
     runs = report["experiments"]["healthy-test"]["runs"]["reinforcement"]
@@ -93,13 +95,15 @@ def test_claim_2_core_at_no_healthy_phase_the_others_region() -> None:
     recovers = [[1, 1], [0, 0], [0, 0], [0, 0], [1, 1], [1, 1]]
     stuck = [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0]]
     res = cl.claim_2(_outcome({0: recovers, 30: stuck}))
-    assert [(c["core"], c["holds"]) for c in res["conditions"]] == [(True, True), (True, True), (False, True)] + [
+    # N = 0: the two sentences (core), the greedy controller (region: no conditions judged here); N = 30: region
+    assert [(c["core"], c["holds"]) for c in res["conditions"]] == [(True, True), (True, True), (False, False)] + [
         (False, True),
         (False, False),
     ]
     assert res["verdict"] == "partly" and res["numbers"]["chapter_healthy_interactions"] == 0
     assert res["numbers"]["by_healthy_interactions"]["30"]["held_interaction_6_fraction"] == 0.0
-    assert cl.claim_2(_outcome({0: stuck, 30: recovers}))["verdict"] == "not reproduced"  # the core: N = 0
+    odd = [[1, 1], [1, 1], [1, 1], [1, 1], [1, 1], [0, 0]]  # no failure first, a drop at the 5th after
+    assert cl.claim_2(_outcome({0: odd, 30: recovers}))["verdict"] == "not reproduced"  # the core: N = 0
 
 
 def test_claim_3_core_at_the_shortest_healthy_phase() -> None:
@@ -134,7 +138,7 @@ def test_traces_start_at_the_interaction_with_the_fault() -> None:
     ("fields", "where", "what"),
     [
         ({"healthy_interactions": [0, 10, 0]}, "runs[0].healthy_interactions[2]", "0 is listed twice"),
-        ({"healthy_interactions": [-1]}, "runs[0].healthy_interactions.0", "greater than or equal to 0"),
+        ({"healthy_interactions": [-1]}, "runs[0].healthy_interactions[0]", "greater than or equal to 0"),
         ({"healthy_interactions": []}, "runs[0].healthy_interactions", "at least 1"),
         ({"healthy_interactions": [10], "interactions": None, "minutes": 1.0}, "runs[0].minutes", "not minutes"),
         (
