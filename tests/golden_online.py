@@ -12,7 +12,7 @@ Each configuration trains a few interactions and hashes (``ndarray.tobytes()``, 
 learned confidence array, the critic, the eligibility traces, the plant state carried over and every field
 of every interaction log, plus, for the hybrid, its transfer history. The configurations cover both
 simulator backends (one learner: Python floats; a batch: arrays), both actor rules (chapter: ``value``,
-eligibility: ``output``), both pairings, the decay and constant rates, the stop rule (a batch split into
+eligibility: ``output``), both pairings, the decay and constant rates, the decay restarted at each failure, the stop rule (a batch split into
 deployed and learning learners), a critic that diverges (the chapter's constants), the flat network and
 the hierarchy, the slip and the MDP reward, the greedy frozen trial (``learn=False``), the hybrid and the
 limiter's controller (2).
@@ -140,6 +140,12 @@ CONFIGS = {
         {"pairing": "previous", "decay_interactions": None, "exploration_decay_interactions": None},
     ),
     "eligibility/greedy-batch0-1": lambda: run_flat("reinforcement-eligibility.yaml", [0, 1], 3, learn=False),
+    "eligibility/from-failure-batch0-3": lambda: run_flat(
+        "reinforcement-eligibility.yaml", [0, 1, 2, 3], 8, {"decay_from": "failure", "healthy_interactions": 2}
+    ),
+    "eligibility/from-failure-seed2": lambda: run_flat(
+        "reinforcement-eligibility.yaml", [2], 8, {"decay_from": "failure", "healthy_interactions": 2}
+    ),
     "mdp/batch0-2": lambda: run_mdp([0, 1, 2], 4),
     "mdp/seed1": lambda: run_mdp([1], 4),
     "hybrid/batch0-3": lambda: run_hybrid([0, 1, 2, 3], 8),
