@@ -9,13 +9,13 @@
 with ``NFGRIP_NO_JIT=1`` (the numpy reference).
 
 Each configuration trains a few interactions and hashes (``ndarray.tobytes()``, with dtype and shape) every
-learned confidence array, the critic, the eligibility traces, the plant state carried over and every field
-of every interaction log, plus, for the hybrid, its transfer history. The configurations cover both
-simulator backends (one learner: Python floats; a batch: arrays), both actor rules (chapter: ``value``,
-eligibility: ``output``), both pairings, the decay and constant rates, the decay restarted at each failure, the stop rule (a batch split into
-deployed and learning learners), a critic that diverges (the chapter's constants), the flat network and
-the hierarchy, the slip and the MDP reward, the greedy frozen trial (``learn=False``), the hybrid and the
-limiter's controller (2).
+learned confidence array, the critic, the eligibility traces, the plant state carried over and every field of
+every interaction log, plus, for the hybrid, its transfer history. The configurations cover both simulator
+backends (one learner: Python floats; a batch: arrays), both actor rules (chapter: ``value``, eligibility:
+``output``), both pairings, the decay and constant rates, the decay restarted at each failure, the stop rule
+(a batch split into deployed and learning learners), a critic that diverges (the chapter's constants), the
+flat network and the hierarchy, the slip and the MDP reward, the greedy frozen trial (``learn=False``), the
+hybrid and the limiter's controller (2).
 """
 
 from __future__ import annotations

@@ -156,3 +156,16 @@ def test_bad_healthy_phases_exit_2(tmp_path: Path, fields: dict[str, object], wh
         data["claims"] = []
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     assert_user_error(run("validate", path), str(path), where, what)
+
+
+def test_a_study_of_a_run_trains_its_own_healthy_phase(tmp_path: Path) -> None:
+    from nfgrip_cli.repro.study import plan_study
+
+    _files(tmp_path, healthy_interactions=[3, 0])
+    study = tmp_path / "study.yaml"
+    study.write_text(
+        "kind: study\nname: s\nbase: {experiment: exp.yaml, run: reinforcement}\n"
+        "grid:\n  - field: reinforcement.eta\n    values: [0.1]\nseeds: 1\nconditions: []\n"
+    )
+    sp = plan_study(load_spec(study, expect="study"))
+    assert [(c.healthy, c.interactions) for c in sp.cells] == [(3, 9)]  # the run's first phase, then its 6

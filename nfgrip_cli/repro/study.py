@@ -264,7 +264,8 @@ def _base(lo: Loaded) -> _Base:
         )
         raise locate(lo.path, [Problem("base.run", msg)])
     try:
-        tspec, tlo, _, _ = run_training_spec(elo.spec.runs.index(src), src, elo.path.parent, spec.seed)
+        first = None if src.healthy_interactions is None else src.healthy_interactions[0]  # the run's own phase
+        tspec, tlo, _, _ = run_training_spec(elo.spec.runs.index(src), src, elo.path.parent, spec.seed, healthy=first)
     except FieldError as e:
         raise locate(lo.path, [Problem("base.run", f"{elo.path}: {e.problem.loc}: {e.problem.message}")]) from None
     conds = own if spec.conditions is not None else [(c, elo.path) for c in elo.spec.conditions]
