@@ -240,7 +240,7 @@ CASES = [
         "hybrid-from-a-hierarchy",
         "figure-5.12",
         [lambda text: "init: hierarchy-5.4-5.5".join(text.rsplit("init: table-5.1-supervised", 1))],  # the hybrid
-        [":33: runs[2].init: hierarchy-5.4-5.5: hybrid learning starts from a rule base, not a hierarchy"],
+        [":35: runs[2].init: hierarchy-5.4-5.5: hybrid learning starts from a rule base, not a hierarchy"],
     ),
     (
         "training-file-of-another-kind",
@@ -252,7 +252,7 @@ CASES = [
         "condition-scenario-missing",
         "figure-5.12",
         [("{name: standard (no fault), scenario: standard}", "{name: standard (no fault), scenario: no-such}")],
-        [":38: conditions[1].scenario: no-such: no such file, and no shipped scenario of that name"],
+        [":41: conditions[1].scenario: no-such: no such file, and no shipped scenario of that name"],
     ),
     (
         "minutes-of-too-many-interactions",
