@@ -125,7 +125,13 @@ def test_the_shared_fields_are_declared_once() -> None:
 
 
 def test_added_options_are_the_declared_ones() -> None:
-    assert ADDED_OPTIONS == ("decay_interactions", "exploration_decay_interactions", "stop_after_held", "pairing")
+    assert ADDED_OPTIONS == (
+        "decay_interactions",
+        "exploration_decay_interactions",
+        "decay_from",
+        "stop_after_held",
+        "pairing",
+    )
 
 
 @pytest.mark.parametrize(

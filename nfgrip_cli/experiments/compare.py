@@ -53,16 +53,24 @@ class TraceRecorder:
     recorder, the hybrid's); :meth:`close` ends an interaction (call it from the interaction callback).
     """
 
-    def __init__(self, period_s: float, inner: Callable[..., None] | None = None, keep: int = TRACED_INTERACTIONS):
+    def __init__(
+        self,
+        period_s: float,
+        inner: Callable[..., None] | None = None,
+        keep: int = TRACED_INTERACTIONS,
+        skip: int = 0,
+    ):
         self.period_s = period_s
         self.inner = inner
         self.keep = keep
+        self.skip = skip
+        """the first ``skip`` interactions (a healthy phase) are not recorded: ``interactions[0]`` is ``skip``"""
         self.interactions: list[dict[str, FloatArray]] = []
         self._rows: list[tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = []
-        self._closed = 0
+        self._closed = -skip
 
     def record(self, X: FloatArray, applied: FloatArray, signals: Any, restarted: Any) -> None:
-        if self._closed < self.keep:
+        if 0 <= self._closed < self.keep:
             row = (
                 np.array(signals["slip"], dtype=float),
                 np.array(signals["force"], dtype=float),
@@ -74,7 +82,7 @@ class TraceRecorder:
             self.inner(X, applied, signals, restarted)
 
     def close(self) -> None:
-        if self._closed < self.keep:
+        if 0 <= self._closed < self.keep:
             T = len(self._rows)
             cols = [np.stack([r[j] for r in self._rows], axis=1) if T else np.zeros((0, 0)) for j in range(4)]
             self.interactions.append(

@@ -340,6 +340,8 @@ def experiment_markdown(
             mark = "holds" if cond["holds"] else "does not hold"
             core = "core" if cond["core"] else "region"
             L.append(f"- [{core}] {cond['text']}: **{mark}**")
+        if "reading" in c:
+            L.append(f"- the core conditions are {c['reading']}.")
         L.append("")
     fname = f"figure-{spec.figure}.png"
     if spec.figure is not None and fname in figs:
@@ -384,6 +386,9 @@ def run_markdown(r: dict[str, Any], n_seeds: int, from_scratch: bool = False) ->
         if r["method"] in LEARNS_WITH_A_CRITIC and frac is not None:
             line += f"; critics diverged: {_held_text(frac, n_seeds)}"
         L.append(line)
+    for n, per in r.get("held_per_interaction_by_healthy", {}).items():
+        held = " ".join(_f(h * n_seeds, 0) for h in per)
+        L.append(f"  - after {n} healthy interactions, held through each from the one with the fault: {held}")
     if "mse_v2" in r:
         L.append(f"  - final MSE: {_spread(r['mse_v2'], 3)} V²")
     if "nonzero_rules" in r:

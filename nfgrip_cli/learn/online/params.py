@@ -33,6 +33,7 @@ Actor = Literal["value", "output"]
 Pairing = Literal["previous", "current"]
 Acceleration = Literal["magnitude", "signed", "none"]
 Transfer = Literal["chapter", "replace", "step"]
+DecayFrom = Literal["start", "failure"]
 
 
 class _NotNull:
@@ -222,6 +223,16 @@ class GaricParams(CriticParams):
     )
     exploration_decay_interactions: float = _decay(
         "the same schedule for the exploration scale sigma0_v (null: constant)"
+    )
+    decay_from: DecayFrom = param(
+        "start",
+        "where the decay schedules count i from: the trial's start (start), or, per learner, its last "
+        "failure (failure): a drop or crush the learner observes (the stop rule's event) sets i to 0 from "
+        "the next control period on, and i counts the interactions since the last one with a failure "
+        "(null: start)",
+        choices=("start", "failure"),
+        null="start",
+        added=True,
     )
     stop_after_held: int = param(
         0,
