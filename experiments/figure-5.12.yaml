@@ -19,6 +19,17 @@ runs:
     init: table-5.1-supervised
     scenario: sensor-failure
     interactions: 8
+  - id: supervised-learning
+    label: supervised learning from scratch on the simulated operator's demonstrations (seed k's)
+    method: supervised
+  - id: supervised-learned
+    label: supervised (the table learned from the hybrid's pre-labelled demonstrations, frozen)
+    method: frozen
+    controller_from: supervised-learning
+    training: ../training/reinforcement-eligibility.yaml
+    init: table-5.1-supervised
+    scenario: sensor-failure
+    interactions: 8
   - id: reinforcement
     label: reinforcement (GARIC, sign-consistent constants)
     method: reinforcement

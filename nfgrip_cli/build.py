@@ -67,6 +67,13 @@ def network_from_spec(spec: RulebaseSpec) -> FuzzyNetwork:
     return FuzzyNetwork(parts, spec.output.name, out_names, centres, areas, weights, mask, rng, spec.output.unit)
 
 
+def every_consequent(net: FuzzyNetwork) -> FuzzyNetwork:
+    """``net`` with every output set allowed in every antecedent cell (the whole rule grid of Figure 5.9):
+    its confidences where its file lists them, 0 elsewhere (the same controller, more it may learn)."""
+    mask = np.ones_like(net.mask)
+    return dataclasses.replace(net, mask=mask).with_weights(net.weights)
+
+
 def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
     """A scenario file -> the simulator's numeric setup (units carried over one to one)."""
     g, o, s, d = spec.gripper, spec.object, spec.sensors, spec.disturbances
@@ -199,6 +206,8 @@ def _online_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...]
     if start.kind == "limiter" or (spec.method == "hybrid" and start.kind != "rulebase"):
         what = "a rule base" if spec.method == "hybrid" else "a rule base or a hierarchy"
         raise InputError(f"--init {spec.init}: {spec.method} learning starts from {what}, not a {start.kind}")
+    if spec.method == "hybrid" and spec.hybrid.consequents == "all":
+        start = dataclasses.replace(start, model=every_consequent(start.model))
     rl = spec.reinforcement
     online, source_files = _online_source(rl)
     files: list[Path] = [*start.files, *source_files]

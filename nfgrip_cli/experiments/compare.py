@@ -27,11 +27,13 @@ import numpy as np
 
 from ..fuzzy import FuzzyNetwork
 from ..fuzzy.membership import FloatArray
-from ..learn.garic import train_garic
-from ..learn.online.loop import InteractionLog
+from ..learn.confidences import project
+from ..learn.garic import Garic, train_garic
+from ..learn.online.loop import InteractionLog, new_state, train
 from ..learn.online.params import GaricParams
 from ..learn.online.schedule import Schedule
 from ..sim.controllers import NetworkController
+from ..seeding import streams
 from ..sim.setup import SimSetup
 from .grid import run_grid
 
@@ -102,6 +104,24 @@ def supervised_trainer() -> Trainer:
         res = train_garic(
             model, schedule, n, GaricParams(), seeds, learn=False, recorder=rec.record, callback=cb, log_weights=False
         )
+        return res.models, res.logs
+
+    return run
+
+
+def frozen_trainer(models: Sequence[FuzzyNetwork]) -> Trainer:
+    """Learner ``b`` runs ``models[b]`` greedy and frozen through the interactions (as
+    :func:`supervised_trainer` runs one controller for every seed): the controllers another run learned."""
+
+    def run(model: FuzzyNetwork, schedule: Schedule, n: int, seeds: Sequence[int], rec: TraceRecorder) -> Any:
+        if len(models) != len(seeds):
+            raise ValueError(f"{len(models)} controllers for {len(seeds)} seeds")
+        learner = Garic(models[0], GaricParams())
+        st = new_state(learner, [streams(int(s))["exploration"] for s in seeds])
+        for b, m in enumerate(models):
+            st.actor.W[0][b] = project(m.weights, st.actor.masks[0])
+        cb = lambda log, st: rec.close()  # noqa: E731
+        res = train(learner, schedule, n, seeds, state=st, learn=False, recorder=rec.record, callback=cb, log_weights=False)
         return res.models, res.logs
 
     return run
@@ -189,7 +209,7 @@ def claims(results: Sequence[MethodResult]) -> dict[str, dict[str, Any]]:
 def hybrid_trainer(
     params: GaricParams,
     hybrid: Any,
-    prelabelled: tuple[FloatArray, FloatArray] | None,
+    prelabelled: tuple[FloatArray, FloatArray] | list[tuple[FloatArray, FloatArray] | None] | None,
     reward: Callable[[int], Any] | None = None,
 ) -> Trainer:
     """GARIC with the background SLN (:class:`nfgrip_cli.learn.hybrid.Hybrid`) over every seed."""

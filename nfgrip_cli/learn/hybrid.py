@@ -24,6 +24,7 @@ final MSE and the number of confidences transferred, so an inert hybrid shows as
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,6 +38,9 @@ from .confidences import project_simplex
 from .online.loop import InteractionLog, OnlineState
 from .online.params import HybridParams
 from .supervised import train_supervised
+
+Prelabelled = tuple[FloatArray, FloatArray]
+"""pre-labelled (inputs (N, n), voltage (N,)) pairs"""
 
 
 def transfer(
@@ -78,14 +82,20 @@ class Hybrid:
         params: HybridParams,
         batch: int,
         control_period_s: float,
-        prelabelled: tuple[FloatArray, FloatArray] | None = None,
+        prelabelled: Prelabelled | Sequence[Prelabelled] | None = None,
     ):
         if not isinstance(model, FuzzyNetwork):
             raise InputError("the hybrid learner trains a flat rule base (one network)")
         self.model, self.params, self.batch = model, params, batch
         self.window = max(1, int(round(params.ok_window_s / control_period_s)))
         n = model.n_inputs
-        self.base = (np.zeros((0, n)), np.zeros(0)) if prelabelled is None else prelabelled
+        none: Prelabelled = (np.zeros((0, n)), np.zeros(0))
+        if isinstance(prelabelled, list):  # one set per learner (each seed's own demonstrations)
+            if len(prelabelled) != batch:
+                raise ValueError(f"{len(prelabelled)} pre-labelled sets for {batch} learners")
+            self.bases: list[Prelabelled] = [none if p is None else p for p in prelabelled]
+        else:
+            self.bases = [none if prelabelled is None else prelabelled] * batch  # type: ignore[list-item]
         self.windows_X: list[list[FloatArray]] = [[] for _ in range(batch)]
         self.windows_y: list[list[FloatArray]] = [[] for _ in range(batch)]
         self.grew = np.zeros(batch, dtype=bool)
@@ -120,8 +130,9 @@ class Hybrid:
         W = state.actor.W[0]
         mask = self.model.mask
         for b in range(self.batch):
-            X = np.concatenate([self.base[0], *self.windows_X[b]]) if self.windows_X[b] else self.base[0]
-            y = np.concatenate([self.base[1], *self.windows_y[b]]) if self.windows_y[b] else self.base[1]
+            base = self.bases[b]
+            X = np.concatenate([base[0], *self.windows_X[b]]) if self.windows_X[b] else base[0]
+            y = np.concatenate([base[1], *self.windows_y[b]]) if self.windows_y[b] else base[1]
             rows.append(int(len(y)))
             if not self.grew[b] or len(y) == 0:
                 epochs.append(0)

@@ -197,19 +197,34 @@ def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
     return _result(CLAIMS["2"], conds, numbers)
 
 
-def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome) -> dict[str, Any]:
-    assert sup.held is not None and rl.held is not None and hy.held is not None
-    h, r, s = _frac(hy.held[1]), _frac(rl.held[1]), _frac(sup.held[1])
+def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome) -> dict[str, Any]:
+    """Claim 3 against two supervised comparators. The core one is the printed Table 5.1 (i), frozen: the
+    chapter's comparator (Figure 5.12's dashed line is Figure 5.10's supervised controller) and the hybrid's
+    own start. The second, a control, is the table nfgrip's supervised learning learns from the operator
+    demonstrations the hybrid is given as its pre-labelled data (learner k: seed k's), frozen: where the
+    hybrid beats the printed table but not this one, its advantage is the demonstrations', not on-line
+    learning's (a condition, not core)."""
+    assert sup.held is not None and rl.held is not None and hy.held is not None and learned.held is not None
+    h, r, s, sl = _frac(hy.held[1]), _frac(rl.held[1]), _frac(sup.held[1]), _frac(learned.held[1])
     conds = [
         Condition(f"the hybrid holds through interaction 2 in >= 50 % of seeds ({_pct(h)})", h, h >= 0.5),
-        Condition(f"more often than supervised ({_pct(h)} vs {_pct(s)})", (h, s), h > s),
+        Condition(f"more often than supervised, the printed Table 5.1 (i) ({_pct(h)} vs {_pct(s)})", (h, s), h > s),
         Condition(f"more often than reinforcement alone ({_pct(h)} vs {_pct(r)})", (h, r), h > r),
+        Condition(
+            f"more often than the supervised table learned from the same demonstrations ({_pct(h)} vs {_pct(sl)})",
+            (h, sl),
+            h > sl,
+            core=False,
+        ),
     ]
     numbers = {
         "hybrid": h,
         "reinforcement": r,
         "supervised": s,
+        "supervised_learned": sl,
+        "core_comparator": "supervised (the printed Table 5.1 (i): the chapter's comparator and the hybrid's start)",
         "hybrid_held_per_interaction": [_frac(x) for x in hy.held],
+        "supervised_learned_held_per_interaction": [_frac(x) for x in learned.held],
     }
     return _result(CLAIMS["3"], conds, numbers)
 
@@ -462,6 +477,7 @@ CLAIM_NEEDS: dict[str, dict[str, RunNeed]] = {
         "supervised": RunNeed(("frozen",), interactions=2),
         "reinforcement": RunNeed(("reinforcement",), interactions=2),
         "hybrid": RunNeed(("hybrid",), interactions=2),
+        "supervised-learned": RunNeed(("frozen",), interactions=2),
     },
     "4": {"no-feedback": RunNeed(), "feedback": RunNeed()},
     "5": {"feedback": RunNeed(), "hierarchy": RunNeed()},

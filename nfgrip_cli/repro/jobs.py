@@ -39,7 +39,8 @@ class TrainJob:
     seeds: tuple[int, ...]
     interactions: int
     upstream: str | None = None
-    """method limiter: the training job whose learned controllers are controller (1), learner by learner"""
+    """method limiter: the training job whose learned controllers are controller (1), learner by learner;
+    method frozen: the one whose learned controllers run frozen, learner by learner"""
     upstream_start: Any = None
     """the start model of that job (the structure of its learned controllers)"""
 
@@ -125,12 +126,17 @@ def run_train(job: TrainJob, upstream: Payload | None = None) -> Payload:
     else:
         src = cfg.source
         assert isinstance(src, OnlineSource)
-        if job.method == "frozen":
+        if job.method == "frozen" and upstream is not None:  # each learner its upstream learner's controller
+            trainer = cmp.frozen_trainer(learned_models(job.upstream_start, upstream[0]))
+        elif job.method == "frozen":
             trainer = cmp.supervised_trainer()
         elif job.method == "reinforcement":
             trainer = cmp.garic_trainer(cfg.garic, src.reward)
         else:
-            trainer = cmp.hybrid_trainer(cfg.garic, cfg.hybrid, prelabelled_pairs(cfg), src.reward)
+            # each learner's own pre-labelled data: the demonstrations recorded with its seed (the data a
+            # supervised run learns from with that seed), or the one file for all
+            pre = [prelabelled_pairs(dataclasses.replace(cfg, seed=s)) for s in job.seeds]
+            trainer = cmp.hybrid_trainer(cfg.garic, cfg.hybrid, pre, src.reward)
         schedule = src.schedule()
         rec = cmp.TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
         trained, logs = trainer(cfg.init, schedule, job.interactions, list(job.seeds), rec)

@@ -357,6 +357,8 @@ def train_job(
         cfg = dataclasses.replace(cfg, source=dataclasses.replace(cfg.source, setup=setup))
     interactions = getattr(cfg.source, "interactions", 0)
     start, start_name = cfg.init, cfg.init_name
+    if method == "frozen" and up is not None:  # the upstream run's learned controllers, frozen
+        start, start_name = up.start, f"{up.start_name} (learned by run {up.id})"
     if method == "supervised" and cfg.from_scratch:
         from ..learn.confidences import from_scratch
 

@@ -77,7 +77,9 @@ class RunSpec(Strict):
     controller_from: Text | None = Field(
         default=None,
         description="method limiter: controller (1) of learner k is the learned controller of this run id's "
-        "learner k (default: the init file's controller, as printed)",
+        "learner k (default: the init file's controller, as printed); method frozen: learner k runs the "
+        "learned controller of this run id's learner k through the interactions (e.g. the table supervised "
+        "learning learned from the operator's demonstrations)",
     )
 
 
@@ -156,9 +158,13 @@ def _check_runs(spec: ExperimentSpec, errors: list[Problem]) -> None:
                     )
                 )
         if r.controller_from is not None:
-            if r.method != "limiter":
+            if r.method not in ("limiter", "frozen"):
                 errors.append(
-                    Problem(f"runs[{i}].controller_from", "only a limiter run takes controller (1) from a run")
+                    Problem(
+                        f"runs[{i}].controller_from",
+                        "only a limiter run (controller (1)) or a frozen run (its controller) takes a controller "
+                        "from a run",
+                    )
                 )
             elif r.controller_from not in ids[:i]:
                 errors.append(

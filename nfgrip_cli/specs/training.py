@@ -121,6 +121,12 @@ class _Prelabelled(Strict):
         description="the SLN's pre-labelled data: record (the operator's demonstrations, the record block), "
         "none, or a demonstration CSV",
     )
+    consequents: Literal["all", "listed"] = Field(
+        default="all",
+        description="the rule grid the ASN and the SLN learn over: all (every output set in every antecedent "
+        "cell, the start's confidences where it lists them, 0 elsewhere: the chapter's network, Figure 5.9) or "
+        "listed (only the consequents the init file lists: an ablation)",
+    )
 
 
 class HybridSpec(create_model("_Hybrid", __base__=_Prelabelled, **learner_fields(HybridParams))):  # type: ignore[misc]
