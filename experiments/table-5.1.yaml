@@ -27,6 +27,22 @@ runs:
     init: table-5.1-supervised
     scenario: sensor-failure
     interactions: 8
+  - id: reinforcement-uniform
+    label: (ii) reinforcement from uniform confidences (claim 7's control)
+    method: reinforcement
+    training: ../training/reinforcement-eligibility.yaml
+    init: table-5.1-supervised
+    start: uniform
+    scenario: sensor-failure
+    interactions: 8
+  - id: hybrid-uniform
+    label: (iii) hybrid from uniform confidences (claim 7's control)
+    method: hybrid
+    training: ../training/reinforcement-eligibility.yaml
+    init: table-5.1-supervised
+    start: uniform
+    scenario: sensor-failure
+    interactions: 8
 tables:
   - title: Table 5.1 (i), supervised
     printed: table-5.1-supervised
@@ -35,8 +51,10 @@ tables:
   - title: Table 5.1 (ii), reinforcement
     printed: table-5.1-reinforcement
     run: reinforcement
+    uniform_run: reinforcement-uniform
     named_cells: [{slip: L, force: Z, then: VVL}]
   - title: Table 5.1 (iii), hybrid
     printed: table-5.1-hybrid
     run: hybrid
+    uniform_run: hybrid-uniform
     named_cells: [{slip: L, force: Z, then: VVL}]

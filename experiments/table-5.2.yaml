@@ -15,7 +15,15 @@ runs:
     training: ../training/hierarchy-standard.yaml
     init: table-5.2
     minutes: 20
+  - id: no-feedback-uniform
+    label: (i) no acceleration feedback from uniform confidences (claim 7's control)
+    method: reinforcement
+    training: ../training/hierarchy-standard.yaml
+    init: table-5.2
+    start: uniform
+    minutes: 20
 tables:
   - title: "Table 5.2: the controller without acceleration feedback"
     printed: table-5.2
     run: no-feedback
+    uniform_run: no-feedback-uniform

@@ -15,7 +15,15 @@ runs:
     training: ../training/hierarchy-standard.yaml
     init: table-5.3
     minutes: 38
+  - id: feedback-uniform
+    label: (ii) acceleration feedback from uniform confidences (claim 7's control)
+    method: reinforcement
+    training: ../training/hierarchy-standard.yaml
+    init: table-5.3
+    start: uniform
+    minutes: 38
 tables:
   - title: "Table 5.3: the controller with acceleration feedback (slip x force x acceleration)"
     printed: table-5.3
     run: feedback
+    uniform_run: feedback-uniform

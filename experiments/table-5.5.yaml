@@ -15,8 +15,16 @@ runs:
     training: ../training/hierarchy-standard.yaml
     init: hierarchy-5.4-5.5
     minutes: 30
+  - id: hierarchy-uniform
+    label: (iii) hierarchy from uniform confidences (claim 7's control)
+    method: reinforcement
+    training: ../training/hierarchy-standard.yaml
+    init: hierarchy-5.4-5.5
+    start: uniform
+    minutes: 30
 tables:
   - title: "Table 5.5: the hierarchy's subnetwork B (acceleration -> percentage increase)"
     printed: table-5.5
     run: hierarchy
+    uniform_run: hierarchy-uniform
     part: b

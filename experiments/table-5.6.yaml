@@ -22,7 +22,16 @@ runs:
     init: limiter-5.6
     controller_from: hierarchy
     minutes: 45
+  - id: limiter-uniform
+    label: (iv) the limiter learned on the learned hierarchy from uniform confidences (claim 7's control)
+    method: limiter
+    training: ../training/limiter-standard.yaml
+    init: limiter-5.6
+    start: uniform
+    controller_from: hierarchy
+    minutes: 45
 tables:
   - title: "Table 5.6: the acceleration limiter, controller (2) (force x applied voltage -> |a_max|)"
     printed: table-5.6
     run: limiter
+    uniform_run: limiter-uniform

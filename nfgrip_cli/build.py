@@ -74,6 +74,15 @@ def every_consequent(net: FuzzyNetwork) -> FuzzyNetwork:
     return dataclasses.replace(net, mask=mask).with_weights(net.weights)
 
 
+def uniform_start(model: Any) -> Any:
+    """``model`` (a rule base or a hierarchy) with every output set allowed in every antecedent cell of every
+    block and uniform confidences (:func:`~.learn.confidences.from_scratch`): the start that knows nothing
+    of the printed table but its sets."""
+    from .learn.confidences import from_scratch
+
+    return model.with_blocks([from_scratch(b, "uniform", consequents="all") for b in model.blocks])
+
+
 def setup_from_scenario(spec: ScenarioSpec) -> SimSetup:
     """A scenario file -> the simulator's numeric setup (units carried over one to one)."""
     g, o, s, d = spec.gripper, spec.object, spec.sensors, spec.disturbances
@@ -208,6 +217,8 @@ def _online_config(spec: TrainingSpec) -> tuple[TrainingConfig, tuple[Path, ...]
         raise InputError(f"--init {spec.init}: {spec.method} learning starts from {what}, not a {start.kind}")
     if spec.method == "hybrid" and spec.hybrid.consequents == "all":
         start = dataclasses.replace(start, model=every_consequent(start.model))
+    if spec.start == "uniform":
+        start = dataclasses.replace(start, model=uniform_start(start.model))
     rl = spec.reinforcement
     online, source_files = _online_source(rl)
     files: list[Path] = [*start.files, *source_files]

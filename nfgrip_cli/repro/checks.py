@@ -105,18 +105,18 @@ def _table(ep: ExperimentPlan, i: int, t: Any, problems: list[Problem]) -> Any:
         text = "; ".join(p.render(e.file) for p in e.problems) if isinstance(e, SpecError) else str(e)
         problems.append(Problem(f"tables[{i}].printed", text))
         return None
-    if t.run is not None and t.run in ep.runs:
-        start = ep.runs[t.run].start
+    for rid in dict.fromkeys(r for r in (t.run, t.uniform_run) if r is not None and r in ep.runs):
+        start = ep.runs[rid].start
         flat = isinstance(start, FuzzyNetwork)
         if t.part is not None and flat:
             problems.append(
                 Problem(
                     f"tables[{i}].part",
-                    f"run {t.run!r} learns one rule base ({_describe(start)}): it has no subnetwork {t.part}",
+                    f"run {rid!r} learns one rule base ({_describe(start)}): it has no subnetwork {t.part}",
                 )
             )
         elif t.part is None and not flat:
-            problems.append(Problem(f"tables[{i}]", f"run {t.run!r} learns a hierarchy: give part: a or b"))
+            problems.append(Problem(f"tables[{i}]", f"run {rid!r} learns a hierarchy: give part: a or b"))
         else:
             block = start if t.part is None else (start.a if t.part == "a" else start.b)
             if _structure(block) != _structure(printed):
@@ -124,7 +124,7 @@ def _table(ep: ExperimentPlan, i: int, t: Any, problems: list[Problem]) -> Any:
                 problems.append(
                     Problem(
                         f"tables[{i}].printed",
-                        f"{t.printed} is {_describe(printed)}; run {t.run!r} learns {_describe(block)}{what}",
+                        f"{t.printed} is {_describe(printed)}; run {rid!r} learns {_describe(block)}{what}",
                     )
                 )
     for j, cell in enumerate(t.named_cells):

@@ -413,29 +413,54 @@ class TableComparison:
     named: list[dict[str, Any]] = field(default_factory=list)
     """the chapter's named cells: printed and learned confidence of the named consequent, largest or not"""
     started_from_printed: bool = False
+    rho_uniform: FloatArray | None = None
+    """(seeds,) the same for the control: the table learned from uniform confidences (None: no such run)"""
+    named_uniform: list[dict[str, Any]] = field(default_factory=list)
+    """the named cells in the control's tables"""
+    uniform_run: str | None = None
+    """the control's run id"""
+
+
+def _named_text(named: Sequence[dict[str, Any]]) -> str:
+    return "; ".join(
+        f"{n['cell']} -> {n['then']}: printed {n['printed']:.2f}, learned median {n['median']:.2f}, "
+        f"the cell's largest in {_pct(n['largest_fraction'])} of seeds"
+        for n in named
+    )
+
+
+def _named_ok(named: Sequence[dict[str, Any]]) -> bool:
+    return all(n["median"] >= 0.5 and n["largest_fraction"] >= 0.5 for n in named)
 
 
 def table_condition(t: TableComparison) -> Condition:
+    """Claim 7 for one table, read from the start that knows nothing of the printed table: the control run
+    (learned from uniform confidences) if the experiment has one, else the run itself if it did not start from
+    the printed table; a table learned only from the printed one has no control and does not count."""
     if not t.learned or t.rho is None:
         return Condition(f"{t.title}: not learned (the experiment names no run that learns it)", None, False)
     rho = float(np.median(t.rho))
-    named_ok = all(n["median"] >= 0.5 and n["largest_fraction"] >= 0.5 for n in t.named)
-    named = "; ".join(
-        f"{n['cell']} -> {n['then']}: printed {n['printed']:.2f}, learned median {n['median']:.2f}, "
-        f"the cell's largest in {_pct(n['largest_fraction'])} of seeds"
-        for n in t.named
-    )
-    start = (
-        " (learning started from the printed table)"
-        if t.started_from_printed
-        else (f" (its start: {t.rho_start:.2f})" if t.rho_start is not None and t.rho_start == t.rho_start else "")
-    )
-    text = f"{t.title}: the learned cells rank like the printed ones, median Spearman rho >= 0.8 ({rho:.2f}{start})" + (
-        f", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): {named}"
-        if t.named
-        else ""
-    )
-    return Condition(text, rho, rho >= 0.8 and named_ok)
+    start = f"its start {t.rho_start:.2f}" if t.rho_start is not None and t.rho_start == t.rho_start else ""
+    if t.rho_uniform is not None:
+        rho_u, named = float(np.median(t.rho_uniform)), t.named_uniform
+        other = f"; from the printed table: {rho:.2f}" + (f", {start}" if start else "")
+        text = f"{t.title}: learned from uniform confidences (run {t.uniform_run}), the cells rank like the printed "
+        text += f"ones, median Spearman rho >= 0.8 ({rho_u:.2f}{other})"
+    elif not t.started_from_printed:
+        rho_u, named = rho, t.named
+        text = f"{t.title}: learned from a start that is not the printed table ({start or 'uniform'}), the cells "
+        text += f"rank like the printed ones, median Spearman rho >= 0.8 ({rho_u:.2f})"
+    else:
+        return Condition(
+            f"{t.title}: no control: learning started from the printed table (median rho {rho:.2f}) and no run "
+            "learns it from uniform confidences (tables[].uniform_run)",
+            rho,
+            False,
+        )
+    if named:
+        text += f", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): "
+        text += _named_text(named)
+    return Condition(text, rho_u, rho_u >= 0.8 and _named_ok(named))
 
 
 def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
@@ -449,6 +474,13 @@ def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
             "mean_abs_diff_median": float(np.median(t.mean_abs_diff)) if t.mean_abs_diff is not None else None,
             "started_from_printed": t.started_from_printed,
             "named_cells": t.named,
+            "uniform_run": t.uniform_run,
+            "rho_uniform_median": float(np.median(t.rho_uniform)) if t.rho_uniform is not None else None,
+            "rho_uniform_min": float(np.min(t.rho_uniform)) if t.rho_uniform is not None else None,
+            "named_cells_uniform": t.named_uniform,
+            "verdict_from": "uniform_run"
+            if t.rho_uniform is not None
+            else ("the run (not started from the printed table)" if not t.started_from_printed else "no control"),
         }
         for t in tables
     }

@@ -290,8 +290,16 @@ def run_training_spec(
     minutes = None if r.minutes is None else r.minutes * minutes_scale
     if r.interactions is not None:
         rl["interactions"] = r.interactions
+    lim: dict[str, Any] = {}
+    if r.start is not None:
+        if r.method == "limiter":
+            lim["start"] = r.start
+        else:
+            top["start"] = r.start
     try:
-        tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
+        tspec = with_overrides(
+            None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl, lim
+        )
     except NfgripError as e:
         raise FieldError(f"runs[{i}]", _problem("", e).message) from None
     if minutes is not None:
@@ -318,7 +326,9 @@ def _new_training(
     scale = spec.quick.minutes_scale if quick else 1.0
     tspec, tlo, tfile, minutes = run_training_spec(i, r, base, ep.seeds[0], scale, quick)
     up = None if r.controller_from is None else ep.runs[r.controller_from]
-    key = {"training_file": None if tlo is None else file_digest(tlo.path)}
+    key: dict[str, Any] = {"training_file": None if tlo is None else file_digest(tlo.path)}
+    if r.start is not None:  # the override is not in a file's bytes
+        key["start"] = r.start
     try:
         tr = train_job(r.method, tspec, ep.seeds, f"{spec.name}: {r.label}", code, train, key, up)
     except FieldError:

@@ -81,6 +81,13 @@ class RunSpec(Strict):
         "learned controller of this run id's learner k through the interactions (e.g. the table supervised "
         "learning learned from the operator's demonstrations)",
     )
+    start: Literal["file", "uniform"] | None = Field(
+        default=None,
+        description="where learning starts (overrides the training file's): file, the init file's confidences; "
+        "uniform, every output set allowed in every antecedent cell, confidences uniform (a start that knows "
+        "nothing of the printed table: claim 7's control). Methods reinforcement, hybrid (the file's start) "
+        "and limiter (its limiter.start); supervised runs always start uniform",
+    )
 
 
 class TableSpec(Strict):
@@ -90,6 +97,12 @@ class TableSpec(Strict):
     printed: Text = Field(description="the chapter's table as a rule base (relative to this file or shipped)")
     run: Text | None = Field(default=None, description="the run whose learned rule base is compared; none: not learned")
     part: Literal["a", "b"] | None = Field(default=None, description="a hierarchy's subnetwork A or B")
+    uniform_run: Text | None = Field(
+        default=None,
+        description="the run that learns this table from uniform confidences (start: uniform): claim 7's "
+        "control, whose rank agreement decides the claim (none: the run's own, if it did not start from the "
+        "printed table)",
+    )
     named_cells: list[dict[Name, Name]] = Field(
         default_factory=list,
         description="cells the chapter's text singles out: {input: set, ..., then: set}; the learned "
@@ -180,6 +193,9 @@ def _check_runs(spec: ExperimentSpec, errors: list[Problem]) -> None:
                 )
         if r.method == "limiter" and r.same_as is not None:
             errors.append(Problem(f"runs[{i}]", "a limiter run trains: use controller_from, not same_as"))
+        if r.start is not None and (r.method not in ("reinforcement", "hybrid", "limiter") or r.same_as is not None):
+            why = "it does not train" if r.same_as is not None or r.method == "frozen" else "it starts uniform"
+            errors.append(Problem(f"runs[{i}].start", f"a {r.method} run takes no start: {why}"))
         if r.limiter is not None and r.method == "limiter":
             errors.append(Problem(f"runs[{i}].limiter", "a limiter run is judged with the limiter it learns"))
         elif r.limiter is not None and not spec.conditions:
@@ -243,6 +259,20 @@ def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[P
     for i, t in enumerate(spec.tables):
         if t.run is not None and t.run not in ids:
             errors.append(Problem(f"tables[{i}].run", f"{t.run!r} is not a run id of this file"))
+        if t.uniform_run is not None:
+            if t.uniform_run not in ids:
+                errors.append(Problem(f"tables[{i}].uniform_run", f"{t.uniform_run!r} is not a run id of this file"))
+            elif t.run is None:
+                errors.append(Problem(f"tables[{i}].uniform_run", "a control of a learned table: name the run (run:)"))
+            else:
+                u = spec.runs[ids.index(t.uniform_run)]
+                if u.method != "supervised" and (u.start != "uniform" or u.same_as is not None):
+                    errors.append(
+                        Problem(
+                            f"tables[{i}].uniform_run",
+                            f"run {t.uniform_run!r} does not learn from uniform confidences (give it start: uniform)",
+                        )
+                    )
         if t.part is not None and t.run is None:
             errors.append(Problem(f"tables[{i}].part", "a subnetwork of the learned hierarchy: name the run (run:)"))
         for j, cell in enumerate(t.named_cells):

@@ -158,6 +158,12 @@ class TrainingSpec(Strict):
     from_scratch: Bool = Field(
         default=True, description="every antecedent may use every output set; confidences start uniform"
     )
+    start: Literal["file", "uniform"] = Field(
+        default="file",
+        description="methods reinforcement and hybrid: file: the init file's confidences; uniform: every output "
+        "set allowed in every antecedent cell (every block of a hierarchy), confidences uniform: a start that "
+        "knows nothing of the printed table (the control of claim 7; the limiter's is limiter.start)",
+    )
     data: Text | None = Field(default=None, description="demonstration CSV; omit to record with the operator model")
     record: RecordSpec = RecordSpec()
     supervised: SupervisedSpec = SupervisedSpec()
@@ -173,6 +179,15 @@ def check_training(spec: TrainingSpec, strict: bool = False) -> tuple[list[Probl
         errors.append(Problem("record.max_attempts", "must be at least the number of trials to keep"))
     if not spec.record.scenarios:
         errors.append(Problem("record.scenarios", "needs at least one scenario"))
+    if spec.start != "file" and spec.method not in ("reinforcement", "hybrid"):
+        instead = {"supervised": "from_scratch", "limiter": "limiter.start"}.get(spec.method, "")
+        errors.append(
+            Problem(
+                "start",
+                f"start: {spec.start} is read by methods reinforcement and hybrid, not {spec.method}"
+                + (f" (its start: {instead})" if instead else ""),
+            )
+        )
     rl = spec.reinforcement
     if rl.healthy_interactions is not None and rl.healthy_interactions >= rl.interactions:
         errors.append(
