@@ -130,9 +130,35 @@ CASES = [
         "table-5.2",
         [("printed: table-5.2", "printed: table-5.3")],
         [
-            ":20: tables[0].printed: table-5.3 is slip (5 sets) x force (4 sets) x acceleration (5 sets) -> voltage "
-            "(8 sets); run 'no-feedback' learns slip (5 sets) x force (4 sets) -> voltage (8 sets)"
+            ":27: tables[0].printed: table-5.3 is slip (5 sets) x force (4 sets) x acceleration (5 sets) -> voltage "
+            "(8 sets); run 'no-feedback' learns slip (5 sets) x force (4 sets) -> voltage (8 sets)",
+            ":27: tables[0].printed: table-5.3 is slip (5 sets) x force (4 sets) x acceleration (5 sets) -> voltage "
+            "(8 sets); run 'no-feedback-uniform' learns slip (5 sets) x force (4 sets) -> voltage (8 sets)",
         ],
+    ),
+    (
+        "a-control-that-is-no-run",
+        "table-5.2",
+        [("uniform_run: no-feedback-uniform", "uniform_run: nope")],
+        ["tables[0].uniform_run: 'nope' is not a run id of this file"],
+    ),
+    (
+        "a-control-that-starts-from-the-printed-table",
+        "table-5.2",
+        [("    start: uniform\n", "")],
+        ["tables[0].uniform_run: run 'no-feedback-uniform' does not learn from uniform confidences"],
+    ),
+    (
+        "a-start-on-a-supervised-run",
+        "table-5.1",
+        [("    method: supervised\n", "    method: supervised\n    start: uniform\n")],
+        ["runs[0].start: a supervised run takes no start: it starts uniform"],
+    ),
+    (
+        "a-frozen-run-from-a-run-that-is-not-earlier",
+        "figure-5.12",
+        [("controller_from: supervised-learning", "controller_from: hybrid")],
+        ["runs[2].controller_from: 'hybrid' is not an earlier run's id"],
     ),
     (
         "part-b-of-a-flat-rule-base",
@@ -150,7 +176,7 @@ CASES = [
         "printed-table-missing",
         "table-5.2",
         [("printed: table-5.2", "printed: no-such-table")],
-        [":20: tables[0].printed: no-such-table: no such file"],
+        [":27: tables[0].printed: no-such-table: no such file"],
     ),
     (
         "printed-table-not-a-rule-base",
@@ -165,7 +191,7 @@ CASES = [
             FIRST_LIMITER,
             ("controller_from: hierarchy\n    minutes: 45\ntables", "controller_from: first\n    minutes: 45\ntables"),
         ],
-        ["runs[2].controller_from: 'first' is a limiter run: controller (1) is a voltage controller"],
+        ["runs[3].controller_from: 'first' is a limiter run: controller (1) is a voltage controller"],
     ),
     (
         "limiter-that-is-a-voltage-rule-base",
@@ -240,7 +266,7 @@ CASES = [
         "hybrid-from-a-hierarchy",
         "figure-5.12",
         [lambda text: "init: hierarchy-5.4-5.5".join(text.rsplit("init: table-5.1-supervised", 1))],  # the hybrid
-        [":33: runs[2].init: hierarchy-5.4-5.5: hybrid learning starts from a rule base, not a hierarchy"],
+        [":44: runs[4].init: hierarchy-5.4-5.5: hybrid learning starts from a rule base, not a hierarchy"],
     ),
     (
         "training-file-of-another-kind",
@@ -252,7 +278,7 @@ CASES = [
         "condition-scenario-missing",
         "figure-5.12",
         [("{name: standard (no fault), scenario: standard}", "{name: standard (no fault), scenario: no-such}")],
-        [":38: conditions[1].scenario: no-such: no such file, and no shipped scenario of that name"],
+        [":49: conditions[1].scenario: no-such: no such file, and no shipped scenario of that name"],
     ),
     (
         "minutes-of-too-many-interactions",

@@ -15,7 +15,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import NfgripError, Problem, SpecError
-from .claims import CLAIM_NEEDS, RunNeed
+from .claims import CLAIM_NEEDS, CLAIM_OPTIONAL, RunNeed
 from .plan import ExperimentPlan, RunPlan, relative_name
 
 
@@ -49,7 +49,8 @@ def _interactions(ep: ExperimentPlan, rid: str, need: RunNeed, reader: str, quic
 
 def _claims(ep: ExperimentPlan, quick: bool, problems: list[Problem]) -> None:
     for claim in ep.spec.claims:
-        for rid, need in CLAIM_NEEDS[claim].items():
+        optional = {rid: need for rid, (_, need) in CLAIM_OPTIONAL.get(claim, {}).items() if rid in ep.runs}
+        for rid, need in (CLAIM_NEEDS[claim] | optional).items():
             p = _interactions(ep, rid, need, f"claim {claim}", quick)
             if p is not None:
                 problems.append(p)

@@ -197,35 +197,41 @@ def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
     return _result(CLAIMS["2"], conds, numbers)
 
 
-def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome) -> dict[str, Any]:
+def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome | None = None) -> dict[str, Any]:
     """Claim 3 against two supervised comparators. The core one is the printed Table 5.1 (i), frozen: the
     chapter's comparator (Figure 5.12's dashed line is Figure 5.10's supervised controller) and the hybrid's
     own start. The second, a control, is the table nfgrip's supervised learning learns from the operator
     demonstrations the hybrid is given as its pre-labelled data (learner k: seed k's), frozen: where the
     hybrid beats the printed table but not this one, its advantage is the demonstrations', not on-line
-    learning's (a condition, not core)."""
-    assert sup.held is not None and rl.held is not None and hy.held is not None and learned.held is not None
-    h, r, s, sl = _frac(hy.held[1]), _frac(rl.held[1]), _frac(sup.held[1]), _frac(learned.held[1])
+    learning's (a condition, not core; read when the experiment has the run ``supervised-learned``)."""
+    assert sup.held is not None and rl.held is not None and hy.held is not None
+    h, r, s = _frac(hy.held[1]), _frac(rl.held[1]), _frac(sup.held[1])
     conds = [
         Condition(f"the hybrid holds through interaction 2 in >= 50 % of seeds ({_pct(h)})", h, h >= 0.5),
         Condition(f"more often than supervised, the printed Table 5.1 (i) ({_pct(h)} vs {_pct(s)})", (h, s), h > s),
         Condition(f"more often than reinforcement alone ({_pct(h)} vs {_pct(r)})", (h, r), h > r),
-        Condition(
-            f"more often than the supervised table learned from the same demonstrations ({_pct(h)} vs {_pct(sl)})",
-            (h, sl),
-            h > sl,
-            core=False,
-        ),
     ]
-    numbers = {
+    numbers: dict[str, Any] = {
         "hybrid": h,
         "reinforcement": r,
         "supervised": s,
-        "supervised_learned": sl,
         "core_comparator": "supervised (the printed Table 5.1 (i): the chapter's comparator and the hybrid's start)",
         "hybrid_held_per_interaction": [_frac(x) for x in hy.held],
-        "supervised_learned_held_per_interaction": [_frac(x) for x in learned.held],
     }
+    if learned is not None:
+        assert learned.held is not None
+        sl = _frac(learned.held[1])
+        conds.append(
+            Condition(
+                f"more often than the supervised table learned from the same demonstrations ({_pct(h)} vs "
+                f"{_pct(sl)})",
+                (h, sl),
+                h > sl,
+                core=False,
+            )
+        )
+        numbers["supervised_learned"] = sl
+        numbers["supervised_learned_held_per_interaction"] = [_frac(x) for x in learned.held]
     return _result(CLAIMS["3"], conds, numbers)
 
 
@@ -509,7 +515,6 @@ CLAIM_NEEDS: dict[str, dict[str, RunNeed]] = {
         "supervised": RunNeed(("frozen",), interactions=2),
         "reinforcement": RunNeed(("reinforcement",), interactions=2),
         "hybrid": RunNeed(("hybrid",), interactions=2),
-        "supervised-learned": RunNeed(("frozen",), interactions=2),
     },
     "4": {"no-feedback": RunNeed(), "feedback": RunNeed()},
     "5": {"feedback": RunNeed(), "hierarchy": RunNeed()},
@@ -520,6 +525,12 @@ CLAIM_NEEDS: dict[str, dict[str, RunNeed]] = {
 what it reads of them: claim 1 the frozen supervised controller through interaction 2 (the first after
 the failure), claim 2 GARIC through interaction 6 (the fifth after), claim 6 the same controllers with
 and without the limiter, ..."""
+
+CLAIM_OPTIONAL: dict[str, dict[str, tuple[str, RunNeed]]] = {
+    "3": {"supervised-learned": ("learned", RunNeed(("frozen",), interactions=2))},
+}
+"""runs a claim's rule reads when the experiment has them (by id: the rule's keyword and what it reads):
+claim 3's second supervised comparator, the table learned from the hybrid's demonstrations, frozen"""
 
 CLAIM_RUNS: dict[str, tuple[str, ...]] = {c: tuple(needs) for c, needs in CLAIM_NEEDS.items()}
 """the run ids each claim's rule reads, in the order of its arguments (claim 7 reads the tables)"""
@@ -544,7 +555,8 @@ def decide(claim: str, runs: Mapping[str, RunOutcome], tables: Sequence[TableCom
     claim 7, from ``tables``."""
     if claim == "7":
         return claim_7(tables)
-    return RULES[claim](*(runs[r] for r in CLAIM_RUNS[claim]))
+    optional = {kw: runs[r] for r, (kw, _) in CLAIM_OPTIONAL.get(claim, {}).items() if r in runs}
+    return RULES[claim](*(runs[r] for r in CLAIM_RUNS[claim]), **optional)
 
 
 def combine(per_experiment: Mapping[str, Mapping[str, Any]], seeds: Mapping[str, Sequence[int]]) -> dict[str, Any]:

@@ -203,7 +203,7 @@ def _check_runs(spec: ExperimentSpec, errors: list[Problem]) -> None:
 
 
 def _check_claims(spec: ExperimentSpec, errors: list[Problem]) -> None:
-    from ..repro.claims import CLAIM_NEEDS  # the rules own what they read (numpy: imported only here)
+    from ..repro.claims import CLAIM_NEEDS, CLAIM_OPTIONAL  # the rules own what they read (numpy: imported here)
 
     ids = [r.id for r in spec.runs]
     for k, claim in enumerate(spec.claims):
@@ -213,7 +213,8 @@ def _check_claims(spec: ExperimentSpec, errors: list[Problem]) -> None:
             errors.append(
                 Problem(f"claims[{k}]", f"claim {claim} is judged from runs {', '.join(missing)}: not declared")
             )
-        for rid, need in needs.items():
+        optional = {rid: need for rid, (_, need) in CLAIM_OPTIONAL.get(claim, {}).items()}
+        for rid, need in (needs | optional).items():
             if rid not in ids:
                 continue
             i = ids.index(rid)
