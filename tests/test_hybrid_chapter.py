@@ -57,7 +57,10 @@ def test_each_learner_has_its_own_demonstrations() -> None:
 def test_start_is_for_the_on_line_methods() -> None:
     errors, _ = check_training(_spec(method="supervised", start="uniform"))
     assert [(p.loc, p.message) for p in errors] == [
-        ("start", "start: uniform is read by methods reinforcement and hybrid, not supervised (its start: from_scratch)")
+        (
+            "start",
+            "start: uniform is read by methods reinforcement and hybrid, not supervised (its start: from_scratch)",
+        )
     ]
 
 

@@ -32,8 +32,8 @@ from ..learn.garic import Garic, train_garic
 from ..learn.online.loop import InteractionLog, new_state, train
 from ..learn.online.params import GaricParams
 from ..learn.online.schedule import Schedule
-from ..sim.controllers import NetworkController
 from ..seeding import streams
+from ..sim.controllers import NetworkController
 from ..sim.setup import SimSetup
 from .grid import run_grid
 
@@ -121,7 +121,9 @@ def frozen_trainer(models: Sequence[FuzzyNetwork]) -> Trainer:
         for b, m in enumerate(models):
             st.actor.W[0][b] = project(m.weights, st.actor.masks[0])
         cb = lambda log, st: rec.close()  # noqa: E731
-        res = train(learner, schedule, n, seeds, state=st, learn=False, recorder=rec.record, callback=cb, log_weights=False)
+        res = train(
+            learner, schedule, n, seeds, state=st, learn=False, recorder=rec.record, callback=cb, log_weights=False
+        )
         return res.models, res.logs
 
     return run

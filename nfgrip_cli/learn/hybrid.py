@@ -82,7 +82,7 @@ class Hybrid:
         params: HybridParams,
         batch: int,
         control_period_s: float,
-        prelabelled: Prelabelled | Sequence[Prelabelled] | None = None,
+        prelabelled: Prelabelled | Sequence[Prelabelled | None] | None = None,
     ):
         if not isinstance(model, FuzzyNetwork):
             raise InputError("the hybrid learner trains a flat rule base (one network)")

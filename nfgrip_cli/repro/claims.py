@@ -223,8 +223,7 @@ def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome
         sl = _frac(learned.held[1])
         conds.append(
             Condition(
-                f"more often than the supervised table learned from the same demonstrations ({_pct(h)} vs "
-                f"{_pct(sl)})",
+                f"more often than the supervised table learned from the same demonstrations ({_pct(h)} vs {_pct(sl)})",
                 (h, sl),
                 h > sl,
                 core=False,
@@ -464,7 +463,7 @@ def table_condition(t: TableComparison) -> Condition:
             False,
         )
     if named:
-        text += f", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): "
+        text += ", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): "
         text += _named_text(named)
     return Condition(text, rho_u, rho_u >= 0.8 and _named_ok(named))
 

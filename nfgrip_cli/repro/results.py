@@ -164,7 +164,9 @@ def table_result(ep: ExperimentPlan, i: int, payloads: dict[str, Payload]) -> Ta
         up = ep.runs[t.uniform_run]
         Wu = np.stack([_block(m, t.part).weights for m in learned_models(up.start, payloads[up.train_key][0])])
         if Wu.shape[1:] != pw.shape:
-            raise ValueError(f"{t.title}: run {t.uniform_run}'s table {Wu.shape[1:]} is not the printed one's {pw.shape}")
+            raise ValueError(
+                f"{t.title}: run {t.uniform_run}'s table {Wu.shape[1:]} is not the printed one's {pw.shape}"
+            )
         rho_u, _, _ = _rank_agreement(printed, Wu, _block(up.start, t.part))
         comp = dataclasses.replace(
             comp, rho_uniform=np.array(rho_u), named_uniform=_named_cells(t, printed, Wu), uniform_run=t.uniform_run
