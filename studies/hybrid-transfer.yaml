@@ -7,8 +7,8 @@ description: >-
   simulated operator's demonstrations plus the good windows over the whole rule grid of Figure 5.9 (every
   output set in every antecedent cell, as the ASN), until its error is at most 0.2 V^2; then eq. (3) as
   printed (w <- 0.95 w_SLN where the two agree within 5 %). The ablations: consequents: listed (the SLN
-  and the ASN limited to the consequents Table 5.1 (i) lists; its error floor on the demonstrations lies
-  above the 0.2 V^2 stop), transfer: replace (w <- w_SLN where they agree) and transfer: step (not the
+  and the ASN limited to the consequents Table 5.1 (i) lists; its error on the demonstrations sits at
+  about the 0.2 V^2 stop, so most retrainings run to max_epochs), transfer: replace (w <- w_SLN where they agree) and transfer: step (not the
   chapter's: every confidence a step of at most the threshold toward w_SLN). Each from Table 5.1 (i), the
   sensor-failure protocol, after 0 or 10 healthy interactions (the background network learns only once a
   good window lands, so with none before the fault it has not acted by the first interaction after it).
