@@ -18,6 +18,7 @@ this one, with the same budget, and prints the speed-ups. Target: hybrid <= 2x r
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -71,7 +72,12 @@ def measure(root: Path, seeds: int, interactions: int, repeat: int) -> dict[str,
         t0, c0 = time.perf_counter(), time.process_time()
         pre = [0.0, 0.0]
         if method == "hybrid":
-            pairs = prelabelled_pairs(cfg)
+            # as its job does: each learner's own demonstrations (seed k's), where the checkout has them
+            pairs: Any = (
+                [prelabelled_pairs(dataclasses.replace(cfg, seed=s)) for s in range(n_seeds)]
+                if hasattr(hybrid_module, "Prelabelled")
+                else prelabelled_pairs(cfg)
+            )
             pre = [time.perf_counter() - t0, time.process_time() - c0]
             trainer = cmp.hybrid_trainer(cfg.garic, cfg.hybrid, pairs, src.reward)
         else:
