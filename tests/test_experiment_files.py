@@ -155,6 +155,12 @@ CASES = [
         ["runs[0].start: a supervised run takes no start: it starts uniform"],
     ),
     (
+        "claim-3-s-learned-table-not-learned",
+        "figure-5.12",
+        [("    controller_from: supervised-learning\n", "")],
+        ["runs[2].controller_from: claim 3 reads run 'supervised-learned' as the table supervised learning learned"],
+    ),
+    (
         "a-frozen-run-from-a-run-that-is-not-earlier",
         "figure-5.12",
         [("controller_from: supervised-learning", "controller_from: hybrid")],

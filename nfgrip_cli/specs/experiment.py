@@ -242,6 +242,17 @@ def _check_claims(spec: ExperimentSpec, errors: list[Problem]) -> None:
                         f"claim {claim} reads run {rid!r} judged without an acceleration limiter: it has one ({has})",
                     )
                 )
+        if claim == "3" and "supervised-learned" in ids:  # the table supervised learning learned, run frozen
+            i = ids.index("supervised-learned")
+            src = spec.runs[ids.index(r.controller_from)] if (r := spec.runs[i]).controller_from in ids else None
+            if src is None or src.method != "supervised":
+                errors.append(
+                    Problem(
+                        f"runs[{i}].controller_from",
+                        "claim 3 reads run 'supervised-learned' as the table supervised learning learned: name a "
+                        "method supervised run",
+                    )
+                )
         if claim == "7" and not spec.tables:
             errors.append(Problem(f"claims[{k}]", "claim 7 is judged from tables: declare at least one"))
         if claim in ("4", "5", "6") and not spec.conditions:
