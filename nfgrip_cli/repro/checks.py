@@ -15,7 +15,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import NfgripError, Problem, SpecError
-from .claims import CLAIM_NEEDS, RunNeed
+from .claims import CLAIM_NEEDS, CLAIM_OPTIONAL, RunNeed
 from .plan import ExperimentPlan, RunPlan, relative_name
 
 
@@ -49,7 +49,8 @@ def _interactions(ep: ExperimentPlan, rid: str, need: RunNeed, reader: str, quic
 
 def _claims(ep: ExperimentPlan, quick: bool, problems: list[Problem]) -> None:
     for claim in ep.spec.claims:
-        for rid, need in CLAIM_NEEDS[claim].items():
+        optional = {rid: need for rid, (_, need) in CLAIM_OPTIONAL.get(claim, {}).items() if rid in ep.runs}
+        for rid, need in (CLAIM_NEEDS[claim] | optional).items():
             p = _interactions(ep, rid, need, f"claim {claim}", quick)
             if p is not None:
                 problems.append(p)
@@ -105,18 +106,18 @@ def _table(ep: ExperimentPlan, i: int, t: Any, problems: list[Problem]) -> Any:
         text = "; ".join(p.render(e.file) for p in e.problems) if isinstance(e, SpecError) else str(e)
         problems.append(Problem(f"tables[{i}].printed", text))
         return None
-    if t.run is not None and t.run in ep.runs:
-        start = ep.runs[t.run].start
+    for rid in dict.fromkeys(r for r in (t.run, t.uniform_run) if r is not None and r in ep.runs):
+        start = ep.runs[rid].start
         flat = isinstance(start, FuzzyNetwork)
         if t.part is not None and flat:
             problems.append(
                 Problem(
                     f"tables[{i}].part",
-                    f"run {t.run!r} learns one rule base ({_describe(start)}): it has no subnetwork {t.part}",
+                    f"run {rid!r} learns one rule base ({_describe(start)}): it has no subnetwork {t.part}",
                 )
             )
         elif t.part is None and not flat:
-            problems.append(Problem(f"tables[{i}]", f"run {t.run!r} learns a hierarchy: give part: a or b"))
+            problems.append(Problem(f"tables[{i}]", f"run {rid!r} learns a hierarchy: give part: a or b"))
         else:
             block = start if t.part is None else (start.a if t.part == "a" else start.b)
             if _structure(block) != _structure(printed):
@@ -124,7 +125,7 @@ def _table(ep: ExperimentPlan, i: int, t: Any, problems: list[Problem]) -> Any:
                 problems.append(
                     Problem(
                         f"tables[{i}].printed",
-                        f"{t.printed} is {_describe(printed)}; run {t.run!r} learns {_describe(block)}{what}",
+                        f"{t.printed} is {_describe(printed)}; run {rid!r} learns {_describe(block)}{what}",
                     )
                 )
     for j, cell in enumerate(t.named_cells):

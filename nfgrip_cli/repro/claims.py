@@ -261,9 +261,16 @@ def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
     return _result(CLAIMS["2"], conds, numbers, READING_2)
 
 
-def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome) -> dict[str, Any]:
+def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome | None = None) -> dict[str, Any]:
+    """Claim 3 against two supervised comparators. The core one is the printed Table 5.1 (i), frozen: the
+    chapter's comparator (Figure 5.12's dashed line is Figure 5.10's supervised controller) and the hybrid's
+    own start. The second, a control, is the table nfgrip's supervised learning learns from the operator
+    demonstrations the hybrid is given as its pre-labelled data (learner k: seed k's), frozen: where the
+    hybrid beats the printed table but not this one, its advantage is the demonstrations', not on-line
+    learning's (a condition, not core; read when the experiment has the run ``supervised-learned``)."""
     assert sup.held is not None and rl.held is not None and hy.held is not None
     ps, pr, ph = sup.from_fault(), rl.from_fault(), hy.from_fault()
+    pl = learned.from_fault() if learned is not None else {}
     common = sorted(set(ps) & set(pr) & set(ph)) or [sup.healthy]
     reading = min((n for n in common if n > 0), default=common[0])
     conds: list[Condition] = []
@@ -273,7 +280,12 @@ def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome) -> dict[str, Any]:
         core, at = n == reading, _after(n)
         conds += [
             Condition(f"the hybrid holds through interaction 2{at} in >= 50 % of seeds ({_pct(h)})", h, h >= 0.5, core),
-            Condition(f"more often than supervised{at} ({_pct(h)} vs {_pct(s)})", (h, s), h > s, core),
+            Condition(
+                f"more often than supervised, the printed Table 5.1 (i){at} ({_pct(h)} vs {_pct(s)})",
+                (h, s),
+                h > s,
+                core,
+            ),
             Condition(f"more often than reinforcement alone{at} ({_pct(h)} vs {_pct(r)})", (h, r), h > r, core),
         ]
         by_n[str(n)] = {
@@ -282,7 +294,24 @@ def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome) -> dict[str, Any]:
             "supervised": s,
             "hybrid_held_per_interaction": [_frac(x) for x in ph[n]],
         }
-    numbers = dict(by_n[str(reading)]) | {"chapter_healthy_interactions": reading, "by_healthy_interactions": by_n}
+        if n in pl:
+            sl = _frac(pl[n][1])
+            conds.append(
+                Condition(
+                    f"more often than the supervised table learned from the same demonstrations{at} "
+                    f"({_pct(h)} vs {_pct(sl)})",
+                    (h, sl),
+                    h > sl,
+                    core=False,
+                )
+            )
+            by_n[str(n)]["supervised_learned"] = sl
+            by_n[str(n)]["supervised_learned_held_per_interaction"] = [_frac(x) for x in pl[n]]
+    numbers = dict(by_n[str(reading)]) | {
+        "core_comparator": "supervised (the printed Table 5.1 (i): the chapter's comparator and the hybrid's start)",
+        "chapter_healthy_interactions": reading,
+        "by_healthy_interactions": by_n,
+    }
     return _result(CLAIMS["3"], conds, numbers, READING_3)
 
 
@@ -470,29 +499,54 @@ class TableComparison:
     named: list[dict[str, Any]] = field(default_factory=list)
     """the chapter's named cells: printed and learned confidence of the named consequent, largest or not"""
     started_from_printed: bool = False
+    rho_uniform: FloatArray | None = None
+    """(seeds,) the same for the control: the table learned from uniform confidences (None: no such run)"""
+    named_uniform: list[dict[str, Any]] = field(default_factory=list)
+    """the named cells in the control's tables"""
+    uniform_run: str | None = None
+    """the control's run id"""
+
+
+def _named_text(named: Sequence[dict[str, Any]]) -> str:
+    return "; ".join(
+        f"{n['cell']} -> {n['then']}: printed {n['printed']:.2f}, learned median {n['median']:.2f}, "
+        f"the cell's largest in {_pct(n['largest_fraction'])} of seeds"
+        for n in named
+    )
+
+
+def _named_ok(named: Sequence[dict[str, Any]]) -> bool:
+    return all(n["median"] >= 0.5 and n["largest_fraction"] >= 0.5 for n in named)
 
 
 def table_condition(t: TableComparison) -> Condition:
+    """Claim 7 for one table, read from the start that knows nothing of the printed table: the control run
+    (learned from uniform confidences) if the experiment has one, else the run itself if it did not start from
+    the printed table; a table learned only from the printed one has no control and does not count."""
     if not t.learned or t.rho is None:
         return Condition(f"{t.title}: not learned (the experiment names no run that learns it)", None, False)
     rho = float(np.median(t.rho))
-    named_ok = all(n["median"] >= 0.5 and n["largest_fraction"] >= 0.5 for n in t.named)
-    named = "; ".join(
-        f"{n['cell']} -> {n['then']}: printed {n['printed']:.2f}, learned median {n['median']:.2f}, "
-        f"the cell's largest in {_pct(n['largest_fraction'])} of seeds"
-        for n in t.named
-    )
-    start = (
-        " (learning started from the printed table)"
-        if t.started_from_printed
-        else (f" (its start: {t.rho_start:.2f})" if t.rho_start is not None and t.rho_start == t.rho_start else "")
-    )
-    text = f"{t.title}: the learned cells rank like the printed ones, median Spearman rho >= 0.8 ({rho:.2f}{start})" + (
-        f", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): {named}"
-        if t.named
-        else ""
-    )
-    return Condition(text, rho, rho >= 0.8 and named_ok)
+    start = f"its start {t.rho_start:.2f}" if t.rho_start is not None and t.rho_start == t.rho_start else ""
+    if t.rho_uniform is not None:
+        rho_u, named = float(np.median(t.rho_uniform)), t.named_uniform
+        other = f"; from the printed table: {rho:.2f}" + (f", {start}" if start else "")
+        text = f"{t.title}: learned from uniform confidences (run {t.uniform_run}), the cells rank like the printed "
+        text += f"ones, median Spearman rho >= 0.8 ({rho_u:.2f}{other})"
+    elif not t.started_from_printed:
+        rho_u, named = rho, t.named
+        text = f"{t.title}: learned from a start that is not the printed table ({start or 'uniform'}), the cells "
+        text += f"rank like the printed ones, median Spearman rho >= 0.8 ({rho_u:.2f})"
+    else:
+        return Condition(
+            f"{t.title}: no control: learning started from the printed table (median rho {rho:.2f}) and no run "
+            "learns it from uniform confidences (tables[].uniform_run)",
+            rho,
+            False,
+        )
+    if named:
+        text += ", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): "
+        text += _named_text(named)
+    return Condition(text, rho_u, rho_u >= 0.8 and _named_ok(named))
 
 
 def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
@@ -506,6 +560,13 @@ def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
             "mean_abs_diff_median": float(np.median(t.mean_abs_diff)) if t.mean_abs_diff is not None else None,
             "started_from_printed": t.started_from_printed,
             "named_cells": t.named,
+            "uniform_run": t.uniform_run,
+            "rho_uniform_median": float(np.median(t.rho_uniform)) if t.rho_uniform is not None else None,
+            "rho_uniform_min": float(np.min(t.rho_uniform)) if t.rho_uniform is not None else None,
+            "named_cells_uniform": t.named_uniform,
+            "verdict_from": "uniform_run"
+            if t.rho_uniform is not None
+            else ("the run (not started from the printed table)" if not t.started_from_printed else "no control"),
         }
         for t in tables
     }
@@ -545,6 +606,12 @@ what it reads of them: claim 1 the frozen supervised controller through interact
 the failure), claim 2 GARIC through interaction 6 (the fifth after), claim 6 the same controllers with
 and without the limiter, ..."""
 
+CLAIM_OPTIONAL: dict[str, dict[str, tuple[str, RunNeed]]] = {
+    "3": {"supervised-learned": ("learned", RunNeed(("frozen",), interactions=2))},
+}
+"""runs a claim's rule reads when the experiment has them (by id: the rule's keyword and what it reads):
+claim 3's second supervised comparator, the table learned from the hybrid's demonstrations, frozen"""
+
 CLAIM_RUNS: dict[str, tuple[str, ...]] = {c: tuple(needs) for c, needs in CLAIM_NEEDS.items()}
 """the run ids each claim's rule reads, in the order of its arguments (claim 7 reads the tables)"""
 
@@ -568,7 +635,8 @@ def decide(claim: str, runs: Mapping[str, RunOutcome], tables: Sequence[TableCom
     claim 7, from ``tables``."""
     if claim == "7":
         return claim_7(tables)
-    return RULES[claim](*(runs[r] for r in CLAIM_RUNS[claim]))
+    optional = {kw: runs[r] for r, (kw, _) in CLAIM_OPTIONAL.get(claim, {}).items() if r in runs}
+    return RULES[claim](*(runs[r] for r in CLAIM_RUNS[claim]), **optional)
 
 
 def combine(per_experiment: Mapping[str, Mapping[str, Any]], seeds: Mapping[str, Sequence[int]]) -> dict[str, Any]:

@@ -338,8 +338,16 @@ def run_training_spec(
     minutes = None if r.minutes is None else r.minutes * minutes_scale
     if r.interactions is not None:
         rl["interactions"] = r.interactions
+    lim: dict[str, Any] = {}
+    if r.start is not None:
+        if r.method == "limiter":
+            lim["start"] = r.start
+        else:
+            top["start"] = r.start
     try:
-        tspec = with_overrides(None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl)
+        tspec = with_overrides(
+            None if tlo is None else tlo.spec, None if tlo is None else tlo.path.parent, top, {}, rl, lim
+        )
     except NfgripError as e:
         raise FieldError(f"runs[{i}]", _problem("", e).message) from None
     if minutes is not None:
@@ -391,7 +399,10 @@ def _new_training(
     for n in phases:  # one training per healthy phase; the first is the run's own
         tspec, tlo, tfile, minutes = run_training_spec(i, r, base, ep.seeds[0], scale, quick, n)
         h = (tspec.reinforcement.healthy_interactions or 0) if r.method != "supervised" else 0
-        key = {"training_file": None if tlo is None else file_digest(tlo.path)} | ({"healthy": h} if h else {})
+        key: dict[str, Any] = {"training_file": None if tlo is None else file_digest(tlo.path)}
+        key |= {"healthy": h} if h else {}
+        if r.start is not None:  # the override is not in a file's bytes
+            key["start"] = r.start
         label = f"{spec.name}: {r.label}" + (f" ({h} healthy interactions first)" if h else "")
         try:
             tr = train_job(r.method, tspec, ep.seeds, label, code, train, key, up, plant=plant)
@@ -436,6 +447,8 @@ def train_job(
     cfg = on_plant_config(cfg, plant)
     interactions = getattr(cfg.source, "interactions", 0)
     start, start_name = cfg.init, cfg.init_name
+    if method == "frozen" and up is not None:  # the upstream run's learned controllers, frozen
+        start, start_name = up.start, f"{up.start_name} (learned by run {up.id})"
     if method == "supervised" and cfg.from_scratch:
         from ..learn.confidences import from_scratch
 
