@@ -22,7 +22,7 @@ runs:
 conditions:
   - {name: section-5.5 (no fault), scenario: section-5.5}
   - {name: standard (no fault), scenario: standard}
-  - {name: fault from the start, scenario: sensor-failure, fault_from_start: true, duration_s: 6.0}
-  - {name: fault gain 4, scenario: sensor-failure, fault_from_start: true, duration_s: 6.0, fault_gain: 4.0}
-  - {name: 210 g can, scenario: sensor-failure, fault_from_start: true, duration_s: 6.0, mass_kg: 0.21}
-  - {name: pushes 1 s later, scenario: sensor-failure, fault_from_start: true, duration_s: 6.0, pulses_shift_s: 1.0}
+  - {name: fault from the start, scenario: sensor-failure, fault_from_start: true, duration_s: 12.0}
+  - {name: fault gain 4, scenario: sensor-failure, fault_from_start: true, duration_s: 12.0, fault_gain: 4.0}
+  - {name: 210 g can, scenario: sensor-failure, fault_from_start: true, duration_s: 12.0, mass_kg: 0.21}
+  - {name: pushes 1 s later, scenario: sensor-failure, fault_from_start: true, duration_s: 12.0, pulses_shift_s: 1.0}

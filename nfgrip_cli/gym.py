@@ -115,7 +115,7 @@ class GripperEnv(gymnasium.Env[ObsType, ActType]):
       plant evolves as in ``nfgrip simulate``, which records the whole scenario), but an episode in the
       Gymnasium sense is over.
     * ``truncated``: the scenario's time is up: after ``ceil(duration_s / control_period_s)`` steps (618
-      for ``standard``, 471 for ``sensor-failure``). Stepping further raises ``RuntimeError``; reset.
+      for ``standard``, 706 for ``sensor-failure``). Stepping further raises ``RuntimeError``; reset.
 
     ## Arguments
 

@@ -7,8 +7,9 @@ description: >
   heavier than the empty cans of the training data) gripped from open fingers, lifted off at 1 s, the
   gripper at rest (no arm motion); slip induced by hand, the major disturbance at 3 s (the chapter
   aligns its plots there): a push of six 2 ms knocks 40 ms apart, 2 N down, then a smaller upward
-  push at 4.5 s. One 8 s interaction.
-duration_s: 8.0
+  push at 4.5 s. One 12 s interaction: long enough after the fault for the grip to settle or fail (a
+  run held only if it has settled at its end).
+duration_s: 12.0
 object: {mass_kg: 0.15}
 disturbances:
   pulses:

@@ -233,7 +233,7 @@ CASES = [
     (
         "condition-shorter-than-the-lift-off",
         "figure-5.10",
-        [("duration_s: 6.0, mass_kg: 0.21", "duration_s: 0.5, mass_kg: 0.21")],
+        [("duration_s: 12.0, mass_kg: 0.21", "duration_s: 0.5, mass_kg: 0.21")],
         ["conditions[4].duration_s: the varied scenario 'sensor-failure' is invalid: liftoff_s: lift-off at 1.0 s"],
     ),
     (

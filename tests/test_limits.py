@@ -230,7 +230,7 @@ def test_seed_cap_counts_every_scenario_and_rule_base() -> None:
             "-s",
             "sensor-failure",
         ),
-        "3,000 runs x 2,178 control steps",  # (618 + 471) x 2: standard 10.5 s, sensor-failure 8 s
+        "3,000 runs x 2,648 control steps",  # (618 + 706) x 2: standard 10.5 s, sensor-failure 12 s
     )
 
 

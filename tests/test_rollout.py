@@ -234,7 +234,7 @@ def test_acceleration_loads_the_grip() -> None:
 
 def test_metrics() -> None:
     # 5 N for 20 ms: longer than a control period, so a sample sees the object slipping
-    setup = SimSetup(duration_s=2.0, pulses=(Pulse(1.5, 0.02, 5.0),))
+    setup = SimSetup(duration_s=2.6, pulses=(Pulse(1.5, 0.02, 5.0),))
     tr = rollout(setup, grip_then_hold, batch=2)
     m = compute_metrics(tr, setup)
     T = tr.t_s.size
@@ -255,8 +255,32 @@ def test_metrics() -> None:
     assert math.isnan(never.peak_force_mn[0]) and math.isnan(never.mean_force_mn[0])
     assert never.control_effort_vs[0] == 0.0
 
+    # the run ends 0.48 s after the push: the object still slides in the last 0.5 s, so it is not held
+    short = SimSetup(duration_s=2.0, pulses=(Pulse(1.5, 0.02, 5.0),))
+    ended = compute_metrics(rollout(short, grip_then_hold, batch=2), short)
+    assert list(ended.outcome) == ["unsettled", "unsettled"] and not ended.held.any()
+    assert not ended.dropped.any() and not ended.crushed.any()
+
     squeeze = compute_metrics(rollout(setup, constant(5.0)), setup)
     assert squeeze.outcome[0] == "crushed" and squeeze.crushed[0] and squeeze.time_crushing_s[0] > 0
+
+
+def test_a_grip_still_releasing_at_the_end_is_not_held() -> None:
+    """Held means settled: the fingers opening at 0.05 V over the last 0.6 s (the force falls about
+    100 mN in the end window) is not held although nothing is dropped; the same grip kept is held."""
+    setup = SimSetup(duration_s=2.6)
+    calls = [0]
+
+    def release(readings: Mapping[str, FloatArray]) -> FloatArray:
+        calls[0] += 1
+        late = calls[0] * setup.control_period_s > 2.0
+        return np.where(late, -0.05, grip_then_hold(readings))
+
+    m = compute_metrics(rollout(setup, release), setup)
+    assert not m.dropped[0] and not m.crushed[0]
+    assert m.outcome[0] == "unsettled" and not m.held[0]
+    kept = compute_metrics(rollout(setup, grip_then_hold), setup)
+    assert kept.outcome[0] == "held" and kept.held[0]
 
 
 # ---------------------------------------------------------------- speed paths give the same results

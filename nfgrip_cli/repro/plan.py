@@ -105,6 +105,9 @@ class ExperimentPlan:
     seeds: tuple[int, ...]
     runs: dict[str, RunPlan] = field(default_factory=dict)
     condition_names: list[str] = field(default_factory=list)
+    threshold_points: list[tuple[float, float]] = field(default_factory=list)
+    """the ``thresholds:`` grid's (mass kg, block height m/s^2), judged after the conditions (condition
+    ``len(condition_names) + j`` is point ``j``)"""
     printed: list[Any] = field(default_factory=list)
     """each table's printed rule base, built (read with the plan: the report does not read files)"""
 
@@ -241,6 +244,29 @@ def condition_setup(exp_path: Path, i: int, cond: Any, extra: Mapping[str, Any] 
     if cond.fault_from_start:
         setup = with_fault_from_start(setup)
     return setup, file_digest(lo.path)
+
+
+def threshold_conditions(
+    exp_path: Path, t: Any, first: int, problems: list[Problem]
+) -> tuple[list[tuple[float, float]], list[tuple[Any, tuple[Any, str]]]]:
+    """The ``thresholds:`` grid as conditions: ``(points, [(condition, (setup, scenario digest))])``, one
+    per (mass, height), mass by mass; a scenario that cannot be varied so is a problem at ``thresholds``."""
+    from ..specs.experiment import ConditionSpec
+
+    points: list[tuple[float, float]] = []
+    out: list[tuple[Any, tuple[Any, str]]] = []
+    for m in t.masses_kg:
+        for a in t.heights():
+            c = ConditionSpec(
+                name=f"thresholds: {1000 * m:g} g at +-{a:g} m/s2", scenario=t.scenario, mass_kg=m, accel_m_s2=a
+            )
+            try:
+                out.append((c, condition_setup(exp_path, first + len(points), c)))
+            except NfgripError as e:
+                problems.append(Problem("thresholds.scenario", _problem("", e).message))
+                return [], []
+            points.append((float(m), float(a)))
+    return points, out
 
 
 @dataclass
@@ -464,9 +490,15 @@ def _experiment_plan(
             conds.append(condition_setup(lo.path, i, c))
         except NfgripError as e:
             problems.append(_problem(f"conditions[{i}].scenario", e))
+    judged = list(spec.conditions)
+    if spec.thresholds is not None:
+        points, extra = threshold_conditions(lo.path, spec.thresholds, len(judged), problems)
+        ep.threshold_points = points
+        judged += [c for c, _ in extra]
+        conds += [cs for _, cs in extra]
     if problems:  # the runs are judged on every condition
         raise locate(lo.path, problems)
-    cond_key = [(c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(spec.conditions, conds, strict=True)]
+    cond_key = [(c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(judged, conds, strict=True)]
     ep.condition_names = [c.name for c in spec.conditions]
     for i, r in enumerate(spec.runs):
         try:
@@ -478,7 +510,7 @@ def _experiment_plan(
                 continue
             else:
                 tr = _new_training(i, r, spec, base, ep, quick, code, train)
-            named = [(c.name, setup) for c, (setup, _) in zip(spec.conditions, conds, strict=True)]
+            named = [(c.name, setup) for c, (setup, _) in zip(judged, conds, strict=True)]
             judge_key = judge_job(i, r, spec.name, base, tr, named, cond_key, code, train, judge) if conds else None
         except NfgripError as e:
             problems.append(_problem(f"runs[{i}]", e))

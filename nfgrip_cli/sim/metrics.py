@@ -1,6 +1,12 @@
 """Per-element figures of merit of a :class:`~nfgrip_cli.sim.trace.Trace` (every field ``(B,)``).
 
-* ``outcome``: ``"held"``, ``"dropped"``, ``"crushed"`` or ``"crushed_and_dropped"``.
+* ``outcome``: ``"held"``, ``"dropped"``, ``"crushed"``, ``"crushed_and_dropped"`` or ``"unsettled"``.
+* ``held``: the object is neither dropped nor crushed **and the grip has settled at the end**
+  (:func:`settled`, the one rule of "held" for the judged trials and the learners' interactions alike):
+  over the last :data:`SETTLE_S` (0.5 s) of the run the object slides at most :data:`SETTLE_SLIP_MM`
+  (0.5 mm: a mean speed of 1 mm/s, the plant's "slipping" threshold) and the true grip force falls by at
+  most :data:`SETTLE_FORCE_FALL_MN` (20 mN). A run that ends while the object still slides or the fingers
+  still open is not held (``outcome`` ``"unsettled"``): it was not held, the run ended first.
 * ``slip_total_mm``: total slip distance ``sum |ds|`` over the trial, exact (accumulated at the physics step).
 * ``phase_slip_mm``: slip distance per phase: ``"pulse_1"``, ``"pulse_2"``, ... for each pulse window
   ``[start, start + pulse_window_s)`` and ``"acceleration"`` for ``[first accel point t, last]``.
@@ -87,6 +93,34 @@ def concat_metrics(parts: Sequence[Metrics]) -> Metrics:
     return dataclasses.replace(first, **changes)
 
 
+SETTLE_S = 0.5
+"""the end window of :func:`settled`, s: 14 motor time constants (35 ms), so a commanded release shows in
+the force; shorter than the quiet tail of every shipped scenario (``standard``: 0.6 s after its last
+acceleration block), so no disturbance the scenario applies falls in it"""
+SETTLE_SLIP_MM = 0.5
+"""most true slip in the end window, mm: a mean 1 mm/s (the plant's ``slip_threshold_mm_s``, its grip
+state "slipping"); a stuck object (``|L| <= 2 mu_s F``) slips exactly 0"""
+SETTLE_FORCE_FALL_MN = 20.0
+"""most fall of the true grip force over the end window, mN: the force falls at ``k_c Kv |V|`` = 3.5 N/s
+per volt of opening, so this is a release held at 0.011 V or more; the shipped controllers, settled,
+change it by under 1 mN over the window"""
+
+
+def settle_index(t_s: FloatArray, end_s: float) -> int:
+    """The control sample the end window of :func:`settled` starts at: the last at or before
+    ``end_s - SETTLE_S`` (0 for a run shorter than the window)."""
+    return max(int(np.searchsorted(t_s, end_s - SETTLE_S + 1e-9, side="right")) - 1, 0)
+
+
+def settled(slip_mm: ArrayLike, force_change_mn: ArrayLike) -> BoolArray:
+    """The grip has settled at the end: the true slip over the end window (mm) and the true force's change
+    over it (last sample minus first, mN) are within :data:`SETTLE_SLIP_MM` and
+    :data:`SETTLE_FORCE_FALL_MN`. ``held`` is this and neither dropped nor crushed."""
+    return np.asarray(
+        (np.asarray(slip_mm) <= SETTLE_SLIP_MM) & (np.asarray(force_change_mn) >= -SETTLE_FORCE_FALL_MN)
+    )
+
+
 def _cumulative_at(trace: Trace, tau: float) -> FloatArray:
     """Accumulated slip (mm) at the last control sample at or before ``tau`` (whole trial if past the end)."""
     if tau >= trace.end_s:
@@ -127,14 +161,18 @@ def compute_metrics(trace: Trace, setup: SimSetup, pulse_window_s: float = 0.5) 
 
     gap = trace.accel_desired_m_s2 - trace.accel_m_s2  # m/s^2, 0 unless a limiter commands the arm
     dropped, crushed = trace.dropped, trace.crushed
+    i0 = settle_index(trace.t_s, trace.end_s)
+    calm = settled(
+        trace.slip_total_mm - trace.slip_path_mm[:, i0], force[:, -1] - force[:, i0]
+    ) if force.shape[1] else np.ones(trace.batch, dtype=bool)
     outcome = np.where(
         dropped & crushed,
         "crushed_and_dropped",
-        np.where(dropped, "dropped", np.where(crushed, "crushed", "held")),
+        np.where(dropped, "dropped", np.where(crushed, "crushed", np.where(calm, "held", "unsettled"))),
     )
     return Metrics(
         outcome=outcome,
-        held=~dropped & ~crushed,
+        held=~dropped & ~crushed & calm,
         dropped=dropped,
         dropped_at_s=trace.dropped_at_s,
         crushed=crushed,

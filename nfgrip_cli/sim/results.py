@@ -149,10 +149,12 @@ def metric_label(key: str) -> str:
 
 
 def outcome_text(m: Metrics, i: int) -> str:
-    """``held``, ``dropped at 6.130 s``, ``crushed at ...`` for run ``i``."""
+    """``held``, ``dropped at 6.130 s``, ``crushed at ...``, ``not settled at the end`` for run ``i``."""
     parts = []
     if m.dropped[i]:
         parts.append(f"dropped at {m.dropped_at_s[i]:.3f} s")
     if m.crushed[i]:
         parts.append(f"crushed at {m.crushed_at_s[i]:.3f} s")
+    if not parts and not m.held[i]:
+        parts.append("not settled at the end (still slipping or releasing)")
     return ", ".join(parts) or "held"

@@ -95,6 +95,32 @@ class TableSpec(Strict):
     )
 
 
+class ThresholdsSpec(Strict):
+    """Claims 4-6 where they can be decided: every run's final controllers judged greedy on ``scenario``
+    with every acceleration block at each height of the grid and each mass, for its slip threshold a* (the
+    smallest height whose acceleration phase slips >= ``slip_mm``) and its slip-vs-acceleration curves
+    (medians with percentile-bootstrap 95 % intervals over the seeds)."""
+
+    scenario: Text = Field(default="standard", description="scenario with acceleration blocks (relative or shipped)")
+    from_m_s2: Real = Field(default=14.0, ge=0, le=1000, description="lowest block height of the grid, m/s^2")
+    to_m_s2: Real = Field(default=30.0, ge=0, le=1000, description="highest block height of the grid, m/s^2")
+    step_m_s2: Real = Field(default=2.0, gt=0, le=1000, description="grid step, m/s^2")
+    masses_kg: list[Real] = Field(
+        default_factory=lambda: [0.08, 0.09, 0.1, 0.11, 0.12],
+        min_length=1,
+        max_length=20,
+        description="object masses, kg (the first at the scenario's own mass is the core one: 0.1 kg)",
+    )
+    core_mass_kg: Real = Field(default=0.1, gt=0, le=10, description="the mass of the core condition, kg")
+    slip_mm: Real = Field(default=1.0, gt=0, le=1000, description="a* is the smallest height slipping this much, mm")
+    bootstrap: Int = Field(default=2000, ge=100, le=100_000, description="bootstrap resamples per interval")
+
+    def heights(self) -> list[float]:
+        """The grid's block heights, m/s^2 (``from`` to ``to`` in ``step``, both ends included)."""
+        n = int(round((self.to_m_s2 - self.from_m_s2) / self.step_m_s2))
+        return [round(self.from_m_s2 + k * self.step_m_s2, 9) for k in range(n + 1)]
+
+
 class QuickSpec(Strict):
     seeds: Int = Field(default=4, ge=1, le=MAX_SEEDS, description="seeds with --quick")
     minutes_scale: Real = Field(default=0.1, gt=0, le=1, description="budgets in minutes scaled by this with --quick")
@@ -116,6 +142,9 @@ class ExperimentSpec(Strict):
     runs: list[RunSpec] = Field(default_factory=list)
     conditions: list[ConditionSpec] = Field(default_factory=list, description="where every run is judged, greedy")
     tables: list[TableSpec] = Field(default_factory=list)
+    thresholds: ThresholdsSpec | None = Field(
+        default=None, description="judge every run over an acceleration x mass grid (claims 4-6: a* and curves)"
+    )
 
 
 def _limited(r: RunSpec) -> bool:
@@ -225,9 +254,32 @@ def _check_claims(spec: ExperimentSpec, errors: list[Problem]) -> None:
             errors.append(Problem(f"claims[{k}]", f"claim {claim} is judged on conditions: declare at least one"))
 
 
+MAX_THRESHOLD_POINTS = 400
+"""most (height, mass) points of a ``thresholds:`` grid"""
+
+
+def _check_thresholds(spec: ExperimentSpec, errors: list[Problem]) -> None:
+    t = spec.thresholds
+    if t is None:
+        return
+    if t.to_m_s2 < t.from_m_s2:
+        errors.append(Problem("thresholds.to_m_s2", f"{t.to_m_s2:g} is below from_m_s2 ({t.from_m_s2:g})"))
+        return
+    n = len(t.heights()) * len(t.masses_kg)
+    if n > MAX_THRESHOLD_POINTS:
+        errors.append(
+            Problem("thresholds", f"{n} (height, mass) points, above the limit of {MAX_THRESHOLD_POINTS}")
+        )
+    if t.core_mass_kg not in t.masses_kg:
+        errors.append(Problem("thresholds.core_mass_kg", f"{t.core_mass_kg:g} kg is not one of masses_kg"))
+    if len(set(t.masses_kg)) != len(t.masses_kg):
+        errors.append(Problem("thresholds.masses_kg", "a mass is given twice"))
+
+
 def check_experiment(spec: ExperimentSpec, strict: bool = False) -> tuple[list[Problem], list[Problem]]:
     errors: list[Problem] = []
     _check_runs(spec, errors)
+    _check_thresholds(spec, errors)
     names = [c.name for c in spec.conditions]
     for i, c in enumerate(spec.conditions):
         if names.index(c.name) != i:

@@ -55,6 +55,7 @@ from ...errors import InputError
 from ...fuzzy.defuzz import BoolArray
 from ...fuzzy.membership import FloatArray
 from ...plant.gripper import PlantState, initial_state, merge_states
+from ...sim.metrics import settle_index, settled
 from ...sim.rollout import Sim
 from ...sim.setup import SimSetup
 from .critic import Critic, CriticRates
@@ -173,7 +174,8 @@ class InteractionLog:
 
     index: int
     held: BoolArray
-    """no failure (drop or crush) during the interaction"""
+    """no failure (drop or crush) during the interaction and the grip settled at its end (the object still
+    and the true force not falling over its last 0.5 s: :func:`~nfgrip_cli.sim.metrics.settled`)"""
     failures: NDArray[np.int64]
     """failures during the interaction (after each the gripper grips anew)"""
     failed_at_s: FloatArray
@@ -341,11 +343,33 @@ class _Tally:
     sum_rhat: FloatArray = field(init=False)
     n_rhat: FloatArray = field(init=False)
     slip: FloatArray = field(init=False)
+    settle_path: FloatArray = field(init=False)
+    """the slip path (mm) at the start of the end window (:func:`~nfgrip_cli.sim.metrics.settled`)"""
+    settle_force: FloatArray = field(init=False)
+    """the true force (mN) at the start of the end window"""
+    last_force: FloatArray = field(init=False)
+    """the true force (mN) at the last control sample"""
 
     def __post_init__(self) -> None:
         B = self.B
         self.failures, self.failed_at = np.zeros(B, dtype=np.int64), np.full(B, np.nan)
         self.total_r, self.sum_rhat, self.n_rhat, self.slip = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)
+        self.settle_path, self.settle_force, self.last_force = np.zeros(B), np.zeros(B), np.zeros(B)
+
+    def mark(self, sim: Sim, k: int, settle_k: int) -> None:
+        """At the top of control period ``k``: keep what the end window's rule reads (the sample it starts
+        at and the last sample, as :func:`~nfgrip_cli.sim.metrics.compute_metrics` reads a trace)."""
+        if k == settle_k:
+            self.settle_path = sim.slip_path_mm.copy()
+            self.settle_force = sim.state.force_N * 1000.0
+        if k == sim.n_steps - 1:
+            self.last_force = sim.state.force_N * 1000.0
+
+    def held(self, sim: Sim) -> BoolArray:
+        """No failure in the interaction and the grip settled at its end (the rule of
+        :func:`~nfgrip_cli.sim.metrics.settled`, the judged trials' too)."""
+        calm = settled(sim.slip_path_mm - self.settle_path, self.last_force - self.settle_force)
+        return np.asarray((self.failures == 0) & calm)
 
 
 def run_interaction(
@@ -390,7 +414,7 @@ def run_interaction(
         change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))
     return learner.log(
         index=index,
-        held=tally.failures == 0,
+        held=tally.held(sim),
         failures=tally.failures,
         failed_at_s=tally.failed_at,
         slip_mm=tally.slip,
@@ -433,8 +457,10 @@ def _steps(
     path = sim.slip_path_mm.copy()
     lo, hi = learner.bounds
     # a critic that blows up (the chapter's constants can) is detected and reported per learner, not warned about
+    settle_k = settle_index(sim.sample_times(), float(sim.sample_times()[-1]) + sim.period_s)
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(sim.n_steps):
+            tally.mark(sim, k, settle_k)
             sig = res.signals
             f, grads, X, ctx = learner.propose(state.actor, sig)
             if learn:

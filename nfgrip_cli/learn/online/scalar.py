@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ...fuzzy.membership import FloatArray
+from ...sim.metrics import settle_index
 from ...sim.observation import SIGNAL_ROW
 from ...sim.rollout import Sim
 from .actor import one_actor
@@ -104,8 +105,11 @@ def learn_one(
     prev_dy: list[float] = []
     prev_v = prev_s = 0.0
     one_true = np.ones(1, dtype=bool)
+    settle_k = settle_index(sim.sample_times(), float(sim.sample_times()[-1]) + sim.period_s)
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(sim.n_steps):
+            if k == settle_k or k == sim.n_steps - 1:
+                tally.mark(sim, k, settle_k)
             sig_before = res.signals if recorder is not None else None
             row = sim.signal_row
             values = [row[i] for i in actor_at]
