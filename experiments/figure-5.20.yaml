@@ -32,3 +32,13 @@ conditions:
   - {name: 120 g at +-18 m/s2 (above the band), scenario: standard, mass_kg: 0.12, accel_m_s2: 18.0}
   - {name: mu_s 0.88 (less friction), scenario: standard, mu_static: 0.88}
   - {name: mu_s 0.94 (more friction), scenario: standard, mu_static: 0.94}
+thresholds:
+  # claims 4-6 where they can be decided: every run judged on the standard pattern with every block at
+  # 14-30 m/s^2 (step 1) for each mass; a* is the smallest height whose acceleration phase slips >= 1 mm
+  scenario: standard
+  from_m_s2: 14
+  to_m_s2: 30
+  step_m_s2: 1
+  masses_kg: [0.08, 0.09, 0.1, 0.11, 0.12]
+  core_mass_kg: 0.1
+  slip_mm: 1.0

@@ -1,4 +1,4 @@
-""""Held" means held: a run (a judged trial or a learner's interaction) that ends while the object still
+""" "Held" means held: a run (a judged trial or a learner's interaction) that ends while the object still
 slides or the grip force still falls is not held (:func:`nfgrip_cli.sim.metrics.settled`, one rule)."""
 
 from __future__ import annotations

@@ -48,18 +48,31 @@ def section56_figure(ep: ExperimentPlan, results: Sequence[Any]) -> Any:
 def figure_names(plan: Plan) -> list[str]:
     """The files :func:`figures` may write (known before the work, so they are checked before it)."""
     names = [f"figure-{ep.spec.figure}.png" for ep in plan.experiments if ep.spec.figure is not None]
+    names += [threshold_name(ep) for ep in plan.experiments if _has_thresholds(ep)]
     if plan.calibration is not None and plan.calibration.pairs:
         names.append("calibration-region.png")
     return names
+
+
+def threshold_name(ep: ExperimentPlan) -> str:
+    """The file of an experiment's slip-vs-acceleration figure (claims 4-6 with a ``thresholds:`` grid)."""
+    return f"thresholds-{ep.spec.name}.png"
+
+
+def _has_thresholds(ep: ExperimentPlan) -> bool:
+    from ..repro.results import THRESHOLD_CLAIMS
+
+    return ep.spec.thresholds is not None and any(c in THRESHOLD_CLAIMS for c in ep.spec.claims)
 
 
 def figures(plan: Plan, payloads: dict[str, Any]) -> dict[str, bytes]:
     """The experiments' figures as PNG bytes, by file name (empty without matplotlib)."""
     from ..errors import InputError
     from ..repro.jobs import calibration_from
-    from ..repro.results import calibration_dict, online_curves, section56_results
+    from ..repro.results import calibration_dict, online_curves, section56_results, threshold_curves
     from .calibration import plot_region
     from .plots import figure_bytes
+    from .thresholds import threshold_figure
 
     try:
         from .plots import _pyplot
@@ -69,6 +82,10 @@ def figures(plan: Plan, payloads: dict[str, Any]) -> dict[str, bytes]:
         return {}
     out: dict[str, bytes] = {}
     for ep in plan.experiments:
+        if _has_thresholds(ep):
+            curves = threshold_curves(ep, payloads)
+            if curves:
+                out[threshold_name(ep)] = figure_bytes(threshold_figure(ep.spec.name, curves))
         fid = ep.spec.figure
         if fid is None:
             continue
@@ -166,6 +183,8 @@ def experiment_markdown(
             core = "core" if cond["core"] else "region"
             L.append(f"- [{core}] {cond['text']}: **{mark}**")
         L.append("")
+    if threshold_name(ep) in figs:
+        L += [f"![slip vs the arm's acceleration, a*]({threshold_name(ep)})", ""]
     fname = f"figure-{spec.figure}.png"
     if spec.figure is not None and fname in figs:
         L += [f"![Figure {spec.figure}]({fname})", ""]

@@ -14,12 +14,16 @@ first after the failure".
 
 from __future__ import annotations
 
+import math
+import zlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..fuzzy.defuzz import BoolArray
 from ..fuzzy.membership import FloatArray
 
 VERDICT_RULE = "reproduced when every condition holds; not reproduced when no core condition holds; partly otherwise"
@@ -52,6 +56,40 @@ class RunOutcome:
     possible_rules: int = 0
     nonzero_rules: FloatArray | None = None
     """(seeds,) confidences above 1e-4 after learning"""
+    curves: Curves | None = None
+    """the ``thresholds:`` grid judged (None: the experiment has none)"""
+
+
+@dataclass(frozen=True)
+class Curves:
+    """A run's final controllers over the ``thresholds:`` grid: the acceleration-phase slip and whether each
+    seed held, ``(masses, heights, seeds)``."""
+
+    masses_kg: tuple[float, ...]
+    heights_m_s2: tuple[float, ...]
+    slip_mm: FloatArray
+    held: FloatArray
+    core_mass_kg: float = 0.1
+    slip_threshold_mm: float = 1.0
+    resamples: int = 2000
+    name: str = ""
+    """the run's id (what seeds its intervals: the same numbers get the same interval in every claim)"""
+
+    @property
+    def censor(self) -> float:
+        """a* of a seed that slips nowhere on the grid: one step above the top (shown as "> top")"""
+        h = self.heights_m_s2
+        return h[-1] + (h[-1] - h[-2] if len(h) > 1 else 1.0)
+
+    def slips(self, m: int) -> BoolArray:
+        """``(heights, seeds)``: the acceleration phase slips >= the threshold (or the object is not held)."""
+        return (self.slip_mm[m] >= self.slip_threshold_mm) | (self.held[m] < 0.5)
+
+    def a_star(self, m: int) -> FloatArray:
+        """``(seeds,)``: each seed's smallest height that slips at mass ``m`` (:attr:`censor` if none)."""
+        sl = self.slips(m)
+        h = np.asarray(self.heights_m_s2)
+        return np.where(sl.any(axis=0), h[np.argmax(sl, axis=0)], self.censor)
 
 
 @dataclass
@@ -60,6 +98,8 @@ class Condition:
     value: Any
     holds: bool
     core: bool = True
+    interval: Any = None
+    """the percentile-bootstrap 95 % interval of each number the condition compares ({name: [lo, hi]})"""
 
 
 def _frac(x: FloatArray) -> float:
@@ -84,10 +124,180 @@ def _result(claim: str, conditions: list[Condition], numbers: dict[str, Any]) ->
         "verdict": verdict(conditions),
         "rule": VERDICT_RULE,
         "conditions": [
-            {"text": c.text, "value": c.value, "holds": bool(c.holds), "core": bool(c.core)} for c in conditions
+            {"text": c.text, "value": c.value, "holds": bool(c.holds), "core": bool(c.core), "interval": c.interval}
+            for c in conditions
         ],
         "numbers": numbers,
     }
+
+
+# ----------------------------------------------------------------------------- intervals
+def _seed_of(key: str) -> tuple[int, ...]:
+    """A bootstrap's seed from what it summarises (the same numbers give the same interval on a rerun)."""
+    return (zlib.crc32(key.encode()),)
+
+
+def stat(values: ArrayLike, key: str, which: str = "median", resamples: int = 2000) -> tuple[float, float, float]:
+    """``(value, lo, hi)``: the median (or mean) of ``values`` with its percentile-bootstrap 95 % interval
+    (:func:`nfgrip_cli.repro.study_results.bootstrap`, seeded by ``key``)."""
+    from .study_results import bootstrap
+
+    b = bootstrap(np.asarray(values, dtype=float).ravel(), resamples, _seed_of(key))
+    return b[which], b[f"{which}_lo"], b[f"{which}_hi"]
+
+
+def _held_ci(x: FloatArray, key: str) -> list[float]:
+    """The 95 % interval of a held fraction (the mean of 0/1 per seed, or per seed-interaction)."""
+    _, lo, hi = stat(x, key, "mean")
+    return [lo, hi]
+
+
+def _fmt_ci(v: Sequence[float], unit: str = "", top: float | None = None) -> str:
+    """``1.2 [0.8, 1.9] mm``; with ``top`` a value above it (a censored a*) is ``> top``."""
+
+    def one(x: float) -> str:
+        if x != x:
+            return "n/a"
+        return f"> {top:g}" if top is not None and x > top else f"{x:.1f}"
+
+    return f"{one(v[0])} [{one(v[1])}, {one(v[2])}]{unit}"
+
+
+# ----------------------------------------------------------------------------- thresholds (claims 4-6)
+@dataclass(frozen=True)
+class Compared:
+    """Two runs' curves at one mass: each one's a* and its slip over the band where either slips
+    (per seed the mean over the band's heights), ``(median, lo, hi)`` each."""
+
+    mass_kg: float
+    band_m_s2: tuple[float, ...]
+    """the heights where either run's median slip is >= the threshold and not both drop the object in
+    most seeds (empty: neither slips on the grid, or only where both drop)"""
+    a_star: tuple[tuple[float, float, float], tuple[float, float, float]]
+    band_slip: tuple[tuple[float, float, float], tuple[float, float, float]]
+    top: float
+
+    @property
+    def decidable(self) -> bool:
+        """Something slips: a comparison of two runs that slip nowhere would compare two zeros."""
+        return bool(self.band_m_s2)
+
+    def a_star_higher(self) -> bool:
+        """The first run's a* interval lies above the second's."""
+        return self.a_star[0][1] > self.a_star[1][2]
+
+    def band_lower(self) -> bool:
+        """The first run's band slip interval lies below the second's."""
+        return self.band_slip[0][2] < self.band_slip[1][1]
+
+    def intervals(self, names: tuple[str, str]) -> dict[str, list[float]]:
+        out = {}
+        for k, n in enumerate(names):
+            out[f"a_star_m_s2 {n}"] = [self.a_star[k][1], self.a_star[k][2]]
+            out[f"band_slip_mm {n}"] = [self.band_slip[k][1], self.band_slip[k][2]]
+        return out
+
+    def text(self, names: tuple[str, str]) -> str:
+        band = f"{self.band_m_s2[0]:g}-{self.band_m_s2[-1]:g} m/s^2" if self.band_m_s2 else "none"
+        return (
+            f"a* {_fmt_ci(self.a_star[0], top=self.top)} vs {_fmt_ci(self.a_star[1], top=self.top)} m/s^2, slip "
+            f"over the band where either slips and not both drop ({band}) {_fmt_ci(self.band_slip[0])} vs "
+            f"{_fmt_ci(self.band_slip[1])} mm ({names[0]} vs {names[1]}; medians, 95 % intervals)"
+        )
+
+    def numbers(self, names: tuple[str, str]) -> dict[str, Any]:
+        return {
+            "mass_kg": self.mass_kg,
+            "band_m_s2": list(self.band_m_s2),
+            **{f"a_star_m_s2 {n}": list(self.a_star[k]) for k, n in enumerate(names)},
+            **{f"band_slip_mm {n}": list(self.band_slip[k]) for k, n in enumerate(names)},
+        }
+
+
+def compare_curves(a: Curves, b: Curves, m: int) -> Compared:
+    """Runs ``a`` and ``b`` at mass index ``m`` (both judged on the same grid)."""
+    thr = a.slip_threshold_mm
+    med_a, med_b = np.median(a.slip_mm[m], axis=1), np.median(b.slip_mm[m], axis=1)
+    # where either slips, but not where both drop the object in most seeds (the slip is then the fingers'
+    # length, not the grip's: two drops compare the same saturated number)
+    dropped = (np.mean(a.held[m], axis=1) < 0.5) & (np.mean(b.held[m], axis=1) < 0.5)
+    either = ((med_a >= thr) | (med_b >= thr)) & ~dropped
+    band = tuple(float(h) for h, e in zip(a.heights_m_s2, either, strict=True) if e)
+
+    def band_slip(c: Curves) -> tuple[float, float, float]:
+        if not band:
+            return (math.nan, math.nan, math.nan)
+        key = f"{c.name} {c.masses_kg[m]} band {band}"
+        return stat(c.slip_mm[m][either].mean(axis=0), key, resamples=c.resamples)
+
+    top = a.heights_m_s2[-1]
+    return Compared(
+        a.masses_kg[m],
+        band,
+        (_a_star(a, m), _a_star(b, m)),
+        (band_slip(a), band_slip(b)),
+        top,
+    )
+
+
+def _a_star(c: Curves, m: int) -> tuple[float, float, float]:
+    return stat(c.a_star(m), f"{c.name} {c.masses_kg[m]} a*", resamples=c.resamples)
+
+
+def curve_numbers(c: Curves) -> dict[str, Any]:
+    """A run's curves for report.json and the figure: per mass, each height's median slip with its
+    interval, and a*."""
+    out: dict[str, Any] = {"heights_m_s2": list(c.heights_m_s2), "slip_threshold_mm": c.slip_threshold_mm}
+    per: dict[str, Any] = {}
+    for m, mass in enumerate(c.masses_kg):
+        pts = [
+            stat(c.slip_mm[m, h], f"{c.name} {mass} {hh}", resamples=c.resamples) for h, hh in enumerate(c.heights_m_s2)
+        ]
+        per[f"{1000 * mass:g} g"] = {
+            "mass_kg": mass,
+            "slip_mm": [p[0] for p in pts],
+            "slip_mm_lo": [p[1] for p in pts],
+            "slip_mm_hi": [p[2] for p in pts],
+            "held": [float(np.mean(c.held[m, h])) for h in range(len(c.heights_m_s2))],
+            "a_star_m_s2": list(_a_star(c, m)),
+            "a_star_censored_above_m_s2": c.heights_m_s2[-1],
+        }
+    out["masses"] = per
+    return out
+
+
+def _threshold_conditions(
+    a: RunOutcome, b: RunOutcome, names: tuple[str, str], claim: str, what: str, wins: Callable[[Compared], bool]
+) -> tuple[list[Condition], dict[str, Any]]:
+    """The core condition (the core mass) and the region one (the other masses, >= 2/3 of those that can be
+    decided) of ``what`` read from the two runs' curves; masses where neither slips are numbers only."""
+    assert a.curves is not None and b.curves is not None
+    ca, cb = a.curves, b.curves
+    conds: list[Condition] = []
+    numbers: dict[str, Any] = {"compared": {}, "undecided": []}
+    region_wins, region_n, region_iv = [], 0, {}
+    for m, mass in enumerate(ca.masses_kg):
+        cmp = compare_curves(ca, cb, m)
+        label = f"{1000 * mass:g} g"
+        numbers["compared"][label] = cmp.numbers(names)
+        if not cmp.decidable:
+            numbers["undecided"].append(label)
+            continue
+        ok = wins(cmp)
+        if mass == ca.core_mass_kg:
+            conds.append(
+                Condition(f"{what} at {label}: {cmp.text(names)}", cmp.numbers(names), ok, True, cmp.intervals(names))
+            )
+        else:
+            region_n += 1
+            region_iv[label] = cmp.intervals(names)
+            if ok:
+                region_wins.append(label)
+    if region_n:
+        text = f"{what} at >= 2/3 of the other masses where either slips ({len(region_wins)} of {region_n}: "
+        text += f"{', '.join(region_wins) or 'none'})"
+        conds.append(Condition(text, len(region_wins), 3 * len(region_wins) >= 2 * region_n, False, region_iv))
+    return conds, numbers
 
 
 def _split(judged: Mapping[str, Judged]) -> tuple[dict[str, Judged], dict[str, Judged]]:
@@ -123,14 +333,32 @@ def claim_1(sup: RunOutcome) -> dict[str, Any]:
     assert sup.held is not None
     healthy, faulty = _split(sup.judged)
     h = min((_frac(j.held) for j in healthy.values()), default=float("nan"))
-    dropped = 1.0 - _frac(sup.held[1:])
-    fault_drop = 1.0 - _frac(np.concatenate([j.held for j in faulty.values()])) if faulty else float("nan")
+    lowest = min(healthy, key=lambda k: _frac(healthy[k].held)) if healthy else None
+    after = np.asarray(sup.held[1:], dtype=float)
+    dropped = 1.0 - _frac(after)
+    fault_held = np.concatenate([j.held for j in faulty.values()]) if faulty else np.zeros(0)
+    fault_drop = 1.0 - _frac(fault_held) if faulty else float("nan")
+
+    def failed_ci(held: FloatArray, key: str) -> list[float]:
+        lo, hi = _held_ci(held, key)
+        return [1.0 - hi, 1.0 - lo]
+
+    # per seed: the fraction of its interactions after the failure that failed (the seeds are what vary)
+    per_seed = after.mean(axis=0) if after.size else after
     conds = [
-        Condition(f"held on every no-fault condition in >= 90 % of seeds (lowest: {_pct(h)})", h, h >= 0.9),
+        Condition(
+            f"held on every no-fault condition in >= 90 % of seeds (lowest: {_pct(h)})",
+            h,
+            h >= 0.9,
+            True,
+            {f"held {lowest}": _held_ci(healthy[lowest].held, f"supervised {lowest} held")} if lowest else None,
+        ),
         Condition(
             f"a failure in >= 90 % of the seed-interactions after the failure ({_pct(dropped)})",
             dropped,
             dropped >= 0.9,
+            True,
+            {"failed after the failure": failed_ci(per_seed, "supervised after held")},
         ),
     ]
     if faulty:
@@ -140,6 +368,7 @@ def claim_1(sup: RunOutcome) -> dict[str, Any]:
                 fault_drop,
                 fault_drop >= 0.5,
                 core=False,
+                interval={"failed on the fault conditions": failed_ci(fault_held, "supervised fault held")},
             )
         )
     numbers = {
@@ -273,7 +502,52 @@ def _judged_numbers(runs: Mapping[str, RunOutcome]) -> dict[str, Any]:
     return out
 
 
+def _both_hold(a: RunOutcome, b: RunOutcome, names: tuple[str, str], main: str, core: bool = True) -> Condition:
+    ja, jb = a.judged[main], b.judged[main]
+    both = min(_frac(ja.held), _frac(jb.held))
+    iv = {f"held {names[0]}": _held_ci(ja.held, f"{names[0]} {main} held")}
+    iv[f"held {names[1]}"] = _held_ci(jb.held, f"{names[1]} {main} held")
+    return Condition(
+        f"both hold {main} in >= 90 % of seeds (the grip survives the pulses; lowest {_pct(both)})",
+        both,
+        both >= 0.9,
+        core,
+        iv,
+    )
+
+
+def _with_curves(
+    a: RunOutcome,
+    b: RunOutcome,
+    names: tuple[str, str],
+    claim: str,
+    what: str,
+    wins: Callable[[Compared], bool],
+    hold_core: bool = True,
+) -> dict[str, Any]:
+    """Claims 4-6 read from the ``thresholds:`` grid: both hold the first condition (a core condition with
+    ``hold_core``), and ``what`` at the core mass and over the others; the named conditions are shown, not
+    judged."""
+    main, _ = _conditions_pair(a, b)
+    conds = [_both_hold(a, b, names, main, hold_core)]
+    more, numbers = _threshold_conditions(a, b, names, claim, what, wins)
+    conds += more
+    assert a.curves is not None and b.curves is not None
+    numbers["curves"] = {names[0]: curve_numbers(a.curves), names[1]: curve_numbers(b.curves)}
+    numbers["conditions"] = _judged_numbers({names[0]: a, names[1]: b})
+    return _result(CLAIMS[claim], conds, numbers)
+
+
 def claim_4(nofb: RunOutcome, fb: RunOutcome) -> dict[str, Any]:
+    if fb.curves is not None and nofb.curves is not None:
+        return _with_curves(
+            fb,
+            nofb,
+            ("feedback", "no-feedback"),
+            "4",
+            "feedback reduces slip (a* higher, or the slip over the band lower, intervals apart)",
+            lambda c: c.a_star_higher() or c.band_lower(),
+        )
     main, others = _conditions_pair(nofb, fb)
     a, b = fb.judged[main], nofb.judged[main]
     both = min(_frac(a.held), _frac(b.held))
@@ -297,18 +571,36 @@ def claim_4(nofb: RunOutcome, fb: RunOutcome) -> dict[str, Any]:
     return _result(CLAIMS["4"], conds, _judged_numbers({"no-feedback": nofb, "feedback": fb}))
 
 
+def _as_good(c: Compared, tol_mm: float = 0.5) -> bool:
+    """The first run is not worse: its a* interval not wholly below the second's, and its band slip interval
+    not wholly above the second's by more than ``tol_mm``."""
+    lower_a = c.a_star[0][2] < c.a_star[1][1]
+    more_slip = c.band_slip[0][1] > c.band_slip[1][2] + tol_mm
+    return not lower_a and not more_slip
+
+
 def claim_5(fb: RunOutcome, hi: RunOutcome) -> dict[str, Any]:
+    if fb.curves is not None and hi.curves is not None:
+        res = _with_curves(
+            hi,
+            fb,
+            ("hierarchy", "feedback"),
+            "5",
+            "the hierarchy is at least as good (its a* interval not below, its band slip not above by "
+            "more than 0.5 mm beyond the intervals)",
+            _as_good,
+            hold_core=False,
+        )
+        res["numbers"]["possible_rules"] = {"feedback": fb.possible_rules, "hierarchy": hi.possible_rules}
+        res["numbers"]["structure"] = (
+            f"possible rules {hi.possible_rules} vs {fb.possible_rules} (a fact of the structures: shown, not evidence)"
+        )
+        return res
     main, others = _conditions_pair(fb, hi)
-    fewer = hi.possible_rules < fb.possible_rules
     ok = _at_least_as_good(hi.judged[main], fb.judged[main])
     wins = [k for k in others if _at_least_as_good(hi.judged[k], fb.judged[k])]
     a, b = hi.judged[main], fb.judged[main]
     conds = [
-        Condition(
-            f"fewer possible rules ({hi.possible_rules} vs {fb.possible_rules})",
-            (hi.possible_rules, fb.possible_rules),
-            fewer,
-        ),
         Condition(
             f"at least as good on {main}: holds as often and its acceleration slip within 0.5 mm "
             f"(held {_pct(_frac(a.held))} vs {_pct(_frac(b.held))}; slip {_held_slip(a):.1f} vs "
@@ -320,10 +612,34 @@ def claim_5(fb: RunOutcome, hi: RunOutcome) -> dict[str, Any]:
     conds += _region("at least as good", wins, others)
     numbers = _judged_numbers({"feedback": fb, "hierarchy": hi})
     numbers["possible_rules"] = {"feedback": fb.possible_rules, "hierarchy": hi.possible_rules}
+    numbers["structure"] = (
+        f"possible rules {hi.possible_rules} vs {fb.possible_rules} (a fact of the structures: shown, not evidence)"
+    )
     return _result(CLAIMS["5"], conds, numbers)
 
 
+def _removes(c: Compared) -> bool:
+    """The first run (the limiter) removes >= 90 % of the second's slip over the band, intervals apart."""
+    (la, _, lhi), (ha, hlo, _) = c.band_slip
+    return la <= 0.1 * ha and lhi < hlo
+
+
 def claim_6(hi: RunOutcome, lim: RunOutcome) -> dict[str, Any]:
+    if hi.curves is not None and lim.curves is not None:
+        res = _with_curves(
+            lim,
+            hi,
+            ("limiter", "hierarchy"),
+            "6",
+            "the limiter removes >= 90 % of the slip over the band (median, intervals apart)",
+            _removes,
+        )
+        j = lim.judged[_conditions_pair(hi, lim)[0]]
+        res["numbers"]["cost"] = {
+            "path_error_m_s_mean": float(np.mean(j.path_error_m_s)),
+            "path_lag_m_mean": float(np.mean(j.path_lag_m)),
+        }
+        return res
     main, others = _conditions_pair(hi, lim)
     a, b = lim.judged[main], hi.judged[main]
     sa, sb = float(np.mean(a.accel_slip_mm)), float(np.mean(b.accel_slip_mm))
@@ -337,15 +653,27 @@ def claim_6(hi: RunOutcome, lim: RunOutcome) -> dict[str, Any]:
     ]
     conds = [
         Condition(
-            f"with the limiter the object is held on {main} in >= 90 % of seeds ({_pct(held)})", held, held >= 0.9
-        ),
-        Condition(
-            f"the limiter removes >= 90 % of the acceleration-phase slip on {main} ({_pct(removed)}: "
-            f"{sa:.1f} vs {sb:.1f} mm)",
-            removed,
-            removed == removed and removed >= 0.9,
-        ),
+            f"with the limiter the object is held on {main} in >= 90 % of seeds ({_pct(held)})",
+            held,
+            held >= 0.9,
+            True,
+            {"held limiter": _held_ci(a.held, f"limiter {main} held")},
+        )
     ]
+    if sb > 0:  # no slip without the limiter: nothing to remove (0 vs 0 mm is not a condition)
+        conds.append(
+            Condition(
+                f"the limiter removes >= 90 % of the acceleration-phase slip on {main} ({_pct(removed)}: "
+                f"{sa:.1f} vs {sb:.1f} mm)",
+                removed,
+                removed >= 0.9,
+                True,
+                {
+                    "accel_slip_mm limiter": list(stat(a.accel_slip_mm, f"limiter {main}", "mean")[1:]),
+                    "accel_slip_mm hierarchy": list(stat(b.accel_slip_mm, f"hierarchy {main}", "mean")[1:]),
+                },
+            )
+        )
     conds += _region("holds as often and removes >= 90 % of the acceleration slip", wins, others)
     numbers = _judged_numbers({"hierarchy": hi, "limiter": lim})
     numbers["cost"] = {
@@ -508,7 +836,10 @@ def combine(per_experiment: Mapping[str, Mapping[str, Any]], seeds: Mapping[str,
         for name, d in per_experiment.items():
             if claim in d:
                 exps.append(name)
-                conds += [Condition(c["text"], c["value"], c["holds"], c["core"]) for c in d[claim]["conditions"]]
+                conds += [
+                    Condition(c["text"], c["value"], c["holds"], c["core"], c.get("interval"))
+                    for c in d[claim]["conditions"]
+                ]
                 numbers[name] = d[claim]["numbers"]
         res = _result(CLAIMS[claim], conds, numbers)
         res["experiments"] = exps

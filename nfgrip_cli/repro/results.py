@@ -27,6 +27,7 @@ def run_outcome(ep: ExperimentPlan, rid: str, payloads: dict[str, Payload]) -> c
     judged: dict[str, cl.Judged] = {}
     printed: dict[str, cl.Judged] = {}
     nonzero = None
+    curves = None
     if rp.judge_key is not None:
         arrays, _meta = payloads[rp.judge_key]
         for i, name in enumerate(ep.condition_names):
@@ -41,6 +42,7 @@ def run_outcome(ep: ExperimentPlan, rid: str, payloads: dict[str, Payload]) -> c
                     faulty,
                 )
         nonzero = arrays["nonzero_rules"]
+        curves = _curves(ep, rid, arrays)
     return cl.RunOutcome(
         label=rp.label,
         held=tr_arrays.get("held"),
@@ -49,7 +51,23 @@ def run_outcome(ep: ExperimentPlan, rid: str, payloads: dict[str, Payload]) -> c
         printed=printed,
         possible_rules=int(rp.start.n_possible_rules),
         nonzero_rules=nonzero,
+        curves=curves,
     )
+
+
+def _curves(ep: ExperimentPlan, rid: str, arrays: dict[str, Any]) -> cl.Curves | None:
+    """Run ``rid``'s judging over the ``thresholds:`` grid (conditions after the named ones), or None."""
+    t = ep.spec.thresholds
+    if t is None or not ep.threshold_points:
+        return None
+    first = len(ep.condition_names)
+    masses = tuple(dict.fromkeys(m for m, _ in ep.threshold_points))
+    heights = tuple(dict.fromkeys(a for _, a in ep.threshold_points))
+    shape = (len(masses), len(heights), -1)
+    idx = range(first, first + len(ep.threshold_points))
+    slip = np.stack([np.asarray(arrays[f"c{i}_accel_slip_mm"], dtype=float) for i in idx]).reshape(shape)
+    held = np.stack([np.asarray(arrays[f"c{i}_held"], dtype=float) for i in idx]).reshape(shape)
+    return cl.Curves(masses, heights, slip, held, float(t.core_mass_kg), float(t.slip_mm), int(t.bootstrap), rid)
 
 
 # ----------------------------------------------------------------------------- tables
@@ -383,3 +401,29 @@ def section56_results(plan: Plan, ep: ExperimentPlan, payloads: dict[str, Payloa
         tr = rollout(setup, ctrl)
         results.append(SimResult(rp.label, ep.condition_names[0], 0, compute_metrics(tr, setup), tr))
     return results
+
+
+# ----------------------------------------------------------------------------- thresholds (claims 4-6)
+THRESHOLD_CLAIMS = ("4", "5", "6")
+
+
+def threshold_curves(ep: ExperimentPlan, payloads: dict[str, Payload]) -> list[tuple[str, dict[str, Any]]]:
+    """What the thresholds figure draws: for each of the experiment's claims 4-6, ``(claim, {run id:
+    curve numbers})`` (:func:`nfgrip_cli.repro.claims.curve_numbers`: per mass the median slip per height
+    with its interval, and a*), the runs its rule reads; empty without a ``thresholds:`` grid."""
+    if ep.spec.thresholds is None:
+        return []
+    out = []
+    for claim in ep.spec.claims:
+        if claim not in THRESHOLD_CLAIMS:
+            continue
+        per: dict[str, Any] = {}
+        for rid in cl.CLAIM_RUNS[claim]:
+            if rid not in ep.runs or ep.runs[rid].judge_key is None:
+                continue
+            c = run_outcome(ep, rid, payloads).curves
+            if c is not None:
+                per[rid] = cl.curve_numbers(c)
+        if per:
+            out.append((claim, per))
+    return out

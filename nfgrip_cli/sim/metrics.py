@@ -116,9 +116,7 @@ def settled(slip_mm: ArrayLike, force_change_mn: ArrayLike) -> BoolArray:
     """The grip has settled at the end: the true slip over the end window (mm) and the true force's change
     over it (last sample minus first, mN) are within :data:`SETTLE_SLIP_MM` and
     :data:`SETTLE_FORCE_FALL_MN`. ``held`` is this and neither dropped nor crushed."""
-    return np.asarray(
-        (np.asarray(slip_mm) <= SETTLE_SLIP_MM) & (np.asarray(force_change_mn) >= -SETTLE_FORCE_FALL_MN)
-    )
+    return np.asarray((np.asarray(slip_mm) <= SETTLE_SLIP_MM) & (np.asarray(force_change_mn) >= -SETTLE_FORCE_FALL_MN))
 
 
 def _cumulative_at(trace: Trace, tau: float) -> FloatArray:
@@ -162,9 +160,11 @@ def compute_metrics(trace: Trace, setup: SimSetup, pulse_window_s: float = 0.5) 
     gap = trace.accel_desired_m_s2 - trace.accel_m_s2  # m/s^2, 0 unless a limiter commands the arm
     dropped, crushed = trace.dropped, trace.crushed
     i0 = settle_index(trace.t_s, trace.end_s)
-    calm = settled(
-        trace.slip_total_mm - trace.slip_path_mm[:, i0], force[:, -1] - force[:, i0]
-    ) if force.shape[1] else np.ones(trace.batch, dtype=bool)
+    calm = (
+        settled(trace.slip_total_mm - trace.slip_path_mm[:, i0], force[:, -1] - force[:, i0])
+        if force.shape[1]
+        else np.ones(trace.batch, dtype=bool)
+    )
     outcome = np.where(
         dropped & crushed,
         "crushed_and_dropped",

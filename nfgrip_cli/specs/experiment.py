@@ -267,9 +267,7 @@ def _check_thresholds(spec: ExperimentSpec, errors: list[Problem]) -> None:
         return
     n = len(t.heights()) * len(t.masses_kg)
     if n > MAX_THRESHOLD_POINTS:
-        errors.append(
-            Problem("thresholds", f"{n} (height, mass) points, above the limit of {MAX_THRESHOLD_POINTS}")
-        )
+        errors.append(Problem("thresholds", f"{n} (height, mass) points, above the limit of {MAX_THRESHOLD_POINTS}"))
     if t.core_mass_kg not in t.masses_kg:
         errors.append(Problem("thresholds.core_mass_kg", f"{t.core_mass_kg:g} kg is not one of masses_kg"))
     if len(set(t.masses_kg)) != len(t.masses_kg):
