@@ -241,10 +241,20 @@ def _json_safe(x: Any) -> Any:
     return x
 
 
+FAULT_TRIAL_S = 12.0
+"""the judged trials with a failed sensor run at least this long, s: a weakened grip releases slowly (the
+printed Table 5.1 (iii) drops the 150 g can at 8.21 s, Table 5.1 (i) the 125 g can at 8.35 s), and a run is
+held only if it has settled at its end (:func:`nfgrip_cli.sim.metrics.settled`); the shipped experiments'
+fault conditions are as long"""
+
+
 def held_out_conditions(failed: SimSetup) -> dict[str, SimSetup]:
     """Conditions not trained on, all with the sensor already failed: the trained fault's gain halved-ish
-    and raised (x2, x4), other cans (125 g, 210 g) and the manual pushes 1 s later."""
+    and raised (x2, x4), other cans (125 g, 210 g) and the manual pushes 1 s later; each runs at least
+    :data:`FAULT_TRIAL_S`."""
     import dataclasses
+
+    failed = dataclasses.replace(failed, duration_s=max(failed.duration_s, FAULT_TRIAL_S))
 
     def gain(g: float) -> SimSetup:
         faults = tuple(dataclasses.replace(f, value=g) if f.kind == "gain" else f for f in failed.faults)

@@ -38,7 +38,7 @@ def threshold_figure(name: str, claims: Sequence[tuple[str, dict[str, Any]]]) ->
                     ax.axvline(a, color=col, ls="--", lw=1)
                     ax.axvspan(lo, min(hi, top), ymin=0.0, ymax=0.04, color=col, alpha=0.5)
                     ax.annotate(
-                        f"a* {a:.0f}",
+                        f"a* {a:g}",
                         (a, 1.0),
                         xycoords=("data", "axes fraction"),
                         color=col,
