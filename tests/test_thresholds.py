@@ -123,3 +123,18 @@ def test_the_shipped_claim_4_6_experiments_have_a_grid() -> None:
         h = spec.thresholds.heights()
         assert h[0] == 14.0 and h[-1] == 30.0 and spec.thresholds.masses_kg == [0.08, 0.09, 0.1, 0.11, 0.12]
     assert json.dumps(spec.thresholds.model_dump())  # plain data
+
+
+def test_the_thresholds_figure_draws_each_run_with_its_band_and_a_star() -> None:
+    from nfgrip_cli.report.plots import figure_bytes
+    from nfgrip_cli.report.thresholds import threshold_figure
+
+    a = cl.curve_numbers(_curves({0.08: 24.0, 0.1: 20.0, 0.12: 40.0}, jitter=0.3))
+    b = cl.curve_numbers(_curves({0.08: 27.0, 0.1: 23.0, 0.12: 40.0}, jitter=0.3))
+    fig = threshold_figure("figure-5.16", [("4", {"no-feedback": a, "feedback": b})])
+    axes = fig.axes
+    assert len(axes) == len(MASSES)
+    assert axes[0].get_ylabel().startswith("true slip (mm)") and "(m/s$^2$)" in axes[0].get_xlabel()
+    assert len(axes[1].lines) >= 4  # two medians, two a* lines (and the 1 mm line)
+    assert any("a* > 30" in t.get_text() for t in axes[2].texts)  # the 120 g can slips nowhere on the grid
+    assert figure_bytes(fig).startswith(b"\x89PNG")
