@@ -181,7 +181,7 @@ def experiment_markdown(
         for cond in e["claims"][k]["conditions"]:
             mark = "holds" if cond["holds"] else "does not hold"
             core = "core" if cond["core"] else "region"
-            L.append(f"- [{core}] {cond['text']}: **{mark}**")
+            L.append(f"- [{core}] {cond['text']}: **{mark}**{_interval_text(cond.get('interval'))}")
         L.append("")
     if threshold_name(ep) in figs:
         L += [f"![slip vs the arm's acceleration, a*]({threshold_name(ep)})", ""]
@@ -196,6 +196,17 @@ def experiment_markdown(
         L += table_markdown(t)
     L.append("")
     return L
+
+
+def _interval_text(iv: Any) -> str:
+    """A condition's 95 % intervals in a few words (the flat ones; per-mass ones are in report.json)."""
+    if not isinstance(iv, dict):
+        return ""
+    flat = [(k, v) for k, v in iv.items() if isinstance(v, list) and len(v) == 2 and "a_star" not in k]
+    flat = [(k, v) for k, v in flat if "band_slip" not in k]  # the text gives those
+    if not flat:
+        return ""
+    return " (95 % intervals: " + "; ".join(f"{k} [{_f(v[0])}, {_f(v[1])}]" for k, v in flat) + ")"
 
 
 def run_markdown(r: dict[str, Any], n_seeds: int) -> list[str]:
