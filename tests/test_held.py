@@ -12,7 +12,8 @@ import pytest
 
 from nfgrip_cli.build import training_config
 from nfgrip_cli.learn.garic import train_garic
-from nfgrip_cli.sim.metrics import SETTLE_FORCE_FALL_MN, SETTLE_S, SETTLE_SLIP_MM, settled
+from nfgrip_cli.plant.gripper import ObjectParams
+from nfgrip_cli.sim.metrics import SETTLE_HORIZON_S, SETTLE_S, SETTLE_SLIP_MM, holding_force_mn, settled
 from nfgrip_cli.specs import load_spec
 from nfgrip_cli.specs.training import with_overrides
 
@@ -46,9 +47,14 @@ def test_a_run_that_ends_while_the_can_slides_is_not_held(tmp_path: Path) -> Non
 
 
 def test_the_rule_thresholds() -> None:
-    assert (SETTLE_S, SETTLE_SLIP_MM, SETTLE_FORCE_FALL_MN) == (0.5, 0.5, 20.0)
-    got = settled(np.array([0.0, 0.5, 0.51, 0.0, 0.0]), np.array([0.0, -20.0, 0.0, -20.1, 500.0]))
-    assert got.tolist() == [True, True, False, False, True]
+    assert (SETTLE_S, SETTLE_SLIP_MM, SETTLE_HORIZON_S) == (0.5, 0.5, 2.0)
+    assert float(holding_force_mn(ObjectParams())) == pytest.approx(539.0, abs=0.5)  # 0.1 kg, mu_s 0.91
+    slip = np.array([0.0, 0.5, 0.51, 0.0, 0.0, 0.0])
+    end = np.array([1600.0, 1600.0, 1600.0, 1000.0, 1600.0, 700.0])
+    change = np.array([0.0, -100.0, 0.0, -120.0, -265.0, 300.0])
+    # a dither well above the need settles; a fall that, kept for 2 s, passes below 539 mN does not
+    assert settled(slip, end, change, 539.0).tolist() == [True, True, False, False, True, True]
+    assert not settled(0.0, 1600.0, -266.0, 539.0)
 
 
 def test_an_interaction_that_ends_releasing_is_not_held() -> None:

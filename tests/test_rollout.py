@@ -266,15 +266,16 @@ def test_metrics() -> None:
 
 
 def test_a_grip_still_releasing_at_the_end_is_not_held() -> None:
-    """Held means settled: the fingers opening at 0.05 V over the last 0.6 s (the force falls about
-    100 mN in the end window) is not held although nothing is dropped; the same grip kept is held."""
+    """Held means settled: the fingers opening at 0.3 V over the last 0.6 s (the force falls about 0.5 N
+    in the end window, on its way below the 539 mN the can needs) is not held although nothing is
+    dropped yet; the same grip kept is held."""
     setup = SimSetup(duration_s=2.6)
     calls = [0]
 
     def release(readings: Mapping[str, FloatArray]) -> FloatArray:
         calls[0] += 1
         late = calls[0] * setup.control_period_s > 2.0
-        return np.where(late, -0.05, grip_then_hold(readings))
+        return np.where(late, -0.3, grip_then_hold(readings))
 
     m = compute_metrics(rollout(setup, release), setup)
     assert not m.dropped[0] and not m.crushed[0]

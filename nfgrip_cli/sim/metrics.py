@@ -4,9 +4,10 @@
 * ``held``: the object is neither dropped nor crushed **and the grip has settled at the end**
   (:func:`settled`, the one rule of "held" for the judged trials and the learners' interactions alike):
   over the last :data:`SETTLE_S` (0.5 s) of the run the object slides at most :data:`SETTLE_SLIP_MM`
-  (0.5 mm: a mean speed of 1 mm/s, the plant's "slipping" threshold) and the true grip force falls by at
-  most :data:`SETTLE_FORCE_FALL_MN` (20 mN). A run that ends while the object still slides or the fingers
-  still open is not held (``outcome`` ``"unsettled"``): it was not held, the run ended first.
+  (0.5 mm: a mean speed of 1 mm/s, the plant's "slipping" threshold), and the true grip force, its fall
+  over that window continued for :data:`SETTLE_HORIZON_S` (2 s), stays at or above the holding force
+  ``m g / (2 mu_s)``. A run that ends while the object still slides or the grip is still releasing
+  towards a drop is not held (``outcome`` ``"unsettled"``): the run ended first.
 * ``slip_total_mm``: total slip distance ``sum |ds|`` over the trial, exact (accumulated at the physics step).
 * ``phase_slip_mm``: slip distance per phase: ``"pulse_1"``, ``"pulse_2"``, ... for each pulse window
   ``[start, start + pulse_window_s)`` and ``"acceleration"`` for ``[first accel point t, last]``.
@@ -34,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..plant.gripper import CRUSHING, NOT_TOUCHING, OK, SLIPPING, BoolArray, FloatArray
+from ..plant.gripper import CRUSHING, GRAVITY_M_S2, NOT_TOUCHING, OK, SLIPPING, BoolArray, FloatArray
 from .setup import SimSetup
 from .trace import Trace
 
@@ -100,10 +101,15 @@ acceleration block), so no disturbance the scenario applies falls in it"""
 SETTLE_SLIP_MM = 0.5
 """most true slip in the end window, mm: a mean 1 mm/s (the plant's ``slip_threshold_mm_s``, its grip
 state "slipping"); a stuck object (``|L| <= 2 mu_s F``) slips exactly 0"""
-SETTLE_FORCE_FALL_MN = 20.0
-"""most fall of the true grip force over the end window, mN: the force falls at ``k_c Kv |V|`` = 3.5 N/s
-per volt of opening, so this is a release held at 0.011 V or more; the shipped controllers, settled,
-change it by under 1 mN over the window"""
+SETTLE_HORIZON_S = 2.0
+"""how far ahead a falling force is continued, s: the gain-fault releases take 2-3 s from the fault to
+the drop (Table 5.1 (i), 150 g: 5.5 -> 7.58 s), so a grip that would pass below the holding force
+within 2 s at its present rate is on its way to a drop"""
+
+
+def holding_force_mn(obj: Any) -> FloatArray:
+    """The least true grip force that holds the object at rest, mN: ``m g / (2 mu_s)`` (0.1 kg: 539 mN)."""
+    return np.asarray(1000.0 * GRAVITY_M_S2 * np.asarray(obj.mass_kg) / (2.0 * np.asarray(obj.mu_static)))
 
 
 def settle_index(t_s: FloatArray, end_s: float) -> int:
@@ -112,11 +118,16 @@ def settle_index(t_s: FloatArray, end_s: float) -> int:
     return max(int(np.searchsorted(t_s, end_s - SETTLE_S + 1e-9, side="right")) - 1, 0)
 
 
-def settled(slip_mm: ArrayLike, force_change_mn: ArrayLike) -> BoolArray:
-    """The grip has settled at the end: the true slip over the end window (mm) and the true force's change
-    over it (last sample minus first, mN) are within :data:`SETTLE_SLIP_MM` and
-    :data:`SETTLE_FORCE_FALL_MN`. ``held`` is this and neither dropped nor crushed."""
-    return np.asarray((np.asarray(slip_mm) <= SETTLE_SLIP_MM) & (np.asarray(force_change_mn) >= -SETTLE_FORCE_FALL_MN))
+def settled(slip_mm: ArrayLike, force_end_mn: ArrayLike, force_change_mn: ArrayLike, hold_mn: ArrayLike) -> BoolArray:
+    """The grip has settled at the end: over the end window (:data:`SETTLE_S`) the object slid at most
+    :data:`SETTLE_SLIP_MM` (``slip_mm``), and the true force at the end (``force_end_mn``) with its fall
+    over the window (``force_change_mn``, last sample minus first) continued for :data:`SETTLE_HORIZON_S`
+    stays at or above the holding force ``hold_mn`` (:func:`holding_force_mn`). A rising or steady force,
+    or a dither well above the holding force (an exploring learner's), has settled; a release heading for
+    a drop has not. ``held`` is this and neither dropped nor crushed."""
+    fall = np.minimum(np.asarray(force_change_mn, dtype=float), 0.0)
+    ahead = np.asarray(force_end_mn, dtype=float) + fall * (SETTLE_HORIZON_S / SETTLE_S)
+    return np.asarray((np.asarray(slip_mm) <= SETTLE_SLIP_MM) & (ahead >= np.asarray(hold_mn)))
 
 
 def _cumulative_at(trace: Trace, tau: float) -> FloatArray:
@@ -161,7 +172,12 @@ def compute_metrics(trace: Trace, setup: SimSetup, pulse_window_s: float = 0.5) 
     dropped, crushed = trace.dropped, trace.crushed
     i0 = settle_index(trace.t_s, trace.end_s)
     calm = (
-        settled(trace.slip_total_mm - trace.slip_path_mm[:, i0], force[:, -1] - force[:, i0])
+        settled(
+            trace.slip_total_mm - trace.slip_path_mm[:, i0],
+            force[:, -1],
+            force[:, -1] - force[:, i0],
+            holding_force_mn(setup.obj),
+        )
         if force.shape[1]
         else np.ones(trace.batch, dtype=bool)
     )

@@ -55,7 +55,7 @@ from ...errors import InputError
 from ...fuzzy.defuzz import BoolArray
 from ...fuzzy.membership import FloatArray
 from ...plant.gripper import PlantState, initial_state, merge_states
-from ...sim.metrics import settle_index, settled
+from ...sim.metrics import holding_force_mn, settle_index, settled
 from ...sim.rollout import Sim
 from ...sim.setup import SimSetup
 from .critic import Critic, CriticRates
@@ -365,10 +365,12 @@ class _Tally:
         if k == sim.n_steps - 1:
             self.last_force = sim.state.force_N * 1000.0
 
-    def held(self, sim: Sim) -> BoolArray:
+    def held(self, sim: Sim, hold_mn: FloatArray) -> BoolArray:
         """No failure in the interaction and the grip settled at its end (the rule of
-        :func:`~nfgrip_cli.sim.metrics.settled`, the judged trials' too)."""
-        calm = settled(sim.slip_path_mm - self.settle_path, self.last_force - self.settle_force)
+        :func:`~nfgrip_cli.sim.metrics.settled`, the judged trials' too; ``hold_mn``: each object's
+        holding force)."""
+        change = self.last_force - self.settle_force
+        calm = settled(sim.slip_path_mm - self.settle_path, self.last_force, change, hold_mn)
         return np.asarray((self.failures == 0) & calm)
 
 
@@ -414,7 +416,7 @@ def run_interaction(
         change = np.maximum(change, np.abs(w - w0).reshape(B, -1).max(axis=1))
     return learner.log(
         index=index,
-        held=tally.held(sim),
+        held=tally.held(sim, np.array([float(holding_force_mn(s.obj)) for s in setups])),
         failures=tally.failures,
         failed_at_s=tally.failed_at,
         slip_mm=tally.slip,
