@@ -52,7 +52,7 @@ runs:
     scenario: sensor-failure
     interactions: 2
 conditions:
-  - {{name: standard (no fault), scenario: standard, duration_s: 3.0}}
+  - {{name: standard (no fault), scenario: standard, duration_s: 2.9}}  # ends before the 3 s push: settled
   - {{name: fault from the start, scenario: sensor-failure, fault_from_start: true, duration_s: 3.0}}
 """
 
