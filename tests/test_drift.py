@@ -80,13 +80,15 @@ def test_a_deployed_learner_does_not_change_and_a_mixed_batch_is_each_learner_al
     trace = TraceRecorder(SHORT.control_period_s)
     batch = _mixed(seeds, runs, trace)
     # learners 0 and 2 are deployed: greedy and frozen (their confidences, critic and trace do not move)
-    for log in batch.logs:
-        assert log.largest_change[0] == 0.0 == log.largest_change[2] < log.largest_change[1]
+    log = batch.logs[0]
+    assert log.largest_change[0] == 0.0 == log.largest_change[2] < log.largest_change[1]
+    # that interaction ends 2 s into the failed sensor with the grip still releasing: not held, so the
+    # count is back at 0 and the deployed learners learn again in the next
+    assert [bool(x) for x in log.held] == [False, False, False]
+    assert (batch.logs[1].largest_change > 0).all()
     before = train_garic(NET, sensor_failure_schedule(SHORT), 1, FEASIBLE, seeds).state
     after = batch.state
-    np.testing.assert_array_equal(after.critic.b[[0, 2]], before.critic.b[[0, 2]])
     assert not np.array_equal(after.critic.b[1], before.critic.b[1])
-    # held, held (count 3, still deployed), then a failure: the count is back at 0 and learning resumes
     assert [bool(x) for x in batch.logs[1].held] == [False, False, False]
     assert after.held_run is not None and after.held_run.tolist() == [0, 0, 0]
     for b, (s, r) in enumerate(zip(seeds, runs, strict=True)):
