@@ -182,18 +182,37 @@ def figure_names(plan: Plan) -> list[str]:
     """The files :func:`figures` may write (known before the work, so they are checked before it)."""
     names = [f"figure-{ep.spec.figure}.png" for ep in plan.experiments if ep.spec.figure is not None]
     names += [f"learning-{ep.spec.figure}.png" for ep in plan.experiments if ep.spec.figure in ONLINE_FIGURES]
+    names += [threshold_name(ep) for ep in plan.experiments if _has_thresholds(ep)]
     if plan.calibration is not None and plan.calibration.pairs:
         names.append("calibration-region.png")
     return names
+
+
+def threshold_name(ep: ExperimentPlan) -> str:
+    """The file of an experiment's slip-vs-acceleration figure (claims 4-6 with a ``thresholds:`` grid)."""
+    return f"thresholds-{ep.spec.name}.png"
+
+
+def _has_thresholds(ep: ExperimentPlan) -> bool:
+    from ..repro.results import THRESHOLD_CLAIMS
+
+    return ep.spec.thresholds is not None and any(c in THRESHOLD_CLAIMS for c in ep.spec.claims)
 
 
 def figures(plan: Plan, payloads: dict[str, Any]) -> dict[str, bytes]:
     """The experiments' figures as PNG bytes, by file name (empty without matplotlib)."""
     from ..errors import InputError
     from ..repro.jobs import calibration_from
-    from ..repro.results import calibration_dict, learning_curves, online_figure_data, section56_figure_data
+    from ..repro.results import (
+        calibration_dict,
+        learning_curves,
+        online_figure_data,
+        section56_figure_data,
+        threshold_curves,
+    )
     from .calibration import plot_region
     from .plots import figure_bytes
+    from .thresholds import threshold_figure
 
     try:
         from .plots import _pyplot
@@ -203,6 +222,10 @@ def figures(plan: Plan, payloads: dict[str, Any]) -> dict[str, bytes]:
         return {}
     out: dict[str, bytes] = {}
     for ep in plan.experiments:
+        if _has_thresholds(ep):
+            curves = threshold_curves(ep, payloads)
+            if curves:
+                out[threshold_name(ep)] = figure_bytes(threshold_figure(ep.spec.name, curves))
         fid = ep.spec.figure
         if fid is None:
             continue
@@ -339,10 +362,12 @@ def experiment_markdown(
         for cond in e["claims"][k]["conditions"]:
             mark = "holds" if cond["holds"] else "does not hold"
             core = "core" if cond["core"] else "region"
-            L.append(f"- [{core}] {cond['text']}: **{mark}**")
+            L.append(f"- [{core}] {cond['text']}: **{mark}**{_interval_text(cond.get('interval'))}")
         if "reading" in c:
             L.append(f"- the core conditions are {c['reading']}.")
         L.append("")
+    if threshold_name(ep) in figs:
+        L += [f"![slip vs the arm's acceleration, a*]({threshold_name(ep)})", ""]
     fname = f"figure-{spec.figure}.png"
     if spec.figure is not None and fname in figs:
         L += [f"![Figure {spec.figure}]({fname})", ""]
@@ -363,6 +388,17 @@ def experiment_markdown(
         L += table_markdown(t)
     L.append("")
     return L
+
+
+def _interval_text(iv: Any) -> str:
+    """A condition's 95 % intervals in a few words (the flat ones; per-mass ones are in report.json)."""
+    if not isinstance(iv, dict):
+        return ""
+    flat = [(k, v) for k, v in iv.items() if isinstance(v, list) and len(v) == 2 and "a_star" not in k]
+    flat = [(k, v) for k, v in flat if "band_slip" not in k]  # the text gives those
+    if not flat:
+        return ""
+    return " (95 % intervals: " + "; ".join(f"{k} [{_f(v[0])}, {_f(v[1])}]" for k, v in flat) + ")"
 
 
 LEARNS_WITH_A_CRITIC = ("reinforcement", "hybrid", "limiter")
