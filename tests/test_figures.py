@@ -73,10 +73,10 @@ def test_figure_5_10_follows_the_scenarios_duration_past_the_drop() -> None:
     spec = load_spec(resolve("reinforcement-eligibility", "training"), expect="training").spec
     cfg, _, _ = training_config(spec)
     src = cfg.source
-    assert src.scenario_s == 8.0 and src.setup.duration_s == 6.0  # the trial's interactions are shorter
+    assert src.scenario_s == 12.0 and src.setup.duration_s == 6.0  # the trial's interactions are shorter
     data = frozen_figure(_start(), src, [0, 1])
     (normal, _, _), (failed, _, _) = data.curves
-    assert failed["t_s"][-1] > 7.9 and failed["slip_path_mm"].shape[0] == 2
+    assert failed["t_s"][-1] > 11.9 and failed["slip_path_mm"].shape[0] == 2
     label, drops, of = data.failures[1]
     assert of == 2 and np.isfinite(drops).all() and (drops > 6.0).all()  # past the interaction's 6 s
     longer = dataclasses.replace(src, scenario_s=12.0)

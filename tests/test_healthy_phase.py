@@ -129,9 +129,9 @@ def test_claim_3_core_at_the_shortest_healthy_phase() -> None:
 def test_traces_start_at_the_interaction_with_the_fault() -> None:
     rec = TraceRecorder(0.1, keep=2, skip=3)
     for i in range(6):
-        rec.record(np.zeros((1, 2)), np.array([float(i)]), {"slip": np.zeros(1), "force": np.zeros(1)}, None)
+        rec.record(np.zeros((1, 2)), np.array([float(i)]), {"slip": np.zeros(1), "force": np.zeros(1)}, np.zeros(1))
         rec.close()
-    assert [t["voltage_v"].tolist() for t in rec.interactions] == [[3.0], [4.0]]
+    assert [t["voltage_v"].ravel().tolist() for t in rec.interactions] == [[3.0], [4.0]]
 
 
 @pytest.mark.parametrize(

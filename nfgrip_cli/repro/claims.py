@@ -173,6 +173,12 @@ def _held_ci(x: FloatArray, key: str) -> list[float]:
     return [lo, hi]
 
 
+def _failed_ci(held: FloatArray, key: str) -> list[float]:
+    """The 95 % interval of a failed fraction (one minus held)."""
+    lo, hi = _held_ci(held, key)
+    return [1.0 - hi, 1.0 - lo]
+
+
 def _fmt_ci(v: Sequence[float], unit: str = "", top: float | None = None) -> str:
     """``1.2 [0.8, 1.9] mm``; with ``top`` a value above it (a censored a*) is ``> top``."""
 
@@ -360,10 +366,6 @@ def claim_1(sup: RunOutcome) -> dict[str, Any]:
     fault_held = np.concatenate([j.held for j in faulty.values()]) if faulty else np.zeros(0)
     fault_drop = 1.0 - _frac(fault_held) if faulty else float("nan")
 
-    def failed_ci(held: FloatArray, key: str) -> list[float]:
-        lo, hi = _held_ci(held, key)
-        return [1.0 - hi, 1.0 - lo]
-
     # per seed: the fraction of its interactions after the failure that failed (the seeds are what vary)
     per_seed = after.mean(axis=0) if after.size else after
     conds = [
@@ -379,7 +381,7 @@ def claim_1(sup: RunOutcome) -> dict[str, Any]:
             dropped,
             dropped >= 0.9,
             True,
-            {"failed after the failure": failed_ci(per_seed, "supervised after held")},
+            {"failed after the failure": _failed_ci(per_seed, "supervised after held")},
         ),
     ]
     if faulty:
@@ -389,7 +391,7 @@ def claim_1(sup: RunOutcome) -> dict[str, Any]:
                 fault_drop,
                 fault_drop >= 0.5,
                 core=False,
-                interval={"failed on the fault conditions": failed_ci(fault_held, "supervised fault held")},
+                interval={"failed on the fault conditions": _failed_ci(fault_held, "supervised fault held")},
             )
         )
     numbers = {
@@ -430,27 +432,33 @@ def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
     idx = by  # interaction index (0-based, from the fault's) of the by-th after the failure
     healthy, faulty = _split(rl.judged)
     h = min((_frac(j.held) for j in healthy.values()), default=float("nan"))
-    f = _frac(np.concatenate([j.held for j in faulty.values()])) if faulty else float("nan")
+    lowest = min(healthy, key=lambda k: _frac(healthy[k].held)) if healthy else None
+    fault_held = np.concatenate([j.held for j in faulty.values()]) if faulty else np.zeros(0)
+    f = _frac(fault_held) if faulty else float("nan")
     conds: list[Condition] = []
     by_n: dict[str, Any] = {}
     for n in sorted(phases, key=lambda n: (n != reading, n)):
         held = phases[n]
         first = 1.0 - _frac(held[1]) if held.shape[0] > 1 else float("nan")
         later = _frac(held[idx]) if idx < held.shape[0] else float("nan")
+        first_iv = _failed_ci(held[1], f"reinforcement {n} held 2") if held.shape[0] > 1 else None
+        later_iv = _held_ci(held[idx], f"reinforcement {n} held {idx + 1}") if idx < held.shape[0] else None
         core, at = n == reading, _after(n)
         conds += [
             Condition(
                 f"a failure in interaction 2 (the first after the failure){at} in >= 50 % of seeds ({_pct(first)})",
                 first,
                 first >= 0.5,
-                core=core,
+                core,
+                None if first_iv is None else {"failed in interaction 2": first_iv},
             ),
             Condition(
                 f"held through interaction {idx + 1} (the {by}th after the failure){at} in >= 80 % of seeds "
                 f"({_pct(later)})",
                 later,
                 later >= 0.8,
-                core=core,
+                core,
+                None if later_iv is None else {f"held through interaction {idx + 1}": later_iv},
             ),
         ]
         by_n[str(n)] = {
@@ -465,7 +473,10 @@ def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
                     f"(lowest: {_pct(h)})",
                     h,
                     h >= 0.9,
-                    core=False,
+                    False,
+                    {f"held {lowest}": _held_ci(healthy[lowest].held, f"reinforcement {lowest} held")}
+                    if lowest
+                    else None,
                 )
             )
             if faulty:
@@ -475,7 +486,8 @@ def claim_2(rl: RunOutcome, by: int = 5) -> dict[str, Any]:
                         f">= 80 % of (condition, seed) ({_pct(f)})",
                         f,
                         f >= 0.8,
-                        core=False,
+                        False,
+                        {"held on the fault conditions": _held_ci(fault_held, "reinforcement fault held")},
                     )
                 )
     main = by_n[str(reading)]
@@ -497,7 +509,10 @@ def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome
     own start. The second, a control, is the table nfgrip's supervised learning learns from the operator
     demonstrations the hybrid is given as its pre-labelled data (learner k: seed k's), frozen: where the
     hybrid beats the printed table but not this one, its advantage is the demonstrations', not on-line
-    learning's (a condition, not core; read when the experiment has the run ``supervised-learned``)."""
+    learning's (a condition, not core; read when the experiment has the run ``supervised-learned``).
+
+    "More often" means more often beyond the seeds' noise: the hybrid's 95 % interval of the held fraction
+    lies above the comparator's (one seed of twenty is not "more often")."""
     assert sup.held is not None and rl.held is not None and hy.held is not None
     ps, pr, ph = sup.from_fault(), rl.from_fault(), hy.from_fault()
     pl = learned.from_fault() if learned is not None else {}
@@ -507,16 +522,30 @@ def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome
     by_n: dict[str, Any] = {}
     for n in sorted(common, key=lambda n: (n != reading, n)):
         h, r, s = _frac(ph[n][1]), _frac(pr[n][1]), _frac(ps[n][1])
+        ih, ir, i_s = (_held_ci(p[n][1], f"{w} {n} held 2") for p, w in ((ph, "hybrid"), (pr, "rl"), (ps, "sup")))
         core, at = n == reading, _after(n)
         conds += [
-            Condition(f"the hybrid holds through interaction 2{at} in >= 50 % of seeds ({_pct(h)})", h, h >= 0.5, core),
             Condition(
-                f"more often than supervised, the printed Table 5.1 (i){at} ({_pct(h)} vs {_pct(s)})",
-                (h, s),
-                h > s,
+                f"the hybrid holds through interaction 2{at} in >= 50 % of seeds ({_pct(h)})",
+                h,
+                h >= 0.5,
                 core,
+                {"hybrid held": ih},
             ),
-            Condition(f"more often than reinforcement alone{at} ({_pct(h)} vs {_pct(r)})", (h, r), h > r, core),
+            Condition(
+                f"more often than supervised, the printed Table 5.1 (i){at}, intervals apart ({_pct(h)} vs {_pct(s)})",
+                (h, s),
+                ih[0] > i_s[1],
+                core,
+                {"hybrid held": ih, "supervised held": i_s},
+            ),
+            Condition(
+                f"more often than reinforcement alone{at}, intervals apart ({_pct(h)} vs {_pct(r)})",
+                (h, r),
+                ih[0] > ir[1],
+                core,
+                {"hybrid held": ih, "reinforcement held": ir},
+            ),
         ]
         by_n[str(n)] = {
             "hybrid": h,
@@ -525,14 +554,15 @@ def claim_3(sup: RunOutcome, rl: RunOutcome, hy: RunOutcome, learned: RunOutcome
             "hybrid_held_per_interaction": [_frac(x) for x in ph[n]],
         }
         if n in pl:
-            sl = _frac(pl[n][1])
+            sl, il = _frac(pl[n][1]), _held_ci(pl[n][1], f"learned {n} held 2")
             conds.append(
                 Condition(
-                    f"more often than the supervised table learned from the same demonstrations{at} "
-                    f"({_pct(h)} vs {_pct(sl)})",
+                    f"more often than the supervised table learned from the same demonstrations{at}, intervals "
+                    f"apart ({_pct(h)} vs {_pct(sl)})",
                     (h, sl),
-                    h > sl,
-                    core=False,
+                    ih[0] > il[1],
+                    False,
+                    {"hybrid held": ih, "learned supervised held": il},
                 )
             )
             by_n[str(n)]["supervised_learned"] = sl
@@ -875,7 +905,10 @@ def table_condition(t: TableComparison) -> Condition:
     if named:
         text += ", and the named cell has a high confidence (median >= 0.5, the cell's largest in >= 50 % of seeds): "
         text += _named_text(named)
-    return Condition(text, rho_u, rho_u >= 0.8 and _named_ok(named))
+    rhos = t.rho_uniform if t.rho_uniform is not None else t.rho
+    finite = np.asarray(rhos, dtype=float)[np.isfinite(rhos)]
+    iv = {"median rho": list(stat(finite, f"{t.title} rho")[1:])} if finite.size else None
+    return Condition(text, rho_u, rho_u >= 0.8 and _named_ok(named), True, iv)
 
 
 def claim_7(tables: Sequence[TableComparison]) -> dict[str, Any]:
