@@ -612,9 +612,10 @@ def decay_count(c: LoopConstants, state: OnlineState, i: int) -> Any:
 
 def count_failures(c: LoopConstants, state: OnlineState, log: InteractionLog) -> None:
     """After an interaction: the decay's count of each learner (``decay_from_failure``) goes up by one, or
-    back to 0 where the learner failed (a drop or crush: the stop rule's event)."""
+    back to 0 where the learner failed: a drop or crush it observed (``log.failures``; not ``log.held``, whose
+    settle rule reads the true force and slip, which the learner cannot know)."""
     if c.decay_from_failure and c.decays and state.since_failure is not None:
-        state.since_failure = np.where(log.held, state.since_failure + 1, 0).astype(np.int64)
+        state.since_failure = np.where(log.failures == 0, state.since_failure + 1, 0).astype(np.int64)
 
 
 def constants_at(c: LoopConstants, i: Any) -> LoopConstants:
@@ -816,9 +817,9 @@ def train(
                 learner, st, [setup] * len(seeds), c_i, explore, noise, index=i,
                 learn=learn and not frozen.any(), reward=rew, recorder=recorder,
             )  # fmt: skip
-        if stop:
+        if stop:  # interactions in a row without a failure the learner observed (not the true-state settle rule)
             assert st.held_run is not None
-            st.held_run = np.where(log.held, st.held_run + 1, 0).astype(np.int64)
+            st.held_run = np.where(log.failures == 0, st.held_run + 1, 0).astype(np.int64)
         count_failures(c, st, log)
         logs.append(log if log_weights else replace(log, weights=()))
         if callback is not None:
