@@ -33,3 +33,5 @@ conditions:
   - {name: fault gain 4, scenario: sensor-failure, fault_from_start: true, duration_s: 12.0, fault_gain: 4.0}
   - {name: 210 g can, scenario: sensor-failure, fault_from_start: true, duration_s: 12.0, mass_kg: 0.21}
   - {name: pushes 1 s later, scenario: sensor-failure, fault_from_start: true, duration_s: 12.0, pulses_shift_s: 1.0}
+# Fresh seeds: the studies that chose shipped settings (studies/) used seeds 0-19; the verdicts use 100 on.
+seed: 100

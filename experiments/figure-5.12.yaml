@@ -51,3 +51,5 @@ runs:
 conditions:
   - {name: section-5.5 (no fault), scenario: section-5.5}
   - {name: standard (no fault), scenario: standard}
+# Fresh seeds: the studies that chose shipped settings (studies/) used seeds 0-19; the verdicts use 100 on.
+seed: 100

@@ -43,3 +43,5 @@ thresholds:
   masses_kg: [0.08, 0.09, 0.1, 0.11, 0.12]
   core_mass_kg: 0.1
   slip_mm: 1.0
+# Fresh seeds: the studies that chose shipped settings (studies/) used seeds 0-19; the verdicts use 100 on.
+seed: 100

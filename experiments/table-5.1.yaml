@@ -58,3 +58,5 @@ tables:
     run: hybrid
     uniform_run: hybrid-uniform
     named_cells: [{slip: L, force: Z, then: VVL}]
+# Fresh seeds: the studies that chose shipped settings (studies/) used seeds 0-19; the verdicts use 100 on.
+seed: 100

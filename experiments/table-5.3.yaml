@@ -27,3 +27,5 @@ tables:
     printed: table-5.3
     run: feedback
     uniform_run: feedback-uniform
+# Fresh seeds: the studies that chose shipped settings (studies/) used seeds 0-19; the verdicts use 100 on.
+seed: 100

@@ -28,3 +28,5 @@ tables:
     run: hierarchy
     uniform_run: hierarchy-uniform
     part: b
+# Fresh seeds: the studies that chose shipped settings (studies/) used seeds 0-19; the verdicts use 100 on.
+seed: 100

@@ -35,3 +35,5 @@ tables:
     printed: table-5.6
     run: limiter
     uniform_run: limiter-uniform
+# Fresh seeds: the studies that chose shipped settings (studies/) used seeds 0-19; the verdicts use 100 on.
+seed: 100
