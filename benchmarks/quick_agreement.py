@@ -16,8 +16,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -26,20 +24,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from machine import cpu, machine_line  # noqa: E402
+
 from nfgrip_cli.io import atomic_write_text  # noqa: E402
 from nfgrip_cli.repro.plan import experiment_files  # noqa: E402
 from nfgrip_cli.repro.preview import agreement_doc, agreement_path, claim_digests  # noqa: E402
 from nfgrip_cli.specs import load_spec  # noqa: E402
-
-
-def cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def run(experiments: list[str], seed: int, quick: bool, out: Path, jobs: int) -> dict:
@@ -72,6 +62,7 @@ def main() -> None:
         "--out", type=Path, default=None, help=f"the data file (default: experiments/{agreement_path().name})"
     )
     a = ap.parse_args()
+    print(machine_line(), flush=True)
     work = a.work or Path(tempfile.mkdtemp(prefix="nfgrip-agreement-"))
     work.mkdir(parents=True, exist_ok=True)
     quick = {s: run(a.experiments, s, True, work / "quick", a.jobs) for s in a.seeds}
@@ -79,7 +70,7 @@ def main() -> None:
     paths = {load_spec(f, expect="experiment").spec.name: Path(f) for f in experiment_files(a.experiments)}
     first = quick[a.seeds[0]]["claims"]
     extra = {
-        "cpu": f"{cpu()}, {os.cpu_count()} cores",
+        "cpu": cpu(),
         "command": "python benchmarks/quick_agreement.py " + " ".join(sys.argv[1:]),
         "full_only": {str(s): {k: c["verdict"] for k, c in full[s]["claims"].items()} for s in a.also},
     }

@@ -50,9 +50,12 @@ def _result(name: str, held: list[list[int]], greedy: float = 1.0) -> MethodResu
 def test_the_claim_rules_decide_as_written() -> None:
     sup = _result("supervised", [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0]])
     rl = _result("reinforcement", [[1, 1], [0, 0], [0, 1], [1, 1], [1, 1], [1, 1]])
-    hy = _result("hybrid", [[1, 1], [1, 0], [1, 1], [1, 1], [1, 1], [1, 1]])
+    hy = _result("hybrid", [[1, 1], [1, 1], [1, 1], [1, 1], [1, 1], [1, 1]])
     c = claims([sup, rl, hy])
     assert c["1"]["reproduced"] and c["2"]["reproduced"] and c["3"]["reproduced"]
+    # one seed of two is not "more often" than none: the hybrid's interval is not apart from the others'
+    once = _result("hybrid", [[1, 1], [1, 0], [1, 1], [1, 1], [1, 1], [1, 1]])
+    assert not claims([sup, rl, once])["3"]["reproduced"]
     slow = _result("reinforcement", [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 1]])
     assert not claims([sup, slow])["2"]["reproduced"]
     broken = _result("supervised", [[1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0]], greedy=0.5)

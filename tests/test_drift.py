@@ -82,10 +82,11 @@ def test_a_deployed_learner_does_not_change_and_a_mixed_batch_is_each_learner_al
     # learners 0 and 2 are deployed: greedy and frozen (their confidences, critic and trace do not move)
     log = batch.logs[0]
     assert log.largest_change[0] == 0.0 == log.largest_change[2] < log.largest_change[1]
-    # that interaction ends 2 s into the failed sensor with the grip still releasing: not held, so the
-    # count is back at 0 and the deployed learners learn again in the next
-    assert [bool(x) for x in log.held] == [False, False, False]
-    assert (batch.logs[1].largest_change > 0).all()
+    # that interaction ends 2 s into the failed sensor with the grip still releasing: not held (the settle
+    # rule), but no learner observed a failure (a drop or crush), so the deployed ones stay deployed
+    assert [bool(x) for x in log.held] == [False, False, False] and log.failures.tolist() == [0, 0, 0]
+    second = batch.logs[1]
+    assert second.largest_change[0] == 0.0 == second.largest_change[2] < second.largest_change[1]
     before = train_garic(NET, sensor_failure_schedule(SHORT), 1, FEASIBLE, seeds).state
     after = batch.state
     assert not np.array_equal(after.critic.b[1], before.critic.b[1])
@@ -235,9 +236,10 @@ def test_the_count_restarts_at_a_failure_and_each_learner_runs_with_its_own_rate
     p = dataclasses.replace(RESTART, actor=actor, stop_after_held=stop)  # stop: deployed and learning groups
     seeds, counts = [5, 6, 7], [0, 3, 40]
     batch = _restarted(seeds, counts, p)
-    held = np.array([log.held for log in batch.logs])  # (4, 3): healthy, the fault at 5.5 s, failed sensor
-    assert held[:3].all() and not held[3].any()
-    # held three times more, then failed: each count is back at 0 after the failure
+    # (4, 3) no failure the learner observed: healthy, the fault at 5.5 s, failed sensor
+    ok = np.array([log.failures == 0 for log in batch.logs])
+    assert ok[:3].all() and not ok[3].any()
+    # three interactions more without a failure, then one: each count is back at 0 after the failure
     assert batch.state.since_failure is not None and batch.state.since_failure.tolist() == [0, 0, 0]
     # learner b of the mixed batch is learner b of a batch where every count is its count
     for b, n in enumerate(counts):
@@ -277,7 +279,7 @@ def test_a_decay_from_the_failure_resumes_exactly_and_differs_from_one_from_the_
     # (counted from the start: at a quarter of them), learner 1 as counted from the start
     start = train_garic(NET, sched, 8, dataclasses.replace(RESTART, decay_from="start"), [1, 2])
     assert start.state.since_failure is None
-    assert [bool(x) for x in whole.logs[5].held] == [False, True] and whole.logs[6].held[1]
+    assert whole.logs[5].failures.tolist()[1] == 0 < whole.logs[5].failures[0] and whole.logs[6].failures[1] == 0
     assert whole.logs[6].largest_change[0] > start.logs[6].largest_change[0]
     assert whole.logs[6].largest_change[1] == start.logs[6].largest_change[1]
     # and from the period after its drop in interaction 5 on already (the count restarts at the failure)

@@ -6,6 +6,7 @@ Everything but the missing-package message needs the ``mujoco`` extra (``pip ins
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import sys
 import warnings
@@ -69,7 +70,10 @@ def test_simulate_runs_on_the_mujoco_plant_with_plot_and_trace(tmp_path: Path, s
     assert plot.stat().st_size > 1000
     rows = trace.read_text().splitlines()
     assert len(rows) > 400 and "force" in rows[0]
-    assert '"held": true' in r.output  # the shipped controller holds the can on this plant too
+    outcome = json.loads(r.stdout)[0]["outcome"]
+    # the shipped controller holds the can on this plant; after the sensor failure it drops it, as on the
+    # nfgrip plant (at 8.65 s against 7.58 s: one friction coefficient, no static-to-kinetic drop)
+    assert outcome == ("held" if scenario == "standard" else "dropped")
     # the same scenario on the other plant gives other numbers: the plant was switched
     other = runner.invoke(app, ["simulate", "-s", scenario, "--json"])
     assert other.exit_code == 0 and other.output != r.output

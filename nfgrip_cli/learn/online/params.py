@@ -236,8 +236,9 @@ class GaricParams(CriticParams):
     )
     stop_after_held: int = param(
         0,
-        "stop rule: after this many held interactions in a row the learner is deployed (greedy, not "
-        "learning) until its next failure (a drop or crush), then learns again (null: never stops)",
+        "stop rule: after this many interactions in a row without a failure (a drop or crush the learner "
+        "observes) the learner is deployed (greedy, not learning) until its next failure, then learns again "
+        "(null: never stops)",
         unit="interactions",
         ge=1,
         le=100_000,
