@@ -48,8 +48,8 @@ def calibrate(
     plant: Annotated[
         str | None,
         typer.Option(
-            help=PLANT_HELP + " On mujoco the same free parameters map onto its model (mu_s: its one friction "
-            "coefficient, so mu_k/mu_s changes nothing; k_c: the pads' springs)."
+            help=PLANT_HELP + " On mujoco the swept parameters are the MuJoCo plant's own: its friction "
+            "coefficient, the pads' springs, the contact's solref time constant and damping and its solimp width."
         ),
     ] = None,
 ) -> None:
@@ -72,7 +72,8 @@ def calibrate(
     check_folder(out_dir, "--out")
     scen = {s: with_plant(setup_from_scenario(load_scenario(s).spec), plant) for s in cal_mod.SCENARIOS}
     ctrls = {c: NetworkController(network_from_spec(load_rulebase(c).spec), c) for c in cal_mod.CONTROLLERS}
-    point = _centre(cal_mod.point_of(scen["standard"], cal_mod.PARAMETERS), cal_mod.PARAMETERS, centre or [])
+    params = cal_mod.MUJOCO_PARAMETERS if scen["standard"].plant == "mujoco" else cal_mod.PARAMETERS
+    point = _centre(cal_mod.point_of(scen["standard"], params), params, centre or [])
     if plot:
         from ..report.plots import _pyplot
 
@@ -81,14 +82,18 @@ def calibrate(
     t0, c0 = time.perf_counter(), os.times()
     from .progress import count_progress
 
-    points, _ = cal_mod.design(cal_mod.PARAMETERS, point, levels, not quick)
+    points, _ = cal_mod.design(params, point, levels, not quick)
     title = f"calibrate: {len(points)} plant points on {n_jobs} process(es)"
     with count_progress(0, title, quiet) as on_runs:
         if n_jobs == 1:
-            cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, pairs=not quick, progress=on_runs)
+            cal = cal_mod.calibrate(
+                scen, ctrls, params=params, centre=point, levels=levels, pairs=not quick, progress=on_runs
+            )
         else:
             with local_pool(n_jobs) as pool:
-                cal = cal_mod.calibrate(scen, ctrls, centre=point, levels=levels, executor=pool, progress=on_runs)
+                cal = cal_mod.calibrate(
+                    scen, ctrls, params=params, centre=point, levels=levels, executor=pool, progress=on_runs
+                )
     wall = time.perf_counter() - t0
     c1 = os.times()
     cpu = (c1.user + c1.system + c1.children_user + c1.children_system) - (

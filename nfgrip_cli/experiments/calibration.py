@@ -151,15 +151,47 @@ PARAMETERS: tuple[Parameter, ...] = (
 )
 
 
+MUJOCO_PARAMETERS: tuple[Parameter, ...] = (
+    Parameter("mu", "", 0.45, 1.2, "lin", "object.mu_static", "pad/can friction (MuJoCo's one coefficient)"),
+    Parameter("k_pad", "N/mm", 0.2, 3.0, "log", "gripper.stiffness_n_per_mm", "pad compliance: the pads' springs"),
+    Parameter("solref_t", "s", 0.002, 0.02, "log", "mujoco.solref_time_s", "contact stiffness: solref time constant"),
+    Parameter("solref_d", "", 0.5, 2.0, "log", "mujoco.solref_damping", "contact damping: solref damping ratio"),
+    Parameter("solimp_w", "m", 0.0002, 0.005, "log", "mujoco.solimp_width_m", "solimp width: impedance's ramp"),
+)
+"""The MuJoCo plant's own free parameters (``calibrate --plant mujoco``), in one place.
+
+========== ====== ================ ===== ======= ===============================================================
+name       unit   range            scale shipped maps onto
+========== ====== ================ ===== ======= ===============================================================
+mu         --     0.45–1.2         lin   0.91    ``object.mu_static``: the contact's one friction coefficient
+k_pad      N/mm   0.2–3            log   1.0     ``gripper.stiffness_n_per_mm``: the pads' springs
+solref_t   s      0.002–0.02       log   0.005   ``SimSetup.contact`` ``solref_time_s`` (>= 2 physics steps)
+solref_d   --     0.5–2            log   1.0     ``SimSetup.contact`` ``solref_damping`` (under/over-damped)
+solimp_w   m      0.0002–0.005     log   0.001   ``SimSetup.contact`` ``solimp_width_m``
+========== ====== ================ ===== ======= ===============================================================
+
+The shipped values are :data:`nfgrip_cli.plant.mujoco_plant.CONTACT_DEFAULTS` and the scenarios' own
+``mu_static`` and ``stiffness_n_per_mm``. The ranges are those a rubber-on-aluminium fingertip can defend: a
+friction coefficient from dry rubber on lacquer to rough rubber, a pad from soft foam to hard rubber (and
+within the model's stability bound, 20 N/mm at 1 ms), a contact time constant from MuJoCo's floor (two
+physics steps) to ten times the shipped 5 ms, a damping ratio within a factor of two of critical, and an
+impedance ramp from 0.2 to 5 mm of penetration. The drive (``kv``, ``tau``) and the standard pattern's
+pulse width and accelerations are the chapter's gripper and inputs, not the plant's mechanics: they stay at
+the nfgrip plant's calibrated values.
+"""
+
+
 def apply_point(setup: SimSetup, params: Sequence[Parameter], point: Sequence[float], *, pattern: bool) -> SimSetup:
     """``setup`` with the parameter values ``point`` (``pattern``: it is the standard pattern)."""
     obj, grip = setup.obj, setup.gripper
     vals = dict(zip((p.target for p in params), (float(v) for v in point), strict=True))
-    mu_s = vals.get("object.mu_static", param_float(obj.mu_static, "mu_static"))
-    ratio = vals.get("object.mu_ratio", param_float(obj.mu_kinetic, "mu_kinetic") / mu_s)
+    mu_s0 = param_float(obj.mu_static, "mu_static")
+    mu_s = vals.get("object.mu_static", mu_s0)
+    ratio = vals.get("object.mu_ratio", param_float(obj.mu_kinetic, "mu_kinetic") / mu_s0)
     obj = dataclasses.replace(obj, mu_static=mu_s, mu_kinetic=ratio * mu_s)
     g_changes = {k.split(".", 1)[1]: v for k, v in vals.items() if k.startswith("gripper.")}
     grip = dataclasses.replace(grip, **g_changes)
+    contact = dict(setup.contact) | {k.split(".", 1)[1]: v for k, v in vals.items() if k.startswith("mujoco.")}
     pulses, accel = setup.pulses, setup.accel_points
     if pattern:
         if "pattern.pulse_width_s" in vals:
@@ -168,7 +200,9 @@ def apply_point(setup: SimSetup, params: Sequence[Parameter], point: Sequence[fl
         if "pattern.accel_m_s2" in vals:
             a = vals["pattern.accel_m_s2"]
             accel = tuple((t, math.copysign(a, v) if v != 0.0 else 0.0) for t, v in accel)
-    return dataclasses.replace(setup, obj=obj, gripper=grip, pulses=pulses, accel_points=accel)
+    return dataclasses.replace(
+        setup, obj=obj, gripper=grip, pulses=pulses, accel_points=accel, contact=tuple(contact.items())
+    )
 
 
 def point_of(standard: SimSetup, params: Sequence[Parameter]) -> FloatArray:
@@ -186,6 +220,11 @@ def point_of(standard: SimSetup, params: Sequence[Parameter]) -> FloatArray:
             out.append(standard.pulses[0].width_s if standard.pulses else math.nan)
         elif t == "pattern.accel_m_s2":
             out.append(max((abs(a) for _, a in standard.accel_points), default=math.nan))
+        elif t.startswith("mujoco."):
+            from ..plant.mujoco_plant import CONTACT_DEFAULTS
+
+            name = t.split(".", 1)[1]
+            out.append(dict(standard.contact).get(name, CONTACT_DEFAULTS[name]))
         else:
             raise InputError(f"parameter {p.name}: unknown target {t}")
     return np.asarray(out, dtype=float)

@@ -85,9 +85,20 @@ SERVO_GAIN_N_S_PER_M = 1.0e8
 PAD_MASS_KG = 0.02
 #: the pad spring's damping ratio (dimensionless)
 PAD_DAMPING_RATIO = 1.0
-#: the pad/can contact: MuJoCo's solref (time constant s, damping ratio) and solimp
+#: the pad/can contact: MuJoCo's solref (time constant s, damping ratio) and solimp (the shipped values; a setup
+#: may override the contact's free parameters, :data:`CONTACT_DEFAULTS`)
 SOLREF = (0.005, 1.0)
 SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: the MuJoCo contact's free parameters a setup may set (``SimSetup.contact``) and their shipped values: the
+#: solref time constant (s) and damping ratio, and the solimp width (m, the penetration over which the
+#: contact's impedance rises from 0.95 to 0.99). The other free parameters of the MuJoCo plant are the
+#: scenario's ``object.mu_static`` (its one friction coefficient) and ``gripper.stiffness_n_per_mm`` (the pads'
+#: springs); see :data:`nfgrip_cli.experiments.calibration.MUJOCO_PARAMETERS`.
+CONTACT_DEFAULTS: dict[str, float] = {
+    "solref_time_s": SOLREF[0],
+    "solref_damping": SOLREF[1],
+    "solimp_width_m": SOLIMP[2],
+}
 #: the constraint solver's tolerance and MuJoCo's no-slip iterations (they remove the soft friction's creep)
 TOLERANCE = 1e-10
 NOSLIP_ITERATIONS = 5
@@ -124,7 +135,11 @@ def load_mujoco() -> Any:
 
 
 def model_xml(params: dict[str, float], dt: float) -> str:
-    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params`) and step ``dt``."""
+    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params`; the contact's
+    :data:`CONTACT_DEFAULTS` where ``params`` has none) and step ``dt``."""
+    params = CONTACT_DEFAULTS | params
+    solref = (params["solref_time_s"], params["solref_damping"])
+    solimp = (SOLIMP[0], SOLIMP[1], params["solimp_width_m"], SOLIMP[3], SOLIMP[4])
     template = resources.files(__package__).joinpath("gripper.xml").read_text()
     k_pad = params["stiffness_n_per_mm"] * 1000.0
     can_r = params["width_mm"] / 2000.0
@@ -154,8 +169,8 @@ def model_xml(params: dict[str, float], dt: float) -> str:
         "condim": str(CONDIM),
         "mu": params["mu_static"],
         "mu_torsion": TORSIONAL_FRICTION_M,
-        "solref": " ".join(map(repr, SOLREF)),
-        "solimp": " ".join(map(repr, SOLIMP)),
+        "solref": " ".join(map(repr, map(float, solref))),
+        "solimp": " ".join(map(repr, map(float, solimp))),
         "solref_weld": f"{max(SOLREF[0], 2 * dt)!r} 1.0",
     }
     text = {k: v if isinstance(v, str) else repr(float(v)) for k, v in values.items()}
@@ -199,6 +214,15 @@ def max_stiffness_n_per_mm(dt: float) -> float:
     return PAD_MASS_KG / dt**2 / 1000.0
 
 
+def check_contact(contact: Any) -> None:
+    """``contact`` (name, value) pairs name only :data:`CONTACT_DEFAULTS` and hold usable values."""
+    for name, value in contact:
+        if name not in CONTACT_DEFAULTS:
+            raise InputError(f"mujoco contact: unknown parameter {name!r} (one of {', '.join(CONTACT_DEFAULTS)})")
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"mujoco contact: {name} must be a finite number > 0, got {value!r}")
+
+
 def check_setup(dt: float, stiffness_n_per_mm: Any = 0.0) -> None:
     """The MuJoCo plant's own bounds on a trial (an :class:`InputError` otherwise): the physics step, and the
     pads' stiffness for it."""
@@ -218,12 +242,21 @@ def check_setup(dt: float, stiffness_n_per_mm: Any = 0.0) -> None:
 class MujocoPlant:
     """A batch of the MuJoCo gripper (one ``MjData`` per element) behind :class:`~nfgrip_cli.sim.rollout.Sim`.
 
-    ``gripper``/``obj`` are the batch's parameters (floats, or ``(B,)`` arrays), ``dt`` the physics step.
+    ``gripper``/``obj`` are the batch's parameters (floats, or ``(B,)`` arrays), ``dt`` the physics step,
+    ``contact`` each element's contact parameters (``(name, value)`` pairs of :data:`CONTACT_DEFAULTS`; none:
+    the shipped values).
     :meth:`start` puts every element where a :class:`PlantState` says (fresh: fingers open, can on its
     support); :meth:`period` advances one control period and returns the state after it.
     """
 
-    def __init__(self, gripper: GripperParams, obj: ObjectParams, batch: int, dt: float):
+    def __init__(
+        self,
+        gripper: GripperParams,
+        obj: ObjectParams,
+        batch: int,
+        dt: float,
+        contact: Sequence[tuple[tuple[str, float], ...]] | None = None,
+    ):
         mujoco = load_mujoco()
         check_setup(dt, gripper.stiffness_n_per_mm)
         self._mj = mujoco
@@ -234,6 +267,9 @@ class MujocoPlant:
         self._kv: list[float] = []
         for b in range(batch):
             p = element_params(gripper, obj, b)
+            if contact is not None:
+                check_contact(contact[b])
+                p |= dict(contact[b])
             model = _compiled(tuple(sorted(p.items())), self.dt)
             self._models.append(model)
             self._data.append(mujoco.MjData(model))

@@ -143,7 +143,7 @@ class Sim:
             from ..plant.mujoco_plant import MujocoPlant
 
             macro_steps = False
-            self._mj = MujocoPlant(gripper, obj, batch, shared.dt_s)
+            self._mj = MujocoPlant(gripper, obj, batch, shared.dt_s, [s.contact for s in setups])
         self._scalar = batch == 1 if scalar is None else bool(scalar)
         if self._scalar and batch != 1:
             raise InputError(f"the scalar backend simulates one plant, not {batch}")

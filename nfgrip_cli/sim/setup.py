@@ -82,12 +82,17 @@ class SimSetup:
     plant: str = "nfgrip"
     """the mechanics: ``nfgrip`` (:mod:`nfgrip_cli.plant.gripper`) or ``mujoco``
     (:mod:`nfgrip_cli.plant.mujoco_plant`); the sensors, inputs and outcomes are the simulator's either way"""
+    contact: tuple[tuple[str, float], ...] = ()
+    """the MuJoCo plant's contact parameters, ``(name, value)`` pairs overriding its shipped values
+    (:data:`nfgrip_cli.plant.mujoco_plant.CONTACT_DEFAULTS`; the calibration's search sets them); the nfgrip
+    plant ignores them"""
 
     def __post_init__(self) -> None:
         # accept lists for the sequence fields, store tuples (keeps the setup immutable)
         object.__setattr__(self, "faults", tuple(self.faults))
         object.__setattr__(self, "pulses", tuple(self.pulses))
         object.__setattr__(self, "accel_points", tuple((float(t), float(a)) for t, a in self.accel_points))
+        object.__setattr__(self, "contact", tuple(sorted((str(k), float(v)) for k, v in self.contact)))
         if not self.duration_s > 0:
             raise InputError(f"simulation: duration_s must be > 0, got {self.duration_s}")
         if not self.dt_s > 0:
