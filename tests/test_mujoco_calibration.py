@@ -1,0 +1,90 @@
+"""Calibration on the MuJoCo plant: its own free parameters (MUJOCO_PARAMETERS) reach its model, and the
+two plants' verdicts side by side (nfgrip_cli.report.two_plants, benchmarks/two_plants.py)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from nfgrip_cli.experiments import calibration as cal
+from nfgrip_cli.plant import mujoco_plant as mp
+from nfgrip_cli.report.two_plants import side_by_side
+from nfgrip_cli.sim.setup import SimSetup
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_mujoco_parameters_are_the_plants_own_and_reach_a_setup() -> None:
+    names = {p.target for p in cal.MUJOCO_PARAMETERS}
+    assert {"mujoco.solref_time_s", "mujoco.solref_damping", "mujoco.solimp_width_m"} <= names
+    assert "gripper.kv_mm_s_per_volt" not in names and "object.mu_ratio" not in names
+    base = SimSetup(plant="mujoco")
+    shipped = cal.point_of(base, cal.MUJOCO_PARAMETERS)
+    assert shipped.tolist() == [base.obj.mu_static, base.gripper.stiffness_n_per_mm, 0.005, 1.0, 0.001]
+    q = np.array([0.6, 2.0, 0.01, 0.7, 0.002])
+    s = cal.apply_point(base, cal.MUJOCO_PARAMETERS, q, pattern=False)
+    assert s.obj.mu_static == 0.6 and s.obj.mu_kinetic <= 0.6 and s.gripper.stiffness_n_per_mm == 2.0
+    assert dict(s.contact) == {"solref_time_s": 0.01, "solref_damping": 0.7, "solimp_width_m": 0.002}
+    assert cal.point_of(s, cal.MUJOCO_PARAMETERS).tolist() == q.tolist()
+
+
+def test_the_contact_parameters_fill_the_model() -> None:
+    p = {name: 1.0 for name in mp.PARAMS} | {"width_mm": 66.0, "mass_kg": 0.1, "mu_static": 0.9}
+    shipped = mp.model_xml(p, 0.001)
+    assert 'solref="0.005 1.0"' in shipped and "0.95 0.99 0.001 0.5 2.0" in shipped
+    xml = mp.model_xml(p | {"solref_time_s": 0.01, "solref_damping": 0.7, "solimp_width_m": 0.002}, 0.001)
+    assert 'solref="0.01 0.7"' in xml and "0.95 0.99 0.002 0.5 2.0" in xml
+
+
+def test_a_setups_contact_changes_the_mujoco_trial() -> None:
+    pytest.importorskip("mujoco", reason="mujoco is not installed (pip install 'nfgrip[mujoco]')")
+    from nfgrip_cli.sim.rollout import Sim
+
+    def squeeze(setup: SimSetup) -> float:
+        sim = Sim(setup)
+        sim.reset()
+        for _ in range(20):
+            res = sim.step(np.full(1, 5.0))
+        return float(res.state.force_N[0])
+
+    base = SimSetup(plant="mujoco", duration_s=0.5, liftoff_s=10.0)
+    soft = SimSetup(plant="mujoco", duration_s=0.5, liftoff_s=10.0, contact=(("solref_time_s", 0.02),))
+    assert squeeze(base) != squeeze(soft)
+    with pytest.raises(Exception, match="unknown parameter 'bogus'"):
+        Sim(SimSetup(plant="mujoco", contact=(("bogus", 1.0),)))
+
+
+def _report(verdict: str, value: float, plant: str | None) -> dict[str, Any]:
+    cond = {"core": True, "holds": value >= 0.9, "text": f"held in >= 90 % of seeds ({value:.0%})", "value": value}
+    claim = {"claim": "holds | drops", "conditions": [cond], "seeds": [0, 1], "verdict": verdict}
+    return {"claims": {"1": claim}, "quick": True} | ({"plant": plant} if plant else {})
+
+
+def test_side_by_side_puts_each_claims_verdicts_and_core_values_in_a_row() -> None:
+    table = side_by_side(_report("reproduced", 1.0, None), _report("not reproduced", 0.5, "mujoco"))
+    lines = table.splitlines()
+    assert lines[0].startswith("| claim | verdict on nfgrip | verdict on mujoco |")
+    assert "| 1. holds \\| drops | **reproduced** | **not reproduced** | held in >= 90 % of seeds | 1 ✓ | 0.5 ✗ |" in lines
+    assert "Verdicts that differ: claim 1." in lines
+
+
+def test_the_two_plants_script_writes_the_table_and_rejects_a_bad_report(tmp_path: Path) -> None:
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    (a / "report.json").write_text(json.dumps(_report("reproduced", 1.0, None)))
+    (b / "report.json").write_text(json.dumps(_report("reproduced", 0.95, "mujoco")))
+    script = [sys.executable, str(ROOT / "benchmarks" / "two_plants.py")]
+    ok = subprocess.run([*script, str(a), str(b), "--out", str(tmp_path / "t.md")], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert "| 1 ✓ | 0.95 ✓ |" in (tmp_path / "t.md").read_text()
+    (b / "report.json").write_text("{not json")
+    bad = subprocess.run([*script, str(a), str(b), "--out", str(tmp_path / "u.md")], capture_output=True, text=True)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "report.json: not a JSON report" in bad.stderr and not (tmp_path / "u.md").exists()
