@@ -22,16 +22,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_the_mujoco_parameters_are_the_plants_own_and_reach_a_setup() -> None:
     names = {p.target for p in cal.MUJOCO_PARAMETERS}
-    assert {"mujoco.solref_time_s", "mujoco.solref_damping", "mujoco.solimp_width_m"} <= names
-    assert "gripper.kv_mm_s_per_volt" not in names and "object.mu_ratio" not in names
+    assert names == {f"mujoco.{k}" for k in mp.CONTACT_DEFAULTS}
     base = SimSetup(plant="mujoco")
     shipped = cal.point_of(base, cal.MUJOCO_PARAMETERS)
-    assert shipped.tolist() == [base.obj.mu_static, base.gripper.stiffness_n_per_mm, 0.005, 1.0, 0.001]
+    assert shipped.tolist() == list(mp.CONTACT_DEFAULTS.values())
     q = np.array([0.6, 2.0, 0.01, 0.7, 0.002])
     s = cal.apply_point(base, cal.MUJOCO_PARAMETERS, q, pattern=False)
-    assert s.obj.mu_static == 0.6 and s.obj.mu_kinetic <= 0.6 and s.gripper.stiffness_n_per_mm == 2.0
-    assert dict(s.contact) == {"solref_time_s": 0.01, "solref_damping": 0.7, "solimp_width_m": 0.002}
+    assert (s.obj, s.gripper) == (base.obj, base.gripper)  # the scenario's own numbers stay
+    assert dict(s.contact) == dict(zip(mp.CONTACT_DEFAULTS, q.tolist(), strict=True))
     assert cal.point_of(s, cal.MUJOCO_PARAMETERS).tolist() == q.tolist()
+    eff = mp.effective_params({"mu_static": 0.9, "stiffness_n_per_mm": 1.5}, s.contact)
+    assert eff["mu_static"] == pytest.approx(0.54) and eff["stiffness_n_per_mm"] == 3.0
+    assert eff["solref_time_s"] == 0.01
 
 
 def test_the_contact_parameters_fill_the_model() -> None:

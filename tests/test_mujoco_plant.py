@@ -19,13 +19,14 @@ from typer.testing import CliRunner
 from nfgrip_cli.cli import app
 from nfgrip_cli.plant.disturbances import Pulse
 from nfgrip_cli.plant.gripper import GRAVITY_M_S2, ObjectParams
+from nfgrip_cli.plant.mujoco_plant import CONTACT_DEFAULTS
 from nfgrip_cli.sim.rollout import Sim
 from nfgrip_cli.sim.setup import SimSetup
 
 runner = CliRunner()
 
-MU = ObjectParams().mu_static
-"""the MuJoCo model's one friction coefficient (the scenario's mu_static)"""
+MU = ObjectParams().mu_static * CONTACT_DEFAULTS["friction_scale"]
+"""the MuJoCo model's one friction coefficient (the scenario's mu_static times the plant's friction scale)"""
 MASS = 0.1
 
 

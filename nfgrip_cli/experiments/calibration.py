@@ -152,32 +152,35 @@ PARAMETERS: tuple[Parameter, ...] = (
 
 
 MUJOCO_PARAMETERS: tuple[Parameter, ...] = (
-    Parameter("mu", "", 0.45, 1.2, "lin", "object.mu_static", "pad/can friction (MuJoCo's one coefficient)"),
-    Parameter("k_pad", "N/mm", 0.2, 3.0, "log", "gripper.stiffness_n_per_mm", "pad compliance: the pads' springs"),
+    Parameter("mu_mj/mu_s", "", 0.5, 1.3, "lin", "mujoco.friction_scale", "MuJoCo's friction over the scenario's mu_s"),
+    Parameter("k_pad/k_c", "", 0.2, 3.0, "log", "mujoco.pad_scale", "pad compliance: spring over the scenario's k_c"),
     Parameter("solref_t", "s", 0.002, 0.02, "log", "mujoco.solref_time_s", "contact stiffness: solref time constant"),
     Parameter("solref_d", "", 0.5, 2.0, "log", "mujoco.solref_damping", "contact damping: solref damping ratio"),
     Parameter("solimp_w", "m", 0.0002, 0.005, "log", "mujoco.solimp_width_m", "solimp width: impedance's ramp"),
 )
-"""The MuJoCo plant's own free parameters (``calibrate --plant mujoco``), in one place.
+"""The MuJoCo plant's own free parameters (``calibrate --plant mujoco``), in one place: its ``mujoco`` block
+of defaults, :data:`nfgrip_cli.plant.mujoco_plant.CONTACT_DEFAULTS` (the shipped values), a setup's
+``SimSetup.contact`` overrides.
 
-========== ====== ================ ===== ======= ===============================================================
-name       unit   range            scale shipped maps onto
-========== ====== ================ ===== ======= ===============================================================
-mu         --     0.45–1.2         lin   0.91    ``object.mu_static``: the contact's one friction coefficient
-k_pad      N/mm   0.2–3            log   1.0     ``gripper.stiffness_n_per_mm``: the pads' springs
-solref_t   s      0.002–0.02       log   0.005   ``SimSetup.contact`` ``solref_time_s`` (>= 2 physics steps)
-solref_d   --     0.5–2            log   1.0     ``SimSetup.contact`` ``solref_damping`` (under/over-damped)
-solimp_w   m      0.0002–0.005     log   0.001   ``SimSetup.contact`` ``solimp_width_m``
-========== ====== ================ ===== ======= ===============================================================
+=========== ====== ============ ===== ==============================================================
+name        unit   range        scale sets
+=========== ====== ============ ===== ==============================================================
+mu_mj/mu_s  --     0.5–1.3      lin   ``friction_scale``: the contact's one friction coefficient over
+                                      the scenario's ``mu_static`` (0.91: 0.46–1.18)
+k_pad/k_c   --     0.2–3        log   ``pad_scale``: the pads' spring over the scenario's
+                                      ``stiffness_n_per_mm`` (1 N/mm: 0.2–3 N/mm)
+solref_t    s      0.002–0.02   log   ``solref_time_s``: the contact's time constant (>= 2 physics steps)
+solref_d    --     0.5–2        log   ``solref_damping``: the contact's damping ratio
+solimp_w    m      0.0002–0.005 log   ``solimp_width_m``: the penetration over which the impedance rises
+=========== ====== ============ ===== ==============================================================
 
-The shipped values are :data:`nfgrip_cli.plant.mujoco_plant.CONTACT_DEFAULTS` and the scenarios' own
-``mu_static`` and ``stiffness_n_per_mm``. The ranges are those a rubber-on-aluminium fingertip can defend: a
-friction coefficient from dry rubber on lacquer to rough rubber, a pad from soft foam to hard rubber (and
-within the model's stability bound, 20 N/mm at 1 ms), a contact time constant from MuJoCo's floor (two
-physics steps) to ten times the shipped 5 ms, a damping ratio within a factor of two of critical, and an
-impedance ramp from 0.2 to 5 mm of penetration. The drive (``kv``, ``tau``) and the standard pattern's
-pulse width and accelerations are the chapter's gripper and inputs, not the plant's mechanics: they stay at
-the nfgrip plant's calibrated values.
+The ranges are those a rubber fingertip on a can can defend: a friction coefficient from dry rubber on
+lacquer to rough rubber (the nfgrip plant's range, 0.45–1.2), a pad from soft foam to hard rubber (the
+nfgrip plant's contact stiffness range, and within the model's stability bound, 20 N/mm at 1 ms), a
+contact time constant from MuJoCo's floor (two physics steps) to four times the 5 ms the model was built
+with, a damping ratio within a factor of two of critical, an impedance ramp from 0.2 to 5 mm of
+penetration. The drive (``kv``, ``tau``) and the standard pattern's pulse width and accelerations are the
+chapter's gripper and inputs, not the plant's mechanics: they stay at the nfgrip plant's calibrated values.
 """
 
 

@@ -89,12 +89,29 @@ PAD_DAMPING_RATIO = 1.0
 #: may override the contact's free parameters, :data:`CONTACT_DEFAULTS`)
 SOLREF = (0.005, 1.0)
 SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
-#: the MuJoCo contact's free parameters a setup may set (``SimSetup.contact``) and their shipped values: the
-#: solref time constant (s) and damping ratio, and the solimp width (m, the penetration over which the
-#: contact's impedance rises from 0.95 to 0.99). The other free parameters of the MuJoCo plant are the
-#: scenario's ``object.mu_static`` (its one friction coefficient) and ``gripper.stiffness_n_per_mm`` (the pads'
-#: springs); see :data:`nfgrip_cli.experiments.calibration.MUJOCO_PARAMETERS`.
+#: the MuJoCo plant's free parameters (its ``mujoco`` block of defaults) and their shipped values; a setup may
+#: override them (``SimSetup.contact``; the calibration's search does):
+#:
+#: * ``friction_scale``: the contact's one friction coefficient over the scenario's ``object.mu_static``;
+#: * ``pad_scale``: the pads' spring over the scenario's ``gripper.stiffness_n_per_mm``;
+#: * ``solref_time_s``, ``solref_damping``: the contact's solref (time constant, s; damping ratio);
+#: * ``solimp_width_m``: the solimp width, m (the penetration over which the impedance rises 0.95 -> 0.99).
+#:
+#: The scales keep a scenario's own friction and stiffness meaningful on both plants (a sweep over
+#: ``mu_static`` sweeps MuJoCo's coefficient too) while the MuJoCo plant has a calibrated point of its own;
+#: see :data:`nfgrip_cli.experiments.calibration.MUJOCO_PARAMETERS`.
+#:
+#:
+#: The shipped values are the model as built (its checks against hand calculations and in the time step hold
+#: there); four of the calibration's five facts hold at them (cans, accel-slip, pulse-symmetry, operator).
+#: The fifth, fault-drop, holds on MuJoCo only at isolated points (after the fault the can's slide ends within
+#: a few mm of the finger's end, and whether it passes depends on a 1 % change of friction): there is no
+#: region where all five hold, so no point is shipped for it. The centre of the four facts' region (friction
+#: scale 0.9, pad scale 0.77, solref 7.3 ms) fails the model's checks (a pulse's slip 13 % under the hand
+#: calculation; halving the step changes the standard pattern's slip by 18 %) and is not shipped.
 CONTACT_DEFAULTS: dict[str, float] = {
+    "friction_scale": 1.0,
+    "pad_scale": 1.0,
     "solref_time_s": SOLREF[0],
     "solref_damping": SOLREF[1],
     "solimp_width_m": SOLIMP[2],
@@ -135,9 +152,10 @@ def load_mujoco() -> Any:
 
 
 def model_xml(params: dict[str, float], dt: float) -> str:
-    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params`; the contact's
+    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params` and
+    :func:`effective_params`: the friction and stiffness given are the model's; the contact's
     :data:`CONTACT_DEFAULTS` where ``params`` has none) and step ``dt``."""
-    params = CONTACT_DEFAULTS | params
+    params = {k: v for k, v in CONTACT_DEFAULTS.items() if not k.endswith("_scale")} | params
     solref = (params["solref_time_s"], params["solref_damping"])
     solimp = (SOLIMP[0], SOLIMP[1], params["solimp_width_m"], SOLIMP[3], SOLIMP[4])
     template = resources.files(__package__).joinpath("gripper.xml").read_text()
@@ -214,6 +232,14 @@ def max_stiffness_n_per_mm(dt: float) -> float:
     return PAD_MASS_KG / dt**2 / 1000.0
 
 
+def effective_params(p: dict[str, float], contact: Any = ()) -> dict[str, float]:
+    """An element's model parameters with its contact's (``(name, value)`` pairs; the rest
+    :data:`CONTACT_DEFAULTS`): the friction and the pads' spring scaled, the solref/solimp values added."""
+    c = CONTACT_DEFAULTS | dict(contact)
+    scale_mu, scale_k = c.pop("friction_scale"), c.pop("pad_scale")
+    return p | c | {"mu_static": p["mu_static"] * scale_mu, "stiffness_n_per_mm": p["stiffness_n_per_mm"] * scale_k}
+
+
 def check_contact(contact: Any) -> None:
     """``contact`` (name, value) pairs name only :data:`CONTACT_DEFAULTS` and hold usable values."""
     for name, value in contact:
@@ -269,7 +295,8 @@ class MujocoPlant:
             p = element_params(gripper, obj, b)
             if contact is not None:
                 check_contact(contact[b])
-                p |= dict(contact[b])
+            p = effective_params(p, contact[b] if contact is not None else ())
+            check_setup(dt, p["stiffness_n_per_mm"])
             model = _compiled(tuple(sorted(p.items())), self.dt)
             self._models.append(model)
             self._data.append(mujoco.MjData(model))
