@@ -90,3 +90,20 @@ def test_the_two_plants_script_writes_the_table_and_rejects_a_bad_report(tmp_pat
     bad = subprocess.run([*script, str(a), str(b), "--out", str(tmp_path / "u.md")], capture_output=True, text=True)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
     assert "report.json: not a JSON report" in bad.stderr and not (tmp_path / "u.md").exists()
+
+
+def test_the_summary_says_when_no_point_satisfies_every_constraint() -> None:
+    import io
+
+    from rich.console import Console
+
+    from nfgrip_cli.report.calibration import print_calibration
+
+    params = cal.MUJOCO_PARAMETERS[:1]
+    points, slices = cal.design(params, [1.0], 3, pairs=False)
+    ok = np.array([[True] * len(points), [False] * len(points)])
+    c = cal.Calibration(params, cal.CONSTRAINTS[:2], np.array([1.0]), 3, points, ok, ok - 0.5, tuple(slices), 1)
+    buf = io.StringIO()
+    print_calibration(Console(file=buf, width=200), c)
+    assert "no point of the sweeps satisfies every constraint" in buf.getvalue()
+    assert "centre of the region where all hold" not in buf.getvalue()

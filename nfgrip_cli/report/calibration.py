@@ -66,8 +66,13 @@ def print_calibration(console: Console, cal: Calibration) -> None:
             )
         console.print(t)
     sug = suggest_centre(cal)
+    anywhere = bool(np.logical_and.reduce(cal.ok, axis=0).any())
     console.print(
-        "centre of the region where all hold (one parameter at a time): "
+        (
+            "centre of the region where all hold (one parameter at a time): "
+            if anywhere
+            else "no point of the sweeps satisfies every constraint; the levels satisfying the most: "
+        )
         + ", ".join(f"{p.name} {fmt_value(p, float(v))}" for p, v in zip(cal.params, sug, strict=True))
     )
     console.print(
