@@ -72,7 +72,8 @@ def test_side_by_side_puts_each_claims_verdicts_and_core_values_in_a_row() -> No
     table = side_by_side(_report("reproduced", 1.0, None), _report("not reproduced", 0.5, "mujoco"))
     lines = table.splitlines()
     assert lines[0].startswith("| claim | verdict on nfgrip | verdict on mujoco |")
-    assert "| 1. holds \\| drops | **reproduced** | **not reproduced** | held in >= 90 % of seeds | 1 ✓ | 0.5 ✗ |" in lines
+    row = "| 1. holds \\| drops | **reproduced** | **not reproduced** | held in >= 90 % of seeds | 1 ✓ | 0.5 ✗ |"
+    assert row in lines
     assert "Verdicts that differ: claim 1." in lines
 
 

@@ -87,7 +87,5 @@ def side_by_side(a: dict[str, Any], b: dict[str, Any], names: tuple[str, str] | 
         meta.append(f"{name}: {'quick' if r.get('quick') else 'full'}, seeds {seeds}")
     lines.append("")
     lines.append("Runs: " + "; ".join(meta) + ".")
-    lines.append(
-        "Verdicts that differ: " + (", ".join(f"claim {k}" for k in differ) if differ else "none") + "."
-    )
+    lines.append("Verdicts that differ: " + (", ".join(f"claim {k}" for k in differ) if differ else "none") + ".")
     return "\n".join(lines) + "\n"
