@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
-NOT_BENCHMARKS = {"machine.py", "study_tables.py", "two_plants.py"}  # the helper; formatters of a study's files, of reports
+NOT_BENCHMARKS = {"machine.py", "study_tables.py", "two_plants.py"}  # the helper; formatters (a study's, reports)
 
 
 def _machine():  # type: ignore[no-untyped-def]

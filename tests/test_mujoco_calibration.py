@@ -108,3 +108,18 @@ def test_the_summary_says_when_no_point_satisfies_every_constraint() -> None:
     print_calibration(Console(file=buf, width=200), c)
     assert "no point of the sweeps satisfies every constraint" in buf.getvalue()
     assert "centre of the region where all hold" not in buf.getvalue()
+
+
+def test_calibrate_on_mujoco_takes_the_mujoco_parameters(tmp_path: Path) -> None:
+    pytest.importorskip("mujoco", reason="mujoco is not installed (pip install 'nfgrip[mujoco]')")
+    from typer.testing import CliRunner
+
+    from nfgrip_cli.cli import app
+
+    out = tmp_path / "cal"
+    args = ["calibrate", "--plant", "mujoco", "--quick", "--at", "solref_t=1", "--out", str(out)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 2 and "solref_t must be within the swept range [0.002, 0.02]" in res.output
+    res = CliRunner().invoke(app, ["calibrate", "--quick", "--at", "solref_t=0.01", "--out", str(out)])
+    assert res.exit_code == 2 and "NAME one of mu_s" in res.output  # the nfgrip plant's table
+    assert not out.exists()
