@@ -151,15 +151,50 @@ PARAMETERS: tuple[Parameter, ...] = (
 )
 
 
+MUJOCO_PARAMETERS: tuple[Parameter, ...] = (
+    Parameter("mu_mj/mu_s", "", 0.5, 1.3, "lin", "mujoco.friction_scale", "MuJoCo's friction over the scenario's mu_s"),
+    Parameter("k_pad/k_c", "", 0.2, 3.0, "log", "mujoco.pad_scale", "pad compliance: spring over the scenario's k_c"),
+    Parameter("solref_t", "s", 0.002, 0.02, "log", "mujoco.solref_time_s", "contact stiffness: solref time constant"),
+    Parameter("solref_d", "", 0.5, 2.0, "log", "mujoco.solref_damping", "contact damping: solref damping ratio"),
+    Parameter("solimp_w", "m", 0.0002, 0.005, "log", "mujoco.solimp_width_m", "solimp width: impedance's ramp"),
+)
+"""The MuJoCo plant's own free parameters (``calibrate --plant mujoco``), in one place: its ``mujoco`` block
+of defaults, :data:`nfgrip_cli.plant.mujoco_plant.CONTACT_DEFAULTS` (the shipped values), a setup's
+``SimSetup.contact`` overrides.
+
+=========== ====== ============ ===== ==============================================================
+name        unit   range        scale sets
+=========== ====== ============ ===== ==============================================================
+mu_mj/mu_s  --     0.5–1.3      lin   ``friction_scale``: the contact's one friction coefficient over
+                                      the scenario's ``mu_static`` (0.91: 0.46–1.18)
+k_pad/k_c   --     0.2–3        log   ``pad_scale``: the pads' spring over the scenario's
+                                      ``stiffness_n_per_mm`` (1 N/mm: 0.2–3 N/mm)
+solref_t    s      0.002–0.02   log   ``solref_time_s``: the contact's time constant (>= 2 physics steps)
+solref_d    --     0.5–2        log   ``solref_damping``: the contact's damping ratio
+solimp_w    m      0.0002–0.005 log   ``solimp_width_m``: the penetration over which the impedance rises
+=========== ====== ============ ===== ==============================================================
+
+The ranges are those a rubber fingertip on a can can defend: a friction coefficient from dry rubber on
+lacquer to rough rubber (the nfgrip plant's range, 0.45–1.2), a pad from soft foam to hard rubber (the
+nfgrip plant's contact stiffness range, and within the model's stability bound, 20 N/mm at 1 ms), a
+contact time constant from MuJoCo's floor (two physics steps) to four times the 5 ms the model was built
+with, a damping ratio within a factor of two of critical, an impedance ramp from 0.2 to 5 mm of
+penetration. The drive (``kv``, ``tau``) and the standard pattern's pulse width and accelerations are the
+chapter's gripper and inputs, not the plant's mechanics: they stay at the nfgrip plant's calibrated values.
+"""
+
+
 def apply_point(setup: SimSetup, params: Sequence[Parameter], point: Sequence[float], *, pattern: bool) -> SimSetup:
     """``setup`` with the parameter values ``point`` (``pattern``: it is the standard pattern)."""
     obj, grip = setup.obj, setup.gripper
     vals = dict(zip((p.target for p in params), (float(v) for v in point), strict=True))
-    mu_s = vals.get("object.mu_static", param_float(obj.mu_static, "mu_static"))
-    ratio = vals.get("object.mu_ratio", param_float(obj.mu_kinetic, "mu_kinetic") / mu_s)
+    mu_s0 = param_float(obj.mu_static, "mu_static")
+    mu_s = vals.get("object.mu_static", mu_s0)
+    ratio = vals.get("object.mu_ratio", param_float(obj.mu_kinetic, "mu_kinetic") / mu_s0)
     obj = dataclasses.replace(obj, mu_static=mu_s, mu_kinetic=ratio * mu_s)
     g_changes = {k.split(".", 1)[1]: v for k, v in vals.items() if k.startswith("gripper.")}
     grip = dataclasses.replace(grip, **g_changes)
+    contact = dict(setup.contact) | {k.split(".", 1)[1]: v for k, v in vals.items() if k.startswith("mujoco.")}
     pulses, accel = setup.pulses, setup.accel_points
     if pattern:
         if "pattern.pulse_width_s" in vals:
@@ -168,7 +203,9 @@ def apply_point(setup: SimSetup, params: Sequence[Parameter], point: Sequence[fl
         if "pattern.accel_m_s2" in vals:
             a = vals["pattern.accel_m_s2"]
             accel = tuple((t, math.copysign(a, v) if v != 0.0 else 0.0) for t, v in accel)
-    return dataclasses.replace(setup, obj=obj, gripper=grip, pulses=pulses, accel_points=accel)
+    return dataclasses.replace(
+        setup, obj=obj, gripper=grip, pulses=pulses, accel_points=accel, contact=tuple(contact.items())
+    )
 
 
 def point_of(standard: SimSetup, params: Sequence[Parameter]) -> FloatArray:
@@ -186,6 +223,11 @@ def point_of(standard: SimSetup, params: Sequence[Parameter]) -> FloatArray:
             out.append(standard.pulses[0].width_s if standard.pulses else math.nan)
         elif t == "pattern.accel_m_s2":
             out.append(max((abs(a) for _, a in standard.accel_points), default=math.nan))
+        elif t.startswith("mujoco."):
+            from ..plant.mujoco_plant import CONTACT_DEFAULTS
+
+            name = t.split(".", 1)[1]
+            out.append(dict(standard.contact).get(name, CONTACT_DEFAULTS[name]))
         else:
             raise InputError(f"parameter {p.name}: unknown target {t}")
     return np.asarray(out, dtype=float)

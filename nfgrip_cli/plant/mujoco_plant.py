@@ -85,9 +85,37 @@ SERVO_GAIN_N_S_PER_M = 1.0e8
 PAD_MASS_KG = 0.02
 #: the pad spring's damping ratio (dimensionless)
 PAD_DAMPING_RATIO = 1.0
-#: the pad/can contact: MuJoCo's solref (time constant s, damping ratio) and solimp
+#: the pad/can contact: MuJoCo's solref (time constant s, damping ratio) and solimp (the shipped values; a setup
+#: may override the contact's free parameters, :data:`CONTACT_DEFAULTS`)
 SOLREF = (0.005, 1.0)
 SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: the MuJoCo plant's free parameters (its ``mujoco`` block of defaults) and their shipped values; a setup may
+#: override them (``SimSetup.contact``; the calibration's search does):
+#:
+#: * ``friction_scale``: the contact's one friction coefficient over the scenario's ``object.mu_static``;
+#: * ``pad_scale``: the pads' spring over the scenario's ``gripper.stiffness_n_per_mm``;
+#: * ``solref_time_s``, ``solref_damping``: the contact's solref (time constant, s; damping ratio);
+#: * ``solimp_width_m``: the solimp width, m (the penetration over which the impedance rises 0.95 -> 0.99).
+#:
+#: The scales keep a scenario's own friction and stiffness meaningful on both plants (a sweep over
+#: ``mu_static`` sweeps MuJoCo's coefficient too) while the MuJoCo plant has a calibrated point of its own;
+#: see :data:`nfgrip_cli.experiments.calibration.MUJOCO_PARAMETERS`.
+#:
+#:
+#: The shipped values are the model as built (its checks against hand calculations and in the time step hold
+#: there); four of the calibration's five facts hold at them (cans, accel-slip, pulse-symmetry, operator).
+#: The fifth, fault-drop, holds on MuJoCo only at isolated points (after the fault the can's slide ends within
+#: a few mm of the finger's end, and whether it passes depends on a 1 % change of friction): there is no
+#: region where all five hold, so no point is shipped for it. The centre of the four facts' region (friction
+#: scale 0.9, pad scale 0.77, solref 7.3 ms) fails the model's checks (a pulse's slip 13 % under the hand
+#: calculation; halving the step changes the standard pattern's slip by 18 %) and is not shipped.
+CONTACT_DEFAULTS: dict[str, float] = {
+    "friction_scale": 1.0,
+    "pad_scale": 1.0,
+    "solref_time_s": SOLREF[0],
+    "solref_damping": SOLREF[1],
+    "solimp_width_m": SOLIMP[2],
+}
 #: the constraint solver's tolerance and MuJoCo's no-slip iterations (they remove the soft friction's creep)
 TOLERANCE = 1e-10
 NOSLIP_ITERATIONS = 5
@@ -124,7 +152,12 @@ def load_mujoco() -> Any:
 
 
 def model_xml(params: dict[str, float], dt: float) -> str:
-    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params`) and step ``dt``."""
+    """``gripper.xml`` filled in for one element's parameters (see :func:`element_params` and
+    :func:`effective_params`: the friction and stiffness given are the model's; the contact's
+    :data:`CONTACT_DEFAULTS` where ``params`` has none) and step ``dt``."""
+    params = {k: v for k, v in CONTACT_DEFAULTS.items() if not k.endswith("_scale")} | params
+    solref = (params["solref_time_s"], params["solref_damping"])
+    solimp = (SOLIMP[0], SOLIMP[1], params["solimp_width_m"], SOLIMP[3], SOLIMP[4])
     template = resources.files(__package__).joinpath("gripper.xml").read_text()
     k_pad = params["stiffness_n_per_mm"] * 1000.0
     can_r = params["width_mm"] / 2000.0
@@ -154,8 +187,8 @@ def model_xml(params: dict[str, float], dt: float) -> str:
         "condim": str(CONDIM),
         "mu": params["mu_static"],
         "mu_torsion": TORSIONAL_FRICTION_M,
-        "solref": " ".join(map(repr, SOLREF)),
-        "solimp": " ".join(map(repr, SOLIMP)),
+        "solref": " ".join(map(repr, map(float, solref))),
+        "solimp": " ".join(map(repr, map(float, solimp))),
         "solref_weld": f"{max(SOLREF[0], 2 * dt)!r} 1.0",
     }
     text = {k: v if isinstance(v, str) else repr(float(v)) for k, v in values.items()}
@@ -199,6 +232,23 @@ def max_stiffness_n_per_mm(dt: float) -> float:
     return PAD_MASS_KG / dt**2 / 1000.0
 
 
+def effective_params(p: dict[str, float], contact: Any = ()) -> dict[str, float]:
+    """An element's model parameters with its contact's (``(name, value)`` pairs; the rest
+    :data:`CONTACT_DEFAULTS`): the friction and the pads' spring scaled, the solref/solimp values added."""
+    c = CONTACT_DEFAULTS | dict(contact)
+    scale_mu, scale_k = c.pop("friction_scale"), c.pop("pad_scale")
+    return p | c | {"mu_static": p["mu_static"] * scale_mu, "stiffness_n_per_mm": p["stiffness_n_per_mm"] * scale_k}
+
+
+def check_contact(contact: Any) -> None:
+    """``contact`` (name, value) pairs name only :data:`CONTACT_DEFAULTS` and hold usable values."""
+    for name, value in contact:
+        if name not in CONTACT_DEFAULTS:
+            raise InputError(f"mujoco contact: unknown parameter {name!r} (one of {', '.join(CONTACT_DEFAULTS)})")
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"mujoco contact: {name} must be a finite number > 0, got {value!r}")
+
+
 def check_setup(dt: float, stiffness_n_per_mm: Any = 0.0) -> None:
     """The MuJoCo plant's own bounds on a trial (an :class:`InputError` otherwise): the physics step, and the
     pads' stiffness for it."""
@@ -218,12 +268,21 @@ def check_setup(dt: float, stiffness_n_per_mm: Any = 0.0) -> None:
 class MujocoPlant:
     """A batch of the MuJoCo gripper (one ``MjData`` per element) behind :class:`~nfgrip_cli.sim.rollout.Sim`.
 
-    ``gripper``/``obj`` are the batch's parameters (floats, or ``(B,)`` arrays), ``dt`` the physics step.
+    ``gripper``/``obj`` are the batch's parameters (floats, or ``(B,)`` arrays), ``dt`` the physics step,
+    ``contact`` each element's contact parameters (``(name, value)`` pairs of :data:`CONTACT_DEFAULTS`; none:
+    the shipped values).
     :meth:`start` puts every element where a :class:`PlantState` says (fresh: fingers open, can on its
     support); :meth:`period` advances one control period and returns the state after it.
     """
 
-    def __init__(self, gripper: GripperParams, obj: ObjectParams, batch: int, dt: float):
+    def __init__(
+        self,
+        gripper: GripperParams,
+        obj: ObjectParams,
+        batch: int,
+        dt: float,
+        contact: Sequence[tuple[tuple[str, float], ...]] | None = None,
+    ):
         mujoco = load_mujoco()
         check_setup(dt, gripper.stiffness_n_per_mm)
         self._mj = mujoco
@@ -234,6 +293,10 @@ class MujocoPlant:
         self._kv: list[float] = []
         for b in range(batch):
             p = element_params(gripper, obj, b)
+            if contact is not None:
+                check_contact(contact[b])
+            p = effective_params(p, contact[b] if contact is not None else ())
+            check_setup(dt, p["stiffness_n_per_mm"])
             model = _compiled(tuple(sorted(p.items())), self.dt)
             self._models.append(model)
             self._data.append(mujoco.MjData(model))
