@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -48,6 +49,11 @@ def run(experiments: list[str], seed: int, quick: bool, out: Path, jobs: int) ->
     cmd += ["--out", str(out), *(["--quick"] if quick else [])]
     print("$", " ".join(cmd[2:]), flush=True)
     subprocess.run(cmd, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+    keep = out.parent / f"{out.name}-{seed}"  # each report kept apart (the runs share one cache folder)
+    keep.mkdir(exist_ok=True)
+    for f in out.iterdir():
+        if f.is_file():
+            shutil.copy2(f, keep / f.name)
     return json.loads((out / "report.json").read_text())
 
 
