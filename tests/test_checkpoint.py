@@ -233,7 +233,7 @@ def test_the_unspoilt_checkpoint_resumes(trial: Trial, tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- fuzz: read_checkpoint
 def assert_valid(state: Any, index: int, pattern: str, t: Trial) -> None:
     """What a resumed trial may rely on, checked apart from the reader's own code."""
-    assert 0 <= index <= 2 and len(pattern) == index and set(pattern) <= {"H", "F"}
+    assert 0 <= index <= 2 and len(pattern) == index and set(pattern) <= {"H", "F", "U"}
     assert state.batch == 1
     mask = t.learner.model.mask
     for w, e in zip(state.actor.W, state.trace, strict=True):

@@ -84,3 +84,25 @@ def test_compare_judges_held_out_conditions_and_draws_the_figures(tmp_path) -> N
     assert out.read_bytes().startswith(b"\x89PNG") and out.stat().st_size > 20_000
     bad = runner.invoke(app, ["compare", "--seeds", "2", "--plot", str(tmp_path / "f.jpg")])
     assert bad.exit_code == 2 and not (tmp_path / "f.jpg").exists()
+
+
+def test_compare_runs_reinforcement_from_the_init_files_rules_as_train_does() -> None:
+    """The hybrid may learn over the whole rule grid (``hybrid.consequents: all``); reinforcement in
+    ``compare`` starts from the init file's rules, the same learners as ``train --method reinforcement``."""
+    from nfgrip_cli.build import training_config
+    from nfgrip_cli.learn.garic import train_garic
+    from nfgrip_cli.resources import resolve
+    from nfgrip_cli.specs import load_spec
+
+    config = resolve("reinforcement-eligibility", "training")
+    args = ["compare", "--config", str(config), "-m", "reinforcement", "--seeds", "2", "--interactions", "3"]
+    r = runner.invoke(app, [*args, "--json", "--quiet"])
+    assert r.exit_code == 0, r.output
+    got = json.loads(r.stdout)["per_method"]["reinforcement"]
+    spec = load_spec(config, expect="training").spec.model_copy(update={"method": "reinforcement"})
+    cfg, _, _ = training_config(spec)
+    res = train_garic(cfg.init, cfg.source.schedule(), 3, cfg.garic, [0, 1], reward=cfg.source.reward)
+    assert got["held"] == [float(np.mean(log.held)) for log in res.logs]
+    assert got["failures_mean"] == [float(np.mean(log.failures)) for log in res.logs]
+    first = [sorted(float(t) for t in log.failed_at_s if t == t) for log in res.logs]  # when each learner failed
+    assert [sorted(t) for t in got["dropped_at_s"]] == first

@@ -60,7 +60,12 @@ def compare(
     bad = [m for m in chosen if m not in cmp.COMPARED]
     if bad:
         raise InputError(f"--method {bad[0]!r}: compare knows supervised, reinforcement, hybrid")
-    cfg, _, _ = training_config(compare_spec(config, init, scenario, seed, interactions))
+    spec = compare_spec(config, init, scenario, seed, interactions)
+    cfg, _, _ = training_config(spec)
+    # the hybrid's start may be widened to the whole rule grid (hybrid.consequents: all); the other methods
+    # start from the init file's rules, as `train` and `reproduce` run them
+    plain = training_config(spec.model_copy(update={"method": "reinforcement"}))[0].init
+    starts = {m: (cfg.init if m == "hybrid" else plain) for m in chosen}
     trainers = cmp.trainers(chosen, cfg)
     src = cfg.source
     assert isinstance(src, OnlineSource)  # cmp.trainers refused any other
@@ -81,10 +86,10 @@ def compare(
     title = f"compare: {len(trainers)} method(s) x {seeds} seed(s), {interactions} interactions"
     with job_progress(len(trainers), title, quiet) as progress:
         done = lambda name: progress(name, f"{name} ({seeds} learners, judged)", False)  # noqa: E731
-        results = cmp.compare(cfg.init, schedule, interactions, seed_list, trainers, healthy_setups, held_out, done)
+        results = cmp.compare(starts, schedule, interactions, seed_list, trainers, healthy_setups, held_out, done)
     claim_rows = cmp.claims(results)
     if plot_dest is not None and plot_fmt is not None:
-        _plot(plot_dest, plot_fmt, results, src, cfg.init, seed_list)
+        _plot(plot_dest, plot_fmt, results, src, plain, seed_list)
     if as_json:
         emit_json(cmp.result_dict(results, claim_rows))
     else:

@@ -201,7 +201,7 @@ def _online_options(
         return {}
     fingerprint = training_fingerprint(training_dump(tspec), files)
     options: dict[str, Any] = {}
-    pattern = ""  # H/F per interaction so far: a checkpoint keeps it for the provenance of the whole trial
+    pattern = ""  # H/F/U per interaction so far: a checkpoint keeps it for the provenance of the whole trial
     if resume is not None:
         trial = getattr(cfg.source, "interactions", None)  # of one learner, the seed's
         options["resume"] = read_checkpoint(resume, learner_of(cfg), fingerprint, trial, batch=1)
