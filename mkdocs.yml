@@ -62,6 +62,7 @@ nav:
       - experiment: formats/experiment.md
       - Demonstration CSV: formats/demonstrations.md
   - The physical model: physical-model.md
+  - The MuJoCo plant: mujoco.md
   - The learners:
       - Overview: learners/index.md
       - Supervised learning: learners/supervised.md
