@@ -67,33 +67,18 @@ def main() -> None:
     ap.add_argument(
         "--out", type=Path, default=None, help=f"the data file (default: experiments/{agreement_path().name})"
     )
-    ap.add_argument(
-        "--reuse",
-        type=Path,
-        default=None,
-        help="an earlier --work folder: its full reports stand if every quick report made now has the same "
-        "claims, numbers and all, as its quick report (the code changed, not what reproduce computes)",
-    )
     a = ap.parse_args()
     print(machine_line(), flush=True)
     work = a.work or Path(tempfile.mkdtemp(prefix="nfgrip-agreement-"))
     work.mkdir(parents=True, exist_ok=True)
     quick = {s: run(a.experiments, s, True, work / "quick", a.jobs) for s in a.seeds}
-    if a.reuse is None:
-        full = {s: run(a.experiments, s, False, work / "full", a.jobs) for s in [*a.seeds, *a.also]}
-    else:
-        full = {s: json.loads((a.reuse / f"full-{s}" / "report.json").read_text()) for s in [*a.seeds, *a.also]}
-        for s in a.seeds:
-            then = json.loads((a.reuse / f"quick-{s}" / "report.json").read_text())
-            if then["claims"] != quick[s]["claims"]:
-                raise SystemExit(f"seed {s}: the quick report differs from {a.reuse}'s: its full reports do not stand")
+    full = {s: run(a.experiments, s, False, work / "full", a.jobs) for s in [*a.seeds, *a.also]}
     paths = {load_spec(f, expect="experiment").spec.name: Path(f) for f in experiment_files(a.experiments)}
     first = quick[a.seeds[0]]["claims"]
     extra = {
         "cpu": cpu(),
         "command": "python benchmarks/quick_agreement.py " + " ".join(sys.argv[1:]),
         "full_only": {str(s): {k: c["verdict"] for k, c in full[s]["claims"].items()} for s in a.also},
-        "full_code_sha256": sorted({full[s]["code_sha256"] for s in full}),
     }
     doc = agreement_doc(
         quick,

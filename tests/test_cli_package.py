@@ -22,7 +22,6 @@ from nfgrip_cli.learn.online.checkpoint import (
     read_checkpoint,
     training_fingerprint,
 )
-from nfgrip_cli.learn.online.loop import held_letter
 from nfgrip_cli.learn.online.schedule import sensor_failure_schedule
 from nfgrip_cli.resources import resolve
 from nfgrip_cli.specs import load_spec
@@ -92,7 +91,7 @@ def test_a_checkpoint_round_trips_and_resumes_the_trial(tmp_path: Path) -> None:
     path.write_bytes(written[-1])
     learner = Garic(model, FEASIBLE)
     state, index, pattern = read_checkpoint(path, learner, "abc")
-    assert index == 2 and pattern == "".join(held_letter(log) for log in first.logs)
+    assert index == 2 and pattern == "".join("H" if log.held[0] else "F" for log in first.logs)
     again = tmp_path / "again.npz"  # the state read back writes the same arrays
     again.write_bytes(checkpoint_bytes(state, index, "abc", pattern))
     with np.load(path) as za, np.load(again) as zb:

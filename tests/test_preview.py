@@ -52,9 +52,8 @@ def test_a_claim_is_matched_only_where_quick_equals_full_at_every_seed_on_the_sa
 
 
 def test_agreement_doc_refuses_reports_of_other_code_or_seeds() -> None:
-    q = {0: _report({"1": "partly"}), 100: _report({"1": "partly"}, "e" * 64)}
-    with pytest.raises(ValueError, match="quick reports come from different code"):
-        pv.agreement_doc(q, dict(q), {"1": "d"}, "x")
+    with pytest.raises(ValueError, match="different code"):
+        pv.agreement_doc({0: _report({"1": "partly"})}, {0: _report({"1": "partly"}, "e" * 64)}, {"1": "d"}, "x")
     with pytest.raises(ValueError, match="different seeds"):
         pv.agreement_doc({0: _report({"1": "partly"})}, {1: _report({"1": "partly"})}, {"1": "d"}, "x")
 

@@ -65,7 +65,6 @@ def compare(
     # the hybrid's start may be widened to the whole rule grid (hybrid.consequents: all); the other methods
     # start from the init file's rules, as `train` and `reproduce` run them
     plain = training_config(spec.model_copy(update={"method": "reinforcement"}))[0].init
-    starts = {m: (cfg.init if m == "hybrid" else plain) for m in chosen}
     trainers = cmp.trainers(chosen, cfg)
     src = cfg.source
     assert isinstance(src, OnlineSource)  # cmp.trainers refused any other
@@ -86,7 +85,11 @@ def compare(
     title = f"compare: {len(trainers)} method(s) x {seeds} seed(s), {interactions} interactions"
     with job_progress(len(trainers), title, quiet) as progress:
         done = lambda name: progress(name, f"{name} ({seeds} learners, judged)", False)  # noqa: E731
-        results = cmp.compare(starts, schedule, interactions, seed_list, trainers, healthy_setups, held_out, done)
+        results = []
+        for name, trainer in trainers.items():  # in order; each from its own start
+            start = cfg.init if name == "hybrid" else plain
+            one = {name: trainer}
+            results += cmp.compare(start, schedule, interactions, seed_list, one, healthy_setups, held_out, done)
     claim_rows = cmp.claims(results)
     if plot_dest is not None and plot_fmt is not None:
         _plot(plot_dest, plot_fmt, results, src, plain, seed_list)

@@ -122,7 +122,9 @@ def train(
     res = _run(cfg, tspec, options)
     wall = time.perf_counter() - t0
     outputs.write(res, cfg, start_specs)
-    typer.echo(f"{res.summary} in {wall:.2f} s; wrote {out_path}", err=True)
+    # an F is any interaction not held: a failure, or one that ended with the grip not settled
+    summary = res.summary.replace("; F: a failure)", "; F: not held: a failure, or not settled at the end)")
+    typer.echo(f"{summary} in {wall:.2f} s; wrote {out_path}", err=True)
 
 
 @dataclass
@@ -201,7 +203,7 @@ def _online_options(
         return {}
     fingerprint = training_fingerprint(training_dump(tspec), files)
     options: dict[str, Any] = {}
-    pattern = ""  # H/F/U per interaction so far: a checkpoint keeps it for the provenance of the whole trial
+    pattern = ""  # H/F per interaction so far: a checkpoint keeps it for the provenance of the whole trial
     if resume is not None:
         trial = getattr(cfg.source, "interactions", None)  # of one learner, the seed's
         options["resume"] = read_checkpoint(resume, learner_of(cfg), fingerprint, trial, batch=1)

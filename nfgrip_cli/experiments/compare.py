@@ -163,7 +163,7 @@ def garic_trainer(params: GaricParams, reward: Callable[[int], Any] | None = Non
 
 
 def compare(
-    model: FuzzyNetwork | Mapping[str, FuzzyNetwork],
+    model: FuzzyNetwork,
     schedule: Schedule,
     interactions: int,
     seeds: Sequence[int],
@@ -174,12 +174,11 @@ def compare(
 ) -> list[MethodResult]:
     """Every method's trial over ``seeds``; its final controllers judged greedy on ``healthy`` (no-fault
     patterns) and on ``held_out`` (conditions not trained on); the first interactions recorded.
-    ``on_done(method)`` after each method. ``model``: every method's start, or each method's by name."""
+    ``on_done(method)`` after each method."""
     out = []
     for name, trainer in methods.items():
         rec = TraceRecorder(schedule(0).substeps * schedule(0).dt_s)
-        start = model[name] if isinstance(model, Mapping) else model
-        models, logs = trainer(start, schedule, interactions, seeds, rec)
+        models, logs = trainer(model, schedule, interactions, seeds, rec)
         pairs = enumerate(zip(models, seeds, strict=True))
         ctrls = {f"{b}": NetworkController(m, f"{name} seed {s}") for b, (m, s) in pairs}
         greedy: dict[str, FloatArray] = {}

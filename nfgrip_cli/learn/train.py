@@ -36,7 +36,7 @@ from .hybrid import Hybrid
 from .mdp import MDP, MdpReward
 from .methods import ONLINE
 from .online import loop
-from .online.loop import InteractionLog, OnlineState, held_letter
+from .online.loop import InteractionLog, OnlineState
 from .online.params import GaricParams, HybridParams, LimiterParams
 from .online.reward import SlipReward
 from .online.schedule import Schedule, sensor_failure_schedule, with_healthy_phase
@@ -228,9 +228,8 @@ def _online(
     on_interaction: Callable[[InteractionLog, OnlineState], None] | None = None,
 ) -> TrainingResult:
     """An on-line learner (GARIC, the hybrid, the limiter's controller (2)) over the source's interactions;
-    ``resume`` = (state, next interaction, the held pattern so far: a letter per interaction,
-    :func:`.online.loop.held_letter`) continues a trial; ``on_interaction(log, state)`` is called after each
-    (a checkpoint, the rows of ``--log``)."""
+    ``resume`` = (state, next interaction, the held pattern so far: ``H``/``F`` per interaction) continues a
+    trial; ``on_interaction(log, state)`` is called after each (a checkpoint, the rows of ``--log``)."""
     src = config.source
     if not isinstance(src, OnlineSource):
         raise InputError(f"{config.method} learning runs interactions of a scenario (give --scenario)")
@@ -267,8 +266,7 @@ def _online(
     )
     logs = res.logs
     held = [bool(log.held[0]) for log in logs]
-    # H: held; F: a failure (a drop or crush); U: no failure, but the grip had not settled at the end
-    pattern = before + "".join(held_letter(log) for log in logs)
+    pattern = before + "".join("H" if h else "F" for h in held)
     limiter = _limiter_notes(config, logs) if config.method == "limiter" else {}
     base = "mdp" if src.mdp is not None else f"slip (failure {src.failure_reward:g})"
     provenance: dict[str, Any] = {
@@ -287,10 +285,7 @@ def _online(
         "nfgrip_version": __version__,
     }
     span = f"interactions {start + 1}-{src.interactions}" if held else f"none left after the checkpoint's {start}"
-    summary = (
-        f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure, U: unsettled at the end)"
-        + limiter.get("summary", "")
-    )
+    summary = f"{span}: held in {sum(held)} of {len(held)} (all: {pattern}; F: a failure)" + limiter.get("summary", "")
     note = divergence_note(logs, res.state)
     if note:
         provenance["diverged_at_interaction"] = int(res.state.diverged_at[0])  # type: ignore[index]

@@ -141,15 +141,13 @@ def agreement_doc(
     date: str,
     extra: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The data file from the quick and full ``report.json`` of each first seed (the quick ones from one code;
-    the full ones may come from earlier code, which ``extra`` records, when the quick reports made on both
-    are identical)."""
+    """The data file from the quick and full ``report.json`` of each first seed (all from the same code)."""
     seeds: Sequence[int] = sorted(quick)
     if sorted(full) != list(seeds):
         raise ValueError("quick and full reports for different seeds")
-    codes = {r["code_sha256"] for r in quick.values()}
+    codes = {r["code_sha256"] for r in (*quick.values(), *full.values())}
     if len(codes) != 1:
-        raise ValueError("the quick reports come from different code")
+        raise ValueError("the reports come from different code")
     first = quick[seeds[0]]["claims"]
     doc = {
         "measured": {

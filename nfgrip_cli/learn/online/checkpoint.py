@@ -39,7 +39,7 @@ import numpy as np
 from ...errors import InputError
 from ...plant.gripper import PlantState, initial_state
 from .critic import Critic
-from .loop import HELD_LETTERS, MAX_INTERACTIONS, OnlineLearner, OnlineState, held_letter
+from .loop import MAX_INTERACTIONS, OnlineLearner, OnlineState
 
 
 def state_arrays(state: OnlineState) -> dict[str, np.ndarray]:
@@ -214,13 +214,12 @@ def checkpoint_bytes(state: Any, next_index: int, fingerprint: str, pattern: str
 
 
 def checkpoint_saver(write: Callable[[bytes], None], fingerprint: str, pattern: str = "") -> Callable[[Any, Any], None]:
-    """An ``on_interaction(log, state)`` callback that appends the interaction's letter
-    (:func:`.loop.held_letter`) to ``pattern`` (the pattern of the interactions before, for a resumed trial)
-    and passes the checkpoint to ``write``."""
+    """An ``on_interaction(log, state)`` callback that appends the interaction's ``H``/``F`` to ``pattern``
+    (the pattern of the interactions before, for a resumed trial) and passes the checkpoint to ``write``."""
     held = [pattern]
 
     def save(log: Any, state: Any) -> None:
-        held[0] += held_letter(log)
+        held[0] += "H" if log.held[0] else "F"
         write(checkpoint_bytes(state, log.index + 1, fingerprint, held[0]))
 
     return save
@@ -283,7 +282,7 @@ def _read(
     pattern = str(arrays.pop("held_pattern"))
     if not 0 <= index <= interactions:
         raise _Bad(f"the checkpoint is at interaction {index}, outside the trial's 0-{interactions}")
-    if len(pattern) != index or set(pattern) - set(HELD_LETTERS):
+    if len(pattern) != index or set(pattern) - {"H", "F"}:
         raise _Bad(f"its held pattern does not match its {index} interactions")
     return _state(learner, arrays), index, pattern
 

@@ -601,16 +601,6 @@ def _one_or_each(x: Any, idx: NDArray[np.intp]) -> Any:
     return float(sub[0]) if sub.size and bool((sub == sub[0]).all()) else sub
 
 
-HELD_LETTERS = "HFU"
-"""an interaction in a trial's held pattern: H held; F a failure (a drop or crush); U no failure, but the grip
-had not settled at its end (:func:`nfgrip_cli.sim.metrics.settled`)"""
-
-
-def held_letter(log: InteractionLog, b: int = 0) -> str:
-    """Learner ``b``'s interaction as one of :data:`HELD_LETTERS`."""
-    return "H" if log.held[b] else ("F" if log.failures[b] else "U")
-
-
 def decay_count(c: LoopConstants, state: OnlineState, i: int) -> Any:
     """The decay schedule's count in interaction ``i``: ``i`` itself, or with ``decay_from_failure`` each
     learner's interactions since its last failure (``state.since_failure``, one count when all agree)."""
