@@ -26,9 +26,10 @@ def test_compare_json_has_stable_keys_and_is_reproducible() -> None:
         assert len(per["held"]) == 3 and all(0.0 <= h <= 1.0 for h in per["held"])
         assert set(per["greedy_held"]) == {"section-5.5", "standard"}
         assert len(per["dropped_at_s"]) == 3
-    # the frozen supervised controller: held before the failure, a failure in every later interaction
+    # the frozen supervised controller: interaction 1 ends 0.5 s after the failure with the grip still
+    # releasing (not held: the settle rule), and a failure in every later interaction
     sup = data["per_method"]["supervised"]
-    assert sup["held"][0] == 1.0 and sup["held"][1] == 0.0
+    assert sup["held"][0] == 0.0 and sup["held"][1] == 0.0 and sup["dropped_at_s"][0] == []
     assert set(data["claims"]) == {"1", "2"}
     for c in data["claims"].values():
         assert isinstance(c["reproduced"], bool) and c["rule"] and c["numbers"]

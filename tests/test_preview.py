@@ -102,6 +102,7 @@ def test_a_quick_report_says_matched_or_preview_from_measured_agreement(
 ) -> None:
     out = tmp_path / "r"
     args = ["reproduce", "figure-5.10", "--quick", "--seeds", "1", "--jobs", "1", "--out", str(out), "--quiet"]
+    monkeypatch.setattr(pv, "agreement_path", lambda: tmp_path / "none.json")  # no data yet
     reports = {}
     for seed in (0, 100):
         r = runner.invoke(app, [*args, "--seed", str(seed)])

@@ -245,7 +245,7 @@ def test_reproduce_keeps_what_finished_and_a_rerun_computes_only_the_rest(
     assert again.exit_code == 0, again.stderr
     assert "3 job(s): 2 computed, 1 from the cache" in again.stderr
     assert (out / "report.json").read_bytes() == reference_report
-    assert json.loads(reference_report)["claims"]["1"]["seeds"] == [0, 1]
+    assert json.loads(reference_report)["claims"]["1"]["seeds"] == [100, 101]
 
 
 # ----------------------------------------------------------------------------- Ray
