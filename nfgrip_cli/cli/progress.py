@@ -8,6 +8,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Iterator
+from typing import Any
 
 from ..errors import printable
 
@@ -45,6 +46,35 @@ def done_line(total: int, computed: int, damaged: int, seconds: float, workers: 
 
 
 @contextlib.contextmanager
+def _bar(title: str, total: int) -> Iterator[tuple[Any, Any]]:
+    """A transient rich bar on stderr (description, bar, done of total, elapsed, left) and its task."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from ..report.console import safe
+
+    err = Console(stderr=True, highlight=False)
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+    ) as bar:
+        yield bar, bar.add_task(safe(title), total=total)
+
+
+@contextlib.contextmanager
 def job_progress(
     total: int, title: str, quiet: bool = False, word: Callable[[str, bool], str] = _word
 ) -> Iterator[OnDone]:
@@ -75,28 +105,7 @@ def job_progress(
         print(f"{printable(title)}: {total} job(s)", file=sys.stderr, flush=True)
         yield line
         return
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    err = Console(stderr=True, highlight=False)
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("left"),
-        TimeRemainingColumn(),
-        console=err,
-        transient=True,
-    ) as bar:
-        task = bar.add_task(safe(title), total=total)
+    with _bar(title, total) as (bar, task):
 
         def advance(key: str, label: str, cached: bool) -> None:
             bar.advance(task)
@@ -117,7 +126,6 @@ def count_progress(
     the first report says it): a bar on a terminal; otherwise a line per report (at most one each
     ``every_s`` seconds, and the last) with the time elapsed and an estimate of the time left; nothing
     with ``quiet``."""
-    from ..report.console import safe
 
     if quiet:
         yield lambda done, new_total=None: None
@@ -141,28 +149,7 @@ def count_progress(
         print(f"{printable(title)}" + (f": {total} {unit}" if total > 0 else ""), file=sys.stderr, flush=True)
         yield line
         return
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    err = Console(stderr=True, highlight=False)
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("left"),
-        TimeRemainingColumn(),
-        console=err,
-        transient=True,
-    ) as bar:
-        task = bar.add_task(safe(title), total=total)
+    with _bar(title, total) as (bar, task):
 
         def advance(done: int, new_total: int | None = None) -> None:
             if new_total is not None:
