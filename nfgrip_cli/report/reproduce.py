@@ -175,7 +175,7 @@ def draw_learning(ax: Any, curves: Sequence[tuple[str, Any]], fails_at: int | No
     ax.set_ylabel(f"held through the interaction\n(fraction of {S} seeds)", fontsize=9)
     ax.set_title(f"{title} (bars: 95 % Wilson interval over the seeds)", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left")  # the curves rise to the right: keep them clear
 
 
 def figure_names(plan: Plan) -> list[str]:
