@@ -73,12 +73,29 @@ def test_simulate_runs_on_the_mujoco_plant_with_plot_and_trace(tmp_path: Path, s
     assert len(rows) > 400 and "force" in rows[0]
     outcome = json.loads(r.stdout)[0]["outcome"]
     # the shipped controller holds the can on this plant; after the sensor failure it drops it, as on the
-    # nfgrip plant (at 8.65 s against 7.58 s: one friction coefficient, no static-to-kinetic drop)
+    # nfgrip plant (at 7.99 s against 7.58 s: one friction coefficient, no static-to-kinetic drop)
     assert outcome == ("held" if scenario == "standard" else "dropped")
     # the same scenario on the other plant gives other numbers: the plant was switched
     other = runner.invoke(app, ["simulate", "-s", scenario, "--json"])
     assert other.exit_code == 0 and other.output != r.output
 
+
+
+def test_the_force_sensor_is_the_strain_gauge_and_reads_no_zeros_while_the_can_is_held(tmp_path: Path) -> None:
+    """The chapter's force sensor is a strain gauge on the finger: it reads the force the pad's spring passes
+    to the finger, not the contact's instantaneous normal force (which MuJoCo's elliptic cone makes bounce to
+    0 for a period in a fast slip). On ``sensor-failure`` the true force has no zero from the grip until the
+    drop (before this reading, 7 samples after the fault read 0 mN with the can still held)."""
+    need_mujoco()
+    trace = tmp_path / "run.csv"
+    r = runner.invoke(app, ["simulate", "--plant", "mujoco", "-s", "sensor-failure", "--trace", str(trace), "--json"])
+    assert r.exit_code == 0, r.output
+    head, *rows = [line.split(",") for line in trace.read_text().splitlines()]
+    t, f = head.index("t [s]"), head.index("force_true [mN]")
+    first = next(k for k, row in enumerate(rows) if float(row[f]) > 100.0)
+    dropped_at = json.loads(r.stdout)[0]["dropped_at_s"]
+    held = [float(row[f]) for row in rows[first:] if float(row[t]) < dropped_at - 0.05]
+    assert len(held) > 300 and min(held) > 0.0, min(held)
 
 def test_a_scenario_chooses_its_plant_and_the_flag_overrides_it(tmp_path: Path) -> None:
     need_mujoco()

@@ -127,3 +127,23 @@ def test_a_quick_report_says_matched_or_preview_from_measured_agreement(
     assert r.exit_code == 0, r.output
     p = json.loads((out / "report.json").read_text())["preview"]["1"]
     assert p["status"] == "preview" and "seed(s) 100" in p["why"]
+
+
+@pytest.mark.parametrize("name", ["claims.py", "results.py", "gripper.xml"])
+def test_the_agreement_key_covers_the_claim_rules_and_the_mujoco_model(
+    monkeypatch: pytest.MonkeyPatch, name: str
+) -> None:
+    """A change to a claim rule, to the numbers it reads or to the MuJoCo plant's model gives other keys, so
+    the shipped agreement no longer says "matched" for code it was not measured on."""
+    from nfgrip_cli.repro import plan
+
+    files = {"figure-5.10": EXP / "figure-5.10.yaml"}
+    base = pv.inputs_digest(files)
+    real = Path.read_bytes
+
+    def edited(self: Path) -> bytes:
+        return real(self) + (b"\n" if self.name == name else b"")
+
+    monkeypatch.setattr(Path, "read_bytes", edited)
+    monkeypatch.setattr(plan, "_CODE_DIGEST", None)
+    assert pv.inputs_digest(files) != base

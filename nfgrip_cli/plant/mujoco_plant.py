@@ -36,8 +36,11 @@ What the model is
   exact average over each physics step as for the other plant. **Gravity** 9.81 m/s^2.
 
 What the step contract sees (:class:`~nfgrip_cli.plant.gripper.PlantState`): ``x_mm``/``v_mm_s`` the
-drive's travel and speed, ``force_N`` the left pad's contact normal force (MuJoCo's touch sensor: the sum of
-the normal forces of the contacts in the pad's zone), ``s_m`` the can's displacement down relative to the
+drive's travel and speed, ``force_N`` the force the left pad's spring passes to its finger (what the
+chapter's force sensor, a strain gauge bridge midway along the finger, measures: the finger's load, not the
+contact's instantaneous normal force, which MuJoCo's elliptic cone makes bounce to 0 for a period in a fast
+slip; MuJoCo's touch sensor on the pad, the contact normal force, says only whether the pad touches the can),
+``s_m`` the can's displacement down relative to the
 fingers since the trial began, ``u_m_s`` its speed, ``slip_path_mm`` the sum of ``|ds|`` over control
 periods (what the slip encoder counts; the slip sensor reads its increment over the period, as for the
 other plant). Outcomes as for the other plant: dropped when ``|s| > finger_length`` or when the pad has been
@@ -51,13 +54,7 @@ trial's numbers depend on its inputs only (the sensor noise is the simulator's, 
 an element gives the same numbers in any batch and alone (one plant runs the simulator's scalar backend).
 A period's physics steps go to MuJoCo in runs of steps with the same inputs (``mj_step(..., nstep=n)``);
 the outcomes are checked at the end of each run (so a drop is timed to within a control period). The force
-reading is MuJoCo's touch sensor after the period's last step (computed at the start of a step: the
-contact force one physics step before the sample).
-
-Differences from the nfgrip plant, by construction: one friction coefficient (no drop from static to
-kinetic friction once slipping), regularised friction (no sharp stick/slip threshold), series compliance
-(the pad's spring and the soft contact: 0.97 N per mm of travel at the defaults, against 1.0), the can's
-sag on its support (0.03 mm), the slip path summed per control period (reversals within a period cancel).
+reading is the pad spring's force after the period's last step.
 """
 
 from __future__ import annotations
@@ -421,7 +418,7 @@ class MujocoPlant:
         # the travel over the period lies between x0 + T min(v0, v_ss, 0) and x0 + T max(v0, v_ss, 0)
         x0, v0, v_ss, span = float(qpos[dq]), float(qvel[dq]), self._kv[b] / 1000.0 * volts, self.dt * len(acc)
         limits = x0 + span * min(v0, v_ss, 0.0) < 0.0 or x0 + span * max(v0, v_ss, 0.0) > x_max
-        force, lost, n, i = 0.0, self._lost[b], len(acc), 0
+        lost, n, i = self._lost[b], len(acc), 0
         gone_after = DROP_AFTER_S - 1e-9
         while i < n:
             a, f, supported = acc[i], fext[i], ts[i] < lift
@@ -443,17 +440,19 @@ class MujocoPlant:
                 mujoco.mj_step(m, d, nstep=j - i)
             t_end = ts[j - 1] + self.dt
             i = j
-            force = 0.0 if dropped else float(sens[0])
-            if force > 0.0:
+            touching = not dropped and float(sens[0]) > 0.0
+            if touching:
                 lost = math.nan
             elif lost != lost:  # NaN: the first check without contact
                 lost = t_end
             if not dropped and not supported and (t_end - lost >= gone_after or abs(qpos[0] - qpos[zq]) > length):
-                dropped, drop_at, force = True, t_end, 0.0
+                dropped, drop_at = True, t_end
                 self._park(d)
             if not crushed and not dropped and -k_pad * qpos[pq] > crush:
                 crushed, crush_at = True, t_end
         self._lost[b] = lost
+        # the strain gauge: the force the pad's spring passes to the finger after the period's last step
+        force = 0.0 if dropped else max(-k_pad * float(qpos[pq]), 0.0)
         if dropped:
             self._park(d)
             s, u = s0, 0.0

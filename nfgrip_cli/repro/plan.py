@@ -52,12 +52,12 @@ studies' numbers, which run on every report): editing them keeps the cache"""
 
 def code_digest() -> str:
     """SHA-256 over the modules that compute results (relative path and bytes, in sorted order): every
-    module of the package but :data:`NOT_RESULTS`."""
+    module of the package but :data:`NOT_RESULTS`, and the MuJoCo plant's model (``plant/gripper.xml``)."""
     global _CODE_DIGEST
     if _CODE_DIGEST is None:
         root = Path(__file__).resolve().parents[1]
         h = hashlib.sha256()
-        for p in sorted(root.rglob("*.py")):
+        for p in sorted([*root.rglob("*.py"), *root.rglob("*.xml")]):
             rel = p.relative_to(root).as_posix()
             if any(rel == x or (x.endswith("/") and rel.startswith(x)) for x in NOT_RESULTS):
                 continue

@@ -24,6 +24,9 @@ MAX_BYTES = 1 << 20
 
 SHIPPED_INPUTS = ("rulebases", "scenarios", "training", "controllers", "mdp")
 """the shipped folders an experiment's runs may name: their files are part of what the data were measured on"""
+VERDICT_CODE = ("claims.py", "results.py")
+"""the modules of ``repro`` that turn the jobs' results into verdicts: outside the code digest (editing them keeps
+the cache), but a verdict, and so the agreement, depends on them"""
 
 
 def agreement_path() -> Path:
@@ -33,14 +36,17 @@ def agreement_path() -> Path:
 
 
 def inputs_digest(experiment_files: Mapping[str, Path]) -> str:
-    """SHA-256 over the code that computes results, the experiment files (by name) and every shipped rule
-    base, scenario, training, controller and MDP file: what a quick and a full run read."""
+    """SHA-256 over the code that computes results, the claim rules (:data:`VERDICT_CODE`), the experiment files
+    (by name) and every shipped rule base, scenario, training, controller and MDP file: what a quick and a full
+    run read and how their verdicts are decided."""
     import hashlib
 
     from ..resources import shipped_dir
     from .plan import code_digest
 
     h = hashlib.sha256(code_digest().encode() + b"\0")
+    for rule in VERDICT_CODE:  # the claim rules and the numbers they read: not in the code digest (the cache's)
+        h.update(rule.encode() + b"\0" + Path(__file__).with_name(rule).read_bytes() + b"\0")
     for name in sorted(experiment_files):
         h.update(name.encode() + b"\0" + Path(experiment_files[name]).read_bytes() + b"\0")
     for kind in SHIPPED_INPUTS:
