@@ -80,7 +80,6 @@ def test_simulate_runs_on_the_mujoco_plant_with_plot_and_trace(tmp_path: Path, s
     assert other.exit_code == 0 and other.output != r.output
 
 
-
 def test_the_force_sensor_is_the_strain_gauge_and_reads_no_zeros_while_the_can_is_held(tmp_path: Path) -> None:
     """The chapter's force sensor is a strain gauge on the finger: it reads the force the pad's spring passes
     to the finger, not the contact's instantaneous normal force (which MuJoCo's elliptic cone makes bounce to
@@ -96,6 +95,7 @@ def test_the_force_sensor_is_the_strain_gauge_and_reads_no_zeros_while_the_can_i
     dropped_at = json.loads(r.stdout)[0]["dropped_at_s"]
     held = [float(row[f]) for row in rows[first:] if float(row[t]) < dropped_at - 0.05]
     assert len(held) > 300 and min(held) > 0.0, min(held)
+
 
 def test_a_scenario_chooses_its_plant_and_the_flag_overrides_it(tmp_path: Path) -> None:
     need_mujoco()
