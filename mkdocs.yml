@@ -63,6 +63,7 @@ nav:
       - Demonstration CSV: formats/demonstrations.md
   - The physical model: physical-model.md
   - The MuJoCo plant: mujoco.md
+  - The verdicts on both plants: two-plants.md
   - The learners:
       - Overview: learners/index.md
       - Supervised learning: learners/supervised.md

@@ -1,11 +1,14 @@
-"""The two plants' verdicts side by side, claim by claim, from two ``reproduce`` reports.
+"""The two plants' verdicts side by side, claim by claim, from two existing ``reproduce`` reports.
 
     nfgrip reproduce figure-5.10 figure-5.11 --quick --seeds 2 --out report-nfgrip
     nfgrip reproduce figure-5.10 figure-5.11 --quick --seeds 2 --plant mujoco --out report-mujoco
     python benchmarks/two_plants.py report-nfgrip report-mujoco [--out two-plants.md]
 
-Prints (or writes, atomically) a Markdown table: per claim, the verdict on each plant and each core
-condition's value on each (✓ where it holds). A missing or malformed report is a one-line error, exit 2.
+Prints (or writes, atomically) the Markdown side-by-side that ``nfgrip reproduce --plant nfgrip --plant
+mujoco --out DIR`` writes in DIR/README.md (one run for both plants; the same code,
+:func:`nfgrip_cli.report.two_plants.side_by_side`): the claims that agree and differ, per claim the verdict
+on each plant, every condition's value with its 95 % intervals on each (✓ where it holds, ≠ where the
+plants differ). A missing or malformed report is a one-line error, exit 2.
 """
 
 from __future__ import annotations

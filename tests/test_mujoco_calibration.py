@@ -1,20 +1,15 @@
-"""Calibration on the MuJoCo plant: its own free parameters (MUJOCO_PARAMETERS) reach its model, and the
-two plants' verdicts side by side (nfgrip_cli.report.two_plants, benchmarks/two_plants.py)."""
+"""Calibration on the MuJoCo plant: its own free parameters (MUJOCO_PARAMETERS) reach its model (the two
+plants' verdicts side by side: tests/test_two_plants.py)."""
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
 
 from nfgrip_cli.experiments import calibration as cal
 from nfgrip_cli.plant import mujoco_plant as mp
-from nfgrip_cli.report.two_plants import side_by_side
 from nfgrip_cli.sim.setup import SimSetup
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,37 +55,6 @@ def test_a_setups_contact_changes_the_mujoco_trial() -> None:
     assert squeeze(base) != squeeze(soft)
     with pytest.raises(Exception, match="unknown parameter 'bogus'"):
         Sim(SimSetup(plant="mujoco", contact=(("bogus", 1.0),)))
-
-
-def _report(verdict: str, value: float, plant: str | None) -> dict[str, Any]:
-    cond = {"core": True, "holds": value >= 0.9, "text": f"held in >= 90 % of seeds ({value:.0%})", "value": value}
-    claim = {"claim": "holds | drops", "conditions": [cond], "seeds": [0, 1], "verdict": verdict}
-    return {"claims": {"1": claim}, "quick": True} | ({"plant": plant} if plant else {})
-
-
-def test_side_by_side_puts_each_claims_verdicts_and_core_values_in_a_row() -> None:
-    table = side_by_side(_report("reproduced", 1.0, None), _report("not reproduced", 0.5, "mujoco"))
-    lines = table.splitlines()
-    assert lines[0].startswith("| claim | verdict on nfgrip | verdict on mujoco |")
-    row = "| 1. holds \\| drops | **reproduced** | **not reproduced** | held in >= 90 % of seeds | 1 ✓ | 0.5 ✗ |"
-    assert row in lines
-    assert "Verdicts that differ: claim 1." in lines
-
-
-def test_the_two_plants_script_writes_the_table_and_rejects_a_bad_report(tmp_path: Path) -> None:
-    a, b = tmp_path / "a", tmp_path / "b"
-    a.mkdir()
-    b.mkdir()
-    (a / "report.json").write_text(json.dumps(_report("reproduced", 1.0, None)))
-    (b / "report.json").write_text(json.dumps(_report("reproduced", 0.95, "mujoco")))
-    script = [sys.executable, str(ROOT / "benchmarks" / "two_plants.py")]
-    ok = subprocess.run([*script, str(a), str(b), "--out", str(tmp_path / "t.md")], capture_output=True, text=True)
-    assert ok.returncode == 0, ok.stderr
-    assert "| 1 ✓ | 0.95 ✓ |" in (tmp_path / "t.md").read_text()
-    (b / "report.json").write_text("{not json")
-    bad = subprocess.run([*script, str(a), str(b), "--out", str(tmp_path / "u.md")], capture_output=True, text=True)
-    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
-    assert "report.json: not a JSON report" in bad.stderr and not (tmp_path / "u.md").exists()
 
 
 def test_the_summary_says_when_no_point_satisfies_every_constraint() -> None:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -39,24 +41,32 @@ def reproduce(
         str | None, typer.Option(help="Ray cluster to connect to (default: $RAY_ADDRESS, else start one locally).")
     ] = None,
     quiet: Annotated[bool, typer.Option(help="No progress on stderr (the summary and the last line stay).")] = False,
-    plant: Annotated[
-        str | None,
+    plants: Annotated[
+        list[str] | None,
         typer.Option(
-            help=PLANT_HELP + " Every trial, training and judging, runs on it (the calibration stays nfgrip's)."
+            "--plant",
+            help=PLANT_HELP
+            + " Every trial, training and judging, runs on it (the calibration stays nfgrip's). Given twice"
+            " (--plant nfgrip --plant mujoco): both plants' jobs in one run, each plant's report in DIR/PLANT/"
+            " and their verdicts side by side in DIR/README.md and DIR/two-plants.json.",
         ),
     ] = None,
 ) -> None:
     """The chapter end to end: train, judge, decide every claim, write DIR/README.md and DIR/report.json."""
     from ..experiments.executors import EXECUTORS
-    from ..io import check_destination, check_destinations_in, write_all
-    from ..report.reproduce import figure_names, figures, readme
+    from ..io import check_destinations_in, write_all
+    from ..report.reproduce import figure_names
     from ..repro.cache import check_cache, present
-    from ..repro.plan import build_plan, default_jobs, experiment_files
-    from ..repro.results import report_dict, report_json
+    from ..repro.plan import build_plan, combined, default_jobs, experiment_files, keys_of
 
     check_jobs(jobs)
-    check_plant(plant)
-    if plant == "mujoco":
+    chosen = list(plants or [])
+    for p in chosen:
+        check_plant(p)
+    twice = next((p for p in chosen if chosen.count(p) > 1), None)
+    if twice is not None:
+        raise InputError(f"--plant {twice!r} is given twice (give each plant once)")
+    if "mujoco" in chosen:
         from ..plant.mujoco_plant import load_mujoco
 
         load_mujoco()
@@ -73,44 +83,150 @@ def reproduce(
         raise InputError(f"experiment {dup!r} is given twice")
     t0 = time.perf_counter()
     # every file read and checked before anything is written
-    plan = build_plan(loaded, quick=quick, seeds=seeds, seed=seed, plant=plant)
+    protect = [lo.path for lo in loaded]
+    several = len(chosen) > 1
+    reports: list[_Report] = []
+    each: list[str | None] = [*chosen] or [None]
+    for plant in each:
+        plan = build_plan(loaded, quick=quick, seeds=seeds, seed=seed, plant=plant)
+        folder = out_dir / plant if several and plant is not None else out_dir
+        # every output and the cache checked before the work (no input overwritten)
+        dests = _destinations(out_dir, folder, ["README.md", "report.json", *figure_names(plan)], protect)
+        reports.append(_Report(plant, plan, folder, dests))
+    top = check_destinations_in(out_dir, ["README.md", "two-plants.json"], "--out", protect=protect) if several else {}
     n_jobs = jobs or default_jobs()
-    # every output and the cache checked before the work (no input overwritten)
-    dests = check_destinations_in(
-        out_dir, ["README.md", "report.json", *figure_names(plan)], "--out", protect=[lo.path for lo in loaded]
-    )
-    keys = [*plan.train, *plan.judge, *([plan.calibration.key] if plan.calibration is not None else [])]
+    whole = combined([r.plan for r in reports]) if several else reports[0].plan
+    keys = sorted(keys_of(whole))
     check_cache(out_dir / "cache", keys)
-    out_dir.mkdir(exist_ok=True)
+    for folder in [out_dir, *(r.folder for r in reports)]:
+        folder.mkdir(exist_ok=True)
     there = present(out_dir / "cache", keys)
-    total = len(plan.train) + len(plan.judge) + (plan.calibration is not None)
-    outcome, rows = _execute(plan, out_dir, n_jobs, total, len(loaded), there, executor_name, ray_address, quiet)
+    total = len(keys)
+    # a job of one plant's plan only is shown with its plant (the calibration is every plant's)
+    tags = [(k, r.plant) for r in reports for k in keys_of(r.plan)] if several else []
+    shared = {k for k, n in Counter(k for k, _ in tags).items() if n > 1}
+    where = {k: p for k, p in tags if k not in shared}
+    outcome, rows = _execute(
+        whole, out_dir, n_jobs, total, len(loaded), there, executor_name, ray_address, quiet, where, len(reports)
+    )
     damaged = len(outcome.computed & there)
     for row in rows:
         row["wall_s"] = float(outcome.payloads[row["key"]][1].get("wall_s", 0.0))
-    report, tables = report_dict(plan, outcome.payloads)
-    if plant is not None:
-        report["plant"] = plant  # the default's report is as it was before there was a choice
-    images = figures(plan, outcome.payloads)
-    changed = _changed_constants(plan)
-    provenance = {
-        "computed": len(outcome.computed),
-        "cached": total - len(outcome.computed),
-        "cache": str(out_dir / "cache"),
-        "jobs": n_jobs,
-        "wall_s": time.perf_counter() - t0,
-        "rows": rows,
-        "changed": changed,
-        "out": str(out_dir),
-    }
-    outputs = [(dests.get(n) or check_destination(out_dir / n, "--out"), data) for n, data in images.items()]
-    outputs.append((dests["report.json"], report_json(report).encode()))
-    outputs.append((dests["README.md"], readme(report, tables, plan, list(images), provenance).encode()))
+    outputs: list[tuple[Any, bytes]] = []
+    made = []
+    for r in reports:
+        report, lines = _report_outputs(r, outcome, rows, out_dir, n_jobs, t0)
+        outputs += lines
+        made.append((r, report))
+    side = None
+    if several:
+        from ..report.two_plants import readme as side_readme
+        from ..repro.results import report_json
+        from ..repro.two_plants import side_by_side
+
+        side = side_by_side({str(r.plant): report for r, report in made})
+        side["provenance"] = {
+            "command": _command(experiments or [], chosen, quick, seeds, seed, jobs, executor_name, out_dir),
+            "jobs": n_jobs,
+            "computed": len(outcome.computed),
+            "cached": total - len(outcome.computed),
+            "cache": str(out_dir / "cache"),
+            "wall_s": round(time.perf_counter() - t0, 1),
+        }
+        outputs.append((top["two-plants.json"], report_json(side).encode()))
+        outputs.append((top["README.md"], side_readme(side, side["provenance"]).encode()))
     write_all(outputs)  # all or none
-    _print_summary(report, quick, plan, provenance, plant)
+    for r, report in made:
+        _print_summary(report, quick, r.plan, r.provenance, r.plant)
+    if side is not None:
+        from ..report.console import safe
+        from ..report.two_plants import summary_line
+
+        out().print(safe(summary_line(side)))
     seconds = time.perf_counter() - t0
     workers = f"{n_jobs} process(es)"
     typer.echo(done_line(total, len(outcome.computed), damaged, seconds, workers, out_dir / "README.md"), err=True)
+
+
+@dataclass
+class _Report:
+    """One plant's report of a run: its plan, its folder, its outputs checked before the work."""
+
+    plant: str | None
+    plan: Any
+    folder: Path
+    dests: dict[str, Any]
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+
+def _destinations(out_dir: Path, folder: Path, names: list[str], protect: list[Path]) -> dict[str, Any]:
+    """The report files ``names`` in ``folder`` (``out_dir`` or a plant's folder in it), checked before the
+    work: a plant's folder in an ``out_dir`` not made yet has nothing in the way."""
+    from ..io import check_destinations_in
+
+    if folder == out_dir or out_dir.is_dir():
+        if folder != out_dir:
+            check_folder(folder, "--out")
+        return check_destinations_in(folder, names, "--out", protect=protect)
+    rel = folder.relative_to(out_dir).as_posix()
+    got = check_destinations_in(out_dir, [f"{rel}/{n}" for n in names], "--out", protect=protect)
+    return {n: got[f"{rel}/{n}"] for n in names}
+
+
+def _report_outputs(
+    r: _Report, outcome: Any, rows: list[dict[str, Any]], out_dir: Path, n_jobs: int, t0: float
+) -> tuple[dict[str, Any], list[tuple[Any, bytes]]]:
+    """A plant's report (report.json's content) and its files: the figures, report.json, README.md (its
+    provenance: the jobs of its plan)."""
+    from ..io import check_destination
+    from ..report.reproduce import figures, readme
+    from ..repro.plan import keys_of
+    from ..repro.results import report_dict, report_json
+
+    plan, own = r.plan, keys_of(r.plan)
+    report, tables = report_dict(plan, outcome.payloads)
+    if r.plant is not None:
+        report["plant"] = r.plant  # the default's report is as it was before there was a choice
+    images = figures(plan, outcome.payloads)
+    computed = len(outcome.computed & own)
+    r.provenance = {
+        "computed": computed,
+        "cached": len(own) - computed,
+        "cache": str(out_dir / "cache"),
+        "jobs": n_jobs,
+        "wall_s": time.perf_counter() - t0,
+        "rows": [row for row in rows if row["key"] in own],
+        "changed": _changed_constants(plan),
+        "out": str(r.folder),
+    }
+    outputs = [(r.dests.get(n) or check_destination(r.folder / n, "--out"), data) for n, data in images.items()]
+    outputs.append((r.dests["report.json"], report_json(report).encode()))
+    outputs.append((r.dests["README.md"], readme(report, tables, plan, list(images), r.provenance).encode()))
+    return report, outputs
+
+
+def _command(
+    experiments: list[str],
+    plants: list[str],
+    quick: bool,
+    seeds: int | None,
+    seed: int | None,
+    jobs: int,
+    executor: str,
+    out_dir: Path,
+) -> str:
+    """The command line of this run (what a rerun types)."""
+    import shlex
+
+    words = ["nfgrip", "reproduce", *experiments]
+    words += [w for p in plants for w in ("--plant", p)]
+    words += ["--quick"] if quick else []
+    words += ["--seeds", str(seeds)] if seeds is not None else []
+    words += ["--seed", str(seed)] if seed is not None else []
+    words += ["--jobs", str(jobs)] if jobs else []
+    words += ["--executor", executor] if executor != "local" else []
+    words += ["--out", str(out_dir)]
+    return shlex.join(words)
 
 
 def _execute(
@@ -123,19 +239,23 @@ def _execute(
     executor: str,
     ray_address: str | None,
     quiet: bool,
+    where: dict[str, str | None] | None = None,
+    n_plants: int = 1,
 ) -> tuple[Any, list[dict[str, Any]]]:
     """The plan's jobs with their progress on stderr (:func:`.progress.job_progress`): the outcome, and a
     row per job as it finished (``there``: the keys with an entry in the cache before the run; one not
-    served was damaged)."""
+    served was damaged; ``where``: a job's plant, shown in the progress, for a run on several plants)."""
     from ..repro.plan import execute
     from .progress import cache_word, job_progress
 
     rows: list[dict[str, Any]] = []
     seeds_text = ", ".join(sorted({f"{len(ep.seeds)} seeds" for ep in plan.experiments}))
-    with job_progress(total, f"{n_files} experiment(s) ({seeds_text})", quiet, cache_word(there)) as progress:
+    title = f"{n_files} experiment(s) ({seeds_text})" + (f" on {n_plants} plants" if n_plants > 1 else "")
+    with job_progress(total, title, quiet, cache_word(there)) as progress:
 
         def on_done(key: str, label: str, cached: bool) -> None:
-            progress(key, label, cached)
+            plant = (where or {}).get(key)
+            progress(key, f"[{plant}] {label}" if plant else label, cached)
             rows.append({"key": key, "label": label, "cached": cached})
 
         outcome = execute(plan, out_dir / "cache", n_jobs, on_done, executor=executor, ray_address=ray_address)

@@ -1,22 +1,29 @@
-"""The verdicts of two ``reproduce`` reports side by side, claim by claim (the two plants' answers).
+"""The verdicts of two ``reproduce`` reports side by side, claim by claim (the two plants' answers), as Markdown.
 
-:func:`load_report` reads a report folder's (or file's) ``report.json``; :func:`side_by_side` renders a
-Markdown table: per claim, the verdict on each report and the value of each *core* condition on each (the
-condition's text without its measured part, which differs between the reports; ✓ where it holds).
+:func:`load_report` reads a report folder's (or file's) ``report.json``; :func:`markdown` renders the
+side-by-side of :func:`nfgrip_cli.repro.two_plants.side_by_side` (``two-plants.json``'s content): a summary
+line (the claims that agree, those that differ), then per claim the verdict on each plant with its "k of n
+conditions hold", and every condition (core and region, as the report lists them) with its value and 95 %
+intervals on each plant, ✓ where it holds, ≠ where the plants differ. :func:`readme` is the README.md of a
+``reproduce --plant A --plant B`` folder; :func:`side_by_side` the table of two reports.
 """
 
 from __future__ import annotations
 
 import json
-import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
 from ..io import NotRegularFile, read_regular
+from ..repro import two_plants as tp
+from .markdown import MISSING, md_row
 
-_MEASURED = re.compile(r"\s*\([^()]*\)\s*$")
-"""the measured part at the end of a condition's text, ``(lowest: 100 %)``"""
+plant_of = tp.plant_of
+
+DIFFER = "≠"
+"""the mark of a row where the plants differ"""
 
 
 def load_report(path: str | Path) -> dict[str, Any]:
@@ -39,53 +46,149 @@ def load_report(path: str | Path) -> dict[str, Any]:
     for key, c in claims.items():
         if not (isinstance(c, dict) and isinstance(c.get("verdict"), str) and isinstance(c.get("conditions"), list)):
             raise InputError(f"{f}: claims.{key}: needs a verdict and a list of conditions")
+        if not all(isinstance(x, dict) for x in c["conditions"]):
+            raise InputError(f"{f}: claims.{key}.conditions: each condition is an object")
     return data
 
 
-def plant_of(report: dict[str, Any]) -> str:
-    """The plant a report ran on (reports of the default plant do not say it)."""
-    return str(report.get("plant", "nfgrip"))
+def _num(x: Any) -> str:
+    if x is None:
+        return MISSING
+    if isinstance(x, bool):
+        return str(x).lower()
+    if isinstance(x, int):
+        return str(x)
+    if isinstance(x, float):
+        return f"{x:.3g}"
+    return str(x)
 
 
-def _value(c: dict[str, Any]) -> str:
-    v = c.get("value")
-    num = f"{v:.3g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else "–"
-    return f"{num} {'✓' if c.get('holds') else '✗'}"
+def _pair(v: Any) -> bool:
+    return isinstance(v, list) and len(v) == 2 and not any(isinstance(x, (list, dict)) for x in v)
+
+
+def _iv(v: Sequence[Any]) -> str:
+    return f"[{_num(v[0])}, {_num(v[1])}]"
+
+
+def value_text(value: Any, interval: Any) -> str:
+    """A condition's value with its 95 % intervals, in a few words: ``0.75 [0.5, 1]``; a pair ``188 vs 800``;
+    named numbers ``a_star_m_s2 feedback 20.5 [20, 21]; ...``; intervals at several masses are named, their
+    numbers are in ``two-plants.json``."""
+    iv = interval if isinstance(interval, dict) else {}
+    flat = {k: v for k, v in iv.items() if _pair(v)}
+    if isinstance(value, dict):
+        parts = []
+        for k, v in value.items():
+            if k == "band_m_s2" and isinstance(v, list) and v:  # the band's grid
+                parts.append(f"{k} {_num(min(v))}–{_num(max(v))}")
+            elif isinstance(v, list) and len(v) == 3:
+                parts.append(f"{k} {_num(v[0])} [{_num(v[1])}, {_num(v[2])}]")
+            else:
+                parts.append(f"{k} {_num(v)}" + (f" {_iv(flat[k])}" if k in flat else ""))
+        return "; ".join(parts) or MISSING
+    head = " vs ".join(_num(v) for v in value) if isinstance(value, list) else _num(value)
+    if len(flat) == 1 and len(iv) == 1:
+        return f"{head} {_iv(next(iter(flat.values())))}"
+    if flat:
+        return head + " (" + "; ".join(f"{k} {_iv(v)}" for k, v in flat.items()) + ")"
+    if iv:
+        return head + f" (95 % intervals at {', '.join(iv)}: in two-plants.json)"
+    return head
+
+
+def _cell(x: dict[str, Any] | None) -> str:
+    if x is None:
+        return "not run"
+    return f"{value_text(x.get('value'), x.get('interval'))} {'✓' if x.get('holds') else '✗'}"
+
+
+def _verdict(v: dict[str, Any] | None) -> str:
+    return "not run" if v is None else f"**{v['verdict']}**, {v['hold']} of {v['of']} conditions hold"
+
+
+def _claims(keys: Sequence[str]) -> str:
+    return ", ".join(keys) if keys else "none"
+
+
+def summary_line(side: Mapping[str, Any]) -> str:
+    """Which claims agree (the same verdict on every plant; and where a condition differs nonetheless),
+    which differ (their verdicts), and which ran on some plants only."""
+    plants = side["plants"]
+    by = {c["claim"]: c for c in side["claims"]}
+    agree = []
+    for k in side["agree"]:
+        n = sum(1 for x in by[k]["conditions"] if not x["agree"])
+        agree.append(k + (f" (the same verdict, {n} condition{'s' if n > 1 else ''} differ)" if n else ""))
+    differ = []
+    for k in side["differ"]:
+        each = [f"{by[k]['verdicts'][p]['verdict']} on {p}" for p in plants]
+        differ.append(f"{k} ({', '.join(each)})")
+    text = f"Claims that agree on {' and '.join(plants)}: {_claims(agree)}. Claims that differ: {_claims(differ)}."
+    if side["one_plant"]:
+        only = [f"{k} (on {', '.join(ps)} only)" for k, ps in side["one_plant"].items()]
+        text += f" Run on one plant only: {', '.join(only)}."
+    return text
+
+
+def runs_line(side: Mapping[str, Any]) -> str:
+    """Each plant's run: quick or full, the seeds."""
+    parts = []
+    for p in side["plants"]:
+        r = side["runs"][p]
+        parts.append(f"{p}: {'quick' if r['quick'] else 'full'}, seeds {r['seeds']}")
+    return "Runs: " + "; ".join(parts) + "."
+
+
+def table(side: Mapping[str, Any]) -> list[str]:
+    """The side-by-side table's lines: a row per claim (its verdicts), then a row per condition."""
+    plants = side["plants"]
+    L = [
+        md_row(["claim / condition", *plants, "plants differ"]),
+        "|" + "---|" * (len(plants) + 2),
+    ]
+    for c in side["claims"]:
+        mark = "" if c["agree"] else DIFFER
+        L.append(md_row([f"**{c['claim']}**. {c['text']}", *(_verdict(c["verdicts"][p]) for p in plants), mark]))
+        for x in c["conditions"]:
+            kind = "core" if x["core"] else "region"
+            cells = [_cell(x["on"][p]) for p in plants]
+            L.append(md_row([f"[{kind}] {x['condition']}", *cells, "" if x["agree"] else DIFFER]))
+    return L
+
+
+def markdown(side: Mapping[str, Any]) -> str:
+    """The summary line, the table, the runs."""
+    return "\n".join([summary_line(side), "", *table(side), "", runs_line(side)]) + "\n"
+
+
+def readme(side: Mapping[str, Any], provenance: Mapping[str, Any]) -> str:
+    """``DIR/README.md`` of ``nfgrip reproduce --plant A --plant B --out DIR``: the side-by-side, each plant's
+    report, how it was made."""
+    plants = side["plants"]
+    quick = any(side["runs"][p]["quick"] for p in plants)
+    mode = "quick (fewer seeds, shorter budgets: the same code paths)" if quick else "full"
+    links = ", ".join(f"[{p}/README.md]({p}/README.md)" for p in plants)
+    L = [
+        f"# nfgrip reproduce on {len(plants)} plants: the chapter's claims side by side",
+        "",
+        f"Mode: {mode}. Every trial of each plant's report ran on that plant (the calibration region is the "
+        f"nfgrip plant's, shared). Each plant's full report: {links}; this table's data: `two-plants.json`.",
+        "",
+        markdown(side).rstrip("\n"),
+        "",
+        "## Provenance",
+        "",
+        f"`{provenance['command']}`: {provenance['computed']} job(s) computed, {provenance['cached']} from the "
+        f"cache ({provenance['cache']}); {provenance['wall_s']:.1f} s wall on {provenance['jobs']} process(es).",
+    ]
+    return "\n".join(L) + "\n"
 
 
 def side_by_side(a: dict[str, Any], b: dict[str, Any], names: tuple[str, str] | None = None) -> str:
-    """A Markdown table of every claim in either report: the verdicts and the core conditions' values."""
-    na, nb = names or (plant_of(a), plant_of(b))
+    """The Markdown side-by-side (:func:`markdown`) of two reports (``names``: the columns; default: the
+    plants, told apart by a letter when they are the same)."""
+    na, nb = names or tuple(tp.column_names([a, b]))
     if na == nb:
         na, nb = f"{na} (A)", f"{nb} (B)"
-    ca, cb = a["claims"], b["claims"]
-    keys = sorted(set(ca) | set(cb), key=lambda k: (len(k), k))
-    lines = [
-        f"| claim | verdict on {na} | verdict on {nb} | core condition | {na} | {nb} |",
-        "|---|---|---|---|---|---|",
-    ]
-    differ = []
-    for k in keys:
-        x, y = ca.get(k), cb.get(k)
-        text = (x or y or {}).get("claim", "")
-        va, vb = (x or {}).get("verdict", "not run"), (y or {}).get("verdict", "not run")
-        if x is not None and y is not None and va != vb:
-            differ.append(k)
-        conds_a = [c for c in (x or {}).get("conditions", []) if c.get("core")]
-        conds_b = [c for c in (y or {}).get("conditions", []) if c.get("core")]
-        n = max(len(conds_a), len(conds_b), 1)
-        for i in range(n):
-            c1 = conds_a[i] if i < len(conds_a) else None
-            c2 = conds_b[i] if i < len(conds_b) else None
-            ctext = _MEASURED.sub("", str((c1 or c2 or {}).get("text", ""))).replace("|", "\\|")
-            head = (f"{k}. {text}".replace("|", "\\|"), f"**{va}**", f"**{vb}**") if i == 0 else ("", "", "")
-            row = (*head, ctext, _value(c1) if c1 else "–", _value(c2) if c2 else "–")
-            lines.append("| " + " | ".join(row) + " |")
-    meta = []
-    for name, r in ((na, a), (nb, b)):
-        seeds = sorted({s for c in r["claims"].values() for s in c.get("seeds", [])})
-        meta.append(f"{name}: {'quick' if r.get('quick') else 'full'}, seeds {seeds}")
-    lines.append("")
-    lines.append("Runs: " + "; ".join(meta) + ".")
-    lines.append("Verdicts that differ: " + (", ".join(f"claim {k}" for k in differ) if differ else "none") + ".")
-    return "\n".join(lines) + "\n"
+    return markdown(tp.side_by_side({na: a, nb: b}))

@@ -44,6 +44,7 @@ NOT_RESULTS = (
     "repro/study.py",
     "repro/study_checks.py",
     "repro/study_results.py",
+    "repro/two_plants.py",
 )
 """modules that cannot change a job's result (the command line, writing files, the cache, which checks
 every entry it serves, rendering, the checks before any work, the claim rules, the report's and the
@@ -677,6 +678,23 @@ def build_plan(
         }
         agreement = (*load_agreement(), claim_digests(paths, claims))
     return Plan(plans, train, judge, quick, calibration_job(quick, code), agreement)
+
+
+def combined(plans: Sequence[Plan]) -> Plan:
+    """Several plans (one per plant, say) as one to :func:`execute`: every job of each, an identical job
+    (the calibration, which every plant shares) once; each plan's report is made from its own plan."""
+    train: dict[str, TrainJob] = {}
+    judge: dict[str, JudgeJob] = {}
+    for p in plans:
+        train.update(p.train)
+        judge.update(p.judge)
+    cal = next((p.calibration for p in plans if p.calibration is not None), None)
+    return Plan([ep for p in plans for ep in p.experiments], train, judge, plans[0].quick, cal)
+
+
+def keys_of(plan: Plan) -> set[str]:
+    """Every job's key of ``plan`` (its calibration's too)."""
+    return {*plan.train, *plan.judge, *([plan.calibration.key] if plan.calibration is not None else [])}
 
 
 def calibration_job(quick: bool, code: str) -> CalibrationJob:
