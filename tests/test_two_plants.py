@@ -59,7 +59,7 @@ def test_the_side_by_side_marks_the_claims_and_conditions_where_the_plants_diffe
     text = markdown(side)
     assert text.splitlines()[0] == summary_line(side)
     assert "Claims that differ: 1 (reproduced on nfgrip, not reproduced on mujoco)" in text
-    assert "Claims that agree on nfgrip and mujoco: 2 (the same verdict, 1 condition differ)" in text
+    assert "Claims that agree on nfgrip and mujoco: 2 (the same verdict; 1 condition differs)" in text
     rows = text.splitlines()
     assert "| **1**. holds \\| drops | **reproduced**, 1 of 1 conditions hold | **not reproduced**, 0 of 1" in text
     assert "| [core] held in >= 90 % of seeds | 1 [1, 1] ✓ | 0.5 [0.5, 1] ✗ | ≠ |" in rows
@@ -111,7 +111,7 @@ def test_a_conditions_label_is_its_text_without_the_measured_part(texts: list[st
         (
             {"a_star_m_s2 x": [20.5, 20.0, 21.0], "band_m_s2": [20.0, 21.0, 22.0], "mass_kg": 0.1},
             {"a_star_m_s2 x": [20.0, 21.0]},
-            "a_star_m_s2 x 20.5 [20, 21]; band_m_s2 20–22; mass_kg 0.1",
+            "a* x 20.5 [20, 21] m/s²; band 20–22 m/s²; mass 0.1 kg",
         ),
         (
             2,
@@ -154,6 +154,18 @@ def test_bad_plants_exit_2_with_one_line_and_write_nothing(tmp_path: Path) -> No
         assert r.exit_code == 2, r.output
         assert len(r.output.strip().splitlines()) == 1 and words in r.output, r.output
         assert not out.exists()
+
+
+def test_without_mujoco_two_plants_are_the_single_plants_exit_2_message(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
+    out = tmp_path / "r"
+    r = runner.invoke(
+        app, ["reproduce", "figure-5.10", "--quick", "--plant", "nfgrip", "--plant", "mujoco", "--out", str(out)]
+    )
+    assert r.exit_code == 2 and "pip install 'nfgrip[mujoco]'" in r.output and "Traceback" not in r.output
+    assert not out.exists()
 
 
 def test_a_two_plant_run_checks_every_output_before_the_work(tmp_path: Path) -> None:

@@ -71,21 +71,36 @@ def _iv(v: Sequence[Any]) -> str:
     return f"[{_num(v[0])}, {_num(v[1])}]"
 
 
+_UNITS = (("_m_s2", "m/s²"), ("_mm", "mm"), ("_kg", "kg"))
+_NAMES = {"a_star": "a*", "band_slip": "band slip", "band": "band"}
+
+
+def _named(key: str) -> tuple[str, str]:
+    """A number's name in report.json (``a_star_m_s2 feedback``) as words and its unit (``a* feedback``, ``m/s²``)."""
+    head, _, rest = key.partition(" ")
+    for suffix, unit in _UNITS:
+        if head.endswith(suffix):
+            base = head[: -len(suffix)]
+            return " ".join([_NAMES.get(base, base.replace("_", " ")), *([rest] if rest else [])]), " " + unit
+    return key, ""
+
+
 def value_text(value: Any, interval: Any) -> str:
     """A condition's value with its 95 % intervals, in a few words: ``0.75 [0.5, 1]``; a pair ``188 vs 800``;
     named numbers ``a_star_m_s2 feedback 20.5 [20, 21]; ...``; intervals at several masses are named, their
-    numbers are in ``two-plants.json``."""
+    numbers are in ``two-plants.json``. Named numbers read ``a* feedback 20.5 [20, 21] m/s²``."""
     iv = interval if isinstance(interval, dict) else {}
     flat = {k: v for k, v in iv.items() if _pair(v)}
     if isinstance(value, dict):
         parts = []
         for k, v in value.items():
+            name, unit = _named(k)
             if k == "band_m_s2" and isinstance(v, list) and v:  # the band's grid
-                parts.append(f"{k} {_num(min(v))}–{_num(max(v))}")
+                parts.append(f"{name} {_num(min(v))}–{_num(max(v))}{unit}")
             elif isinstance(v, list) and len(v) == 3:
-                parts.append(f"{k} {_num(v[0])} [{_num(v[1])}, {_num(v[2])}]")
+                parts.append(f"{name} {_num(v[0])} [{_num(v[1])}, {_num(v[2])}]{unit}")
             else:
-                parts.append(f"{k} {_num(v)}" + (f" {_iv(flat[k])}" if k in flat else ""))
+                parts.append(f"{name} {_num(v)}" + (f" {_iv(flat[k])}" if k in flat else "") + unit)
         return "; ".join(parts) or MISSING
     head = " vs ".join(_num(v) for v in value) if isinstance(value, list) else _num(value)
     if len(flat) == 1 and len(iv) == 1:
@@ -119,7 +134,8 @@ def summary_line(side: Mapping[str, Any]) -> str:
     agree = []
     for k in side["agree"]:
         n = sum(1 for x in by[k]["conditions"] if not x["agree"])
-        agree.append(k + (f" (the same verdict, {n} condition{'s' if n > 1 else ''} differ)" if n else ""))
+        what = "conditions differ" if n > 1 else "condition differs"
+        agree.append(k + (f" (the same verdict; {n} {what})" if n else ""))
     differ = []
     for k in side["differ"]:
         each = [f"{by[k]['verdicts'][p]['verdict']} on {p}" for p in plants]
