@@ -84,7 +84,9 @@ PAD_MASS_KG = 0.02
 PAD_DAMPING_RATIO = 1.0
 #: the pad/can contact: MuJoCo's solref (time constant s, damping ratio) and solimp (the shipped values; a setup
 #: may override the contact's free parameters, :data:`CONTACT_DEFAULTS`)
-SOLREF = (0.005, 1.0)
+SOLREF = (0.0063, 1.04)
+#: the support's weld (the can on its support until lift-off): its solref time constant, s
+SUPPORT_SOLREF_S = 0.005
 SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 #: the MuJoCo plant's free parameters (its ``mujoco`` block of defaults) and their shipped values; a setup may
 #: override them (``SimSetup.contact``; the calibration's search does):
@@ -99,16 +101,14 @@ SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 #: see :data:`nfgrip_cli.experiments.calibration.MUJOCO_PARAMETERS`.
 #:
 #:
-#: The shipped values are the model as built (its checks against hand calculations and in the time step hold
-#: there); four of the calibration's five facts hold at them (cans, accel-slip, pulse-symmetry, operator).
-#: The fifth, fault-drop, holds on MuJoCo only at isolated points (after the fault the can's slide ends within
-#: a few mm of the finger's end, and whether it passes depends on a 1 % change of friction): there is no
-#: region where all five hold, so no point is shipped for it. The centre of the four facts' region (friction
-#: scale 0.9, pad scale 0.77, solref 7.3 ms) fails the model's checks (a pulse's slip 13 % under the hand
-#: calculation; halving the step changes the standard pattern's slip by 18 %) and is not shipped.
+#: The shipped values are the centre of the region where the calibration's five facts hold (``nfgrip calibrate
+#: --plant mujoco``, 9 levels and the pair grids: the one-at-a-time centre, friction scale 0.95, pad scale 0.601,
+#: solref 6.32 ms and damping 1.04, solimp width 1 mm, rounded); every fact holds there, constraint margin
+#: +0.125, the margins along the sweeps +12 % (friction scale) to +50 %; the model's checks against hand
+#: calculations and in the time step hold there too (tests/test_mujoco_plant.py).
 CONTACT_DEFAULTS: dict[str, float] = {
-    "friction_scale": 1.0,
-    "pad_scale": 1.0,
+    "friction_scale": 0.95,
+    "pad_scale": 0.6,
     "solref_time_s": SOLREF[0],
     "solref_damping": SOLREF[1],
     "solimp_width_m": SOLIMP[2],
@@ -133,7 +133,7 @@ ITERATIONS = 50
 #: pad bounce for a few ms when the can is knocked into a fast slip (its elliptic cone turns part of the
 #: friction it cannot give into normal force: a sample may find no contact for a period or two)
 DROP_AFTER_S = 0.05
-#: the longest physics step the model runs at, s (the contact's time constant, 5 ms, is several steps)
+#: the longest physics step the model runs at, s (the contact's time constant, 6.3 ms, is several steps)
 MAX_DT_S = 0.001
 
 _INSTALL = "the mujoco plant needs the mujoco package: pip install 'nfgrip[mujoco]' (or pip install mujoco)"
@@ -186,7 +186,7 @@ def model_xml(params: dict[str, float], dt: float) -> str:
         "mu_torsion": TORSIONAL_FRICTION_M,
         "solref": " ".join(map(repr, map(float, solref))),
         "solimp": " ".join(map(repr, map(float, solimp))),
-        "solref_weld": f"{max(SOLREF[0], 2 * dt)!r} 1.0",
+        "solref_weld": f"{max(SUPPORT_SOLREF_S, 2 * dt)!r} 1.0",
     }
     text = {k: v if isinstance(v, str) else repr(float(v)) for k, v in values.items()}
     return string.Template(template).substitute(text)
