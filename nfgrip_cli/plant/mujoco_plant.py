@@ -288,6 +288,7 @@ class MujocoPlant:
         self._data: list[Any] = []
         self._consts: list[tuple[float, ...]] = []
         self._kv: list[float] = []
+        self._views: list[tuple[Any, ...]] = []
         for b in range(batch):
             p = element_params(gripper, obj, b)
             if contact is not None:
@@ -296,7 +297,12 @@ class MujocoPlant:
             check_setup(dt, p["stiffness_n_per_mm"])
             model = _compiled(tuple(sorted(p.items())), self.dt)
             self._models.append(model)
-            self._data.append(mujoco.MjData(model))
+            d = mujoco.MjData(model)
+            self._data.append(d)
+            # the arrays a period reads and writes (views of the MjData's buffers: made once)
+            can = int(model.body("can").id)
+            views = (d.qpos, d.qvel, d.sensordata, d.xfrc_applied[can], d.eq_active, d.qfrc_applied, d.ctrl, d.act)
+            self._views.append(views)
             sub = float(model.body_subtreemass[model.body("carriage").id])
             x_max = (p["gap_mm"] + p["max_squeeze_mm"]) / 1000.0
             length, crush = _at(gripper.finger_length_mm, b) / 1000.0, _at(obj.crush_force_n, b)
@@ -358,38 +364,44 @@ class MujocoPlant:
         """The ``n_sub`` physics steps ``j0 ..`` of a control period from ``prev`` with ``voltage`` (V, ``(B,)``)
         held; ``acc[j - offset]``/``fext[j]`` are the steps' arm accelerations and pulse forces (floats shared by
         the batch, or ``(B,)`` arrays), ``t[j]`` their start times, ``liftoff`` the lift-off time(s)."""
+        ts = list(t[j0 : j0 + n_sub])
+        a_rows = acc[j0 - offset : j0 - offset + n_sub]
+        f_rows = fext[j0 : j0 + n_sub]
         if type(prev.x_mm) is not np.ndarray:  # the scalar backend: one plant, its state in Python numbers
-            acc_f = [float(x) for x in acc[j0 - offset : j0 - offset + n_sub]]
-            steps = range(j0, j0 + n_sub)
-            one = self._one(
-                0,
-                _fields(prev),
-                float(voltage),
-                acc_f,
-                [fext[j] for j in steps],
-                list(t[j0 : j0 + n_sub]),
-                float(liftoff),
-            )
+            acc_f = [float(x) for x in a_rows]
+            f_f = [float(x) for x in f_rows]
+            lift = float(liftoff)
+            one = self._one(0, _fields(prev), float(voltage), acc_f, f_f, ts, lift, _runs(acc_f, f_f, ts, lift))
             x, v, u, s, path, force, drop_at, crush_at, dropped, crushed = one
             return PlantState(x, v, u, s, path, force, dropped, drop_at, crushed, crush_at)
         B = self.batch
-        out = [np.empty(B) for _ in range(8)]
-        flags = [np.empty(B, dtype=bool) for _ in range(2)]
-        volts = np.broadcast_to(np.asarray(voltage, dtype=float), (B,))
-        lifts = np.broadcast_to(np.asarray(liftoff, dtype=float), (B,))
-        steps = range(j0, j0 + n_sub)
-        shared_a = np.ndim(acc[j0 - offset]) == 0
-        shared_f = np.ndim(fext[j0]) == 0
-        ts = [t[j] for j in steps]
+        volts = np.broadcast_to(np.asarray(voltage, dtype=float), (B,)).tolist()
+        lifts = np.broadcast_to(np.asarray(liftoff, dtype=float), (B,)).tolist()
+        # the period's inputs as Python floats: one list shared by the batch, or one per element
+        a_arr, f_arr = np.asarray(a_rows, dtype=float), np.asarray(f_rows, dtype=float)
+        a_shared: list[float] | None = a_arr.tolist() if a_arr.ndim == 1 else None
+        f_shared: list[float] | None = f_arr.tolist() if f_arr.ndim == 1 else None
+        a_each = a_arr.reshape(n_sub, B).T.tolist() if a_shared is None else None
+        f_each = f_arr.reshape(n_sub, B).T.tolist() if f_shared is None else None
+        fields = list(zip(*(getattr(prev, f).tolist() for f in _FIELDS), strict=True))
+        shared_runs: dict[float, list[tuple[int, int, float, float, bool]]] = {}
+        rows = []
         for b in range(B):
-            a_b = [float(acc[j - offset] if shared_a else acc[j - offset][b]) for j in steps]
-            f_b = [float(fext[j] if shared_f else fext[j][b]) for j in steps]
-            res = self._one(b, _fields(prev, b), float(volts[b]), a_b, f_b, ts, float(lifts[b]))
-            for i in range(8):
-                out[i][b] = res[i]
-            flags[0][b], flags[1][b] = res[8], res[9]
-        x, v, u, s, path, force, drop_at, crush_at = out
-        return PlantState(x, v, u, s, path, force, flags[0], drop_at, flags[1], crush_at)
+            a_b = a_shared if a_shared is not None else a_each[b]  # type: ignore[index]
+            f_b = f_shared if f_shared is not None else f_each[b]  # type: ignore[index]
+            lift = lifts[b]
+            if a_shared is not None and f_shared is not None:  # the runs depend on the element's lift-off only
+                runs = shared_runs.get(lift)
+                if runs is None:
+                    runs = shared_runs[lift] = _runs(a_b, f_b, ts, lift)
+            else:
+                runs = _runs(a_b, f_b, ts, lift)
+            rows.append(self._one(b, fields[b], volts[b], a_b, f_b, ts, lift, runs))
+        x, v, u, s, path, force, drop_at, crush_at, dropped, crushed = (list(c) for c in zip(*rows, strict=True))
+        floats = np.array([x, v, u, s, path, force, drop_at, crush_at], dtype=float)
+        flags = np.array([dropped, crushed], dtype=bool)
+        f = floats
+        return PlantState(f[0], f[1], f[2], f[3], f[4], f[5], flags[0], f[6], flags[1], f[7])
 
     def _one(
         self,
@@ -400,46 +412,43 @@ class MujocoPlant:
         fext: list[float],
         ts: list[float],
         lift: float,
+        runs: list[tuple[int, int, float, float, bool]],
     ) -> tuple[Any, ...]:
         """One element's period: ``(x, v, u, s, path, F, dropped_at, crushed_at, dropped, crushed)``.
 
-        The period's physics steps go to MuJoCo in runs of steps with the same inputs (``mj_step(nstep=n)``);
-        the outcomes are checked at the end of each run (at most a control period). A period in which the
-        drive could reach a travel limit is stepped one physics step at a time, the drives stopped at it.
+        The period's physics steps go to MuJoCo in ``runs`` of steps with the same inputs (``mj_step(nstep=n)``;
+        :func:`_runs`); the outcomes are checked at the end of each run (at most a control period). A period in
+        which the drive could reach a travel limit is stepped one physics step at a time, the drives stopped at it.
         """
-        mujoco = self._mj
+        mj_step = self._mj.mj_step
         m, d = self._models[b], self._data[b]
+        qpos, qvel, sens, xfrc, eq, qfrc, ctrl, act = self._views[b]
         sub, length, crush, x_max, k_pad = self._consts[b]
         s0, path0, drop_at, crush_at, dropped, crushed = prev
-        qpos, qvel, sens = d.qpos, d.qvel, d.sensordata
-        xfrc, eq, qfrc = d.xfrc_applied[self._can], d.eq_active, d.qfrc_applied
         zq, dq, pq = self._can_q + 2, self._drive_q[0], self._pad_q[0]
-        d.ctrl[:] = volts
+        ctrl[:] = volts
         # the travel over the period lies between x0 + T min(v0, v_ss, 0) and x0 + T max(v0, v_ss, 0)
         x0, v0, v_ss, span = float(qpos[dq]), float(qvel[dq]), self._kv[b] / 1000.0 * volts, self.dt * len(acc)
         limits = x0 + span * min(v0, v_ss, 0.0) < 0.0 or x0 + span * max(v0, v_ss, 0.0) > x_max
-        lost, n, i = self._lost[b], len(acc), 0
-        gone_after = DROP_AFTER_S - 1e-9
-        while i < n:
-            a, f, supported = acc[i], fext[i], ts[i] < lift
-            j = i + 1
-            while j < n and acc[j] == a and fext[j] == f and (ts[j] < lift) == supported and not limits:
-                j += 1
+        if limits:  # one physics step a run
+            runs = [(i, i + 1, acc[i], fext[i], ts[i] < lift) for i in range(len(acc))]
+        lost = self._lost[b]
+        gone_after, dt = DROP_AFTER_S - 1e-9, self.dt
+        for i, j, a, f, supported in runs:
             qfrc[0] = sub * (GRAVITY_M_S2 + a)
             xfrc[2] = -f
             eq[0] = supported
             if limits:
-                mujoco.mj_step(m, d)
+                mj_step(m, d)
                 if not 0.0 <= qpos[dq] <= x_max:  # the end stop: the drive stops there (v = 0, the lag reset)
                     for q in self._drive_q:
                         qpos[q] = min(max(qpos[q], 0.0), x_max)
                     for dv in self._drive_v:
                         qvel[dv] = 0.0
-                    d.act[:] = 0.0
+                    act[:] = 0.0
             else:
-                mujoco.mj_step(m, d, nstep=j - i)
-            t_end = ts[j - 1] + self.dt
-            i = j
+                mj_step(m, d, nstep=j - i)
+            t_end = ts[j - 1] + dt
             touching = not dropped and float(sens[0]) > 0.0
             if touching:
                 lost = math.nan
@@ -463,13 +472,30 @@ class MujocoPlant:
         return x, v, u, s, path, force, drop_at, crush_at, dropped, crushed
 
 
-def _fields(st: PlantState, b: int | None = None) -> tuple[Any, ...]:
-    """What a period needs of element ``b``'s state (of a scalar state when ``b`` is None), as Python numbers:
-    ``(s, slip_path, dropped_at, crushed_at, dropped, crushed)`` (the rest is in its ``MjData``)."""
-    names = ("s_m", "slip_path_mm", "dropped_at_s", "crushed_at_s", "dropped", "crushed")
-    if b is None:
-        return tuple(getattr(st, f) for f in names)
-    return tuple(getattr(st, f)[b].item() for f in names)
+_FIELDS = ("s_m", "slip_path_mm", "dropped_at_s", "crushed_at_s", "dropped", "crushed")
+"""what a period needs of an element's state (the rest is in its ``MjData``)"""
+
+
+def _fields(st: PlantState) -> tuple[Any, ...]:
+    """What a period needs of a scalar state, :data:`_FIELDS`, as Python numbers."""
+    return tuple(getattr(st, f) for f in _FIELDS)
+
+
+def _runs(
+    acc: list[float], fext: list[float], ts: list[float], lift: float
+) -> list[tuple[int, int, float, float, bool]]:
+    """A period's physics steps in runs with the same inputs: ``(i, j, a, f, supported)`` for steps ``i .. j-1``
+    (the arm's acceleration ``a``, the pulse force ``f``, the can on its support before lift-off)."""
+    out = []
+    n, i = len(acc), 0
+    while i < n:
+        a, f, supported = acc[i], fext[i], ts[i] < lift
+        j = i + 1
+        while j < n and acc[j] == a and fext[j] == f and (ts[j] < lift) == supported:
+            j += 1
+        out.append((i, j, a, f, supported))
+        i = j
+    return out
 
 
 def _at(x: Any, b: int) -> float:
