@@ -383,8 +383,14 @@ class MujocoPlant:
         f_shared: list[float] | None = f_arr.tolist() if f_arr.ndim == 1 else None
         a_each = a_arr.reshape(n_sub, B).T.tolist() if a_shared is None else None
         f_each = f_arr.reshape(n_sub, B).T.tolist() if f_shared is None else None
+        steady: list[bool] = []
+        if a_shared is None or f_shared is None:  # the elements whose inputs hold over the period: one run each
+            a2 = np.broadcast_to(a_arr.reshape(n_sub, -1), (n_sub, B))
+            f2 = np.broadcast_to(f_arr.reshape(n_sub, -1), (n_sub, B))
+            steady = (~((a2[1:] != a2[:-1]).any(axis=0) | (f2[1:] != f2[:-1]).any(axis=0))).tolist()
         fields = list(zip(*(getattr(prev, f).tolist() for f in _FIELDS), strict=True))
         shared_runs: dict[float, list[tuple[int, int, float, float, bool]]] = {}
+        t_first, t_last = ts[0], ts[-1]
         rows = []
         for b in range(B):
             a_b = a_shared if a_shared is not None else a_each[b]  # type: ignore[index]
@@ -394,6 +400,8 @@ class MujocoPlant:
                 runs = shared_runs.get(lift)
                 if runs is None:
                     runs = shared_runs[lift] = _runs(a_b, f_b, ts, lift)
+            elif steady[b] and (t_first < lift) == (t_last < lift):  # what _runs finds for it, found faster
+                runs = [(0, n_sub, a_b[0], f_b[0], t_first < lift)]
             else:
                 runs = _runs(a_b, f_b, ts, lift)
             rows.append(self._one(b, fields[b], volts[b], a_b, f_b, ts, lift, runs))
