@@ -15,14 +15,16 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from nfgrip_cli.cli import app
 from nfgrip_cli.plant.disturbances import Pulse
-from nfgrip_cli.plant.gripper import GRAVITY_M_S2, ObjectParams
+from nfgrip_cli.plant.gripper import GRAVITY_M_S2, ObjectParams, PlantState
 from nfgrip_cli.plant.mujoco_plant import CONTACT_DEFAULTS
 from nfgrip_cli.sim.rollout import Sim
-from nfgrip_cli.sim.setup import SimSetup
+from nfgrip_cli.sim.setup import Action, SimSetup
 
 runner = CliRunner()
 
@@ -351,6 +353,62 @@ def test_a_batch_with_its_own_pulses_and_profiles_per_element() -> None:
             r = s.step(np.where(r.signals["force"] < 1600, 5.0, 0.0))
         alone.append(r.state.s_m[0])
     assert res.state.s_m.tolist() == alone
+
+
+def _runs_by_search(acc: list[float], fext: list[float], ts: list[float], lift: float) -> list[tuple[Any, ...]]:
+    """The runs of equal inputs of a period, found step by step (the reference of ``_runs``'s shortcut)."""
+    out, i = [], 0
+    while i < len(acc):
+        j = i + 1
+        while j < len(acc) and (acc[j], fext[j], ts[j] < lift) == (acc[i], fext[i], ts[i] < lift):
+            j += 1
+        out.append((i, j, acc[i], fext[i], ts[i] < lift))
+        i = j
+    return out
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.tuples(st.sampled_from([0.0, -0.0, 2.5, -9.0]), st.sampled_from([0.0, 10.0, 3.3])), max_size=20),
+    st.floats(-0.01, 0.03),
+)
+def test_a_periods_runs_of_equal_inputs_are_those_a_step_by_step_search_finds(
+    inputs: list[tuple[float, float]], lift: float
+) -> None:
+    from nfgrip_cli.plant.mujoco_plant import _runs
+
+    acc, fext = [a for a, _ in inputs], [f for _, f in inputs]
+    ts = [0.001 * j for j in range(len(inputs))]
+    assert _runs(acc, fext, ts, lift) == _runs_by_search(acc, fext, ts, lift)
+
+
+def test_every_field_of_a_mixed_batch_is_what_each_element_gives_alone() -> None:
+    """Elements with shared and their own inputs (a ramp, pulses, a lift-off inside a period), the arm limited,
+    the drives run into their end stops: the batch's every state field equals each element's alone."""
+    need_mujoco()
+    base = SimSetup(duration_s=1.6, plant="mujoco", liftoff_s=0.8055)
+    setups = [
+        base,
+        dataclasses.replace(base, pulses=(Pulse(1.2, 0.003, 10.0), Pulse(1.4, 0.0105, -8.0))),
+        dataclasses.replace(base, accel_points=((0.9, 0.0), (1.3, 20.0), (1.6, -15.0))),
+        dataclasses.replace(base, obj=ObjectParams(mass_kg=0.15)),
+    ]
+
+    FIELDS = [f.name for f in dataclasses.fields(PlantState)]
+
+    def trial(sim: Sim, b: Any) -> list[np.ndarray]:
+        res, k, rows = sim.reset(), 0, []
+        while not sim.done:
+            v = np.where(res.signals["force"] < 1600, 5.0, 0.0) - (8.0 if k % 40 > 34 else 0.0)
+            res = sim.step(Action(v, np.full(v.shape, 15.0 + k % 5)) if k % 3 else v)
+            rows.append(np.array([np.asarray(getattr(res.state, f), dtype=float)[b] for f in FIELDS]))
+            k += 1
+        return rows
+
+    batch = trial(Sim(setups), slice(None))
+    for i, setup in enumerate(setups):
+        alone = trial(Sim(setup), 0)
+        assert all(np.array_equal(r[:, i], a, equal_nan=True) for r, a in zip(batch, alone, strict=True)), i
 
 
 def test_study_plans_every_trial_on_the_chosen_plant_with_keys_of_its_own() -> None:

@@ -494,8 +494,11 @@ def _runs(
 ) -> list[tuple[int, int, float, float, bool]]:
     """A period's physics steps in runs with the same inputs: ``(i, j, a, f, supported)`` for steps ``i .. j-1``
     (the arm's acceleration ``a``, the pulse force ``f``, the can on its support before lift-off)."""
+    n = len(acc)
+    if n and acc.count(acc[0]) == n and fext.count(fext[0]) == n and (ts[0] < lift) == (ts[-1] < lift):
+        return [(0, n, acc[0], fext[0], ts[0] < lift)]  # the common case: the inputs hold over the period
     out = []
-    n, i = len(acc), 0
+    i = 0
     while i < n:
         a, f, supported = acc[i], fext[i], ts[i] < lift
         j = i + 1
