@@ -97,7 +97,8 @@ def count(plan: Any) -> dict[str, Any]:
         up = plan.train[key].upstream
         return train_s[key] + (chain(up) if up is not None else 0.0)
 
-    longest = max([chain(j.train_key) + s for j_key, s in judge_s.items() for j in [plan.judge[j_key]]])
+    # the longest chain of jobs that must run one after the other: a training, its upstream's, its judging
+    longest = max(((chain(plan.judge[k].train_key), s) for k, s in judge_s.items()), key=sum)
     return {
         "train_by_length": by_len,
         "judge": sum(judge_s.values()),
@@ -190,7 +191,7 @@ def extrapolate(rates: dict[str, Any], full: dict[str, Any]) -> dict[str, float]
     for length, secs in full["train_by_length"].items():
         cpu += secs * train_rate.get(length, train_rate[10.5])
         floor += secs * floor_rate
-    chain = full["longest_chain"] * per_s("train 10.5 s")
+    chain = full["longest_chain"][0] * per_s("train 10.5 s") + full["longest_chain"][1] * per_s("judge")
     return {"cpu": cpu, "wall2": max(cpu / 2, chain), "floor_cpu": floor, "chain": chain}
 
 
