@@ -13,8 +13,10 @@ What it does:
 2. Times samples of the full plan's own jobs, with the full plan's batches (20 learners, judging chunks of
    256): figure-5.16's feedback training (GARIC on the 10.5 s standard pattern) and figure-5.11's GARIC on
    the 6 s sensor-failure protocol, each cut to a few interactions, and figure-5.16's judging cut to one
-   chunk of conditions. It prints each sample's CPU time per simulated second and the share of it spent in
-   ``mj_step`` (the physics; the rest is Python: the plant's stepping code, the simulator, the learners).
+   chunk of conditions (spread over its list: the named ones and the threshold grid's masses and
+   heights; a dropped can's steps are cheaper, so the conditions judged change the rate). It prints each
+   sample's CPU time per simulated second and the share of it spent in ``mj_step`` (the physics; the rest
+   is Python: the plant's stepping code, the simulator, the learners or controllers).
 3. Extrapolates: the full report's MuJoCo CPU time (the samples' rates times the plan's seconds), its wall
    time on 2 worker processes (``--jobs 2``: at least half the CPU time, and at least its longest chain of
    jobs), and the floor that ``mj_step`` alone sets. The calibration job (the nfgrip plant's, in both
@@ -170,7 +172,8 @@ def measure(interactions: int = SAMPLE_INTERACTIONS) -> dict[str, Any]:
         if name == "train 10.5 s":
             trained = payload
     per = len(judge.seeds) + 1
-    conds = judge.conditions[: max(1, JUDGE_ELEMENTS // per)]
+    n, k = len(judge.conditions), max(1, JUDGE_ELEMENTS // per)
+    conds = tuple(judge.conditions[round(i * (n - 1) / max(k - 1, 1))] for i in range(min(k, n)))  # spread out
     cut = dataclasses.replace(judge, conditions=conds)
     _, t = _timed(lambda: run_judge(cut, trained))
     t["sim_s"] = _judge_seconds(cut)

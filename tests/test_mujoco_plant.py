@@ -322,7 +322,8 @@ def test_reproduce_plans_every_trial_on_the_chosen_plant_with_keys_of_its_own() 
     from nfgrip_cli.repro.plan import build_plan, experiment_files
     from nfgrip_cli.specs import load_spec
 
-    loaded = [load_spec(f, expect="experiment") for f in experiment_files(["figure-5.10"])]
+    # figure-5.16 judges a grid of thresholds besides its conditions
+    loaded = [load_spec(f, expect="experiment") for f in experiment_files(["figure-5.10", "figure-5.16"])]
     default = build_plan(loaded, quick=True, seeds=2)
     nfgrip = build_plan(loaded, quick=True, seeds=2, plant="nfgrip")
     mj = build_plan(loaded, quick=True, seeds=2, plant="mujoco")

@@ -598,7 +598,7 @@ def _experiment_plan(
         points, extra = threshold_conditions(lo.path, spec.thresholds, len(judged), problems)
         ep.threshold_points = points
         judged += [c for c, _ in extra]
-        conds += [cs for _, cs in extra]
+        conds += [(on_plant(setup, plant), digest) for _, (setup, digest) in extra]
     if problems:  # the runs are judged on every condition
         raise locate(lo.path, problems)
     cond_key = [(c.model_dump(exclude={"scenario"}), dig) for c, (_, dig) in zip(judged, conds, strict=True)]
