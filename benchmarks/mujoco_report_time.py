@@ -1,6 +1,7 @@
 """The full ``nfgrip reproduce --plant mujoco``'s time, extrapolated from samples of its own jobs.
 
-    python benchmarks/mujoco_report_time.py                  # from the repo root (about 1-2 minutes)
+    python benchmarks/mujoco_report_time.py                  # from the repo root (about 2 minutes)
+    python benchmarks/mujoco_report_time.py --reproduce      # without timing a quick reproduce
     python benchmarks/mujoco_report_time.py --compare OLD    # the same on the code in OLD (another checkout,
                                                              # e.g. git archive <commit> | tar -x -C OLD),
                                                              # interleaved with this one: the ratios
@@ -17,7 +18,9 @@ What it does:
    heights; a dropped can's steps are cheaper, so the conditions judged change the rate). It prints each
    sample's CPU time per simulated second and the share of it spent in ``mj_step`` (the physics; the rest
    is Python: the plant's stepping code, the simulator, the learners or controllers).
-3. Extrapolates: the full report's MuJoCo CPU time (the samples' rates times the plan's seconds), its wall
+3. Times ``reproduce figure-5.11 --quick --seeds 2 --jobs 1 --plant mujoco`` (``--reproduce NAME ...``: other
+   experiments) in a fresh folder, a representative quick subset as a user runs it.
+4. Extrapolates: the full report's MuJoCo CPU time (the samples' rates times the plan's seconds), its wall
    time on 2 worker processes (``--jobs 2``: at least half the CPU time, and at least its longest chain of
    jobs), and the floor that ``mj_step`` alone sets. The calibration job (the nfgrip plant's, in both
    reports) is not counted; nor are the report's figures (seconds).
@@ -227,6 +230,25 @@ def _load() -> str:
     return f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} cores"
 
 
+def time_reproduce(code: Path, experiment: str) -> dict[str, float]:
+    """``nfgrip reproduce EXPERIMENT --quick --seeds 2 --jobs 1 --plant mujoco`` on the code in ``code``, into a
+    fresh folder (nothing from a cache): its CPU time (the child's user + sys) and wall time, s."""
+    import resource
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="nfgrip-mjtime-") as tmp:
+        cmd = [sys.executable, "-m", "nfgrip_cli", "reproduce", experiment, "--quick", "--seeds", "2"]
+        cmd += ["--jobs", "1", "--plant", "mujoco", "--quiet", "--out", str(Path(tmp) / "report")]
+        env = dict(os.environ, PYTHONPATH=str(code))
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        w0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, cwd=code, env=env)
+        wall = time.perf_counter() - w0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"cpu": cpu, "wall": wall}
+
+
 def _subprocess(code: Path, interactions: int) -> dict[str, Any]:
     cmd = [sys.executable, str(HERE), "--code", str(code), "--json", "--interactions", str(interactions)]
     res = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=code)
@@ -240,6 +262,12 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=2, help="--compare: rounds of (old, this)")
     ap.add_argument("--interactions", type=int, default=SAMPLE_INTERACTIONS, help="interactions per training sample")
     ap.add_argument("--json", action="store_true", help="print only the samples' measurements, as JSON")
+    ap.add_argument(
+        "--reproduce",
+        nargs="*",
+        default=["figure-5.11"],
+        help="experiments to time as `reproduce NAME --quick --seeds 2 --jobs 1 --plant mujoco` (none: skip)",
+    )
     args = ap.parse_args()
     if args.json:
         print(json.dumps(measure(args.interactions)))
@@ -266,6 +294,16 @@ def main() -> int:
             o = min(r[k]["cpu"] for r in runs["old"])
             n = min(r[k]["cpu"] for r in runs["new"])
             print(f"    {k:>12}: {o / n:.2f}x ({o:.1f} s -> {n:.1f} s)")
+    roots = [("this", _code_root(sys.argv))] + ([("old", Path(args.compare).resolve())] if args.compare else [])
+    for exp in args.reproduce:
+        for _ in range(args.rounds if args.compare else 1):
+            for label, root in roots:
+                t = time_reproduce(root, exp)
+                print(
+                    f"  reproduce {exp} --quick --seeds 2 --jobs 1 --plant mujoco ({label} code): {t['cpu']:.1f} s CPU "
+                    f"(the child process),"
+                    f" {t['wall']:.1f} s wall ({_load()})"
+                )
     print(f"  at the end: {_load()}")
     return 0
 
