@@ -281,3 +281,18 @@ def test_the_docs_page_is_written_from_two_plants_json_and_check_finds_it_stale(
     assert gen.two_plants(run, check=True, page=page) == 1 and page.read_text() == text
     (run / "two-plants.json").write_text("{}")
     assert gen.two_plants(run, check=True, page=page) == 2
+
+
+def test_a_mujoco_report_says_its_calibration_section_is_the_nfgrip_plants() -> None:
+    """The report's calibration job is the nfgrip plant's on both plants: a MuJoCo report says so where it
+    shows it, and names the MuJoCo plant's own calibration; the default report is unchanged."""
+    from nfgrip_cli.report.reproduce import calibration_markdown
+
+    row = {"parameter": "mu_s", "unit": "", "centre": 0.91, "low": 0.87, "high": 1.05}
+    row |= {"open_low": False, "open_high": False, "parameter_margin": 0.06}
+    cal = {"constraints_hold_at_shipped_point": {"all": True}, "runs": 342, "levels": 3, "pair_grids": False}
+    cal["parameters"] = [row]
+    default, mujoco = calibration_markdown(cal, False), calibration_markdown(cal, False, "mujoco")
+    assert "MuJoCo" not in "\n".join(default)
+    assert "nfgrip plant's calibration" in "\n".join(mujoco) and "calibrate --plant mujoco" in "\n".join(mujoco)
+    assert len(mujoco) == len(default) + 2 and mujoco[:2] + mujoco[4:] == default

@@ -332,7 +332,7 @@ def readme(
     figs = set(figure_files)
     for ep in plan.experiments:
         L += experiment_markdown(ep, report, tables.get(ep.spec.name, []), figs, plan)
-    L += calibration_markdown(report.get("calibration"), "calibration-region.png" in figs)
+    L += calibration_markdown(report.get("calibration"), "calibration-region.png" in figs, report.get("plant"))
     L += provenance_markdown(provenance)
     return "\n".join(L) + "\n"
 
@@ -570,15 +570,19 @@ def departures(
     ev_plant: list[tuple[Any, str]] = [(resolve("standard", "scenarios"), "the standard scenario's plant")]
     if cal:
         ev_plant.append((cal, "the calibration region"))
-    out.append(
-        (
-            "The calibrated plant",
-            "The gripper, the can and the friction are a simulated model whose free parameters (friction, "
-            "finger stiffness, motor) are chosen so that the chapter's qualitative facts hold (`nfgrip "
-            "calibrate` sweeps them); the absolute numbers (mm, mN) are the model's, not the chapter's.",
-            ev_plant,
-        )
+    text = (
+        "The gripper, the can and the friction are a simulated model whose free parameters (friction, "
+        "finger stiffness, motor) are chosen so that the chapter's qualitative facts hold (`nfgrip "
+        "calibrate` sweeps them); the absolute numbers (mm, mN) are the model's, not the chapter's."
     )
+    if report.get("plant") == "mujoco":
+        text += (
+            " Every trial of this report ran on the MuJoCo plant, whose own free parameters (its friction "
+            "scale, the pads' springs, the contact's solref and solimp) are the centre of the region where the "
+            "same facts hold on it (`nfgrip calibrate --plant mujoco`); the calibration section below is the "
+            "nfgrip plant's, whose drive and standard pattern both plants share."
+        )
+    out.append(("The calibrated plant", text, ev_plant))
     if online:
         lengths = sorted({f"{s.setup.duration_s:g}" for s in online})
         healthy = sorted({int(getattr(s, "healthy", 0)) for s in online})
@@ -639,7 +643,17 @@ def table_markdown(t: TableResult) -> list[str]:
     return L
 
 
-def calibration_markdown(cal: dict[str, Any] | None, figure: bool) -> list[str]:
+def _calibration_plant_note(plant: str | None) -> str | None:
+    if plant != "mujoco":
+        return None
+    return (
+        "This is the nfgrip plant's calibration (its drive and the standard pattern are both plants'); this "
+        "report's trials ran on the MuJoCo plant, whose own contact parameters are calibrated by `nfgrip "
+        "calibrate --plant mujoco`."
+    )
+
+
+def calibration_markdown(cal: dict[str, Any] | None, figure: bool, plant: str | None = None) -> list[str]:
     if cal is None:
         return []
     held = cal["constraints_hold_at_shipped_point"]
@@ -647,6 +661,7 @@ def calibration_markdown(cal: dict[str, Any] | None, figure: bool) -> list[str]:
     L = [
         "## The plant's calibration region",
         "",
+        *([note, ""] if (note := _calibration_plant_note(plant)) else []),
         f"The chapter's qualitative facts as constraints on the plant's free parameters (`nfgrip calibrate`; "
         f"{cal['runs']:,} runs, {cal['levels']} levels per sweep"
         + (", with the pair grids" if cal["pair_grids"] else ", sweeps only")
