@@ -451,3 +451,24 @@ def test_a_can_let_go_is_dropped_within_the_stated_time() -> None:
     while not sim.done:
         res = sim.step(np.zeros(1))
     assert res.state.dropped[0] and 1.0 < res.state.dropped_at_s[0] <= 1.0 + DROP_AFTER_S + sim.period_s
+
+
+def test_a_diverged_simulation_is_an_error_not_a_silent_restart(tmp_path: Path, monkeypatch: Any) -> None:
+    """MuJoCo resets an element whose speed or acceleration blows up (and carries on from the model's start);
+    the plant says so instead of returning the restarted trial's numbers."""
+    need_mujoco()
+    from nfgrip_cli.errors import InputError
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the working directory
+    sim = Sim(SimSetup(duration_s=2.0, plant="mujoco"))
+    sim.reset()
+    sim.step(np.full(1, 5.0))
+    sim._mj._data[0].qvel[:] = 1e30  # the state of a diverged step (beyond MuJoCo's bound of 1e10)
+    with pytest.raises(InputError, match=r"diverged by t = 0\.0\d+ s .*friction_scale 0\.95"):
+        while not sim.done:
+            sim.step(np.full(1, 5.0))
+    # a fresh trial of the same plant runs again (the start clears MuJoCo's warnings)
+    sim.reset()
+    while not sim.done:
+        res = sim.step(np.full(1, 5.0))
+    assert not res.state.dropped[0]

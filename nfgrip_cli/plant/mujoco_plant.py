@@ -312,6 +312,9 @@ class MujocoPlant:
         """each element's time of the first of the latest checks that found its pad without contact (NaN:
         the latest check found contact)"""
         m0 = self._models[0]
+        w = mujoco.mjtWarning
+        self._bad = tuple(int(x) for x in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC))
+        self._contacts = [dict(contact[b]) if contact is not None else {} for b in range(batch)]
         self._can = int(m0.body("can").id)
         self._can_q = int(m0.joint("can").qposadr[0])
         self._can_v = int(m0.joint("can").dofadr[0])
@@ -343,6 +346,19 @@ class MujocoPlant:
     def penetration_mm(self) -> list[float]:
         """Each element's deepest pad/can interpenetration now, mm (0 without contact)."""
         return [max([0.0] + [-1000.0 * float(d.contact[i].dist) for i in range(d.ncon)]) for d in self._data]
+
+    def _diverged(self, b: int, t: float) -> InputError:
+        """The error for element ``b`` whose motion MuJoCo found diverged (an acceleration NaN or beyond 1e10) by
+        ``t``: a position, speed or acceleration NaN or beyond 1e10 (``mjWARN_BADQPOS``, ``BADQVEL``, ``BADQACC``);
+        MuJoCo then resets the state to the model's start, so the trial cannot go on."""
+        contact = {**CONTACT_DEFAULTS, **self._contacts[b]}
+        at = ", ".join(f"{k} {v:g}" for k, v in sorted(contact.items()))
+        return InputError(
+            f"the mujoco plant's simulation diverged by t = {t:.3f} s (a position, speed or acceleration beyond "
+            f"MuJoCo's bound; it resets the state, so the trial cannot go on), with the contact {at}: choose a "
+            "longer solref time constant (a softer contact, >= 2 physics steps), a smaller pad stiffness or a "
+            "shorter physics step"
+        )
 
     def _park(self, d: Any) -> None:
         """The dropped can, out of the way: a metre below the fingers, at rest relative to them."""
@@ -468,6 +484,9 @@ class MujocoPlant:
             if not crushed and not dropped and -k_pad * qpos[pq] > crush:
                 crushed, crush_at = True, t_end
         self._lost[b] = lost
+        warn, (q, v, a) = d.warning, self._bad
+        if warn[q].number or warn[v].number or warn[a].number:  # MuJoCo found the motion diverged and reset it
+            raise self._diverged(b, ts[0] + dt * len(acc))
         # the strain gauge: the force the pad's spring passes to the finger after the period's last step
         force = 0.0 if dropped else max(-k_pad * float(qpos[pq]), 0.0)
         if dropped:
