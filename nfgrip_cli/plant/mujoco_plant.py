@@ -484,8 +484,8 @@ class MujocoPlant:
             if not crushed and not dropped and -k_pad * qpos[pq] > crush:
                 crushed, crush_at = True, t_end
         self._lost[b] = lost
-        warn, (q, v, a) = d.warning, self._bad
-        if warn[q].number or warn[v].number or warn[a].number:  # MuJoCo found the motion diverged and reset it
+        warn, (bq, bv, ba) = d.warning, self._bad
+        if warn[bq].number or warn[bv].number or warn[ba].number:  # MuJoCo found the motion diverged and reset it
             raise self._diverged(b, ts[0] + dt * len(acc))
         # the strain gauge: the force the pad's spring passes to the finger after the period's last step
         force = 0.0 if dropped else max(-k_pad * float(qpos[pq]), 0.0)
