@@ -62,6 +62,21 @@ def test_one_training_per_healthy_phase_counted_from_the_fault(tmp_path: Path) -
     assert plan.train[rp.variants[0]].interactions == 6
 
 
+def test_a_healthy_phase_training_is_served_from_the_cache(tmp_path: Path) -> None:
+    """Its entry holds the traces from the fault's interaction on (not the healthy phase's): the cache's
+    check expects those, so a rerun reads it back instead of training again."""
+    from nfgrip_cli.repro.cache import load_cached, store
+    from nfgrip_cli.repro.jobs import run_train
+
+    plan = build_plan([load_spec(_files(tmp_path, healthy_interactions=[3]), expect="experiment")], quick=False)
+    job = plan.train[plan.experiments[0].runs["reinforcement"].train_key]
+    payload = run_train(job)
+    assert payload[1]["traces"] == 6 and "trace5_t_s" in payload[0] and "trace6_t_s" not in payload[0]
+    store(tmp_path / "cache", job.key, payload)
+    got = load_cached(tmp_path / "cache", job.key, job)
+    assert got is not None and np.array_equal(got[0]["held"], payload[0]["held"])
+
+
 @pytest.mark.slow  # a reproduce run (with its calibration): a minute on a loaded machine
 def test_every_phase_in_the_report_and_the_claim(tmp_path: Path) -> None:
     out = tmp_path / "r"

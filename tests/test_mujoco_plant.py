@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 
 from nfgrip_cli.cli import app
 from nfgrip_cli.plant.disturbances import Pulse
-from nfgrip_cli.plant.gripper import GRAVITY_M_S2, ObjectParams, PlantState
+from nfgrip_cli.plant.gripper import GRAVITY_M_S2, GripperParams, ObjectParams, PlantState
 from nfgrip_cli.plant.mujoco_plant import CONTACT_DEFAULTS
 from nfgrip_cli.sim.rollout import Sim
 from nfgrip_cli.sim.setup import Action, SimSetup
@@ -97,6 +97,22 @@ def test_the_force_sensor_is_the_strain_gauge_and_reads_no_zeros_while_the_can_i
     dropped_at = json.loads(r.stdout)[0]["dropped_at_s"]
     held = [float(row[f]) for row in rows[first:] if float(row[t]) < dropped_at - 0.05]
     assert len(held) > 300 and min(held) > 0.0, min(held)
+
+
+def test_the_force_sensor_reads_nothing_before_the_pad_touches_the_can() -> None:
+    """The fingers start to close at 5 V: until a pad touches the can the gauge reads 0 (the pad's spring
+    stretches under the pad's own inertia as the finger accelerates, 6 mN at 17 ms: the learners read a
+    positive force as a touch and its return to 0 as a drop, so before this every learner failed at once in
+    its first interaction); from the touch on it reads the grip."""
+    need_mujoco()
+    _, states = run(SimSetup(duration_s=0.6, plant="mujoco"), hold_at(1e9))
+    forces = [float(s.force_N[0]) for s in states]
+    travel = [float(s.x_mm[0]) for s in states]
+    gap = float(GripperParams().gap_mm)  # each finger's travel to the can
+    before = [f for f, x in zip(forces, travel, strict=True) if x < gap - 0.2]
+    after = [f for f, x in zip(forces, travel, strict=True) if x > gap + 0.2]
+    assert len(before) > 10 and max(before) == 0.0, max(before)
+    assert after and min(after) > 0.0
 
 
 def test_a_scenario_chooses_its_plant_and_the_flag_overrides_it(tmp_path: Path) -> None:

@@ -311,6 +311,8 @@ class MujocoPlant:
         self._lost: list[float] = [math.nan] * batch
         """each element's time of the first of the latest checks that found its pad without contact (NaN:
         the latest check found contact)"""
+        self._gripped: list[bool] = [False] * batch
+        """each element's pad has touched the can since the start (the strain gauge reads only a grip's load)"""
         m0 = self._models[0]
         w = mujoco.mjtWarning
         self._bad = tuple(int(x) for x in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC))
@@ -332,6 +334,7 @@ class MujocoPlant:
             m, d = self._models[b], self._data[b]
             mujoco.mj_resetData(m, d)
             self._lost[b] = math.nan
+            self._gripped[b] = bool(state.force_N[b] > 0.0)  # a grip to go on with, or fingers still to close
             x, v = float(state.x_mm[b]) / 1000.0, float(state.v_mm_s[b]) / 1000.0
             k = float(m.jnt_stiffness[self._pad_j[0]])
             for dq, dv, pq in zip(self._drive_q, self._drive_v, self._pad_q, strict=True):
@@ -484,11 +487,17 @@ class MujocoPlant:
             if not crushed and not dropped and -k_pad * qpos[pq] > crush:
                 crushed, crush_at = True, t_end
         self._lost[b] = lost
+        gripped = self._gripped[b] = self._gripped[b] or lost != lost
         warn, (bq, bv, ba) = d.warning, self._bad
         if warn[bq].number or warn[bv].number or warn[ba].number:  # MuJoCo found the motion diverged and reset it
             raise self._diverged(b, ts[0] + dt * len(acc))
-        # the strain gauge: the force the pad's spring passes to the finger after the period's last step
-        force = 0.0 if dropped else max(-k_pad * float(qpos[pq]), 0.0)
+        # the strain gauge: the force the pad's spring passes to the finger after the period's last step, while the
+        # pad grips the can (touches it, or lost it less than DROP_AFTER_S ago: the bounces of a fast slip). A pad
+        # that has not touched the can, or has left it, carries no grip load: its spring's stretch is then the
+        # pad's own inertia as the finger accelerates (6 mN as the fingers start to close), which a fingertip
+        # lighter than the model's (its mass is set by the integration's stability) would not show
+        in_grip = gripped and (lost != lost or ts[-1] + dt - lost < gone_after)
+        force = max(-k_pad * float(qpos[pq]), 0.0) if in_grip and not dropped else 0.0
         if dropped:
             self._park(d)
             s, u = s0, 0.0

@@ -143,7 +143,9 @@ def _train_expected(job: TrainJob) -> Expected:
             arrays |= _model_arrays("c1_", c1, S)
         else:
             steps = job.config.source.setup.n_control_steps  # type: ignore[union-attr]
-            traced = min(n, TRACED_INTERACTIONS)  # the trial keeps the first ones' traces only
+            # the trial keeps the traces of the first interactions from the fault's on (a healthy phase's are not kept)
+            healthy = int(getattr(job.config.source, "healthy", 0))
+            traced = min(max(n - healthy, 0), TRACED_INTERACTIONS)
             for i in range(traced):
                 names = tuple(f"trace{i}_{f}" for f in TRACE_FIELDS)
                 arrays[names[0]] = ArraySpec("<f8", (steps,), "finite", ragged=True)
