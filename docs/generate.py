@@ -412,6 +412,9 @@ def two_plants_page(side: dict[str, Any]) -> str:
     quick = any(runs[p]["quick"] for p in plants)
     command = prov.get("command", f"nfgrip reproduce {' '.join('--plant ' + p for p in plants)} --out DIR")
     out_dir = command.rsplit("--out ", 1)[-1] if "--out " in command else "DIR"
+    if "--out " in command:  # the folder by its name (where the run was made is the machine's, not the page's)
+        out_dir = Path(out_dir).name
+        command = command.rsplit("--out ", 1)[0] + f"--out {out_dir}"
     seeds = "; ".join(f"{p}: seeds {runs[p]['seeds']}" for p in plants)
     code = {str(runs[p].get("code_sha256") or "")[:12] for p in plants}
     when = f"{prov['wall_s']:.0f} s wall on {prov['jobs']} process(es); " if "wall_s" in prov else ""
