@@ -35,19 +35,19 @@ What the model is
 * **Pulses** are external forces on the can's centre of mass (``xfrc_applied``; positive = down), the
   exact average over each physics step as for the other plant. **Gravity** 9.81 m/s^2.
 
-What the step contract sees (:class:`~nfgrip_cli.plant.gripper.PlantState`): ``x_mm``/``v_mm_s`` the
-drive's travel and speed, ``force_N`` the force the left pad's spring passes to its finger (what the
-chapter's force sensor, a strain gauge bridge midway along the finger, measures: the finger's load, not the
-contact's instantaneous normal force, which MuJoCo's elliptic cone makes bounce to 0 for a period in a fast
-slip; MuJoCo's touch sensor on the pad, the contact normal force, says only whether the pad touches the can),
-``s_m`` the can's displacement down relative to the
-fingers since the trial began, ``u_m_s`` its speed, ``slip_path_mm`` the sum of ``|ds|`` over control
-periods (what the slip encoder counts; the slip sensor reads its increment over the period, as for the
-other plant). Outcomes as for the other plant: dropped when ``|s| > finger_length`` or when the pad has been
-found without contact for :data:`DROP_AFTER_S` after lift-off; crushed when the squeeze of the pad's spring exceeds
-``crush_force`` (the contact normal force has spikes of a few ms when the can is knocked into a fast slip,
-see :data:`DROP_AFTER_S`, that do not crush a can); after a drop the can is parked away from the fingers
-and ``F`` reads 0.
+What the step contract sees (:class:`~nfgrip_cli.plant.gripper.PlantState`): ``x_mm``/``v_mm_s`` the drive's travel
+and speed, ``force_N`` the force the left pad's spring passes to its finger (what the chapter's force sensor, a
+strain gauge bridge midway along the finger, measures: the finger's load, not the contact's instantaneous normal
+force, which MuJoCo's elliptic cone makes bounce to 0 for a period in a fast slip; MuJoCo's touch sensor on the
+pad, the contact normal force, says only whether the pad touches the can), while the pad grips the can: 0 before it
+has touched it and once it has been without contact for :data:`DROP_AFTER_S` (the spring's stretch is then the
+pad's own inertia as its finger accelerates), ``s_m`` the can's displacement down relative to the fingers since the
+trial began, ``u_m_s`` its speed, ``slip_path_mm`` the sum of ``|ds|`` over control periods (what the slip encoder
+counts; the slip sensor reads its increment over the period, as for the other plant). Outcomes as for the other
+plant: dropped when ``|s| > finger_length`` or when the pad has been found without contact for :data:`DROP_AFTER_S`
+after lift-off; crushed when the squeeze of the pad's spring exceeds ``crush_force`` (the contact normal force has
+spikes of a few ms when the can is knocked into a fast slip, see :data:`DROP_AFTER_S`, that do not crush a can);
+after a drop the can is parked away from the fingers and ``F`` reads 0.
 
 Batches loop over the elements' ``MjData`` (each element its own inputs); MuJoCo is deterministic, so a
 trial's numbers depend on its inputs only (the sensor noise is the simulator's, drawn from the seed), and
@@ -351,9 +351,9 @@ class MujocoPlant:
         return [max([0.0] + [-1000.0 * float(d.contact[i].dist) for i in range(d.ncon)]) for d in self._data]
 
     def _diverged(self, b: int, t: float) -> InputError:
-        """The error for element ``b`` whose motion MuJoCo found diverged (an acceleration NaN or beyond 1e10) by
-        ``t``: a position, speed or acceleration NaN or beyond 1e10 (``mjWARN_BADQPOS``, ``BADQVEL``, ``BADQACC``);
-        MuJoCo then resets the state to the model's start, so the trial cannot go on."""
+        """The error for element ``b`` whose motion MuJoCo found diverged by ``t``: a position, speed or
+        acceleration NaN or beyond 1e10 (``mjWARN_BADQPOS``, ``BADQVEL``, ``BADQACC``). MuJoCo then resets the
+        state to the model's start, so the trial cannot go on."""
         contact = {**CONTACT_DEFAULTS, **self._contacts[b]}
         at = ", ".join(f"{k} {v:g}" for k, v in sorted(contact.items()))
         return InputError(
