@@ -110,6 +110,7 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="the Markdown file (default: DIR/cross-plant.md)")
     a = ap.parse_args()
+    print(machine_line(), flush=True)
     cache = a.dir / "cache"
     t0 = time.perf_counter()
     try:
